@@ -1,0 +1,551 @@
+//! Stage 3, certify: `check(System) -> Certified`.
+//!
+//! Checks every condition of Thm 4.1 (common certificate) or Thm 4.2 (multiple certificates
+//! with a dwell time), one function per numbered condition, and derives η from ε (eq. 4.1 /
+//! 4.3), or the best ε for a given η. It also lays the lattice over the domain and counts what
+//! the abstraction will hold, *before anything is built*. Nothing is assumed: a condition that
+//! cannot be shown numerically (with the safe-side rounding of [`quadratic`]) is an error
+//! pointing at the spec. docs/theory.md maps each function here to the paper's equation.
+
+pub mod quadratic;
+
+use crate::diag::{Error, Span};
+use crate::flow::{self, AffineFlow};
+use crate::lattice::{self, IndexBox, Lattice};
+use crate::model::{Certificate, Dynamics, Matrix, System};
+use nalgebra::DMatrix;
+
+/// Which theorem establishes the ε-approximate bisimulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Theorem {
+    /// Thm 4.1: a common δ-GAS Lyapunov function, no dwell time.
+    CommonLyapunov,
+    /// Thm 4.2: multiple δ-GAS Lyapunov functions (or a common one) with dwell time τd = N·τs.
+    MultipleLyapunovDwell,
+}
+
+impl Theorem {
+    pub fn number(self) -> &'static str {
+        match self {
+            Theorem::CommonLyapunov => "4.1",
+            Theorem::MultipleLyapunovDwell => "4.2",
+        }
+    }
+}
+
+/// What `certify` found for one mode.
+#[derive(Clone, Debug)]
+pub struct ModeCertificate {
+    /// The affine data.
+    pub a: DMatrix<f64>,
+    pub b: nalgebra::DVector<f64>,
+    /// κ_p, the decay rate of V_p along mode p (rounded down).
+    pub kappa: f64,
+    /// One sampling period of the mode.
+    pub flow: AffineFlow,
+}
+
+/// What `certify` found for one certificate matrix.
+#[derive(Clone, Debug)]
+pub struct MatrixCertificate {
+    pub m: DMatrix<f64>,
+    /// λmin (rounded down) and λmax (rounded up).
+    pub spectrum: quadratic::Spectrum,
+}
+
+/// A system whose theorem conditions hold, with every derived parameter. Only a `Certified` can
+/// reach the abstraction.
+#[derive(Clone, Debug)]
+pub struct Certified {
+    pub system: System,
+    pub theorem: Theorem,
+    pub modes: Vec<ModeCertificate>,
+    /// One matrix (common) or one per mode (multiple).
+    pub matrices: Vec<MatrixCertificate>,
+    /// κ used in the theorem: the claimed one if the spec claims one, else min κ_p.
+    pub kappa: f64,
+    /// min κ_p as computed, and the mode attaining it.
+    pub kappa_computed: f64,
+    pub kappa_mode: usize,
+    /// Slopes of the class-K∞ functions: α(s) = alpha_lower·s, ᾱ(s) = alpha_upper·s, γ(s) = gamma·s.
+    pub alpha_lower: f64,
+    pub alpha_upper: f64,
+    pub gamma: f64,
+    /// μ of eq. (2.4); 1 for a common certificate.
+    pub mu: f64,
+    pub tau_s: f64,
+    pub tau_d: Option<f64>,
+    /// N = τd / τs.
+    pub dwell_steps: Option<u64>,
+    /// ln μ / κ (Thm 4.2); present with a dwell time.
+    pub dwell_bound: Option<f64>,
+    /// The theorem's factor f: the conditions hold iff η + e ≤ f·ε.
+    pub factor: f64,
+    pub eta: f64,
+    pub epsilon: f64,
+    pub eta_given: bool,
+    pub epsilon_given: bool,
+    /// e: evaluation of the flow's floating-point error, added to η in the theorem.
+    pub flow_error: f64,
+    pub lattice: Lattice,
+    /// `safe` (the domain when absent), `avoid`, `reach`, as lattice index boxes clipped to the
+    /// domain.
+    pub safe: Vec<IndexBox>,
+    pub avoid: Vec<IndexBox>,
+    pub reach: Option<Vec<IndexBox>>,
+    pub lattice_points: u128,
+    pub symbolic_states: u128,
+    pub memory_estimate: u128,
+}
+
+/// Checks the theorem conditions and derives the abstraction's parameters.
+pub fn check(system: System) -> Result<Certified, Vec<Error>> {
+    let mut errors = Vec::new();
+
+    // Affine data of every mode (nonlinear modes are not certified yet).
+    let mut affine = Vec::new();
+    for mode in &system.modes {
+        match &mode.dynamics {
+            Dynamics::Affine { a, b } => affine.push((a.clone(), b.clone())),
+            Dynamics::Nonlinear { nonlinear, .. } => errors.push(Error::NonlinearUnsupported {
+                at: *nonlinear,
+                mode: mode.name.clone(),
+            }),
+        }
+    }
+
+    let (matrices, common, claim, cert_span) = match &system.certificate {
+        Certificate::Auto { span, .. } => {
+            errors.push(Error::AutoUnavailable { at: *span });
+            return Err(errors);
+        }
+        Certificate::Given {
+            matrices,
+            common,
+            kappa,
+            span,
+        } => (matrices, *common, *kappa, *span),
+    };
+
+    // (2.1): each M symmetric positive definite; α, ᾱ from its eigenvalues.
+    let mut certs = Vec::new();
+    for m in matrices {
+        match positive_definite(m) {
+            Ok(c) => certs.push(c),
+            Err(e) => errors.push(e),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let m_of = |p: usize| &certs[if common { 0 } else { p }].m;
+
+    // (2.2): κ_p > 0 for every mode.
+    let mut kappas = Vec::new();
+    for (p, (a, _)) in affine.iter().enumerate() {
+        match decreasing(a, m_of(p), &system, p, cert_span) {
+            Ok(k) => kappas.push(k),
+            Err(e) => errors.push(e),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let (kappa_mode, kappa_computed) = kappas
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::INFINITY), |acc, (p, k)| if k < acc.1 { (p, k) } else { acc });
+
+    // A claimed κ must not exceed what every mode achieves.
+    let kappa = match claim {
+        Some(c) if c.value > kappa_computed => {
+            return Err(vec![Error::KappaOverclaimed {
+                at: c.span,
+                mode: system.modes[kappa_mode].name.clone(),
+                claimed: c.value,
+                actual: kappa_computed,
+            }]);
+        }
+        Some(c) => c.value,
+        None => kappa_computed,
+    };
+
+    // α = min α_p, ᾱ = max ᾱ_p; (3.1) holds with γ_p = ᾱ_p by the triangle inequality of the
+    // M_p-norm, so γ = ᾱ.
+    let alpha_lower = certs
+        .iter()
+        .map(|c| c.spectrum.min.sqrt())
+        .fold(f64::INFINITY, f64::min);
+    let alpha_upper = certs
+        .iter()
+        .map(|c| c.spectrum.max.sqrt())
+        .fold(0.0, f64::max);
+    let gamma = alpha_upper;
+
+    // (2.4): μ = max over pairs; a certificate whose matrices are all equal is a common one.
+    let all_equal = certs.windows(2).all(|w| w[0].m == w[1].m);
+    let mu = if common || all_equal {
+        1.0
+    } else {
+        let mut mu: f64 = 1.0;
+        for (i, ci) in certs.iter().enumerate() {
+            for (j, cj) in certs.iter().enumerate() {
+                if i != j {
+                    mu = mu.max(quadratic::reset_factor(&ci.m, &cj.m).unwrap_or(f64::INFINITY));
+                }
+            }
+        }
+        mu
+    };
+
+    // Time: τd = N τs, and τd > ln μ / κ (Thm 4.2).
+    let tau_s = system.sampling.value;
+    let bound = mu.ln() / kappa;
+    let smallest = ((bound / tau_s).floor() + 1.0) * tau_s;
+    let (theorem, tau_d, dwell_steps) = match system.dwell {
+        None if mu > 1.0 => {
+            return Err(vec![Error::DwellRequired {
+                at: cert_span,
+                mu,
+                bound,
+                smallest,
+            }]);
+        }
+        None => (Theorem::CommonLyapunov, None, None),
+        Some(d) => {
+            let steps = dwell_multiple(d.value, tau_s, d.span)?;
+            if d.value <= bound {
+                return Err(vec![Error::DwellTooShort {
+                    at: d.span,
+                    tau_d: d.value,
+                    bound,
+                    smallest,
+                }]);
+            }
+            (Theorem::MultipleLyapunovDwell, Some(d.value), Some(steps))
+        }
+    };
+
+    // Eq. (4.1) / (4.3): η ≤ f·ε, less the flow error e.
+    let factor = theorem_factor(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma);
+    let radius = corner_radius(&system.domain);
+    let flow_error = affine
+        .iter()
+        .map(|(a, b)| flow::flow_error(a, b, tau_s, radius))
+        .fold(0.0, f64::max);
+    let (eta, epsilon) = precision(&system, theorem, factor, flow_error)?;
+
+    // The lattice and the sets on it.
+    let lattice = Lattice::new(eta, &system.domain).ok_or_else(|| {
+        vec![Error::LatticeTooLarge {
+            at: system.precision.span,
+            points: f64::INFINITY,
+            spacing: 2.0 * eta / (system.dimension() as f64).sqrt(),
+        }]
+    })?;
+    let (safe, avoid, reach) = sets_on_lattice(&system, &lattice)?;
+    let lattice_points = lattice.points();
+    let symbolic_states = match dwell_steps {
+        None => lattice_points,
+        Some(n) => lattice_points * system.modes.len() as u128 * n as u128,
+    };
+    let memory_estimate = memory_estimate(
+        lattice_points,
+        system.modes.len(),
+        system.dimension(),
+        symbolic_states,
+    );
+
+    let modes = affine
+        .into_iter()
+        .zip(&kappas)
+        .map(|((a, b), &kappa)| ModeCertificate {
+            flow: flow::affine_flow(&a, &b, tau_s),
+            a,
+            b,
+            kappa,
+        })
+        .collect();
+    Ok(Certified {
+        theorem,
+        modes,
+        matrices: certs,
+        kappa,
+        kappa_computed,
+        kappa_mode,
+        alpha_lower,
+        alpha_upper,
+        gamma,
+        mu,
+        tau_s,
+        tau_d,
+        dwell_steps,
+        dwell_bound: tau_d.map(|_| bound),
+        factor,
+        eta,
+        epsilon,
+        eta_given: system.precision.eta.is_some(),
+        epsilon_given: system.precision.epsilon.is_some(),
+        flow_error,
+        lattice,
+        safe,
+        avoid,
+        reach,
+        lattice_points,
+        symbolic_states,
+        memory_estimate,
+        system,
+    })
+}
+
+/// Eq. (2.1): M symmetric positive definite, so α(s) = √λmin·s ≤ V ≤ √λmax·s = ᾱ(s).
+fn positive_definite(m: &Matrix) -> Result<MatrixCertificate, Error> {
+    let n = m.value.nrows();
+    let scale = m.value.abs().max();
+    for i in 0..n {
+        for j in i + 1..n {
+            let (a, b) = (m.value[(i, j)], m.value[(j, i)]);
+            if (a - b).abs() > 1e-12 * scale {
+                return Err(Error::NotSymmetric {
+                    at: m.entries[i * n + j],
+                    other: m.entries[j * n + i],
+                    i: i + 1,
+                    j: j + 1,
+                    mij: a,
+                    mji: b,
+                });
+            }
+        }
+    }
+    let sym = (&m.value + m.value.transpose()) / 2.0;
+    let spectrum = quadratic::spectrum(&sym);
+    if spectrum.min <= 0.0 || sym.clone().cholesky().is_none() {
+        return Err(Error::NotPositiveDefinite {
+            at: m.span,
+            lambda_min: spectrum.min,
+        });
+    }
+    Ok(MatrixCertificate { m: sym, spectrum })
+}
+
+/// Eq. (2.2): κ_p > 0, V decreases along mode p.
+fn decreasing(
+    a: &DMatrix<f64>,
+    m: &DMatrix<f64>,
+    system: &System,
+    p: usize,
+    cert_span: Span,
+) -> Result<f64, Error> {
+    let mode = &system.modes[p];
+    match quadratic::decay_rate(a, m) {
+        Some(k) if k > 0.0 => Ok(k),
+        k => Err(Error::NotDecreasing {
+            at: mode.span,
+            certificate: cert_span,
+            mode: mode.name.clone(),
+            kappa: k.unwrap_or(f64::NAN),
+        }),
+    }
+}
+
+/// Sec. 4.2: τd = N·τs for an integer N ≥ 1.
+fn dwell_multiple(tau_d: f64, tau_s: f64, at: Span) -> Result<u64, Vec<Error>> {
+    let r = tau_d / tau_s;
+    let n = r.round();
+    if n < 1.0 || (r - n).abs() > 1e-9 * r.max(1.0) || n > u32::MAX as f64 {
+        return Err(vec![Error::DwellNotMultiple { at, tau_d, tau_s }]);
+    }
+    Ok(n as u64)
+}
+
+/// The factor f of eq. (4.1) (Thm 4.1) or eq. (4.3) (Thm 4.2): the condition is η ≤ f·ε.
+///
+/// With linear class-K functions, γ⁻¹(c·α(ε)) = c·α/γ·ε and ᾱ⁻¹(α(ε)) = α/ᾱ·ε.
+pub fn theorem_factor(
+    kappa: f64,
+    tau_s: f64,
+    tau_d: Option<f64>,
+    mu: f64,
+    alpha_lower: f64,
+    alpha_upper: f64,
+    gamma: f64,
+) -> f64 {
+    let contraction = -(-kappa * tau_s).exp_m1(); // 1 − e^{−κτs}, accurately for small κτs
+    let dwell = match tau_d {
+        None => 1.0,
+        Some(td) => {
+            let decay = (-kappa * td).exp();
+            (1.0 / mu - decay) / -(-kappa * td).exp_m1()
+        }
+    };
+    (dwell * contraction * alpha_lower / gamma).min(alpha_lower / alpha_upper)
+}
+
+/// The largest ‖x‖ over the domain's corners (posts are computed for points of the domain).
+fn corner_radius(b: &crate::model::BoxSet) -> f64 {
+    b.lo.iter()
+        .zip(&b.hi)
+        .map(|(l, h)| l.abs().max(h.abs()).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// η and ε from what the spec gives: η + e ≤ f·ε must hold.
+fn precision(
+    system: &System,
+    theorem: Theorem,
+    factor: f64,
+    e: f64,
+) -> Result<(f64, f64), Vec<Error>> {
+    let p = &system.precision;
+    match (p.epsilon, p.eta) {
+        (Some(eps), Some(eta)) => {
+            let max_eta = factor * eps.value - e;
+            if eta.value > max_eta {
+                return Err(vec![Error::EtaTooLarge {
+                    at: eta.span,
+                    epsilon_at: eps.span,
+                    theorem: theorem.number(),
+                    eta: eta.value,
+                    max_eta,
+                    min_epsilon: (eta.value + e) / factor,
+                }]);
+            }
+            Ok((eta.value, eps.value))
+        }
+        (Some(eps), None) => {
+            let eta = factor * eps.value - e;
+            if eta <= 0.0 {
+                return Err(vec![Error::NotPositive {
+                    at: eps.span,
+                    what: "the derived η (ε is below the flow's numerical error)",
+                    value: eta,
+                }]);
+            }
+            Ok((eta, eps.value))
+        }
+        (None, Some(eta)) => Ok((eta.value, (eta.value + e) / factor)),
+        (None, None) => Err(vec![Error::NoPrecision { at: p.span }]),
+    }
+}
+
+/// `safe`, `avoid`, `reach` on the lattice; the domain, safe and target sets must hold a point.
+type LatticeSets = (Vec<IndexBox>, Vec<IndexBox>, Option<Vec<IndexBox>>);
+
+fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Vec<Error>> {
+    let h = lattice.spacing;
+    let bounds = lattice.bounds();
+    let mut errors = Vec::new();
+    if bounds.is_empty() {
+        errors.push(Error::NoLatticePoint {
+            at: system.domain.span,
+            what: "domain",
+            spacing: h,
+        });
+        return Err(errors);
+    }
+    let points = bounds.count();
+    if points > 1u128 << 40 {
+        return Err(vec![Error::LatticeTooLarge {
+            at: system.precision.span,
+            points: points as f64,
+            spacing: h,
+        }]);
+    }
+    let mut on_lattice = |what: &'static str, boxes: &[crate::model::BoxSet], must_hold: bool| {
+        let mut out = Vec::new();
+        for b in boxes {
+            match lattice::index_box(b, h) {
+                Some(ib) => {
+                    let ib = ib.intersect(&bounds);
+                    if must_hold && ib.is_empty() {
+                        errors.push(Error::NoLatticePoint {
+                            at: b.span,
+                            what,
+                            spacing: h,
+                        });
+                    }
+                    out.push(ib);
+                }
+                None => errors.push(Error::LatticeTooLarge {
+                    at: b.span,
+                    points: f64::INFINITY,
+                    spacing: h,
+                }),
+            }
+        }
+        out
+    };
+    let safe = match &system.safe {
+        Some(s) => on_lattice("safe set", s, true),
+        None => vec![bounds.clone()],
+    };
+    let avoid = on_lattice("avoid set", &system.avoid, false);
+    let reach = system
+        .reach
+        .as_ref()
+        .map(|r| on_lattice("target set", r, true));
+    if errors.is_empty() {
+        Ok((safe, avoid, reach))
+    } else {
+        Err(errors)
+    }
+}
+
+/// Bytes the abstraction and the game are estimated to need, computed before building:
+/// per (lattice point, mode) a 4-byte row offset plus the expected number of successors
+/// (the volume of the η-ball in lattice cells, V_n(√n/2), rounded up) as 4-byte indices; per
+/// symbolic state 1 byte of allowed-mode set and 4 bytes of game bookkeeping (counters,
+/// worklist, steps to target).
+pub fn memory_estimate(points: u128, modes: usize, n: usize, symbolic_states: u128) -> u128 {
+    let successors = ball_cells(n).ceil() as u128;
+    points * modes as u128 * (4 + 4 * successors) + symbolic_states * 5
+}
+
+/// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean
+/// number of lattice points within η of a post.
+fn ball_cells(n: usize) -> f64 {
+    let r: f64 = (n as f64).sqrt() / 2.0;
+    // V_n(r) = π^{n/2} rⁿ / Γ(n/2 + 1), with Γ by its recurrence from Γ(1) or Γ(1/2).
+    let half = n as f64 / 2.0 + 1.0;
+    let mut gamma = if n % 2 == 0 {
+        1.0
+    } else {
+        std::f64::consts::PI.sqrt()
+    };
+    let mut x = if n % 2 == 0 { 1.0 } else { 0.5 };
+    while x < half - 0.25 {
+        gamma *= x;
+        x += 1.0;
+    }
+    std::f64::consts::PI.powf(n as f64 / 2.0) * r.powi(n as i32) / gamma
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ball_volumes() {
+        assert!((ball_cells(1) - 1.0).abs() < 1e-12);
+        assert!((ball_cells(2) - std::f64::consts::PI / 2.0).abs() < 1e-12);
+        let r3: f64 = 3f64.sqrt() / 2.0;
+        assert!((ball_cells(3) - 4.0 / 3.0 * std::f64::consts::PI * r3.powi(3)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn paper_factors() {
+        // Boost: f ≈ 1/145 (Sec. 5.1).
+        let f = theorem_factor(0.014001, 0.5, None, 1.0, 0.99998, 1.01269, 1.01269);
+        assert!((1.0 / f - 145.17).abs() < 0.01, "{}", 1.0 / f);
+        // Dwell example: f ≈ 1/48 (Sec. 5.2), 1/47.08 exactly.
+        let s2 = 2f64.sqrt();
+        let f = theorem_factor(0.25, 0.5, Some(2.0), s2, 1.0, s2, s2);
+        assert!((1.0 / f - 47.08).abs() < 0.005, "{}", 1.0 / f);
+        // With μ = 1 and a dwell time, eq. (4.3) reduces to eq. (4.1).
+        let a = theorem_factor(0.1, 0.5, Some(2.0), 1.0, 1.0, 2.0, 2.0);
+        let b = theorem_factor(0.1, 0.5, None, 1.0, 1.0, 2.0, 2.0);
+        assert!((a - b).abs() < 1e-15);
+    }
+}

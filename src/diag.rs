@@ -1,0 +1,708 @@
+//! Diagnostics: the [`Span`] every stage carries, the [`Error`] type every stage returns, and
+//! their rendering with miette.
+//!
+//! Error variants hold facts (spans, numbers, names); *all wording lives here*, in
+//! [`Error::describe`], so messages stay consistent and every code is listed in one place
+//! (`docs/errors.md` documents them). Nothing outside this module formats a user-facing error.
+
+use std::fmt;
+
+/// A byte range in the spec source. Small and `Copy`, so every value can remember where it came
+/// from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Span {
+    pub start: u32,
+    pub end: u32,
+}
+
+impl Span {
+    pub fn new(start: usize, end: usize) -> Span {
+        Span {
+            start: start as u32,
+            end: end as u32,
+        }
+    }
+
+    /// The smallest span covering both.
+    pub fn to(self, other: Span) -> Span {
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
+    }
+
+    /// Clamped into `src` and moved onto character boundaries, so rendering never slices
+    /// inside a UTF-8 sequence.
+    fn source_span(self, src: &str) -> miette::SourceSpan {
+        let fix = |mut i: usize| {
+            i = i.min(src.len());
+            while !src.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let start = fix(self.start as usize);
+        let end = fix(self.end as usize).max(start);
+        (start, end - start).into()
+    }
+}
+
+/// Something the user must change. Each variant is one stable diagnostic code.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    // ---- syntax -------------------------------------------------------------------
+    /// The file is not UTF-8 text.
+    NotUtf8 { at: Span },
+    /// The parser stopped: `expected` lists what would have been accepted at `at`.
+    Syntax {
+        at: Span,
+        expected: Vec<String>,
+        found: String,
+    },
+    /// Brackets nested deeper than the parser allows.
+    TooDeep { at: Span, limit: usize },
+
+    // ---- names and values -------------------------------------------------------------
+    /// A name that is neither a constant, a state variable nor a built-in.
+    UnknownName {
+        at: Span,
+        name: String,
+        suggestion: Option<String>,
+    },
+    /// A mode referred to by a name that no `mode` declares.
+    UnknownMode { at: Span, name: String },
+    /// A name (constant, state, mode) or a statement given twice.
+    Duplicate {
+        at: Span,
+        first: Span,
+        what: &'static str,
+        name: String,
+    },
+    /// A function that does not exist.
+    UnknownFunction { at: Span, name: String },
+    /// A function called with the wrong number of arguments.
+    Arity {
+        at: Span,
+        name: String,
+        expected: &'static str,
+        found: usize,
+    },
+    /// An expression whose value is NaN or infinite.
+    NonFinite { at: Span, value: f64 },
+    /// A state variable where only constants may appear (matrices, boxes, parameters).
+    NotConstant { at: Span, name: String },
+    /// A parameter that must be positive and is not.
+    NotPositive {
+        at: Span,
+        what: &'static str,
+        value: f64,
+    },
+
+    // ---- shapes -------------------------------------------------------------------------
+    /// A matrix, vector or box whose size does not fit the state dimension.
+    DimensionMismatch {
+        at: Span,
+        what: String,
+        expected: String,
+        found: String,
+    },
+    /// A matrix whose rows have different lengths.
+    RaggedMatrix {
+        at: Span,
+        row: usize,
+        expected: usize,
+        found: usize,
+    },
+    /// A mode with no `der` equation for some state variable.
+    MissingEquation {
+        at: Span,
+        mode: String,
+        state: String,
+    },
+    /// A mode given both as equations and as matrices, or `b` without `A`.
+    MixedDynamics { at: Span, mode: String },
+    /// A mode with no dynamics at all.
+    EmptyMode { at: Span, mode: String },
+    /// A required statement is missing.
+    Missing {
+        at: Span,
+        what: &'static str,
+        example: &'static str,
+    },
+
+    // ---- certificates -----------------------------------------------------------------
+    /// `lyapunov common` with per-mode matrices, or `multiple` without them.
+    CertificateShape {
+        at: Span,
+        common: bool,
+        modes: usize,
+    },
+    /// `multiple` certificates with no matrix for some mode.
+    MissingModeCertificate {
+        at: Span,
+        mode: String,
+    },
+    /// `auto` certificates need the SDP search, which this build does not have.
+    AutoUnavailable { at: Span },
+    /// M is not symmetric: entries (i, j) and (j, i) differ.
+    NotSymmetric {
+        at: Span,
+        other: Span,
+        i: usize,
+        j: usize,
+        mij: f64,
+        mji: f64,
+    },
+    /// M is not positive definite.
+    NotPositiveDefinite { at: Span, lambda_min: f64 },
+    /// A mode for which V does not decrease: κ_p ≤ 0 (eq. 2.2 fails).
+    NotDecreasing {
+        at: Span,
+        certificate: Span,
+        mode: String,
+        kappa: f64,
+    },
+    /// A claimed κ larger than the true decay rate of some mode.
+    KappaOverclaimed {
+        at: Span,
+        mode: String,
+        claimed: f64,
+        actual: f64,
+    },
+    /// A mode whose right-hand side is not affine; the checker cannot certify it yet.
+    NonlinearUnsupported { at: Span, mode: String },
+
+    // ---- time ---------------------------------------------------------------------------
+    /// τd is not an integer multiple of τs.
+    DwellNotMultiple { at: Span, tau_d: f64, tau_s: f64 },
+    /// τd ≤ ln μ / κ: Thm 4.2 does not apply.
+    DwellTooShort {
+        at: Span,
+        tau_d: f64,
+        bound: f64,
+        smallest: f64,
+    },
+    /// Multiple certificates (μ > 1) without a dwell time.
+    DwellRequired {
+        at: Span,
+        mu: f64,
+        bound: f64,
+        smallest: f64,
+    },
+
+    // ---- precision ------------------------------------------------------------------------
+    /// η is larger than the theorem allows for the given ε.
+    EtaTooLarge {
+        at: Span,
+        epsilon_at: Span,
+        theorem: &'static str,
+        eta: f64,
+        max_eta: f64,
+        min_epsilon: f64,
+    },
+    /// `precision` gives neither ε nor η.
+    NoPrecision { at: Span },
+
+    // ---- sets ---------------------------------------------------------------------------
+    /// An interval whose lower bound exceeds its upper bound.
+    InvertedInterval { at: Span, lo: f64, hi: f64 },
+    /// A safe or target box not contained in the domain, or an avoid box disjoint from it.
+    OutsideDomain {
+        at: Span,
+        domain: Span,
+        what: &'static str,
+        disjoint: bool,
+    },
+    /// A box that contains no lattice point.
+    NoLatticePoint {
+        at: Span,
+        what: &'static str,
+        spacing: f64,
+    },
+    /// The lattice has more points than can be indexed or stored.
+    LatticeTooLarge {
+        at: Span,
+        points: f64,
+        spacing: f64,
+    },
+}
+
+/// The rendered form of an [`Error`]: code, message, labelled spans, help.
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub code: &'static str,
+    pub message: String,
+    /// (span, label); the first one is the primary location.
+    pub labels: Vec<(Span, String)>,
+    pub help: Option<String>,
+}
+
+fn g(x: f64) -> String {
+    crate::report::num(x)
+}
+
+impl Error {
+    /// Where the error points first.
+    pub fn span(&self) -> Span {
+        self.describe().labels.first().map(|l| l.0).unwrap_or_default()
+    }
+
+    /// The one place where errors are worded.
+    pub fn describe(&self) -> Diagnostic {
+        use Error::*;
+        let d = |code, message: String, labels: Vec<(Span, String)>, help: Option<String>| {
+            Diagnostic {
+                code,
+                message,
+                labels,
+                help,
+            }
+        };
+        match self {
+            NotUtf8 { at } => d(
+                "swc::syntax::utf8",
+                "the spec is not UTF-8 text".into(),
+                vec![(*at, "invalid UTF-8 starts here".into())],
+                Some("save the file as UTF-8".into()),
+            ),
+            Syntax {
+                at,
+                expected,
+                found,
+            } => {
+                let list = match expected.len() {
+                    0 => "something else".to_string(),
+                    1 => expected[0].clone(),
+                    _ => format!(
+                        "{} or {}",
+                        expected[..expected.len() - 1].join(", "),
+                        expected[expected.len() - 1]
+                    ),
+                };
+                d(
+                    "swc::syntax",
+                    format!("syntax error: expected {list}, found {found}"),
+                    vec![(*at, format!("expected {list}"))],
+                    Some("docs/language.md lists every statement with an example".into()),
+                )
+            }
+            TooDeep { at, limit } => d(
+                "swc::syntax::too_deep",
+                format!("brackets nested more than {limit} deep"),
+                vec![(*at, "nesting exceeds the limit here".into())],
+                Some("split the expression with `const` definitions".into()),
+            ),
+            UnknownName {
+                at,
+                name,
+                suggestion,
+            } => d(
+                "swc::name::unknown",
+                format!("unknown name `{name}`"),
+                vec![(*at, "not a constant, state variable or built-in".into())],
+                Some(match suggestion {
+                    Some(s) => format!("did you mean `{s}`? Constants must be defined before use"),
+                    None => format!(
+                        "define it with `const {name} = …` before this line, or declare it in `state`"
+                    ),
+                }),
+            ),
+            UnknownMode { at, name } => d(
+                "swc::name::unknown_mode",
+                format!("unknown mode `{name}`"),
+                vec![(*at, "no `mode` declares this name".into())],
+                Some("certificates name the modes declared with `mode NAME { … }`".into()),
+            ),
+            Duplicate {
+                at,
+                first,
+                what,
+                name,
+            } => d(
+                "swc::name::duplicate",
+                format!("{what} `{name}` is given twice"),
+                vec![(*at, "given again here".into()), (*first, "first given here".into())],
+                Some(format!("remove one of them, or rename one {what}")),
+            ),
+            UnknownFunction { at, name } => d(
+                "swc::expr::unknown_function",
+                format!("unknown function `{name}`"),
+                vec![(*at, "not a built-in function".into())],
+                Some("the functions are sqrt exp log sin cos tan tanh abs min max".into()),
+            ),
+            Arity {
+                at,
+                name,
+                expected,
+                found,
+            } => d(
+                "swc::expr::arity",
+                format!("`{name}` takes {expected} argument(s), found {found}"),
+                vec![(*at, format!("{found} argument(s) given"))],
+                None,
+            ),
+            NonFinite { at, value } => d(
+                "swc::expr::non_finite",
+                format!("this expression evaluates to {}", g(*value)),
+                vec![(*at, format!("= {}", g(*value)))],
+                Some(
+                    "every value must be a finite number: check for division by zero, \
+                     log or sqrt of a negative number, or overflow"
+                        .into(),
+                ),
+            ),
+            NotConstant { at, name } => d(
+                "swc::expr::not_constant",
+                format!("state variable `{name}` cannot appear here"),
+                vec![(*at, "only constants are allowed here".into())],
+                Some(
+                    "state variables may appear only on the right-hand side of `der` equations"
+                        .into(),
+                ),
+            ),
+            NotPositive { at, what, value } => d(
+                "swc::value::not_positive",
+                format!("{what} must be positive, found {}", g(*value)),
+                vec![(*at, format!("= {}", g(*value)))],
+                Some(format!("give a {what} greater than zero")),
+            ),
+            DimensionMismatch {
+                at,
+                what,
+                expected,
+                found,
+            } => d(
+                "swc::shape::dimension",
+                format!("{what} has the wrong size: expected {expected}, found {found}"),
+                vec![(*at, format!("{found}, expected {expected}"))],
+                Some("sizes follow the `state` declaration: n state variables give n×n matrices, n-vectors and n-dimensional boxes".into()),
+            ),
+            RaggedMatrix {
+                at,
+                row,
+                expected,
+                found,
+            } => d(
+                "swc::shape::ragged",
+                format!("row {row} has {found} entries, but the first row has {expected}"),
+                vec![(*at, format!("{found} entries"))],
+                Some("every row of a matrix has the same number of entries".into()),
+            ),
+            MissingEquation { at, mode, state } => d(
+                "swc::mode::missing_equation",
+                format!("mode `{mode}` has no equation for `{state}`"),
+                vec![(*at, format!("`der {state} = …` is missing in this mode"))],
+                Some(format!(
+                    "add `der {state} = …` (write `der {state} = 0` for a constant state)"
+                )),
+            ),
+            MixedDynamics { at, mode } => d(
+                "swc::mode::mixed",
+                format!("mode `{mode}` mixes `der` equations and matrices, or gives `b` without `A`"),
+                vec![(*at, "here".into())],
+                Some("give a mode either as `der x = …` equations or as `A = [[…]]` with an optional `b = […]`".into()),
+            ),
+            EmptyMode { at, mode } => d(
+                "swc::mode::empty",
+                format!("mode `{mode}` has no dynamics"),
+                vec![(*at, "empty mode".into())],
+                Some("add one `der x = …` equation per state variable, or `A = [[…]]`".into()),
+            ),
+            Missing { at, what, example } => d(
+                "swc::spec::missing",
+                format!("the spec has no {what}"),
+                vec![(*at, format!("this spec needs a {what}"))],
+                Some(format!("add a line such as `{example}`")),
+            ),
+            CertificateShape { at, common, modes } => d(
+                "swc::certificate::shape",
+                if *common {
+                    "a common certificate has one matrix `M = …`, not one per mode".into()
+                } else {
+                    format!("multiple certificates need one matrix per mode (`M[p] = …` for each of the {modes} modes)")
+                },
+                vec![(*at, "here".into())],
+                Some(if *common {
+                    "write `M = [[…]]`, or use `lyapunov multiple quadratic { M[1] = …; M[2] = … }`".into()
+                } else {
+                    "write `M[p] = [[…]]` for every mode p, or use `lyapunov common quadratic { M = … }`".into()
+                }),
+            ),
+            MissingModeCertificate { at, mode } => d(
+                "swc::certificate::missing_mode",
+                format!("no certificate matrix for mode `{mode}`"),
+                vec![(*at, format!("`M[{mode}] = …` is missing"))],
+                Some(format!("add `M[{mode}] = [[…]]` to the certificate")),
+            ),
+            AutoUnavailable { at } => d(
+                "swc::certificate::auto_unavailable",
+                "certificate search (`auto`) is not available in this build".into(),
+                vec![(*at, "needs the semidefinite-programming search".into())],
+                Some("give the matrix yourself: `lyapunov common quadratic { M = [[…]] }`".into()),
+            ),
+            NotSymmetric {
+                at,
+                other,
+                i,
+                j,
+                mij,
+                mji,
+            } => d(
+                "swc::certificate::not_symmetric",
+                format!(
+                    "M is not symmetric: M[{i}][{j}] = {} but M[{j}][{i}] = {}",
+                    g(*mij),
+                    g(*mji)
+                ),
+                vec![
+                    (*at, format!("M[{i}][{j}] = {}", g(*mij))),
+                    (*other, format!("M[{j}][{i}] = {}", g(*mji))),
+                ],
+                Some("V(x,y) = √((x−y)ᵀM(x−y)) needs a symmetric M: make the two entries equal".into()),
+            ),
+            NotPositiveDefinite { at, lambda_min } => d(
+                "swc::certificate::not_positive_definite",
+                format!("M is not positive definite: its smallest eigenvalue is {}", g(*lambda_min)),
+                vec![(*at, format!("λmin = {}", g(*lambda_min)))],
+                Some("V must be a norm (eq. 2.1 needs α(s) = √λmin(M)·s > 0): choose M with positive eigenvalues".into()),
+            ),
+            NotDecreasing {
+                at,
+                certificate,
+                mode,
+                kappa,
+            } => d(
+                "swc::certificate::not_decreasing",
+                format!(
+                    "the certificate does not decrease along mode `{mode}`: κ = {} ≤ 0",
+                    g(*kappa)
+                ),
+                vec![
+                    (*at, format!("κ_{mode} = {} (needs > 0)", g(*kappa))),
+                    (*certificate, "for this certificate".into()),
+                ],
+                Some(format!(
+                    "eq. (2.2) needs AᵀM + MA ⪯ −2κM with κ > 0 for every mode; mode `{mode}` is not \
+                     contracting in this metric: choose another M, or use multiple certificates with a dwell time"
+                )),
+            ),
+            KappaOverclaimed {
+                at,
+                mode,
+                claimed,
+                actual,
+            } => d(
+                "swc::certificate::kappa_overclaimed",
+                format!(
+                    "claimed κ = {} is larger than the true rate of mode `{mode}`, {}",
+                    g(*claimed),
+                    g(*actual)
+                ),
+                vec![(*at, format!("mode `{mode}` only achieves κ = {}", g(*actual)))],
+                Some(format!(
+                    "claim at most κ = {} (or remove the claim: swc computes κ itself)",
+                    crate::report::floor_sig(*actual, 6)
+                )),
+            ),
+            NonlinearUnsupported { at, mode } => d(
+                "swc::mode::nonlinear_unsupported",
+                format!("mode `{mode}` is nonlinear; nonlinear modes are not supported yet"),
+                vec![(*at, "not affine in the state".into())],
+                Some("the checker certifies affine modes `der x = A x + b` only, for now".into()),
+            ),
+            DwellNotMultiple { at, tau_d, tau_s } => d(
+                "swc::time::dwell_not_multiple",
+                format!(
+                    "dwell time τd = {} is not an integer multiple of the sampling period τs = {}",
+                    g(*tau_d),
+                    g(*tau_s)
+                ),
+                vec![(*at, format!("τd / τs = {}", g(tau_d / tau_s)))],
+                Some(format!(
+                    "Sec. 4.2 assumes τd = N·τs: use dwell {} or dwell {}",
+                    g((tau_d / tau_s).floor().max(1.0) * tau_s),
+                    g((tau_d / tau_s).ceil().max(1.0) * tau_s)
+                )),
+            ),
+            DwellTooShort {
+                at,
+                tau_d,
+                bound,
+                smallest,
+            } => d(
+                "swc::time::dwell_too_short",
+                format!(
+                    "dwell time τd = {} is not larger than ln μ / κ = {}",
+                    g(*tau_d),
+                    g(*bound)
+                ),
+                vec![(*at, format!("needs τd > {}", g(*bound)))],
+                Some(format!(
+                    "Thm 4.2 needs τd > ln μ / κ: the smallest admissible multiple of τs is dwell {}",
+                    g(*smallest)
+                )),
+            ),
+            DwellRequired {
+                at,
+                mu,
+                bound,
+                smallest,
+            } => d(
+                "swc::time::dwell_required",
+                format!(
+                    "multiple certificates (μ = {}) need a dwell time larger than ln μ / κ = {}",
+                    g(*mu),
+                    g(*bound)
+                ),
+                vec![(*at, "multiple certificates".into())],
+                Some(format!(
+                    "Thm 4.2 applies only with a dwell time: add `dwell {}` (the smallest admissible multiple of τs)",
+                    g(*smallest)
+                )),
+            ),
+            EtaTooLarge {
+                at,
+                epsilon_at,
+                theorem,
+                eta,
+                max_eta,
+                min_epsilon,
+            } => d(
+                "swc::precision::eta_too_large",
+                format!(
+                    "η = {} is larger than Thm {theorem} allows for this ε (η ≤ {})",
+                    g(*eta),
+                    g(*max_eta)
+                ),
+                vec![
+                    (*at, format!("η = {}", g(*eta))),
+                    (*epsilon_at, "for this ε".into()),
+                ],
+                Some(format!(
+                    "choose η ≤ {} or ε ≥ {} (or give only one of them and let swc derive the other)",
+                    crate::report::floor_sig(*max_eta, 6),
+                    crate::report::ceil_sig(*min_epsilon, 6)
+                )),
+            ),
+            NoPrecision { at } => d(
+                "swc::precision::missing",
+                "`precision` needs ε or η".into(),
+                vec![(*at, "here".into())],
+                Some("write `precision epsilon = 0.026` or `precision eta = …`".into()),
+            ),
+            InvertedInterval { at, lo, hi } => d(
+                "swc::set::inverted",
+                format!("interval [{}, {}] is empty: its lower bound exceeds its upper bound", g(*lo), g(*hi)),
+                vec![(*at, "lower bound > upper bound".into())],
+                Some("write intervals as [lower, upper]".into()),
+            ),
+            OutsideDomain {
+                at,
+                domain,
+                what,
+                disjoint,
+            } => d(
+                "swc::set::outside_domain",
+                if *disjoint {
+                    format!("this {what} box does not meet the domain")
+                } else {
+                    format!("this {what} box is not inside the domain")
+                },
+                vec![(*at, format!("{what} box")), (*domain, "domain".into())],
+                Some(if *disjoint {
+                    "the abstraction exists only inside the domain: move the box, or remove it".into()
+                } else {
+                    format!("the abstraction exists only inside the domain: shrink the {what} box, or enlarge the domain")
+                }),
+            ),
+            NoLatticePoint { at, what, spacing } => d(
+                "swc::set::no_lattice_point",
+                format!("the {what} contains no lattice point"),
+                vec![(*at, format!("no point of the lattice (spacing {}) lies in here", g(*spacing)))],
+                Some("enlarge the box, or choose a smaller η".into()),
+            ),
+            LatticeTooLarge { at, points, spacing } => d(
+                "swc::lattice::too_large",
+                format!("the lattice would have {} points (spacing {})", g(*points), g(*spacing)),
+                vec![(*at, "this precision".into())],
+                Some("choose a larger η (or ε), or a smaller domain".into()),
+            ),
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.describe().message)
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// A diagnostic bound to its source text, ready for miette.
+#[derive(Debug)]
+struct Bound {
+    diag: Diagnostic,
+    src: miette::NamedSource<String>,
+    text: String,
+}
+
+impl fmt::Display for Bound {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diag.message)
+    }
+}
+
+impl std::error::Error for Bound {}
+
+impl miette::Diagnostic for Bound {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        Some(Box::new(self.diag.code))
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.diag
+            .help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(&self.src)
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        let src = self.text.as_str();
+        Some(Box::new(self.diag.labels.iter().enumerate().map(
+            move |(i, (span, text))| {
+                if i == 0 {
+                    miette::LabeledSpan::new_primary_with_span(Some(text.clone()), span.source_span(src))
+                } else {
+                    miette::LabeledSpan::new_with_span(Some(text.clone()), span.source_span(src))
+                }
+            },
+        )))
+    }
+}
+
+/// Renders errors against their source: plain (no colour, fixed width; for golden files and
+/// pipes) or with colour for a terminal.
+pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: usize) -> String {
+    let theme = if colour {
+        miette::GraphicalTheme::unicode()
+    } else {
+        miette::GraphicalTheme::unicode_nocolor()
+    };
+    let handler = miette::GraphicalReportHandler::new_themed(theme)
+        .with_width(width)
+        .with_links(false);
+    let mut out = String::new();
+    for e in errors {
+        let bound = Bound {
+            diag: e.describe(),
+            src: miette::NamedSource::new(name, source.to_string()),
+            text: source.to_string(),
+        };
+        if handler.render_report(&mut out, &bound).is_err() {
+            out.push_str(&format!("error: {}\n", bound.diag.message));
+        }
+    }
+    out
+}

@@ -1,0 +1,202 @@
+//! The lattice [ℝⁿ]_η = { k·(2η/√n) : k ∈ ℤⁿ } (paper, Sec. 4.1) restricted to a box, and boxes
+//! expressed as ranges of integer indices.
+//!
+//! Membership is decided on integer indices, never on coordinates. Converting a box edge to an
+//! index is the one place where floating point meets the lattice: `1.3 / 0.00025` is
+//! 5199.999… or 5200.000…1 depending on rounding, and the user means 5200. An edge whose
+//! quotient is within [`SNAP`] (relative) of an integer is snapped to it; otherwise the index
+//! is rounded inwards (ceil for lower edges, floor for upper ones). docs/theory.md explains why
+//! this errs on the safe side (the guaranteed sets are computed from the lattice points actually
+//! taken, and avoid boxes only grow).
+
+use crate::model::BoxSet;
+
+/// Relative tolerance for snapping a box edge onto the lattice.
+pub const SNAP: f64 = 1e-9;
+/// Largest index magnitude accepted (coordinates k·h stay exact integers times h).
+pub const MAX_INDEX: f64 = (1u64 << 50) as f64;
+
+/// The lattice points of a box: spacing h and, per axis, the index range [lo, hi].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lattice {
+    pub spacing: f64,
+    pub lo: Vec<i64>,
+    pub hi: Vec<i64>,
+}
+
+/// A box on the lattice: per axis, the indices it contains (closed ranges; may be empty when
+/// `lo > hi`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct IndexBox {
+    pub lo: Vec<i64>,
+    pub hi: Vec<i64>,
+}
+
+impl IndexBox {
+    pub fn is_empty(&self) -> bool {
+        self.lo.iter().zip(&self.hi).any(|(l, h)| l > h)
+    }
+
+    pub fn contains(&self, k: &[i64]) -> bool {
+        k.iter()
+            .zip(self.lo.iter().zip(&self.hi))
+            .all(|(k, (l, h))| l <= k && k <= h)
+    }
+
+    /// Clipped to `other`.
+    pub fn intersect(&self, other: &IndexBox) -> IndexBox {
+        IndexBox {
+            lo: self.lo.iter().zip(&other.lo).map(|(a, b)| *a.max(b)).collect(),
+            hi: self.hi.iter().zip(&other.hi).map(|(a, b)| *a.min(b)).collect(),
+        }
+    }
+
+    /// Number of lattice points, exact.
+    pub fn count(&self) -> u128 {
+        if self.is_empty() {
+            return 0;
+        }
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| (h - l + 1) as u128)
+            .product()
+    }
+}
+
+/// The index nearest to `r` if `r` is within [`SNAP`] of it.
+fn snapped(r: f64) -> Option<f64> {
+    let k = r.round();
+    ((r - k).abs() <= SNAP * r.abs().max(1.0)).then_some(k)
+}
+
+/// The smallest index whose point is ≥ `x` (up to snapping).
+pub fn index_at_or_above(x: f64, h: f64) -> Option<i64> {
+    let r = x / h;
+    if !r.is_finite() || r.abs() > MAX_INDEX {
+        return None;
+    }
+    Some(snapped(r).unwrap_or_else(|| r.ceil()) as i64)
+}
+
+/// The largest index whose point is ≤ `x` (up to snapping).
+pub fn index_at_or_below(x: f64, h: f64) -> Option<i64> {
+    let r = x / h;
+    if !r.is_finite() || r.abs() > MAX_INDEX {
+        return None;
+    }
+    Some(snapped(r).unwrap_or_else(|| r.floor()) as i64)
+}
+
+/// The lattice indices inside a box, or `None` if an index would be out of range.
+pub fn index_box(b: &BoxSet, h: f64) -> Option<IndexBox> {
+    let mut lo = Vec::with_capacity(b.lo.len());
+    let mut hi = Vec::with_capacity(b.lo.len());
+    for i in 0..b.lo.len() {
+        lo.push(index_at_or_above(b.lo[i], h)?);
+        hi.push(index_at_or_below(b.hi[i], h)?);
+    }
+    Some(IndexBox { lo, hi })
+}
+
+impl Lattice {
+    /// The lattice of parameter η restricted to the domain box, or `None` if indices overflow.
+    pub fn new(eta: f64, domain: &BoxSet) -> Option<Lattice> {
+        let n = domain.lo.len();
+        let spacing = 2.0 * eta / (n as f64).sqrt();
+        let b = index_box(domain, spacing)?;
+        Some(Lattice {
+            spacing,
+            lo: b.lo,
+            hi: b.hi,
+        })
+    }
+
+    pub fn dimension(&self) -> usize {
+        self.lo.len()
+    }
+
+    /// Points per axis.
+    pub fn shape(&self) -> Vec<u64> {
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| if h >= l { (h - l + 1) as u64 } else { 0 })
+            .collect()
+    }
+
+    /// The whole lattice as an index box.
+    pub fn bounds(&self) -> IndexBox {
+        IndexBox {
+            lo: self.lo.clone(),
+            hi: self.hi.clone(),
+        }
+    }
+
+    /// Number of points, exact.
+    pub fn points(&self) -> u128 {
+        self.bounds().count()
+    }
+
+    /// The coordinate of index `k` on any axis.
+    pub fn coordinate(&self, k: i64) -> f64 {
+        k as f64 * self.spacing
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::Span;
+
+    fn boxed(lo: &[f64], hi: &[f64]) -> BoxSet {
+        BoxSet {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+            span: Span::default(),
+        }
+    }
+
+    #[test]
+    fn boost_edges_snap_onto_the_lattice() {
+        let eta = 1.0 / (4000.0 * 2f64.sqrt());
+        let l = Lattice::new(eta, &boxed(&[1.3, 5.7], &[1.7, 5.8])).unwrap();
+        assert_eq!(l.lo, vec![5200, 22800]);
+        assert_eq!(l.hi, vec![6800, 23200]);
+        assert_eq!(l.points(), 642_001);
+    }
+
+    #[test]
+    fn off_lattice_edges_round_inwards() {
+        // spacing 0.1: [0.05, 0.31] holds 0.1, 0.2, 0.3.
+        let b = index_box(&boxed(&[0.05], &[0.31]), 0.1).unwrap();
+        assert_eq!((b.lo[0], b.hi[0]), (1, 3));
+        let b = index_box(&boxed(&[-0.31], &[-0.05]), 0.1).unwrap();
+        assert_eq!((b.lo[0], b.hi[0]), (-3, -1));
+        // A box between two points is empty.
+        assert!(index_box(&boxed(&[0.01], &[0.09]), 0.1).unwrap().is_empty());
+    }
+
+    #[test]
+    fn snapping_matches_brute_force_on_decimal_edges() {
+        // For decimals d/1000 and spacings 1/m, the snapped index is exactly the rational one.
+        for m in [3u32, 7, 40, 400, 4000] {
+            let h = 1.0 / m as f64;
+            for d in -3000i64..3000 {
+                let x = d as f64 / 1000.0;
+                // x / h = d·m / 1000 exactly in rationals.
+                let num = d * m as i64;
+                let ceil = num.div_euclid(1000) + i64::from(num.rem_euclid(1000) != 0);
+                let floor = num.div_euclid(1000);
+                assert_eq!(index_at_or_above(x, h), Some(ceil), "x={x} m={m}");
+                assert_eq!(index_at_or_below(x, h), Some(floor), "x={x} m={m}");
+            }
+        }
+    }
+
+    #[test]
+    fn huge_indices_are_refused() {
+        assert_eq!(index_at_or_above(1e300, 1e-10), None);
+        assert_eq!(index_at_or_above(f64::NAN, 1.0), None);
+    }
+}

@@ -1,0 +1,24 @@
+//! swc compiles a declarative description of a switched system into a switching controller that
+//! is correct by construction (Girard, Pola, Tabuada, *Approximately bisimilar symbolic models
+//! for incrementally stable switched systems*).
+//!
+//! The pipeline, one module per stage, data flowing one way:
+//! - [`syntax`]: `parse(&str) -> ast::Spec` — the pest grammar `grammar/swc.pest`, spans kept;
+//! - [`model`]: `lower(&ast::Spec) -> System` — names, constants, sizes, affine recognition;
+//! - [`certify`]: `check(System) -> Certified` — the conditions of Thm 4.1 / 4.2, η from ε, the
+//!   lattice and what the abstraction will hold;
+//! - abstraction, synthesis, emit: not yet (see the open issues);
+//! - [`report`]: what `swc check` prints; [`diag`]: every error and its wording;
+//! - [`driver`]: sequences the stages for the CLI and the tests.
+//!
+//! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
+//! flows and their error).
+
+pub mod certify;
+pub mod diag;
+pub mod driver;
+pub mod flow;
+pub mod lattice;
+pub mod model;
+pub mod report;
+pub mod syntax;

@@ -1,0 +1,823 @@
+//! Stage 2, model: `lower(&ast::Spec) -> System`.
+//!
+//! Constants are evaluated (in order: a constant may use those defined before it), names are
+//! resolved, sizes are checked against the `state` declaration, affine modes are recognised as
+//! `A x + b`. Every value keeps the span it came from so later stages can point into the spec.
+//! This stage checks *form*; whether the numbers satisfy the theorems is `certify`'s job.
+//! All independent errors are collected, not just the first.
+
+pub mod expr;
+
+use crate::diag::{Error, Span};
+use crate::syntax::ast::{self, Semantics, StatementKind};
+use nalgebra::{DMatrix, DVector};
+use std::collections::HashMap;
+
+pub use expr::Expr;
+
+/// A number from the spec and where it was written.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Value {
+    pub value: f64,
+    pub span: Span,
+}
+
+/// A switched system with its certificate, parameters and specification, fully resolved.
+#[derive(Clone, Debug)]
+pub struct System {
+    pub name: String,
+    /// Where the spec declares its name (or starts); missing-statement errors point here.
+    pub header: Span,
+    pub states: Vec<StateVar>,
+    pub modes: Vec<Mode>,
+    pub certificate: Certificate,
+    /// τs.
+    pub sampling: Value,
+    /// τd, if the spec asks for a dwell time.
+    pub dwell: Option<Value>,
+    pub precision: Precision,
+    /// The domain C.
+    pub domain: BoxSet,
+    /// `safe` (defaults to the domain when absent).
+    pub safe: Option<Vec<BoxSet>>,
+    pub avoid: Vec<BoxSet>,
+    /// `reach`: present for reach-avoid problems.
+    pub reach: Option<Vec<BoxSet>>,
+    pub semantics: Semantics,
+}
+
+impl System {
+    pub fn dimension(&self) -> usize {
+        self.states.len()
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct StateVar {
+    pub name: String,
+    pub span: Span,
+}
+
+/// One mode p of the switched system.
+#[derive(Clone, Debug)]
+pub struct Mode {
+    pub name: String,
+    pub span: Span,
+    pub dynamics: Dynamics,
+}
+
+/// The right-hand side f_p.
+#[derive(Clone, Debug)]
+pub enum Dynamics {
+    /// ẋ = A x + b.
+    Affine { a: DMatrix<f64>, b: DVector<f64> },
+    /// ẋ = f(x), one expression per state variable; `nonlinear` points at the first term that is
+    /// not affine.
+    Nonlinear { rhs: Vec<Expr>, nonlinear: Span },
+}
+
+/// The δ-GAS Lyapunov certificate V(x,y) = √((x−y)ᵀM(x−y)).
+#[derive(Clone, Debug)]
+pub enum Certificate {
+    /// The spec gives the matrices.
+    Given {
+        /// One matrix for a common certificate; one per mode (in mode order) for multiple ones.
+        matrices: Vec<Matrix>,
+        common: bool,
+        /// A claimed lower bound on κ.
+        kappa: Option<Value>,
+        span: Span,
+    },
+    /// `auto`: the spec asks the compiler to find one.
+    Auto { common: bool, span: Span },
+}
+
+/// A constant matrix with the span of every entry.
+#[derive(Clone, Debug)]
+pub struct Matrix {
+    pub value: DMatrix<f64>,
+    pub span: Span,
+    /// Span of entry (i, j) at `entries[i * ncols + j]`.
+    pub entries: Vec<Span>,
+}
+
+/// `precision`: ε, η, or both.
+#[derive(Clone, Copy, Debug)]
+pub struct Precision {
+    pub epsilon: Option<Value>,
+    pub eta: Option<Value>,
+    pub span: Span,
+}
+
+/// A closed box ∏ [lo_i, hi_i].
+#[derive(Clone, Debug)]
+pub struct BoxSet {
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    pub span: Span,
+}
+
+impl BoxSet {
+    pub fn contains_box(&self, other: &BoxSet) -> bool {
+        (0..self.lo.len()).all(|i| self.lo[i] <= other.lo[i] && other.hi[i] <= self.hi[i])
+    }
+    pub fn meets(&self, other: &BoxSet) -> bool {
+        (0..self.lo.len()).all(|i| self.lo[i] <= other.hi[i] && other.lo[i] <= self.hi[i])
+    }
+}
+
+/// Lowers a parsed spec. Returns every error found.
+pub fn lower(spec: &ast::Spec) -> Result<System, Vec<Error>> {
+    Lowering::default().run(spec)
+}
+
+#[derive(Default)]
+struct Lowering {
+    errors: Vec<Error>,
+    constants: HashMap<String, f64>,
+    /// Where each name was defined, for duplicate diagnostics.
+    defined: HashMap<String, Span>,
+    states: HashMap<String, usize>,
+}
+
+impl Lowering {
+    fn scope<'a>(&'a self, with_states: bool, empty: &'a HashMap<String, usize>) -> expr::Scope<'a> {
+        expr::Scope {
+            constants: &self.constants,
+            states: if with_states { &self.states } else { empty },
+            dimension: self.states.len(),
+        }
+    }
+
+    /// A constant expression (states not allowed), or `None` after recording the error.
+    fn constant(&mut self, e: &ast::Expr) -> Option<Value> {
+        let r = self.scope(false, &HashMap::new()).constant(e);
+        match r {
+            Ok(v) => Some(Value {
+                value: v,
+                span: e.span,
+            }),
+            Err(Error::UnknownName { name, at, .. }) if self.states.contains_key(&name) => {
+                self.errors.push(Error::NotConstant { at, name });
+                None
+            }
+            Err(err) => {
+                self.errors.push(err);
+                None
+            }
+        }
+    }
+
+    fn positive(&mut self, e: &ast::Expr, what: &'static str) -> Option<Value> {
+        let v = self.constant(e)?;
+        if v.value > 0.0 {
+            Some(v)
+        } else {
+            self.errors.push(Error::NotPositive {
+                at: e.span,
+                what,
+                value: v.value,
+            });
+            None
+        }
+    }
+
+    fn matrix(&mut self, m: &ast::Matrix, what: &str, rows: usize, cols: usize) -> Option<Matrix> {
+        let found_cols = m.rows.first().map_or(0, |r| r.entries.len());
+        for (i, r) in m.rows.iter().enumerate() {
+            if r.entries.len() != found_cols {
+                self.errors.push(Error::RaggedMatrix {
+                    at: r.span,
+                    row: i + 1,
+                    expected: found_cols,
+                    found: r.entries.len(),
+                });
+                return None;
+            }
+        }
+        if m.rows.len() != rows || found_cols != cols {
+            self.errors.push(Error::DimensionMismatch {
+                at: m.span,
+                what: what.to_string(),
+                expected: format!("{rows}×{cols}"),
+                found: format!("{}×{}", m.rows.len(), found_cols),
+            });
+            return None;
+        }
+        let mut value = DMatrix::zeros(rows, cols);
+        let mut entries = Vec::with_capacity(rows * cols);
+        let mut ok = true;
+        for (i, r) in m.rows.iter().enumerate() {
+            for (j, e) in r.entries.iter().enumerate() {
+                entries.push(e.span);
+                match self.constant(e) {
+                    Some(v) => value[(i, j)] = v.value,
+                    None => ok = false,
+                }
+            }
+        }
+        ok.then_some(Matrix {
+            value,
+            span: m.span,
+            entries,
+        })
+    }
+
+    fn vector(&mut self, v: &ast::Vector, what: &str, n: usize) -> Option<DVector<f64>> {
+        if v.entries.len() != n {
+            self.errors.push(Error::DimensionMismatch {
+                at: v.span,
+                what: what.to_string(),
+                expected: format!("{n} entries"),
+                found: format!("{} entries", v.entries.len()),
+            });
+            return None;
+        }
+        let mut out = DVector::zeros(n);
+        let mut ok = true;
+        for (i, e) in v.entries.iter().enumerate() {
+            match self.constant(e) {
+                Some(x) => out[i] = x.value,
+                None => ok = false,
+            }
+        }
+        ok.then_some(out)
+    }
+
+    fn box_set(&mut self, b: &ast::BoxExpr, what: &str) -> Option<BoxSet> {
+        let n = self.states.len();
+        if b.intervals.len() != n {
+            self.errors.push(Error::DimensionMismatch {
+                at: b.span,
+                what: format!("the {what} box"),
+                expected: format!("{n} intervals (one per state variable)"),
+                found: format!("{} intervals", b.intervals.len()),
+            });
+            return None;
+        }
+        let (mut lo, mut hi) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut ok = true;
+        for (l, h, span) in &b.intervals {
+            match (self.constant(l), self.constant(h)) {
+                (Some(l), Some(h)) => {
+                    if l.value > h.value {
+                        self.errors.push(Error::InvertedInterval {
+                            at: *span,
+                            lo: l.value,
+                            hi: h.value,
+                        });
+                        ok = false;
+                    }
+                    lo.push(l.value);
+                    hi.push(h.value);
+                }
+                _ => ok = false,
+            }
+        }
+        ok.then_some(BoxSet { lo, hi, span: b.span })
+    }
+
+    fn define(&mut self, id: &ast::Ident, what: &'static str) -> bool {
+        if id.name == "pi" {
+            self.errors.push(Error::Duplicate {
+                at: id.span,
+                first: id.span,
+                what,
+                name: "pi (a built-in constant)".into(),
+            });
+            return false;
+        }
+        if let Some(first) = self.defined.get(&id.name) {
+            self.errors.push(Error::Duplicate {
+                at: id.span,
+                first: *first,
+                what,
+                name: id.name.clone(),
+            });
+            return false;
+        }
+        self.defined.insert(id.name.clone(), id.span);
+        true
+    }
+
+    fn run(mut self, spec: &ast::Spec) -> Result<System, Vec<Error>> {
+        // Singular statements: the first one counts; a second is an error.
+        let mut seen: HashMap<&'static str, Span> = HashMap::new();
+        let mut once = |this: &mut Self, key: &'static str, s: &ast::Statement| -> bool {
+            if let Some(first) = seen.get(key) {
+                this.errors.push(Error::Duplicate {
+                    at: s.keyword,
+                    first: *first,
+                    what: "statement",
+                    name: key.to_string(),
+                });
+                false
+            } else {
+                seen.insert(key, s.keyword);
+                true
+            }
+        };
+
+        // Pass 1: the system name, the states (sizes depend on them) and constants in order.
+        // States are declared before the constants are looked at so that using a state in a
+        // constant is reported as such.
+        let mut name = None;
+        let mut header = spec.statements.first().map(|s| s.keyword).unwrap_or_default();
+        let mut state_list: Vec<StateVar> = Vec::new();
+        for s in &spec.statements {
+            match &s.kind {
+                StatementKind::System(id) if once(&mut self, "system", s) => {
+                    name = Some(id.name.clone());
+                    header = id.span;
+                }
+                StatementKind::State(ids) if once(&mut self, "state", s) => {
+                    for id in ids {
+                        if self.define(id, "state variable") {
+                            self.states.insert(id.name.clone(), state_list.len());
+                            state_list.push(StateVar {
+                                name: id.name.clone(),
+                                span: id.span,
+                            });
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        for s in &spec.statements {
+            if let StatementKind::Const(id, e) = &s.kind {
+                if let Some(v) = self.constant(e) {
+                    if self.define(id, "constant") {
+                        self.constants.insert(id.name.clone(), v.value);
+                    }
+                }
+            }
+        }
+        let n = state_list.len();
+        if n == 0 {
+            self.errors.push(Error::Missing {
+                at: header,
+                what: "`state` declaration",
+                example: "state x1, x2",
+            });
+            return Err(self.errors);
+        }
+
+        // Pass 2: modes (their names are needed by the certificate).
+        let mut modes: Vec<Mode> = Vec::new();
+        let mut mode_index: HashMap<String, usize> = HashMap::new();
+        let mut mode_spans: HashMap<String, Span> = HashMap::new();
+        for s in &spec.statements {
+            let StatementKind::Mode(id, items) = &s.kind else {
+                continue;
+            };
+            if let Some(first) = mode_spans.get(&id.name) {
+                self.errors.push(Error::Duplicate {
+                    at: id.span,
+                    first: *first,
+                    what: "mode",
+                    name: id.name.clone(),
+                });
+                continue;
+            }
+            mode_spans.insert(id.name.clone(), id.span);
+            if let Some(dynamics) = self.mode(id, items, s.span) {
+                mode_index.insert(id.name.clone(), modes.len());
+                modes.push(Mode {
+                    name: id.name.clone(),
+                    span: id.span,
+                    dynamics,
+                });
+            }
+        }
+        if mode_spans.is_empty() {
+            self.errors.push(Error::Missing {
+                at: header,
+                what: "mode",
+                example: "mode 1 { der x = -x + 1 }",
+            });
+        }
+
+        // Pass 3: everything else.
+        let mut certificate = None;
+        let mut sampling = None;
+        let mut dwell = None;
+        let mut precision = None;
+        let mut domain = None;
+        let (mut safe, mut avoid, mut reach) = (None, Vec::new(), None);
+        let mut semantics = Semantics::default();
+        for s in &spec.statements {
+            match &s.kind {
+                StatementKind::Lyapunov(l) if once(&mut self, "lyapunov", s) => {
+                    certificate = self.certificate(l, s.span, &modes, &mode_index, &mode_spans);
+                }
+                StatementKind::Sampling(e) if once(&mut self, "sampling", s) => {
+                    sampling = self.positive(e, "the sampling period τs");
+                }
+                StatementKind::Dwell(e) if once(&mut self, "dwell", s) => {
+                    dwell = self.positive(e, "the dwell time τd");
+                }
+                StatementKind::Precision(items) if once(&mut self, "precision", s) => {
+                    let mut p = Precision {
+                        epsilon: None,
+                        eta: None,
+                        span: s.span,
+                    };
+                    for it in items {
+                        let slot = if it.epsilon { &mut p.epsilon } else { &mut p.eta };
+                        if let Some(prev) = slot {
+                            let first = prev.span;
+                            self.errors.push(Error::Duplicate {
+                                at: it.span,
+                                first,
+                                what: "precision parameter",
+                                name: if it.epsilon { "epsilon" } else { "eta" }.into(),
+                            });
+                            continue;
+                        }
+                        let what = if it.epsilon {
+                            "the precision ε"
+                        } else {
+                            "the lattice parameter η"
+                        };
+                        let v = self.positive(&it.value, what);
+                        let slot = if it.epsilon { &mut p.epsilon } else { &mut p.eta };
+                        *slot = v.or(Some(Value {
+                            value: f64::NAN,
+                            span: it.value.span,
+                        }));
+                    }
+                    if p.epsilon.is_some_and(|v| v.value.is_nan())
+                        || p.eta.is_some_and(|v| v.value.is_nan())
+                    {
+                        continue; // already reported
+                    }
+                    precision = Some(p);
+                }
+                StatementKind::Domain(b) if once(&mut self, "domain", s) => {
+                    domain = self.box_set(b, "domain");
+                }
+                StatementKind::Safe(bs) if once(&mut self, "safe", s) => {
+                    safe = bs.iter().map(|b| self.box_set(b, "safe")).collect();
+                }
+                StatementKind::Avoid(bs) if once(&mut self, "avoid", s) => {
+                    avoid = bs
+                        .iter()
+                        .filter_map(|b| self.box_set(b, "avoid"))
+                        .collect();
+                }
+                StatementKind::Reach(bs) if once(&mut self, "reach", s) => {
+                    reach = bs.iter().map(|b| self.box_set(b, "reach")).collect();
+                }
+                StatementKind::Semantics(k) if once(&mut self, "semantics", s) => semantics = *k,
+                _ => {}
+            }
+        }
+        let missing = |this: &mut Self, what, example| {
+            this.errors.push(Error::Missing {
+                at: header,
+                what,
+                example,
+            })
+        };
+        if !seen.contains_key("lyapunov") {
+            missing(
+                &mut self,
+                "certificate (`lyapunov`)",
+                "lyapunov common quadratic { M = [[1, 0], [0, 1]] }",
+            );
+        }
+        if !seen.contains_key("sampling") {
+            missing(&mut self, "sampling period", "sampling 0.5");
+        }
+        if !seen.contains_key("precision") {
+            missing(&mut self, "precision", "precision epsilon = 0.1");
+        }
+        if !seen.contains_key("domain") {
+            missing(&mut self, "domain", "domain [0, 1] x [0, 1]");
+        }
+
+        // Sets against the domain.
+        if let Some(d) = &domain {
+            for (what, boxes) in [("safe", safe.as_deref()), ("reach", reach.as_deref())] {
+                for b in boxes.unwrap_or_default() {
+                    if !d.contains_box(b) {
+                        self.errors.push(Error::OutsideDomain {
+                            at: b.span,
+                            domain: d.span,
+                            what,
+                            disjoint: false,
+                        });
+                    }
+                }
+            }
+            for b in &avoid {
+                if !d.meets(b) {
+                    self.errors.push(Error::OutsideDomain {
+                        at: b.span,
+                        domain: d.span,
+                        what: "avoid",
+                        disjoint: true,
+                    });
+                }
+            }
+        }
+
+        if !self.errors.is_empty() {
+            return Err(self.errors);
+        }
+        match (certificate, sampling, precision, domain) {
+            (Some(certificate), Some(sampling), Some(precision), Some(domain)) => Ok(System {
+                name: name.unwrap_or_else(|| "unnamed".into()),
+                header,
+                states: state_list,
+                modes,
+                certificate,
+                sampling,
+                dwell,
+                precision,
+                domain,
+                safe,
+                avoid,
+                reach,
+                semantics,
+            }),
+            // Each missing part has produced an error above; this is only reached without one if
+            // a part failed silently, which would be a bug.
+            _ => Err(vec![Error::Missing {
+                at: header,
+                what: "complete specification",
+                example: "see docs/language.md",
+            }]),
+        }
+    }
+
+    fn mode(&mut self, id: &ast::Ident, items: &[ast::ModeItem], span: Span) -> Option<Dynamics> {
+        let n = self.states.len();
+        let mut ders: Vec<Option<&ast::Expr>> = vec![None; n];
+        let mut der_spans: Vec<Span> = vec![Span::default(); n];
+        let (mut a, mut b) = (None, None);
+        let mut ok = true;
+        for it in items {
+            match it {
+                ast::ModeItem::Der(x, e) => {
+                    let Some(&i) = self.states.get(&x.name) else {
+                        self.errors.push(Error::UnknownName {
+                            at: x.span,
+                            name: x.name.clone(),
+                            suggestion: None,
+                        });
+                        ok = false;
+                        continue;
+                    };
+                    if ders[i].is_some() {
+                        self.errors.push(Error::Duplicate {
+                            at: x.span,
+                            first: der_spans[i],
+                            what: "equation for",
+                            name: x.name.clone(),
+                        });
+                        ok = false;
+                        continue;
+                    }
+                    ders[i] = Some(e);
+                    der_spans[i] = x.span;
+                }
+                ast::ModeItem::A(m) => {
+                    if a.is_some() {
+                        self.errors.push(Error::Duplicate {
+                            at: m.span,
+                            first: m.span,
+                            what: "matrix",
+                            name: "A".into(),
+                        });
+                        ok = false;
+                    }
+                    a = Some(m);
+                }
+                ast::ModeItem::B(v) => {
+                    if b.is_some() {
+                        self.errors.push(Error::Duplicate {
+                            at: v.span,
+                            first: v.span,
+                            what: "vector",
+                            name: "b".into(),
+                        });
+                        ok = false;
+                    }
+                    b = Some(v);
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let any_der = ders.iter().any(Option::is_some);
+        if any_der && (a.is_some() || b.is_some()) || (a.is_none() && b.is_some()) {
+            self.errors.push(Error::MixedDynamics {
+                at: id.span,
+                mode: id.name.clone(),
+            });
+            return None;
+        }
+        if let Some(m) = a {
+            let a = self.matrix(m, &format!("A of mode `{}`", id.name), n, n);
+            let b = match b {
+                Some(v) => self.vector(v, &format!("b of mode `{}`", id.name), n),
+                None => Some(DVector::zeros(n)),
+            };
+            return Some(Dynamics::Affine {
+                a: a?.value,
+                b: b?,
+            });
+        }
+        if !any_der {
+            self.errors.push(Error::EmptyMode {
+                at: span,
+                mode: id.name.clone(),
+            });
+            return None;
+        }
+        let mut amat = DMatrix::zeros(n, n);
+        let mut bvec = DVector::zeros(n);
+        let mut rhs = Vec::with_capacity(n);
+        let mut nonlinear: Option<Span> = None;
+        let empty = HashMap::new();
+        for i in 0..n {
+            let Some(e) = ders[i] else {
+                let state = self.states.iter().find(|(_, j)| **j == i).map(|(k, _)| k.clone());
+                self.errors.push(Error::MissingEquation {
+                    at: id.span,
+                    mode: id.name.clone(),
+                    state: state.unwrap_or_default(),
+                });
+                ok = false;
+                continue;
+            };
+            let scope = self.scope(true, &empty);
+            match scope.lower(e) {
+                Ok(v) => {
+                    match &v.affine {
+                        Some(f) => {
+                            for j in 0..n {
+                                amat[(i, j)] = f.coef[j];
+                            }
+                            bvec[i] = f.constant;
+                        }
+                        None => {
+                            if nonlinear.is_none() {
+                                nonlinear = Some(expr::first_nonlinear(e, &scope).unwrap_or(e.span));
+                            }
+                        }
+                    }
+                    rhs.push(v.expr);
+                }
+                Err(err) => {
+                    self.errors.push(err);
+                    ok = false;
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        Some(match nonlinear {
+            Some(at) => Dynamics::Nonlinear { rhs, nonlinear: at },
+            None => Dynamics::Affine { a: amat, b: bvec },
+        })
+    }
+
+    fn certificate(
+        &mut self,
+        l: &ast::Lyapunov,
+        span: Span,
+        modes: &[Mode],
+        mode_index: &HashMap<String, usize>,
+        mode_spans: &HashMap<String, Span>,
+    ) -> Option<Certificate> {
+        let n = self.states.len();
+        let items = match &l.body {
+            Err(auto) => {
+                return Some(Certificate::Auto {
+                    common: l.common,
+                    span: *auto,
+                });
+            }
+            Ok(items) => items,
+        };
+        let mut kappa = None;
+        let mut common_m: Option<Matrix> = None;
+        let mut per_mode: Vec<Option<Matrix>> = vec![None; modes.len()];
+        let mut per_mode_spans: HashMap<String, Span> = HashMap::new();
+        let mut ok = true;
+        for it in items {
+            match it {
+                ast::CertItem::Kappa(e) => {
+                    if kappa.is_some() {
+                        self.errors.push(Error::Duplicate {
+                            at: e.span,
+                            first: e.span,
+                            what: "claim",
+                            name: "kappa".into(),
+                        });
+                        ok = false;
+                    }
+                    kappa = self.positive(e, "the claimed κ");
+                    ok &= kappa.is_some();
+                }
+                ast::CertItem::M { mode, matrix, span } => {
+                    if mode.is_some() == l.common {
+                        self.errors.push(Error::CertificateShape {
+                            at: *span,
+                            common: l.common,
+                            modes: modes.len(),
+                        });
+                        ok = false;
+                        continue;
+                    }
+                    match mode {
+                        None => {
+                            if common_m.is_some() {
+                                self.errors.push(Error::Duplicate {
+                                    at: *span,
+                                    first: common_m.as_ref().map_or(*span, |m| m.span),
+                                    what: "matrix",
+                                    name: "M".into(),
+                                });
+                                ok = false;
+                                continue;
+                            }
+                            common_m = self.matrix(matrix, "M", n, n);
+                            ok &= common_m.is_some();
+                        }
+                        Some(p) => {
+                            if let Some(first) = per_mode_spans.get(&p.name) {
+                                self.errors.push(Error::Duplicate {
+                                    at: p.span,
+                                    first: *first,
+                                    what: "certificate for mode",
+                                    name: p.name.clone(),
+                                });
+                                ok = false;
+                                continue;
+                            }
+                            per_mode_spans.insert(p.name.clone(), p.span);
+                            let Some(&k) = mode_index.get(&p.name) else {
+                                if !mode_spans.contains_key(&p.name) {
+                                    self.errors.push(Error::UnknownMode {
+                                        at: p.span,
+                                        name: p.name.clone(),
+                                    });
+                                }
+                                ok = false;
+                                continue;
+                            };
+                            per_mode[k] = self.matrix(matrix, &format!("M[{}]", p.name), n, n);
+                            ok &= per_mode[k].is_some();
+                        }
+                    }
+                }
+            }
+        }
+        if !ok {
+            return None;
+        }
+        let matrices = if l.common {
+            match common_m {
+                Some(m) => vec![m],
+                None => {
+                    self.errors.push(Error::CertificateShape {
+                        at: span,
+                        common: true,
+                        modes: modes.len(),
+                    });
+                    return None;
+                }
+            }
+        } else {
+            let mut out = Vec::with_capacity(modes.len());
+            for (k, m) in per_mode.into_iter().enumerate() {
+                match m {
+                    Some(m) => out.push(m),
+                    None => {
+                        self.errors.push(Error::MissingModeCertificate {
+                            at: span,
+                            mode: modes[k].name.clone(),
+                        });
+                        ok = false;
+                    }
+                }
+            }
+            if !ok || out.is_empty() {
+                return None;
+            }
+            out
+        };
+        Some(Certificate::Given {
+            matrices,
+            common: l.common,
+            kappa,
+            span,
+        })
+    }
+}

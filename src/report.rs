@@ -1,0 +1,532 @@
+//! The `swc check` report: a text page a control engineer reads at a glance, and the same facts
+//! as JSON for machines (keys documented in docs/check-json.md). Numbers in text are printed to
+//! six significant digits, so golden files do not depend on the last bits of libm.
+
+use crate::certify::{Certified, Theorem};
+use crate::lattice::IndexBox;
+use serde_json::{Value, json};
+use std::fmt::Write;
+
+/// A number for people: six significant digits, no trailing zeros, scientific when tiny or huge.
+pub fn num(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "∞".into() } else { "−∞".into() };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if !(1e-4..1e7).contains(&a) {
+        let s = format!("{x:.5e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = trim(m);
+        return format!("{m}e{e}");
+    }
+    let digits = 6 - 1 - a.log10().floor() as i32;
+    let s = format!("{:.*}", digits.max(0) as usize, x);
+    trim(&s)
+}
+
+fn trim(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// `x` rounded down to `sig` significant digits (for "use at most …" advice).
+pub fn floor_sig(x: f64, sig: i32) -> String {
+    round_sig(x, sig, f64::floor)
+}
+
+/// `x` rounded up to `sig` significant digits (for "use at least …" advice).
+pub fn ceil_sig(x: f64, sig: i32) -> String {
+    round_sig(x, sig, f64::ceil)
+}
+
+fn round_sig(x: f64, sig: i32, f: fn(f64) -> f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return num(x);
+    }
+    let e = x.abs().log10().floor() as i32 - sig + 1;
+    let scale = 10f64.powi(-e);
+    num(f(x * scale) / scale)
+}
+
+/// An integer with thin groups: 642 001.
+pub fn count(n: u128) -> String {
+    let s = n.to_string();
+    if s.len() <= 4 {
+        return s;
+    }
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
+fn bytes(n: u128) -> String {
+    let x = n as f64;
+    if x >= (1u64 << 30) as f64 {
+        format!("{} GiB", num_short(x / (1u64 << 30) as f64))
+    } else if x >= (1u64 << 20) as f64 {
+        format!("{} MiB", num_short(x / (1u64 << 20) as f64))
+    } else if x >= 1024.0 {
+        format!("{} KiB", num_short(x / 1024.0))
+    } else {
+        format!("{n} B")
+    }
+}
+
+fn num_short(x: f64) -> String {
+    trim(&format!("{x:.1}"))
+}
+
+fn vector(v: impl IntoIterator<Item = f64>) -> String {
+    let parts: Vec<String> = v.into_iter().map(num).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn matrix(m: &nalgebra::DMatrix<f64>) -> String {
+    let rows: Vec<String> = (0..m.nrows())
+        .map(|i| vector((0..m.ncols()).map(|j| m[(i, j)])))
+        .collect();
+    format!("[{}]", rows.join(", "))
+}
+
+fn interval_box(lo: &[f64], hi: &[f64]) -> String {
+    lo.iter()
+        .zip(hi)
+        .map(|(l, h)| format!("[{}, {}]", num(*l), num(*h)))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
+/// The coordinates spanned by a box of lattice indices.
+fn lattice_box(c: &Certified, b: &IndexBox) -> (Vec<f64>, Vec<f64>) {
+    let lo = b.lo.iter().map(|k| c.lattice.coordinate(*k)).collect();
+    let hi = b.hi.iter().map(|k| c.lattice.coordinate(*k)).collect();
+    (lo, hi)
+}
+
+/// The sets the real plant is guaranteed to respect: the symbolic state stays in the safe
+/// lattice points and out of the avoid ones, and the plant stays within ε of it (Thm 4.1/4.2),
+/// so it stays in the safe points' hull inflated by ε and out of the avoid boxes deflated by ε.
+pub struct Guarantees {
+    pub stays_in: Vec<(Vec<f64>, Vec<f64>)>,
+    /// `None` for an avoid box thinner than 2ε: nothing of it is guaranteed avoided.
+    pub avoids: Vec<Option<(Vec<f64>, Vec<f64>)>>,
+    pub reaches: Option<Vec<(Vec<f64>, Vec<f64>)>>,
+}
+
+pub fn guarantees(c: &Certified) -> Guarantees {
+    let eps = c.epsilon;
+    let inflate = |(lo, hi): (Vec<f64>, Vec<f64>)| {
+        (
+            lo.iter().map(|x| x - eps).collect::<Vec<_>>(),
+            hi.iter().map(|x| x + eps).collect::<Vec<_>>(),
+        )
+    };
+    let stays_in = c
+        .safe
+        .iter()
+        .filter(|b| !b.is_empty())
+        .map(|b| inflate(lattice_box(c, b)))
+        .collect();
+    let avoids = c
+        .system
+        .avoid
+        .iter()
+        .map(|b| {
+            let lo: Vec<f64> = b.lo.iter().map(|x| x + eps).collect();
+            let hi: Vec<f64> = b.hi.iter().map(|x| x - eps).collect();
+            lo.iter().zip(&hi).all(|(l, h)| l <= h).then_some((lo, hi))
+        })
+        .collect();
+    let reaches = c.reach.as_ref().map(|r| {
+        r.iter()
+            .filter(|b| !b.is_empty())
+            .map(|b| inflate(lattice_box(c, b)))
+            .collect()
+    });
+    Guarantees {
+        stays_in,
+        avoids,
+        reaches,
+    }
+}
+
+fn problem_kind(c: &Certified) -> &'static str {
+    if c.system.reach.is_some() {
+        "reach-avoid"
+    } else {
+        "safety"
+    }
+}
+
+/// The text report of `swc check`.
+pub fn text(c: &Certified) -> String {
+    let s = &c.system;
+    let mut o = String::new();
+    let names: Vec<&str> = s.states.iter().map(|v| v.name.as_str()).collect();
+    let _ = writeln!(
+        o,
+        "system {} — {} state variables ({}), {} affine modes",
+        s.name,
+        s.states.len(),
+        names.join(", "),
+        s.modes.len()
+    );
+
+    let _ = writeln!(o, "\nmodes (ẋ = A x + b)");
+    for (p, m) in c.modes.iter().enumerate() {
+        let name = &s.modes[p].name;
+        let _ = writeln!(o, "  mode {name:<4} A = {}", matrix(&m.a));
+        let _ = writeln!(o, "            b = {}", vector(m.b.iter().copied()));
+        let _ = writeln!(o, "            κ_{name} = {}", num(m.kappa));
+    }
+
+    let common = c.matrices.len() == 1;
+    let _ = writeln!(
+        o,
+        "\ncertificate  {} quadratic, V(x,y) = √((x−y)ᵀM(x−y))",
+        if common { "common" } else { "multiple" }
+    );
+    for (i, mc) in c.matrices.iter().enumerate() {
+        let label = if common {
+            "M".to_string()
+        } else {
+            format!("M[{}]", s.modes[i].name)
+        };
+        let _ = writeln!(
+            o,
+            "  {label:<6} = {}   eigenvalues in [{}, {}]",
+            matrix(&mc.m),
+            num(mc.spectrum.min),
+            num(mc.spectrum.max)
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  α(s) = {} s   ᾱ(s) = {} s   γ(s) = {} s   μ = {}",
+        num(c.alpha_lower),
+        num(c.alpha_upper),
+        num(c.gamma),
+        num(c.mu)
+    );
+    if c.kappa < c.kappa_computed {
+        let _ = writeln!(
+            o,
+            "  κ = {} (claimed; min κ_p = {}, mode {})",
+            num(c.kappa),
+            num(c.kappa_computed),
+            s.modes[c.kappa_mode].name
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "  κ = min κ_p = {} (mode {})",
+            num(c.kappa),
+            s.modes[c.kappa_mode].name
+        );
+    }
+
+    let (title, cond) = match c.theorem {
+        Theorem::CommonLyapunov => ("4.1 (common δ-GAS Lyapunov function)", "4.1"),
+        Theorem::MultipleLyapunovDwell => (
+            if common {
+                "4.2 (common δ-GAS Lyapunov function, μ = 1, with dwell time)"
+            } else {
+                "4.2 (multiple δ-GAS Lyapunov functions with dwell time)"
+            },
+            "4.3",
+        ),
+    };
+    let _ = writeln!(o, "\ntheorem {title}: all conditions hold");
+    let _ = writeln!(
+        o,
+        "  ✓ (2.1)  α(‖x−y‖) ≤ V(x,y) ≤ ᾱ(‖x−y‖): M positive definite, λmin = {}",
+        num(c.matrices
+            .iter()
+            .map(|m| m.spectrum.min)
+            .fold(f64::INFINITY, f64::min))
+    );
+    let kappas: Vec<String> = c
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(p, m)| format!("κ_{} = {}", s.modes[p].name, num(m.kappa)))
+        .collect();
+    let _ = writeln!(o, "  ✓ (2.2)  V decreases along every mode: {} > 0", kappas.join(", "));
+    if c.theorem == Theorem::MultipleLyapunovDwell {
+        let _ = writeln!(o, "  ✓ (2.4)  V_p ≤ μ·V_p' for all modes p, p': μ = {}", num(c.mu));
+        let n = c.dwell_steps.unwrap_or(1);
+        let _ = writeln!(
+            o,
+            "  ✓ dwell  τd = {} > ln μ / κ = {}; N = τd / τs = {n}",
+            num(c.tau_d.unwrap_or(0.0)),
+            num(c.dwell_bound.unwrap_or(0.0))
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  ✓ (3.1)  |V(x,y) − V(x,z)| ≤ γ(‖y−z‖) with γ(s) = {} s",
+        num(c.gamma)
+    );
+    let _ = writeln!(
+        o,
+        "  ✓ ({cond})  η + e ≤ ε / {} (η + e = {}, ε = {})",
+        num(1.0 / c.factor),
+        num(c.eta + c.flow_error),
+        num(c.epsilon)
+    );
+
+    let _ = writeln!(o, "\nprecision");
+    let _ = writeln!(o, "  τs          {}", num(c.tau_s));
+    if let Some(td) = c.tau_d {
+        let _ = writeln!(o, "  τd          {} (N = {})", num(td), c.dwell_steps.unwrap_or(1));
+    }
+    let _ = writeln!(o, "  ε/η         {}", num(1.0 / c.factor));
+    let given = |g: bool| if g { "given" } else { "derived" };
+    let _ = writeln!(o, "  η           {} ({})", num(c.eta), given(c.eta_given));
+    let _ = writeln!(
+        o,
+        "  ε           {} ({})",
+        num(c.epsilon),
+        if c.epsilon_given {
+            "given"
+        } else {
+            "best for this η"
+        }
+    );
+    if c.eta_given && c.epsilon_given {
+        let _ = writeln!(
+            o,
+            "  best ε      {} (for this η)",
+            num((c.eta + c.flow_error) / c.factor)
+        );
+    }
+    let _ = writeln!(o, "  e           {} (flow error, added to η)", num(c.flow_error));
+
+    let n = s.dimension();
+    let _ = writeln!(
+        o,
+        "\nlattice [ℝ{}]_η, spacing 2η/√n = {}",
+        superscript(n),
+        num(c.lattice.spacing)
+    );
+    let shape = c.lattice.shape();
+    let rows: Vec<[String; 4]> = (0..n)
+        .map(|i| {
+            [
+                names[i].to_string(),
+                format!("[{}, {}]", num(s.domain.lo[i]), num(s.domain.hi[i])),
+                format!("indices {}..{}", c.lattice.lo[i], c.lattice.hi[i]),
+                format!("{} points", count(shape[i] as u128)),
+            ]
+        })
+        .collect();
+    let widths: Vec<usize> = (0..4)
+        .map(|j| rows.iter().map(|r| r[j].chars().count()).max().unwrap_or(0))
+        .collect();
+    for r in &rows {
+        let cells: Vec<String> = r
+            .iter()
+            .zip(&widths)
+            .map(|(cell, w)| format!("{cell}{}", " ".repeat(w - cell.chars().count())))
+            .collect();
+        let _ = writeln!(o, "  {}", cells.join("   ").trim_end());
+    }
+    let dims: Vec<String> = shape.iter().map(|k| k.to_string()).collect();
+    let _ = writeln!(
+        o,
+        "  lattice points    {} ({})",
+        count(c.lattice_points),
+        dims.join(" × ")
+    );
+    match c.dwell_steps {
+        Some(k) => {
+            let _ = writeln!(
+                o,
+                "  symbolic states   {} (points × {} modes × N = {k})",
+                count(c.symbolic_states),
+                s.modes.len()
+            );
+        }
+        None => {
+            let _ = writeln!(o, "  symbolic states   {}", count(c.symbolic_states));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "  memory estimate   {} ({} bytes)",
+        bytes(c.memory_estimate),
+        count(c.memory_estimate)
+    );
+
+    let _ = writeln!(
+        o,
+        "\nspecification  {} ({} semantics)",
+        problem_kind(c),
+        s.semantics.name()
+    );
+    // Overlapping boxes of a union are counted once per point.
+    let safe_points = union_count(&c.safe);
+    match &s.safe {
+        Some(boxes) => {
+            let parts: Vec<String> = boxes.iter().map(|b| interval_box(&b.lo, &b.hi)).collect();
+            let _ = writeln!(o, "  safe     {}", parts.join(" ∪ "));
+        }
+        None => {
+            let _ = writeln!(o, "  safe     the domain");
+        }
+    }
+    let _ = writeln!(o, "           {} lattice points", count(safe_points));
+    for b in &s.avoid {
+        let _ = writeln!(o, "  avoid    {}", interval_box(&b.lo, &b.hi));
+    }
+    if let Some(r) = &s.reach {
+        let parts: Vec<String> = r.iter().map(|b| interval_box(&b.lo, &b.hi)).collect();
+        let _ = writeln!(o, "  reach    {}", parts.join(" ∪ "));
+    }
+    let g = guarantees(c);
+    let _ = writeln!(
+        o,
+        "  guaranteed for the plant, within ε = {} of the symbolic state:",
+        num(c.epsilon)
+    );
+    for (lo, hi) in &g.stays_in {
+        let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
+    }
+    for a in &g.avoids {
+        match a {
+            Some((lo, hi)) => {
+                let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
+            }
+            None => {
+                let _ = writeln!(
+                    o,
+                    "    avoids    nothing of an avoid box thinner than 2ε (warning)"
+                );
+            }
+        }
+    }
+    if let Some(r) = &g.reaches {
+        for (lo, hi) in r {
+            let _ = writeln!(o, "    reaches   {}", interval_box(lo, hi));
+        }
+    }
+    o
+}
+
+/// Number of lattice points in a union of index boxes, by inclusion–exclusion over the
+/// (few) boxes.
+fn union_count(boxes: &[IndexBox]) -> u128 {
+    let k = boxes.len().min(16);
+    let mut total: i128 = 0;
+    for mask in 1u32..(1 << k) {
+        let mut inter: Option<IndexBox> = None;
+        for (i, b) in boxes.iter().enumerate().take(k) {
+            if mask & (1 << i) != 0 {
+                inter = Some(match inter {
+                    None => b.clone(),
+                    Some(x) => x.intersect(b),
+                });
+            }
+        }
+        let c = inter.map_or(0, |b| b.count()) as i128;
+        total += if mask.count_ones() % 2 == 1 { c } else { -c };
+    }
+    total as u128
+}
+
+fn superscript(n: usize) -> String {
+    const D: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    n.to_string()
+        .chars()
+        .map(|c| D[c.to_digit(10).unwrap_or(0) as usize])
+        .collect()
+}
+
+/// The JSON report of `swc check --json` (docs/check-json.md).
+pub fn json(c: &Certified) -> Value {
+    let s = &c.system;
+    let boxes = |v: &[(Vec<f64>, Vec<f64>)]| -> Value {
+        v.iter()
+            .map(|(lo, hi)| json!({"lo": lo, "hi": hi}))
+            .collect()
+    };
+    let g = guarantees(c);
+    json!({
+        "system": s.name,
+        "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
+        "dimension": s.dimension(),
+        "modes": s.modes.len(),
+        "mode_names": s.modes.iter().map(|m| m.name.clone()).collect::<Vec<_>>(),
+        "theorem": c.theorem.number(),
+        "certificate": if c.matrices.len() == 1 { "common" } else { "multiple" },
+        "kappa": c.kappa,
+        "kappa_computed": c.kappa_computed,
+        "kappa_per_mode": c.modes.iter().map(|m| m.kappa).collect::<Vec<_>>(),
+        "alpha_lower": c.alpha_lower,
+        "alpha_upper": c.alpha_upper,
+        "gamma": c.gamma,
+        "mu": c.mu,
+        "tau_s": c.tau_s,
+        "tau_d": c.tau_d,
+        "dwell_steps": c.dwell_steps,
+        "dwell_bound": c.dwell_bound,
+        "eta": c.eta,
+        "epsilon": c.epsilon,
+        "eta_given": c.eta_given,
+        "epsilon_given": c.epsilon_given,
+        "eps_over_eta": 1.0 / c.factor,
+        "flow_error": c.flow_error,
+        "lattice_spacing": c.lattice.spacing,
+        "lattice_index_lo": c.lattice.lo,
+        "lattice_index_hi": c.lattice.hi,
+        "lattice_shape": c.lattice.shape(),
+        "lattice_points": c.lattice_points as u64,
+        "symbolic_states": c.symbolic_states as u64,
+        "memory_estimate_bytes": c.memory_estimate as u64,
+        "specification": problem_kind(c),
+        "semantics": s.semantics.name(),
+        "guaranteed": {
+            "stays_in": boxes(&g.stays_in),
+            "avoids": g.avoids.iter().map(|a| match a {
+                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
+                None => Value::Null,
+            }).collect::<Vec<_>>(),
+            "reaches": g.reaches.as_deref().map(boxes),
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_well() {
+        assert_eq!(num(145.1723456), "145.172");
+        assert_eq!(num(0.0256633), "0.0256633");
+        assert_eq!(num(0.00025), "0.00025");
+        assert_eq!(num(2.0), "2");
+        assert_eq!(num(-0.5), "-0.5");
+        assert_eq!(num(1.7677669529663688e-5), "1.76777e-5");
+        assert_eq!(num(f64::INFINITY), "∞");
+        assert_eq!(count(7_696_008), "7 696 008");
+        assert_eq!(count(85), "85");
+        assert_eq!(count(1601), "1601");
+        assert_eq!(floor_sig(0.000178906, 3), "0.000178");
+        assert_eq!(ceil_sig(0.025663, 3), "0.0257");
+    }
+}

@@ -1,0 +1,145 @@
+//! The abstract syntax tree of a spec: what was written, with byte spans, before any name is
+//! resolved or any value computed. Nothing here knows pest.
+
+use crate::diag::Span;
+
+/// A name as written, with its span.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+/// A whole spec: its statements in source order.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Spec {
+    pub statements: Vec<Statement>,
+}
+
+/// One statement; `span` covers it from its keyword on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Statement {
+    pub kind: StatementKind,
+    pub span: Span,
+    /// The span of the leading keyword (for "given twice" diagnostics).
+    pub keyword: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum StatementKind {
+    System(Ident),
+    Const(Ident, Expr),
+    State(Vec<Ident>),
+    Mode(Ident, Vec<ModeItem>),
+    Lyapunov(Lyapunov),
+    Sampling(Expr),
+    Dwell(Expr),
+    Precision(Vec<PrecisionItem>),
+    Domain(BoxExpr),
+    Safe(Vec<BoxExpr>),
+    Avoid(Vec<BoxExpr>),
+    Reach(Vec<BoxExpr>),
+    Semantics(Semantics),
+}
+
+/// One line of a mode's body.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModeItem {
+    /// `der x = expr`
+    Der(Ident, Expr),
+    /// `A = [[…]]`
+    A(Matrix),
+    /// `b = […]`
+    B(Vector),
+}
+
+/// `lyapunov common|multiple quadratic { … }` or `… auto`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lyapunov {
+    pub common: bool,
+    /// `None` for `auto`: the span of the `auto` keyword.
+    pub body: Result<Vec<CertItem>, Span>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum CertItem {
+    /// `M = …` (`mode: None`) or `M[p] = …`.
+    M {
+        mode: Option<Ident>,
+        matrix: Matrix,
+        span: Span,
+    },
+    /// `kappa = expr`: a claimed lower bound on κ.
+    Kappa(Expr),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrecisionItem {
+    pub epsilon: bool,
+    pub value: Expr,
+    pub span: Span,
+}
+
+/// A closed box `[a, b] x [c, d] …`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoxExpr {
+    pub intervals: Vec<(Expr, Expr, Span)>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matrix {
+    pub rows: Vec<Vector>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vector {
+    pub entries: Vec<Expr>,
+    pub span: Span,
+}
+
+/// Who resolves the abstraction's nondeterminism (DESIGN.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Semantics {
+    /// Every successor must be winning (the paper's).
+    #[default]
+    Adversarial,
+    /// Some successor must be winning; the closed loop picks it.
+    Choice,
+}
+
+impl Semantics {
+    pub fn name(self) -> &'static str {
+        match self {
+            Semantics::Adversarial => "adversarial",
+            Semantics::Choice => "choice",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    /// A literal, already converted (may be infinite for `1e999`; the model rejects that).
+    Number(f64),
+    Name(String),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    Call(Ident, Vec<Expr>),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
