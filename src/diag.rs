@@ -237,6 +237,11 @@ pub struct Diagnostic {
     pub help: Option<String>,
 }
 
+/// "1 entry", "2 entries".
+pub fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 fn g(x: f64) -> String {
     crate::report::num(x)
 }
@@ -322,7 +327,11 @@ impl Error {
                 "swc::name::duplicate",
                 format!("{what} `{name}` is given twice"),
                 vec![(*at, "given again here".into()), (*first, "first given here".into())],
-                Some(format!("remove one of them, or rename one {what}")),
+                Some(if *what == "statement" {
+                    "remove one of them: each statement may appear once".to_string()
+                } else {
+                    format!("remove one of them, or rename one {what}")
+                }),
             ),
             UnknownFunction { at, name } => d(
                 "swc::expr::unknown_function",
@@ -337,8 +346,8 @@ impl Error {
                 found,
             } => d(
                 "swc::expr::arity",
-                format!("`{name}` takes {expected} argument(s), found {found}"),
-                vec![(*at, format!("{found} argument(s) given"))],
+                format!("`{name}` takes {expected}, found {found}"),
+                vec![(*at, format!("{} given", plural(*found, "argument", "arguments")))],
                 None,
             ),
             NonFinite { at, value } => d(
@@ -364,7 +373,7 @@ impl Error {
                 "swc::value::not_positive",
                 format!("{what} must be positive, found {}", g(*value)),
                 vec![(*at, format!("= {}", g(*value)))],
-                Some(format!("give a {what} greater than zero")),
+                Some(format!("make {what} greater than zero")),
             ),
             DimensionMismatch {
                 at,
@@ -384,8 +393,12 @@ impl Error {
                 found,
             } => d(
                 "swc::shape::ragged",
-                format!("row {row} has {found} entries, but the first row has {expected}"),
-                vec![(*at, format!("{found} entries"))],
+                format!(
+                    "row {row} has {}, but the first row has {}",
+                    plural(*found, "entry", "entries"),
+                    plural(*expected, "entry", "entries")
+                ),
+                vec![(*at, plural(*found, "entry", "entries"))],
                 Some("every row of a matrix has the same number of entries".into()),
             ),
             MissingEquation { at, mode, state } => d(

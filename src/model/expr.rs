@@ -254,7 +254,11 @@ impl Scope<'_> {
                     return Err(Error::Arity {
                         at: e.span,
                         name: f.name.clone(),
-                        expected: if variadic { "2 or more" } else { "1" },
+                        expected: if variadic {
+                            "2 or more arguments"
+                        } else {
+                            "1 argument"
+                        },
                         found: args.len(),
                     });
                 }

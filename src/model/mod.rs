@@ -8,7 +8,7 @@
 
 pub mod expr;
 
-use crate::diag::{Error, Span};
+use crate::diag::{Error, Span, plural};
 use crate::syntax::ast::{self, Semantics, StatementKind};
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -136,8 +136,12 @@ struct Lowering {
     errors: Vec<Error>,
     constants: HashMap<String, f64>,
     /// Where each name was defined, for duplicate diagnostics.
-    defined: HashMap<String, Span>,
+    defined: HashMap<String, (Span, &'static str)>,
     states: HashMap<String, usize>,
+    /// Constants whose definition failed: uses of them are not reported again.
+    poisoned: std::collections::HashSet<String>,
+    /// Every name declared in `state`, wherever the declaration is.
+    declared_states: std::collections::HashSet<String>,
 }
 
 impl Lowering {
@@ -157,7 +161,7 @@ impl Lowering {
                 value: v,
                 span: e.span,
             }),
-            Err(Error::UnknownName { name, at, .. }) if self.states.contains_key(&name) => {
+            Err(Error::UnknownName { name, at, .. }) if self.declared_states.contains(&name) => {
                 self.errors.push(Error::NotConstant { at, name });
                 None
             }
@@ -228,8 +232,8 @@ impl Lowering {
             self.errors.push(Error::DimensionMismatch {
                 at: v.span,
                 what: what.to_string(),
-                expected: format!("{n} entries"),
-                found: format!("{} entries", v.entries.len()),
+                expected: plural(n, "entry", "entries"),
+                found: plural(v.entries.len(), "entry", "entries"),
             });
             return None;
         }
@@ -250,8 +254,8 @@ impl Lowering {
             self.errors.push(Error::DimensionMismatch {
                 at: b.span,
                 what: format!("the {what} box"),
-                expected: format!("{n} intervals (one per state variable)"),
-                found: format!("{} intervals", b.intervals.len()),
+                expected: format!("{} (one per state variable)", plural(n, "interval", "intervals")),
+                found: plural(b.intervals.len(), "interval", "intervals"),
             });
             return None;
         }
@@ -287,16 +291,16 @@ impl Lowering {
             });
             return false;
         }
-        if let Some(first) = self.defined.get(&id.name) {
+        if let Some(&(first, first_what)) = self.defined.get(&id.name) {
             self.errors.push(Error::Duplicate {
                 at: id.span,
-                first: *first,
-                what,
+                first,
+                what: if first_what == what { what } else { "name" },
                 name: id.name.clone(),
             });
             return false;
         }
-        self.defined.insert(id.name.clone(), id.span);
+        self.defined.insert(id.name.clone(), (id.span, what));
         true
     }
 
@@ -318,12 +322,18 @@ impl Lowering {
             }
         };
 
-        // Pass 1: the system name, the states (sizes depend on them) and constants in order.
-        // States are declared before the constants are looked at so that using a state in a
-        // constant is reported as such.
+        // Pass 1, in source order: the system name, the states (sizes depend on them) and the
+        // constants (each may use the constants before it). State names are collected first
+        // so that a state used in a constant is reported as such, wherever it is declared.
         let mut name = None;
         let mut header = spec.statements.first().map(|s| s.keyword).unwrap_or_default();
         let mut state_list: Vec<StateVar> = Vec::new();
+        for s in &spec.statements {
+            if let StatementKind::State(ids) = &s.kind {
+                self.declared_states
+                    .extend(ids.iter().map(|id| id.name.clone()));
+            }
+        }
         for s in &spec.statements {
             match &s.kind {
                 StatementKind::System(id) if once(&mut self, "system", s) => {
@@ -341,17 +351,26 @@ impl Lowering {
                         }
                     }
                 }
+                StatementKind::Const(id, e) => match self.constant(e) {
+                    Some(v) => {
+                        if self.define(id, "constant") {
+                            self.constants.insert(id.name.clone(), v.value);
+                        }
+                    }
+                    None => {
+                        self.poisoned.insert(id.name.clone());
+                    }
+                },
                 _ => {}
             }
         }
-        for s in &spec.statements {
-            if let StatementKind::Const(id, e) = &s.kind {
-                if let Some(v) = self.constant(e) {
-                    if self.define(id, "constant") {
-                        self.constants.insert(id.name.clone(), v.value);
-                    }
-                }
-            }
+        // A name defined twice makes everything after it ambiguous: stop here.
+        if self
+            .errors
+            .iter()
+            .any(|e| matches!(e, Error::Duplicate { what, .. } if *what != "statement"))
+        {
+            return Err(self.errors);
         }
         let n = state_list.len();
         if n == 0 {
@@ -523,6 +542,11 @@ impl Lowering {
             }
         }
 
+        // Uses of a constant whose definition failed were already explained by that failure.
+        let poisoned = std::mem::take(&mut self.poisoned);
+        self.errors.retain(
+            |e| !matches!(e, Error::UnknownName { name, .. } if poisoned.contains(name)),
+        );
         if !self.errors.is_empty() {
             return Err(self.errors);
         }

@@ -1,0 +1,3 @@
+// An expression that ends in an operator.
+state x
+mode 1 { der x = -x + }

@@ -1,0 +1,2 @@
+// Latin-1 bytes, not UTF-8: café
+state x

@@ -1,0 +1,2 @@
+// Statement keywords cannot be names.
+const sampling = 0.5

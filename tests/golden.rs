@@ -1,0 +1,67 @@
+//! Golden tests: every `specs/*.sw` and every `tests/cases/**/*.sw` is a case. Its output —
+//! the `swc check` report, or the rendered diagnostics without colour at width 80 — is a
+//! snapshot under `tests/snapshots/`, reviewed like code. A new spec file gets a new snapshot
+//! (`cargo insta review`); in CI a missing or changed snapshot fails.
+
+use std::path::Path;
+use swc::{diag, driver, report};
+
+/// The golden text of one spec file.
+fn golden(path: &Path) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let name = path
+        .strip_prefix(root)
+        .unwrap_or(path)
+        .display()
+        .to_string();
+    let bytes = std::fs::read(path).expect("reading the case");
+    let (src, result) = match driver::decode(&name, &bytes) {
+        Ok(src) => {
+            let r = driver::check(&src.text);
+            (src, r)
+        }
+        Err((src, errors)) => (src, Err(errors)),
+    };
+    match result {
+        Ok(c) => format!("== {name}: accepted\n{}", report::text(&c)),
+        Err(errors) => format!(
+            "== {name}: rejected ({} diagnostic{})\n{}",
+            errors.len(),
+            if errors.len() == 1 { "" } else { "s" },
+            diag::render(&errors, &name, &src.text, false, 80)
+        ),
+    }
+}
+
+#[test]
+fn specs() {
+    insta::glob!("../specs", "*.sw", |path| {
+        insta::assert_snapshot!(golden(path));
+    });
+}
+
+#[test]
+fn cases() {
+    insta::glob!("cases", "**/*.sw", |path| {
+        insta::assert_snapshot!(golden(path));
+    });
+}
+
+/// Every bad-input case is rejected and every `ok/` case accepted: the snapshots could not hide
+/// a case that silently changed sides.
+#[test]
+fn cases_land_on_the_side_their_folder_says() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases");
+    let mut seen = 0;
+    for folder in std::fs::read_dir(&dir).unwrap() {
+        let folder = folder.unwrap().path();
+        let ok = folder.file_name().unwrap() == "ok";
+        for f in std::fs::read_dir(&folder).unwrap() {
+            let f = f.unwrap().path();
+            let text = golden(&f);
+            assert_eq!(text.contains(": accepted\n"), ok, "{}:\n{text}", f.display());
+            seen += 1;
+        }
+    }
+    assert!(seen >= 40, "only {seen} cases");
+}
