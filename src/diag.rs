@@ -138,10 +138,7 @@ pub enum Error {
         modes: usize,
     },
     /// `multiple` certificates with no matrix for some mode.
-    MissingModeCertificate {
-        at: Span,
-        mode: String,
-    },
+    MissingModeCertificate { at: Span, mode: String },
     /// `auto` certificates need the SDP search, which this build does not have.
     AutoUnavailable { at: Span },
     /// M is not symmetric: entries (i, j) and (j, i) differ.
@@ -220,11 +217,7 @@ pub enum Error {
         spacing: f64,
     },
     /// The lattice has more points than can be indexed or stored.
-    LatticeTooLarge {
-        at: Span,
-        points: f64,
-        spacing: f64,
-    },
+    LatticeTooLarge { at: Span, points: f64, spacing: f64 },
 }
 
 /// The rendered form of an [`Error`]: code, message, labelled spans, help.
@@ -249,20 +242,23 @@ fn g(x: f64) -> String {
 impl Error {
     /// Where the error points first.
     pub fn span(&self) -> Span {
-        self.describe().labels.first().map(|l| l.0).unwrap_or_default()
+        self.describe()
+            .labels
+            .first()
+            .map(|l| l.0)
+            .unwrap_or_default()
     }
 
     /// The one place where errors are worded.
     pub fn describe(&self) -> Diagnostic {
         use Error::*;
-        let d = |code, message: String, labels: Vec<(Span, String)>, help: Option<String>| {
-            Diagnostic {
+        let d =
+            |code, message: String, labels: Vec<(Span, String)>, help: Option<String>| Diagnostic {
                 code,
                 message,
                 labels,
                 help,
-            }
-        };
+            };
         match self {
             NotUtf8 { at } => d(
                 "swc::syntax::utf8",
@@ -329,6 +325,8 @@ impl Error {
                 vec![(*at, "given again here".into()), (*first, "first given here".into())],
                 Some(if *what == "statement" {
                     "remove one of them: each statement may appear once".to_string()
+                } else if *what == "name" {
+                    "a name means one thing: rename the constant or the state variable".to_string()
                 } else {
                     format!("remove one of them, or rename one {what}")
                 }),
@@ -686,7 +684,10 @@ impl miette::Diagnostic for Bound {
         Some(Box::new(self.diag.labels.iter().enumerate().map(
             move |(i, (span, text))| {
                 if i == 0 {
-                    miette::LabeledSpan::new_primary_with_span(Some(text.clone()), span.source_span(src))
+                    miette::LabeledSpan::new_primary_with_span(
+                        Some(text.clone()),
+                        span.source_span(src),
+                    )
                 } else {
                     miette::LabeledSpan::new_with_span(Some(text.clone()), span.source_span(src))
                 }

@@ -46,8 +46,18 @@ impl IndexBox {
     /// Clipped to `other`.
     pub fn intersect(&self, other: &IndexBox) -> IndexBox {
         IndexBox {
-            lo: self.lo.iter().zip(&other.lo).map(|(a, b)| *a.max(b)).collect(),
-            hi: self.hi.iter().zip(&other.hi).map(|(a, b)| *a.min(b)).collect(),
+            lo: self
+                .lo
+                .iter()
+                .zip(&other.lo)
+                .map(|(a, b)| *a.max(b))
+                .collect(),
+            hi: self
+                .hi
+                .iter()
+                .zip(&other.hi)
+                .map(|(a, b)| *a.min(b))
+                .collect(),
         }
     }
 

@@ -8,7 +8,11 @@ use std::process::ExitCode;
 use swc::{diag, driver, report};
 
 #[derive(Parser)]
-#[command(name = "swc", version, about = "Compile switched-system specs into correct-by-construction controllers")]
+#[command(
+    name = "swc",
+    version,
+    about = "Compile switched-system specs into correct-by-construction controllers"
+)]
 struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, default_value_t = Colour::Auto, global = true)]
@@ -71,7 +75,10 @@ fn run(cli: Cli) -> ExitCode {
     };
     let name = path.display().to_string();
     let fail = |src: &driver::Source, errors: &[diag::Error], json: bool| {
-        eprint!("{}", diag::render(errors, &src.name, &src.text, colour, 100));
+        eprint!(
+            "{}",
+            diag::render(errors, &src.name, &src.text, colour, 100)
+        );
         if json {
             let list: Vec<_> = errors
                 .iter()
@@ -88,7 +95,13 @@ fn run(cli: Cli) -> ExitCode {
     };
     let src = match driver::decode(&name, &bytes) {
         Ok(s) => s,
-        Err((s, errors)) => return fail(&s, &errors, matches!(cli.command, Command::Check { json: true, .. })),
+        Err((s, errors)) => {
+            return fail(
+                &s,
+                &errors,
+                matches!(cli.command, Command::Check { json: true, .. }),
+            );
+        }
     };
     let mut out = std::io::stdout().lock();
     match cli.command {

@@ -13,7 +13,11 @@ pub fn num(x: f64) -> String {
         return "NaN".into();
     }
     if x.is_infinite() {
-        return if x > 0.0 { "∞".into() } else { "−∞".into() };
+        return if x > 0.0 {
+            "∞".into()
+        } else {
+            "−∞".into()
+        };
     }
     if x == 0.0 {
         return "0".into();
@@ -254,7 +258,8 @@ pub fn text(c: &Certified) -> String {
     let _ = writeln!(
         o,
         "  ✓ (2.1)  α(‖x−y‖) ≤ V(x,y) ≤ ᾱ(‖x−y‖): M positive definite, λmin = {}",
-        num(c.matrices
+        num(c
+            .matrices
             .iter()
             .map(|m| m.spectrum.min)
             .fold(f64::INFINITY, f64::min))
@@ -265,9 +270,17 @@ pub fn text(c: &Certified) -> String {
         .enumerate()
         .map(|(p, m)| format!("κ_{} = {}", s.modes[p].name, num(m.kappa)))
         .collect();
-    let _ = writeln!(o, "  ✓ (2.2)  V decreases along every mode: {} > 0", kappas.join(", "));
+    let _ = writeln!(
+        o,
+        "  ✓ (2.2)  V decreases along every mode: {} > 0",
+        kappas.join(", ")
+    );
     if c.theorem == Theorem::MultipleLyapunovDwell {
-        let _ = writeln!(o, "  ✓ (2.4)  V_p ≤ μ·V_p' for all modes p, p': μ = {}", num(c.mu));
+        let _ = writeln!(
+            o,
+            "  ✓ (2.4)  V_p ≤ μ·V_p' for all modes p, p': μ = {}",
+            num(c.mu)
+        );
         let n = c.dwell_steps.unwrap_or(1);
         let _ = writeln!(
             o,
@@ -292,7 +305,12 @@ pub fn text(c: &Certified) -> String {
     let _ = writeln!(o, "\nprecision");
     let _ = writeln!(o, "  τs          {}", num(c.tau_s));
     if let Some(td) = c.tau_d {
-        let _ = writeln!(o, "  τd          {} (N = {})", num(td), c.dwell_steps.unwrap_or(1));
+        let _ = writeln!(
+            o,
+            "  τd          {} (N = {})",
+            num(td),
+            c.dwell_steps.unwrap_or(1)
+        );
     }
     let _ = writeln!(o, "  ε/η         {}", num(1.0 / c.factor));
     let given = |g: bool| if g { "given" } else { "derived" };
@@ -314,7 +332,11 @@ pub fn text(c: &Certified) -> String {
             num((c.eta + c.flow_error) / c.factor)
         );
     }
-    let _ = writeln!(o, "  e           {} (flow error, added to η)", num(c.flow_error));
+    let _ = writeln!(
+        o,
+        "  e           {} (flow error, added to η)",
+        num(c.flow_error)
+    );
 
     let n = s.dimension();
     let _ = writeln!(
@@ -521,7 +543,7 @@ mod tests {
         assert_eq!(num(0.00025), "0.00025");
         assert_eq!(num(2.0), "2");
         assert_eq!(num(-0.5), "-0.5");
-        assert_eq!(num(1.7677669529663688e-5), "1.76777e-5");
+        assert_eq!(num(1.767766952966369e-5), "1.76777e-5");
         assert_eq!(num(f64::INFINITY), "∞");
         assert_eq!(count(7_696_008), "7 696 008");
         assert_eq!(count(85), "85");

@@ -59,7 +59,12 @@ fn cases_land_on_the_side_their_folder_says() {
         for f in std::fs::read_dir(&folder).unwrap() {
             let f = f.unwrap().path();
             let text = golden(&f);
-            assert_eq!(text.contains(": accepted\n"), ok, "{}:\n{text}", f.display());
+            assert_eq!(
+                text.contains(": accepted\n"),
+                ok,
+                "{}:\n{text}",
+                f.display()
+            );
             seen += 1;
         }
     }

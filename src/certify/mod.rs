@@ -151,11 +151,15 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     if !errors.is_empty() {
         return Err(errors);
     }
-    let (kappa_mode, kappa_computed) = kappas
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, f64::INFINITY), |acc, (p, k)| if k < acc.1 { (p, k) } else { acc });
+    let (kappa_mode, kappa_computed) =
+        kappas
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |acc, (p, k)| if k < acc.1 { (p, k) } else { acc },
+            );
 
     // A claimed κ must not exceed what every mode achieves.
     let kappa = match claim {

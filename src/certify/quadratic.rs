@@ -126,6 +126,8 @@ mod tests {
         let s = spectrum(&m);
         assert!(s.min < 1.0 && s.min > 1.0 - 1e-13);
         assert!(s.max > 2.0 && s.max < 2.0 + 1e-13);
-        assert!(pencil_spectrum(&m, &DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0])).is_none());
+        assert!(
+            pencil_spectrum(&m, &DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0])).is_none()
+        );
     }
 }

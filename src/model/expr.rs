@@ -107,10 +107,7 @@ impl Affine {
         }
     }
     fn as_constant(&self) -> Option<f64> {
-        self.coef
-            .iter()
-            .all(|c| *c == 0.0)
-            .then_some(self.constant)
+        self.coef.iter().all(|c| *c == 0.0).then_some(self.constant)
     }
     fn map(&self, f: impl Fn(f64) -> f64) -> Affine {
         Affine {
@@ -120,7 +117,12 @@ impl Affine {
     }
     fn zip(&self, o: &Affine, f: impl Fn(f64, f64) -> f64) -> Affine {
         Affine {
-            coef: self.coef.iter().zip(&o.coef).map(|(a, b)| f(*a, *b)).collect(),
+            coef: self
+                .coef
+                .iter()
+                .zip(&o.coef)
+                .map(|(a, b)| f(*a, *b))
+                .collect(),
             constant: f(self.constant, o.constant),
         }
     }
@@ -313,8 +315,7 @@ impl Scope<'_> {
             .chain(["pi"])
         {
             let d = edit_distance(name, cand);
-            if d <= 2 && d < name.len().max(1) && best.is_none_or(|(bd, bc)| (d, cand) < (bd, bc))
-            {
+            if d <= 2 && d < name.len().max(1) && best.is_none_or(|(bd, bc)| (d, cand) < (bd, bc)) {
                 best = Some((d, cand));
             }
         }
@@ -416,7 +417,10 @@ mod tests {
         assert_eq!(a.constant, 3.0);
         assert!(lower("x*y").unwrap().affine.is_none());
         assert!(lower("sin(x)").unwrap().affine.is_none());
-        assert_eq!(lower("sqrt(k)^2").unwrap().as_constant(), Some(2.0000000000000004));
+        assert_eq!(
+            lower("sqrt(k)^2").unwrap().as_constant(),
+            Some(2.0000000000000004)
+        );
     }
 
     #[test]
@@ -438,7 +442,9 @@ mod tests {
     #[test]
     fn unknown_names_get_suggestions() {
         match lower("kk + 1") {
-            Err(Error::UnknownName { suggestion, .. }) => assert_eq!(suggestion.as_deref(), Some("k")),
+            Err(Error::UnknownName { suggestion, .. }) => {
+                assert_eq!(suggestion.as_deref(), Some("k"))
+            }
             other => panic!("{other:?}"),
         }
     }

@@ -145,7 +145,11 @@ struct Lowering {
 }
 
 impl Lowering {
-    fn scope<'a>(&'a self, with_states: bool, empty: &'a HashMap<String, usize>) -> expr::Scope<'a> {
+    fn scope<'a>(
+        &'a self,
+        with_states: bool,
+        empty: &'a HashMap<String, usize>,
+    ) -> expr::Scope<'a> {
         expr::Scope {
             constants: &self.constants,
             states: if with_states { &self.states } else { empty },
@@ -254,7 +258,10 @@ impl Lowering {
             self.errors.push(Error::DimensionMismatch {
                 at: b.span,
                 what: format!("the {what} box"),
-                expected: format!("{} (one per state variable)", plural(n, "interval", "intervals")),
+                expected: format!(
+                    "{} (one per state variable)",
+                    plural(n, "interval", "intervals")
+                ),
                 found: plural(b.intervals.len(), "interval", "intervals"),
             });
             return None;
@@ -278,7 +285,11 @@ impl Lowering {
                 _ => ok = false,
             }
         }
-        ok.then_some(BoxSet { lo, hi, span: b.span })
+        ok.then_some(BoxSet {
+            lo,
+            hi,
+            span: b.span,
+        })
     }
 
     fn define(&mut self, id: &ast::Ident, what: &'static str) -> bool {
@@ -326,7 +337,11 @@ impl Lowering {
         // constants (each may use the constants before it). State names are collected first
         // so that a state used in a constant is reported as such, wherever it is declared.
         let mut name = None;
-        let mut header = spec.statements.first().map(|s| s.keyword).unwrap_or_default();
+        let mut header = spec
+            .statements
+            .first()
+            .map(|s| s.keyword)
+            .unwrap_or_default();
         let mut state_list: Vec<StateVar> = Vec::new();
         for s in &spec.statements {
             if let StatementKind::State(ids) = &s.kind {
@@ -443,7 +458,11 @@ impl Lowering {
                         span: s.span,
                     };
                     for it in items {
-                        let slot = if it.epsilon { &mut p.epsilon } else { &mut p.eta };
+                        let slot = if it.epsilon {
+                            &mut p.epsilon
+                        } else {
+                            &mut p.eta
+                        };
                         if let Some(prev) = slot {
                             let first = prev.span;
                             self.errors.push(Error::Duplicate {
@@ -460,7 +479,11 @@ impl Lowering {
                             "the lattice parameter η"
                         };
                         let v = self.positive(&it.value, what);
-                        let slot = if it.epsilon { &mut p.epsilon } else { &mut p.eta };
+                        let slot = if it.epsilon {
+                            &mut p.epsilon
+                        } else {
+                            &mut p.eta
+                        };
                         *slot = v.or(Some(Value {
                             value: f64::NAN,
                             span: it.value.span,
@@ -480,10 +503,7 @@ impl Lowering {
                     safe = bs.iter().map(|b| self.box_set(b, "safe")).collect();
                 }
                 StatementKind::Avoid(bs) if once(&mut self, "avoid", s) => {
-                    avoid = bs
-                        .iter()
-                        .filter_map(|b| self.box_set(b, "avoid"))
-                        .collect();
+                    avoid = bs.iter().filter_map(|b| self.box_set(b, "avoid")).collect();
                 }
                 StatementKind::Reach(bs) if once(&mut self, "reach", s) => {
                     reach = bs.iter().map(|b| self.box_set(b, "reach")).collect();
@@ -544,9 +564,8 @@ impl Lowering {
 
         // Uses of a constant whose definition failed were already explained by that failure.
         let poisoned = std::mem::take(&mut self.poisoned);
-        self.errors.retain(
-            |e| !matches!(e, Error::UnknownName { name, .. } if poisoned.contains(name)),
-        );
+        self.errors
+            .retain(|e| !matches!(e, Error::UnknownName { name, .. } if poisoned.contains(name)));
         if !self.errors.is_empty() {
             return Err(self.errors);
         }
@@ -650,10 +669,7 @@ impl Lowering {
                 Some(v) => self.vector(v, &format!("b of mode `{}`", id.name), n),
                 None => Some(DVector::zeros(n)),
             };
-            return Some(Dynamics::Affine {
-                a: a?.value,
-                b: b?,
-            });
+            return Some(Dynamics::Affine { a: a?.value, b: b? });
         }
         if !any_der {
             self.errors.push(Error::EmptyMode {
@@ -669,7 +685,11 @@ impl Lowering {
         let empty = HashMap::new();
         for i in 0..n {
             let Some(e) = ders[i] else {
-                let state = self.states.iter().find(|(_, j)| **j == i).map(|(k, _)| k.clone());
+                let state = self
+                    .states
+                    .iter()
+                    .find(|(_, j)| **j == i)
+                    .map(|(k, _)| k.clone());
                 self.errors.push(Error::MissingEquation {
                     at: id.span,
                     mode: id.name.clone(),
@@ -690,7 +710,8 @@ impl Lowering {
                         }
                         None => {
                             if nonlinear.is_none() {
-                                nonlinear = Some(expr::first_nonlinear(e, &scope).unwrap_or(e.span));
+                                nonlinear =
+                                    Some(expr::first_nonlinear(e, &scope).unwrap_or(e.span));
                             }
                         }
                     }

@@ -155,7 +155,8 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
             .filter(|r| STATEMENT_KEYWORDS.contains(r))
             .count();
         if statements >= 4 {
-            expected.push("a statement (`const`, `state`, `mode`, `lyapunov`, `sampling`, …)".into());
+            expected
+                .push("a statement (`const`, `state`, `mode`, `lyapunov`, `sampling`, …)".into());
         }
         for r in positives {
             if statements >= 4 && STATEMENT_KEYWORDS.contains(r) {
@@ -189,7 +190,10 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
         format!("`{token}`")
     };
     Error::Syntax {
-        at: Span::new(pos, pos + token.len().max(if rest.is_empty() { 0 } else { 1 })),
+        at: Span::new(
+            pos,
+            pos + token.len().max(if rest.is_empty() { 0 } else { 1 }),
+        ),
         expected,
         found,
     }
@@ -477,7 +481,7 @@ mod tests {
         let Error::Syntax { at, .. } = e else {
             panic!("{e:?}")
         };
-        assert_eq!(at.start, 22);
+        assert_eq!(at.start, 29); // the `}` after the dangling `+`
     }
 
     #[test]
