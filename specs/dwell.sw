@@ -4,7 +4,7 @@
 // time τd = 2 > ln μ / κ ≈ 1.386. η = 1/(100√2) gives ε ≈ 0.34 and 7 696 008 symbolic states.
 // Goal: stay in [-6, 6] × [-4, 4] while avoiding [-1.5, 1.5] × [-1, 1], which contains both
 // modes' equilibria (the paper's Figs. 4 and 5).
-system dwell
+system two_modes
 
 state x1, x2
 

@@ -69,6 +69,8 @@ pub enum Error {
         name: String,
         suggestion: Option<String>,
     },
+    /// `der x = …` for a name that is not a state variable.
+    NotAState { at: Span, name: String },
     /// A mode referred to by a name that no `mode` declares.
     UnknownMode { at: Span, name: String },
     /// A name (constant, state, mode) or a statement given twice.
@@ -272,7 +274,7 @@ impl Error {
                 found,
             } => {
                 let list = match expected.len() {
-                    0 => "something else".to_string(),
+                    0 => "a statement".to_string(),
                     1 => expected[0].clone(),
                     _ => format!(
                         "{} or {}",
@@ -289,7 +291,7 @@ impl Error {
             }
             TooDeep { at, limit } => d(
                 "swc::syntax::too_deep",
-                format!("brackets nested more than {limit} deep"),
+                format!("brackets or operators nested more than {limit} deep"),
                 vec![(*at, "nesting exceeds the limit here".into())],
                 Some("split the expression with `const` definitions".into()),
             ),
@@ -302,11 +304,18 @@ impl Error {
                 format!("unknown name `{name}`"),
                 vec![(*at, "not a constant, state variable or built-in".into())],
                 Some(match suggestion {
-                    Some(s) => format!("did you mean `{s}`? Constants must be defined before use"),
+                    Some(s) => format!("did you mean `{s}`?"),
                     None => format!(
-                        "define it with `const {name} = …` before this line, or declare it in `state`"
+                        "define it with `const {name} = …` (a constant may use only constants \
+                         defined before it), or declare it in `state`"
                     ),
                 }),
+            ),
+            NotAState { at, name } => d(
+                "swc::name::not_a_state",
+                format!("`{name}` is not a state variable"),
+                vec![(*at, "`der` needs a state variable".into())],
+                Some(format!("declare it in `state` (e.g. `state …, {name}`), or fix the name")),
             ),
             UnknownMode { at, name } => d(
                 "swc::name::unknown_mode",
@@ -529,11 +538,19 @@ impl Error {
                     g(*tau_s)
                 ),
                 vec![(*at, format!("τd / τs = {}", g(tau_d / tau_s)))],
-                Some(format!(
-                    "Sec. 4.2 assumes τd = N·τs: use dwell {} or dwell {}",
-                    g((tau_d / tau_s).floor().max(1.0) * tau_s),
-                    g((tau_d / tau_s).ceil().max(1.0) * tau_s)
-                )),
+                Some({
+                    let lower = (tau_d / tau_s).floor().max(1.0) * tau_s;
+                    let upper = (tau_d / tau_s).ceil().max(1.0) * tau_s;
+                    if lower == upper {
+                        format!("Sec. 4.2 assumes τd = N·τs with N ≥ 1: use dwell {}", g(lower))
+                    } else {
+                        format!(
+                            "Sec. 4.2 assumes τd = N·τs: use dwell {} or dwell {}",
+                            g(lower),
+                            g(upper)
+                        )
+                    }
+                }),
             ),
             DwellTooShort {
                 at,

@@ -4,7 +4,8 @@
 //! resolved, sizes are checked against the `state` declaration, affine modes are recognised as
 //! `A x + b`. Every value keeps the span it came from so later stages can point into the spec.
 //! This stage checks *form*; whether the numbers satisfy the theorems is `certify`'s job.
-//! All independent errors are collected, not just the first.
+//! All independent errors are collected, not just the first — except after a duplicated name,
+//! which makes everything that uses it ambiguous.
 
 pub mod expr;
 
@@ -605,10 +606,9 @@ impl Lowering {
             match it {
                 ast::ModeItem::Der(x, e) => {
                     let Some(&i) = self.states.get(&x.name) else {
-                        self.errors.push(Error::UnknownName {
+                        self.errors.push(Error::NotAState {
                             at: x.span,
                             name: x.name.clone(),
-                            suggestion: None,
                         });
                         ok = false;
                         continue;
@@ -627,10 +627,11 @@ impl Lowering {
                     der_spans[i] = x.span;
                 }
                 ast::ModeItem::A(m) => {
-                    if a.is_some() {
+                    if let Some(first) = a {
+                        let first: &ast::Matrix = first;
                         self.errors.push(Error::Duplicate {
                             at: m.span,
-                            first: m.span,
+                            first: first.span,
                             what: "matrix",
                             name: "A".into(),
                         });
@@ -639,10 +640,11 @@ impl Lowering {
                     a = Some(m);
                 }
                 ast::ModeItem::B(v) => {
-                    if b.is_some() {
+                    if let Some(first) = b {
+                        let first: &ast::Vector = first;
                         self.errors.push(Error::Duplicate {
                             at: v.span,
-                            first: v.span,
+                            first: first.span,
                             what: "vector",
                             name: "b".into(),
                         });
@@ -751,6 +753,7 @@ impl Lowering {
             Ok(items) => items,
         };
         let mut kappa = None;
+        let mut kappa_span: Option<Span> = None;
         let mut common_m: Option<Matrix> = None;
         let mut per_mode: Vec<Option<Matrix>> = vec![None; modes.len()];
         let mut per_mode_spans: HashMap<String, Span> = HashMap::new();
@@ -758,15 +761,16 @@ impl Lowering {
         for it in items {
             match it {
                 ast::CertItem::Kappa(e) => {
-                    if kappa.is_some() {
+                    if let Some(first) = kappa_span {
                         self.errors.push(Error::Duplicate {
                             at: e.span,
-                            first: e.span,
+                            first,
                             what: "claim",
                             name: "kappa".into(),
                         });
                         ok = false;
                     }
+                    kappa_span = Some(e.span);
                     kappa = self.positive(e, "the claimed κ");
                     ok &= kappa.is_some();
                 }
@@ -831,10 +835,10 @@ impl Lowering {
             match common_m {
                 Some(m) => vec![m],
                 None => {
-                    self.errors.push(Error::CertificateShape {
+                    self.errors.push(Error::Missing {
                         at: span,
-                        common: true,
-                        modes: modes.len(),
+                        what: "matrix `M` in the certificate",
+                        example: "M = [[…]]",
                     });
                     return None;
                 }
