@@ -7,13 +7,16 @@
 //! - [`model`]: `lower(&ast::Spec) -> System` — names, constants, sizes, affine recognition;
 //! - [`certify`]: `check(System) -> Certified` — the conditions of Thm 4.1 / 4.2, η from ε, the
 //!   lattice and what the abstraction will hold;
-//! - abstraction, synthesis, emit: not yet (see the open issues);
+//! - [`abstraction`]: `build(&Certified) -> Abstraction` — posts and successor lists (CSR);
+//! - [`synthesis`]: fixed points on the graph — so far the safety game without dwell time;
+//! - emit, `swc synth`, the dwell-time product, reach-avoid: not yet (see the open issues);
 //! - [`report`]: what `swc check` prints; [`diag`]: every error and its wording;
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
 //! flows and their error).
 
+pub mod abstraction;
 pub mod certify;
 pub mod diag;
 pub mod driver;
@@ -22,3 +25,4 @@ pub mod lattice;
 pub mod model;
 pub mod report;
 pub mod syntax;
+pub mod synthesis;
