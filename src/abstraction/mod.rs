@@ -71,13 +71,26 @@ pub fn build(c: &Certified) -> Abstraction {
     let points: usize = shape.iter().product::<u64>() as usize;
     let rows = points * modes;
 
+    // Φ_p row-major and ψ_p as flat arrays: the hot loop allocates nothing.
+    let phi: Vec<Vec<f64>> = c
+        .modes
+        .iter()
+        .map(|m| (0..n * n).map(|e| m.flow.phi[(e / n, e % n)]).collect())
+        .collect();
+    let psi: Vec<Vec<f64>> = c
+        .modes
+        .iter()
+        .map(|m| m.flow.psi.iter().copied().collect())
+        .collect();
     let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..rows.div_ceil(CHUNK))
         .into_par_iter()
         .map(|chunk| {
             let mut counts = Vec::with_capacity(CHUNK);
             let mut succ = Vec::new();
             let mut x = vec![0.0; n];
+            let mut post = vec![0.0; n];
             let mut k = vec![0i64; n];
+            let mut range = vec![(0i64, 0i64); n];
             for r in chunk * CHUNK..((chunk + 1) * CHUNK).min(rows) {
                 let (q, p) = (r / modes, r % modes);
                 // Coordinates of q.
@@ -86,9 +99,16 @@ pub fn build(c: &Certified) -> Abstraction {
                     x[i] = (lo[i] + (rest % shape[i]) as i64) as f64 * h;
                     rest /= shape[i];
                 }
-                let post = c.modes[p].flow.apply(&x);
+                // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
+                for i in 0..n {
+                    let mut acc = psi[p][i];
+                    for j in 0..n {
+                        acc += phi[p][i * n + j] * x[j];
+                    }
+                    post[i] = acc;
+                }
                 let before = succ.len();
-                successors(&post, eta, h, &lo, &shape, &mut k, &mut succ);
+                successors(&post, eta, h, &lo, &shape, &mut range, &mut k, &mut succ);
                 counts.push((succ.len() - before) as u32);
             }
             (counts, succ)
@@ -116,30 +136,29 @@ pub fn build(c: &Certified) -> Abstraction {
 }
 
 /// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
+#[allow(clippy::too_many_arguments)]
 fn successors(
-    post: &nalgebra::DVector<f64>,
+    post: &[f64],
     eta: f64,
     h: f64,
     lo: &[i64],
     shape: &[u64],
+    range: &mut [(i64, i64)],
     k: &mut [i64],
     out: &mut Vec<u32>,
 ) {
     let n = shape.len();
     // Candidate index range per axis, clipped to the domain (relative to lo).
-    let mut from = vec![0i64; n];
-    let mut to = vec![0i64; n];
     for i in 0..n {
         let a = ((post[i] - eta) / h).floor() as i64 - lo[i];
         let b = ((post[i] + eta) / h).ceil() as i64 - lo[i];
-        from[i] = a.max(0);
-        to[i] = b.min(shape[i] as i64 - 1);
-        if from[i] > to[i] {
+        range[i] = (a.max(0), b.min(shape[i] as i64 - 1));
+        if range[i].0 > range[i].1 {
             return;
         }
+        k[i] = range[i].0;
     }
     // Odometer over the candidate box, last axis slowest, so flat indices increase.
-    k.copy_from_slice(&from);
     let eta2 = eta * eta;
     loop {
         let mut d2 = 0.0;
@@ -159,11 +178,11 @@ fn successors(
             if i == n {
                 return;
             }
-            if k[i] < to[i] {
+            if k[i] < range[i].1 {
                 k[i] += 1;
                 break;
             }
-            k[i] = from[i];
+            k[i] = range[i].0;
             i += 1;
         }
     }
