@@ -80,11 +80,17 @@ pub fn affine_flow_taylor(a: &DMatrix<f64>, b: &DVector<f64>, tau: f64) -> Affin
     split(&sum, a.nrows())
 }
 
-/// An evaluation of the error |computed post − exact post| for every x with ‖x‖ ≤ `radius`:
-/// four times the disagreement of the two methods, plus the rounding of evaluating Φ x + ψ.
-/// It is tiny (~1e-14 for the examples) but it is added to η, never assumed zero.
-pub fn flow_error(a: &DMatrix<f64>, b: &DVector<f64>, tau: f64, radius: f64) -> f64 {
-    let p = affine_flow(a, b, tau);
+/// An evaluation of the error |computed post − exact post| of `p` (the flow of `a`, `b` over
+/// `tau` by [`affine_flow`]) for every x with ‖x‖ ≤ `radius`: four times the disagreement with
+/// the second method, plus the rounding of evaluating Φ x + ψ. It is tiny (~1e-14 for the
+/// examples) but it is added to η, never assumed zero.
+pub fn flow_error(
+    p: &AffineFlow,
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    tau: f64,
+    radius: f64,
+) -> f64 {
     let q = affine_flow_taylor(a, b, tau);
     let n = a.nrows() as f64;
     let u = f64::EPSILON;
@@ -119,6 +125,6 @@ mod tests {
         // ψ = ∫0^τ e^{A s} b ds = [sin τ, cos τ - 1].
         assert!((p.psi[0] - 2f64.sin()).abs() < 1e-14);
         assert!((p.psi[1] - (2f64.cos() - 1.0)).abs() < 1e-14);
-        assert!(flow_error(&a, &b, 2.0, 10.0) < 1e-11);
+        assert!(flow_error(&p, &a, &b, 2.0, 10.0) < 1e-11);
     }
 }

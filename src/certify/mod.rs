@@ -234,9 +234,14 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     // Eq. (4.1) / (4.3): η ≤ f·ε, less the flow error e.
     let factor = theorem_factor(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma);
     let radius = corner_radius(&system.domain);
-    let flow_error = affine
+    let flows: Vec<AffineFlow> = affine
         .iter()
-        .map(|(a, b)| flow::flow_error(a, b, tau_s, radius))
+        .map(|(a, b)| flow::affine_flow(a, b, tau_s))
+        .collect();
+    let flow_error = flows
+        .iter()
+        .zip(&affine)
+        .map(|(f, (a, b))| flow::flow_error(f, a, b, tau_s, radius))
         .fold(0.0, f64::max);
     let (eta, epsilon) = precision(&system, theorem, factor, flow_error)?;
 
@@ -263,13 +268,9 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
 
     let modes = affine
         .into_iter()
+        .zip(flows)
         .zip(&kappas)
-        .map(|((a, b), &kappa)| ModeCertificate {
-            flow: flow::affine_flow(&a, &b, tau_s),
-            a,
-            b,
-            kappa,
-        })
+        .map(|(((a, b), flow), &kappa)| ModeCertificate { flow, a, b, kappa })
         .collect();
     Ok(Certified {
         theorem,
