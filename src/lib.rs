@@ -18,8 +18,10 @@
 
 pub mod abstraction;
 pub mod certify;
+pub mod controller;
 pub mod diag;
 pub mod driver;
+pub mod emit;
 pub mod flow;
 pub mod lattice;
 pub mod model;

@@ -4,26 +4,67 @@
 //! States are the lattice points of C, numbered with the first axis varying fastest. For every
 //! (point q, mode p) the post x(τs, q, p) = Φ_p q + ψ_p is computed exactly (affine flow), and its
 //! successors are every lattice point q' of C with ‖x(τs, q, p) − q'‖ ≤ η (DESIGN.md,
-//! "Transitions"; successors outside C are not part of the model). The result is a compressed
-//! sparse row table: row (q, p) lists its successors in increasing order. Rows are computed in
-//! parallel with rayon in fixed chunks and concatenated in order, so the table is identical for
-//! any thread count. This is the work-in-progress core of the synthesis issue; `swc synth` and
-//! the dwell-time game build on it.
+//! "Transitions"; successors outside C are not part of the model).
+//!
+//! The graph is stored as one compressed sparse row table per mode ([`Csr`]: row q lists its
+//! successors in increasing order), about 4 bytes per transition plus 4 per row. Rows are
+//! computed in parallel with rayon over fixed chunks and concatenated in order, so the tables are
+//! identical for any thread count. The dwell-time product (q, p, i) is *not* stored: the games
+//! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
 use crate::certify::Certified;
+use crate::lattice::MAX_INDEX;
 use rayon::prelude::*;
 
-/// The lattice abstraction over the domain, as successor lists.
+/// A compressed sparse row table: row r is `targets[offsets[r]..offsets[r + 1]]`.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct Csr {
+    pub offsets: Vec<u32>,
+    pub targets: Vec<u32>,
+}
+
+impl Csr {
+    pub fn rows(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    #[inline]
+    pub fn row(&self, r: usize) -> &[u32] {
+        &self.targets[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+    }
+
+    /// The transposed table over `columns` rows: row q' lists every r with q' in row r,
+    /// increasing (the predecessor lists the games walk).
+    pub fn transpose(&self, columns: usize) -> Csr {
+        let mut offsets = vec![0u32; columns + 1];
+        for &t in &self.targets {
+            offsets[t as usize + 1] += 1;
+        }
+        for i in 0..columns {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets[..columns].to_vec();
+        let mut targets = vec![0u32; self.targets.len()];
+        for r in 0..self.rows() {
+            for &t in self.row(r) {
+                let f = &mut fill[t as usize];
+                targets[*f as usize] = r as u32;
+                *f += 1;
+            }
+        }
+        Csr { offsets, targets }
+    }
+}
+
+/// The lattice abstraction over the domain: per mode, the successor lists of every point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Abstraction {
     /// Points per axis.
     pub shape: Vec<u64>,
-    /// Lowest index per axis (point i has coordinates (lo + digits of i)·h).
+    /// Lowest lattice index per axis (point q has indices lo + the digits of q).
     pub lo: Vec<i64>,
-    pub modes: usize,
-    /// Row r = q·modes + p spans `successors[offsets[r]..offsets[r + 1]]`.
-    pub offsets: Vec<u32>,
-    pub successors: Vec<u32>,
+    /// `posts[p].row(q)`: the successors of q under mode p.
+    pub posts: Vec<Csr>,
 }
 
 impl Abstraction {
@@ -31,15 +72,19 @@ impl Abstraction {
         self.shape.iter().product::<u64>() as usize
     }
 
+    pub fn modes(&self) -> usize {
+        self.posts.len()
+    }
+
     /// The successors of point `q` under mode `p`, increasing.
+    #[inline]
     pub fn post(&self, q: u32, p: usize) -> &[u32] {
-        let r = q as usize * self.modes + p;
-        &self.successors[self.offsets[r] as usize..self.offsets[r + 1] as usize]
+        self.posts[p].row(q as usize)
     }
 
     /// Number of transitions (q, p, q').
     pub fn transitions(&self) -> usize {
-        self.successors.len()
+        self.posts.iter().map(|c| c.targets.len()).sum()
     }
 
     /// Lattice indices of flat point `q`.
@@ -55,135 +100,175 @@ impl Abstraction {
             })
             .collect()
     }
+
+    /// Bytes held by the tables.
+    pub fn bytes(&self) -> usize {
+        self.posts
+            .iter()
+            .map(|c| 4 * (c.offsets.len() + c.targets.len()))
+            .sum()
+    }
 }
 
-/// Rows per parallel work item: fixed, so the split never depends on the thread count.
-const CHUNK: usize = 4096;
+/// Points per parallel work item: fixed, so the split never depends on the thread count.
+const CHUNK: usize = 8192;
 
 /// Builds the abstraction of a certified system.
 pub fn build(c: &Certified) -> Abstraction {
     let shape = c.lattice.shape();
     let lo = c.lattice.lo.clone();
-    let n = shape.len();
-    let h = c.lattice.spacing;
-    let eta = c.eta;
-    let modes = c.modes.len();
     let points: usize = shape.iter().product::<u64>() as usize;
-    let rows = points * modes;
-
-    // Φ_p row-major and ψ_p as flat arrays: the hot loop allocates nothing.
-    let phi: Vec<Vec<f64>> = c
+    let posts = c
         .modes
         .iter()
-        .map(|m| (0..n * n).map(|e| m.flow.phi[(e / n, e % n)]).collect())
-        .collect();
-    let psi: Vec<Vec<f64>> = c
-        .modes
-        .iter()
-        .map(|m| m.flow.psi.iter().copied().collect())
-        .collect();
-    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..rows.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|chunk| {
-            let mut counts = Vec::with_capacity(CHUNK);
-            let mut succ = Vec::new();
-            let mut x = vec![0.0; n];
-            let mut post = vec![0.0; n];
-            let mut k = vec![0i64; n];
-            let mut range = vec![(0i64, 0i64); n];
-            for r in chunk * CHUNK..((chunk + 1) * CHUNK).min(rows) {
-                let (q, p) = (r / modes, r % modes);
-                // Coordinates of q.
-                let mut rest = q as u64;
-                for i in 0..n {
-                    x[i] = (lo[i] + (rest % shape[i]) as i64) as f64 * h;
-                    rest /= shape[i];
+        .map(|m| {
+            let n = shape.len();
+            // Φ row-major and ψ as flat arrays: the hot loop allocates nothing.
+            let phi: Vec<f64> = (0..n * n).map(|e| m.flow.phi[(e / n, e % n)]).collect();
+            let psi: Vec<f64> = m.flow.psi.iter().copied().collect();
+            let geometry = Geometry {
+                phi: &phi,
+                psi: &psi,
+                eta: c.eta,
+                h: c.lattice.spacing,
+                lo: &lo,
+                shape: &shape,
+            };
+            let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..points.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|chunk| geometry.rows(chunk * CHUNK..((chunk + 1) * CHUNK).min(points)))
+                .collect();
+            let total: usize = chunks.iter().map(|c| c.1.len()).sum();
+            let mut offsets = Vec::with_capacity(points + 1);
+            let mut targets = Vec::with_capacity(total);
+            offsets.push(0u32);
+            for (counts, succ) in chunks {
+                for cnt in counts {
+                    let last = offsets[offsets.len() - 1];
+                    offsets.push(last + cnt);
                 }
-                // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
-                for i in 0..n {
-                    let mut acc = psi[p][i];
-                    for j in 0..n {
-                        acc += phi[p][i * n + j] * x[j];
-                    }
-                    post[i] = acc;
-                }
-                let before = succ.len();
-                successors(&post, eta, h, &lo, &shape, &mut range, &mut k, &mut succ);
-                counts.push((succ.len() - before) as u32);
+                targets.extend_from_slice(&succ);
             }
-            (counts, succ)
+            Csr { offsets, targets }
         })
         .collect();
-
-    let mut offsets = Vec::with_capacity(rows + 1);
-    offsets.push(0u32);
-    let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-    let mut successors_all = Vec::with_capacity(total);
-    for (counts, succ) in chunks {
-        for cnt in counts {
-            let last = *offsets.last().unwrap_or(&0);
-            offsets.push(last + cnt);
-        }
-        successors_all.extend_from_slice(&succ);
-    }
-    Abstraction {
-        shape,
-        lo,
-        modes,
-        offsets,
-        successors: successors_all,
-    }
+    Abstraction { shape, lo, posts }
 }
 
-/// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
-#[allow(clippy::too_many_arguments)]
-fn successors(
-    post: &[f64],
+/// ⌊x⌋ for |x| < 2⁵⁰, without a libm call (the baseline x86-64 target has no rounding
+/// instruction, and this runs for every candidate of every post).
+#[inline]
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
+}
+
+/// ⌈x⌉ for |x| < 2⁵⁰.
+#[inline]
+fn ceil(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x { t + 1 } else { t }
+}
+
+/// What one mode's successor computation needs.
+struct Geometry<'a> {
+    phi: &'a [f64],
+    psi: &'a [f64],
     eta: f64,
     h: f64,
-    lo: &[i64],
-    shape: &[u64],
-    range: &mut [(i64, i64)],
-    k: &mut [i64],
-    out: &mut Vec<u32>,
-) {
-    let n = shape.len();
-    // Candidate index range per axis, clipped to the domain (relative to lo).
-    for i in 0..n {
-        let a = ((post[i] - eta) / h).floor() as i64 - lo[i];
-        let b = ((post[i] + eta) / h).ceil() as i64 - lo[i];
-        range[i] = (a.max(0), b.min(shape[i] as i64 - 1));
-        if range[i].0 > range[i].1 {
-            return;
+    lo: &'a [i64],
+    shape: &'a [u64],
+}
+
+impl Geometry<'_> {
+    /// Successor counts and concatenated successor lists of the points in `range`.
+    fn rows(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
+        let n = self.shape.len();
+        let mut counts = Vec::with_capacity(range.len());
+        let mut succ = Vec::with_capacity(range.len() * 2);
+        let mut x = vec![0.0; n];
+        let mut post = vec![0.0; n];
+        let mut from = vec![0i64; n];
+        let mut to = vec![0i64; n];
+        let mut k = vec![0i64; n];
+        for q in range {
+            let mut rest = q as u64;
+            for i in 0..n {
+                x[i] = (self.lo[i] + (rest % self.shape[i]) as i64) as f64 * self.h;
+                rest /= self.shape[i];
+            }
+            // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
+            for i in 0..n {
+                let mut acc = self.psi[i];
+                for j in 0..n {
+                    acc += self.phi[i * n + j] * x[j];
+                }
+                post[i] = acc;
+            }
+            let before = succ.len();
+            self.successors(&post, &mut from, &mut to, &mut k, &mut succ);
+            counts.push((succ.len() - before) as u32);
         }
-        k[i] = range[i].0;
+        (counts, succ)
     }
-    // Odometer over the candidate box, last axis slowest, so flat indices increase.
-    let eta2 = eta * eta;
-    loop {
-        let mut d2 = 0.0;
-        let mut flat: u64 = 0;
-        let mut stride: u64 = 1;
+
+    /// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
+    fn successors(
+        &self,
+        post: &[f64],
+        from: &mut [i64],
+        to: &mut [i64],
+        k: &mut [i64],
+        out: &mut Vec<u32>,
+    ) {
+        let n = self.shape.len();
+        let (eta, h) = (self.eta, self.h);
+        // Candidate indices per axis, relative to lo and clipped to the domain. The bounds are
+        // widened by 1e-9 of a cell so that rounding can only add a candidate, never lose one;
+        // the distance test below decides.
         for i in 0..n {
-            let xi = (lo[i] + k[i]) as f64 * h;
-            d2 += (post[i] - xi) * (post[i] - xi);
-            flat += k[i] as u64 * stride;
-            stride *= shape[i];
-        }
-        if d2 <= eta2 {
-            out.push(flat as u32);
-        }
-        let mut i = 0;
-        loop {
-            if i == n {
+            let a = (post[i] - eta) / h - 1e-9;
+            let b = (post[i] + eta) / h + 1e-9;
+            // Far outside the domain (or not finite): no candidate.
+            if !(a.abs() < MAX_INDEX && b.abs() < MAX_INDEX) {
                 return;
             }
-            if k[i] < range[i].1 {
-                k[i] += 1;
-                break;
+            let a = (ceil(a) - self.lo[i]).max(0);
+            let b = (floor(b) - self.lo[i]).min(self.shape[i] as i64 - 1);
+            if a > b {
+                return;
             }
-            k[i] = range[i].0;
-            i += 1;
+            from[i] = a;
+            to[i] = b;
+        }
+        k.copy_from_slice(from);
+        let eta2 = eta * eta;
+        // Odometer over the candidate box, first axis fastest, so flat indices increase.
+        loop {
+            let mut d2 = 0.0;
+            let mut flat: u64 = 0;
+            let mut stride: u64 = 1;
+            for i in 0..n {
+                let d = post[i] - (self.lo[i] + k[i]) as f64 * h;
+                d2 += d * d;
+                flat += k[i] as u64 * stride;
+                stride *= self.shape[i];
+            }
+            if d2 <= eta2 {
+                out.push(flat as u32);
+            }
+            let mut i = 0;
+            loop {
+                if i == n {
+                    return;
+                }
+                if k[i] < to[i] {
+                    k[i] += 1;
+                    break;
+                }
+                k[i] = from[i];
+                i += 1;
+            }
         }
     }
 }
@@ -205,16 +290,17 @@ mod tests {
         let c = certified("boost_coarse.sw");
         let a = build(&c);
         assert_eq!(a.points(), 85);
+        assert_eq!(a.modes(), 2);
         let h = c.lattice.spacing;
         for q in 0..a.points() as u32 {
             let xq: Vec<f64> = a.indices(q).iter().map(|k| *k as f64 * h).collect();
-            for p in 0..a.modes {
+            for p in 0..a.modes() {
                 let post = c.modes[p].flow.apply(&xq);
                 let expected: Vec<u32> = (0..a.points() as u32)
                     .filter(|&q2| {
                         let y: Vec<f64> = a.indices(q2).iter().map(|k| *k as f64 * h).collect();
-                        let d: f64 = (0..2).map(|i| (post[i] - y[i]).powi(2)).sum::<f64>().sqrt();
-                        d <= c.eta
+                        let d2: f64 = (0..2).map(|i| (post[i] - y[i]).powi(2)).sum();
+                        d2.sqrt() <= c.eta
                     })
                     .collect();
                 assert_eq!(a.post(q, p), expected.as_slice(), "q={q} p={p}");
@@ -238,5 +324,24 @@ mod tests {
             .install(|| build(&c));
         assert_eq!(one, two);
         assert_eq!(one.points(), 642_001);
+    }
+}
+
+#[cfg(test)]
+mod transpose_tests {
+    use super::Csr;
+
+    #[test]
+    fn transpose_inverts_rows() {
+        let c = Csr {
+            offsets: vec![0, 2, 2, 5],
+            targets: vec![0, 3, 1, 2, 3],
+        };
+        let t = c.transpose(4);
+        assert_eq!(t.row(0), &[0]);
+        assert_eq!(t.row(1), &[2]);
+        assert_eq!(t.row(2), &[2]);
+        assert_eq!(t.row(3), &[0, 2]);
+        assert_eq!(t.transpose(3), c);
     }
 }

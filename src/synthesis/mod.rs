@@ -1,197 +1,254 @@
-//! Stage 5, synthesis: fixed points on the abstraction's graph. It sees the graph and the
-//! lattice sets, never the dynamics.
+//! Stage 5, synthesis: `solve(&Certified, &Abstraction, Semantics) -> Controller`, fixed points on
+//! the abstraction's graph. It sees the graph and the lattice sets, never the dynamics.
 //!
-//! Implemented so far: the safety game without dwell time (Thm 4.1 abstractions), both
-//! semantics of DESIGN.md, as a linear-time worklist over predecessor lists — each transition is
-//! looked at a bounded number of times, no repeated sweeps. The result is the most permissive
-//! controller: the maximal controlled-invariant subset of safe ∖ avoid, with every allowed mode
-//! at every winning point. Work in progress towards the synthesis issue (dwell-time product,
-//! reach-avoid, `swc synth`).
+//! Two arenas share one solver ([`arena`]): the lattice abstraction itself (Thm 4.1, states q,
+//! actions = modes) and the dwell-time product of Sec. 4.2 (states (q, p, i)), which is never
+//! stored: its successors and predecessors are derived from the base graph on the fly. Both
+//! games are linear-time worklist algorithms over predecessor lists — every (action, successor)
+//! pair is touched a bounded number of times, there are no repeated sweeps:
+//!
+//! - safety: the maximal controlled-invariant subset of safe ∖ avoid, most permissive (every
+//!   allowed action kept);
+//! - reach-avoid: the least fixed point W₀ = target ∩ safe ∖ avoid, W_{k+1} = W_k ∪ {s ∈ safe ∖ avoid :
+//!   some action of s has its successors (all, or one under `choice`) in W_k}, with the
+//!   steps-to-target of every winning state; only actions that decrease it are kept.
+//!
+//! Semantics (DESIGN.md): `adversarial` — every successor must be winning; `choice` — one must.
 
-use crate::abstraction::Abstraction;
+pub mod arena;
+
+use crate::abstraction::{Abstraction, Csr};
+use crate::certify::Certified;
+use crate::controller::{Controller, Problem, UNREACHABLE};
 use crate::lattice::IndexBox;
 use crate::syntax::ast::Semantics;
+use arena::{Arena, DwellArena, PlainArena};
 
-/// The most permissive safety controller: for each lattice point, the bit set of allowed modes
-/// (bit p = mode p); 0 = not winning.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Controller {
-    pub allowed: Vec<u64>,
-}
-
-impl Controller {
-    pub fn winning(&self) -> usize {
-        self.allowed.iter().filter(|&&m| m != 0).count()
-    }
-}
-
-/// The lattice points of `safe ∖ avoid` (closed boxes, on indices).
+/// Per lattice point: in safe ∖ avoid (closed boxes, decided on indices).
 pub fn safe_points(a: &Abstraction, safe: &[IndexBox], avoid: &[IndexBox]) -> Vec<bool> {
-    (0..a.points() as u32)
-        .map(|q| {
-            let k = a.indices(q);
-            safe.iter().any(|b| b.contains(&k)) && !avoid.iter().any(|b| b.contains(&k))
-        })
-        .collect()
+    points_in(a, safe, avoid)
 }
 
-/// Predecessor lists: for each point q', the rows r = q·m + p with q' ∈ post(q, p).
-fn predecessors(a: &Abstraction) -> (Vec<u32>, Vec<u32>) {
-    let points = a.points();
-    let mut count = vec![0u32; points + 1];
-    for &s in &a.successors {
-        count[s as usize + 1] += 1;
-    }
-    for i in 0..points {
-        count[i + 1] += count[i];
-    }
-    let offsets = count.clone();
-    let mut fill = count;
-    let mut rows = vec![0u32; a.successors.len()];
-    for r in 0..points * a.modes {
-        for &s in &a.successors[a.offsets[r] as usize..a.offsets[r + 1] as usize] {
-            rows[fill[s as usize] as usize] = r as u32;
-            fill[s as usize] += 1;
-        }
-    }
-    (offsets, rows)
+/// Per lattice point: in the target ∩ safe ∖ avoid.
+pub fn target_points(
+    a: &Abstraction,
+    reach: &[IndexBox],
+    safe: &[IndexBox],
+    avoid: &[IndexBox],
+) -> Vec<bool> {
+    let s = points_in(a, safe, avoid);
+    let t = points_in(a, reach, &[]);
+    s.iter().zip(&t).map(|(a, b)| *a && *b).collect()
 }
 
-/// The safety game: the maximal W ⊆ `safe` such that every point of W has an action whose
-/// successors are all in W (`adversarial`) or one of whose successors is in W (`choice`);
-/// actions with no successor in the domain are never allowed.
-pub fn solve_safety(a: &Abstraction, safe: &[bool], semantics: Semantics) -> Controller {
-    let m = a.modes;
-    let points = a.points();
-    let (pred_off, pred) = predecessors(a);
-    // Per row: adversarial — "still good" flag; choice — successors still in W.
-    let mut good_succ = vec![0u32; points * m];
-    let mut alive_actions = vec![0u32; points];
-    let mut in_w = safe.to_vec();
-    for q in 0..points {
-        for p in 0..m {
-            let r = q * m + p;
-            let post = &a.successors[a.offsets[r] as usize..a.offsets[r + 1] as usize];
-            let inside = post.iter().filter(|&&s| in_w[s as usize]).count() as u32;
-            let good = match semantics {
-                Semantics::Adversarial => !post.is_empty() && inside as usize == post.len(),
-                Semantics::Choice => inside > 0,
+/// Points in the union of `inside` minus the union of `outside`, by an odometer over the
+/// lattice (no per-point allocation).
+fn points_in(a: &Abstraction, inside: &[IndexBox], outside: &[IndexBox]) -> Vec<bool> {
+    let n = a.shape.len();
+    let mut out = Vec::with_capacity(a.points());
+    let mut k: Vec<i64> = a.lo.clone();
+    for _ in 0..a.points() {
+        out.push(inside.iter().any(|b| b.contains(&k)) && !outside.iter().any(|b| b.contains(&k)));
+        for i in 0..n {
+            if k[i] < a.lo[i] + a.shape[i] as i64 - 1 {
+                k[i] += 1;
+                break;
+            }
+            k[i] = a.lo[i];
+        }
+    }
+    out
+}
+
+/// Solves the spec's game on its abstraction and packs the controller.
+pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u64) -> Controller {
+    let safe = safe_points(a, &c.safe, &c.avoid);
+    let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+    let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
+        (None, None) => {
+            let (w, g) = safety(&PlainArena::new(a, &preds), &safe, semantics);
+            (Problem::Safety, pack_safety(&PlainArena::new(a, &preds), &w, &g), None)
+        }
+        (None, Some(n)) => {
+            let arena = DwellArena::new(a, &preds, n as usize);
+            let (w, g) = safety(&arena, &safe, semantics);
+            (Problem::Safety, pack_safety(&arena, &w, &g), None)
+        }
+        (Some(reach), dwell) => {
+            let target = target_points(a, reach, &c.safe, &c.avoid);
+            let (masks, steps) = match dwell {
+                None => reach_avoid(&PlainArena::new(a, &preds), &safe, &target, semantics),
+                Some(n) => reach_avoid(
+                    &DwellArena::new(a, &preds, n as usize),
+                    &safe,
+                    &target,
+                    semantics,
+                ),
             };
-            good_succ[r] = if good { inside.max(1) } else { 0 };
-            if good {
-                alive_actions[q] += 1;
+            (Problem::ReachAvoid, masks, Some(steps))
+        }
+    };
+    let s = &c.system;
+    Controller {
+        spec_hash,
+        system: s.name.clone(),
+        state_names: s.states.iter().map(|v| v.name.clone()).collect(),
+        mode_names: s.modes.iter().map(|m| m.name.clone()).collect(),
+        spacing: c.lattice.spacing,
+        eta: c.eta,
+        epsilon: c.epsilon,
+        tau_s: c.tau_s,
+        lo: a.lo.clone(),
+        shape: a.shape.clone(),
+        dwell_steps: c.dwell_steps.map(|n| n as u32),
+        semantics,
+        problem,
+        allowed,
+        steps,
+    }
+}
+
+/// The safety game. Returns per state "winning" and per action slot a nonzero value iff the
+/// action is allowed (adversarial: all successors winning; choice: the number of winning
+/// successors).
+pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> (Vec<bool>, Vec<u8>) {
+    let states = arena.states();
+    let mut good = arena.initial_counts(safe, semantics);
+    let mut win = vec![false; states];
+    let mut work: Vec<u32> = Vec::new();
+    arena.for_each_state(|s, slots, _| {
+        if safe[arena.point(s)] {
+            if slots.into_iter().all(|sl| good[sl] == 0) {
+                work.push(s as u32);
+            } else {
+                win[s] = true;
+            }
+        }
+    });
+    while let Some(t) = work.pop() {
+        arena.predecessors(t as usize, |sl, o, slots| {
+            if good[sl] == 0 {
+                return;
+            }
+            good[sl] = match semantics {
+                Semantics::Adversarial => 0,
+                Semantics::Choice => good[sl] - 1,
+            };
+            if good[sl] == 0 && win[o] && slots.into_iter().all(|x| good[x] == 0) {
+                win[o] = false;
+                work.push(o as u32);
+            }
+        });
+    }
+    (win, good)
+}
+
+fn pack_safety<A: Arena>(arena: &A, win: &[bool], good: &[u8]) -> Vec<u8> {
+    let bytes = arena.modes().div_ceil(8);
+    let mut out = vec![0u8; arena.states() * bytes];
+    arena.for_each_state(|s, slots, forced| {
+        if !win[s] {
+            return;
+        }
+        let start = slots.start;
+        for sl in slots {
+            if good[sl] > 0 {
+                let p = forced.unwrap_or(sl - start);
+                out[s * bytes + p / 8] |= 1 << (p % 8);
+            }
+        }
+    });
+    out
+}
+
+/// The reach-avoid game: allowed-mode masks and steps-to-target per state.
+pub fn reach_avoid<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    target: &[bool],
+    semantics: Semantics,
+) -> (Vec<u8>, Vec<u32>) {
+    let states = arena.states();
+    // Adversarial: per action, successors not yet winning; choice: 1 until one is.
+    let mut remaining = arena.successor_counts();
+    if semantics == Semantics::Choice {
+        for r in remaining.iter_mut() {
+            *r = (*r > 0) as u8;
+        }
+    }
+    let mut steps = vec![UNREACHABLE; states];
+    let mut queue: Vec<u32> = Vec::new();
+    for s in 0..states {
+        if target[arena.point(s)] {
+            steps[s] = 0;
+            queue.push(s as u32);
+        }
+    }
+    // Breadth first: states leave the queue in nondecreasing steps, so the first time an action
+    // becomes winning is at the smallest k (W_k is the least fixed point's k-th iterate).
+    let mut head = 0;
+    while head < queue.len() {
+        let t = queue[head] as usize;
+        head += 1;
+        let k = steps[t];
+        arena.predecessors(t, |sl, o, _| {
+            if remaining[sl] == 0 {
+                return;
+            }
+            remaining[sl] -= 1;
+            if remaining[sl] == 0 {
+                if steps[o] == UNREACHABLE && safe[arena.point(o)] {
+                    steps[o] = k + 1;
+                    queue.push(o as u32);
+                }
+            }
+        });
+    }
+    // Keep the actions that decrease steps-to-target; every admissible action at the target.
+    let bytes = arena.modes().div_ceil(8);
+    let mut masks = vec![0u8; states * bytes];
+    for s in 0..states {
+        let k = steps[s];
+        if k == UNREACHABLE {
+            continue;
+        }
+        for sl in arena.slots(s) {
+            let allowed = if k == 0 {
+                true
+            } else {
+                let mut any = false;
+                let mut all = true;
+                let mut count = 0;
+                arena.successors(sl, |t| {
+                    count += 1;
+                    let lower = steps[t] < k;
+                    any |= lower;
+                    all &= lower;
+                });
+                match semantics {
+                    Semantics::Adversarial => count > 0 && all,
+                    Semantics::Choice => any,
+                }
+            };
+            if allowed {
+                let p = arena.action(sl);
+                masks[s * bytes + p / 8] |= 1 << (p % 8);
             }
         }
     }
-    let mut work: Vec<u32> = (0..points as u32)
-        .filter(|&q| in_w[q as usize] && alive_actions[q as usize] == 0)
-        .collect();
-    for &q in &work {
-        in_w[q as usize] = false;
-    }
-    while let Some(q) = work.pop() {
-        for &r in &pred[pred_off[q as usize] as usize..pred_off[q as usize + 1] as usize] {
-            let r = r as usize;
-            if good_succ[r] == 0 {
-                continue;
-            }
-            let kill = match semantics {
-                Semantics::Adversarial => true,
-                Semantics::Choice => {
-                    good_succ[r] -= 1;
-                    good_succ[r] == 0
-                }
-            };
-            if kill {
-                good_succ[r] = 0;
-                let q0 = r / m;
-                alive_actions[q0] -= 1;
-                if alive_actions[q0] == 0 && in_w[q0] {
-                    in_w[q0] = false;
-                    work.push(q0 as u32);
-                }
-            }
+    (masks, steps)
+}
+
+/// How many winning states allow each set of modes: (mask, count), by mask.
+pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
+    let mut map: std::collections::BTreeMap<Vec<u8>, usize> = Default::default();
+    for s in 0..c.states() {
+        if c.is_winning(s) {
+            *map.entry(c.mask(s).to_vec()).or_default() += 1;
         }
     }
-    let allowed = (0..points)
-        .map(|q| {
-            if !in_w[q] {
-                return 0;
-            }
-            (0..m)
-                .filter(|&p| good_succ[q * m + p] > 0)
-                .fold(0u64, |acc, p| acc | 1 << p)
-        })
-        .collect();
-    Controller { allowed }
+    map.into_iter().collect()
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::{abstraction, driver};
-
-    /// The same game by repeated full sweeps, straight from the definition.
-    fn naive(a: &Abstraction, safe: &[bool], semantics: Semantics) -> Controller {
-        let mut w = safe.to_vec();
-        let ok = |w: &[bool], q: usize, p: usize| {
-            let post = a.post(q as u32, p);
-            match semantics {
-                Semantics::Adversarial => !post.is_empty() && post.iter().all(|&s| w[s as usize]),
-                Semantics::Choice => post.iter().any(|&s| w[s as usize]),
-            }
-        };
-        loop {
-            let next: Vec<bool> = (0..a.points())
-                .map(|q| w[q] && (0..a.modes).any(|p| ok(&w, q, p)))
-                .collect();
-            if next == w {
-                break;
-            }
-            w = next;
-        }
-        Controller {
-            allowed: (0..a.points())
-                .map(|q| {
-                    if !w[q] {
-                        return 0;
-                    }
-                    (0..a.modes)
-                        .filter(|&p| ok(&w, q, p))
-                        .fold(0, |acc, p| acc | 1 << p)
-                })
-                .collect(),
-        }
-    }
-
-    fn game(spec: &str) -> (Abstraction, Vec<bool>) {
-        let path = format!("{}/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
-        let c = driver::check(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let a = abstraction::build(&c);
-        let safe = safe_points(&a, &c.safe, &c.avoid);
-        (a, safe)
-    }
-
-    #[test]
-    fn worklist_equals_naive_fixed_point_on_coarse_boost() {
-        let (a, safe) = game("boost_coarse.sw");
-        for s in [Semantics::Adversarial, Semantics::Choice] {
-            assert_eq!(solve_safety(&a, &safe, s), naive(&a, &safe, s), "{s:?}");
-        }
-    }
-
-    #[test]
-    fn adversarial_wins_no_more_than_choice() {
-        let (a, safe) = game("boost_coarse.sw");
-        let adv = solve_safety(&a, &safe, Semantics::Adversarial);
-        let cho = solve_safety(&a, &safe, Semantics::Choice);
-        for q in 0..a.points() {
-            // Every winning point and allowed mode of adversarial is one of choice.
-            assert_eq!(adv.allowed[q] & !cho.allowed[q], 0, "q={q}");
-        }
-        assert!(
-            adv.winning() > 0,
-            "the coarse boost has winning states (DESIGN.md)"
-        );
-    }
-}
+mod tests;

@@ -1,0 +1,122 @@
+//! The synthesized controller: what `synthesis` produces, what `emit` writes (ctrl.bin, …),
+//! what the loader reads back and what simulation runs. It holds the lattice and the
+//! allowed-mode set of every symbolic state — nothing of the dynamics.
+//!
+//! Symbolic states are numbered with the first lattice axis varying fastest. Without dwell time a
+//! state is a lattice point q (index = flat point index). With dwell time N a state is (q, p, i),
+//! p the current mode and i ∈ {0..N−1} the periods since the last switch (paper, Sec. 4.2), at
+//! index `(p·N + i)·P + q` (P = lattice points): one plane of lattice points per (p, i).
+
+use crate::syntax::ast::Semantics;
+
+/// Which game was solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Problem {
+    /// Stay in safe ∖ avoid forever.
+    Safety,
+    /// Reach the target while staying in safe ∖ avoid.
+    ReachAvoid,
+}
+
+impl Problem {
+    pub fn name(self) -> &'static str {
+        match self {
+            Problem::Safety => "safety",
+            Problem::ReachAvoid => "reach-avoid",
+        }
+    }
+}
+
+/// Steps-to-target of a state that cannot reach the target.
+pub const UNREACHABLE: u32 = u32::MAX;
+
+/// A most permissive (safety) or steps-decreasing (reach-avoid) controller on the lattice.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Controller {
+    /// Hash of the spec text it was synthesized from (FNV-1a, 64 bits; see [`spec_hash`]).
+    pub spec_hash: u64,
+    pub system: String,
+    pub state_names: Vec<String>,
+    pub mode_names: Vec<String>,
+    /// Lattice spacing h = 2η/√n; point k has coordinates k·h.
+    pub spacing: f64,
+    pub eta: f64,
+    pub epsilon: f64,
+    pub tau_s: f64,
+    /// Lowest lattice index per axis, and points per axis.
+    pub lo: Vec<i64>,
+    pub shape: Vec<u64>,
+    /// N with dwell time (states (q, p, i)); `None` without (states q).
+    pub dwell_steps: Option<u32>,
+    pub semantics: Semantics,
+    pub problem: Problem,
+    /// Per symbolic state, `mask_bytes()` bytes: bit p (byte p / 8, bit p % 8) set iff mode p is
+    /// allowed. All zero: the state is not winning.
+    pub allowed: Vec<u8>,
+    /// Reach-avoid only: steps to the target per symbolic state ([`UNREACHABLE`] if losing).
+    pub steps: Option<Vec<u32>>,
+}
+
+impl Controller {
+    pub fn modes(&self) -> usize {
+        self.mode_names.len()
+    }
+
+    pub fn dimension(&self) -> usize {
+        self.shape.len()
+    }
+
+    /// Bytes of one allowed-mode set.
+    pub fn mask_bytes(&self) -> usize {
+        self.modes().div_ceil(8)
+    }
+
+    /// Lattice points P.
+    pub fn points(&self) -> usize {
+        self.shape.iter().product::<u64>() as usize
+    }
+
+    /// Symbolic states: P, or P·m·N with dwell time.
+    pub fn states(&self) -> usize {
+        match self.dwell_steps {
+            None => self.points(),
+            Some(n) => self.points() * self.modes() * n as usize,
+        }
+    }
+
+    /// The allowed-mode set of symbolic state `s`.
+    pub fn mask(&self, s: usize) -> &[u8] {
+        let b = self.mask_bytes();
+        &self.allowed[s * b..(s + 1) * b]
+    }
+
+    pub fn is_allowed(&self, s: usize, p: usize) -> bool {
+        self.mask(s)[p / 8] & (1 << (p % 8)) != 0
+    }
+
+    pub fn is_winning(&self, s: usize) -> bool {
+        self.mask(s).iter().any(|&b| b != 0)
+    }
+
+    pub fn winning_states(&self) -> usize {
+        (0..self.states()).filter(|&s| self.is_winning(s)).count()
+    }
+
+    /// The symbolic state index of (q, p, i) (with dwell time) or q (without; p, i ignored).
+    pub fn state_index(&self, q: usize, p: usize, i: usize) -> usize {
+        match self.dwell_steps {
+            None => q,
+            Some(n) => (p * n as usize + i) * self.points() + q,
+        }
+    }
+}
+
+/// FNV-1a, 64 bits, of the spec text: identifies the spec a controller was built from.
+pub fn spec_hash(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
