@@ -218,6 +218,13 @@ pub enum Error {
         what: &'static str,
         spacing: f64,
     },
+    /// The abstraction is estimated to need more memory than the budget allows.
+    MemoryBudget {
+        at: Span,
+        estimate: u128,
+        budget: u128,
+        states: u128,
+    },
     /// The lattice has more points than can be indexed or stored.
     LatticeTooLarge { at: Span, points: f64, spacing: f64 },
 }
@@ -648,6 +655,22 @@ impl Error {
                 format!("the {what} contains no lattice point"),
                 vec![(*at, format!("no point of the lattice (spacing {}) lies in here", g(*spacing)))],
                 Some("enlarge the box, or choose a smaller η".into()),
+            ),
+            MemoryBudget {
+                at,
+                estimate,
+                budget,
+                states,
+            } => d(
+                "swc::lattice::memory_budget",
+                format!(
+                    "the abstraction would need about {} ({} symbolic states), more than the budget of {}",
+                    crate::report::bytes(*estimate),
+                    crate::report::count(*states),
+                    crate::report::bytes(*budget)
+                ),
+                vec![(*at, "this precision sets the lattice".into())],
+                Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ — or raise the budget with --max-memory".into()),
             ),
             LatticeTooLarge { at, points, spacing } => d(
                 "swc::lattice::too_large",

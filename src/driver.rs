@@ -75,3 +75,93 @@ pub fn line_col(text: &str, offset: u32) -> (usize, usize) {
     let col = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
     (line, col)
 }
+
+/// Everything `swc synth` computed, with the time of each stage.
+pub struct Synthesis {
+    pub certified: Certified,
+    pub transitions: usize,
+    /// Bytes of the abstraction's successor tables.
+    pub graph_bytes: usize,
+    pub controller: crate::controller::Controller,
+    pub semantics: ast::Semantics,
+    /// (stage, seconds) in pipeline order.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+}
+
+/// Stages 1–5: check, refuse what will not fit in `max_memory` bytes, abstract, solve.
+/// `on_stage` is told when each stage starts (for progress display).
+pub fn synthesize(
+    src: &str,
+    semantics: Option<ast::Semantics>,
+    max_memory: u128,
+    on_stage: &mut dyn FnMut(&'static str),
+) -> Result<Synthesis, Vec<Error>> {
+    use std::time::Instant;
+    let mut stage_seconds = Vec::new();
+    on_stage("check");
+    let t = Instant::now();
+    let certified = check(src)?;
+    stage_seconds.push(("check", t.elapsed().as_secs_f64()));
+    if certified.memory_estimate > max_memory {
+        return Err(vec![Error::MemoryBudget {
+            at: certified.system.precision.span,
+            estimate: certified.memory_estimate,
+            budget: max_memory,
+            states: certified.symbolic_states,
+        }]);
+    }
+    on_stage("abstract");
+    let t = Instant::now();
+    let abstraction = crate::abstraction::build(&certified);
+    stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
+    on_stage("solve");
+    let t = Instant::now();
+    let semantics = semantics.unwrap_or(certified.system.semantics);
+    let controller = crate::synthesis::solve(
+        &certified,
+        &abstraction,
+        semantics,
+        crate::controller::spec_hash(src),
+    );
+    stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
+    Ok(Synthesis {
+        transitions: abstraction.transitions(),
+        graph_bytes: abstraction.bytes(),
+        certified,
+        controller,
+        semantics,
+        stage_seconds,
+    })
+}
+
+/// The default memory budget: half of the machine's RAM (4 GiB if it cannot be read).
+pub fn default_memory_budget() -> u128 {
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("MemTotal:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<u128>().ok())
+    });
+    total_kib.map_or(4 << 30, |k| k * 1024 / 2)
+}
+
+/// Parses a byte size: `800M`, `2G`, `1.5GiB`, `123456`.
+pub fn parse_bytes(s: &str) -> Result<u128, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let value: f64 = num
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size (examples: 800M, 2G, 123456)"))?;
+    let scale: f64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" | "kib" => 1024.0,
+        "m" | "mb" | "mib" => 1024.0 * 1024.0,
+        "g" | "gb" | "gib" => 1024.0 * 1024.0 * 1024.0,
+        "t" | "tb" | "tib" => 1024f64.powi(4),
+        _ => return Err(format!("unknown unit in `{s}` (use K, M, G or T)")),
+    };
+    Ok((value * scale) as u128)
+}

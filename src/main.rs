@@ -37,12 +37,36 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Build the abstraction, solve the game and write the controller.
+    Synth {
+        spec: PathBuf,
+        /// Output file; the format follows the extension (`.bin`).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Print the summary as JSON (the keys of `check --json` plus synthesis counts).
+        #[arg(long)]
+        json: bool,
+        /// Who resolves the abstraction's nondeterminism (overrides the spec's `semantics`).
+        #[arg(long, value_enum)]
+        semantics: Option<SemanticsArg>,
+        /// Refuse to build when the estimated memory exceeds this (e.g. 800M, 4G; default: half the RAM).
+        #[arg(long, value_parser = driver::parse_bytes)]
+        max_memory: Option<u128>,
+    },
+    /// Print the header and counts of a controller file.
+    Info { controller: PathBuf },
     /// Print a stage's output, for debugging swc itself.
     Debug {
         #[arg(value_enum)]
         stage: Stage,
         spec: PathBuf,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SemanticsArg {
+    Adversarial,
+    Choice,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -64,7 +88,10 @@ fn run(cli: Cli) -> ExitCode {
         Colour::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
     };
     let path = match &cli.command {
-        Command::Check { spec, .. } | Command::Debug { spec, .. } => spec.clone(),
+        Command::Check { spec, .. } | Command::Debug { spec, .. } | Command::Synth { spec, .. } => {
+            spec.clone()
+        }
+        Command::Info { controller } => return info(controller),
     };
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
@@ -99,7 +126,10 @@ fn run(cli: Cli) -> ExitCode {
             return fail(
                 &s,
                 &errors,
-                matches!(cli.command, Command::Check { json: true, .. }),
+                matches!(
+                    cli.command,
+                    Command::Check { json: true, .. } | Command::Synth { json: true, .. }
+                ),
             );
         }
     };
@@ -119,6 +149,58 @@ fn run(cli: Cli) -> ExitCode {
             }
             Err(errors) => fail(&src, &errors, json),
         },
+        Command::Synth {
+            output,
+            json,
+            semantics,
+            max_memory,
+            ..
+        } => {
+            let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
+            if ext != "bin" {
+                eprintln!(
+                    "error: cannot write `{}`: the format follows the extension, and only `.bin` exists so far",
+                    output.display()
+                );
+                return ExitCode::from(2);
+            }
+            let semantics = semantics.map(|s| match s {
+                SemanticsArg::Adversarial => swc::syntax::ast::Semantics::Adversarial,
+                SemanticsArg::Choice => swc::syntax::ast::Semantics::Choice,
+            });
+            let budget = max_memory.unwrap_or_else(driver::default_memory_budget);
+            let mut progress = Progress::new();
+            let result = driver::synthesize(&src.text, semantics, budget, &mut |stage| {
+                progress.stage(stage)
+            });
+            let mut s = match result {
+                Ok(s) => s,
+                Err(errors) => {
+                    progress.finish();
+                    return fail(&src, &errors, json);
+                }
+            };
+            progress.stage("write");
+            let t = std::time::Instant::now();
+            let written = swc::emit::bin::write(&s.controller, &output);
+            progress.finish();
+            if let Err(e) = written {
+                eprintln!("error: cannot write `{}`: {e}", output.display());
+                return ExitCode::from(1);
+            }
+            s.stage_seconds.push(("write", t.elapsed().as_secs_f64()));
+            let shown = output.display().to_string();
+            let text = if json {
+                let mut v = report::synth_json(&s, &shown);
+                v["ok"] = true.into();
+                format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
+            } else {
+                report::synth_text(&s, &shown)
+            };
+            let _ = out.write_all(text.as_bytes());
+            ExitCode::SUCCESS
+        }
+        Command::Info { .. } => unreachable!("handled before reading a spec"),
         Command::Debug { stage, .. } => {
             let shown = match stage {
                 Stage::Ast => driver::parse(&src.text).map(|a| format!("{a:#?}")),
@@ -132,6 +214,78 @@ fn run(cli: Cli) -> ExitCode {
                 }
                 Err(errors) => fail(&src, &errors, false),
             }
+        }
+    }
+}
+
+/// `swc info CTRL`.
+fn info(path: &std::path::Path) -> ExitCode {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    };
+    match swc::emit::bin::decode(&bytes) {
+        Ok(c) => {
+            print!(
+                "{}",
+                report::info_text(&c, &path.display().to_string(), bytes.len())
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!(
+                "error: `{}` is not a valid swc controller: {e}",
+                path.display()
+            );
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// A spinner per stage on stderr, shown only on a terminal and only once a stage has run for a
+/// second (short runs print nothing).
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new() -> Progress {
+        Progress {
+            bar: None,
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn stage(&mut self, name: &'static str) {
+        self.finish();
+        if !self.terminal {
+            return;
+        }
+        let bar = indicatif::ProgressBar::hidden();
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        bar.set_message(name);
+        // Reveal the spinner after a second, from a timer thread; a finished bar stays hidden.
+        let shown = bar.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs(1));
+            if !shown.is_finished() {
+                shown.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                shown.enable_steady_tick(std::time::Duration::from_millis(120));
+            }
+        });
+        self.bar = Some(bar);
+    }
+
+    fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
         }
     }
 }

@@ -77,7 +77,8 @@ pub fn count(n: u128) -> String {
     out
 }
 
-fn bytes(n: u128) -> String {
+/// A byte count for people: 17.8 MiB.
+pub fn bytes(n: u128) -> String {
     let x = n as f64;
     if x >= (1u64 << 30) as f64 {
         format!("{} GiB", num_short(x / (1u64 << 30) as f64))
@@ -530,6 +531,192 @@ pub fn json(c: &Certified) -> Value {
             "reaches": g.reaches.as_deref().map(boxes),
         },
     })
+}
+
+/// "mode 1 only", "both", "modes 1, 3": the words for one allowed-mode set.
+pub fn mode_set(mask: &[u8], names: &[String]) -> String {
+    let chosen: Vec<&str> = (0..names.len())
+        .filter(|&p| mask[p / 8] & (1 << (p % 8)) != 0)
+        .map(|p| names[p].as_str())
+        .collect();
+    match chosen.len() {
+        1 => format!("mode {} only", chosen[0]),
+        k if k == names.len() && k == 2 => "both".to_string(),
+        k if k == names.len() => format!("all {k}"),
+        _ => format!("modes {}", chosen.join(", ")),
+    }
+}
+
+/// The text summary of `swc synth`.
+pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
+    let c = &s.controller;
+    let mut o = String::new();
+    let states = c.states();
+    let winning = c.winning_states();
+    let _ = writeln!(
+        o,
+        "swc synth: {} ({}, {} semantics, Thm {}) → {output}",
+        c.system,
+        c.problem.name(),
+        s.semantics.name(),
+        s.certified.theorem.number()
+    );
+    let _ = writeln!(o, "  lattice points    {}", count(c.points() as u128));
+    match c.dwell_steps {
+        Some(n) => {
+            let _ = writeln!(
+                o,
+                "  symbolic states   {} (points × {} modes × N = {n})",
+                count(states as u128),
+                c.modes()
+            );
+        }
+        None => {
+            let _ = writeln!(o, "  symbolic states   {}", count(states as u128));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "  transitions       {} (lattice abstraction, {} for the graph)",
+        count(s.transitions as u128),
+        bytes(s.graph_bytes as u128)
+    );
+    let _ = writeln!(
+        o,
+        "  winning states    {} ({:.2} %)",
+        count(winning as u128),
+        100.0 * winning as f64 / states.max(1) as f64
+    );
+    for (mask, k) in crate::synthesis::breakdown(c) {
+        let _ = writeln!(
+            o,
+            "    {:<16}{}",
+            mode_set(&mask, &c.mode_names),
+            count(k as u128)
+        );
+    }
+    if let Some(steps) = &c.steps {
+        let max = steps
+            .iter()
+            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .max()
+            .copied()
+            .unwrap_or(0);
+        let _ = writeln!(o, "  steps to target   at most {max}");
+    }
+    let stages: Vec<String> = s
+        .stage_seconds
+        .iter()
+        .map(|(name, t)| format!("{name} {}", seconds(*t)))
+        .collect();
+    let _ = writeln!(o, "  time              {}", stages.join(", "));
+    o
+}
+
+fn seconds(t: f64) -> String {
+    if t < 1.0 {
+        format!("{:.1} ms", t * 1000.0)
+    } else {
+        format!("{t:.2} s")
+    }
+}
+
+/// The JSON summary of `swc synth --json`: the keys of `check --json` and the synthesis ones.
+pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
+    let c = &s.controller;
+    let mut v = json(&s.certified);
+    v["semantics"] = s.semantics.name().into();
+    v["output"] = output.into();
+    v["transitions"] = (s.transitions as u64).into();
+    v["graph_bytes"] = (s.graph_bytes as u64).into();
+    v["winning_states"] = (c.winning_states() as u64).into();
+    v["allowed_modes"] = crate::synthesis::breakdown(c)
+        .into_iter()
+        .map(|(mask, k)| {
+            let modes: Vec<&str> = (0..c.modes())
+                .filter(|&p| mask[p / 8] & (1 << (p % 8)) != 0)
+                .map(|p| c.mode_names[p].as_str())
+                .collect();
+            json!({"modes": modes, "states": k})
+        })
+        .collect::<Vec<_>>()
+        .into();
+    let mut stages = serde_json::Map::new();
+    for (name, t) in &s.stage_seconds {
+        stages.insert((*name).into(), (*t).into());
+    }
+    v["stage_seconds"] = stages.into();
+    v
+}
+
+/// `swc info`: the header and counts of a controller file.
+pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usize) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{path}: swc controller, format version {}",
+        crate::emit::bin::VERSION
+    );
+    let _ = writeln!(
+        o,
+        "  file size        {} ({} bytes)",
+        bytes(file_bytes as u128),
+        count(file_bytes as u128)
+    );
+    let _ = writeln!(o, "  spec hash        {:016x}", c.spec_hash);
+    let _ = writeln!(o, "  system           {}", c.system);
+    let _ = writeln!(o, "  states           {}", c.state_names.join(", "));
+    let _ = writeln!(o, "  modes            {}", c.mode_names.join(", "));
+    let _ = writeln!(
+        o,
+        "  problem          {} ({} semantics)",
+        c.problem.name(),
+        c.semantics.name()
+    );
+    let _ = writeln!(
+        o,
+        "  τs, η, ε         {}, {}, {}",
+        num(c.tau_s),
+        num(c.eta),
+        num(c.epsilon)
+    );
+    let _ = writeln!(o, "  lattice spacing  {}", num(c.spacing));
+    let ranges: Vec<String> =
+        c.lo.iter()
+            .zip(&c.shape)
+            .map(|(l, s)| format!("{}..{}", l, l + *s as i64 - 1))
+            .collect();
+    let _ = writeln!(o, "  index ranges     {}", ranges.join(" × "));
+    let shape: Vec<String> = c.shape.iter().map(|s| s.to_string()).collect();
+    let _ = writeln!(
+        o,
+        "  lattice points   {} ({})",
+        count(c.points() as u128),
+        shape.join(" × ")
+    );
+    match c.dwell_steps {
+        Some(n) => {
+            let _ = writeln!(o, "  dwell steps      N = {n}");
+        }
+        None => {
+            let _ = writeln!(o, "  dwell steps      none");
+        }
+    }
+    let _ = writeln!(o, "  symbolic states  {}", count(c.states() as u128));
+    let _ = writeln!(
+        o,
+        "  winning states   {}",
+        count(c.winning_states() as u128)
+    );
+    for (mask, k) in crate::synthesis::breakdown(c) {
+        let _ = writeln!(
+            o,
+            "    {:<16}{}",
+            mode_set(&mask, &c.mode_names),
+            count(k as u128)
+        );
+    }
+    o
 }
 
 #[cfg(test)]

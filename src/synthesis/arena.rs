@@ -235,7 +235,11 @@ impl Arena for DwellArena<'_> {
     }
     fn successors(&self, slot: usize, mut f: impl FnMut(usize)) {
         let (q, p, i, next) = self.slot_parts(slot);
-        let i2 = if next == p { (i + 1).min(self.n - 1) } else { 0 };
+        let i2 = if next == p {
+            (i + 1).min(self.n - 1)
+        } else {
+            0
+        };
         for &t in self.a.posts[p].row(q) {
             f(self.state(t as usize, next, i2));
         }

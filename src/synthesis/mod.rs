@@ -67,7 +67,11 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
         (None, None) => {
             let (w, g) = safety(&PlainArena::new(a, &preds), &safe, semantics);
-            (Problem::Safety, pack_safety(&PlainArena::new(a, &preds), &w, &g), None)
+            (
+                Problem::Safety,
+                pack_safety(&PlainArena::new(a, &preds), &w, &g),
+                None,
+            )
         }
         (None, Some(n)) => {
             let arena = DwellArena::new(a, &preds, n as usize);
@@ -196,11 +200,9 @@ pub fn reach_avoid<A: Arena>(
                 return;
             }
             remaining[sl] -= 1;
-            if remaining[sl] == 0 {
-                if steps[o] == UNREACHABLE && safe[arena.point(o)] {
-                    steps[o] = k + 1;
-                    queue.push(o as u32);
-                }
+            if remaining[sl] == 0 && steps[o] == UNREACHABLE && safe[arena.point(o)] {
+                steps[o] = k + 1;
+                queue.push(o as u32);
             }
         });
     }

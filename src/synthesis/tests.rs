@@ -15,12 +15,19 @@ fn spec(name: &str) -> String {
 
 /// The dwell example on a coarse lattice (spacing 0.25): small enough for naive sweeps.
 fn small_dwell() -> String {
-    spec("dwell.sw").replace("precision eta = 1/(100*sqrt(2))", "precision eta = 1/(4*sqrt(2))")
+    spec("dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(4*sqrt(2))",
+    )
 }
 
 /// Small reach-avoid variants of both arenas.
 fn small_reach(dwell: bool) -> String {
-    let base = if dwell { small_dwell() } else { spec("boost_coarse.sw") };
+    let base = if dwell {
+        small_dwell()
+    } else {
+        spec("boost_coarse.sw")
+    };
     if dwell {
         base + "reach [2, 4] x [2, 3]\n"
     } else {
@@ -32,7 +39,11 @@ fn small_reach(dwell: bool) -> String {
 fn direct_successors(c: &Certified, a: &Abstraction, s: usize, action: usize) -> Vec<usize> {
     let points = a.points();
     match c.dwell_steps {
-        None => a.post(s as u32, action).iter().map(|&t| t as usize).collect(),
+        None => a
+            .post(s as u32, action)
+            .iter()
+            .map(|&t| t as usize)
+            .collect(),
         Some(n) => {
             let n = n as usize;
             let (q, pi) = (s % points, s / points);
@@ -68,7 +79,11 @@ fn check_arena<A: Arena>(arena: &A, c: &Certified, a: &Abstraction) {
             actions.push(arena.action(sl));
             let mut succ = Vec::new();
             arena.successors(sl, |t| succ.push(t));
-            assert_eq!(succ, direct_successors(c, a, s, arena.action(sl)), "s={s} slot={sl}");
+            assert_eq!(
+                succ,
+                direct_successors(c, a, s, arena.action(sl)),
+                "s={s} slot={sl}"
+            );
             for t in succ {
                 preds_expected[t].push(sl);
             }
@@ -144,7 +159,13 @@ fn naive_reach<A: Arena>(
     semantics: Semantics,
 ) -> Vec<u32> {
     let mut steps: Vec<u32> = (0..arena.states())
-        .map(|s| if target[arena.point(s)] { 0 } else { UNREACHABLE })
+        .map(|s| {
+            if target[arena.point(s)] {
+                0
+            } else {
+                UNREACHABLE
+            }
+        })
         .collect();
     for k in 1.. {
         let prev = steps.clone();
@@ -205,7 +226,12 @@ fn reach_avoid_worklist_equals_naive_iterates() {
             let ctl = solve(&c, &a, sem, 0);
             let naive = match c.dwell_steps {
                 None => naive_reach(&PlainArena::new(&a, &preds), &safe, &target, sem),
-                Some(n) => naive_reach(&DwellArena::new(&a, &preds, n as usize), &safe, &target, sem),
+                Some(n) => naive_reach(
+                    &DwellArena::new(&a, &preds, n as usize),
+                    &safe,
+                    &target,
+                    sem,
+                ),
             };
             let steps = ctl.steps.as_ref().unwrap();
             assert_eq!(steps, &naive, "dwell={dwell} {sem:?}");
@@ -223,10 +249,14 @@ fn reach_avoid_worklist_equals_naive_iterates() {
                 let mut succ = Vec::new();
                 match c.dwell_steps {
                     None => PlainArena::new(&a, &preds).successors(sl, |t| succ.push(t)),
-                    Some(n) => DwellArena::new(&a, &preds, n as usize).successors(sl, |t| succ.push(t)),
+                    Some(n) => {
+                        DwellArena::new(&a, &preds, n as usize).successors(sl, |t| succ.push(t))
+                    }
                 }
                 match sem {
-                    Semantics::Adversarial => !succ.is_empty() && succ.iter().all(|&t| steps[t] < k),
+                    Semantics::Adversarial => {
+                        !succ.is_empty() && succ.iter().all(|&t| steps[t] < k)
+                    }
                     Semantics::Choice => succ.iter().any(|&t| steps[t] < k),
                 }
             };
