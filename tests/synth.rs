@@ -1,0 +1,195 @@
+//! `swc synth` on the paper's examples: golden summaries (symbolic states, transitions, winning
+//! states and the allowed-mode breakdown) under both semantics, adversarial ⊆ choice, the
+//! controller file round trip, and identical output for any thread count.
+
+use std::path::Path;
+use std::process::Command;
+use swc::controller::Controller;
+use swc::syntax::ast::Semantics;
+use swc::{driver, emit, report};
+
+fn spec(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("specs")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn synth(name: &str, semantics: Semantics) -> driver::Synthesis {
+    driver::synthesize(&spec(name), Some(semantics), u128::MAX, &mut |_| {}).unwrap()
+}
+
+/// The summary without the line of timings.
+fn golden(s: &driver::Synthesis) -> String {
+    report::synth_text(s, "ctrl.bin")
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("time"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn subset(adv: &Controller, cho: &Controller) {
+    assert_eq!(adv.allowed.len(), cho.allowed.len());
+    for (a, c) in adv.allowed.iter().zip(&cho.allowed) {
+        assert_eq!(a & !c, 0, "an adversarial move that choice does not allow");
+    }
+    assert!(adv.winning_states() <= cho.winning_states());
+}
+
+#[test]
+fn paper_examples_under_both_semantics() {
+    for name in ["boost_coarse.sw", "boost.sw", "dwell.sw"] {
+        let adv = synth(name, Semantics::Adversarial);
+        let cho = synth(name, Semantics::Choice);
+        subset(&adv.controller, &cho.controller);
+        let text = format!("{}\n\n{}\n", golden(&adv), golden(&cho));
+        insta::assert_snapshot!(name.trim_end_matches(".sw"), text);
+    }
+}
+
+#[test]
+fn controller_file_round_trip() {
+    let s = synth("boost_coarse.sw", Semantics::Adversarial);
+    let dir = std::env::temp_dir().join(format!("swc-synth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ctrl.bin");
+    emit::bin::write(&s.controller, &path).unwrap();
+    let back = emit::bin::read(&path).unwrap();
+    assert_eq!(back, s.controller);
+    assert_eq!(
+        back.spec_hash,
+        swc::controller::spec_hash(&spec("boost_coarse.sw"))
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn run(args: &[&str], threads: &str) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_swc"))
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn cli_output_is_identical_for_any_thread_count() {
+    let dir = std::env::temp_dir().join(format!("swc-threads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut files = Vec::new();
+    for threads in ["1", "2"] {
+        let path = dir.join(format!("t{threads}.bin"));
+        let (code, out, err) = run(
+            &[
+                "synth",
+                "specs/boost.sw",
+                "-o",
+                path.to_str().unwrap(),
+                "--json",
+            ],
+            threads,
+        );
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(v["winning_states"], 259_763);
+        assert_eq!(v["transitions"], 1_163_237);
+        assert_eq!(v["symbolic_states"], 642_001);
+        assert_eq!(v["semantics"], "adversarial");
+        assert!(v["stage_seconds"]["abstract"].as_f64().is_some());
+        files.push(std::fs::read(&path).unwrap());
+    }
+    assert_eq!(files[0], files[1]);
+    // `swc info` reads it back.
+    let (code, out, _) = run(&["info", dir.join("t1.bin").to_str().unwrap()], "2");
+    assert_eq!(code, 0);
+    assert!(out.contains("winning states   259 763"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn cli_rejects_what_it_cannot_do() {
+    // The memory guard points at the precision and says what to change.
+    let (code, _, err) = run(
+        &[
+            "synth",
+            "--color",
+            "never",
+            "specs/dwell.sw",
+            "-o",
+            "/tmp/never.bin",
+            "--max-memory",
+            "10M",
+        ],
+        "2",
+    );
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("swc::lattice::memory_budget") && err.contains("--max-memory"),
+        "{err}"
+    );
+    assert!(!Path::new("/tmp/never.bin").exists());
+    // A corrupted controller is refused by `swc info`, not a panic.
+    let dir = std::env::temp_dir().join(format!("swc-corrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("c.bin");
+    let (code, _, _) = run(
+        &[
+            "synth",
+            "specs/boost_coarse.sw",
+            "-o",
+            path.to_str().unwrap(),
+        ],
+        "2",
+    );
+    assert_eq!(code, 0);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x40;
+    std::fs::write(&path, &bytes).unwrap();
+    let (code, _, err) = run(&["info", path.to_str().unwrap()], "2");
+    assert_eq!(code, 1);
+    assert!(err.contains("not a valid swc controller"), "{err}");
+    // Usage: an unknown format, a bad size, a bad semantics.
+    assert_eq!(
+        run(&["synth", "specs/boost_coarse.sw", "-o", "x.svg"], "2").0,
+        2
+    );
+    assert_eq!(
+        run(
+            &[
+                "synth",
+                "specs/boost_coarse.sw",
+                "-o",
+                "x.bin",
+                "--max-memory",
+                "lots"
+            ],
+            "2"
+        )
+        .0,
+        2
+    );
+    assert_eq!(
+        run(
+            &[
+                "synth",
+                "specs/boost_coarse.sw",
+                "-o",
+                "x.bin",
+                "--semantics",
+                "nice"
+            ],
+            "2"
+        )
+        .0,
+        2
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
