@@ -99,7 +99,10 @@ impl Controller {
     }
 
     pub fn winning_states(&self) -> usize {
-        (0..self.states()).filter(|&s| self.is_winning(s)).count()
+        match self.mask_bytes() {
+            1 => self.allowed.iter().filter(|&&m| m != 0).count(),
+            _ => (0..self.states()).filter(|&s| self.is_winning(s)).count(),
+        }
     }
 
     /// The symbolic state index of (q, p, i) (with dwell time) or q (without; p, i ignored).

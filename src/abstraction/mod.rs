@@ -191,11 +191,23 @@ impl Geometry<'_> {
         let mut from = vec![0i64; n];
         let mut to = vec![0i64; n];
         let mut k = vec![0i64; n];
-        for q in range {
-            let mut rest = q as u64;
+        // The digits of q (first axis fastest), advanced by an odometer: no division per row.
+        let mut digit = vec![0u64; n];
+        let mut rest = range.start as u64;
+        for i in 0..n {
+            digit[i] = rest % self.shape[i];
+            rest /= self.shape[i];
+        }
+        for _q in range {
             for i in 0..n {
-                x[i] = (self.lo[i] + (rest % self.shape[i]) as i64) as f64 * self.h;
-                rest /= self.shape[i];
+                x[i] = (self.lo[i] + digit[i] as i64) as f64 * self.h;
+            }
+            for i in 0..n {
+                if digit[i] + 1 < self.shape[i] {
+                    digit[i] += 1;
+                    break;
+                }
+                digit[i] = 0;
             }
             // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
             for i in 0..n {
@@ -223,12 +235,15 @@ impl Geometry<'_> {
     ) {
         let n = self.shape.len();
         let (eta, h) = (self.eta, self.h);
+        let inv_h = 1.0 / h;
         // Candidate indices per axis, relative to lo and clipped to the domain. The bounds are
         // widened by 1e-9 of a cell so that rounding can only add a candidate, never lose one;
         // the distance test below decides.
         for i in 0..n {
-            let a = (post[i] - eta) / h - 1e-9;
-            let b = (post[i] + eta) / h + 1e-9;
+            // Multiplying by 1/h may round differently from dividing; the 1e-9 widening covers
+            // it, since only a superset of candidates is needed here.
+            let a = (post[i] - eta) * inv_h - 1e-9;
+            let b = (post[i] + eta) * inv_h + 1e-9;
             // Far outside the domain (or not finite): no candidate.
             if !(a.abs() < MAX_INDEX && b.abs() < MAX_INDEX) {
                 return;

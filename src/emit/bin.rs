@@ -180,6 +180,24 @@ impl From<FormatError> for ReadError {
 
 /// The byte-wise CRC-32 table of the reflected IEEE polynomial, built at compile time.
 const CRC_TABLE: [u32; 256] = crc_table();
+/// Slicing-by-8 tables: `CRC_SLICES[k][b]` is the CRC of byte b followed by k zero bytes.
+const CRC_SLICES: [[u32; 256]; 8] = crc_slices();
+
+const fn crc_slices() -> [[u32; 256]; 8] {
+    let mut t = [[0u32; 256]; 8];
+    t[0] = crc_table();
+    let mut k = 1;
+    while k < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = t[k - 1][i];
+            t[k][i] = (prev >> 8) ^ t[0][(prev & 0xff) as usize];
+            i += 1;
+        }
+        k += 1;
+    }
+    t
+}
 
 const fn crc_table() -> [u32; 256] {
     let mut table = [0u32; 256];
@@ -202,9 +220,24 @@ const fn crc_table() -> [u32; 256] {
 }
 
 /// CRC-32 (IEEE 802.3, as zlib and PNG): initial value and final xor `0xFFFFFFFF`.
+/// Eight bytes per step (slicing-by-8); a controller file is megabytes.
 fn crc32(data: &[u8]) -> u32 {
+    let t = &CRC_SLICES;
     let mut c = !0u32;
-    for &b in data {
+    let mut chunks = data.chunks_exact(8);
+    for w in &mut chunks {
+        let lo = c ^ u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+        let hi = u32::from_le_bytes([w[4], w[5], w[6], w[7]]);
+        c = t[7][(lo & 0xff) as usize]
+            ^ t[6][((lo >> 8) & 0xff) as usize]
+            ^ t[5][((lo >> 16) & 0xff) as usize]
+            ^ t[4][(lo >> 24) as usize]
+            ^ t[3][(hi & 0xff) as usize]
+            ^ t[2][((hi >> 8) & 0xff) as usize]
+            ^ t[1][((hi >> 16) & 0xff) as usize]
+            ^ t[0][(hi >> 24) as usize];
+    }
+    for &b in chunks.remainder() {
         c = CRC_TABLE[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
     }
     !c
@@ -872,6 +905,15 @@ mod tests {
     fn crc32_check_value() {
         assert_eq!(crc32(b""), 0);
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        // Slicing-by-8 equals the byte-wise definition at every length and alignment.
+        let data: Vec<u8> = (0..100u32).map(|i| (i * 37 + 11) as u8).collect();
+        for len in 0..data.len() {
+            let mut c = !0u32;
+            for &b in &data[..len] {
+                c = CRC_TABLE[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
+            }
+            assert_eq!(crc32(&data[..len]), !c, "len {len}");
+        }
         assert_eq!(
             crc32(b"The quick brown fox jumps over the lazy dog"),
             0x414F_A339

@@ -9,6 +9,7 @@
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::syntax::ast::Semantics;
+use rayon::prelude::*;
 use std::ops::Range;
 
 /// A finite game graph for the synthesis fixed points.
@@ -36,21 +37,40 @@ pub trait Arena {
     /// Per slot: its number of successors (saturating at 255).
     fn successor_counts(&self) -> Vec<u8>;
     /// Per slot, with W = all states whose point is safe: adversarial — 1 if the slot has
-    /// successors and all are in W, else 0; choice — the number of successors in W.
+    /// successors and all are in W, else 0; choice — the number of successors in W. Slots of
+    /// states outside W are 0, so "some slot is nonzero" is exactly "the state is in W".
     fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8>;
 }
 
-/// The per-(point, mode) value of [`Arena::initial_counts`] and [`Arena::successor_counts`].
-fn row_value(row: &[u32], safe: Option<&[bool]>, semantics: Semantics) -> u8 {
+/// The per-(point q, mode) value of [`Arena::initial_counts`] (with `safe`) and
+/// [`Arena::successor_counts`] (without).
+fn row_value(q: usize, row: &[u32], safe: Option<&[bool]>, semantics: Semantics) -> u8 {
     let Some(safe) = safe else {
         return row.len().min(255) as u8;
     };
+    if !safe[q] {
+        return 0;
+    }
     let inside = row.iter().filter(|&&t| safe[t as usize]).count();
     match semantics {
         Semantics::Adversarial => (!row.is_empty() && inside == row.len()) as u8,
         Semantics::Choice => inside.min(255) as u8,
     }
 }
+
+/// [`row_value`] for every point of one mode, in parallel over fixed chunks.
+fn mode_values(post: &Csr, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
+    let mut v = vec![0u8; post.rows()];
+    v.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        for (k, x) in out.iter_mut().enumerate() {
+            let q = c * CHUNK + k;
+            *x = row_value(q, post.row(q), safe, semantics);
+        }
+    });
+    v
+}
+
+const CHUNK: usize = 16384;
 
 /// Thm 4.1 abstractions: states are lattice points q, slot q·m + p applies mode p.
 pub struct PlainArena<'a> {
@@ -71,8 +91,8 @@ impl<'a> PlainArena<'a> {
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
         let mut out = vec![0u8; self.a.points() * self.m];
         for (p, post) in self.a.posts.iter().enumerate() {
-            for q in 0..self.a.points() {
-                out[q * self.m + p] = row_value(post.row(q), safe, semantics);
+            for (q, v) in mode_values(post, safe, semantics).into_iter().enumerate() {
+                out[q * self.m + p] = v;
             }
         }
         out
@@ -192,14 +212,15 @@ impl<'a> DwellArena<'a> {
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
         let mut out = vec![0u8; self.region_a + self.m * self.m * self.points];
         for (p, post) in self.a.posts.iter().enumerate() {
-            for q in 0..self.points {
-                let v = row_value(post.row(q), safe, semantics);
-                for i in 0..self.n - 1 {
-                    out[self.forced_slot(q, p, i)] = v;
-                }
-                for next in 0..self.m {
-                    out[self.switch_slot(q, p, next)] = v;
-                }
+            let v = mode_values(post, safe, semantics);
+            for i in 0..self.n - 1 {
+                let start = self.forced_slot(0, p, i);
+                out[start..start + self.points].copy_from_slice(&v);
+            }
+            let start = self.switch_slot(0, p, 0);
+            let block = &mut out[start..start + self.points * self.m];
+            for (slots, &x) in block.chunks_exact_mut(self.m).zip(&v) {
+                slots.fill(x);
             }
         }
         out

@@ -23,6 +23,7 @@ use crate::controller::{Controller, Problem, UNREACHABLE};
 use crate::lattice::IndexBox;
 use crate::syntax::ast::Semantics;
 use arena::{Arena, DwellArena, PlainArena};
+use rayon::prelude::*;
 
 /// Per lattice point: in safe ∖ avoid (closed boxes, decided on indices).
 pub fn safe_points(a: &Abstraction, safe: &[IndexBox], avoid: &[IndexBox]) -> Vec<bool> {
@@ -63,20 +64,21 @@ fn points_in(a: &Abstraction, inside: &[IndexBox], outside: &[IndexBox]) -> Vec<
 /// Solves the spec's game on its abstraction and packs the controller.
 pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u64) -> Controller {
     let safe = safe_points(a, &c.safe, &c.avoid);
-    let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+    let preds: Vec<Csr> = a
+        .posts
+        .par_iter()
+        .map(|p| p.transpose(a.points()))
+        .collect();
     let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
         (None, None) => {
-            let (w, g) = safety(&PlainArena::new(a, &preds), &safe, semantics);
-            (
-                Problem::Safety,
-                pack_safety(&PlainArena::new(a, &preds), &w, &g),
-                None,
-            )
+            let arena = PlainArena::new(a, &preds);
+            let good = safety(&arena, &safe, semantics);
+            (Problem::Safety, pack_safety(&arena, &good), None)
         }
         (None, Some(n)) => {
             let arena = DwellArena::new(a, &preds, n as usize);
-            let (w, g) = safety(&arena, &safe, semantics);
-            (Problem::Safety, pack_safety(&arena, &w, &g), None)
+            let good = safety(&arena, &safe, semantics);
+            (Problem::Safety, pack_safety(&arena, &good), None)
         }
         (Some(reach), dwell) => {
             let target = target_points(a, reach, &c.safe, &c.avoid);
@@ -115,18 +117,17 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
 /// The safety game. Returns per state "winning" and per action slot a nonzero value iff the
 /// action is allowed (adversarial: all successors winning; choice: the number of winning
 /// successors).
-pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> (Vec<bool>, Vec<u8>) {
-    let states = arena.states();
+///
+/// A state is winning iff one of its slots is nonzero: slots only decrease, so a state leaves W
+/// exactly once, when its last slot reaches zero, and is pushed on the worklist then. No
+/// separate membership array is kept (it would cost a byte per symbolic state and a cache miss
+/// per predecessor).
+pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> Vec<u8> {
     let mut good = arena.initial_counts(safe, semantics);
-    let mut win = vec![false; states];
     let mut work: Vec<u32> = Vec::new();
     arena.for_each_state(|s, slots, _| {
-        if safe[arena.point(s)] {
-            if slots.into_iter().all(|sl| good[sl] == 0) {
-                work.push(s as u32);
-            } else {
-                win[s] = true;
-            }
+        if safe[arena.point(s)] && slots.into_iter().all(|sl| good[sl] == 0) {
+            work.push(s as u32);
         }
     });
     while let Some(t) = work.pop() {
@@ -138,22 +139,18 @@ pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> (Vec<
                 Semantics::Adversarial => 0,
                 Semantics::Choice => good[sl] - 1,
             };
-            if good[sl] == 0 && win[o] && slots.into_iter().all(|x| good[x] == 0) {
-                win[o] = false;
+            if good[sl] == 0 && slots.into_iter().all(|x| good[x] == 0) {
                 work.push(o as u32);
             }
         });
     }
-    (win, good)
+    good
 }
 
-fn pack_safety<A: Arena>(arena: &A, win: &[bool], good: &[u8]) -> Vec<u8> {
+fn pack_safety<A: Arena>(arena: &A, good: &[u8]) -> Vec<u8> {
     let bytes = arena.modes().div_ceil(8);
     let mut out = vec![0u8; arena.states() * bytes];
     arena.for_each_state(|s, slots, forced| {
-        if !win[s] {
-            return;
-        }
         let start = slots.start;
         for sl in slots {
             if good[sl] > 0 {
@@ -243,13 +240,24 @@ pub fn reach_avoid<A: Arena>(
 
 /// How many winning states allow each set of modes: (mask, count), by mask.
 pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
-    let mut map: std::collections::BTreeMap<Vec<u8>, usize> = Default::default();
+    if c.mask_bytes() == 1 {
+        // Up to 8 modes: one counter per possible mask.
+        let mut counts = [0usize; 256];
+        for &m in &c.allowed {
+            counts[m as usize] += 1;
+        }
+        return (1..256)
+            .filter(|&m| counts[m] > 0)
+            .map(|m| (vec![m as u8], counts[m]))
+            .collect();
+    }
+    let mut map: std::collections::BTreeMap<&[u8], usize> = Default::default();
     for s in 0..c.states() {
         if c.is_winning(s) {
-            *map.entry(c.mask(s).to_vec()).or_default() += 1;
+            *map.entry(c.mask(s)).or_default() += 1;
         }
     }
-    map.into_iter().collect()
+    map.into_iter().map(|(k, v)| (k.to_vec(), v)).collect()
 }
 
 #[cfg(test)]
