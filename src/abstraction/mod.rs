@@ -184,6 +184,9 @@ impl Geometry<'_> {
     /// Successor counts and concatenated successor lists of the points in `range`.
     fn rows(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
         let n = self.shape.len();
+        if n == 2 {
+            return self.rows_2d(range);
+        }
         let mut counts = Vec::with_capacity(range.len());
         let mut succ = Vec::with_capacity(range.len() * 2);
         let mut x = vec![0.0; n];
@@ -219,6 +222,56 @@ impl Geometry<'_> {
             }
             let before = succ.len();
             self.successors(&post, &mut from, &mut to, &mut k, &mut succ);
+            counts.push((succ.len() - before) as u32);
+        }
+        (counts, succ)
+    }
+
+    /// [`Geometry::rows`] for n = 2, unrolled. It performs the same floating-point operations in
+    /// the same order as the general path (same post, same squared distance), so the two give
+    /// identical tables (a test checks it).
+    fn rows_2d(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
+        let mut counts = Vec::with_capacity(range.len());
+        let mut succ = Vec::with_capacity(range.len() * 2);
+        let (h, eta) = (self.h, self.eta);
+        let (inv_h, eta2) = (1.0 / h, eta * eta);
+        let (lo0, lo1) = (self.lo[0], self.lo[1]);
+        let (s0, s1) = (self.shape[0] as i64, self.shape[1] as i64);
+        let (p00, p01, p10, p11) = (self.phi[0], self.phi[1], self.phi[2], self.phi[3]);
+        let (c0, c1) = (self.psi[0], self.psi[1]);
+        let mut d0 = range.start as i64 % s0;
+        let mut d1 = range.start as i64 / s0;
+        for _q in range {
+            let x0 = (lo0 + d0) as f64 * h;
+            let x1 = (lo1 + d1) as f64 * h;
+            d0 += 1;
+            if d0 == s0 {
+                d0 = 0;
+                d1 += 1;
+            }
+            let y0 = c0 + p00 * x0 + p01 * x1;
+            let y1 = c1 + p10 * x0 + p11 * x1;
+            let before = succ.len();
+            let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
+            let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
+            if a0.abs() < MAX_INDEX
+                && b0.abs() < MAX_INDEX
+                && a1.abs() < MAX_INDEX
+                && b1.abs() < MAX_INDEX
+            {
+                let (from0, to0) = ((ceil(a0) - lo0).max(0), (floor(b0) - lo0).min(s0 - 1));
+                let (from1, to1) = ((ceil(a1) - lo1).max(0), (floor(b1) - lo1).min(s1 - 1));
+                for k1 in from1..=to1 {
+                    let e1 = y1 - (lo1 + k1) as f64 * h;
+                    let e1s = e1 * e1;
+                    for k0 in from0..=to0 {
+                        let e0 = y0 - (lo0 + k0) as f64 * h;
+                        if e0 * e0 + e1s <= eta2 {
+                            succ.push((k0 + k1 * s0) as u32);
+                        }
+                    }
+                }
+            }
             counts.push((succ.len() - before) as u32);
         }
         (counts, succ)
@@ -322,6 +375,51 @@ mod tests {
             }
         }
         assert!(a.transitions() > 0);
+    }
+
+    #[test]
+    fn unrolled_2d_path_equals_the_general_one() {
+        for name in ["boost_coarse.sw", "dwell.sw"] {
+            let c = certified(name);
+            let shape = c.lattice.shape();
+            for m in &c.modes {
+                let phi: Vec<f64> = (0..4).map(|e| m.flow.phi[(e / 2, e % 2)]).collect();
+                let psi: Vec<f64> = m.flow.psi.iter().copied().collect();
+                let g = Geometry {
+                    phi: &phi,
+                    psi: &psi,
+                    eta: c.eta,
+                    h: c.lattice.spacing,
+                    lo: &c.lattice.lo,
+                    shape: &shape,
+                };
+                let points = shape.iter().product::<u64>() as usize;
+                // The general path, forced by calling it directly.
+                let mut general = (Vec::new(), Vec::new());
+                let n = 2;
+                let (mut x, mut post) = (vec![0.0; n], vec![0.0; n]);
+                let (mut from, mut to, mut k) = (vec![0; n], vec![0; n], vec![0; n]);
+                for q in 0..points {
+                    x[0] = (c.lattice.lo[0] + (q as u64 % shape[0]) as i64) as f64 * g.h;
+                    x[1] = (c.lattice.lo[1] + (q as u64 / shape[0]) as i64) as f64 * g.h;
+                    for i in 0..n {
+                        let mut acc = psi[i];
+                        for j in 0..n {
+                            acc += phi[i * n + j] * x[j];
+                        }
+                        post[i] = acc;
+                    }
+                    let before = general.1.len();
+                    g.successors(&post, &mut from, &mut to, &mut k, &mut general.1);
+                    general.0.push((general.1.len() - before) as u32);
+                }
+                assert_eq!(g.rows_2d(0..points), general, "{name}");
+                assert_eq!(g.rows_2d(7..points), {
+                    let skip: usize = general.0[..7].iter().map(|c| *c as usize).sum();
+                    (general.0[7..].to_vec(), general.1[skip..].to_vec())
+                });
+            }
+        }
     }
 
     #[test]

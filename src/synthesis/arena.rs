@@ -40,6 +40,33 @@ pub trait Arena {
     /// successors and all are in W, else 0; choice — the number of successors in W. Slots of
     /// states outside W are 0, so "some slot is nonzero" is exactly "the state is in W".
     fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8>;
+    /// The allowed-mode masks (`mask_bytes` per state, in index order) of the slots that are
+    /// nonzero in `good`.
+    fn pack(&self, good: &[u8]) -> Vec<u8> {
+        let bytes = self.modes().div_ceil(8);
+        let mut out = vec![0u8; self.states() * bytes];
+        self.for_each_state(|s, slots, forced| {
+            let start = slots.start;
+            for sl in slots {
+                if good[sl] > 0 {
+                    let p = forced.unwrap_or(sl - start);
+                    out[s * bytes + p / 8] |= 1 << (p % 8);
+                }
+            }
+        });
+        out
+    }
+    /// The states whose point is safe but whose slots are all zero in `counts` (as returned by
+    /// [`Arena::initial_counts`]): the first to leave W, in any order.
+    fn initially_losing(&self, safe: &[bool], counts: &[u8]) -> Vec<u32> {
+        let mut out = Vec::new();
+        self.for_each_state(|s, slots, _| {
+            if safe[self.point(s)] && slots.into_iter().all(|sl| counts[sl] == 0) {
+                out.push(s as u32);
+            }
+        });
+        out
+    }
 }
 
 /// The per-(point q, mode) value of [`Arena::initial_counts`] (with `safe`) and
@@ -71,6 +98,34 @@ fn mode_values(post: &Csr, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u
 }
 
 const CHUNK: usize = 16384;
+
+/// Division by a fixed divisor d < 2³² for dividends < 2³², by a multiply and a shift: the
+/// hot loops decompose state indices, and a hardware division costs tens of cycles.
+/// With M = ⌊2⁶⁴/d⌋ + 1, M·d = 2⁶⁴ + e with 0 < e ≤ d, so x·M/2⁶⁴ = x/d + x·e/(d·2⁶⁴), and the
+/// excess is below 2³²·d/(d·2⁶⁴) = 2⁻³² < 1/d for x, d < 2³²: it cannot carry x/d past the next
+/// integer (the fractional part of x/d is at most (d−1)/d). A test checks values near multiples.
+#[derive(Clone, Copy, Debug)]
+pub struct FastDiv {
+    d: u64,
+    m: u128,
+}
+
+impl FastDiv {
+    pub fn new(d: usize) -> FastDiv {
+        assert!(d > 0 && (d as u64) < (1 << 32), "divisor out of range");
+        FastDiv {
+            d: d as u64,
+            m: (u64::MAX / d as u64) as u128 + 1,
+        }
+    }
+
+    /// (x / d, x % d) for x < 2³².
+    #[inline]
+    pub fn divmod(self, x: usize) -> (usize, usize) {
+        let q = ((x as u128 * self.m) >> 64) as u64;
+        (q as usize, (x as u64 - q * self.d) as usize)
+    }
+}
 
 /// Thm 4.1 abstractions: states are lattice points q, slot q·m + p applies mode p.
 pub struct PlainArena<'a> {
@@ -161,6 +216,10 @@ pub struct DwellArena<'a> {
     n: usize,
     points: usize,
     region_a: usize,
+    by_points: FastDiv,
+    by_n: FastDiv,
+    by_n1: FastDiv,
+    by_m: FastDiv,
 }
 
 impl<'a> DwellArena<'a> {
@@ -173,14 +232,18 @@ impl<'a> DwellArena<'a> {
             n: dwell_steps,
             points,
             region_a: m * (dwell_steps - 1) * points,
+            by_points: FastDiv::new(points),
+            by_n: FastDiv::new(dwell_steps),
+            by_n1: FastDiv::new(dwell_steps.saturating_sub(1).max(1)),
+            by_m: FastDiv::new(m),
         }
     }
 
     /// (q, p, i) of state s.
     fn decompose(&self, s: usize) -> (usize, usize, usize) {
-        let q = s % self.points;
-        let pi = s / self.points;
-        (q, pi / self.n, pi % self.n)
+        let (pi, q) = self.by_points.divmod(s);
+        let (p, i) = self.by_n.divmod(pi);
+        (q, p, i)
     }
 
     fn state(&self, q: usize, p: usize, i: usize) -> usize {
@@ -198,14 +261,13 @@ impl<'a> DwellArena<'a> {
     /// (q, p, i, action) of a slot.
     fn slot_parts(&self, slot: usize) -> (usize, usize, usize, usize) {
         if slot < self.region_a {
-            let q = slot % self.points;
-            let pi = slot / self.points;
-            let (p, i) = (pi / (self.n - 1), pi % (self.n - 1));
+            let (pi, q) = self.by_points.divmod(slot);
+            let (p, i) = self.by_n1.divmod(pi);
             (q, p, i, p)
         } else {
-            let r = slot - self.region_a;
-            let (pq, next) = (r / self.m, r % self.m);
-            (pq % self.points, pq / self.points, self.n - 1, next)
+            let (pq, next) = self.by_m.divmod(slot - self.region_a);
+            let (p, q) = self.by_points.divmod(pq);
+            (q, p, self.n - 1, next)
         }
     }
 
@@ -235,7 +297,7 @@ impl Arena for DwellArena<'_> {
         self.m
     }
     fn point(&self, s: usize) -> usize {
-        s % self.points
+        self.by_points.divmod(s).1
     }
     fn slots(&self, s: usize) -> Range<usize> {
         let (q, p, i) = self.decompose(s);
@@ -316,5 +378,91 @@ impl Arena for DwellArena<'_> {
     }
     fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8> {
         self.per_row(Some(safe), semantics)
+    }
+    /// One plane of P states per (p, i), each filled in parallel (up to 8 modes: one byte each).
+    fn pack(&self, good: &[u8]) -> Vec<u8> {
+        if self.m > 8 {
+            let bytes = self.m.div_ceil(8);
+            let mut out = vec![0u8; self.states() * bytes];
+            self.for_each_state(|s, slots, forced| {
+                let start = slots.start;
+                for sl in slots {
+                    if good[sl] > 0 {
+                        let p = forced.unwrap_or(sl - start);
+                        out[s * bytes + p / 8] |= 1 << (p % 8);
+                    }
+                }
+            });
+            return out;
+        }
+        let mut out = vec![0u8; self.states()];
+        out.par_chunks_mut(self.points)
+            .enumerate()
+            .for_each(|(plane, masks)| {
+                let (p, i) = (plane / self.n, plane % self.n);
+                if i < self.n - 1 {
+                    let slots = &good[self.forced_slot(0, p, i)..][..self.points];
+                    for (mask, &g) in masks.iter_mut().zip(slots) {
+                        *mask = ((g > 0) as u8) << p;
+                    }
+                } else {
+                    let slots = &good[self.switch_slot(0, p, 0)..][..self.points * self.m];
+                    for (mask, s) in masks.iter_mut().zip(slots.chunks_exact(self.m)) {
+                        *mask = s
+                            .iter()
+                            .enumerate()
+                            .fold(0u8, |acc, (k, &g)| acc | (((g > 0) as u8) << k));
+                    }
+                }
+            });
+        out
+    }
+    /// All slots of (q, p, ·) start with the same value (they share post_p(q)), so one
+    /// representative slot per (q, p) decides for all N counters.
+    fn initially_losing(&self, safe: &[bool], counts: &[u8]) -> Vec<u32> {
+        let mut out = Vec::new();
+        for p in 0..self.m {
+            for q in 0..self.points {
+                if safe[q] && counts[self.switch_slot(q, p, 0)] == 0 {
+                    out.extend((0..self.n).map(|i| self.state(q, p, i) as u32));
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FastDiv;
+
+    #[test]
+    fn fast_division_is_exact() {
+        for d in [
+            1usize,
+            2,
+            3,
+            4,
+            7,
+            85,
+            641_999,
+            642_001,
+            962_001,
+            (1 << 31) + 11,
+            (1 << 32) - 1,
+        ] {
+            let f = FastDiv::new(d);
+            let mut xs: Vec<usize> = (0..2000).collect();
+            for k in [1usize, 2, 3, 1000, 4095] {
+                let base = k * d;
+                if base < (1 << 32) {
+                    xs.extend(base.saturating_sub(2)..(base + 2).min(1 << 32));
+                }
+            }
+            xs.extend([(1usize << 32) - 1, (1 << 32) - 2, (1 << 31)]);
+            for x in xs {
+                assert_eq!(f.divmod(x), (x / d, x % d), "x={x} d={d}");
+            }
+        }
     }
 }

@@ -124,12 +124,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
 /// per predecessor).
 pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> Vec<u8> {
     let mut good = arena.initial_counts(safe, semantics);
-    let mut work: Vec<u32> = Vec::new();
-    arena.for_each_state(|s, slots, _| {
-        if safe[arena.point(s)] && slots.into_iter().all(|sl| good[sl] == 0) {
-            work.push(s as u32);
-        }
-    });
+    let mut work = arena.initially_losing(safe, &good);
     while let Some(t) = work.pop() {
         arena.predecessors(t as usize, |sl, o, slots| {
             if good[sl] == 0 {
@@ -148,18 +143,7 @@ pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> Vec<u
 }
 
 fn pack_safety<A: Arena>(arena: &A, good: &[u8]) -> Vec<u8> {
-    let bytes = arena.modes().div_ceil(8);
-    let mut out = vec![0u8; arena.states() * bytes];
-    arena.for_each_state(|s, slots, forced| {
-        let start = slots.start;
-        for sl in slots {
-            if good[sl] > 0 {
-                let p = forced.unwrap_or(sl - start);
-                out[s * bytes + p / 8] |= 1 << (p % 8);
-            }
-        }
-    });
-    out
+    arena.pack(good)
 }
 
 /// The reach-avoid game: allowed-mode masks and steps-to-target per state.

@@ -72,6 +72,32 @@ fn check_arena<A: Arena>(arena: &A, c: &Certified, a: &Abstraction) {
         order.push(s);
     });
     assert_eq!(order, (0..arena.states()).collect::<Vec<_>>());
+    // The arena's shortcut for the first losing states equals the definition.
+    let safe = safe_points(a, &c.safe, &c.avoid);
+    for sem in [Semantics::Adversarial, Semantics::Choice] {
+        let counts = arena.initial_counts(&safe, sem);
+        let mut expected = Vec::new();
+        for s in 0..arena.states() {
+            if safe[arena.point(s)] && arena.slots(s).all(|sl| counts[sl] == 0) {
+                expected.push(s as u32);
+            }
+        }
+        let mut got = arena.initially_losing(&safe, &counts);
+        got.sort_unstable();
+        assert_eq!(got, expected);
+        // The arena's packing equals the generic one.
+        let mut generic = vec![0u8; arena.states() * arena.modes().div_ceil(8)];
+        let bytes = arena.modes().div_ceil(8);
+        for s in 0..arena.states() {
+            for sl in arena.slots(s) {
+                if counts[sl] > 0 {
+                    let p = arena.action(sl);
+                    generic[s * bytes + p / 8] |= 1 << (p % 8);
+                }
+            }
+        }
+        assert_eq!(arena.pack(&counts), generic);
+    }
     for s in 0..arena.states() {
         let mut actions = Vec::new();
         for sl in arena.slots(s) {
