@@ -552,7 +552,8 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
     let c = &s.controller;
     let mut o = String::new();
     let states = c.states();
-    let winning = c.winning_states();
+    let breakdown = crate::synthesis::breakdown(c);
+    let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(
         o,
         "swc synth: {} ({}, {} semantics, Thm {}) → {output}",
@@ -587,7 +588,7 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
         count(winning as u128),
         100.0 * winning as f64 / states.max(1) as f64
     );
-    for (mask, k) in crate::synthesis::breakdown(c) {
+    for (mask, k) in breakdown {
         let _ = writeln!(
             o,
             "    {:<16}{}",
@@ -703,12 +704,10 @@ pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usiz
         }
     }
     let _ = writeln!(o, "  symbolic states  {}", count(c.states() as u128));
-    let _ = writeln!(
-        o,
-        "  winning states   {}",
-        count(c.winning_states() as u128)
-    );
-    for (mask, k) in crate::synthesis::breakdown(c) {
+    let breakdown = crate::synthesis::breakdown(c);
+    let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
+    let _ = writeln!(o, "  winning states   {}", count(winning as u128));
+    for (mask, k) in breakdown {
         let _ = writeln!(
             o,
             "    {:<16}{}",

@@ -263,18 +263,6 @@ fn put_str(out: &mut Vec<u8>, s: &str) {
     out.extend_from_slice(s.as_bytes());
 }
 
-/// Header, payload and checksum.
-fn seal(payload: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(MIN_LEN + payload.len());
-    out.extend_from_slice(&MAGIC);
-    put_u32(&mut out, VERSION);
-    put_u64(&mut out, payload.len() as u64);
-    out.extend_from_slice(payload);
-    let crc = crc32(&out);
-    put_u32(&mut out, crc);
-    out
-}
-
 /// The ctrl.bin bytes of `c`.
 ///
 /// # Panics
@@ -334,8 +322,12 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         .map(|s| 4 + s.len())
         .sum();
     let steps_len = c.steps.as_ref().map_or(0, |s| 4 * s.len());
+    // The header first, with the payload length patched in at the end: one buffer, one copy of
+    // the (megabytes of) allowed sets.
     let mut p = Vec::with_capacity(
-        8 + 4
+        MIN_LEN
+            + 8
+            + 4
             + c.system.len()
             + 4 * 3
             + 3
@@ -346,6 +338,9 @@ pub fn encode(c: &Controller) -> Vec<u8> {
             + c.allowed.len()
             + steps_len,
     );
+    p.extend_from_slice(&MAGIC);
+    put_u32(&mut p, VERSION);
+    put_u64(&mut p, 0);
     put_u64(&mut p, c.spec_hash);
     put_str(&mut p, &c.system);
     put_u32(&mut p, n as u32);
@@ -383,7 +378,11 @@ pub fn encode(c: &Controller) -> Vec<u8> {
             put_u32(&mut p, s);
         }
     }
-    seal(&p)
+    let payload = (p.len() - HEADER) as u64;
+    p[12..20].copy_from_slice(&payload.to_le_bytes());
+    let crc = crc32(&p);
+    put_u32(&mut p, crc);
+    p
 }
 
 /// Distinguishes the temporary files of concurrent writes within one process.

@@ -16,6 +16,7 @@
 //! Semantics (DESIGN.md): `adversarial` — every successor must be winning; `choice` — one must.
 
 pub mod arena;
+pub mod dwell;
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::certify::Certified;
@@ -75,6 +76,11 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
             let good = safety(&arena, &safe, semantics);
             (Problem::Safety, pack_safety(&arena, &good), None)
         }
+        (None, Some(n)) if a.modes() <= 8 && n < 255 => (
+            Problem::Safety,
+            dwell::safety(a, &preds, &safe, n as usize, semantics),
+            None,
+        ),
         (None, Some(n)) => {
             let arena = DwellArena::new(a, &preds, n as usize);
             let good = safety(&arena, &safe, semantics);
@@ -225,14 +231,23 @@ pub fn reach_avoid<A: Arena>(
 /// How many winning states allow each set of modes: (mask, count), by mask.
 pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
     if c.mask_bytes() == 1 {
-        // Up to 8 modes: one counter per possible mask.
-        let mut counts = [0usize; 256];
-        for &m in &c.allowed {
-            counts[m as usize] += 1;
+        // Up to 8 modes: one counter per possible mask, four interleaved histograms so that runs
+        // of equal masks do not serialize on one counter.
+        let mut counts = [[0usize; 256]; 4];
+        let mut chunks = c.allowed.chunks_exact(4);
+        for w in &mut chunks {
+            counts[0][w[0] as usize] += 1;
+            counts[1][w[1] as usize] += 1;
+            counts[2][w[2] as usize] += 1;
+            counts[3][w[3] as usize] += 1;
+        }
+        for &m in chunks.remainder() {
+            counts[0][m as usize] += 1;
         }
         return (1..256)
-            .filter(|&m| counts[m] > 0)
-            .map(|m| (vec![m as u8], counts[m]))
+            .map(|m| (m, counts.iter().map(|h| h[m]).sum::<usize>()))
+            .filter(|&(_, k)| k > 0)
+            .map(|(m, k)| (vec![m as u8], k))
             .collect();
     }
     let mut map: std::collections::BTreeMap<&[u8], usize> = Default::default();

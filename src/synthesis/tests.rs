@@ -335,3 +335,38 @@ fn dwell_product_respects_the_dwell_time() {
         }
     }
 }
+
+/// The threshold solver equals the explicit product game (generic worklist over the dwell
+/// arena) for N = 1, 2, 4 and both semantics.
+#[test]
+fn threshold_solver_equals_the_product_game() {
+    for dwell in ["0.5", "1", "2"] {
+        let text = small_dwell().replace("dwell 2\n", &format!("dwell {dwell}\n"));
+        let text = if dwell == "2" {
+            text
+        } else {
+            // Shorter dwell times need a common certificate (μ = 1) to pass Thm 4.2.
+            text.replace(
+                "lyapunov multiple quadratic {\n  M[1] = [[2, 0], [0, 1]]\n  M[2] = [[1, 0], [0, 2]]\n}",
+                "lyapunov multiple quadratic {\n  M[1] = [[1, 0], [0, 1]]\n  M[2] = [[1, 0], [0, 1]]\n}",
+            ).replace("mode 1 {\n  A = [[-0.25, 1], [-2, -0.25]]", "mode 1 {\n  A = [[-0.25, 1], [-1, -0.25]]")
+            .replace("mode 2 {\n  A = [[-0.25, 2], [-1, -0.25]]", "mode 2 {\n  A = [[-0.25, -1], [1, -0.25]]")
+        };
+        let c = match driver::check(&text) {
+            Ok(c) => c,
+            Err(e) => panic!("dwell {dwell}: {e:?}"),
+        };
+        assert!(c.dwell_steps.is_some(), "dwell {dwell}");
+        let n = c.dwell_steps.unwrap() as usize;
+        let a = abstraction::build(&c);
+        let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+        let safe = safe_points(&a, &c.safe, &c.avoid);
+        let arena = DwellArena::new(&a, &preds, n);
+        for sem in [Semantics::Adversarial, Semantics::Choice] {
+            let product = arena.pack(&safety(&arena, &safe, sem));
+            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
+            assert_eq!(thresholds, product, "N={n} {sem:?}");
+            assert!(product.iter().any(|&m| m != 0));
+        }
+    }
+}
