@@ -35,7 +35,7 @@ pub fn safety(
 ) -> Vec<u8> {
     let (m, points) = (a.modes(), a.points());
     assert!(
-        m <= 8 && n >= 1 && n < 255,
+        m <= 8 && (1..255).contains(&n),
         "threshold solver: m ≤ 8, N < 255"
     );
     let lose = n as u8;
