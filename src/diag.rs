@@ -123,6 +123,8 @@ pub enum Error {
     },
     /// A mode given both as equations and as matrices, or `b` without `A`.
     MixedDynamics { at: Span, mode: String },
+    /// More modes than swc supports (255).
+    TooManyModes { at: Span, count: usize },
     /// A mode with no dynamics at all.
     EmptyMode { at: Span, mode: String },
     /// A required statement is missing.
@@ -428,6 +430,12 @@ impl Error {
                 format!("mode `{mode}` mixes `der` equations and matrices, or gives `b` without `A`"),
                 vec![(*at, "here".into())],
                 Some("give a mode either as `der x = …` equations or as `A = [[…]]` with an optional `b = […]`".into()),
+            ),
+            TooManyModes { at, count } => d(
+                "swc::mode::too_many",
+                format!("{count} modes: swc supports at most 255"),
+                vec![(*at, "the 256th mode".into())],
+                Some("merge modes, or split the problem".into()),
             ),
             EmptyMode { at, mode } => d(
                 "swc::mode::empty",

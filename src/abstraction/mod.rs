@@ -12,6 +12,8 @@
 //! identical for any thread count. The dwell-time product (q, p, i) is *not* stored: the games
 //! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
+pub mod graph;
+
 use crate::certify::Certified;
 use crate::lattice::MAX_INDEX;
 use rayon::prelude::*;

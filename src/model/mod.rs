@@ -425,6 +425,12 @@ impl Lowering {
                 });
             }
         }
+        if modes.len() > 255 {
+            self.errors.push(Error::TooManyModes {
+                at: modes[255].span,
+                count: modes.len(),
+            });
+        }
         if mode_spans.is_empty() {
             self.errors.push(Error::Missing {
                 at: header,
