@@ -38,22 +38,27 @@ impl Csr {
     /// The transposed table over `columns` rows: row q' lists every r with q' in row r,
     /// increasing (the predecessor lists the games walk).
     pub fn transpose(&self, columns: usize) -> Csr {
-        let mut offsets = vec![0u32; columns + 1];
+        // Counts at t + 2, prefix sums so that offsets[t + 1] is the start of row t, then the
+        // scatter advances offsets[t + 1] to the end of row t = the start of row t + 1: the
+        // offsets come out right with no second array (the classic shifted counting sort).
+        let mut offsets = vec![0u32; columns + 2];
         for &t in &self.targets {
-            offsets[t as usize + 1] += 1;
+            offsets[t as usize + 2] += 1;
         }
-        for i in 0..columns {
-            offsets[i + 1] += offsets[i];
+        let mut acc = 0u32;
+        for o in offsets.iter_mut() {
+            acc += *o;
+            *o = acc;
         }
-        let mut fill = offsets[..columns].to_vec();
         let mut targets = vec![0u32; self.targets.len()];
         for r in 0..self.rows() {
             for &t in self.row(r) {
-                let f = &mut fill[t as usize];
+                let f = &mut offsets[t as usize + 1];
                 targets[*f as usize] = r as u32;
                 *f += 1;
             }
         }
+        offsets.truncate(columns + 1);
         Csr { offsets, targets }
     }
 }
