@@ -263,7 +263,9 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         lattice_points,
         system.modes.len(),
         system.dimension(),
+        dwell_steps.unwrap_or(1) as u128,
         symbolic_states,
+        system.reach.is_some(),
     );
 
     let modes = affine
@@ -498,14 +500,35 @@ fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Ve
     }
 }
 
-/// Bytes the abstraction and the game are estimated to need, computed before building:
-/// per (lattice point, mode) a 4-byte row offset plus the expected number of successors
-/// (the volume of the η-ball in lattice cells, V_n(√n/2), rounded up) as 4-byte indices; per
-/// symbolic state 1 byte of allowed-mode set and 4 bytes of game bookkeeping (counters,
-/// worklist, steps to target).
-pub fn memory_estimate(points: u128, modes: usize, n: usize, symbolic_states: u128) -> u128 {
-    let successors = ball_cells(n).ceil() as u128;
-    points * modes as u128 * (4 + 4 * successors) + symbolic_states * 5
+/// Bytes `swc synth` is estimated to need at its peak, computed before building; an upper
+/// estimate (measured peaks are 55–75 % of it on the examples), so the memory guard errs on the
+/// safe side:
+///
+/// - the successor tables and the predecessor tables of the games: per (point, mode) a 4-byte
+///   row offset, and per transition 4 bytes, twice; the expected number of transitions per
+///   (point, mode) is the volume of the η-ball in lattice cells, V_n(√n/2), rounded up;
+/// - the game: per (point, mode) N + m bytes of counters (thresholds and flags, or action
+///   slots), per symbolic state 4 bytes of worklist at worst, and for reach-avoid 4 bytes of
+///   steps-to-target and 1 of counter;
+/// - the output: the allowed-mode sets, twice (the controller and the encoded file).
+pub fn memory_estimate(
+    points: u128,
+    modes: usize,
+    n: usize,
+    dwell_steps: u128,
+    symbolic_states: u128,
+    reach: bool,
+) -> u128 {
+    let m = modes as u128;
+    let transitions = points * m * ball_cells(n).ceil() as u128;
+    let graphs = 2 * (4 * points * m + 4 * transitions);
+    let game = points * m * (dwell_steps + m) + 4 * symbolic_states + if reach {
+        5 * symbolic_states
+    } else {
+        0
+    };
+    let output = 2 * symbolic_states * modes.div_ceil(8) as u128;
+    graphs + game + output
 }
 
 /// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean
