@@ -8,8 +8,9 @@
 //! - [`certify`]: `check(System) -> Certified` — the conditions of Thm 4.1 / 4.2, η from ε, the
 //!   lattice and what the abstraction will hold;
 //! - [`abstraction`]: `build(&Certified) -> Abstraction` — posts and successor lists (CSR);
-//! - [`synthesis`]: fixed points on the graph — so far the safety game without dwell time;
-//! - emit, `swc synth`, the dwell-time product, reach-avoid: not yet (see the open issues);
+//! - [`synthesis`]: `solve(&Certified, &Abstraction, Semantics) -> Controller` — safety and
+//!   reach-avoid, with the dwell-time product derived from the base graph;
+//! - [`emit`]: artifacts, so far ctrl.bin ([`controller`] is what they hold);
 //! - [`report`]: what `swc check` prints; [`diag`]: every error and its wording;
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!

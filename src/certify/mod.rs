@@ -522,11 +522,9 @@ pub fn memory_estimate(
     let m = modes as u128;
     let transitions = points * m * ball_cells(n).ceil() as u128;
     let graphs = 2 * (4 * points * m + 4 * transitions);
-    let game = points * m * (dwell_steps + m) + 4 * symbolic_states + if reach {
-        5 * symbolic_states
-    } else {
-        0
-    };
+    let game = points * m * (dwell_steps + m)
+        + 4 * symbolic_states
+        + if reach { 5 * symbolic_states } else { 0 };
     let output = 2 * symbolic_states * modes.div_ceil(8) as u128;
     graphs + game + output
 }
