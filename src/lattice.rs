@@ -1,4 +1,4 @@
-//! The lattice [ℝⁿ]_η = { k·(2η/√n) : k ∈ ℤⁿ } (paper, Sec. 4.1) restricted to a box, and boxes
+//! The lattice `[ℝⁿ]_η` = { k·(2η/√n) : k ∈ ℤⁿ } (paper, Sec. 4.1) restricted to a box, and boxes
 //! expressed as ranges of integer indices.
 //!
 //! Membership is decided on integer indices, never on coordinates. Converting a box edge to an
