@@ -11,13 +11,20 @@
 //! payload is spec_hash u64; system name; n u32; m u32; dwell_steps u32 (0 = none); semantics u8
 //! (0 adversarial, 1 choice); problem u8 (0 safety, 1 reach-avoid); has_steps u8; spacing, eta,
 //! epsilon, tau_s f64; lo\[n\] i64; shape\[n\] u64; n state names; m mode names (a string is a
-//! u32 byte length and that many UTF-8 bytes); states u64; mask_bytes u32; allowed
-//! (states × mask_bytes bytes); and, if has_steps, steps u32 × states.
+//! u32 byte length and that many UTF-8 bytes); states u64; bits u32 (= m); allowed
+//! (⌈states × m / 8⌉ bytes); and, if has_steps, steps u32 × states.
 //!
-//! The loader never panics and never allocates more than the input justifies: it checks the
-//! magic, the version, the declared payload length and the checksum before parsing, and every
-//! count against the bytes left before allocating. Errors are [`FormatError`] variants holding
-//! facts; all their wording is in its `Display` impl.
+//! `allowed` is bit-packed, m bits per state with no per-state padding: the bit of (state s,
+//! mode p) is bit b = s·m + p of the stream, i.e. bit b % 8 (least significant first) of byte
+//! b / 8; the padding bits of the last byte are zero. In memory ([`Controller::allowed`]) a set
+//! takes ⌈m/8⌉ whole bytes; [`encode`] packs, [`decode`] unpacks (one byte per 4 states for
+//! 2 modes, against one per state in memory).
+//!
+//! The loader never panics and never allocates more than the input justifies (the unpacked
+//! sets take at most 8 times their packed bytes, for m = 1): it checks the magic, the version,
+//! the declared payload length and the checksum before parsing, and every count against the
+//! bytes left before allocating. Errors are [`FormatError`] variants holding facts; all their
+//! wording is in its `Display` impl.
 
 use std::ffi::OsString;
 use std::fmt;
@@ -68,7 +75,7 @@ pub enum FormatError {
         found: u64,
     },
     /// A value outside its domain: a bad enum tag, non-UTF-8 text, a zero dimension, a count
-    /// whose product overflows, a non-finite or non-positive parameter, set bits above m, ….
+    /// whose product overflows, a non-finite or non-positive parameter, set padding bits, ….
     Invalid { field: &'static str },
     /// Bytes left inside the payload after the last field.
     TrailingBytes { count: u64 },
@@ -121,8 +128,10 @@ impl fmt::Display for FormatError {
                         "every entry must be at least 1 and their product must fit in 64 bits"
                     }
                     "lo" => "+ shape − 1 must fit in an i64, with finite coordinates",
-                    "states" => "points × modes × dwell steps must fit in 64 bits",
-                    "allowed" => "bits above the last mode must be zero",
+                    "states" => {
+                        "points × modes × dwell steps, and states × modes, must fit in 64 bits"
+                    }
+                    "allowed" => "the padding bits after the last state's modes must be zero",
                     "steps" => "states × 4 must fit in 64 bits",
                     "system" | "state name" | "mode name" => "must be UTF-8 text",
                     _ => "is out of range",
@@ -302,6 +311,10 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     }
     let states = c.states();
     let mask_bytes = c.mask_bytes();
+    let packed_len = states
+        .checked_mul(m)
+        .expect("ctrl.bin: states × modes overflows")
+        .div_ceil(8);
     assert_eq!(
         c.allowed.len(),
         states * mask_bytes,
@@ -322,8 +335,8 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         .map(|s| 4 + s.len())
         .sum();
     let steps_len = c.steps.as_ref().map_or(0, |s| 4 * s.len());
-    // The header first, with the payload length patched in at the end: one buffer, one copy of
-    // the (megabytes of) allowed sets.
+    // The header first, with the payload length patched in at the end: one buffer, the
+    // (megabytes of) allowed sets packed straight into it.
     let mut p = Vec::with_capacity(
         MIN_LEN
             + 8
@@ -335,7 +348,7 @@ pub fn encode(c: &Controller) -> Vec<u8> {
             + 16 * n
             + names
             + 12
-            + c.allowed.len()
+            + packed_len
             + steps_len,
     );
     p.extend_from_slice(&MAGIC);
@@ -371,8 +384,10 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         put_str(&mut p, s);
     }
     put_u64(&mut p, states as u64);
-    put_u32(&mut p, mask_bytes as u32);
-    p.extend_from_slice(&c.allowed);
+    put_u32(&mut p, m as u32);
+    let start = p.len();
+    pack_allowed(&mut p, &c.allowed, m);
+    debug_assert_eq!(p.len() - start, packed_len);
     if let Some(steps) = &c.steps {
         for &s in steps {
             put_u32(&mut p, s);
@@ -466,7 +481,8 @@ fn le_u64(b: &[u8]) -> u64 {
     u64::from_le_bytes(a)
 }
 
-/// Parses and validates ctrl.bin bytes. Never panics; allocates at most about the input's size.
+/// Parses and validates ctrl.bin bytes. Never panics; allocates at most a small multiple of the
+/// input's size (the unpacked allowed sets: up to 8 times their packed bytes).
 pub fn decode(bytes: &[u8]) -> Result<Controller, FormatError> {
     let len = bytes.len();
     if len < MAGIC.len() {
@@ -609,6 +625,129 @@ fn high_bits_clear(allowed: &[u8], m: usize) -> bool {
         .all(|mask| mask[mask_bytes - 1] & high == 0)
 }
 
+// ---- bit packing of the allowed-mode sets ---------------------------------------------------
+
+/// Appends the bit-packed form of `allowed` (⌈m/8⌉ bytes per state, no bit set above m) to
+/// `out`: m bits per state, the bit of (s, p) at stream bit s·m + p, least significant first;
+/// the padding bits of the last byte zero. ⌈states·m/8⌉ bytes.
+fn pack_allowed(out: &mut Vec<u8>, allowed: &[u8], m: usize) {
+    match m {
+        1 => pack_small::<1>(out, allowed),
+        2 => pack_small::<2>(out, allowed),
+        4 => pack_small::<4>(out, allowed),
+        // Whole bytes per state: the packed stream is the in-memory layout.
+        _ if m % 8 == 0 => out.extend_from_slice(allowed),
+        _ => pack_generic(out, allowed, m),
+    }
+}
+
+/// m ∈ {1, 2, 4}: exactly 8 / M states per byte, one mask byte each.
+fn pack_small<const M: usize>(out: &mut Vec<u8>, allowed: &[u8]) {
+    let per = 8 / M;
+    out.reserve(allowed.len().div_ceil(per));
+    let mut chunks = allowed.chunks_exact(per);
+    for chunk in &mut chunks {
+        let mut byte = 0u8;
+        for (k, &mask) in chunk.iter().enumerate() {
+            byte |= mask << (k * M);
+        }
+        out.push(byte);
+    }
+    let rest = chunks.remainder();
+    if !rest.is_empty() {
+        let mut byte = 0u8;
+        for (k, &mask) in rest.iter().enumerate() {
+            byte |= mask << (k * M);
+        }
+        out.push(byte);
+    }
+}
+
+/// Any m: a bit accumulator fed one mask byte (8 bits, or the rest of m in a set's last byte)
+/// at a time.
+fn pack_generic(out: &mut Vec<u8>, allowed: &[u8], m: usize) {
+    let mask_bytes = m.div_ceil(8);
+    let last = (m - 8 * (mask_bytes - 1)) as u32; // bits in a set's last byte, 1 ..= 8
+    out.reserve((allowed.len() / mask_bytes * m).div_ceil(8));
+    let mut acc: u32 = 0; // fewer than 8 pending bits between pushes
+    let mut pending: u32 = 0;
+    for set in allowed.chunks_exact(mask_bytes) {
+        let (tail, full) = set.split_last().expect("mask_bytes ≥ 1");
+        for &byte in full {
+            acc |= (byte as u32) << pending;
+            out.push(acc as u8);
+            acc >>= 8;
+        }
+        acc |= (*tail as u32) << pending;
+        pending += last;
+        if pending >= 8 {
+            out.push(acc as u8);
+            acc >>= 8;
+            pending -= 8;
+        }
+    }
+    if pending > 0 {
+        out.push(acc as u8);
+    }
+}
+
+/// The in-memory sets (⌈m/8⌉ bytes per state) of `states` states from their packed form,
+/// whose length the caller has checked to be ⌈states·m/8⌉. Rejects set padding bits.
+fn unpack_allowed(packed: &[u8], m: usize, states: usize) -> Result<Vec<u8>, FormatError> {
+    let used = (states as u64 * m as u64 % 8) as u32; // bits used in the last byte; 0 = all
+    if used != 0 && packed.last().is_some_and(|&last| last >> used != 0) {
+        return Err(FormatError::Invalid { field: "allowed" });
+    }
+    Ok(match m {
+        1 => unpack_small::<1>(packed, states),
+        2 => unpack_small::<2>(packed, states),
+        4 => unpack_small::<4>(packed, states),
+        _ if m % 8 == 0 => packed.to_vec(),
+        _ => unpack_generic(packed, m, states),
+    })
+}
+
+/// m ∈ {1, 2, 4}: 8 / M states per byte.
+fn unpack_small<const M: usize>(packed: &[u8], states: usize) -> Vec<u8> {
+    let per = 8 / M;
+    let low = ((1u16 << M) - 1) as u8;
+    let mut out = Vec::with_capacity(packed.len() * per);
+    for &byte in packed {
+        for k in 0..per {
+            out.push((byte >> (k * M)) & low);
+        }
+    }
+    // The last byte's padding decoded to empty sets past the last state.
+    out.truncate(states);
+    out
+}
+
+/// Any m: a bit accumulator refilled one packed byte at a time.
+fn unpack_generic(packed: &[u8], m: usize, states: usize) -> Vec<u8> {
+    let mask_bytes = m.div_ceil(8);
+    let last = (m - 8 * (mask_bytes - 1)) as u32;
+    let last_low = ((1u32 << last) - 1) as u8;
+    let mut out = Vec::with_capacity(states * mask_bytes);
+    let mut bytes = packed.iter();
+    let mut acc: u32 = 0;
+    let mut pending: u32 = 0; // fewer than 8 between sets
+    for _ in 0..states {
+        for _ in 1..mask_bytes {
+            acc |= (*bytes.next().unwrap_or(&0) as u32) << pending;
+            out.push(acc as u8);
+            acc >>= 8;
+        }
+        if pending < last {
+            acc |= (*bytes.next().unwrap_or(&0) as u32) << pending;
+            pending += 8;
+        }
+        out.push(acc as u8 & last_low);
+        acc >>= last;
+        pending -= last;
+    }
+    out
+}
+
 fn payload(bytes: &[u8]) -> Result<Controller, FormatError> {
     let mut r = Reader { rest: bytes };
     let spec_hash = r.u64("spec_hash")?;
@@ -688,23 +827,27 @@ fn payload(bytes: &[u8]) -> Result<Controller, FormatError> {
             found: stored_states,
         });
     }
-    let mask_bytes = (m as u64).div_ceil(8);
-    let stored_mask_bytes = r.u32("mask_bytes")?;
-    if stored_mask_bytes as u64 != mask_bytes {
+    let bits = r.u32("bits")?;
+    if bits != m {
         return Err(FormatError::LengthMismatch {
-            field: "mask_bytes",
-            expected: mask_bytes,
-            found: stored_mask_bytes as u64,
+            field: "bits",
+            expected: m as u64,
+            found: bits as u64,
         });
     }
+    // states·m fits in 64 bits, so states·⌈m/8⌉ (the unpacked length) does too.
     let allowed_len = states
-        .checked_mul(mask_bytes)
-        .ok_or(FormatError::Invalid { field: "states" })?;
-    let allowed = r.take("allowed", allowed_len)?;
-    if !high_bits_clear(allowed, m as usize) {
-        return Err(FormatError::Invalid { field: "allowed" });
+        .checked_mul(m as u64)
+        .ok_or(FormatError::Invalid { field: "states" })?
+        .div_ceil(8);
+    let packed = r.take("allowed", allowed_len)?;
+    // The packed bytes are in memory, so states ≤ 8·len / m fits in usize, and states·⌈m/8⌉ ≤
+    // 8·len does unless the input is over an eighth of the address space.
+    let unpacked_len = (m as u64).div_ceil(8) * states;
+    if usize::try_from(unpacked_len).is_err() {
+        return Err(FormatError::Invalid { field: "states" });
     }
-    let allowed = allowed.to_vec();
+    let allowed = unpack_allowed(packed, m as usize, states as usize)?;
     let steps = if has_steps {
         let steps_len = states
             .checked_mul(4)
@@ -797,6 +940,28 @@ mod tests {
         }
     }
 
+    /// 1-D, 2 modes, dwell N = 2 (the shape of the dwell example), reach-avoid with steps.
+    fn dwell_two() -> Controller {
+        let states = 7 * 2 * 2; // 28 states · 2 bits = 7 bytes, no padding
+        Controller {
+            spec_hash: 7,
+            system: "two_modes".into(),
+            state_names: vec!["x".into()],
+            mode_names: vec!["up".into(), "down".into()],
+            spacing: 0.5,
+            eta: 0.25,
+            epsilon: 0.1,
+            tau_s: 0.2,
+            lo: vec![-3],
+            shape: vec![7],
+            dwell_steps: Some(2),
+            semantics: Semantics::Adversarial,
+            problem: Problem::ReachAvoid,
+            allowed: (0..states).map(|s| ((s * 5 + 1) % 4) as u8).collect(),
+            steps: Some((0..states as u32).map(|s| s / 3).collect()),
+        }
+    }
+
     /// 2-D, 9 modes (mask_bytes = 2), no dwell.
     fn nine() -> Controller {
         let states = 2 * 3;
@@ -825,7 +990,23 @@ mod tests {
     }
 
     fn all() -> Vec<Controller> {
-        vec![plain(), dwell(), nine()]
+        vec![plain(), dwell(), dwell_two(), nine()]
+    }
+
+    /// The packed `allowed` of `c`, bit by bit from the definition: bit s·m + p of the stream
+    /// (byte b / 8, bit b % 8) iff mode p is allowed in state s.
+    fn reference_pack(c: &Controller) -> Vec<u8> {
+        let m = c.modes();
+        let mut out = vec![0u8; (c.states() * m).div_ceil(8)];
+        for s in 0..c.states() {
+            for p in 0..m {
+                if c.is_allowed(s, p) {
+                    let b = s * m + p;
+                    out[b / 8] |= 1 << (b % 8);
+                }
+            }
+        }
+        out
     }
 
     /// Rewrites the payload length and the CRC after an edit, so that decoding gets past the
@@ -849,8 +1030,10 @@ mod tests {
         shape: usize,
         state_names: usize,
         states: usize,
-        mask_bytes: usize,
+        bits: usize,
         allowed: usize,
+        /// One past the last byte of `allowed`.
+        allowed_end: usize,
         end: usize,
     }
 
@@ -867,7 +1050,8 @@ mod tests {
             .sum();
         let states = state_names + strings;
         let allowed = states + 12;
-        let end = allowed + c.allowed.len() + c.steps.as_ref().map_or(0, |s| 4 * s.len());
+        let allowed_end = allowed + (c.states() * c.modes()).div_ceil(8);
+        let end = allowed_end + c.steps.as_ref().map_or(0, |s| 4 * s.len());
         Offsets {
             n,
             m: n + 4,
@@ -878,8 +1062,9 @@ mod tests {
             shape,
             state_names,
             states,
-            mask_bytes: states + 8,
+            bits: states + 8,
             allowed,
+            allowed_end,
             end,
         }
     }
@@ -932,11 +1117,34 @@ mod tests {
             assert_eq!(le_u32(&buf[o.n..]) as usize, c.dimension());
             assert_eq!(le_u32(&buf[o.m..]) as usize, c.modes());
             assert_eq!(le_u64(&buf[o.states..]) as usize, c.states());
-            assert_eq!(le_u32(&buf[o.mask_bytes..]) as usize, c.mask_bytes());
-            assert_eq!(&buf[o.allowed..o.allowed + c.allowed.len()], &c.allowed[..]);
+            assert_eq!(le_u32(&buf[o.bits..]) as usize, c.modes());
+            assert_eq!(&buf[o.allowed..o.allowed_end], &reference_pack(&c)[..]);
             assert_eq!(le_u32(&buf[buf.len() - 4..]), crc32(&buf[..buf.len() - 4]));
         }
         assert_eq!(nine().mask_bytes(), 2);
+    }
+
+    #[test]
+    fn allowed_is_bit_packed() {
+        // plain: 5 states × 2 modes = 10 bits. States 0 … 3 fill byte 0 (two bits each, state 0
+        // lowest), state 4 takes the low two bits of byte 1; its six high bits are padding.
+        let c = plain();
+        let buf = encode(&c);
+        let o = offsets(&c);
+        assert_eq!(&buf[o.allowed..o.allowed_end], &[0b00_10_11_01_u8, 0b11]);
+        assert_eq!(o.allowed_end - o.allowed, 2);
+        // nine: 6 states × 9 bits = 54 bits in 7 bytes. State 0 = modes 0 … 8 (bits 0 … 8);
+        // state 2 = mode 8 only (bit 26); state 5 = mode 7 (bit 52).
+        let c = nine();
+        let buf = encode(&c);
+        let o = offsets(&c);
+        assert_eq!(
+            &buf[o.allowed..o.allowed_end],
+            &[0xff, 0x01, 0x00, 0b100, 0x00, 0x00, 0b1_0000]
+        );
+        // dwell: 54 states × 3 bits = 162 bits in 21 bytes.
+        let c = dwell();
+        assert_eq!(offsets(&c).allowed_end - offsets(&c).allowed, 21);
     }
 
     #[test]
@@ -1165,9 +1373,34 @@ mod tests {
             b[o.states..o.states + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
         });
         assert!(
-            matches!(e, Err(FormatError::Truncated { field: "allowed", need, .. }) if need == 1 << 40),
+            matches!(e, Err(FormatError::Truncated { field: "allowed", need, .. }) if need == 1 << 38),
             "{e:?}"
         );
+        // The same for 9 modes (3·2³⁹ states × 9 bits) and for 3 modes with dwell N = 3
+        // (9·2⁴⁰ states × 3 bits): not a multiple of one byte per state.
+        let e = edited(&nine(), |b, o| {
+            b[o.shape..o.shape + 8].copy_from_slice(&(1u64 << 39).to_le_bytes());
+            b[o.states..o.states + 8].copy_from_slice(&(3u64 << 39).to_le_bytes());
+        });
+        assert!(
+            matches!(e, Err(FormatError::Truncated { field: "allowed", need, .. }) if need == 27 << 36),
+            "{e:?}"
+        );
+        let e = edited(&dwell(), |b, o| {
+            b[o.shape..o.shape + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
+            b[o.shape + 8..o.shape + 16].copy_from_slice(&1u64.to_le_bytes());
+            b[o.states..o.states + 8].copy_from_slice(&(9u64 << 40).to_le_bytes());
+        });
+        assert!(
+            matches!(e, Err(FormatError::Truncated { field: "allowed", need, .. }) if need == 27 << 37),
+            "{e:?}"
+        );
+        // states fits in 64 bits but states × m does not.
+        let e = edited(&plain(), |b, o| {
+            b[o.shape..o.shape + 8].copy_from_slice(&(1u64 << 63).to_le_bytes());
+            b[o.states..o.states + 8].copy_from_slice(&(1u64 << 63).to_le_bytes());
+        });
+        assert_eq!(e, Err(FormatError::Invalid { field: "states" }));
         // Shape product overflow.
         let e = edited(&nine(), |b, o| {
             b[o.shape..o.shape + 8].copy_from_slice(&(1u64 << 33).to_le_bytes());
@@ -1228,21 +1461,184 @@ mod tests {
             edited(&p, |b, o| b[o.state_names + 4] = 0xc3),
             inv("state name")
         );
-        // A mode bit above m (plain has 2 modes; nine has 9).
-        assert_eq!(edited(&p, |b, o| b[o.allowed + 1] |= 0b100), inv("allowed"));
+        // A padding bit after the last state's modes (plain: 10 bits, so bits 2 … 7 of the
+        // last byte; nine: 54 bits, bits 6 and 7).
         assert_eq!(
-            edited(&nine(), |b, o| b[o.allowed + 3] |= 0b10),
+            edited(&p, |b, o| b[o.allowed_end - 1] |= 0b100),
             inv("allowed")
         );
-        // A wrong mask width.
         assert_eq!(
-            edited(&nine(), |b, o| b[o.mask_bytes] = 1),
-            Err(FormatError::LengthMismatch {
-                field: "mask_bytes",
-                expected: 2,
-                found: 1
-            })
+            edited(&nine(), |b, o| b[o.allowed_end - 1] |= 0b0100_0000),
+            inv("allowed")
         );
+        // A bits value other than m (the old mask_bytes, 8·mask_bytes, 0, huge).
+        for (c, m) in [(nine(), 9u64), (plain(), 2), (dwell(), 3)] {
+            for found in [0u32, 1, 2, 8, 16, m as u32 + 1, u32::MAX] {
+                if found as u64 == m {
+                    continue;
+                }
+                assert_eq!(
+                    edited(&c, |b, o| b[o.bits..o.bits + 4]
+                        .copy_from_slice(&found.to_le_bytes())),
+                    Err(FormatError::LengthMismatch {
+                        field: "bits",
+                        expected: m,
+                        found: found as u64
+                    })
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_padding_bit_is_rejected() {
+        for c in all() {
+            let o = offsets(&c);
+            let used = c.states() * c.modes() % 8;
+            if used == 0 {
+                continue; // dwell_two: 56 bits, no padding
+            }
+            for bit in used..8 {
+                assert_eq!(
+                    edited(&c, |b, o| b[o.allowed_end - 1] |= 1 << bit),
+                    Err(FormatError::Invalid { field: "allowed" }),
+                    "bit {bit}"
+                );
+            }
+            // The last used bit is data, not padding: setting it changes the controller.
+            let mut buf = encode(&c);
+            buf[o.allowed_end - 1] ^= 1 << (used - 1);
+            reseal(&mut buf);
+            let d = decode(&buf).unwrap();
+            let s = c.states() - 1;
+            let p = c.modes() - 1;
+            assert_ne!(d.is_allowed(s, p), c.is_allowed(s, p));
+        }
+    }
+
+    /// xorshift64*: deterministic pseudo-random bytes for the packing tests.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+    }
+
+    /// `states` allowed sets of m modes: random (density about `percent` %), or all full.
+    fn random_allowed(rng: &mut Rng, states: usize, m: usize, percent: u64) -> Vec<u8> {
+        let mask_bytes = m.div_ceil(8);
+        let mut allowed = vec![0u8; states * mask_bytes];
+        for s in 0..states {
+            for p in 0..m {
+                if rng.next() % 100 < percent {
+                    allowed[s * mask_bytes + p / 8] |= 1 << (p % 8);
+                }
+            }
+        }
+        allowed
+    }
+
+    /// 1-D, `states` lattice points, m modes, no dwell.
+    fn lattice(states: usize, m: usize, allowed: Vec<u8>) -> Controller {
+        Controller {
+            spec_hash: (states * 31 + m) as u64,
+            system: "random".into(),
+            state_names: vec!["x".into()],
+            mode_names: names("p", m),
+            spacing: 1.0,
+            eta: 0.5,
+            epsilon: 0.25,
+            tau_s: 0.1,
+            lo: vec![0],
+            shape: vec![states as u64],
+            dwell_steps: None,
+            semantics: Semantics::Choice,
+            problem: Problem::Safety,
+            allowed,
+            steps: None,
+        }
+    }
+
+    #[test]
+    fn random_masks_round_trip() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let counts = [
+            1usize, 2, 3, 5, 7, 8, 9, 15, 16, 17, 31, 63, 64, 65, 100, 257, 1000,
+        ];
+        for m in 1..=10 {
+            for &states in &counts {
+                for percent in [0, 10, 50, 90, 100] {
+                    let c = lattice(states, m, random_allowed(&mut rng, states, m, percent));
+                    let buf = encode(&c);
+                    let o = offsets(&c);
+                    let reference = reference_pack(&c);
+                    assert_eq!(reference.len(), (states * m).div_ceil(8));
+                    assert_eq!(
+                        &buf[o.allowed..o.allowed_end],
+                        &reference[..],
+                        "m {m}, {states} states"
+                    );
+                    assert_eq!(o.end + TRAILER, buf.len());
+                    assert_eq!(decode(&buf), Ok(c.clone()), "m {m}, {states} states");
+                    // The generic bit writer and reader agree with the special cases.
+                    let mut generic = Vec::new();
+                    pack_generic(&mut generic, &c.allowed, m);
+                    assert_eq!(generic, reference, "m {m}, {states} states");
+                    assert_eq!(unpack_generic(&reference, m, states), c.allowed);
+                    // Any set padding bit is rejected.
+                    let used = states * m % 8;
+                    if used != 0 {
+                        let mut bad = buf.clone();
+                        bad[o.allowed_end - 1] |= 0x80;
+                        reseal(&mut bad);
+                        assert_eq!(decode(&bad), Err(FormatError::Invalid { field: "allowed" }));
+                    }
+                }
+            }
+        }
+        // With dwell time and steps: states = points · m · N.
+        for m in 1..=10 {
+            for (points, n) in [(1u64, 1u32), (3, 2), (5, 3), (7, 1)] {
+                let states = points as usize * m * n as usize;
+                let mut c = lattice(states, m, random_allowed(&mut rng, states, m, 50));
+                c.shape = vec![points];
+                c.dwell_steps = Some(n);
+                c.problem = Problem::ReachAvoid;
+                c.steps = Some((0..states as u32).map(|s| s ^ 0x55).collect());
+                let buf = encode(&c);
+                assert_eq!(decode(&buf), Ok(c.clone()), "m {m}, {points} × {n}");
+                assert_eq!(
+                    buf.len(),
+                    offsets(&c).end + TRAILER,
+                    "m {m}, {points} × {n}"
+                );
+            }
+        }
+        // The generic paths for wider sets, byte-aligned or not.
+        for m in [15usize, 16, 17, 24, 31] {
+            for &states in &counts {
+                let c = lattice(states, m, random_allowed(&mut rng, states, m, 50));
+                let buf = encode(&c);
+                assert_eq!(decode(&buf), Ok(c.clone()), "m {m}, {states} states");
+                let reference = reference_pack(&c);
+                let mut generic = Vec::new();
+                pack_generic(&mut generic, &c.allowed, m);
+                assert_eq!(generic, reference, "m {m}, {states} states");
+                assert_eq!(unpack_generic(&reference, m, states), c.allowed);
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "allowed bits set above the last mode")]
+    fn encode_rejects_bits_above_m() {
+        let mut c = plain();
+        c.allowed[2] |= 0b100;
+        encode(&c);
     }
 
     #[test]
