@@ -145,6 +145,17 @@ pub enum Error {
     MissingModeCertificate { at: Span, mode: String },
     /// `auto` certificates need the SDP search, which this build does not have.
     AutoUnavailable { at: Span },
+    /// The SDP found no common certificate for any κ > 0.
+    NoCommonCertificate {
+        at: Span,
+        modes: Vec<String>,
+        /// The smallest dwell time multiple certificates would need, if they exist.
+        smallest_dwell: Option<f64>,
+    },
+    /// The SDP found no multiple certificates (μ² ≤ 10⁴) for any κ > 0.
+    NoCertificate { at: Span },
+    /// The SDP solver failed (not infeasibility).
+    SolverFailed { at: Span, detail: String },
     /// M is not symmetric: entries (i, j) and (j, i) differ.
     NotSymmetric {
         at: Span,
@@ -473,7 +484,38 @@ impl Error {
                 "swc::certificate::auto_unavailable",
                 "certificate search (`auto`) is not available in this build".into(),
                 vec![(*at, "needs the semidefinite-programming search".into())],
-                Some("give the matrix yourself: `lyapunov common quadratic { M = [[…]] }`".into()),
+                Some("rebuild with `cargo build --release --features sdp` (after `apt-get install -y libopenblas-dev`), or give the matrix yourself: `lyapunov common quadratic { M = [[…]] }`".into()),
+            ),
+            NoCommonCertificate {
+                at,
+                modes,
+                smallest_dwell,
+            } => d(
+                "swc::certificate::no_common",
+                format!(
+                    "no common quadratic certificate exists for modes {}",
+                    modes.join(" and ")
+                ),
+                vec![(*at, "the LMIs are infeasible for every κ > 0 tried".into())],
+                Some(match smallest_dwell {
+                    Some(d) => format!(
+                        "use multiple certificates with a dwell time: `lyapunov multiple quadratic auto` and `dwell {}` (or longer)",
+                        g(*d)
+                    ),
+                    None => "no multiple certificates were found either: check the modes' stability".into(),
+                }),
+            ),
+            NoCertificate { at } => d(
+                "swc::certificate::none_found",
+                "no multiple quadratic certificates found (μ² ≤ 10⁴, any κ > 0)".into(),
+                vec![(*at, "the LMIs are infeasible".into())],
+                Some("the modes may need non-quadratic certificates; give M yourself if you have one".into()),
+            ),
+            SolverFailed { at, detail } => d(
+                "swc::certificate::solver_failed",
+                format!("the SDP solver failed: {detail}"),
+                vec![(*at, "while searching this certificate".into())],
+                Some("rescale the state variables (badly scaled dynamics make the SDP ill-conditioned), or give M yourself".into()),
             ),
             NotSymmetric {
                 at,

@@ -36,6 +36,9 @@ enum Command {
         /// Print the report as JSON (docs/check-json.md).
         #[arg(long)]
         json: bool,
+        /// Print only the certificate, as a spec snippet (for `lyapunov … auto`: what was found).
+        #[arg(long)]
+        print_certificate: bool,
     },
     /// Build the abstraction, solve the game and write the controller.
     Synth {
@@ -135,9 +138,15 @@ fn run(cli: Cli) -> ExitCode {
     };
     let mut out = std::io::stdout().lock();
     match cli.command {
-        Command::Check { json, .. } => match driver::check(&src.text) {
+        Command::Check {
+            json,
+            print_certificate,
+            ..
+        } => match driver::check(&src.text) {
             Ok(c) => {
-                let text = if json {
+                let text = if print_certificate {
+                    report::certificate_snippet(&c)
+                } else if json {
                     let mut v = report::json(&c);
                     v["ok"] = true.into();
                     format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())

@@ -219,6 +219,27 @@ pub fn text(c: &Certified) -> String {
             num(mc.spectrum.max)
         );
     }
+    if let Some(f) = &c.found {
+        let _ = writeln!(
+            o,
+            "  found by semidefinite programming, then checked like a given one"
+        );
+        if f.no_common {
+            let _ = writeln!(
+                o,
+                "  no common quadratic certificate exists (the LMIs are infeasible with μ = 1)"
+            );
+        }
+        let _ = writeln!(
+            o,
+            "  search objective: {}",
+            if common {
+                "maximise (1 − e^{−κτs})·α/γ, the η/ε of Thm 4.1"
+            } else {
+                "minimise the dwell bound ln μ / κ"
+            }
+        );
+    }
     let _ = writeln!(
         o,
         "  α(s) = {} s   ᾱ(s) = {} s   γ(s) = {} s   μ = {}",
@@ -471,6 +492,33 @@ fn union_count(boxes: &[IndexBox]) -> u128 {
     total as u128
 }
 
+/// The certificate as a spec snippet, every number to full precision (`{:?}` of f64 round-trips
+/// exactly), so pasting it into the spec reproduces this check bit for bit.
+pub fn certificate_snippet(c: &Certified) -> String {
+    let full = |m: &nalgebra::DMatrix<f64>| {
+        let rows: Vec<String> = (0..m.nrows())
+            .map(|i| {
+                let r: Vec<String> = (0..m.ncols()).map(|j| format!("{:?}", m[(i, j)])).collect();
+                format!("[{}]", r.join(", "))
+            })
+            .collect();
+        format!("[{}]", rows.join(", "))
+    };
+    if c.matrices.len() == 1 {
+        format!(
+            "lyapunov common quadratic {{ M = {} }}\n",
+            full(&c.matrices[0].m)
+        )
+    } else {
+        let mut o = String::from("lyapunov multiple quadratic {\n");
+        for (p, m) in c.matrices.iter().enumerate() {
+            let _ = writeln!(o, "  M[{}] = {}", c.system.modes[p].name, full(&m.m));
+        }
+        o.push_str("}\n");
+        o
+    }
+}
+
 fn superscript(n: usize) -> String {
     const D: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
     n.to_string()
@@ -521,6 +569,12 @@ pub fn json(c: &Certified) -> Value {
         "symbolic_states": c.symbolic_states as u64,
         "memory_estimate_bytes": c.memory_estimate as u64,
         "specification": problem_kind(c),
+        "certificate_search": c.found.as_ref().map(|f| json!({
+            "solves": f.solves,
+            "no_common": f.no_common,
+            "kappa_target": f.kappa_target,
+            "mu_target": f.mu_squared_target.sqrt(),
+        })),
         "semantics": s.semantics.name(),
         "guaranteed": {
             "stays_in": boxes(&g.stays_in),

@@ -33,17 +33,41 @@ fn golden(path: &Path) -> String {
     }
 }
 
+/// Specs that ask for certificate search (`auto`) have one golden output per build: found
+/// certificates with the `sdp` feature, the "not available" diagnostic without it.
 #[test]
 fn specs() {
     insta::glob!("../specs", "*.sw", |path| {
-        insta::assert_snapshot!(golden(path));
+        if uses_search(path) {
+            let name = if cfg!(feature = "sdp") {
+                "specs_sdp"
+            } else {
+                "specs_nosdp"
+            };
+            insta::assert_snapshot!(name, golden(path));
+        } else {
+            insta::assert_snapshot!(golden(path));
+        }
     });
+}
+
+fn uses_search(path: &Path) -> bool {
+    std::fs::read_to_string(path).is_ok_and(|t| t.contains("quadratic auto"))
 }
 
 #[test]
 fn cases() {
     insta::glob!("cases", "**/*.sw", |path| {
-        insta::assert_snapshot!(golden(path));
+        if uses_search(path) {
+            let name = if cfg!(feature = "sdp") {
+                "cases_sdp"
+            } else {
+                "cases_nosdp"
+            };
+            insta::assert_snapshot!(name, golden(path));
+        } else {
+            insta::assert_snapshot!(golden(path));
+        }
     });
 }
 
@@ -58,6 +82,10 @@ fn cases_land_on_the_side_their_folder_says() {
         let ok = folder.file_name().unwrap() == "ok";
         for f in std::fs::read_dir(&folder).unwrap() {
             let f = f.unwrap().path();
+            // Whether `auto` is accepted depends on the build; both outputs are snapshots.
+            if uses_search(&f) {
+                continue;
+            }
             let text = golden(&f);
             assert_eq!(
                 text.contains(": accepted\n"),

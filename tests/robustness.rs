@@ -11,8 +11,13 @@ fn examples() -> Vec<Vec<u8>> {
     for dir in ["specs", "tests/cases/ok"] {
         for f in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = f.unwrap().path();
-            if p.extension().is_some_and(|e| e == "sw") {
-                out.push(std::fs::read(p).unwrap());
+            // Certificate search specs are left out: each check would run an SDP search, and the
+            // mutations exercise the parser and checker, not the solver.
+            let text = std::fs::read(&p).unwrap();
+            if p.extension().is_some_and(|e| e == "sw")
+                && !String::from_utf8_lossy(&text).contains("quadratic auto")
+            {
+                out.push(text);
             }
         }
     }

@@ -7,7 +7,11 @@
 //! cannot be shown numerically (with the safe-side rounding of [`quadratic`]) is an error
 //! pointing at the spec. docs/theory.md maps each function here to the paper's equation.
 
+#[cfg(feature = "sdp")]
+pub mod lmi;
 pub mod quadratic;
+#[cfg(feature = "sdp")]
+pub mod search;
 
 use crate::diag::{Error, Span};
 use crate::flow::{self, AffineFlow};
@@ -96,6 +100,8 @@ pub struct Certified {
     pub lattice_points: u128,
     pub symbolic_states: u128,
     pub memory_estimate: u128,
+    /// With `auto`: what the certificate search found (the numbers above are the checker's).
+    pub found: Option<Found>,
 }
 
 /// Checks the theorem conditions and derives the abstraction's parameters.
@@ -114,22 +120,42 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         }
     }
 
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let mut found = None;
     let (matrices, common, claim, cert_span) = match &system.certificate {
-        Certificate::Auto { span, .. } => {
-            errors.push(Error::AutoUnavailable { at: *span });
-            return Err(errors);
+        Certificate::Auto { span, common } => {
+            let mut f = find_certificate(&affine, *common, *span, &system)?;
+            // The solver's last digits are noise (and differ between BLAS builds): keep seven
+            // significant digits of the largest entry. The checker below decides whether the
+            // rounded matrices still certify, exactly as for a user's.
+            for m in f.matrices.iter_mut() {
+                *m = round_matrix(m, 7);
+            }
+            let matrices = f
+                .matrices
+                .iter()
+                .map(|m| Matrix {
+                    value: m.clone(),
+                    span: *span,
+                    entries: vec![*span; m.len()],
+                })
+                .collect();
+            found = Some(f);
+            (matrices, *common, None, *span)
         }
         Certificate::Given {
             matrices,
             common,
             kappa,
             span,
-        } => (matrices, *common, *kappa, *span),
+        } => (matrices.clone(), *common, *kappa, *span),
     };
 
     // (2.1): each M symmetric positive definite; α, ᾱ from its eigenvalues.
     let mut certs = Vec::new();
-    for m in matrices {
+    for m in &matrices {
         match positive_definite(m) {
             Ok(c) => certs.push(c),
             Err(e) => errors.push(e),
@@ -302,7 +328,84 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         lattice_points,
         symbolic_states,
         memory_estimate,
+        found,
         system,
+    })
+}
+
+/// `lyapunov … auto`: the SDP search (feature `sdp`), whose result is then checked like a
+/// user-given certificate.
+#[cfg(feature = "sdp")]
+fn find_certificate(
+    affine: &[(DMatrix<f64>, nalgebra::DVector<f64>)],
+    common: bool,
+    at: Span,
+    system: &System,
+) -> Result<search::Found, Vec<Error>> {
+    let a = search::a_matrices(affine);
+    let result = if common {
+        search::common(&a, system.sampling.value)
+    } else {
+        search::multiple(&a)
+    };
+    result.map_err(|f| {
+        let tau_s = system.sampling.value;
+        vec![match f {
+            search::Failure::Unstable { mode, abscissa } => Error::NotDecreasing {
+                at: system.modes[mode].span,
+                certificate: at,
+                mode: system.modes[mode].name.clone(),
+                kappa: -abscissa,
+            },
+            search::Failure::NoCommon { dwell_bound } => Error::NoCommonCertificate {
+                at,
+                modes: system.modes.iter().map(|m| m.name.clone()).collect(),
+                smallest_dwell: dwell_bound.map(|b| ((b / tau_s).floor() + 1.0) * tau_s),
+            },
+            search::Failure::NoMultiple => Error::NoCertificate { at },
+            search::Failure::Solver(detail) => Error::SolverFailed { at, detail },
+        }]
+    })
+}
+
+#[cfg(not(feature = "sdp"))]
+fn find_certificate(
+    _affine: &[(DMatrix<f64>, nalgebra::DVector<f64>)],
+    _common: bool,
+    at: Span,
+    _system: &System,
+) -> Result<Found, Vec<Error>> {
+    Err(vec![Error::AutoUnavailable { at }])
+}
+
+/// Without the `sdp` feature there is nothing to find.
+#[cfg(not(feature = "sdp"))]
+#[derive(Clone, Debug)]
+pub struct Found {
+    pub matrices: Vec<DMatrix<f64>>,
+    pub kappa_target: f64,
+    pub mu_squared_target: f64,
+    pub no_common: bool,
+    pub solves: usize,
+}
+
+#[cfg(feature = "sdp")]
+pub use search::Found;
+
+/// `m` with every entry rounded to a multiple of 10^(e − digits + 1), e the decimal exponent of
+/// its largest entry.
+fn round_matrix(m: &DMatrix<f64>, digits: i32) -> DMatrix<f64> {
+    let top = m.abs().max();
+    if !(top > 0.0 && top.is_finite()) {
+        return m.clone();
+    }
+    let exp = top.log10().floor() as i32 - digits + 1;
+    let quantum = 10f64.powi(exp);
+    // Through the decimal string, so the value is the f64 nearest to k·10^exp and prints as
+    // written (2.382096, not 2.3820959999999998; 0, not −0).
+    m.map(|x| {
+        let k = (x / quantum).round() as i64;
+        format!("{k}e{exp}").parse::<f64>().unwrap_or(x) + 0.0
     })
 }
 

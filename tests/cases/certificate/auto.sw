@@ -1,4 +1,4 @@
-// Certificate search is not in this build yet.
+// `auto`: the certificate is found by the SDP search with the `sdp` feature; without it, a clear error.
 system small
 const k = 2
 state x, y

@@ -1,0 +1,303 @@
+//! Certificates found, not only checked: `lyapunov … auto` by semidefinite programming.
+//!
+//! The search picks the certificate that makes the abstraction smallest, not just any feasible
+//! one (docs/theory.md, "Certificate search"):
+//!
+//! - common: the lattice for a given ε is coarsest when f = (1 − e^{−κτs})·α/γ is largest, with
+//!   α/γ = √(λmin/λmax) of M. For each κ, minimise the condition number of M (I ⪯ M ⪯ t·I,
+//!   minimise t) subject to A_pᵀM + MA_p ⪯ −2κM for every mode; search κ over (0, κmax) by a
+//!   grid then golden section, κmax the smallest decay rate of the modes' eigenvalues.
+//! - multiple: minimise the dwell bound ln μ/κ. For each κ, bisect the smallest μ² = s with
+//!   M_p ⪯ s·M_q for all p ≠ q (an LMI once s is fixed), then search κ as above.
+//!
+//! Nothing found here is trusted: the matrices go through the same checks as user-given ones
+//! (`certify::check`), so the κ, μ and f reported are the checker's, not the solver's.
+
+use super::lmi::{self, Lmi, Outcome};
+use nalgebra::{DMatrix, DVector};
+
+/// What the search found, for the report.
+#[derive(Clone, Debug)]
+pub struct Found {
+    /// One matrix (common) or one per mode.
+    pub matrices: Vec<DMatrix<f64>>,
+    /// The κ the LMIs were solved for (the checker recomputes the true one).
+    pub kappa_target: f64,
+    /// μ² the LMIs were solved for (1 for common).
+    pub mu_squared_target: f64,
+    /// With `multiple auto`: whether a common certificate (μ = 1) was found infeasible.
+    pub no_common: bool,
+    /// Number of SDPs solved.
+    pub solves: usize,
+}
+
+/// Why the search failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Failure {
+    /// Mode p has an eigenvalue with nonnegative real part: no quadratic certificate at all.
+    Unstable { mode: usize, abscissa: f64 },
+    /// No common certificate for any κ > 0; with multiple certificates, this dwell bound
+    /// (ln μ/κ) would do, if they exist.
+    NoCommon { dwell_bound: Option<f64> },
+    /// No multiple certificates with μ² ≤ 10⁴ for any κ > 0.
+    NoMultiple,
+    /// The solver failed (not infeasibility).
+    Solver(String),
+}
+
+struct Search<'a> {
+    a: &'a [DMatrix<f64>],
+    n: usize,
+    basis: Vec<DMatrix<f64>>,
+    solves: usize,
+}
+
+/// The decay rate bound: κ_p ≤ −max Re λ(A_p) for every certificate.
+fn abscissa(a: &DMatrix<f64>) -> f64 {
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+impl<'a> Search<'a> {
+    fn new(a: &'a [DMatrix<f64>]) -> Result<Search<'a>, Failure> {
+        for (p, ap) in a.iter().enumerate() {
+            let s = abscissa(ap);
+            if s >= 0.0 || s.is_nan() {
+                return Err(Failure::Unstable {
+                    mode: p,
+                    abscissa: s,
+                });
+            }
+        }
+        let n = a[0].nrows();
+        Ok(Search {
+            a,
+            n,
+            basis: lmi::symmetric_basis(n),
+            solves: 0,
+        })
+    }
+
+    fn kappa_max(&self) -> f64 {
+        self.a
+            .iter()
+            .map(|a| -abscissa(a))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Matrices M_0..M_{k−1} (k = 1 common, else one per mode) with I ⪯ M_j ⪯ tI,
+    /// A_pᵀM + MA_p ⪯ −2κM, and (multiple, `s` given) M_p ⪯ s·M_q; minimising t.
+    fn solve(&mut self, kappa: f64, s: Option<f64>) -> Result<(Vec<DMatrix<f64>>, f64), Outcome> {
+        let b = self.basis.len();
+        let k = if s.is_some() { self.a.len() } else { 1 };
+        let vars = k * b + 1;
+        let t = k * b;
+        let eye = DMatrix::<f64>::identity(self.n, self.n);
+        let mut lmi = Lmi::new(vars);
+        for j in 0..k {
+            let var = |i: usize| j * b + i;
+            lmi.psd(
+                -eye.clone(),
+                self.basis
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| (var(i), e.clone()))
+                    .collect(),
+            );
+            let mut upper: Vec<(usize, DMatrix<f64>)> = self
+                .basis
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (var(i), -e))
+                .collect();
+            upper.push((t, eye.clone()));
+            lmi.psd(DMatrix::zeros(self.n, self.n), upper);
+        }
+        for (p, a) in self.a.iter().enumerate() {
+            let j = if k == 1 { 0 } else { p };
+            lmi.psd(
+                DMatrix::zeros(self.n, self.n),
+                self.basis
+                    .iter()
+                    .enumerate()
+                    .map(|(i, e)| (j * b + i, -(a.transpose() * e + e * a + e * (2.0 * kappa))))
+                    .collect(),
+            );
+        }
+        if let Some(s) = s {
+            for p in 0..k {
+                for q in 0..k {
+                    if p != q {
+                        let mut terms: Vec<(usize, DMatrix<f64>)> = Vec::new();
+                        for (i, e) in self.basis.iter().enumerate() {
+                            terms.push((q * b + i, e * s));
+                            terms.push((p * b + i, -e));
+                        }
+                        lmi.psd(DMatrix::zeros(self.n, self.n), terms);
+                    }
+                }
+            }
+        }
+        let mut c = vec![0.0; vars];
+        c[t] = 1.0;
+        lmi.minimize(c);
+        self.solves += 1;
+        let x = lmi.solve()?;
+        let ms = (0..k)
+            .map(|j| lmi::from_basis(self.n, &x[j * b..(j + 1) * b]))
+            .collect();
+        Ok((ms, x[t]))
+    }
+
+    /// Maximises g over (0, hi) by a grid of 12 points and a golden-section refinement around the
+    /// best; g returns None where infeasible.
+    fn maximise(
+        &mut self,
+        hi: f64,
+        mut g: impl FnMut(&mut Self, f64) -> Option<f64>,
+    ) -> Option<(f64, f64)> {
+        let grid = 12;
+        let mut best: Option<(usize, f64, f64)> = None;
+        let points: Vec<f64> = (1..=grid)
+            .map(|i| hi * i as f64 / (grid + 1) as f64)
+            .collect();
+        for (i, &x) in points.iter().enumerate() {
+            if let Some(v) = g(self, x) {
+                if best.is_none_or(|b| v > b.2) {
+                    best = Some((i, x, v));
+                }
+            }
+        }
+        let (i, mut bx, mut bv) = best?;
+        let step = hi / (grid + 1) as f64;
+        let (mut lo, mut up) = (points[i] - step, (points[i] + step).min(hi * 0.999_999));
+        let phi = (5f64.sqrt() - 1.0) / 2.0;
+        let mut x1 = up - phi * (up - lo);
+        let mut x2 = lo + phi * (up - lo);
+        let mut f1 = g(self, x1).unwrap_or(f64::NEG_INFINITY);
+        let mut f2 = g(self, x2).unwrap_or(f64::NEG_INFINITY);
+        for _ in 0..24 {
+            if f1 >= f2 {
+                up = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = up - phi * (up - lo);
+                f1 = g(self, x1).unwrap_or(f64::NEG_INFINITY);
+            } else {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + phi * (up - lo);
+                f2 = g(self, x2).unwrap_or(f64::NEG_INFINITY);
+            }
+        }
+        for (x, v) in [(x1, f1), (x2, f2)] {
+            if v > bv {
+                bx = x;
+                bv = v;
+            }
+        }
+        Some((bx, bv))
+    }
+
+    /// The smallest s = μ² ∈ [1, 10⁴] for which the multiple LMIs are feasible at κ.
+    fn smallest_s(&mut self, kappa: f64) -> Option<f64> {
+        if self.solve(kappa, Some(1.0)).is_ok() {
+            return Some(1.0);
+        }
+        let (mut lo, mut hi) = (0.0f64, 4.0 * 10f64.ln()); // ln s
+        self.solve(kappa, Some(hi.exp())).ok()?;
+        for _ in 0..30 {
+            let mid = (lo + hi) / 2.0;
+            if self.solve(kappa, Some(mid.exp())).is_ok() {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(hi.exp())
+    }
+}
+
+/// f(κ) = (1 − e^{−κτs})·√(λmin/λmax) of the matrices found at κ.
+fn factor(ms: &[DMatrix<f64>], kappa: f64, tau_s: f64) -> f64 {
+    let (lo, hi) = ms.iter().fold((f64::INFINITY, 0f64), |(lo, hi), m| {
+        let e = m.symmetric_eigenvalues();
+        (lo.min(e.min()), hi.max(e.max()))
+    });
+    -(-kappa * tau_s).exp_m1() * (lo / hi).sqrt()
+}
+
+/// The best common certificate for the modes `a` (A matrices) at sampling period τs.
+pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
+    let mut s = Search::new(a)?;
+    let hi = s.kappa_max();
+    let best = s.maximise(hi, |s, kappa| {
+        s.solve(kappa, None)
+            .ok()
+            .map(|(ms, _)| factor(&ms, kappa, tau_s))
+    });
+    let Some((kappa, _)) = best else {
+        let dwell_bound = multiple_search(a)
+            .ok()
+            .map(|(_, kappa, mu2, _)| mu2.ln() / (2.0 * kappa));
+        return Err(Failure::NoCommon { dwell_bound });
+    };
+    // Solve once more at a slightly smaller κ, for a strictly feasible margin.
+    let (ms, _) = s
+        .solve(kappa * (1.0 - 1e-6), None)
+        .map_err(|o| Failure::Solver(format!("{o:?}")))?;
+    Ok(Found {
+        matrices: ms,
+        kappa_target: kappa,
+        mu_squared_target: 1.0,
+        no_common: false,
+        solves: s.solves,
+    })
+}
+
+/// Multiple certificates with the κ and μ² they were solved for, and the number of SDPs.
+type Multiple = (Vec<DMatrix<f64>>, f64, f64, usize);
+
+/// (matrices, κ, μ², solves) minimising the dwell bound ln μ/κ.
+fn multiple_search(a: &[DMatrix<f64>]) -> Result<Multiple, Failure> {
+    let mut s = Search::new(a)?;
+    let hi = s.kappa_max();
+    let best = s.maximise(hi, |s, kappa| {
+        s.smallest_s(kappa).map(|mu2| -mu2.ln() / (2.0 * kappa))
+    });
+    let Some((kappa, _)) = best else {
+        return Err(Failure::NoMultiple);
+    };
+    let kappa = kappa * (1.0 - 1e-6);
+    let mu2 = s.smallest_s(kappa).ok_or(Failure::NoMultiple)?;
+    // A little room above the smallest μ² so the matrices are strictly feasible.
+    let mu2 = if mu2 == 1.0 { 1.0 } else { mu2 * (1.0 + 1e-6) };
+    let (ms, _) = s
+        .solve(kappa, Some(mu2))
+        .map_err(|o| Failure::Solver(format!("{o:?}")))?;
+    Ok((ms, kappa, mu2, s.solves))
+}
+
+/// The best multiple certificates (one M per mode), minimising the dwell bound ln μ/κ.
+pub fn multiple(a: &[DMatrix<f64>]) -> Result<Found, Failure> {
+    let mut probe = Search::new(a)?;
+    let hi = probe.kappa_max();
+    // Is there a common certificate at all (μ = 1, for some small κ)?
+    let no_common = (1..=4).all(|k| probe.solve(hi * 1e-3 * k as f64, None).is_err());
+    let (ms, kappa, mu2, solves) = multiple_search(a)?;
+    Ok(Found {
+        matrices: ms,
+        kappa_target: kappa,
+        mu_squared_target: mu2,
+        no_common,
+        solves: solves + probe.solves,
+    })
+}
+
+/// The modes' A matrices (the search needs only those: b cancels in V(x, y)).
+pub fn a_matrices(modes: &[(DMatrix<f64>, DVector<f64>)]) -> Vec<DMatrix<f64>> {
+    modes.iter().map(|(a, _)| a.clone()).collect()
+}
