@@ -304,11 +304,14 @@ pub fn text(c: &Certified) -> String {
             num(c.mu)
         );
         let n = c.dwell_steps.unwrap_or(1);
+        let bound = c.dwell_bound.unwrap_or(0.0);
+        let smallest = ((bound / c.tau_s).floor() + 1.0) * c.tau_s;
         let _ = writeln!(
             o,
-            "  ✓ dwell  τd = {} > ln μ / κ = {}; N = τd / τs = {n}",
+            "  ✓ dwell  τd = {} > ln μ / κ = {}; N = τd / τs = {n} (smallest admissible τd: {})",
             num(c.tau_d.unwrap_or(0.0)),
-            num(c.dwell_bound.unwrap_or(0.0))
+            num(bound),
+            num(smallest)
         );
     }
     let _ = writeln!(
