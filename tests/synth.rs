@@ -49,6 +49,35 @@ fn paper_examples_under_both_semantics() {
     }
 }
 
+/// Reach-avoid (a union of avoid boxes, a target) through the whole pipeline, both semantics:
+/// steps to target reported, adversarial ⊆ choice.
+#[test]
+fn reach_avoid_case_under_both_semantics() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/ok/reach_avoid.sw");
+    let text = std::fs::read_to_string(path).unwrap();
+    let run = |sem| driver::synthesize(&text, Some(sem), u128::MAX, &mut |_| {}).unwrap();
+    let (adv, cho) = (run(Semantics::Adversarial), run(Semantics::Choice));
+    // Winning sets nest; the allowed modes need not (choice may reach in fewer steps, and then
+    // keeps only the actions that decrease its own count).
+    for s in 0..adv.controller.states() {
+        assert!(!adv.controller.is_winning(s) || cho.controller.is_winning(s));
+    }
+    assert!(
+        adv.controller.winning_states() > 4,
+        "the target is reachable from outside it"
+    );
+    let steps = adv.controller.steps.as_ref().unwrap();
+    for s in 0..adv.controller.states() {
+        assert_eq!(
+            adv.controller.is_winning(s),
+            steps[s] != swc::controller::UNREACHABLE,
+            "state {s}"
+        );
+    }
+    let text = format!("{}\n\n{}\n", golden(&adv), golden(&cho));
+    insta::assert_snapshot!("reach_avoid", text);
+}
+
 #[test]
 fn controller_file_round_trip() {
     let s = synth("boost_coarse.sw", Semantics::Adversarial);

@@ -10,5 +10,5 @@ precision epsilon = 0.5
 domain [-2, 2] x [-2, 2]
 safe [-1.5, 1.5] x [-1.5, 1.5]
 avoid [-0.5, 0] x [-0.5, 0] | [0.5, 1] x [0.5, 1]
-reach [1, 1.5] x [-1.5, -1]
+reach [0.75, 1.25] x [-0.3, 0.3]
 semantics choice
