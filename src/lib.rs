@@ -27,5 +27,6 @@ pub mod flow;
 pub mod lattice;
 pub mod model;
 pub mod report;
+pub mod simulate;
 pub mod syntax;
 pub mod synthesis;

@@ -56,6 +56,32 @@ enum Command {
         #[arg(long, value_parser = driver::parse_bytes)]
         max_memory: Option<u128>,
     },
+    /// Run the closed loop on the real dynamics with the tracking refinement, checking every
+    /// guarantee at every sampling instant.
+    Simulate {
+        spec: PathBuf,
+        controller: PathBuf,
+        /// Initial state, comma-separated (e.g. `--from 1.5,5.75`).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
+        from: Vec<f64>,
+        /// Initial mode (by name); default: the first whose initial state is winning.
+        #[arg(long)]
+        mode: Option<String>,
+        /// Number of sampling periods.
+        #[arg(long, default_value_t = 1000)]
+        steps: usize,
+        /// Which allowed mode to apply.
+        #[arg(long, value_enum, default_value_t = PolicyArg::Lazy)]
+        policy: PolicyArg,
+        /// Write the trajectory as CSV.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Print the header and counts of a controller file.
     Info { controller: PathBuf },
     /// Print a stage's output, for debugging swc itself.
@@ -64,6 +90,14 @@ enum Command {
         stage: Stage,
         spec: PathBuf,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PolicyArg {
+    /// Keep the current mode whenever it is allowed.
+    Lazy,
+    /// The allowed mode with the smallest index.
+    First,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -91,9 +125,10 @@ fn run(cli: Cli) -> ExitCode {
         Colour::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
     };
     let path = match &cli.command {
-        Command::Check { spec, .. } | Command::Debug { spec, .. } | Command::Synth { spec, .. } => {
-            spec.clone()
-        }
+        Command::Check { spec, .. }
+        | Command::Debug { spec, .. }
+        | Command::Synth { spec, .. }
+        | Command::Simulate { spec, .. } => spec.clone(),
         Command::Info { controller } => return info(controller),
     };
     let bytes = match std::fs::read(&path) {
@@ -208,6 +243,114 @@ fn run(cli: Cli) -> ExitCode {
             };
             let _ = out.write_all(text.as_bytes());
             ExitCode::SUCCESS
+        }
+        Command::Simulate {
+            controller,
+            from,
+            mode,
+            steps,
+            policy,
+            output,
+            ..
+        } => {
+            let c = match driver::check(&src.text) {
+                Ok(c) => c,
+                Err(errors) => return fail(&src, &errors, false),
+            };
+            let ctl = match swc::emit::bin::read(&controller) {
+                Ok(ctl) => ctl,
+                Err(e) => {
+                    eprintln!("error: cannot use `{}`: {e}", controller.display());
+                    return ExitCode::from(1);
+                }
+            };
+            if ctl.spec_hash != swc::controller::spec_hash(&src.text) {
+                eprintln!(
+                    "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {:016x}); run `swc synth` again",
+                    controller.display(),
+                    ctl.spec_hash,
+                    src.name,
+                    swc::controller::spec_hash(&src.text)
+                );
+                return ExitCode::from(1);
+            }
+            let mode0 = match &mode {
+                None => None,
+                Some(m) => match ctl.mode_names.iter().position(|x| x == m) {
+                    Some(p) => Some(p),
+                    None => {
+                        eprintln!(
+                            "error: no mode `{m}`; the modes are {}",
+                            ctl.mode_names.join(", ")
+                        );
+                        return ExitCode::from(2);
+                    }
+                },
+            };
+            let policy = match policy {
+                PolicyArg::Lazy => swc::simulate::Policy::Lazy,
+                PolicyArg::First => swc::simulate::Policy::First,
+            };
+            let t = match swc::simulate::simulate(&c, &ctl, &from, mode0, steps, policy) {
+                Ok(t) => t,
+                Err(e) => {
+                    use swc::simulate::StartError::*;
+                    eprintln!(
+                        "error: cannot start from {from:?}: {}",
+                        match e {
+                            Dimension { expected, found } => format!(
+                                "the spec has {expected} state variables, --from gives {found}"
+                            ),
+                            OutsideDomain =>
+                                "its nearest lattice point is outside the controller's domain"
+                                    .into(),
+                            NotWinning =>
+                                "it is not in the controller's winning set (for this mode)".into(),
+                            NoSuchMode(p) => format!("no mode {p}"),
+                        }
+                    );
+                    return ExitCode::from(1);
+                }
+            };
+            if let Some(path) = &output {
+                let csv = swc::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
+                if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {
+                    eprintln!("error: cannot write `{}`: {e}", path.display());
+                    return ExitCode::from(1);
+                }
+            }
+            let max = t.samples.iter().map(|s| s.distance).fold(0.0, f64::max);
+            let switches = t
+                .samples
+                .windows(2)
+                .filter(|w| w[0].mode != w[1].mode)
+                .count();
+            let _ = writeln!(
+                out,
+                "swc simulate: {} periods of τs = {} from {from:?}",
+                t.samples.len().saturating_sub(1),
+                report::num(ctl.tau_s)
+            );
+            let _ = writeln!(
+                out,
+                "  max ‖x − q‖       {} (ε = {})",
+                report::num(max),
+                report::num(c.epsilon)
+            );
+            let _ = writeln!(out, "  switches          {switches}");
+            if let Some(k) = t.reached {
+                let _ = writeln!(out, "  target reached    at period {k}");
+            }
+            match t.violation {
+                None => {
+                    let _ = writeln!(out, "  every guarantee held at every sampling instant");
+                    ExitCode::SUCCESS
+                }
+                Some(v) => {
+                    eprintln!("error: a guarantee was broken: {v:?}");
+                    ExitCode::from(1)
+                }
+            }
         }
         Command::Info { .. } => unreachable!("handled before reading a spec"),
         Command::Debug { stage, .. } => {

@@ -1,0 +1,306 @@
+//! The closed loop on the real dynamics: the symbolic controller refined for the plant by
+//! *tracking* (DESIGN.md, "From the symbolic controller to the plant"; the paper cites Tabuada
+//! 2008 for this step).
+//!
+//! The loop keeps a symbolic state next to the plant's. It starts at the lattice point nearest
+//! x₀ (then ‖x₀ − q₀‖ ≤ η and V(x₀, q₀) ≤ ᾱ(η) ≤ α(ε)). Each period it applies a mode allowed at
+//! the symbolic state, flows the plant exactly (x' = Φx + ψ), and moves the symbolic state to a
+//! winning successor — every successor of (q, p) is related to x' (eq. 4.4), so the one nearest
+//! x' is chosen. Re-quantizing x alone would not be sound for this abstraction.
+//!
+//! At every sampling instant the loop checks what the theorems promise: ‖x − q‖ ≤ ε, x in the
+//! safe points' hull inflated by ε, x outside each avoid box deflated by ε, and (with dwell time)
+//! no switch before N periods in a mode. A broken promise is a [`Violation`], never silent.
+
+use crate::certify::Certified;
+use crate::controller::Controller;
+use crate::report;
+
+/// How to pick among the allowed modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Policy {
+    /// Keep the current mode whenever it is allowed (the paper's Fig. 4); else the first allowed.
+    Lazy,
+    /// The allowed mode with the smallest index, every period.
+    First,
+}
+
+/// One sampling instant of the closed loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    pub k: usize,
+    /// The plant's state.
+    pub x: Vec<f64>,
+    /// The symbolic state's lattice point.
+    pub q: Vec<f64>,
+    /// The mode applied during the period that starts here.
+    pub mode: usize,
+    /// Periods since the last switch (saturating at N − 1 with dwell time).
+    pub counter: usize,
+    /// ‖x − q‖.
+    pub distance: f64,
+}
+
+/// A broken guarantee (a bug, or a controller that does not belong to the spec).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Violation {
+    /// ‖x − q‖ > ε at sample k.
+    Distance { k: usize, distance: f64 },
+    /// The plant left the guaranteed safe set at sample k.
+    LeftSafe { k: usize },
+    /// The plant entered a guaranteed avoided box at sample k.
+    EnteredAvoid { k: usize },
+    /// A switch at sample k after fewer than N periods in the mode.
+    Dwell { k: usize, periods: usize },
+    /// No allowed mode, or no winning successor, at sample k.
+    Stuck { k: usize },
+}
+
+/// Why a simulation could not start.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StartError {
+    /// x₀ has the wrong number of coordinates.
+    Dimension { expected: usize, found: usize },
+    /// x₀'s nearest lattice point is outside the controller's domain.
+    OutsideDomain,
+    /// x₀'s nearest lattice point is not winning (for the requested mode).
+    NotWinning,
+    /// The requested mode does not exist.
+    NoSuchMode(usize),
+}
+
+/// The result: every sample, and the first violation if any.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    pub samples: Vec<Sample>,
+    pub violation: Option<Violation>,
+    /// Reach-avoid: the first sample whose symbolic state is in the target.
+    pub reached: Option<usize>,
+}
+
+/// Runs the closed loop for `steps` periods from `x0`, starting in `mode0` (or the first mode
+/// whose initial symbolic state wins).
+pub fn simulate(
+    c: &Certified,
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+    steps: usize,
+    policy: Policy,
+) -> Result<Trajectory, StartError> {
+    let n = ctl.dimension();
+    if x0.len() != n {
+        return Err(StartError::Dimension {
+            expected: n,
+            found: x0.len(),
+        });
+    }
+    let h = ctl.spacing;
+    let index_of = |k: &[i64]| -> Option<usize> {
+        let mut flat = 0usize;
+        let mut stride = 1usize;
+        for i in 0..n {
+            let d = k[i] - ctl.lo[i];
+            if d < 0 || d >= ctl.shape[i] as i64 {
+                return None;
+            }
+            flat += d as usize * stride;
+            stride *= ctl.shape[i] as usize;
+        }
+        Some(flat)
+    };
+    let coords = |k: &[i64]| -> Vec<f64> { k.iter().map(|&k| k as f64 * h).collect() };
+    let dwell = ctl.dwell_steps.map(|d| d as usize);
+    let last = dwell.map_or(0, |d| d - 1);
+    let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
+
+    // Start: the nearest lattice point, in a winning initial state.
+    let k0: Vec<i64> = x0.iter().map(|x| (x / h).round() as i64).collect();
+    let q0 = index_of(&k0).ok_or(StartError::OutsideDomain)?;
+    let mode0 = match mode0 {
+        Some(p) if p >= ctl.modes() => return Err(StartError::NoSuchMode(p)),
+        Some(p) => {
+            if !ctl.is_winning(state(q0, p, 0)) {
+                return Err(StartError::NotWinning);
+            }
+            p
+        }
+        None => (0..ctl.modes())
+            .find(|&p| ctl.is_winning(state(q0, p, 0)))
+            .ok_or(StartError::NotWinning)?,
+    };
+
+    let guarantees = report::guarantees(c);
+    let eps = c.epsilon * (1.0 + 1e-9);
+    let inside =
+        |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..n).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);
+    let target = c.reach.as_ref();
+
+    let mut x = x0.to_vec();
+    let mut k = k0;
+    let mut q = q0;
+    let mut p = mode0;
+    let mut i = 0usize;
+    let mut periods_in_mode = 0usize;
+    let mut samples = Vec::with_capacity(steps + 1);
+    let mut violation = None;
+    let mut reached = None;
+    // Without dwell time the action is the mode of this period; with it, the mode of the next
+    // period (the flow uses the current one), as in Sec. 4.2.
+    let mut current = p;
+    for step in 0..=steps {
+        let qx = coords(&k);
+        let distance = x
+            .iter()
+            .zip(&qx)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        if reached.is_none() && target.is_some_and(|t| t.iter().any(|b| b.contains(&k))) {
+            reached = Some(step);
+        }
+        let s = state(q, p, i);
+        // The mode for this period and the successor's discrete part.
+        let choose = |allowed: &dyn Fn(usize) -> bool, keep: usize| -> Option<usize> {
+            match policy {
+                Policy::Lazy if allowed(keep) => Some(keep),
+                _ => (0..ctl.modes()).find(|&m| allowed(m)),
+            }
+        };
+        let (flow_mode, next_mode) = match dwell {
+            None => match choose(&|m| ctl.is_allowed(s, m), current) {
+                Some(m) => (m, m),
+                None => {
+                    violation.get_or_insert(Violation::Stuck { k: step });
+                    break;
+                }
+            },
+            Some(_) => match choose(&|m| ctl.is_allowed(s, m), p) {
+                Some(m) => (p, m),
+                None => {
+                    violation.get_or_insert(Violation::Stuck { k: step });
+                    break;
+                }
+            },
+        };
+        samples.push(Sample {
+            k: step,
+            x: x.clone(),
+            q: qx.clone(),
+            mode: flow_mode,
+            counter: i,
+            distance,
+        });
+        if distance > eps {
+            violation = Some(Violation::Distance { k: step, distance });
+            break;
+        }
+        if !guarantees.stays_in.iter().any(|b| inside(&x, b)) {
+            violation = Some(Violation::LeftSafe { k: step });
+            break;
+        }
+        if guarantees.avoids.iter().flatten().any(|b| inside(&x, b)) {
+            violation = Some(Violation::EnteredAvoid { k: step });
+            break;
+        }
+        if step == steps {
+            break;
+        }
+        // Dwell time on the applied signal: a switch needs N periods in the mode.
+        if flow_mode != current {
+            if let Some(d) = dwell {
+                if periods_in_mode < d {
+                    violation = Some(Violation::Dwell {
+                        k: step,
+                        periods: periods_in_mode,
+                    });
+                    break;
+                }
+            }
+            periods_in_mode = 0;
+        }
+        current = flow_mode;
+        periods_in_mode += 1;
+
+        // The plant, exactly; the symbolic state, to the winning successor nearest the plant.
+        let flow = &c.modes[flow_mode].flow;
+        let x2: Vec<f64> = flow.apply(&x).iter().copied().collect();
+        let post: Vec<f64> = flow.apply(&qx).iter().copied().collect();
+        let i2 = match dwell {
+            None => 0,
+            Some(_) if next_mode == p => (i + 1).min(last),
+            Some(_) => 0,
+        };
+        let mut best: Option<(f64, Vec<i64>, usize)> = None;
+        let ranges: Vec<(i64, i64)> = post
+            .iter()
+            // The abstraction's candidate box (widened as there), so the successors are exactly
+            // the abstraction's.
+            .map(|y| {
+                (
+                    ((y - c.eta) / h - 1e-9).ceil() as i64,
+                    ((y + c.eta) / h + 1e-9).floor() as i64,
+                )
+            })
+            .collect();
+        let mut cand: Vec<i64> = ranges.iter().map(|r| r.0).collect();
+        'odometer: loop {
+            let d2: f64 = (0..n).map(|j| (post[j] - cand[j] as f64 * h).powi(2)).sum();
+            if d2 <= c.eta * c.eta {
+                if let Some(q2) = index_of(&cand) {
+                    if ctl.is_winning(state(q2, next_mode, i2)) {
+                        let dx: f64 = (0..n).map(|j| (x2[j] - cand[j] as f64 * h).powi(2)).sum();
+                        if best.as_ref().is_none_or(|b| dx < b.0) {
+                            best = Some((dx, cand.clone(), q2));
+                        }
+                    }
+                }
+            }
+            for j in 0..n {
+                if cand[j] < ranges[j].1 {
+                    cand[j] += 1;
+                    continue 'odometer;
+                }
+                cand[j] = ranges[j].0;
+            }
+            break;
+        }
+        let Some((_, k2, q2)) = best else {
+            violation = Some(Violation::Stuck { k: step + 1 });
+            break;
+        };
+        x = x2;
+        k = k2;
+        q = q2;
+        p = next_mode;
+        i = i2;
+    }
+    Ok(Trajectory {
+        samples,
+        violation,
+        reached,
+    })
+}
+
+/// The trajectory as CSV: a header, then one row per sample.
+pub fn csv(t: &Trajectory, state_names: &[String], mode_names: &[String], tau_s: f64) -> String {
+    let mut o = String::from("t");
+    for s in state_names {
+        o.push_str(&format!(",{s}"));
+    }
+    for s in state_names {
+        o.push_str(&format!(",q_{s}"));
+    }
+    o.push_str(",mode,counter,distance\n");
+    for s in &t.samples {
+        o.push_str(&format!("{}", s.k as f64 * tau_s));
+        for v in s.x.iter().chain(&s.q) {
+            o.push_str(&format!(",{v:?}"));
+        }
+        o.push_str(&format!(
+            ",{},{},{:?}\n",
+            mode_names[s.mode], s.counter, s.distance
+        ));
+    }
+    o
+}

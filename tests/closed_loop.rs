@@ -1,0 +1,156 @@
+//! The end-to-end soundness test: from many random initial states in the controllers' domains,
+//! for the paper's two examples and both semantics, the closed loop on the real dynamics with
+//! the tracking refinement keeps every guarantee for 1000 periods (‖x − q‖ ≤ ε, the safe set
+//! inflated by ε, the avoid set deflated by ε, the dwell time).
+
+use swc::driver;
+use swc::simulate::{Policy, simulate};
+use swc::syntax::ast::Semantics;
+
+/// xorshift64*: a small seeded generator, so failures reproduce.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn closed_loop(name: &str, semantics: Semantics, runs: usize, steps: usize, seed: u64) {
+    let text =
+        std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let s = driver::synthesize(&text, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let dom = &c.system.domain;
+    let mut rng = Rng(seed);
+    let (mut started, mut tries, mut switches) = (0, 0, 0);
+    while started < runs {
+        tries += 1;
+        assert!(tries < 100 * runs, "{name}: too few winning initial states");
+        let x0: Vec<f64> = (0..dom.lo.len())
+            .map(|i| dom.lo[i] + rng.next() * (dom.hi[i] - dom.lo[i]))
+            .collect();
+        let policy = if started % 2 == 0 {
+            Policy::Lazy
+        } else {
+            Policy::First
+        };
+        let t = match simulate(c, ctl, &x0, None, steps, policy) {
+            Ok(t) => t,
+            Err(_) => continue, // not in the winning set: not a start the controller promises
+        };
+        started += 1;
+        assert_eq!(
+            t.violation, None,
+            "{name} {semantics:?} from {x0:?} ({policy:?})"
+        );
+        assert_eq!(t.samples.len(), steps + 1);
+        switches += t
+            .samples
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .count();
+    }
+    // The loop really switches (it is not a trivial single-mode run).
+    eprintln!(
+        "{name} {semantics:?}: {started} runs of {steps} periods, {tries} tries, {switches} switches"
+    );
+    assert!(switches > 0, "{name}: no switching at all");
+}
+
+#[test]
+fn boost_closed_loop_keeps_every_guarantee() {
+    closed_loop("boost.sw", Semantics::Adversarial, 40, 1000, 1);
+    closed_loop("boost.sw", Semantics::Choice, 40, 1000, 2);
+}
+
+#[test]
+fn dwell_closed_loop_keeps_every_guarantee() {
+    closed_loop("dwell.sw", Semantics::Adversarial, 40, 1000, 3);
+    closed_loop("dwell.sw", Semantics::Choice, 40, 1000, 4);
+}
+
+#[test]
+fn coarse_boost_closed_loop() {
+    closed_loop("boost_coarse.sw", Semantics::Adversarial, 40, 1000, 5);
+    closed_loop("boost_coarse.sw", Semantics::Choice, 40, 1000, 6);
+}
+
+/// The checks can fail: a controller that allows every mode everywhere (not the synthesized
+/// one) is caught — the symbolic state runs out of the domain (`Stuck`), or, with a safe set
+/// smaller than the domain, the plant leaves the guaranteed safe set (`LeftSafe`).
+#[test]
+fn a_wrong_controller_is_caught() {
+    use swc::simulate::Violation;
+    let spec = |name: &str| {
+        std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    };
+    let narrow = spec("boost.sw").replace(
+        "safe   [1.3, 1.7] x [5.7, 5.8]",
+        "safe   [1.45, 1.55] x [5.7, 5.8]",
+    );
+    assert!(narrow.contains("[1.45, 1.55]"));
+    for (text, expect_left_safe) in [(spec("boost_coarse.sw"), false), (narrow, true)] {
+        let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+        let mut wrong = s.controller.clone();
+        for m in wrong.allowed.iter_mut() {
+            *m = 0b11;
+        }
+        let x0 = [1.5, 5.75];
+        let t = simulate(&s.certified, &wrong, &x0, Some(1), 1000, Policy::Lazy).unwrap();
+        match t.violation {
+            Some(Violation::LeftSafe { .. }) => {}
+            Some(Violation::Stuck { .. }) if !expect_left_safe => {}
+            other => panic!("expected a violation, got {other:?}"),
+        }
+    }
+}
+
+/// `swc simulate` through the binary: a run that keeps its guarantees exits 0 and writes the CSV;
+/// a controller of another spec, or a start outside the winning set, is refused (exit 1).
+#[test]
+fn simulate_cli() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_swc"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let dir = std::env::temp_dir().join(format!("swc-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ctl = dir.join("c.bin");
+    let csv = dir.join("t.csv");
+    let (ctl_s, csv_s) = (ctl.to_str().unwrap(), csv.to_str().unwrap());
+    assert_eq!(run(&["synth", "specs/boost_coarse.sw", "-o", ctl_s]).0, 0);
+    let (code, out, err) = run(&[
+        "simulate",
+        "specs/boost_coarse.sw",
+        ctl_s,
+        "--from",
+        "1.5,5.75",
+        "--steps",
+        "200",
+        "-o",
+        csv_s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("every guarantee held"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("t,i_l,v,q_i_l,q_v,mode,counter,distance\n"));
+    assert_eq!(text.lines().count(), 202);
+    let (code, _, err) = run(&["simulate", "specs/boost.sw", ctl_s, "--from", "1.5,5.75"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("another spec"), "{err}");
+    let (code, _, err) = run(&["simulate", "specs/boost_coarse.sw", ctl_s, "--from", "9,9"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("outside the controller's domain"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
