@@ -1,6 +1,9 @@
 //! Stage 6, emit: every artifact format; only emit writes artifacts (atomically).
 
 pub mod bin;
+pub mod c;
+pub mod plot;
+pub mod scots;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, flushed, then
 /// renamed over `path`, so a crash never leaves a half-written file under the final name.
