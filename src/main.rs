@@ -82,6 +82,8 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Check a controller file against its spec, independently of the synthesis code.
+    Verify { spec: PathBuf, controller: PathBuf },
     /// Print the header and counts of a controller file.
     Info { controller: PathBuf },
     /// Print a stage's output, for debugging swc itself.
@@ -128,7 +130,8 @@ fn run(cli: Cli) -> ExitCode {
         Command::Check { spec, .. }
         | Command::Debug { spec, .. }
         | Command::Synth { spec, .. }
-        | Command::Simulate { spec, .. } => spec.clone(),
+        | Command::Simulate { spec, .. }
+        | Command::Verify { spec, .. } => spec.clone(),
         Command::Info { controller } => return info(controller),
     };
     let bytes = match std::fs::read(&path) {
@@ -348,6 +351,64 @@ fn run(cli: Cli) -> ExitCode {
                 }
                 Some(v) => {
                     eprintln!("error: a guarantee was broken: {v:?}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Command::Verify { controller, .. } => {
+            let c = match driver::check(&src.text) {
+                Ok(c) => c,
+                Err(errors) => return fail(&src, &errors, false),
+            };
+            let ctl = match swc::emit::bin::read(&controller) {
+                Ok(ctl) => ctl,
+                Err(e) => {
+                    eprintln!("error: cannot use `{}`: {e}", controller.display());
+                    return ExitCode::from(1);
+                }
+            };
+            if ctl.spec_hash != swc::controller::spec_hash(&src.text) {
+                eprintln!(
+                    "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {:016x})",
+                    controller.display(),
+                    ctl.spec_hash,
+                    src.name,
+                    swc::controller::spec_hash(&src.text)
+                );
+                return ExitCode::from(1);
+            }
+            if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {
+                eprintln!("error: `{}` has another lattice than the spec", controller.display());
+                return ExitCode::from(1);
+            }
+            match swc::verify::verify(&c, &ctl) {
+                Ok(v) => {
+                    let _ = writeln!(
+                        out,
+                        "swc verify: `{}` holds for `{}` ({}, {} semantics)\n  winning states    {}\n  actions checked   {}\n  borderline succ.  {} (within 1e-9 of a cell of η; not relied upon)",
+                        controller.display(),
+                        src.name,
+                        ctl.problem.name(),
+                        ctl.semantics.name(),
+                        report::count(v.winning_states as u128),
+                        report::count(v.actions_checked as u128),
+                        v.borderline
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(f) => {
+                    let coords: Vec<String> =
+                        f.indices.iter().map(|&k| report::num(k as f64 * ctl.spacing)).collect();
+                    eprintln!(
+                        "error: `{}` does not hold: at the symbolic state ({}){}: {}",
+                        controller.display(),
+                        coords.join(", "),
+                        match ctl.dwell_steps {
+                            Some(_) => format!(", current mode {}, counter {}", ctl.mode_names[f.mode], f.counter),
+                            None => String::new(),
+                        },
+                        f.what
+                    );
                     ExitCode::from(1)
                 }
             }

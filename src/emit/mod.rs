@@ -2,8 +2,10 @@
 
 pub mod bin;
 pub mod c;
+pub mod dot;
 pub mod plot;
 pub mod scots;
+pub mod table;
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, flushed, then
 /// renamed over `path`, so a crash never leaves a half-written file under the final name.

@@ -1,0 +1,128 @@
+//! JSON and CSV controllers, for people and scripts: the winning symbolic states with their
+//! coordinates, current mode and counter (with dwell time), allowed modes, and steps to the
+//! target (reach-avoid). The JSON has a header with the lattice and the guarantees.
+
+use crate::certify::Certified;
+use crate::controller::{Controller, UNREACHABLE};
+use serde_json::json;
+use std::fmt::Write;
+
+/// Calls `f(state, lattice indices, current mode, counter)` for every winning symbolic state.
+fn winning(ctl: &Controller, mut f: impl FnMut(usize, &[i64], usize, usize)) {
+    let n = ctl.dimension();
+    let layers = ctl.dwell_steps.unwrap_or(1) as usize;
+    let modes = if ctl.dwell_steps.is_some() { ctl.modes() } else { 1 };
+    let mut k = vec![0i64; n];
+    for p in 0..modes {
+        for i in 0..layers {
+            for q in 0..ctl.points() {
+                let s = ctl.state_index(q, p, i);
+                if !ctl.is_winning(s) {
+                    continue;
+                }
+                let mut rest = q;
+                for j in 0..n {
+                    let sh = ctl.shape[j] as usize;
+                    k[j] = ctl.lo[j] + (rest % sh) as i64;
+                    rest /= sh;
+                }
+                f(s, &k, p, i);
+            }
+        }
+    }
+}
+
+fn allowed_names(ctl: &Controller, s: usize) -> Vec<&str> {
+    (0..ctl.modes())
+        .filter(|&p| ctl.is_allowed(s, p))
+        .map(|p| ctl.mode_names[p].as_str())
+        .collect()
+}
+
+/// The CSV: header row, then one row per winning symbolic state; its first columns are its
+/// coordinates, then (with dwell time) current mode and counter, then the allowed modes
+/// separated by `|`, then (reach-avoid) the steps to the target.
+pub fn csv(ctl: &Controller) -> String {
+    let mut o = ctl.state_names.join(",");
+    let dwell = ctl.dwell_steps.is_some();
+    if dwell {
+        o.push_str(",current_mode,counter");
+    }
+    o.push_str(",allowed");
+    if ctl.steps.is_some() {
+        o.push_str(",steps");
+    }
+    o.push('\n');
+    winning(ctl, |s, k, p, i| {
+        for (j, &kj) in k.iter().enumerate() {
+            if j > 0 {
+                o.push(',');
+            }
+            let _ = write!(o, "{:?}", kj as f64 * ctl.spacing);
+        }
+        if dwell {
+            let _ = write!(o, ",{},{i}", ctl.mode_names[p]);
+        }
+        let _ = write!(o, ",{}", allowed_names(ctl, s).join("|"));
+        if let Some(st) = &ctl.steps {
+            let _ = write!(o, ",{}", st[s]);
+        }
+        o.push('\n');
+    });
+    o
+}
+
+/// The JSON controller: a header (lattice, modes, dwell, guarantees) and the winning states.
+pub fn json(c: &Certified, ctl: &Controller) -> String {
+    let mut states = Vec::new();
+    winning(ctl, |s, k, p, i| {
+        let mut v = json!({
+            "x": k.iter().map(|&kj| kj as f64 * ctl.spacing).collect::<Vec<_>>(),
+            "allowed": allowed_names(ctl, s),
+        });
+        if ctl.dwell_steps.is_some() {
+            v["current_mode"] = ctl.mode_names[p].clone().into();
+            v["counter"] = i.into();
+        }
+        if let Some(st) = &ctl.steps {
+            if st[s] != UNREACHABLE {
+                v["steps"] = st[s].into();
+            }
+        }
+        states.push(v);
+    });
+    let g = crate::report::guarantees(c);
+    let boxes = |v: &[(Vec<f64>, Vec<f64>)]| -> Vec<serde_json::Value> {
+        v.iter().map(|(lo, hi)| json!({"lo": lo, "hi": hi})).collect()
+    };
+    let doc = json!({
+        "format": "swc-controller",
+        "version": 1,
+        "spec_hash": format!("{:016x}", ctl.spec_hash),
+        "system": ctl.system,
+        "state_names": ctl.state_names,
+        "mode_names": ctl.mode_names,
+        "problem": ctl.problem.name(),
+        "semantics": ctl.semantics.name(),
+        "tau_s": ctl.tau_s,
+        "eta": ctl.eta,
+        "epsilon": ctl.epsilon,
+        "dwell_steps": ctl.dwell_steps,
+        "lattice": {
+            "spacing": ctl.spacing,
+            "index_lo": ctl.lo,
+            "shape": ctl.shape,
+        },
+        "guaranteed": {
+            "stays_in": boxes(&g.stays_in),
+            "avoids": g.avoids.iter().map(|a| match a {
+                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
+                None => serde_json::Value::Null,
+            }).collect::<Vec<_>>(),
+            "reaches": g.reaches.as_deref().map(boxes),
+        },
+        "winning_states": states.len(),
+        "states": states,
+    });
+    serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"
+}

@@ -1,0 +1,217 @@
+//! `swc verify SPEC CTRL`: an independent check that a controller file does what it claims for
+//! its spec, without the abstraction or synthesis code.
+//!
+//! The posts are recomputed from the spec with nalgebra's matrix–vector product (not the
+//! abstraction's unrolled loops), successors are found by scanning a box of lattice points around
+//! each post, and the claims are checked state by state:
+//!
+//! - safety: every winning state is in safe ∖ avoid, and each allowed mode keeps it winning —
+//!   all its successors winning (`adversarial`) or one (`choice`);
+//! - reach-avoid: every allowed mode of a non-target winning state decreases steps-to-target
+//!   (all successors, or one), and winning states are exactly those with finite steps;
+//! - with dwell time, the product's successors (q', p', i') of Sec. 4.2.
+//!
+//! Floating point: a lattice point whose distance to the post is within 10⁻⁹ of a cell of η is
+//! *borderline* — the abstraction may have counted it either way, and either is sound (eq. 4.4
+//! holds for every point within η + e). Borderline points are neither required nor trusted:
+//! "all winning" is checked on the points surely inside, "some winning" may use borderline ones.
+
+use crate::certify::Certified;
+use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::syntax::ast::Semantics;
+
+/// The first claim that does not hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Failure {
+    /// The symbolic state (lattice indices, current mode, counter).
+    pub indices: Vec<i64>,
+    pub mode: usize,
+    pub counter: usize,
+    pub what: String,
+}
+
+/// What was checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verified {
+    pub winning_states: usize,
+    pub actions_checked: usize,
+    /// Successors within 10⁻⁹ of a cell of the η boundary, not relied upon.
+    pub borderline: usize,
+}
+
+/// Checks `ctl` against the spec `c` it claims to be for (the caller checks the spec hash).
+/// The semantics is the controller's own.
+pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
+    let semantics = ctl.semantics;
+    let n = ctl.dimension();
+    let h = ctl.spacing;
+    let points = ctl.points();
+    let m = ctl.modes();
+    let dwell = ctl.dwell_steps.map(|d| d as usize);
+    let layers = dwell.unwrap_or(1);
+    let tol = 1e-9 * h;
+    // Lattice indices of flat point q, and back.
+    let indices = |q: usize| -> Vec<i64> {
+        let mut rest = q;
+        (0..n)
+            .map(|i| {
+                let s = ctl.shape[i] as usize;
+                let k = ctl.lo[i] + (rest % s) as i64;
+                rest /= s;
+                k
+            })
+            .collect()
+    };
+    let flat = |k: &[i64]| -> Option<usize> {
+        let (mut f, mut stride) = (0usize, 1usize);
+        for i in 0..n {
+            let d = k[i] - ctl.lo[i];
+            if d < 0 || d >= ctl.shape[i] as i64 {
+                return None;
+            }
+            f += d as usize * stride;
+            stride *= ctl.shape[i] as usize;
+        }
+        Some(f)
+    };
+    let in_safe = |k: &[i64]| {
+        c.safe.iter().any(|b| b.contains(k)) && !c.avoid.iter().any(|b| b.contains(k))
+    };
+    let in_target = |k: &[i64]| c.reach.as_ref().is_some_and(|r| r.iter().any(|b| b.contains(k)));
+    let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
+    let steps = ctl.steps.as_ref();
+
+    let mut report = Verified {
+        winning_states: 0,
+        actions_checked: 0,
+        borderline: 0,
+    };
+    for p in 0..(if dwell.is_some() { m } else { 1 }) {
+        for i in 0..layers {
+            for q in 0..points {
+                let s = state(q, p, i);
+                if !ctl.is_winning(s) {
+                    if let Some(st) = steps {
+                        if st[s] != UNREACHABLE {
+                            return Err(failure(indices(q), p, i, "steps-to-target given for a losing state"));
+                        }
+                    }
+                    continue;
+                }
+                report.winning_states += 1;
+                let k = indices(q);
+                if !in_safe(&k) {
+                    return Err(failure(k, p, i, "a winning state outside safe ∖ avoid"));
+                }
+                let my_steps = steps.map(|st| st[s]);
+                if my_steps == Some(UNREACHABLE) {
+                    return Err(failure(k, p, i, "a winning state without steps-to-target"));
+                }
+                let target = in_target(&k);
+                if ctl.problem == Problem::ReachAvoid && (my_steps == Some(0)) != target {
+                    return Err(failure(k, p, i, "steps-to-target 0 exactly on the target"));
+                }
+                let x = nalgebra::DVector::from_iterator(n, k.iter().map(|&k| k as f64 * h));
+                for a in 0..m {
+                    if !ctl.is_allowed(s, a) {
+                        continue;
+                    }
+                    // The mode that flows, and the successor's discrete part (Sec. 4.2).
+                    let (flow_mode, next_mode, next_i) = match dwell {
+                        None => (a, 0, 0),
+                        Some(d) => {
+                            if i < d - 1 && a != p {
+                                return Err(failure(k, p, i, "a switch before the dwell time"));
+                            }
+                            let i2 = if a == p { (i + 1).min(d - 1) } else { 0 };
+                            (p, a, i2)
+                        }
+                    };
+                    report.actions_checked += 1;
+                    let f = &c.modes[flow_mode].flow;
+                    let post = &f.phi * &x + &f.psi;
+                    // Scan a box two cells wider than the η-ball on each side.
+                    let r = (c.eta / h).ceil() as i64 + 2;
+                    let base: Vec<i64> = (0..n).map(|j| (post[j] / h).round() as i64).collect();
+                    let mut cand: Vec<i64> = base.iter().map(|b| b - r).collect();
+                    let (mut any, mut all, mut any_inside) = (false, true, false);
+                    loop {
+                        let d = (0..n)
+                            .map(|j| (post[j] - cand[j] as f64 * h).powi(2))
+                            .sum::<f64>()
+                            .sqrt();
+                        if d <= c.eta + tol {
+                            if let Some(q2) = flat(&cand) {
+                                let t = state(q2, next_mode, next_i);
+                                let good = match (ctl.problem, steps) {
+                                    (Problem::ReachAvoid, Some(st)) if !target => {
+                                        st[t] < my_steps.unwrap_or(0)
+                                    }
+                                    _ => ctl.is_winning(t),
+                                };
+                                let sure = d <= c.eta - tol;
+                                if sure {
+                                    any_inside = true;
+                                    all &= good;
+                                } else {
+                                    report.borderline += 1;
+                                }
+                                any |= good;
+                            }
+                        }
+                        let mut j = 0;
+                        while j < n {
+                            if cand[j] < base[j] + r {
+                                cand[j] += 1;
+                                break;
+                            }
+                            cand[j] = base[j] - r;
+                            j += 1;
+                        }
+                        if j == n {
+                            break;
+                        }
+                    }
+                    if target && ctl.problem == Problem::ReachAvoid {
+                        continue; // at the target every admissible action is allowed
+                    }
+                    let ok = match semantics {
+                        Semantics::Adversarial => all && (any_inside || any),
+                        Semantics::Choice => any,
+                    };
+                    if !ok {
+                        return Err(failure(
+                            k,
+                            p,
+                            i,
+                            &format!(
+                                "mode {} is allowed, but {}",
+                                ctl.mode_names[a],
+                                match (semantics, ctl.problem) {
+                                    (Semantics::Adversarial, Problem::Safety) =>
+                                        "one of its successors is not winning",
+                                    (Semantics::Choice, Problem::Safety) =>
+                                        "none of its successors is winning",
+                                    (Semantics::Adversarial, Problem::ReachAvoid) =>
+                                        "one of its successors is not closer to the target",
+                                    (Semantics::Choice, Problem::ReachAvoid) =>
+                                        "none of its successors is closer to the target",
+                                }
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(report)
+}
+
+fn failure(indices: Vec<i64>, mode: usize, counter: usize, what: &str) -> Failure {
+    Failure {
+        indices,
+        mode,
+        counter,
+        what: what.to_string(),
+    }
+}

@@ -1,0 +1,101 @@
+//! `swc verify`: accepts every controller `swc synth` writes for the examples (both semantics,
+//! safety and reach-avoid, with and without dwell time) and rejects hand-corrupted ones.
+
+use swc::syntax::ast::Semantics;
+use swc::{driver, verify};
+
+fn text(path: &str) -> String {
+    std::fs::read_to_string(format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn small_dwell() -> String {
+    text("specs/dwell.sw").replace("precision eta = 1/(100*sqrt(2))", "precision eta = 1/(10*sqrt(2))")
+}
+
+#[test]
+fn synthesized_controllers_verify() {
+    for (name, spec) in [
+        ("boost_coarse", text("specs/boost_coarse.sw")),
+        ("boost", text("specs/boost.sw")),
+        ("dwell (coarse)", small_dwell()),
+        ("dwell", text("specs/dwell.sw")),
+        ("reach_avoid", text("tests/cases/ok/reach_avoid.sw")),
+    ] {
+        for sem in [Semantics::Adversarial, Semantics::Choice] {
+            let s = driver::synthesize(&spec, Some(sem), u128::MAX, &mut |_| {}).unwrap();
+            let v = verify::verify(&s.certified, &s.controller)
+                .unwrap_or_else(|f| panic!("{name} {sem:?}: {f:?}"));
+            assert_eq!(v.winning_states, s.controller.winning_states(), "{name}");
+            assert!(v.actions_checked >= v.winning_states);
+        }
+    }
+}
+
+#[test]
+fn corrupted_controllers_are_rejected() {
+    for spec in [text("specs/boost_coarse.sw"), small_dwell()] {
+        let s = driver::synthesize(&spec, None, u128::MAX, &mut |_| {}).unwrap();
+        let ctl = &s.controller;
+        // 1. A losing state declared winning (all modes allowed): it is outside W, so one of
+        //    its modes leads out — or it is unsafe.
+        let losing = (0..ctl.states()).find(|&q| !ctl.is_winning(q)).unwrap();
+        let mut bad = ctl.clone();
+        bad.allowed[losing] = (1u8 << ctl.modes()) - 1;
+        assert!(verify::verify(&s.certified, &bad).is_err(), "losing state {losing} passed");
+        // 2. A winning state given a mode the game did not allow (if any exists and its
+        //    successors are not all winning): found by the check.
+        let mut caught = 0;
+        for st in 0..ctl.states() {
+            if !ctl.is_winning(st) {
+                continue;
+            }
+            for p in 0..ctl.modes() {
+                if !ctl.is_allowed(st, p) {
+                    let mut bad = ctl.clone();
+                    bad.allowed[st] |= 1 << p;
+                    if verify::verify(&s.certified, &bad).is_err() {
+                        caught += 1;
+                    }
+                }
+            }
+            if caught >= 3 {
+                break;
+            }
+        }
+        assert!(caught >= 3, "only {caught} corrupted modes caught");
+    }
+}
+
+/// `swc verify` through the binary: accepts what `swc synth` wrote, rejects a hand-corrupted file
+/// (re-sealed with a valid checksum) and a controller of another spec.
+#[test]
+fn verify_cli() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_swc"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let dir = std::env::temp_dir().join(format!("swc-verify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("c.bin");
+    let p = path.to_str().unwrap();
+    assert_eq!(run(&["synth", "specs/boost_coarse.sw", "-o", p]).0, 0);
+    let (code, out, err) = run(&["verify", "specs/boost_coarse.sw", p]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("holds"), "{out}");
+    // Corrupt: declare a losing state winning with every mode, and re-seal the file.
+    let mut ctl = swc::emit::bin::read(&path).unwrap();
+    let losing = (0..ctl.states()).find(|&s| !ctl.is_winning(s)).unwrap();
+    ctl.allowed[losing] = 0b11;
+    swc::emit::bin::write(&ctl, &path).unwrap();
+    let (code, _, err) = run(&["verify", "specs/boost_coarse.sw", p]);
+    assert_eq!(code, 1);
+    assert!(err.contains("does not hold"), "{err}");
+    let (code, _, err) = run(&["verify", "specs/boost.sw", p]);
+    assert_eq!(code, 1);
+    assert!(err.contains("another spec"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
