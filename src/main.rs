@@ -43,9 +43,13 @@ enum Command {
     /// Build the abstraction, solve the game and write the controller.
     Synth {
         spec: PathBuf,
-        /// Output file; the format follows the extension (`.bin`).
-        #[arg(short, long)]
-        output: PathBuf,
+        /// Output files (repeat `-o` for several); the format follows each extension: bin, json,
+        /// csv, c (writes .c and .h), scots, dot, png, svg.
+        #[arg(short, long, required = true)]
+        output: Vec<PathBuf>,
+        /// The format of every output, whatever its extension.
+        #[arg(long)]
+        format: Option<String>,
         /// Print the summary as JSON (the keys of `check --json` plus synthesis counts).
         #[arg(long)]
         json: bool,
@@ -198,18 +202,21 @@ fn run(cli: Cli) -> ExitCode {
         },
         Command::Synth {
             output,
+            format,
             json,
             semantics,
             max_memory,
             ..
         } => {
-            let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
-            if ext != "bin" {
-                eprintln!(
-                    "error: cannot write `{}`: the format follows the extension, and only `.bin` exists so far",
-                    output.display()
-                );
-                return ExitCode::from(2);
+            let mut outputs = Vec::new();
+            for o in &output {
+                match swc::emit::Format::of(o, format.as_deref()) {
+                    Ok(f) => outputs.push((o.clone(), f)),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
             }
             let semantics = semantics.map(|s| match s {
                 SemanticsArg::Adversarial => swc::syntax::ast::Semantics::Adversarial,
@@ -229,14 +236,18 @@ fn run(cli: Cli) -> ExitCode {
             };
             progress.stage("write");
             let t = std::time::Instant::now();
-            let written = swc::emit::bin::write(&s.controller, &output);
+            let written = swc::emit::write_artifacts(&s, &outputs);
             progress.finish();
             if let Err(e) = written {
-                eprintln!("error: cannot write `{}`: {e}", output.display());
+                eprintln!("error: {e}");
                 return ExitCode::from(1);
             }
             s.stage_seconds.push(("write", t.elapsed().as_secs_f64()));
-            let shown = output.display().to_string();
+            let shown = output
+                .iter()
+                .map(|o| o.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ");
             let text = if json {
                 let mut v = report::synth_json(&s, &shown);
                 v["ok"] = true.into();
@@ -378,7 +389,10 @@ fn run(cli: Cli) -> ExitCode {
                 return ExitCode::from(1);
             }
             if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {
-                eprintln!("error: `{}` has another lattice than the spec", controller.display());
+                eprintln!(
+                    "error: `{}` has another lattice than the spec",
+                    controller.display()
+                );
                 return ExitCode::from(1);
             }
             match swc::verify::verify(&c, &ctl) {
@@ -397,14 +411,20 @@ fn run(cli: Cli) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Err(f) => {
-                    let coords: Vec<String> =
-                        f.indices.iter().map(|&k| report::num(k as f64 * ctl.spacing)).collect();
+                    let coords: Vec<String> = f
+                        .indices
+                        .iter()
+                        .map(|&k| report::num(k as f64 * ctl.spacing))
+                        .collect();
                     eprintln!(
                         "error: `{}` does not hold: at the symbolic state ({}){}: {}",
                         controller.display(),
                         coords.join(", "),
                         match ctl.dwell_steps {
-                            Some(_) => format!(", current mode {}, counter {}", ctl.mode_names[f.mode], f.counter),
+                            Some(_) => format!(
+                                ", current mode {}, counter {}",
+                                ctl.mode_names[f.mode], f.counter
+                            ),
                             None => String::new(),
                         },
                         f.what

@@ -74,10 +74,13 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
         }
         Some(f)
     };
-    let in_safe = |k: &[i64]| {
-        c.safe.iter().any(|b| b.contains(k)) && !c.avoid.iter().any(|b| b.contains(k))
+    let in_safe =
+        |k: &[i64]| c.safe.iter().any(|b| b.contains(k)) && !c.avoid.iter().any(|b| b.contains(k));
+    let in_target = |k: &[i64]| {
+        c.reach
+            .as_ref()
+            .is_some_and(|r| r.iter().any(|b| b.contains(k)))
     };
-    let in_target = |k: &[i64]| c.reach.as_ref().is_some_and(|r| r.iter().any(|b| b.contains(k)));
     let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
     let steps = ctl.steps.as_ref();
 
@@ -93,7 +96,12 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                 if !ctl.is_winning(s) {
                     if let Some(st) = steps {
                         if st[s] != UNREACHABLE {
-                            return Err(failure(indices(q), p, i, "steps-to-target given for a losing state"));
+                            return Err(failure(
+                                indices(q),
+                                p,
+                                i,
+                                "steps-to-target given for a losing state",
+                            ));
                         }
                     }
                     continue;

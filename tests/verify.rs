@@ -9,7 +9,10 @@ fn text(path: &str) -> String {
 }
 
 fn small_dwell() -> String {
-    text("specs/dwell.sw").replace("precision eta = 1/(100*sqrt(2))", "precision eta = 1/(10*sqrt(2))")
+    text("specs/dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(10*sqrt(2))",
+    )
 }
 
 #[test]
@@ -41,7 +44,10 @@ fn corrupted_controllers_are_rejected() {
         let losing = (0..ctl.states()).find(|&q| !ctl.is_winning(q)).unwrap();
         let mut bad = ctl.clone();
         bad.allowed[losing] = (1u8 << ctl.modes()) - 1;
-        assert!(verify::verify(&s.certified, &bad).is_err(), "losing state {losing} passed");
+        assert!(
+            verify::verify(&s.certified, &bad).is_err(),
+            "losing state {losing} passed"
+        );
         // 2. A winning state given a mode the game did not allow (if any exists and its
         //    successors are not all winning): found by the check.
         let mut caught = 0;
@@ -76,7 +82,11 @@ fn verify_cli() {
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .output()
             .unwrap();
-        (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
     };
     let dir = std::env::temp_dir().join(format!("swc-verify-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -10,7 +10,16 @@ use std::fmt::Write;
 /// The largest lattice drawn.
 pub const MAX_POINTS: usize = 2000;
 
-const EDGE_COLORS: [&str; 8] = ["red", "blue", "darkgreen", "orange", "purple", "brown", "cyan", "magenta"];
+const EDGE_COLORS: [&str; 8] = [
+    "red",
+    "blue",
+    "darkgreen",
+    "orange",
+    "purple",
+    "brown",
+    "cyan",
+    "magenta",
+];
 
 /// The graph, or why not (too large).
 pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
@@ -22,10 +31,16 @@ pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
     }
     let mut o = String::new();
     let _ = writeln!(o, "digraph \"{}\" {{", ctl.system.replace('"', "'"));
-    let _ = writeln!(o, "  node [shape=box, style=filled, fontsize=8, width=0.3, height=0.3];");
+    let _ = writeln!(
+        o,
+        "  node [shape=box, style=filled, fontsize=8, width=0.3, height=0.3];"
+    );
     for q in 0..points as u32 {
         let k = a.indices(q);
-        let coords: Vec<String> = k.iter().map(|&k| crate::report::num(k as f64 * ctl.spacing)).collect();
+        let coords: Vec<String> = k
+            .iter()
+            .map(|&k| crate::report::num(k as f64 * ctl.spacing))
+            .collect();
         // Without dwell time the state is q; with it, color by (q, first mode, N−1).
         let s = ctl.state_index(q as usize, 0, ctl.dwell_steps.map_or(0, |d| d as usize - 1));
         let mask = ctl.mask(s);

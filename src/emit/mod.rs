@@ -29,3 +29,122 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
     }
     result
 }
+
+/// An artifact format, chosen by the output's extension or `--format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Bin,
+    Json,
+    Csv,
+    C,
+    Scots,
+    Dot,
+    Png,
+    Svg,
+}
+
+impl Format {
+    /// The format named `name` (an extension or a `--format` value).
+    pub fn named(name: &str) -> Option<Format> {
+        Some(match name.to_ascii_lowercase().as_str() {
+            "bin" => Format::Bin,
+            "json" => Format::Json,
+            "csv" => Format::Csv,
+            "c" | "h" => Format::C,
+            "scots" | "scs" => Format::Scots,
+            "dot" | "gv" => Format::Dot,
+            "png" => Format::Png,
+            "svg" => Format::Svg,
+            _ => return None,
+        })
+    }
+
+    /// The format of `path`: `forced` if given, else its extension.
+    pub fn of(path: &std::path::Path, forced: Option<&str>) -> Result<Format, String> {
+        let name = match forced {
+            Some(f) => f.to_string(),
+            None => path
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or("")
+                .to_string(),
+        };
+        Format::named(&name).ok_or_else(|| {
+            format!(
+                "cannot tell the format of `{}` (`{name}`): use one of the extensions bin, json, csv, c, scots, dot, png, svg, or --format",
+                path.display()
+            )
+        })
+    }
+}
+
+/// Writes every requested artifact of a synthesis; returns the files written.
+pub fn write_artifacts(
+    s: &crate::driver::Synthesis,
+    outputs: &[(std::path::PathBuf, Format)],
+) -> Result<Vec<std::path::PathBuf>, String> {
+    let ctl = &s.controller;
+    let mut written = Vec::new();
+    for (path, format) in outputs {
+        let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
+        match format {
+            Format::Bin => bin::write(ctl, path).map_err(err)?,
+            Format::Json => {
+                write_atomic(path, table::json(&s.certified, ctl).as_bytes()).map_err(err)?
+            }
+            Format::Csv => write_atomic(path, table::csv(ctl).as_bytes()).map_err(err)?,
+            Format::Dot => {
+                if s.certified.lattice_points > dot::MAX_POINTS as u128 {
+                    return Err(format!(
+                        "cannot write `{}`: the abstraction has {} lattice points; DOT output is limited to {} (use a coarser η, or a png/svg map)",
+                        path.display(),
+                        s.certified.lattice_points,
+                        dot::MAX_POINTS
+                    ));
+                }
+                let a = crate::abstraction::build(&s.certified);
+                let text = dot::dot(&a, ctl)?;
+                write_atomic(path, text.as_bytes()).map_err(err)?;
+            }
+            Format::Scots => {
+                // One file per (current mode, counter) with dwell time: the suffix goes before
+                // the extension (ctrl_mode1_i3.scs).
+                for (suffix, text) in scots::files(ctl) {
+                    let target = with_suffix(path, &suffix);
+                    write_atomic(&target, text.as_bytes())
+                        .map_err(|e| format!("cannot write `{}`: {e}", target.display()))?;
+                    if !suffix.is_empty() {
+                        written.push(target);
+                    }
+                }
+                if ctl.dwell_steps.is_some() {
+                    continue;
+                }
+            }
+            Format::C | Format::Png | Format::Svg => {
+                return Err(format!(
+                    "cannot write `{}`: this format is not available yet",
+                    path.display()
+                ));
+            }
+        }
+        written.push(path.clone());
+    }
+    Ok(written)
+}
+
+/// `dir/name.ext` → `dir/name{suffix}.ext`.
+fn with_suffix(path: &std::path::Path, suffix: &str) -> std::path::PathBuf {
+    if suffix.is_empty() {
+        return path.to_path_buf();
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(e) => format!("{stem}{suffix}.{}", e.to_string_lossy()),
+        None => format!("{stem}{suffix}"),
+    };
+    path.with_file_name(name)
+}

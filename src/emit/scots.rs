@@ -5,7 +5,9 @@
 //!
 //! SCOTS (Rungger & Zamani) writes a controller with `scots::write_to_file(const
 //! StaticController&, name)` (`src/InputOutput.hh`) through its `FileWriter`
-//! (`src/FileHandler.hh`), into `name.scs`. Every line ends in `\n`:
+//! (`src/FileHandler.hh`), into `name.scs`. Every line ends in `\n`, and every winning-domain
+//! row in a space (not visible below). For `specs/boost_coarse.sw` (two state variables, two
+//! modes):
 //!
 //! ```text
 //! #SCOTS:v0.2
@@ -16,16 +18,18 @@
 //! 2
 //! #VECTOR:ETA
 //! #BEGIN:2
-//! 0.025000000000000001
-//! 0.025000000000000001
+//! 0.024999999999999998
+//! 0.024999999999999998
 //! #END
 //! #VECTOR:LOWER_LEFT
 //! #BEGIN:2
-//! …one value per line…
+//! 1.2999999999999998
+//! 5.6999999999999993
 //! #END
 //! #VECTOR:UPPER_RIGHT
 //! #BEGIN:2
-//! …
+//! 1.7
+//! 5.7999999999999998
 //! #END
 //! #SCOTS:INPUT_SPACE
 //! #TYPE:UNIFORMGRID
@@ -47,8 +51,9 @@
 //! #SCOTS:i (state) j_0 ... j_n (valid inputs)
 //! #MATRIX:DATA
 //! #BEGIN:85 2
-//! 3 0 1
-//! 4 1
+//! 10 1
+//! …
+//! 23 0 1
 //! …
 //! #END
 //! ```
@@ -124,18 +129,25 @@ impl Grid {
         self.eta.len()
     }
 
+    /// (index of the first point, points) per dimension, as SCOTS's reader rebuilds the grid.
+    fn axes(&self) -> Result<Vec<(i64, u64)>, String> {
+        let n = self.dim();
+        if n == 0 || self.lower_left.len() != n || self.upper_right.len() != n {
+            return Err("ETA, LOWER_LEFT and UPPER_RIGHT must have DIM ≥ 1 entries".to_string());
+        }
+        (self.eta.iter().zip(&self.lower_left).zip(&self.upper_right))
+            .map(|((&eta, &ll), &ur)| scots_axis(ll, ur, eta))
+            .collect()
+    }
+
     /// Grid points per dimension, as SCOTS's `read_from_file(UniformGrid&)` reconstructs them.
     pub fn points(&self) -> Result<Vec<u64>, String> {
-        (0..self.dim())
-            .map(|i| scots_axis(self.lower_left[i], self.upper_right[i], self.eta[i]).map(|a| a.1))
-            .collect()
+        Ok(self.axes()?.into_iter().map(|a| a.1).collect())
     }
 
     /// The index (multiple of ETA from the origin) of the first grid point per dimension.
     pub fn first_index(&self) -> Result<Vec<i64>, String> {
-        (0..self.dim())
-            .map(|i| scots_axis(self.lower_left[i], self.upper_right[i], self.eta[i]).map(|a| a.0))
-            .collect()
+        Ok(self.axes()?.into_iter().map(|a| a.0).collect())
     }
 
     /// Total grid points (product of [`Grid::points`]), if it fits in 64 bits.
@@ -495,12 +507,12 @@ mod tests {
             (10.0, "10"),
             (0.0, "0"),
             (-0.0, "-0"),
-            (-3.4000000000000004, "-3.4000000000000004"),
+            (-f64::from_bits(3.4f64.to_bits() + 1), "-3.4000000000000004"),
             (0.0005, "0.00050000000000000001"),
-            (1.1505000000000001, "1.1505000000000001"),
+            (1.1505, "1.1505000000000001"),
             (1e-7, "9.9999999999999995e-08"),
             (1e17, "1e+17"),
-            (123456789012345680.0, "1.2345678901234568e+17"),
+            (1.2345678901234568e17, "1.2345678901234568e+17"),
             (1e16, "10000000000000000"),
             (0.0001, "0.0001"),
             (2.0, "2"),

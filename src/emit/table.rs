@@ -11,7 +11,11 @@ use std::fmt::Write;
 fn winning(ctl: &Controller, mut f: impl FnMut(usize, &[i64], usize, usize)) {
     let n = ctl.dimension();
     let layers = ctl.dwell_steps.unwrap_or(1) as usize;
-    let modes = if ctl.dwell_steps.is_some() { ctl.modes() } else { 1 };
+    let modes = if ctl.dwell_steps.is_some() {
+        ctl.modes()
+    } else {
+        1
+    };
     let mut k = vec![0i64; n];
     for p in 0..modes {
         for i in 0..layers {
@@ -30,6 +34,13 @@ fn winning(ctl: &Controller, mut f: impl FnMut(usize, &[i64], usize, usize)) {
             }
         }
     }
+}
+
+/// A lattice coordinate k·h for people: to 10 decimals, so 1.5499999999999998 reads 1.55 (the
+/// exact point is the index times `lattice.spacing`, in the header).
+fn coord(k: i64, h: f64) -> f64 {
+    let x = k as f64 * h;
+    format!("{x:.10}").parse().unwrap_or(x)
 }
 
 fn allowed_names(ctl: &Controller, s: usize) -> Vec<&str> {
@@ -58,7 +69,7 @@ pub fn csv(ctl: &Controller) -> String {
             if j > 0 {
                 o.push(',');
             }
-            let _ = write!(o, "{:?}", kj as f64 * ctl.spacing);
+            let _ = write!(o, "{}", coord(kj, ctl.spacing));
         }
         if dwell {
             let _ = write!(o, ",{},{i}", ctl.mode_names[p]);
@@ -77,7 +88,7 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
     let mut states = Vec::new();
     winning(ctl, |s, k, p, i| {
         let mut v = json!({
-            "x": k.iter().map(|&kj| kj as f64 * ctl.spacing).collect::<Vec<_>>(),
+            "x": k.iter().map(|&kj| coord(kj, ctl.spacing)).collect::<Vec<_>>(),
             "allowed": allowed_names(ctl, s),
         });
         if ctl.dwell_steps.is_some() {
@@ -93,7 +104,9 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
     });
     let g = crate::report::guarantees(c);
     let boxes = |v: &[(Vec<f64>, Vec<f64>)]| -> Vec<serde_json::Value> {
-        v.iter().map(|(lo, hi)| json!({"lo": lo, "hi": hi})).collect()
+        v.iter()
+            .map(|(lo, hi)| json!({"lo": lo, "hi": hi}))
+            .collect()
     };
     let doc = json!({
         "format": "swc-controller",
