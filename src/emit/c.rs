@@ -1,1 +1,921 @@
-//! (being written)
+//! A self-contained C99 controller: [`emit`] writes a header and a source file that embed the
+//! synthesized controller as a bit-packed table, the lattice and every mode's one-period flow
+//! Φ_p, ψ_p, and implement the closed loop of [`crate::simulate`] (the tracking refinement with
+//! [`Policy::Lazy`](crate::simulate::Policy::Lazy)) on the embedded side, decision for decision.
+//!
+//! # What the C code holds
+//!
+//! - `swc_table`: the allowed-mode sets, m bits per symbolic state with no padding between
+//!   states, in the numbering of [`Controller`] (the flat lattice index q without dwell time,
+//!   `(p·N + i)·P + q` with it); the bit of (state s, mode p) is bit b = s·m + p of the stream,
+//!   bit b % 8 of byte b / 8 — the same stream as ctrl.bin's `allowed` (`emit::bin`). Its size is
+//!   `SWC_TABLE_BYTES`, also stated in a comment.
+//! - the lattice (lowest and highest index per axis, spacing h, η, ε) and Φ_p, ψ_p, printed with
+//!   Rust's shortest round-trip formatting, so the C doubles are bit-identical to the Rust ones.
+//!
+//! # The loop, and why the C code decides exactly as `simulate` does
+//!
+//! `simulate` moves the symbolic state, after applying mode p at (q, …), to the winning successor
+//! of (q, p) nearest the plant's *next* state x'. A controller only knows x' at its next call, so
+//! `swc_step(x)` is (1) unless it is the first call after `swc_init`, advance the symbolic state
+//! to the winning successor of the previous (q, p) nearest the measurement x; (2) choose the
+//! mode lazily at the (new) symbolic state; (3) remember it and return it. Step (1) repeats
+//! `simulate`'s arithmetic operation by operation: post = Φq + ψ summed as
+//! [`AffineFlow::apply`](crate::flow::AffineFlow::apply) does (ψ_i, then + Φ_ij·q_j in j order),
+//! the candidate box `ceil((y − η)/h − 1e-9) ..= floor((y + η)/h + 1e-9)` (clipped to the
+//! lattice, which only drops candidates `simulate` rejects), the odometer order (first axis
+//! fastest), squared distances summed from the first axis, `≤ η²`, and the strict `<` that keeps
+//! the first of equally near candidates. Every product is a statement of its own, so a C compiler
+//! may not contract it into a fused multiply-add (ISO C allows contraction only within one
+//! expression), and pragmas turn contraction off for clang and GCC (whose GNU modes contract
+//! across statements); the source also refuses (`#error`) a target evaluating doubles in excess
+//! precision (`FLT_EVAL_METHOD` 1, 2 or above 64), where the decisions could differ. The lattice
+//! point nearest x₀ is `round(x₀ⱼ / h)` per axis (halves away from zero, as Rust's `f64::round`).
+//!
+//! Errors are negative `SWC_ERR_…` codes (documented in the header); on an error the state is
+//! left unchanged. Nothing is allocated, and every table index is checked (the state struct is
+//! validated on entry, so even a corrupted one cannot make the code read out of bounds).
+
+use std::fmt::Write as _;
+
+use crate::certify::Certified;
+use crate::controller::Controller;
+
+/// The header (`.h`) and the source (`.c`) of a C99 controller for `ctl`, whose dynamics and
+/// lattice come from `c`. The source includes the header as `#include "header_name"`
+/// (characters that cannot appear there — `"`, `\`, control characters — become `_`).
+pub fn emit(c: &Certified, ctl: &Controller, header_name: &str) -> (String, String) {
+    let g = Gen::new(c, ctl, header_name);
+    (g.header(), g.source())
+}
+
+/// Everything both files need, computed once.
+struct Gen<'a> {
+    c: &'a Certified,
+    ctl: &'a Controller,
+    include: String,
+    guard: String,
+    n: usize,
+    m: usize,
+    /// N with dwell time, else `None`.
+    dwell: Option<u64>,
+    points: u64,
+    states: u64,
+    table: Vec<u8>,
+}
+
+impl<'a> Gen<'a> {
+    fn new(c: &'a Certified, ctl: &'a Controller, header_name: &str) -> Gen<'a> {
+        let include: String = header_name
+            .chars()
+            .map(|ch| {
+                if ch == '"' || ch == '\\' || ch.is_control() {
+                    '_'
+                } else {
+                    ch
+                }
+            })
+            .collect();
+        let mut guard = String::from("SWC_");
+        for ch in include.chars() {
+            guard.push(if ch.is_ascii_alphanumeric() {
+                ch.to_ascii_uppercase()
+            } else {
+                '_'
+            });
+        }
+        guard.push_str("_INCLUDED");
+        let m = ctl.modes();
+        let states = ctl.states();
+        let bits = states as u64 * m as u64;
+        let mut table = vec![0u8; bits.div_ceil(8) as usize];
+        for s in 0..states {
+            for p in 0..m {
+                if ctl.is_allowed(s, p) {
+                    let b = s as u64 * m as u64 + p as u64;
+                    table[(b / 8) as usize] |= 1 << (b % 8);
+                }
+            }
+        }
+        Gen {
+            c,
+            ctl,
+            include,
+            guard,
+            n: ctl.dimension(),
+            m,
+            dwell: ctl.dwell_steps.map(u64::from),
+            points: ctl.points() as u64,
+            states: states as u64,
+            table,
+        }
+    }
+
+    fn header(&self) -> String {
+        let ctl = self.ctl;
+        let mut o = String::new();
+        let w = &mut o;
+        let _ = writeln!(
+            w,
+            "/* {}: the symbolic controller of system {}, generated by swc {}.",
+            comment(&self.include),
+            comment(&ctl.system),
+            env!("CARGO_PKG_VERSION")
+        );
+        w.push_str(HEADER_INTRO);
+        let _ = write!(
+            w,
+            "\n#ifndef {g}\n#define {g}\n\n#include <stdint.h>\n\n#ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n",
+            g = self.guard
+        );
+        let _ = writeln!(w, "/* Dimension n of the state x. */");
+        let _ = writeln!(w, "#define SWC_DIM {}", self.n);
+        let _ = writeln!(
+            w,
+            "/* Number of modes; modes are 0 .. SWC_MODES-1, in spec order. */"
+        );
+        let _ = writeln!(w, "#define SWC_MODES {}", self.m);
+        let _ = writeln!(
+            w,
+            "/* Dwell time in sampling periods (0: none); with one, a switch needs SWC_DWELL periods\n   in the mode. */"
+        );
+        let _ = writeln!(w, "#define SWC_DWELL {}", self.dwell.unwrap_or(0));
+        let _ = writeln!(
+            w,
+            "/* Lattice points P and symbolic states (P, or P*SWC_MODES*SWC_DWELL). */"
+        );
+        let _ = writeln!(w, "#define SWC_POINTS {}", self.points);
+        let _ = writeln!(w, "#define SWC_STATES {}", self.states);
+        let _ = writeln!(
+            w,
+            "/* Bytes of the embedded allowed-mode table (SWC_MODES bits per symbolic state). */"
+        );
+        let _ = writeln!(w, "#define SWC_TABLE_BYTES {}", self.table.len());
+        let _ = writeln!(
+            w,
+            "/* Sampling period in seconds: call swc_step once per period. */"
+        );
+        let _ = writeln!(w, "#define SWC_TAU_S {}", float(ctl.tau_s));
+        let _ = writeln!(
+            w,
+            "/* The precision: the plant stays within SWC_EPSILON (Euclidean) of the symbolic state. */"
+        );
+        let _ = writeln!(w, "#define SWC_EPSILON {}", float(self.c.epsilon));
+        let _ = writeln!(
+            w,
+            "/* FNV-1a hash of the spec text the controller was synthesized from. */"
+        );
+        let _ = writeln!(
+            w,
+            "#define SWC_SPEC_HASH UINT64_C(0x{:016x})",
+            ctl.spec_hash
+        );
+        w.push_str(HEADER_ERRORS);
+        w.push_str(HEADER_STATE);
+        let _ = writeln!(w);
+        let _ = writeln!(
+            w,
+            "/* The modes' and the state variables' names (in spec order): {}; {}. */",
+            ctl.mode_names
+                .iter()
+                .map(|s| comment(s))
+                .collect::<Vec<_>>()
+                .join(", "),
+            ctl.state_names
+                .iter()
+                .map(|s| comment(s))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let _ = writeln!(w, "extern const char *const swc_mode_names[SWC_MODES];");
+        let _ = writeln!(w, "extern const char *const swc_state_names[SWC_DIM];");
+        w.push_str(HEADER_API);
+        let _ = write!(
+            w,
+            "\n#ifdef __cplusplus\n}}\n#endif\n\n#endif /* {} */\n",
+            self.guard
+        );
+        o
+    }
+
+    fn source(&self) -> String {
+        let (c, ctl, n, m) = (self.c, self.ctl, self.n, self.m);
+        let mut o = String::new();
+        let w = &mut o;
+        let _ = writeln!(
+            w,
+            "/* The symbolic controller of system {}, generated by swc {}: tables and the closed loop.\n * The API is documented in {}. */",
+            comment(&ctl.system),
+            env!("CARGO_PKG_VERSION"),
+            comment(&self.include)
+        );
+        let _ = writeln!(w, "#include \"{}\"\n", self.include);
+        w.push_str(SOURCE_PRELUDE);
+
+        // Names.
+        let names = |v: &[String]| v.iter().map(|s| cstring(s)).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(
+            w,
+            "const char *const swc_mode_names[SWC_MODES] = {{{}}};",
+            names(&ctl.mode_names)
+        );
+        let _ = writeln!(
+            w,
+            "const char *const swc_state_names[SWC_DIM] = {{{}}};\n",
+            names(&ctl.state_names)
+        );
+
+        // Lattice.
+        let _ = writeln!(
+            w,
+            "/* The lattice: point k (integer indices, lo <= k <= hi per axis) has coordinates k*h.\n   h = 2*eta/sqrt(n). */"
+        );
+        let _ = writeln!(w, "static const double swc_h = {};", float(ctl.spacing));
+        let _ = writeln!(w, "static const double swc_eta = {};", float(c.eta));
+        let _ = writeln!(w, "static const double swc_epsilon = {};", float(c.epsilon));
+        let lo = ctl.lo.iter().map(|&v| int(v)).collect::<Vec<_>>();
+        let hi = ctl
+            .lo
+            .iter()
+            .zip(&ctl.shape)
+            .map(|(&l, &s)| int(l + s as i64 - 1))
+            .collect::<Vec<_>>();
+        let _ = writeln!(
+            w,
+            "static const int64_t swc_lo[SWC_DIM] = {{{}}};",
+            lo.join(", ")
+        );
+        let _ = writeln!(
+            w,
+            "static const int64_t swc_hi[SWC_DIM] = {{{}}};",
+            hi.join(", ")
+        );
+        let _ = writeln!(
+            w,
+            "static const uint64_t swc_shape[SWC_DIM] = {{{}}};\n",
+            ctl.shape
+                .iter()
+                .map(|s| format!("UINT64_C({s})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+
+        // Flows.
+        let _ = writeln!(
+            w,
+            "/* One sampling period of mode p: x' = phi[p] x + psi[p] (row-major). */"
+        );
+        let _ = writeln!(
+            w,
+            "static const double swc_phi[SWC_MODES][SWC_DIM][SWC_DIM] = {{"
+        );
+        for (p, mc) in c.modes.iter().enumerate() {
+            let _ = writeln!(w, "    {{ /* {} */", comment(&ctl.mode_names[p]));
+            for i in 0..n {
+                let row = (0..n)
+                    .map(|j| float(mc.flow.phi[(i, j)]))
+                    .collect::<Vec<_>>();
+                let _ = writeln!(w, "        {{{}}},", row.join(", "));
+            }
+            let _ = writeln!(w, "    }},");
+        }
+        let _ = writeln!(w, "}};");
+        let _ = writeln!(w, "static const double swc_psi[SWC_MODES][SWC_DIM] = {{");
+        for (p, mc) in c.modes.iter().enumerate() {
+            let row = (0..n).map(|i| float(mc.flow.psi[i])).collect::<Vec<_>>();
+            let _ = writeln!(
+                w,
+                "    {{{}}}, /* {} */",
+                row.join(", "),
+                comment(&ctl.mode_names[p])
+            );
+        }
+        let _ = writeln!(w, "}};\n");
+
+        // The table.
+        let numbering = match self.dwell {
+            None => "the flat lattice index q = sum_j (k_j - lo_j) * prod_{l<j} shape_l".to_string(),
+            Some(_) => "(p*SWC_DWELL + i)*SWC_POINTS + q for the mode p, the periods i since the last switch\n   and the flat lattice index q = sum_j (k_j - lo_j) * prod_{l<j} shape_l".to_string(),
+        };
+        let _ = writeln!(
+            w,
+            "/* The allowed-mode sets: {} bytes ({} symbolic states x {} bits). State s is numbered\n   {};\n   mode p is allowed at s iff bit b = s*SWC_MODES + p is set (bit b % 8 of byte b / 8). No bit\n   set: s is not winning. */",
+            self.table.len(),
+            self.states,
+            m,
+            numbering
+        );
+        // A C array may not be empty; one padding byte for a controller without states.
+        let table: &[u8] = if self.table.is_empty() {
+            &[0]
+        } else {
+            &self.table
+        };
+        let _ = writeln!(
+            w,
+            "static const uint8_t swc_table[{}] = {{",
+            if self.table.is_empty() {
+                "1"
+            } else {
+                "SWC_TABLE_BYTES"
+            }
+        );
+        for chunk in table.chunks(16) {
+            let line = chunk
+                .iter()
+                .map(|b| format!("0x{b:02x}"))
+                .collect::<Vec<_>>()
+                .join(",");
+            let _ = writeln!(w, "    {line},");
+        }
+        let _ = writeln!(w, "}};\n");
+
+        w.push_str(SOURCE_COMMON);
+        w.push_str(match self.dwell {
+            None => SOURCE_PLAIN,
+            Some(_) => SOURCE_DWELL,
+        });
+        w.push_str(SOURCE_SUCCESSOR);
+        w.push_str(SOURCE_INIT);
+        w.push_str(match self.dwell {
+            None => SOURCE_STEP_PLAIN,
+            Some(_) => SOURCE_STEP_DWELL,
+        });
+        o
+    }
+}
+
+/// A double as a C literal that reads back to the same bits (Rust's shortest round trip).
+fn float(v: f64) -> String {
+    if v.is_nan() {
+        "NAN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "HUGE_VAL" } else { "(-HUGE_VAL)" }.into()
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// An i64 as a C constant.
+fn int(v: i64) -> String {
+    if v == i64::MIN {
+        "INT64_MIN".into()
+    } else {
+        format!("INT64_C({v})")
+    }
+}
+
+/// `s` as the body of a C string literal or a comment: printable ASCII kept, except `"`, `\`,
+/// `?` (trigraphs), `*` and `/` (comment delimiters), which, like every other byte, become
+/// three-digit octal escapes.
+fn escaped(s: &str) -> String {
+    let mut o = String::new();
+    for b in s.bytes() {
+        if (0x20..0x7f).contains(&b) && !b"\"\\?*/".contains(&b) {
+            o.push(b as char);
+        } else {
+            let _ = write!(o, "\\{b:03o}");
+        }
+    }
+    o
+}
+
+fn cstring(s: &str) -> String {
+    format!("\"{}\"", escaped(s))
+}
+
+fn comment(s: &str) -> String {
+    format!("`{}`", escaped(s))
+}
+
+const HEADER_INTRO: &str = r#" *
+ * The closed loop of `swc simulate` (the tracking refinement, lazy policy) for an embedded
+ * target: C99, no dynamic allocation, no global mutable state; the caller owns the state.
+ *
+ * Use: once, swc_init(&s, x0) with the measured initial state; then, at every sampling instant
+ * t_k = k*SWC_TAU_S (k = 0, 1, ...), swc_step(&s, x_k, &mode) with the measured state x_k, and
+ * apply `mode` during [t_k, t_k+1). The first swc_step after swc_init is at t_0 (pass x0 again).
+ *
+ * Decisions: the controller keeps a symbolic state (a lattice point q; with a dwell time also
+ * the current mode p and the periods i since the last switch). At a call, (1) unless it is the
+ * first call after swc_init, it moves the symbolic state to the winning successor of the
+ * previous (q, p) nearest the measured x (the successors are the abstraction's: the lattice
+ * points within eta of Phi_p q + psi_p); (2) it chooses the mode at the symbolic state: the
+ * current one if the controller allows it there, else the allowed mode of smallest index;
+ * (3) it remembers it and returns it. These are exactly the decisions of swc's closed loop
+ * (src/simulate.rs, Policy::Lazy) fed the same measurements. With a dwell time the returned mode
+ * is the one of the symbolic state (a switch takes effect one period after it is chosen), so a
+ * mode is always kept for at least SWC_DWELL periods.
+ *
+ * Compile as C99 or later with IEEE-754 double arithmetic evaluated in double (no x87 excess
+ * precision: not FLT_EVAL_METHOD 1 or 2; e.g. -msse2 -mfpmath=sse on 32-bit x86) and without
+ * -ffast-math; link with -lm. Only one generated controller per program (the names are fixed).
+ */
+"#;
+
+const HEADER_ERRORS: &str = r#"
+/* Return codes. Every function returns SWC_OK or a negative code, except swc_step, which returns
+   the mode (>= 0) on success. On an error the state is left unchanged. */
+#define SWC_OK 0
+/* A NULL pointer argument. */
+#define SWC_ERR_ARGUMENT (-1)
+/* The state was not set up by a successful swc_init (or is corrupted). */
+#define SWC_ERR_STATE (-2)
+/* swc_init: x0 is not finite or its nearest lattice point is outside the controller's domain.
+   swc_step: a coordinate of x is not finite or lies farther than SWC_EPSILON (plus a margin of
+   1e-6 relative, for rounding) outside the lattice's box: the plant left the region where the
+   controller's guarantee holds. */
+#define SWC_ERR_OUTSIDE_DOMAIN (-3)
+/* swc_init: the nearest lattice point of x0 is not winning (for any mode, or for the requested
+   mode): the controller promises nothing from x0. */
+#define SWC_ERR_NOT_WINNING (-4)
+/* swc_init_mode: the mode does not exist. */
+#define SWC_ERR_NO_SUCH_MODE (-5)
+/* swc_step: no allowed mode, or no winning successor: the embedded tables do not belong
+   together (cannot happen for a generated controller). */
+#define SWC_ERR_STUCK (-6)
+/* swc_step: the measured x is farther than SWC_EPSILON from the (new) symbolic state (what
+   swc's closed loop reports as a violation): the measurements do not follow the model. Compile
+   with -DSWC_NO_TRACKING_CHECK to skip this check. */
+#define SWC_ERR_TRACKING (-7)
+"#;
+
+const HEADER_STATE: &str = r#"
+/* The controller's state, owned by the caller (e.g. a static or an automatic variable); set it
+   up with swc_init, do not modify it. */
+struct swc_state {
+    /* The symbolic state's lattice point: integer indices k (coordinates k*h). */
+    int64_t k[SWC_DIM];
+    /* Without dwell time: the current mode (the one returned by the last swc_step; after
+       swc_init, the initial mode). With dwell time: the symbolic state's mode p, the one applied
+       in the current period. */
+    int mode;
+    /* Periods since the last switch, saturating at SWC_DWELL-1 (always 0 without dwell time). */
+    int counter;
+    /* After a swc_step: the mode applied in the period that started at that call, and the
+       discrete part (mode, counter) of the next symbolic state. */
+    int applied;
+    int next_mode;
+    int next_counter;
+    /* 0 until the first swc_step after swc_init. */
+    int stepped;
+    /* Set by a successful swc_init (to a fixed nonzero magic value). */
+    uint32_t initialized;
+};
+"#;
+
+const HEADER_API: &str = r#"
+/* Sets up *s for a closed loop starting at the measured state x0: the symbolic state is the
+   lattice point nearest x0 (each index round(x0_j / h), halves away from zero), in the first mode
+   whose initial symbolic state (counter 0) is winning.
+   Returns SWC_OK, SWC_ERR_ARGUMENT, SWC_ERR_OUTSIDE_DOMAIN or SWC_ERR_NOT_WINNING. */
+int swc_init(struct swc_state *s, const double x0[SWC_DIM]);
+
+/* As swc_init, but starting in `mode` (its initial symbolic state must be winning).
+   Returns SWC_OK, SWC_ERR_ARGUMENT, SWC_ERR_NO_SUCH_MODE, SWC_ERR_OUTSIDE_DOMAIN or
+   SWC_ERR_NOT_WINNING. */
+int swc_init_mode(struct swc_state *s, const double x0[SWC_DIM], int mode);
+
+/* One sampling instant: given the measured state x, returns the mode (0 .. SWC_MODES-1) to apply
+   during the period that starts now, and stores it in *mode_out if mode_out is not NULL.
+   (1) Unless this is the first call after swc_init, the symbolic state advances to the winning
+   successor of the previous symbolic state under the previously returned mode that is nearest x
+   (x is only known now, so the advance of the previous period happens here). (2) The mode is
+   chosen at the symbolic state: the current mode if allowed there, else the allowed mode of
+   smallest index (with a dwell time, this chooses the next symbolic state's mode, and the mode
+   returned is the symbolic state's). (3) It is remembered and returned.
+   Returns the mode, or SWC_ERR_ARGUMENT, SWC_ERR_STATE, SWC_ERR_OUTSIDE_DOMAIN, SWC_ERR_STUCK
+   or SWC_ERR_TRACKING (then *s and *mode_out are unchanged). */
+int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out);
+"#;
+
+const SOURCE_PRELUDE: &str = r#"#include <float.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* The decisions compare doubles exactly as swc (Rust, IEEE-754 binary64) does; excess precision
+   would change them. FLT_EVAL_METHOD 1 and 2 evaluate double in a wider type, as does N > 64
+   (TS 18661-3: to the range and precision of _FloatN); 0, 16, 32, 64 keep double as double. */
+#if defined(FLT_EVAL_METHOD) && (FLT_EVAL_METHOD == 1 || FLT_EVAL_METHOD == 2 || FLT_EVAL_METHOD > 64)
+#error "swc controller: needs double arithmetic evaluated in double (e.g. FLT_EVAL_METHOD == 0)"
+#endif
+
+/* No fused multiply-add: a*b + c must round twice, as in swc. (Each product is also a statement
+   of its own, which is enough under ISO C's rules; GCC contracts across statements in its GNU
+   modes, hence its pragma.) */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
+#define SWC_MAGIC UINT32_C(0x53574331)
+
+"#;
+
+const SOURCE_COMMON: &str = r#"/* Note on arithmetic: every product is a statement of its own, so that no compiler contracts
+   a*b + c into a fused multiply-add (ISO C permits contraction only within an expression; see
+   also the pragmas above); the results are then bit-identical to swc's. */
+
+/* Is the symbolic state s (< SWC_STATES) allowed mode p (< SWC_MODES)? */
+static int swc_allowed(uint64_t s, int p)
+{
+    uint64_t b = s * (uint64_t)SWC_MODES + (uint64_t)p;
+    return (swc_table[b >> 3] >> (unsigned)(b & 7u)) & 1u;
+}
+
+static int swc_winning(uint64_t s)
+{
+    int p;
+    for (p = 0; p < SWC_MODES; p++) {
+        if (swc_allowed(s, p)) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* The lazy policy: `keep` if allowed at s, else the allowed mode of smallest index, else -1. */
+static int swc_choose(uint64_t s, int keep)
+{
+    int p;
+    if (swc_allowed(s, keep)) {
+        return keep;
+    }
+    for (p = 0; p < SWC_MODES; p++) {
+        if (swc_allowed(s, p)) {
+            return p;
+        }
+    }
+    return -1;
+}
+
+/* The flat index of lattice point k (each index within [lo, hi]): first axis fastest. */
+static uint64_t swc_flat(const int64_t k[SWC_DIM])
+{
+    uint64_t flat = 0, stride = 1;
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        uint64_t d = (uint64_t)(k[j] - swc_lo[j]);
+        uint64_t term = d * stride;
+        flat += term;
+        stride *= swc_shape[j];
+    }
+    return flat;
+}
+
+static int swc_in_lattice(const int64_t k[SWC_DIM])
+{
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        if (k[j] < swc_lo[j] || k[j] > swc_hi[j]) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* out = phi[p] x + psi[p], summed as swc does: psi_i, then + phi_ij x_j for j = 0, 1, ... */
+static void swc_flow(int p, const double x[SWC_DIM], double out[SWC_DIM])
+{
+    int i, j;
+    for (i = 0; i < SWC_DIM; i++) {
+        double acc = swc_psi[p][i];
+        for (j = 0; j < SWC_DIM; j++) {
+            double t = swc_phi[p][i][j] * x[j];
+            acc = acc + t;
+        }
+        out[i] = acc;
+    }
+}
+
+/* Squared Euclidean distance between x and the lattice point k, summed from the first axis. */
+static double swc_dist2(const double x[SWC_DIM], const int64_t k[SWC_DIM])
+{
+    double sum = 0.0;
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        double c = (double)k[j] * swc_h;
+        double d = x[j] - c;
+        double sq = d * d;
+        sum = sum + sq;
+    }
+    return sum;
+}
+
+/* Every coordinate finite and within epsilon (plus a rounding margin) of the lattice's box. */
+static int swc_near_domain(const double x[SWC_DIM])
+{
+    double margin = swc_epsilon * (1.0 + 1e-6);
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        double lo = (double)swc_lo[j] * swc_h;
+        double hi = (double)swc_hi[j] * swc_h;
+        if (!isfinite(x[j]) || !(x[j] >= lo - margin) || !(x[j] <= hi + margin)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* ||x - k h|| <= epsilon, with swc's tolerance epsilon*(1 + 1e-9). */
+static int swc_tracking(const double x[SWC_DIM], const int64_t k[SWC_DIM])
+{
+#ifdef SWC_NO_TRACKING_CHECK
+    (void)x;
+    (void)k;
+    return 1;
+#else
+    double eps = swc_epsilon * (1.0 + 1e-9);
+    return !(sqrt(swc_dist2(x, k)) > eps);
+#endif
+}
+
+"#;
+
+const SOURCE_PLAIN: &str = r#"/* Without dwell time a symbolic state is a lattice point. */
+static uint64_t swc_state_index(uint64_t q, int p, int i)
+{
+    (void)p;
+    (void)i;
+    return q;
+}
+
+/* The state struct holds only values its functions can produce. */
+static int swc_valid(const struct swc_state *s)
+{
+    return s->initialized == SWC_MAGIC && swc_in_lattice(s->k) && s->mode >= 0 &&
+           s->mode < SWC_MODES && s->counter == 0 && s->applied >= 0 &&
+           s->applied < SWC_MODES && s->next_mode >= 0 && s->next_mode < SWC_MODES &&
+           s->next_counter == 0 && (s->stepped == 0 || s->stepped == 1);
+}
+
+"#;
+
+const SOURCE_DWELL: &str = r#"/* With dwell time a symbolic state is (q, p, i), numbered (p*SWC_DWELL + i)*SWC_POINTS + q. */
+static uint64_t swc_state_index(uint64_t q, int p, int i)
+{
+    uint64_t plane = (uint64_t)p * (uint64_t)SWC_DWELL + (uint64_t)i;
+    return plane * (uint64_t)SWC_POINTS + q;
+}
+
+/* The state struct holds only values its functions can produce. */
+static int swc_valid(const struct swc_state *s)
+{
+    return s->initialized == SWC_MAGIC && swc_in_lattice(s->k) && s->mode >= 0 &&
+           s->mode < SWC_MODES && s->counter >= 0 && s->counter < SWC_DWELL &&
+           s->applied >= 0 && s->applied < SWC_MODES && s->next_mode >= 0 &&
+           s->next_mode < SWC_MODES && s->next_counter >= 0 && s->next_counter < SWC_DWELL &&
+           (s->stepped == 0 || s->stepped == 1);
+}
+
+"#;
+
+const SOURCE_SUCCESSOR: &str = r#"/* Step (1) of swc_step: the winning successor of (k, `flow`) with discrete part (`next`,
+   `next_i`) nearest the measured x, as swc's closed loop picks it. The successors are the
+   abstraction's: the lattice points c with ceil((y - eta)/h - 1e-9) <= c_j <= floor((y + eta)/h +
+   1e-9) per axis (y = phi k h + psi) and ||y - c h||^2 <= eta^2. They are visited in odometer
+   order (first axis fastest) and a later one replaces the best only if strictly nearer. The
+   candidate box is clipped to the lattice, which only drops points swc rejects as well. */
+static int swc_successor(const int64_t k[SWC_DIM], int flow, int next, int next_i,
+                         const double x[SWC_DIM], int64_t k_out[SWC_DIM])
+{
+    double qx[SWC_DIM], post[SWC_DIM];
+    int64_t first[SWC_DIM], last[SWC_DIM], cand[SWC_DIM];
+    double eta2 = swc_eta * swc_eta;
+    double best = 0.0;
+    int found = 0;
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        qx[j] = (double)k[j] * swc_h;
+    }
+    swc_flow(flow, qx, post);
+    for (j = 0; j < SWC_DIM; j++) {
+        double a = ceil((post[j] - swc_eta) / swc_h - 1e-9);
+        double b = floor((post[j] + swc_eta) / swc_h + 1e-9);
+        double lo = (double)swc_lo[j];
+        double hi = (double)swc_hi[j];
+        if (!(a <= hi) || !(b >= lo)) {
+            return SWC_ERR_STUCK;
+        }
+        if (a < lo) {
+            a = lo;
+        }
+        if (b > hi) {
+            b = hi;
+        }
+        if (!(a <= b)) {
+            return SWC_ERR_STUCK;
+        }
+        first[j] = (int64_t)a;
+        last[j] = (int64_t)b;
+        cand[j] = first[j];
+    }
+    for (;;) {
+        if (swc_dist2(post, cand) <= eta2) {
+            uint64_t q2 = swc_flat(cand);
+            if (swc_winning(swc_state_index(q2, next, next_i))) {
+                double dx = swc_dist2(x, cand);
+                if (!found || dx < best) {
+                    found = 1;
+                    best = dx;
+                    for (j = 0; j < SWC_DIM; j++) {
+                        k_out[j] = cand[j];
+                    }
+                }
+            }
+        }
+        for (j = 0; j < SWC_DIM; j++) {
+            if (cand[j] < last[j]) {
+                cand[j]++;
+                break;
+            }
+            cand[j] = first[j];
+        }
+        if (j == SWC_DIM) {
+            break;
+        }
+    }
+    return found ? SWC_OK : SWC_ERR_STUCK;
+}
+
+"#;
+
+const SOURCE_INIT: &str = r#"/* The nearest lattice point (round halves away from zero, as swc), and the first mode whose
+   initial symbolic state wins (or `mode` if >= 0). */
+static int swc_start(struct swc_state *s, const double x0[SWC_DIM], int mode)
+{
+    int64_t k[SWC_DIM];
+    uint64_t q;
+    int j, p;
+    if (s == NULL || x0 == NULL) {
+        return SWC_ERR_ARGUMENT;
+    }
+    if (mode >= SWC_MODES) {
+        return SWC_ERR_NO_SUCH_MODE;
+    }
+    for (j = 0; j < SWC_DIM; j++) {
+        double r;
+        if (!isfinite(x0[j])) {
+            return SWC_ERR_OUTSIDE_DOMAIN;
+        }
+        r = round(x0[j] / swc_h);
+        if (!(r >= (double)swc_lo[j]) || !(r <= (double)swc_hi[j])) {
+            return SWC_ERR_OUTSIDE_DOMAIN;
+        }
+        k[j] = (int64_t)r;
+    }
+    q = swc_flat(k);
+    if (mode >= 0) {
+        if (!swc_winning(swc_state_index(q, mode, 0))) {
+            return SWC_ERR_NOT_WINNING;
+        }
+        p = mode;
+    } else {
+        for (p = 0; p < SWC_MODES; p++) {
+            if (swc_winning(swc_state_index(q, p, 0))) {
+                break;
+            }
+        }
+        if (p == SWC_MODES) {
+            return SWC_ERR_NOT_WINNING;
+        }
+    }
+    for (j = 0; j < SWC_DIM; j++) {
+        s->k[j] = k[j];
+    }
+    s->mode = p;
+    s->counter = 0;
+    s->applied = p;
+    s->next_mode = p;
+    s->next_counter = 0;
+    s->stepped = 0;
+    s->initialized = SWC_MAGIC;
+    return SWC_OK;
+}
+
+int swc_init(struct swc_state *s, const double x0[SWC_DIM])
+{
+    return swc_start(s, x0, -1);
+}
+
+int swc_init_mode(struct swc_state *s, const double x0[SWC_DIM], int mode)
+{
+    if (mode < 0) {
+        return SWC_ERR_NO_SUCH_MODE;
+    }
+    return swc_start(s, x0, mode);
+}
+
+"#;
+
+const SOURCE_STEP_PLAIN: &str = r#"/* Without dwell time (swc's closed loop with `dwell` = None): the mode m chosen at q is applied
+   during the period, and the next symbolic state is the winning successor of (q, m). */
+int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
+{
+    int64_t k[SWC_DIM];
+    int j, m;
+    if (s == NULL || x == NULL) {
+        return SWC_ERR_ARGUMENT;
+    }
+    if (!swc_valid(s)) {
+        return SWC_ERR_STATE;
+    }
+    if (!swc_near_domain(x)) {
+        return SWC_ERR_OUTSIDE_DOMAIN;
+    }
+    for (j = 0; j < SWC_DIM; j++) {
+        k[j] = s->k[j];
+    }
+    /* (1) Advance the symbolic state of the previous period, now that x is known. */
+    if (s->stepped) {
+        int r = swc_successor(s->k, s->applied, s->next_mode, 0, x, k);
+        if (r != SWC_OK) {
+            return r;
+        }
+    }
+    /* (2) The lazy choice at the symbolic state: keep the current mode if allowed. */
+    m = swc_choose(swc_state_index(swc_flat(k), 0, 0), s->mode);
+    if (m < 0) {
+        return SWC_ERR_STUCK;
+    }
+    if (!swc_tracking(x, k)) {
+        return SWC_ERR_TRACKING;
+    }
+    /* (3) Remember and return it. */
+    for (j = 0; j < SWC_DIM; j++) {
+        s->k[j] = k[j];
+    }
+    s->mode = m;
+    s->applied = m;
+    s->next_mode = m;
+    s->next_counter = 0;
+    s->stepped = 1;
+    if (mode_out != NULL) {
+        *mode_out = m;
+    }
+    return m;
+}
+"#;
+
+const SOURCE_STEP_DWELL: &str = r#"/* With dwell time (swc's closed loop with `dwell` = N): at the symbolic state (q, p, i) the mode
+   p is applied during the period, the lazy choice m (keep p if allowed) is the next symbolic
+   state's mode, its counter is min(i + 1, N - 1) if m == p and 0 otherwise, and the next
+   symbolic state is the winning (q', m, i') with q' a successor of (q, p). */
+int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
+{
+    int64_t k[SWC_DIM];
+    int j, p, i, m, next_i;
+    if (s == NULL || x == NULL) {
+        return SWC_ERR_ARGUMENT;
+    }
+    if (!swc_valid(s)) {
+        return SWC_ERR_STATE;
+    }
+    if (!swc_near_domain(x)) {
+        return SWC_ERR_OUTSIDE_DOMAIN;
+    }
+    for (j = 0; j < SWC_DIM; j++) {
+        k[j] = s->k[j];
+    }
+    p = s->mode;
+    i = s->counter;
+    /* (1) Advance the symbolic state of the previous period, now that x is known. */
+    if (s->stepped) {
+        int r = swc_successor(s->k, s->applied, s->next_mode, s->next_counter, x, k);
+        if (r != SWC_OK) {
+            return r;
+        }
+        p = s->next_mode;
+        i = s->next_counter;
+    }
+    /* (2) The lazy choice at (q, p, i): the next symbolic state's mode. */
+    m = swc_choose(swc_state_index(swc_flat(k), p, i), p);
+    if (m < 0) {
+        return SWC_ERR_STUCK;
+    }
+    if (!swc_tracking(x, k)) {
+        return SWC_ERR_TRACKING;
+    }
+    if (m == p) {
+        next_i = i + 1 < SWC_DWELL - 1 ? i + 1 : SWC_DWELL - 1;
+    } else {
+        next_i = 0;
+    }
+    /* (3) Remember it; the mode applied now is the symbolic state's. */
+    for (j = 0; j < SWC_DIM; j++) {
+        s->k[j] = k[j];
+    }
+    s->mode = p;
+    s->counter = i;
+    s->applied = p;
+    s->next_mode = m;
+    s->next_counter = next_i;
+    s->stepped = 1;
+    if (mode_out != NULL) {
+        *mode_out = p;
+    }
+    return p;
+}
+"#;

@@ -121,7 +121,24 @@ pub fn write_artifacts(
                     continue;
                 }
             }
-            Format::C | Format::Png | Format::Svg => {
+            Format::C => {
+                // ctrl.c and ctrl.h side by side.
+                let source = path.with_extension("c");
+                let header = path.with_extension("h");
+                let header_name = header
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "ctrl.h".into());
+                let (h, c) = c::emit(&s.certified, ctl, &header_name);
+                write_atomic(&header, h.as_bytes())
+                    .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
+                write_atomic(&source, c.as_bytes())
+                    .map_err(|e| format!("cannot write `{}`: {e}", source.display()))?;
+                written.push(header);
+                written.push(source);
+                continue;
+            }
+            Format::Png | Format::Svg => {
                 return Err(format!(
                     "cannot write `{}`: this format is not available yet",
                     path.display()

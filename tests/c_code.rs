@@ -1,0 +1,454 @@
+//! The emitted C controller decides exactly as the Rust closed loop: for the coarse boost
+//! converter (no dwell time) and the dwell-time example at a coarse precision, the C pair is
+//! compiled with `cc -std=c99 -Wall -Wextra -Werror -pedantic -O2`, fed the sampled states x_k of
+//! Rust trajectories (`simulate`, `Policy::Lazy`) from random starts, and must return the Rust
+//! sample's mode — and hold the same symbolic state and counter — at every step. Starts the Rust
+//! loop refuses (outside the domain, not winning) must be refused with the documented codes, and
+//! bad measurements (out of the domain, not finite, far from the model, a state never set up)
+//! return their error codes without disturbing the loop.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use swc::controller::Controller;
+use swc::driver;
+use swc::simulate::{Policy, StartError, simulate};
+
+const SWC_OK: i64 = 0;
+const SWC_ERR_STATE: i64 = -2;
+const SWC_ERR_OUTSIDE_DOMAIN: i64 = -3;
+const SWC_ERR_NOT_WINNING: i64 = -4;
+const SWC_ERR_TRACKING: i64 = -7;
+
+/// xorshift64*: a small seeded generator, so failures reproduce.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The driver: one command per input line, one output line per command.
+/// `I x…` swc_init; `J p x…` swc_init_mode; `S x…` swc_step; `Z x…` swc_step on a zeroed
+/// state. Output: the code, then (on success) the mode, the lattice indices and the counter.
+const MAIN: &str = r#"#include <stdio.h>
+#include <string.h>
+#include "ctrl.h"
+
+static void show(const struct swc_state *s, int r)
+{
+    int j;
+    printf("%d", r);
+    if (r >= 0) {
+        printf(" %d", s->mode);
+        for (j = 0; j < SWC_DIM; j++) {
+            printf(" %lld", (long long)s->k[j]);
+        }
+        printf(" %d", s->counter);
+    }
+    printf("\n");
+}
+
+int main(void)
+{
+    struct swc_state s, z;
+    char cmd[4];
+    double x[SWC_DIM];
+    int j, r, p = 0, mode;
+    memset(&s, 0, sizeof s);
+    memset(x, 0, sizeof x);
+    /* NULL arguments are refused. */
+    if (swc_init(NULL, x) != SWC_ERR_ARGUMENT || swc_step(&s, NULL, NULL) != SWC_ERR_ARGUMENT) {
+        return 3;
+    }
+    while (scanf("%3s", cmd) == 1) {
+        if (cmd[0] == 'J' && scanf("%d", &p) != 1) {
+            return 2;
+        }
+        for (j = 0; j < SWC_DIM; j++) {
+            if (scanf("%lf", &x[j]) != 1) {
+                return 2;
+            }
+        }
+        switch (cmd[0]) {
+        case 'I':
+            show(&s, swc_init(&s, x));
+            break;
+        case 'J':
+            show(&s, swc_init_mode(&s, x, p));
+            break;
+        case 'S':
+            mode = -100;
+            r = swc_step(&s, x, &mode);
+            if ((r >= 0 && mode != r) || (r < 0 && mode != -100)) {
+                return 4;
+            }
+            show(&s, r);
+            break;
+        case 'Z':
+            memset(&z, 0, sizeof z);
+            show(&z, swc_step(&z, x, NULL));
+            break;
+        default:
+            return 2;
+        }
+    }
+    return 0;
+}
+"#;
+
+fn spec(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn have_cc() -> bool {
+    Command::new("cc").arg("--version").output().is_ok()
+}
+
+/// The flags every generated controller must compile cleanly with.
+const STRICT: &[&str] = &[
+    "-std=c99",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-O2",
+];
+/// An aggressive build (GNU mode, FMA allowed to be contracted, native CPU) that must still
+/// decide identically; skipped if the compiler does not take these flags.
+const AGGRESSIVE: &[&str] = &[
+    "-std=gnu11",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-O3",
+    "-march=native",
+    "-ffp-contract=fast",
+];
+
+/// Emits the pair into `dir` (once) and compiles it with the test driver and `flags`.
+fn build(dir: &Path, exe: &str, flags: &[&str]) -> Result<PathBuf, String> {
+    let exe = dir.join(exe);
+    let out = Command::new("cc")
+        .args(flags)
+        .arg("-o")
+        .arg(&exe)
+        .arg(dir.join("main.c"))
+        .arg(dir.join("ctrl.c"))
+        .arg("-lm")
+        .output()
+        .unwrap();
+    if out.status.success() {
+        Ok(exe)
+    } else {
+        Err(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+}
+
+/// Runs the driver on `input`; one output line per command.
+fn run(exe: &Path, input: &str, dir: &Path) -> Vec<Vec<i64>> {
+    let path = dir.join("input.txt");
+    std::fs::write(&path, input).unwrap();
+    let out = Command::new(exe)
+        .stdin(std::fs::File::open(&path).unwrap())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "driver exited with {:?}", out.status);
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+fn point(cmd: &str, x: &[f64]) -> String {
+    let mut o = String::from(cmd);
+    for v in x {
+        let _ = write!(o, " {v:e}");
+    }
+    o.push('\n');
+    o
+}
+
+/// What the C driver's output line must be after a successful init or step.
+struct Expect {
+    code: i64,
+    /// (mode, lattice point coordinates, counter) when `code >= 0`.
+    state: Option<(usize, Vec<f64>, usize)>,
+    what: String,
+}
+
+/// The table embedded in the source, bit for bit against the controller.
+fn check_table(src: &str, ctl: &Controller) -> usize {
+    let start = src.find("swc_table[").unwrap();
+    let body = &src[start..];
+    let body = &body[body.find('{').unwrap() + 1..body.find("};").unwrap()];
+    let bytes: Vec<u8> = body
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| u8::from_str_radix(s.trim_start_matches("0x"), 16).unwrap())
+        .collect();
+    let m = ctl.modes();
+    assert_eq!(bytes.len(), (ctl.states() * m).div_ceil(8));
+    for s in 0..ctl.states() {
+        for p in 0..m {
+            let b = s * m + p;
+            assert_eq!(
+                bytes[b / 8] >> (b % 8) & 1 == 1,
+                ctl.is_allowed(s, p),
+                "state {s} mode {p}"
+            );
+        }
+    }
+    // Padding bits are zero.
+    let used = ctl.states() * m;
+    if used % 8 != 0 {
+        assert_eq!(bytes[used / 8] >> (used % 8), 0);
+    }
+    assert!(src.contains(&format!("{} bytes", bytes.len())));
+    bytes.len()
+}
+
+/// Random starts (some outside the domain), Rust trajectories of `steps` periods, the same
+/// decisions from C. Returns the number of steps compared.
+fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usize {
+    let s = driver::synthesize(text, None, u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let (h, src) = swc::emit::c::emit(c, ctl, "ctrl.h");
+    let bytes = check_table(&src, ctl);
+    assert!(h.contains(&format!("#define SWC_TABLE_BYTES {bytes}\n")));
+    assert!(h.contains("#ifndef SWC_CTRL_H_INCLUDED"));
+    eprintln!(
+        "{name}: {} symbolic states, {} modes, table {bytes} bytes",
+        ctl.states(),
+        ctl.modes()
+    );
+    let dir = std::env::temp_dir().join(format!("swc-c-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("ctrl.h"), &h).unwrap();
+    std::fs::write(dir.join("ctrl.c"), &src).unwrap();
+    std::fs::write(dir.join("main.c"), MAIN).unwrap();
+    let exe = build(&dir, "strict", STRICT).unwrap_or_else(|e| panic!("{name}: cc failed:\n{e}"));
+    let aggressive = match build(&dir, "aggressive", AGGRESSIVE) {
+        Ok(exe) => Some(exe),
+        Err(e) => {
+            eprintln!("{name}: aggressive build skipped (cc refused {AGGRESSIVE:?}):\n{e}");
+            None
+        }
+    };
+
+    let dom = &c.system.domain;
+    let n = dom.lo.len();
+    let hs = ctl.spacing;
+    let coords = |k: &[i64]| k.iter().map(|&k| k as f64 * hs).collect::<Vec<f64>>();
+    let mut rng = Rng(seed);
+    let mut input = String::new();
+    let mut expect: Vec<Expect> = Vec::new();
+    let (mut started, mut tries, mut outside, mut losing, mut compared) = (0, 0, 0, 0, 0);
+    let mut tracking_tested = 0;
+    let mut switches = 0;
+    while started < runs {
+        tries += 1;
+        assert!(tries < 100 * runs, "{name}: too few winning initial states");
+        // The domain widened by 10% on each side, so some starts are outside it.
+        let x0: Vec<f64> = (0..n)
+            .map(|i| {
+                let w = dom.hi[i] - dom.lo[i];
+                dom.lo[i] - 0.1 * w + rng.next() * 1.2 * w
+            })
+            .collect();
+        // Every third start through swc_init_mode with a random mode.
+        let mode0 = (tries % 3 == 0).then(|| (rng.next() * ctl.modes() as f64) as usize);
+        let t = simulate(c, ctl, &x0, mode0, steps, Policy::Lazy);
+        match mode0 {
+            None => input.push_str(&point("I", &x0)),
+            Some(p) => input.push_str(&point(&format!("J {p}"), &x0)),
+        }
+        let what = format!("{name}: start {x0:?} mode {mode0:?}");
+        let t = match t {
+            Err(e) => {
+                let code = match e {
+                    StartError::OutsideDomain => {
+                        outside += 1;
+                        SWC_ERR_OUTSIDE_DOMAIN
+                    }
+                    StartError::NotWinning => {
+                        losing += 1;
+                        SWC_ERR_NOT_WINNING
+                    }
+                    e => panic!("{what}: {e:?}"),
+                };
+                expect.push(Expect {
+                    code,
+                    state: None,
+                    what,
+                });
+                continue;
+            }
+            Ok(t) => t,
+        };
+        assert_eq!(t.violation, None, "{what}");
+        assert_eq!(t.samples.len(), steps + 1, "{what}");
+        started += 1;
+        let s0 = &t.samples[0];
+        // The initial mode: the requested one, or the first whose initial state wins.
+        let q0 = (0..n).rev().fold(0usize, |acc, i| {
+            acc * ctl.shape[i] as usize + ((x0[i] / hs).round() as i64 - ctl.lo[i]) as usize
+        });
+        let init_mode = mode0.unwrap_or_else(|| {
+            (0..ctl.modes())
+                .find(|&p| ctl.is_winning(ctl.state_index(q0, p, 0)))
+                .unwrap()
+        });
+        if ctl.dwell_steps.is_some() {
+            assert_eq!(init_mode, s0.mode, "{what}");
+        }
+        expect.push(Expect {
+            code: SWC_OK,
+            state: Some((init_mode, s0.q.clone(), 0)),
+            what: format!("{what}: init"),
+        });
+        // At one step of every run, bad measurements first: out of the domain, not finite, far
+        // from the model. Each is refused and leaves the state as it was.
+        let bad_at = 1 + (rng.next() * (steps - 1) as f64) as usize;
+        for (k, smp) in t.samples.iter().enumerate() {
+            if k == bad_at {
+                let mut far = smp.x.clone();
+                far[0] = dom.hi[0] + 10.0 * c.epsilon + 1.0;
+                input.push_str(&point("S", &far));
+                let mut nan = smp.x.clone();
+                nan[n - 1] = f64::NAN;
+                input.push_str(&point("S", &nan));
+                for _ in 0..2 {
+                    expect.push(Expect {
+                        code: SWC_ERR_OUTSIDE_DOMAIN,
+                        state: None,
+                        what: format!("{what}: bad measurement at {k}"),
+                    });
+                }
+                // A domain corner far from every successor of the previous symbolic state.
+                let prev = &t.samples[k - 1];
+                let post: Vec<f64> = c.modes[prev.mode]
+                    .flow
+                    .apply(&prev.q)
+                    .iter()
+                    .copied()
+                    .collect();
+                let corner: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if (post[i] - dom.lo[i]).abs() > (post[i] - dom.hi[i]).abs() {
+                            dom.lo[i]
+                        } else {
+                            dom.hi[i]
+                        }
+                    })
+                    .collect();
+                let gap = (0..n)
+                    .map(|i| (corner[i] - post[i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                if gap - c.eta > c.epsilon * 1.01 {
+                    tracking_tested += 1;
+                    input.push_str(&point("S", &corner));
+                    expect.push(Expect {
+                        code: SWC_ERR_TRACKING,
+                        state: None,
+                        what: format!("{what}: far measurement at {k}"),
+                    });
+                }
+                // A state never set up.
+                input.push_str(&point("Z", &smp.x));
+                expect.push(Expect {
+                    code: SWC_ERR_STATE,
+                    state: None,
+                    what: format!("{what}: zeroed state at {k}"),
+                });
+            }
+            input.push_str(&point("S", &smp.x));
+            expect.push(Expect {
+                code: smp.mode as i64,
+                state: Some((smp.mode, smp.q.clone(), smp.counter)),
+                what: format!("{what}: step {k}"),
+            });
+            compared += 1;
+        }
+        switches += t
+            .samples
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .count();
+    }
+    let got = run(&exe, &input, &dir);
+    if let Some(exe) = &aggressive {
+        assert!(
+            run(exe, &input, &dir) == got,
+            "{name}: the aggressive build decides differently"
+        );
+    }
+    assert_eq!(
+        got.len(),
+        expect.len(),
+        "{name}: one output line per command"
+    );
+    for (g, e) in got.iter().zip(&expect) {
+        assert_eq!(g[0], e.code, "{}: return code", e.what);
+        if let Some((mode, q, counter)) = &e.state {
+            assert_eq!(g.len(), n + 3, "{}", e.what);
+            // Without dwell time the struct's mode is the current (= returned) one; with dwell
+            // time it is the symbolic state's, which is the mode applied — the sample's mode.
+            assert_eq!(g[1], *mode as i64, "{}: mode", e.what);
+            let k: Vec<i64> = g[2..2 + n].to_vec();
+            assert_eq!(&coords(&k), q, "{}: symbolic state", e.what);
+            assert_eq!(g[2 + n], *counter as i64, "{}: counter", e.what);
+        } else {
+            assert_eq!(g.len(), 1, "{}", e.what);
+        }
+    }
+    eprintln!(
+        "{name}: {started} runs, {compared} steps compared, {switches} switches; refused starts: \
+         {outside} outside, {losing} not winning; {tracking_tested} tracking errors tested"
+    );
+    assert!(switches > 0, "{name}: no switching at all");
+    assert!(outside > 0, "{name}: no start outside the domain");
+    // SWC_KEEP_C=1 keeps the generated files for inspection.
+    if std::env::var_os("SWC_KEEP_C").is_none() {
+        std::fs::remove_dir_all(&dir).ok();
+    } else {
+        eprintln!("{name}: kept {}", dir.display());
+    }
+    compared
+}
+
+#[test]
+fn c_controller_decides_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    let dwell = spec("dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(10*sqrt(2))",
+    );
+    assert!(dwell.contains("precision eta = 1/(10*sqrt(2))"));
+    let a = compare("boost_coarse", &spec("boost_coarse.sw"), 10, 1000, 11);
+    let b = compare("dwell_coarse", &dwell, 10, 1000, 12);
+    assert!(a + b >= 10_000, "{} steps compared", a + b);
+}
+
+/// The paper's full-size controllers (boost: 642 001 states; dwell: 7 696 008) through the same
+/// comparison, fewer runs. Slow (synthesis and compiling a megabyte-sized table).
+#[test]
+#[ignore = "slow: the full-size controllers; run with --ignored"]
+fn full_size_c_controllers_decide_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    compare("boost", &spec("boost.sw"), 4, 1000, 21);
+    compare("dwell", &spec("dwell.sw"), 4, 1000, 22);
+}
