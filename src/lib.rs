@@ -29,5 +29,5 @@ pub mod model;
 pub mod report;
 pub mod simulate;
 pub mod syntax;
-pub mod verify;
 pub mod synthesis;
+pub mod verify;

@@ -86,6 +86,15 @@ enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Draw a controller map (PNG or SVG by extension), optionally with a trajectory.
+    Plot {
+        controller: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A trajectory written by `swc simulate -o traj.csv`.
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+    },
     /// Check a controller file against its spec, independently of the synthesis code.
     Verify { spec: PathBuf, controller: PathBuf },
     /// Print the header and counts of a controller file.
@@ -137,6 +146,11 @@ fn run(cli: Cli) -> ExitCode {
         | Command::Simulate { spec, .. }
         | Command::Verify { spec, .. } => spec.clone(),
         Command::Info { controller } => return info(controller),
+        Command::Plot {
+            controller,
+            output,
+            trajectory,
+        } => return plot(controller, output, trajectory.as_deref()),
     };
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
@@ -433,7 +447,9 @@ fn run(cli: Cli) -> ExitCode {
                 }
             }
         }
-        Command::Info { .. } => unreachable!("handled before reading a spec"),
+        Command::Info { .. } | Command::Plot { .. } => {
+            unreachable!("handled before reading a spec")
+        }
         Command::Debug { stage, .. } => {
             let shown = match stage {
                 Stage::Ast => driver::parse(&src.text).map(|a| format!("{a:#?}")),
@@ -519,6 +535,47 @@ impl Progress {
     fn finish(&mut self) {
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
+        }
+    }
+}
+
+/// `swc plot CTRL -o map.png [--trajectory traj.csv]`.
+fn plot(
+    controller: &std::path::Path,
+    output: &std::path::Path,
+    trajectory: Option<&std::path::Path>,
+) -> ExitCode {
+    let ctl = match swc::emit::bin::read(controller) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: cannot use `{}`: {e}", controller.display());
+            return ExitCode::from(1);
+        }
+    };
+    let samples = match trajectory {
+        None => None,
+        Some(t) => {
+            let text = match std::fs::read_to_string(t) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: cannot read `{}`: {e}", t.display());
+                    return ExitCode::from(1);
+                }
+            };
+            match swc::simulate::parse_csv(&text, &ctl.state_names, &ctl.mode_names) {
+                Ok(s) => Some(s),
+                Err(e) => {
+                    eprintln!("error: `{}`: {e}", t.display());
+                    return ExitCode::from(1);
+                }
+            }
+        }
+    };
+    match swc::emit::plot::controller_map(&ctl, output, samples.as_deref()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: cannot draw `{}`: {e}", output.display());
+            ExitCode::from(1)
         }
     }
 }

@@ -304,3 +304,53 @@ pub fn csv(t: &Trajectory, state_names: &[String], mode_names: &[String], tau_s:
     }
     o
 }
+
+/// Reads a trajectory written by [`csv`] back (for `swc plot --trajectory`).
+pub fn parse_csv(
+    text: &str,
+    state_names: &[String],
+    mode_names: &[String],
+) -> Result<Vec<Sample>, String> {
+    let n = state_names.len();
+    let mut lines = text.lines();
+    let header = lines.next().ok_or("the trajectory file is empty")?;
+    let cols: Vec<&str> = header.split(',').collect();
+    if cols.len() != 2 * n + 4
+        || cols[0] != "t"
+        || cols[1..=n] != state_names.iter().map(String::as_str).collect::<Vec<_>>()[..]
+    {
+        return Err(format!(
+            "the trajectory's header `{header}` does not match this controller's states ({})",
+            state_names.join(", ")
+        ));
+    }
+    let mut out = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 2 * n + 4 {
+            return Err(format!("line {}: expected {} columns", k + 2, 2 * n + 4));
+        }
+        let num = |s: &str| {
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("line {}: `{s}` is not a number", k + 2))
+        };
+        let x = (1..=n).map(|i| num(f[i])).collect::<Result<Vec<_>, _>>()?;
+        let q = (n + 1..=2 * n)
+            .map(|i| num(f[i]))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mode = mode_names
+            .iter()
+            .position(|m| m == f[2 * n + 1])
+            .ok_or_else(|| format!("line {}: unknown mode `{}`", k + 2, f[2 * n + 1]))?;
+        out.push(Sample {
+            k,
+            x,
+            q,
+            mode,
+            counter: f[2 * n + 2].trim().parse().unwrap_or(0),
+            distance: num(f[2 * n + 3])?,
+        });
+    }
+    Ok(out)
+}

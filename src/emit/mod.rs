@@ -139,10 +139,8 @@ pub fn write_artifacts(
                 continue;
             }
             Format::Png | Format::Svg => {
-                return Err(format!(
-                    "cannot write `{}`: this format is not available yet",
-                    path.display()
-                ));
+                plot::controller_map(ctl, path, None)
+                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
             }
         }
         written.push(path.clone());

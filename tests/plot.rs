@@ -1,0 +1,272 @@
+//! Controller maps (`swc::emit::plot`): PNG and SVG of the paper's examples at coarse
+//! precision, with a closed-loop trajectory; what is refused.
+
+use std::path::{Path, PathBuf};
+
+use swc::controller::Controller;
+use swc::driver::{Synthesis, synthesize};
+use swc::emit::plot::controller_map;
+use swc::simulate::{Policy, Sample, simulate};
+
+fn spec(name: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("specs")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn synth(text: &str) -> Synthesis {
+    synthesize(text, None, u128::MAX, &mut |_| {})
+        .unwrap_or_else(|e| panic!("synthesis failed: {e:?}"))
+}
+
+fn dwell_coarse() -> String {
+    let text = spec("dwell.sw");
+    let fine = "precision eta = 1/(100*sqrt(2))";
+    assert!(text.contains(fine));
+    text.replace(fine, "precision eta = 1/(20*sqrt(2))")
+}
+
+/// `preferred` if its nearest lattice point is winning in some mode, else a winning lattice point.
+fn winning_start(ctl: &Controller, preferred: &[f64]) -> Vec<f64> {
+    let h = ctl.spacing;
+    let index = |x: &[f64]| -> Option<usize> {
+        let mut flat = 0;
+        let mut stride = 1;
+        for i in 0..2 {
+            let d = (x[i] / h).round() as i64 - ctl.lo[i];
+            if d < 0 || d >= ctl.shape[i] as i64 {
+                return None;
+            }
+            flat += d as usize * stride;
+            stride *= ctl.shape[i] as usize;
+        }
+        Some(flat)
+    };
+    let wins = |q: usize| (0..ctl.modes()).any(|p| ctl.is_winning(ctl.state_index(q, p, 0)));
+    if index(preferred).is_some_and(wins) {
+        return preferred.to_vec();
+    }
+    let q = (0..ctl.points())
+        .find(|&q| wins(q))
+        .expect("no winning state");
+    let nx = ctl.shape[0] as usize;
+    vec![
+        (ctl.lo[0] + (q % nx) as i64) as f64 * h,
+        (ctl.lo[1] + (q / nx) as i64) as f64 * h,
+    ]
+}
+
+fn trajectory(s: &Synthesis, x0: &[f64], steps: usize) -> Vec<Sample> {
+    let x0 = winning_start(&s.controller, x0);
+    let t = simulate(&s.certified, &s.controller, &x0, None, steps, Policy::Lazy).unwrap();
+    assert!(t.violation.is_none(), "{:?}", t.violation);
+    assert!(t.samples.len() > 1);
+    t.samples
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("swc-plot-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Width and height from a PNG's IHDR, after checking the signature.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
+    assert_eq!(&bytes[12..16], b"IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}
+
+fn check_pictures(ctl: &Controller, traj: &[Sample], dir: &Path, stem: &str, panels: u32) {
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    controller_map(ctl, &png, Some(traj)).unwrap();
+    controller_map(ctl, &svg, Some(traj)).unwrap();
+    controller_map(ctl, &dir.join(format!("{stem}_plain.svg")), None).unwrap();
+
+    let bytes = std::fs::read(&png).unwrap();
+    let (w, h) = png_size(&bytes);
+    assert!(
+        (400 * panels..=1000 * panels.min(3)).contains(&w),
+        "width {w}"
+    );
+    assert!((400..=2000).contains(&h), "height {h}");
+    assert!(bytes.len() > 5_000, "{} bytes", bytes.len());
+
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") || text.contains("<svg"));
+    for name in &ctl.state_names {
+        assert!(
+            text.lines().any(|l| l.trim() == name.as_str()),
+            "state name {name}"
+        );
+    }
+    assert!(text.contains(&ctl.system), "system name");
+    for label in ["uncontrollable", "mode 1 only", "mode 2 only", "both modes"] {
+        assert!(text.contains(label), "legend entry {label}");
+    }
+    assert!(text.contains("trajectory, mode"), "trajectory legend");
+    assert!(text.contains("<polyline") || text.contains("<line"));
+    // The plain one has no trajectory entries.
+    let plain = std::fs::read_to_string(dir.join(format!("{stem}_plain.svg"))).unwrap();
+    assert!(!plain.contains("trajectory"));
+    // No temporary files left behind.
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.contains(".tmp"), "left over {name}");
+    }
+}
+
+#[test]
+fn boost_coarse_png_and_svg() {
+    let s = synth(&spec("boost_coarse.sw"));
+    assert_eq!(s.controller.dimension(), 2);
+    let traj = trajectory(&s, &[1.5, 5.75], 200);
+    let dir = temp_dir("boost");
+    check_pictures(&s.controller, &traj, &dir, "boost_coarse", 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn dwell_coarse_png_and_svg() {
+    let s = synth(&dwell_coarse());
+    assert!(s.controller.dwell_steps.is_some());
+    let traj = trajectory(&s, &[3.0, 2.0], 200);
+    let dir = temp_dir("dwell");
+    check_pictures(&s.controller, &traj, &dir, "dwell_coarse", 3);
+    let text = std::fs::read_to_string(dir.join("dwell_coarse.svg")).unwrap();
+    for caption in [
+        "current mode 1, dwell time elapsed",
+        "current mode 2, dwell time elapsed",
+        "lazy controller",
+        "keep current mode",
+    ] {
+        assert!(text.contains(caption), "{caption}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn refused() {
+    let s = synth(&spec("boost_coarse.sw"));
+    let dir = temp_dir("refused");
+    // Not a picture format.
+    for name in ["map.txt", "map", "map.jpg"] {
+        let e = controller_map(&s.controller, &dir.join(name), None).unwrap_err();
+        assert!(e.contains(".png or .svg"), "{e}");
+        assert!(!dir.join(name).exists());
+    }
+    // A 3-D controller.
+    let mut three = s.controller.clone();
+    three.state_names.push("z".to_string());
+    three.lo.push(0);
+    three.shape.push(1);
+    for name in ["map.png", "map.svg"] {
+        let e = controller_map(&three, &dir.join(name), None).unwrap_err();
+        assert!(e.contains("2 state variables"), "{e}");
+        assert!(e.contains("3"), "{e}");
+        assert!(!dir.join(name).exists());
+    }
+    // A trajectory of the wrong dimension.
+    let bad = [Sample {
+        k: 0,
+        x: vec![1.0, 2.0, 3.0],
+        q: vec![1.0, 2.0, 3.0],
+        mode: 0,
+        counter: 0,
+        distance: 0.0,
+    }];
+    assert!(controller_map(&s.controller, &dir.join("map.png"), Some(&bad)).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The paper's Figs. 2 (right), 3 and 4 (left), the boost and dwell examples at full precision
+/// (and at coarse precision), written to the temp dir to look at, with render times:
+/// `cargo test --release --test plot -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn full_precision_pictures() {
+    use std::time::Instant;
+    let out = std::env::temp_dir();
+    let s = synth(&spec("boost.sw"));
+    let traj = trajectory(&s, &[1.5, 5.75], 200);
+    for (name, t) in [
+        ("boost_map.png", None),
+        ("boost_map_traj.png", Some(&traj[..])),
+    ] {
+        let t0 = Instant::now();
+        controller_map(&s.controller, &out.join(name), t).unwrap();
+        println!("{name}: {:.3} s", t0.elapsed().as_secs_f64());
+    }
+    let t0 = Instant::now();
+    controller_map(&s.controller, &out.join("boost_map.svg"), Some(&traj)).unwrap();
+    println!("boost_map.svg: {:.3} s", t0.elapsed().as_secs_f64());
+
+    for (name, text) in [
+        ("boost_coarse_map.png", spec("boost_coarse.sw")),
+        ("dwell_coarse_map.png", dwell_coarse()),
+    ] {
+        let s = synth(&text);
+        let traj = trajectory(&s, &[3.0, 2.0], 200);
+        controller_map(&s.controller, &out.join(name), Some(&traj)).unwrap();
+    }
+
+    let s = synth(&spec("dwell.sw"));
+    let traj = trajectory(&s, &[3.0, 2.0], 200);
+    let t0 = Instant::now();
+    controller_map(&s.controller, &out.join("dwell_map.png"), Some(&traj)).unwrap();
+    println!("dwell_map.png: {:.3} s", t0.elapsed().as_secs_f64());
+    let t0 = Instant::now();
+    controller_map(&s.controller, &out.join("dwell_map.svg"), Some(&traj)).unwrap();
+    println!("dwell_map.svg: {:.3} s", t0.elapsed().as_secs_f64());
+}
+
+/// Three modes and a dwell time: one color per allowed set that occurs, a lazy panel.
+#[test]
+fn three_modes_with_dwell() {
+    use swc::controller::Problem;
+    use swc::syntax::ast::Semantics;
+    let (nx, ny, modes, n) = (5usize, 4usize, 3usize, 2usize);
+    let points = nx * ny;
+    // Mask per (p, i, q): a pattern that makes every kind of lazy cell occur.
+    let allowed: Vec<u8> = (0..modes * n * points)
+        .map(|s| [0b000, 0b001, 0b011, 0b111, 0b100, 0b110][(s * 7 + s / points) % 6])
+        .collect();
+    let ctl = Controller {
+        spec_hash: 0,
+        system: "three".to_string(),
+        state_names: vec!["a".to_string(), "b".to_string()],
+        mode_names: vec!["x".to_string(), "y".to_string(), "z".to_string()],
+        spacing: 0.5,
+        eta: 0.25,
+        epsilon: 1.0,
+        tau_s: 1.0,
+        lo: vec![-2, 0],
+        shape: vec![nx as u64, ny as u64],
+        dwell_steps: Some(n as u32),
+        semantics: Semantics::Adversarial,
+        problem: Problem::Safety,
+        allowed,
+        steps: None,
+    };
+    let dir = temp_dir("three");
+    let svg = dir.join("three.svg");
+    controller_map(&ctl, &svg, None).unwrap();
+    controller_map(&ctl, &dir.join("three.png"), None).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "current mode z, dwell time elapsed",
+        "mode x only",
+        "modes x, y",
+        "any mode",
+        "uncontrollable",
+        "lazy controller",
+    ] {
+        assert!(text.contains(label), "{label}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
