@@ -187,7 +187,7 @@ fn cli_rejects_what_it_cannot_do() {
     assert!(err.contains("not a valid swc controller"), "{err}");
     // Usage: an unknown format, a bad size, a bad semantics.
     assert_eq!(
-        run(&["synth", "specs/boost_coarse.sw", "-o", "x.svg"], "2").0,
+        run(&["synth", "specs/boost_coarse.sw", "-o", "x.txt"], "2").0,
         2
     );
     assert_eq!(
