@@ -85,6 +85,9 @@ enum Command {
         /// Write the trajectory as CSV.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Dense output: points per period in the CSV (exact flow between samples; 1 = samples only).
+        #[arg(long, default_value_t = 1)]
+        dense: usize,
     },
     /// Draw a controller map (PNG or SVG by extension), optionally with a trajectory.
     Plot {
@@ -279,6 +282,7 @@ fn run(cli: Cli) -> ExitCode {
             steps,
             policy,
             output,
+            dense,
             ..
         } => {
             let c = match driver::check(&src.text) {
@@ -319,27 +323,29 @@ fn run(cli: Cli) -> ExitCode {
                 PolicyArg::Lazy => swc::simulate::Policy::Lazy,
                 PolicyArg::First => swc::simulate::Policy::First,
             };
-            let t = match swc::simulate::simulate(&c, &ctl, &from, mode0, steps, policy) {
-                Ok(t) => t,
-                Err(e) => {
-                    use swc::simulate::StartError::*;
-                    eprintln!(
-                        "error: cannot start from {from:?}: {}",
-                        match e {
-                            Dimension { expected, found } => format!(
-                                "the spec has {expected} state variables, --from gives {found}"
-                            ),
-                            OutsideDomain =>
-                                "its nearest lattice point is outside the controller's domain"
-                                    .into(),
-                            NotWinning =>
-                                "it is not in the controller's winning set (for this mode)".into(),
-                            NoSuchMode(p) => format!("no mode {p}"),
-                        }
-                    );
-                    return ExitCode::from(1);
-                }
-            };
+            let t =
+                match swc::simulate::simulate_dense(&c, &ctl, &from, mode0, steps, policy, dense) {
+                    Ok(t) => t,
+                    Err(e) => {
+                        use swc::simulate::StartError::*;
+                        eprintln!(
+                            "error: cannot start from {from:?}: {}",
+                            match e {
+                                Dimension { expected, found } => format!(
+                                    "the spec has {expected} state variables, --from gives {found}"
+                                ),
+                                OutsideDomain =>
+                                    "its nearest lattice point is outside the controller's domain"
+                                        .into(),
+                                NotWinning =>
+                                    "it is not in the controller's winning set (for this mode)"
+                                        .into(),
+                                NoSuchMode(p) => format!("no mode {p}"),
+                            }
+                        );
+                        return ExitCode::from(1);
+                    }
+                };
             if let Some(path) = &output {
                 let csv = swc::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
                 if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {

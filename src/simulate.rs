@@ -73,6 +73,9 @@ pub enum StartError {
 #[derive(Clone, Debug)]
 pub struct Trajectory {
     pub samples: Vec<Sample>,
+    /// Dense output between the samples (for plots): (time, plant state, mode), exact affine
+    /// flow over τs / substeps; empty unless asked for.
+    pub dense: Vec<(f64, Vec<f64>, usize)>,
     pub violation: Option<Violation>,
     /// Reach-avoid: the first sample whose symbolic state is in the target.
     pub reached: Option<usize>,
@@ -88,6 +91,30 @@ pub fn simulate(
     steps: usize,
     policy: Policy,
 ) -> Result<Trajectory, StartError> {
+    simulate_dense(c, ctl, x0, mode0, steps, policy, 1)
+}
+
+/// [`simulate`] with `substeps − 1` points of dense output inside every period (the plant's
+/// exact flow over τs/substeps; the samples and decisions are the same).
+pub fn simulate_dense(
+    c: &Certified,
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+    steps: usize,
+    policy: Policy,
+    substeps: usize,
+) -> Result<Trajectory, StartError> {
+    let substeps = substeps.max(1);
+    let sub_flows: Vec<crate::flow::AffineFlow> = if substeps > 1 {
+        c.modes
+            .iter()
+            .map(|m| crate::flow::affine_flow(&m.a, &m.b, c.tau_s / substeps as f64))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut dense = Vec::new();
     let n = ctl.dimension();
     if x0.len() != n {
         return Err(StartError::Dimension {
@@ -225,6 +252,14 @@ pub fn simulate(
         // The plant, exactly; the symbolic state, to the winning successor nearest the plant.
         let flow = &c.modes[flow_mode].flow;
         let x2: Vec<f64> = flow.apply(&x).iter().copied().collect();
+        if substeps > 1 {
+            let mut y = x.clone();
+            for j in 1..substeps {
+                y = sub_flows[flow_mode].apply(&y).iter().copied().collect();
+                let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
+                dense.push((t, y.clone(), flow_mode));
+            }
+        }
         let post: Vec<f64> = flow.apply(&qx).iter().copied().collect();
         let i2 = match dwell {
             None => 0,
@@ -277,6 +312,7 @@ pub fn simulate(
     }
     Ok(Trajectory {
         samples,
+        dense,
         violation,
         reached,
     })
@@ -291,16 +327,27 @@ pub fn csv(t: &Trajectory, state_names: &[String], mode_names: &[String], tau_s:
     for s in state_names {
         o.push_str(&format!(",q_{s}"));
     }
-    o.push_str(",mode,counter,distance\n");
+    o.push_str(",mode,counter,distance,sample\n");
+    let mut dense = t.dense.iter().peekable();
     for s in &t.samples {
-        o.push_str(&format!("{}", s.k as f64 * tau_s));
+        let time = s.k as f64 * tau_s;
+        o.push_str(&format!("{time}"));
         for v in s.x.iter().chain(&s.q) {
             o.push_str(&format!(",{v:?}"));
         }
         o.push_str(&format!(
-            ",{},{},{:?}\n",
+            ",{},{},{:?},1\n",
             mode_names[s.mode], s.counter, s.distance
         ));
+        // Dense points of the period that starts here: no symbolic state, empty columns.
+        while let Some((td, x, m)) = dense.next_if(|d| d.0 < time + tau_s * (1.0 - 1e-9)) {
+            o.push_str(&format!("{td}"));
+            for v in x {
+                o.push_str(&format!(",{v:?}"));
+            }
+            o.push_str(&",".repeat(state_names.len()));
+            o.push_str(&format!(",{},,,0\n", mode_names[*m]));
+        }
     }
     o
 }
@@ -315,7 +362,7 @@ pub fn parse_csv(
     let mut lines = text.lines();
     let header = lines.next().ok_or("the trajectory file is empty")?;
     let cols: Vec<&str> = header.split(',').collect();
-    if cols.len() != 2 * n + 4
+    if cols.len() != 2 * n + 5
         || cols[0] != "t"
         || cols[1..=n] != state_names.iter().map(String::as_str).collect::<Vec<_>>()[..]
     {
@@ -327,18 +374,23 @@ pub fn parse_csv(
     let mut out = Vec::new();
     for (k, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 2 * n + 4 {
-            return Err(format!("line {}: expected {} columns", k + 2, 2 * n + 4));
+        if f.len() != 2 * n + 5 {
+            return Err(format!("line {}: expected {} columns", k + 2, 2 * n + 5));
         }
+        let is_sample = f[2 * n + 4].trim() == "1";
         let num = |s: &str| {
             s.trim()
                 .parse::<f64>()
                 .map_err(|_| format!("line {}: `{s}` is not a number", k + 2))
         };
         let x = (1..=n).map(|i| num(f[i])).collect::<Result<Vec<_>, _>>()?;
-        let q = (n + 1..=2 * n)
-            .map(|i| num(f[i]))
-            .collect::<Result<Vec<_>, _>>()?;
+        let q = if is_sample {
+            (n + 1..=2 * n)
+                .map(|i| num(f[i]))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            x.clone()
+        };
         let mode = mode_names
             .iter()
             .position(|m| m == f[2 * n + 1])
@@ -349,7 +401,7 @@ pub fn parse_csv(
             q,
             mode,
             counter: f[2 * n + 2].trim().parse().unwrap_or(0),
-            distance: num(f[2 * n + 3])?,
+            distance: if is_sample { num(f[2 * n + 3])? } else { 0.0 },
         });
     }
     Ok(out)

@@ -144,7 +144,7 @@ fn simulate_cli() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("every guarantee held"), "{out}");
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.starts_with("t,i_l,v,q_i_l,q_v,mode,counter,distance\n"));
+    assert!(text.starts_with("t,i_l,v,q_i_l,q_v,mode,counter,distance,sample\n"));
     assert_eq!(text.lines().count(), 202);
     let (code, _, err) = run(&["simulate", "specs/boost.sw", ctl_s, "--from", "1.5,5.75"]);
     assert_eq!(code, 1);
@@ -153,4 +153,51 @@ fn simulate_cli() {
     assert_eq!(code, 1);
     assert!(err.contains("outside the controller's domain"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Dense output: the points between samples lie on the exact flow (the last substep of a period
+/// lands on the next sample), and a CSV with dense rows reads back for plotting.
+#[test]
+fn dense_output_follows_the_flow() {
+    let text = std::fs::read_to_string(format!(
+        "{}/specs/boost_coarse.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let t = swc::simulate::simulate_dense(
+        &s.certified,
+        &s.controller,
+        &[1.5, 5.75],
+        None,
+        50,
+        Policy::Lazy,
+        5,
+    )
+    .unwrap();
+    assert_eq!(t.violation, None);
+    assert_eq!(t.dense.len(), 50 * 4);
+    for (k, w) in t.samples.windows(2).enumerate() {
+        // One more substep from the period's last dense point reaches the next sample.
+        let (_, last, mode) = &t.dense[4 * k + 3];
+        assert_eq!(*mode, w[0].mode);
+        let sub = swc::flow::affine_flow(
+            &s.certified.modes[*mode].a,
+            &s.certified.modes[*mode].b,
+            s.certified.tau_s / 5.0,
+        );
+        let next = sub.apply(last);
+        for i in 0..2 {
+            assert!((next[i] - w[1].x[i]).abs() < 1e-12, "period {k}");
+        }
+    }
+    let csv = swc::simulate::csv(
+        &t,
+        &s.controller.state_names,
+        &s.controller.mode_names,
+        s.controller.tau_s,
+    );
+    let back = swc::simulate::parse_csv(&csv, &s.controller.state_names, &s.controller.mode_names)
+        .unwrap();
+    assert_eq!(back.len(), t.samples.len() + t.dense.len());
 }
