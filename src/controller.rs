@@ -105,6 +105,33 @@ impl Controller {
         }
     }
 
+    /// The flat lattice index of the point with lattice indices `k`, if it is in the domain.
+    pub fn flat_index(&self, k: &[i64]) -> Option<usize> {
+        let (mut flat, mut stride) = (0usize, 1usize);
+        for i in 0..self.dimension() {
+            let d = k[i] - self.lo[i];
+            if d < 0 || d >= self.shape[i] as i64 {
+                return None;
+            }
+            flat += d as usize * stride;
+            stride *= self.shape[i] as usize;
+        }
+        Some(flat)
+    }
+
+    /// The lattice indices of flat point `q` (first axis fastest).
+    pub fn indices(&self, q: usize) -> Vec<i64> {
+        let mut rest = q;
+        (0..self.dimension())
+            .map(|i| {
+                let s = self.shape[i] as usize;
+                let k = self.lo[i] + (rest % s) as i64;
+                rest /= s;
+                k
+            })
+            .collect()
+    }
+
     /// The symbolic state index of (q, p, i) (with dwell time) or q (without; p, i ignored).
     pub fn state_index(&self, q: usize, p: usize, i: usize) -> usize {
         match self.dwell_steps {

@@ -289,23 +289,10 @@ fn run(cli: Cli) -> ExitCode {
                 Ok(c) => c,
                 Err(errors) => return fail(&src, &errors, false),
             };
-            let ctl = match swc::emit::bin::read(&controller) {
+            let ctl = match controller_for(&controller, &src) {
                 Ok(ctl) => ctl,
-                Err(e) => {
-                    eprintln!("error: cannot use `{}`: {e}", controller.display());
-                    return ExitCode::from(1);
-                }
+                Err(code) => return code,
             };
-            if ctl.spec_hash != swc::controller::spec_hash(&src.text) {
-                eprintln!(
-                    "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {:016x}); run `swc synth` again",
-                    controller.display(),
-                    ctl.spec_hash,
-                    src.name,
-                    swc::controller::spec_hash(&src.text)
-                );
-                return ExitCode::from(1);
-            }
             let mode0 = match &mode {
                 None => None,
                 Some(m) => match ctl.mode_names.iter().position(|x| x == m) {
@@ -391,23 +378,10 @@ fn run(cli: Cli) -> ExitCode {
                 Ok(c) => c,
                 Err(errors) => return fail(&src, &errors, false),
             };
-            let ctl = match swc::emit::bin::read(&controller) {
+            let ctl = match controller_for(&controller, &src) {
                 Ok(ctl) => ctl,
-                Err(e) => {
-                    eprintln!("error: cannot use `{}`: {e}", controller.display());
-                    return ExitCode::from(1);
-                }
+                Err(code) => return code,
             };
-            if ctl.spec_hash != swc::controller::spec_hash(&src.text) {
-                eprintln!(
-                    "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {:016x})",
-                    controller.display(),
-                    ctl.spec_hash,
-                    src.name,
-                    swc::controller::spec_hash(&src.text)
-                );
-                return ExitCode::from(1);
-            }
             if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {
                 eprintln!(
                     "error: `{}` has another lattice than the spec",
@@ -584,4 +558,26 @@ fn plot(
             ExitCode::from(1)
         }
     }
+}
+
+/// Reads a controller file and checks that it was synthesized from this spec (by hash).
+fn controller_for(
+    path: &std::path::Path,
+    src: &driver::Source,
+) -> Result<swc::controller::Controller, ExitCode> {
+    let ctl = swc::emit::bin::read(path).map_err(|e| {
+        eprintln!("error: cannot use `{}`: {e}", path.display());
+        ExitCode::from(1)
+    })?;
+    let hash = swc::controller::spec_hash(&src.text);
+    if ctl.spec_hash != hash {
+        eprintln!(
+            "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {hash:016x}); run `swc synth` again",
+            path.display(),
+            ctl.spec_hash,
+            src.name,
+        );
+        return Err(ExitCode::from(1));
+    }
+    Ok(ctl)
 }

@@ -123,19 +123,7 @@ pub fn simulate_dense(
         });
     }
     let h = ctl.spacing;
-    let index_of = |k: &[i64]| -> Option<usize> {
-        let mut flat = 0usize;
-        let mut stride = 1usize;
-        for i in 0..n {
-            let d = k[i] - ctl.lo[i];
-            if d < 0 || d >= ctl.shape[i] as i64 {
-                return None;
-            }
-            flat += d as usize * stride;
-            stride *= ctl.shape[i] as usize;
-        }
-        Some(flat)
-    };
+    let index_of = |k: &[i64]| ctl.flat_index(k);
     let coords = |k: &[i64]| -> Vec<f64> { k.iter().map(|&k| k as f64 * h).collect() };
     let dwell = ctl.dwell_steps.map(|d| d as usize);
     let last = dwell.map_or(0, |d| d - 1);

@@ -50,30 +50,8 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
     let dwell = ctl.dwell_steps.map(|d| d as usize);
     let layers = dwell.unwrap_or(1);
     let tol = 1e-9 * h;
-    // Lattice indices of flat point q, and back.
-    let indices = |q: usize| -> Vec<i64> {
-        let mut rest = q;
-        (0..n)
-            .map(|i| {
-                let s = ctl.shape[i] as usize;
-                let k = ctl.lo[i] + (rest % s) as i64;
-                rest /= s;
-                k
-            })
-            .collect()
-    };
-    let flat = |k: &[i64]| -> Option<usize> {
-        let (mut f, mut stride) = (0usize, 1usize);
-        for i in 0..n {
-            let d = k[i] - ctl.lo[i];
-            if d < 0 || d >= ctl.shape[i] as i64 {
-                return None;
-            }
-            f += d as usize * stride;
-            stride *= ctl.shape[i] as usize;
-        }
-        Some(f)
-    };
+    let indices = |q: usize| ctl.indices(q);
+    let flat = |k: &[i64]| ctl.flat_index(k);
     let in_safe =
         |k: &[i64]| c.safe.iter().any(|b| b.contains(k)) && !c.avoid.iter().any(|b| b.contains(k));
     let in_target = |k: &[i64]| {
