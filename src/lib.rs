@@ -15,7 +15,7 @@
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
-//! flows and their error).
+//! flows and their error); [`memory`] (large buffers that fault each page once).
 
 pub mod abstraction;
 pub mod certify;
@@ -25,6 +25,7 @@ pub mod driver;
 pub mod emit;
 pub mod flow;
 pub mod lattice;
+pub mod memory;
 pub mod model;
 pub mod report;
 pub mod simulate;

@@ -41,7 +41,7 @@ impl Csr {
         // Counts at t + 2, prefix sums so that offsets[t + 1] is the start of row t, then the
         // scatter advances offsets[t + 1] to the end of row t = the start of row t + 1: the
         // offsets come out right with no second array (the classic shifted counting sort).
-        let mut offsets = vec![0u32; columns + 2];
+        let mut offsets = crate::memory::zeroed::<u32>(columns + 2);
         for &t in &self.targets {
             offsets[t as usize + 2] += 1;
         }
@@ -121,45 +121,91 @@ impl Abstraction {
 const CHUNK: usize = 8192;
 
 /// Builds the abstraction of a certified system.
+///
+/// One parallel pass computes the rows of every (mode, chunk) into per-chunk buffers; a second
+/// parallel pass copies each chunk into its place in the final tables (their offsets known from
+/// the chunk totals). The final arrays are first touched by that copy, spread over the threads,
+/// so no page is faulted twice and no sequential concatenation remains.
 pub fn build(c: &Certified) -> Abstraction {
     let shape = c.lattice.shape();
     let lo = c.lattice.lo.clone();
     let points: usize = shape.iter().product::<u64>() as usize;
-    let posts = c
+    let n = shape.len();
+    // Φ row-major and ψ as flat arrays, per mode: the hot loop allocates nothing.
+    let flows: Vec<(Vec<f64>, Vec<f64>)> = c
         .modes
         .iter()
         .map(|m| {
-            let n = shape.len();
-            // Φ row-major and ψ as flat arrays: the hot loop allocates nothing.
             let phi: Vec<f64> = (0..n * n).map(|e| m.flow.phi[(e / n, e % n)]).collect();
-            let psi: Vec<f64> = m.flow.psi.iter().copied().collect();
-            let geometry = Geometry {
-                phi: &phi,
-                psi: &psi,
-                eta: c.eta,
-                h: c.lattice.spacing,
-                lo: &lo,
-                shape: &shape,
-            };
-            let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..points.div_ceil(CHUNK))
-                .into_par_iter()
-                .map(|chunk| geometry.rows(chunk * CHUNK..((chunk + 1) * CHUNK).min(points)))
-                .collect();
-            let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-            let mut offsets = Vec::with_capacity(points + 1);
-            let mut targets = Vec::with_capacity(total);
-            offsets.push(0u32);
-            for (counts, succ) in chunks {
-                for cnt in counts {
-                    let last = offsets[offsets.len() - 1];
-                    offsets.push(last + cnt);
-                }
-                targets.extend_from_slice(&succ);
-            }
-            Csr { offsets, targets }
+            (phi, m.flow.psi.iter().copied().collect())
         })
         .collect();
+    let geometries: Vec<Geometry> = flows
+        .iter()
+        .map(|(phi, psi)| Geometry {
+            phi,
+            psi,
+            eta: c.eta,
+            h: c.lattice.spacing,
+            lo: &lo,
+            shape: &shape,
+        })
+        .collect();
+    let chunks = points.div_ceil(CHUNK);
+    let mut parts: Vec<(Vec<u32>, Vec<u32>)> = (0..geometries.len() * chunks)
+        .into_par_iter()
+        .map(|item| {
+            let (p, chunk) = (item / chunks, item % chunks);
+            geometries[p].rows(chunk * CHUNK..((chunk + 1) * CHUNK).min(points))
+        })
+        .collect();
+    let mut posts = Vec::with_capacity(geometries.len());
+    for mode_parts in parts.chunks_mut(chunks) {
+        posts.push(assemble(points, mode_parts));
+    }
     Abstraction { shape, lo, posts }
+}
+
+/// Concatenates per-chunk (counts, successors) into one table, in parallel over the chunks.
+fn assemble(points: usize, parts: &mut [(Vec<u32>, Vec<u32>)]) -> Csr {
+    // Where each chunk's successors start.
+    let mut starts = Vec::with_capacity(parts.len());
+    let mut total = 0usize;
+    for (_, succ) in parts.iter() {
+        starts.push(total as u32);
+        total += succ.len();
+    }
+    assert!(
+        total < u32::MAX as usize,
+        "more than 2³² transitions in one mode"
+    );
+    // Zero-initialised by the allocator, pages mapped at the first (parallel) write below.
+    let mut offsets = vec![0u32; points + 1];
+    let mut targets = vec![0u32; total];
+    let mut target_slices: Vec<&mut [u32]> = Vec::with_capacity(parts.len());
+    let mut rest = targets.as_mut_slice();
+    for (_, succ) in parts.iter() {
+        let (head, tail) = rest.split_at_mut(succ.len());
+        target_slices.push(head);
+        rest = tail;
+    }
+    offsets[1..]
+        .par_chunks_mut(CHUNK)
+        .zip(target_slices)
+        .zip(parts.par_iter_mut())
+        .zip(starts)
+        .for_each(|(((offs, out), (counts, succ)), start)| {
+            let mut acc = start;
+            for (o, &k) in offs.iter_mut().zip(counts.iter()) {
+                acc += k;
+                *o = acc;
+            }
+            out.copy_from_slice(succ);
+            // Free the chunk's buffers here, on the thread that is done with them.
+            *counts = Vec::new();
+            *succ = Vec::new();
+        });
+    Csr { offsets, targets }
 }
 
 /// ⌊x⌋ for |x| < 2⁵⁰, without a libm call (the baseline x86-64 target has no rounding

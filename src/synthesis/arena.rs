@@ -44,7 +44,7 @@ pub trait Arena {
     /// nonzero in `good`.
     fn pack(&self, good: &[u8]) -> Vec<u8> {
         let bytes = self.modes().div_ceil(8);
-        let mut out = vec![0u8; self.states() * bytes];
+        let mut out = crate::memory::zeroed::<u8>(self.states() * bytes);
         self.for_each_state(|s, slots, forced| {
             let start = slots.start;
             for sl in slots {
@@ -383,7 +383,7 @@ impl Arena for DwellArena<'_> {
     fn pack(&self, good: &[u8]) -> Vec<u8> {
         if self.m > 8 {
             let bytes = self.m.div_ceil(8);
-            let mut out = vec![0u8; self.states() * bytes];
+            let mut out = crate::memory::zeroed::<u8>(self.states() * bytes);
             self.for_each_state(|s, slots, forced| {
                 let start = slots.start;
                 for sl in slots {

@@ -39,7 +39,7 @@ pub fn safety(
         "threshold solver: m ≤ 8, N < 255"
     );
     let lose = n as u8;
-    let mut k = vec![0u8; m * points];
+    let mut k = crate::memory::zeroed::<u8>(m * points);
     for p in 0..m {
         for q in 0..points {
             if !safe[q] {
@@ -78,7 +78,7 @@ pub fn safety(
             lose
         }
     };
-    let mut dirty = vec![false; m * points];
+    let mut dirty = crate::memory::zeroed::<bool>(m * points);
     let mut work: Vec<u32> = Vec::new();
     // When k(p, q) grows from `old`, the rows that read it must be rechecked.
     let notify =

@@ -17,6 +17,7 @@
 
 pub mod arena;
 pub mod dwell;
+pub mod plain;
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::certify::Certified;
@@ -43,15 +44,27 @@ pub fn target_points(
     s.iter().zip(&t).map(|(a, b)| *a && *b).collect()
 }
 
-/// Points in the union of `inside` minus the union of `outside`, by an odometer over the
-/// lattice (no per-point allocation).
+/// Points in the union of `inside` minus the union of `outside`: for every line of points along
+/// the first axis, each box covers one interval of it, filled at once.
 fn points_in(a: &Abstraction, inside: &[IndexBox], outside: &[IndexBox]) -> Vec<bool> {
     let n = a.shape.len();
-    let mut out = Vec::with_capacity(a.points());
+    let s0 = a.shape[0] as usize;
+    let mut out = vec![false; a.points()];
+    // Lattice indices of the current line (axis 0 ignored), advanced by an odometer.
     let mut k: Vec<i64> = a.lo.clone();
-    for _ in 0..a.points() {
-        out.push(inside.iter().any(|b| b.contains(&k)) && !outside.iter().any(|b| b.contains(&k)));
-        for i in 0..n {
+    for line in out.chunks_exact_mut(s0) {
+        for (boxes, value) in [(inside, true), (outside, false)] {
+            for b in boxes {
+                if (1..n).all(|i| b.lo[i] <= k[i] && k[i] <= b.hi[i]) {
+                    let from = (b.lo[0] - a.lo[0]).max(0);
+                    let to = (b.hi[0] - a.lo[0]).min(s0 as i64 - 1);
+                    if from <= to {
+                        line[from as usize..=to as usize].fill(value);
+                    }
+                }
+            }
+        }
+        for i in 1..n {
             if k[i] < a.lo[i] + a.shape[i] as i64 - 1 {
                 k[i] += 1;
                 break;
@@ -71,6 +84,9 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
         .map(|p| p.transpose(a.points()))
         .collect();
     let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
+        (None, None) if a.modes() <= 8 && semantics == Semantics::Adversarial => {
+            (Problem::Safety, plain::safety(a, &preds, &safe), None)
+        }
         (None, None) => {
             let arena = PlainArena::new(a, &preds);
             let good = safety(&arena, &safe, semantics);
@@ -195,7 +211,7 @@ pub fn reach_avoid<A: Arena>(
     }
     // Keep the actions that decrease steps-to-target; every admissible action at the target.
     let bytes = arena.modes().div_ceil(8);
-    let mut masks = vec![0u8; states * bytes];
+    let mut masks = crate::memory::zeroed::<u8>(states * bytes);
     for s in 0..states {
         let k = steps[s];
         if k == UNREACHABLE {
