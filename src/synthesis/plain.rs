@@ -92,7 +92,7 @@ mod tests {
             let fast = super::safety(&a, &preds, &safe);
             assert_eq!(fast, generic, "{name}");
             assert!(fast.iter().any(|&x| x != 0), "{name}: nothing winning");
-            assert!(fast.iter().any(|&x| x == 0), "{name}: everything winning");
+            assert!(fast.contains(&0), "{name}: everything winning");
         }
     }
 }
