@@ -16,9 +16,12 @@
 //! - for i < N−1, (q, p, i) wins ⇔ ∀q' ∈ s: k(p, q') ≤ i+1, i.e. i ≥ max_{q'} k(p, q') − 1.
 //!
 //! hence k(p, q) = max(0, max_{q' ∈ s} k(p, q') − 1) when (q, p, N−1) wins, and N otherwise. The
-//! greatest fixed point is reached by a worklist from k = 0 on safe points (everything winning):
-//! thresholds only grow, and when k(p, q') grows the rows that read it are rechecked — those
-//! of pred_p(q'), and, when it leaves 0, those of pred_{p'}(q') for p' ≠ p. The state is m·P
+//! greatest fixed point is reached from k = 0 on safe points (everything winning) by events:
+//! thresholds only grow, and when k(p, q') grows the rows that read it are updated — those of
+//! pred_p(q'), and, when it leaves 0, those of pred_{p'}(q') for p' ≠ p. Under `adversarial` most
+//! updates need no recomputation: the max over post_p(q0) has just become at least k(p, q'), so
+//! the row becomes max(k, k(p, q') − 1); only a successor that is lost (stay may fail) or that
+//! leaves 0 (a switch may be lost) makes a row recompute its whole equation. The state is m·P
 //! bytes instead of m·N·P, and the result equals the explicit product game (tests).
 
 use crate::abstraction::{Abstraction, Csr};
@@ -39,14 +42,17 @@ pub fn safety(
         "threshold solver: m ≤ 8, N < 255"
     );
     let lose = n as u8;
+    // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
+    // other row starts at 0 (everything winning: the top of the lattice) and only grows.
     let mut k = crate::memory::zeroed::<u8>(m * points);
-    for p in 0..m {
-        for q in 0..points {
-            if !safe[q] {
-                k[p * points + q] = lose;
+    for (p, post) in a.posts.iter().enumerate() {
+        for (q, x) in k[p * points..(p + 1) * points].iter_mut().enumerate() {
+            if !safe[q] || post.row(q).is_empty() {
+                *x = lose;
             }
         }
     }
+    // The full right-hand side of the fixed-point equation of row (p, q).
     let threshold = |k: &[u8], p: usize, q: usize| -> u8 {
         let s = a.post(q as u32, p);
         if s.is_empty() {
@@ -78,52 +84,67 @@ pub fn safety(
             lose
         }
     };
-    let mut dirty = crate::memory::zeroed::<bool>(m * points);
-    let mut work: Vec<u32> = Vec::new();
-    // When k(p, q) grows from `old`, the rows that read it must be rechecked.
-    let notify =
-        |k: &[u8], dirty: &mut [bool], work: &mut Vec<u32>, p: usize, q: usize, old: u8| {
-            let mut push = |row: usize| {
-                if !dirty[row] && k[row] < lose {
-                    dirty[row] = true;
-                    work.push(row as u32);
-                }
-            };
-            for &q0 in preds[p].row(q) {
-                push(p * points + q0 as usize);
-            }
-            if old == 0 {
-                for p2 in (0..m).filter(|&p2| p2 != p) {
-                    for &q0 in preds[p2].row(q) {
-                        push(p2 * points + q0 as usize);
-                    }
-                }
-            }
-        };
-    // One pass over every row in index order, then the worklist of rows whose inputs changed.
-    for p in 0..m {
-        for q in 0..points {
-            let r = p * points + q;
-            if k[r] == lose {
-                continue;
-            }
-            let new = threshold(&k, p, q);
-            if new > k[r] {
-                let old = k[r];
-                k[r] = new;
-                notify(&k, &mut dirty, &mut work, p, q, old);
-            }
-        }
-    }
+    // Chaotic iteration by events. `told[r]` is the value of k[r] the rows reading it have seen;
+    // r is on the worklist exactly while told[r] ≠ k[r]. Invariant: every row either equals its
+    // right-hand side or reads a row with a pending event that will recompute it. Each update
+    // sets a row to at most its right-hand side, so from the top the iteration stays above the
+    // greatest fixed point and ends on it (k only grows, ≤ N: at most N events per row).
+    let mut told = crate::memory::zeroed::<u8>(m * points);
+    let mut work: Vec<u32> = (0..m * points)
+        .filter(|&r| k[r] == lose)
+        .map(|r| r as u32)
+        .collect();
+    let adversarial = semantics == Semantics::Adversarial;
     while let Some(r) = work.pop() {
         let r = r as usize;
-        dirty[r] = false;
+        let (old, new) = (told[r], k[r]);
+        told[r] = new;
         let (p, q) = (r / points, r % points);
-        let new = threshold(&k, p, q);
-        if new > k[r] {
-            let old = k[r];
-            k[r] = new;
-            notify(&k, &mut dirty, &mut work, p, q, old);
+        // Rows (p, q0) with q ∈ post_p(q0) read k(p, q) through max (adversarial) or min.
+        for &q0 in preds[p].row(q) {
+            let r0 = p * points + q0 as usize;
+            let cur = k[r0];
+            if cur == lose {
+                continue;
+            }
+            // Adversarial, q not lost: stay and switch are unchanged by this event, and the max
+            // over post_p(q0) is now at least `new`, so the right-hand side is max(cur, new − 1)
+            // (new ≥ 1: it grew). Otherwise (q lost: stay may fail; or choice: the min may move)
+            // the whole right-hand side is recomputed.
+            let cand = if adversarial && new < lose {
+                new - 1
+            } else {
+                threshold(&k, p, q0 as usize)
+            };
+            if cand > cur {
+                if told[r0] == cur {
+                    work.push(r0 as u32);
+                }
+                k[r0] = cand;
+            }
+        }
+        if old != 0 {
+            continue;
+        }
+        // q left k = 0 in mode p: rows (p2, q0) of other modes lose the option to switch to p
+        // there. It matters only to rows whose stay fails; adversarial with N ≥ 2 those are
+        // exactly the rows at N − 1 (a stay fails iff a successor is at N, and then the row is
+        // N − 1 or lost), up to pending events, which recompute them anyway.
+        for p2 in (0..m).filter(|&p2| p2 != p) {
+            for &q0 in preds[p2].row(q) {
+                let r0 = p2 * points + q0 as usize;
+                let cur = k[r0];
+                if cur == lose || (adversarial && n >= 2 && cur != lose - 1) {
+                    continue;
+                }
+                let cand = threshold(&k, p2, q0 as usize);
+                if cand > cur {
+                    if told[r0] == cur {
+                        work.push(r0 as u32);
+                    }
+                    k[r0] = cand;
+                }
+            }
         }
     }
     masks(a, &k, n, semantics)

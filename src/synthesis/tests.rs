@@ -370,3 +370,30 @@ fn threshold_solver_equals_the_product_game() {
         }
     }
 }
+
+/// The event-driven threshold solver against the explicit product game on a finer dwell lattice
+/// (spacing 0.05, 38 000 points, 309 000 product states), where long chains of threshold
+/// increases and switches between the modes occur.
+#[test]
+fn threshold_solver_equals_the_product_game_on_a_finer_lattice() {
+    let text = spec("dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(20*sqrt(2))",
+    );
+    let c = certified(&text);
+    let n = c.dwell_steps.unwrap() as usize;
+    let a = abstraction::build(&c);
+    assert!(a.points() > 30_000, "{}", a.points());
+    let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+    let safe = safe_points(&a, &c.safe, &c.avoid);
+    let arena = DwellArena::new(&a, &preds, n);
+    for sem in [Semantics::Adversarial, Semantics::Choice] {
+        let product = arena.pack(&safety(&arena, &safe, sem));
+        let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
+        assert_eq!(thresholds, product, "{sem:?}");
+        let winning = product.iter().filter(|&&m| m != 0).count();
+        assert!(winning > 0 && winning < product.len(), "{sem:?}: {winning}");
+        // Both counter phases and both single-mode sets occur.
+        assert!(product.contains(&1) && product.contains(&2) && product.contains(&3));
+    }
+}
