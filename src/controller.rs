@@ -100,7 +100,13 @@ impl Controller {
 
     pub fn winning_states(&self) -> usize {
         match self.mask_bytes() {
-            1 => self.allowed.iter().filter(|&&m| m != 0).count(),
+            1 => {
+                use rayon::prelude::*;
+                self.allowed
+                    .par_chunks(1 << 18)
+                    .map(|b| b.iter().filter(|&&m| m != 0).count())
+                    .sum()
+            }
             _ => (0..self.states()).filter(|&s| self.is_winning(s)).count(),
         }
     }

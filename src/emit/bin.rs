@@ -620,6 +620,10 @@ fn high_bits_clear(allowed: &[u8], m: usize) -> bool {
         return true;
     }
     let high = !((1u8 << (m % 8)) - 1);
+    if mask_bytes == 1 {
+        // One byte per state: or them all (vectorised), then test once.
+        return allowed.iter().fold(0u8, |acc, &b| acc | b) & high == 0;
+    }
     allowed
         .chunks_exact(mask_bytes)
         .all(|mask| mask[mask_bytes - 1] & high == 0)
@@ -641,26 +645,28 @@ fn pack_allowed(out: &mut Vec<u8>, allowed: &[u8], m: usize) {
     }
 }
 
-/// m ∈ {1, 2, 4}: exactly 8 / M states per byte, one mask byte each.
+/// m ∈ {1, 2, 4}: exactly 8 / M states per byte, one mask byte each. Megabytes for a dwell-time
+/// controller: packed in parallel over fixed blocks (the bytes do not depend on the split).
 fn pack_small<const M: usize>(out: &mut Vec<u8>, allowed: &[u8]) {
+    use rayon::prelude::*;
+    /// Packed bytes per parallel task.
+    const BLOCK: usize = 1 << 16;
     let per = 8 / M;
-    out.reserve(allowed.len().div_ceil(per));
-    let mut chunks = allowed.chunks_exact(per);
-    for chunk in &mut chunks {
-        let mut byte = 0u8;
-        for (k, &mask) in chunk.iter().enumerate() {
-            byte |= mask << (k * M);
-        }
-        out.push(byte);
-    }
-    let rest = chunks.remainder();
-    if !rest.is_empty() {
-        let mut byte = 0u8;
-        for (k, &mask) in rest.iter().enumerate() {
-            byte |= mask << (k * M);
-        }
-        out.push(byte);
-    }
+    let start = out.len();
+    out.resize(start + allowed.len().div_ceil(per), 0);
+    // ⌈⌈len/per⌉/BLOCK⌉ = ⌈len/(per·BLOCK)⌉: both sides have the same number of blocks.
+    out[start..]
+        .par_chunks_mut(BLOCK)
+        .zip(allowed.par_chunks(BLOCK * per))
+        .for_each(|(bytes, masks)| {
+            for (byte, states) in bytes.iter_mut().zip(masks.chunks(per)) {
+                let mut b = 0u8;
+                for (k, &mask) in states.iter().enumerate() {
+                    b |= mask << (k * M);
+                }
+                *byte = b;
+            }
+        });
 }
 
 /// Any m: a bit accumulator fed one mask byte (8 bits, or the rest of m in a set's last byte)

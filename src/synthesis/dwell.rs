@@ -95,11 +95,12 @@ pub fn safety(
         .map(|r| r as u32)
         .collect();
     let adversarial = semantics == Semantics::Adversarial;
+    let by_points = super::arena::FastDiv::new(points);
     while let Some(r) = work.pop() {
         let r = r as usize;
         let (old, new) = (told[r], k[r]);
         told[r] = new;
-        let (p, q) = (r / points, r % points);
+        let (p, q) = by_points.divmod(r);
         // Rows (p, q0) with q ∈ post_p(q0) read k(p, q) through max (adversarial) or min.
         for &q0 in preds[p].row(q) {
             let r0 = p * points + q0 as usize;

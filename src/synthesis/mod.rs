@@ -247,23 +247,42 @@ pub fn reach_avoid<A: Arena>(
 /// How many winning states allow each set of modes: (mask, count), by mask.
 pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
     if c.mask_bytes() == 1 {
-        // Up to 8 modes: one counter per possible mask, four interleaved histograms so that runs
-        // of equal masks do not serialize on one counter.
-        let mut counts = [[0usize; 256]; 4];
-        let mut chunks = c.allowed.chunks_exact(4);
-        for w in &mut chunks {
-            counts[0][w[0] as usize] += 1;
-            counts[1][w[1] as usize] += 1;
-            counts[2][w[2] as usize] += 1;
-            counts[3][w[3] as usize] += 1;
-        }
-        for &m in chunks.remainder() {
-            counts[0][m as usize] += 1;
-        }
+        // Up to 8 modes: one counter per possible mask, in parallel over fixed blocks (integer
+        // sums: the same for any split). Within a block, four interleaved histograms, so that
+        // runs of equal masks do not serialize on one counter.
+        let counts = c
+            .allowed
+            .par_chunks(1 << 18)
+            .map(|block| {
+                let mut h = [[0usize; 256]; 4];
+                let mut quads = block.chunks_exact(4);
+                for w in &mut quads {
+                    h[0][w[0] as usize] += 1;
+                    h[1][w[1] as usize] += 1;
+                    h[2][w[2] as usize] += 1;
+                    h[3][w[3] as usize] += 1;
+                }
+                for &m in quads.remainder() {
+                    h[0][m as usize] += 1;
+                }
+                let mut total = [0usize; 256];
+                for (m, t) in total.iter_mut().enumerate() {
+                    *t = h.iter().map(|x| x[m]).sum();
+                }
+                total
+            })
+            .reduce(
+                || [0usize; 256],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                    a
+                },
+            );
         return (1..256)
-            .map(|m| (m, counts.iter().map(|h| h[m]).sum::<usize>()))
-            .filter(|&(_, k)| k > 0)
-            .map(|(m, k)| (vec![m as u8], k))
+            .filter(|&m| counts[m] > 0)
+            .map(|m| (vec![m as u8], counts[m]))
             .collect();
     }
     let mut map: std::collections::BTreeMap<&[u8], usize> = Default::default();
