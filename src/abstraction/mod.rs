@@ -38,20 +38,37 @@ impl Csr {
     /// The transposed table over `columns` rows: row q' lists every r with q' in row r,
     /// increasing (the predecessor lists the games walk).
     pub fn transpose(&self, columns: usize) -> Csr {
+        self.transpose_of(columns, |_| true)
+    }
+
+    /// [`Csr::transpose`] of the rows r with `keep[r]` only. The games pass the safe points:
+    /// an unsafe point is never winning, so no update ever needs to reach it, and the lists of
+    /// the (many) points inside an avoid box or outside the safe set come out empty.
+    pub fn transpose_kept(&self, columns: usize, keep: &[bool]) -> Csr {
+        assert_eq!(keep.len(), self.rows(), "one flag per row");
+        self.transpose_of(columns, |r| keep[r])
+    }
+
+    fn transpose_of(&self, columns: usize, keep: impl Fn(usize) -> bool) -> Csr {
         // Counts at t + 2, prefix sums so that offsets[t + 1] is the start of row t, then the
         // scatter advances offsets[t + 1] to the end of row t = the start of row t + 1: the
         // offsets come out right with no second array (the classic shifted counting sort).
         let mut offsets = crate::memory::zeroed::<u32>(columns + 2);
-        for &t in &self.targets {
-            offsets[t as usize + 2] += 1;
+        let mut edges = 0usize;
+        for r in (0..self.rows()).filter(|&r| keep(r)) {
+            let row = self.row(r);
+            edges += row.len();
+            for &t in row {
+                offsets[t as usize + 2] += 1;
+            }
         }
         let mut acc = 0u32;
         for o in offsets.iter_mut() {
             acc += *o;
             *o = acc;
         }
-        let mut targets = vec![0u32; self.targets.len()];
-        for r in 0..self.rows() {
+        let mut targets = vec![0u32; edges];
+        for r in (0..self.rows()).filter(|&r| keep(r)) {
             for &t in self.row(r) {
                 let f = &mut offsets[t as usize + 1];
                 targets[*f as usize] = r as u32;
@@ -509,5 +526,9 @@ mod transpose_tests {
         assert_eq!(t.row(2), &[2]);
         assert_eq!(t.row(3), &[0, 2]);
         assert_eq!(t.transpose(3), c);
+        let kept = c.transpose_kept(4, &[false, true, true]);
+        assert_eq!(kept.row(0), &[] as &[u32]);
+        assert_eq!(kept.row(3), &[2]);
+        assert_eq!(kept.targets.len(), 3);
     }
 }

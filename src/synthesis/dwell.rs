@@ -26,6 +26,10 @@
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::syntax::ast::Semantics;
+use rayon::prelude::*;
+
+/// Rows per parallel work item of the initialisation (fixed: independent of the thread count).
+const BLOCK: usize = 1 << 16;
 
 /// The allowed-mode masks (one byte per product state, m ≤ 8, index (p·N + i)·P + q) of the
 /// most permissive safety controller on the dwell-time product.
@@ -44,14 +48,25 @@ pub fn safety(
     let lose = n as u8;
     // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
     // other row starts at 0 (everything winning: the top of the lattice) and only grows.
-    let mut k = crate::memory::zeroed::<u8>(m * points);
-    for (p, post) in a.posts.iter().enumerate() {
-        for (q, x) in k[p * points..(p + 1) * points].iter_mut().enumerate() {
-            if !safe[q] || post.row(q).is_empty() {
-                *x = lose;
+    let mut k = vec![0u8; m * points];
+    // In parallel over fixed blocks of rows, each listing its lost rows (the first events) in
+    // index order.
+    let seeds: Vec<Vec<u32>> = k
+        .par_chunks_mut(BLOCK)
+        .enumerate()
+        .map(|(b, block)| {
+            let mut lost = Vec::new();
+            for (j, x) in block.iter_mut().enumerate() {
+                let r = b * BLOCK + j;
+                let (p, q) = (r / points, r % points);
+                if !safe[q] || a.post(q as u32, p).is_empty() {
+                    *x = lose;
+                    lost.push(r as u32);
+                }
             }
-        }
-    }
+            lost
+        })
+        .collect();
     // The full right-hand side of the fixed-point equation of row (p, q).
     let threshold = |k: &[u8], p: usize, q: usize| -> u8 {
         let s = a.post(q as u32, p);
@@ -90,12 +105,36 @@ pub fn safety(
     // sets a row to at most its right-hand side, so from the top the iteration stays above the
     // greatest fixed point and ends on it (k only grows, ≤ N: at most N events per row).
     let mut told = crate::memory::zeroed::<u8>(m * points);
-    let mut work: Vec<u32> = (0..m * points)
-        .filter(|&r| k[r] == lose)
-        .map(|r| r as u32)
-        .collect();
+    let mut work: Vec<u32> = Vec::with_capacity(seeds.iter().map(Vec::len).sum());
+    for s in &seeds {
+        work.extend_from_slice(s);
+    }
+    drop(seeds);
     let adversarial = semantics == Semantics::Adversarial;
     let by_points = super::arena::FastDiv::new(points);
+    // Adversarial with N ≥ 2: watched[q'] iff some row at N − 1 has q' among its successors
+    // (set when the row gets there, never cleared). Only such rows care whether q' is at 0 in
+    // another mode (below), so most events skip the other modes' predecessor lists entirely.
+    let watch = adversarial && n >= 2;
+    let mut watched = crate::memory::zeroed::<bool>(if watch { points } else { 0 });
+    let raise = |k: &mut [u8],
+                 work: &mut Vec<u32>,
+                 watched: &mut [bool],
+                 told: &[u8],
+                 r0: usize,
+                 cur: u8,
+                 cand: u8| {
+        if told[r0] == cur {
+            work.push(r0 as u32);
+        }
+        k[r0] = cand;
+        if watch && cand == lose - 1 {
+            let (p0, q0) = by_points.divmod(r0);
+            for &t in a.post(q0 as u32, p0) {
+                watched[t as usize] = true;
+            }
+        }
+    };
     while let Some(r) = work.pop() {
         let r = r as usize;
         let (old, new) = (told[r], k[r]);
@@ -118,13 +157,10 @@ pub fn safety(
                 threshold(&k, p, q0 as usize)
             };
             if cand > cur {
-                if told[r0] == cur {
-                    work.push(r0 as u32);
-                }
-                k[r0] = cand;
+                raise(&mut k, &mut work, &mut watched, &told, r0, cur, cand);
             }
         }
-        if old != 0 {
+        if old != 0 || (watch && !watched[q]) {
             continue;
         }
         // q left k = 0 in mode p: rows (p2, q0) of other modes lose the option to switch to p
@@ -140,10 +176,7 @@ pub fn safety(
                 }
                 let cand = threshold(&k, p2, q0 as usize);
                 if cand > cur {
-                    if told[r0] == cur {
-                        work.push(r0 as u32);
-                    }
-                    k[r0] = cand;
+                    raise(&mut k, &mut work, &mut watched, &told, r0, cur, cand);
                 }
             }
         }
@@ -153,44 +186,51 @@ pub fn safety(
 
 /// The allowed modes of every product state from the thresholds.
 fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
-    use rayon::prelude::*;
     let (m, points) = (a.modes(), a.points());
     let lose = n as u8;
     let mut out = vec![0u8; m * n * points];
+    // Planes (p, i) in parallel, and each in fixed blocks: the planes at i = N − 1 do nearly all
+    // the work, and blocks let both threads share them.
     out.par_chunks_mut(points)
         .enumerate()
         .for_each(|(plane, masks)| {
             let (p, i) = (plane / n, plane % n);
             let row = &k[p * points..(p + 1) * points];
-            for (q, mask) in masks.iter_mut().enumerate() {
-                if (i as u8) < row[q] {
-                    continue; // not winning
-                }
-                if i < n - 1 {
-                    *mask = 1 << p;
-                    continue;
-                }
-                let s = a.post(q as u32, p);
-                let all_or_any = |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
-                    Semantics::Adversarial => {
-                        !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
+            masks
+                .par_chunks_mut(BLOCK)
+                .enumerate()
+                .for_each(|(b, block)| {
+                    for (j, mask) in block.iter_mut().enumerate() {
+                        let q = b * BLOCK + j;
+                        if (i as u8) < row[q] {
+                            continue; // not winning
+                        }
+                        if i < n - 1 {
+                            *mask = 1 << p;
+                            continue;
+                        }
+                        let s = a.post(q as u32, p);
+                        let all_or_any = |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
+                            Semantics::Adversarial => {
+                                !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
+                            }
+                            Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
+                        };
+                        let mut bits = 0u8;
+                        for p2 in 0..m {
+                            let row2 = &k[p2 * points..(p2 + 1) * points];
+                            let ok = if p2 == p {
+                                all_or_any(row2, &|v| v < lose)
+                            } else {
+                                all_or_any(row2, &|v| v == 0)
+                            };
+                            if ok {
+                                bits |= 1 << p2;
+                            }
+                        }
+                        *mask = bits;
                     }
-                    Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
-                };
-                let mut bits = 0u8;
-                for p2 in 0..m {
-                    let row2 = &k[p2 * points..(p2 + 1) * points];
-                    let ok = if p2 == p {
-                        all_or_any(row2, &|v| v < lose)
-                    } else {
-                        all_or_any(row2, &|v| v == 0)
-                    };
-                    if ok {
-                        bits |= 1 << p2;
-                    }
-                }
-                *mask = bits;
-            }
+                });
         });
     out
 }

@@ -81,7 +81,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     let preds: Vec<Csr> = a
         .posts
         .par_iter()
-        .map(|p| p.transpose(a.points()))
+        .map(|p| p.transpose_kept(a.points(), &safe))
         .collect();
     let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
         (None, None) if a.modes() <= 8 && semantics == Semantics::Adversarial => {
