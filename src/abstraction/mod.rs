@@ -159,14 +159,7 @@ pub fn build(c: &Certified) -> Abstraction {
         .collect();
     let geometries: Vec<Geometry> = flows
         .iter()
-        .map(|(phi, psi)| Geometry {
-            phi,
-            psi,
-            eta: c.eta,
-            h: c.lattice.spacing,
-            lo: &lo,
-            shape: &shape,
-        })
+        .map(|(phi, psi)| Geometry::new(phi, psi, c.eta, c.lattice.spacing, &lo, &shape))
         .collect();
     let chunks = points.div_ceil(CHUNK);
     let mut parts: Vec<(Vec<u32>, Vec<u32>)> = (0..geometries.len() * chunks)
@@ -225,19 +218,29 @@ fn assemble(points: usize, parts: &mut [(Vec<u32>, Vec<u32>)]) -> Csr {
     Csr { offsets, targets }
 }
 
-/// ⌊x⌋ for |x| < 2⁵⁰, without a libm call (the baseline x86-64 target has no rounding
-/// instruction, and this runs for every candidate of every post).
+/// x rounded to the nearest integer (ties to even), for |x| < 2⁵¹: adding 1.5·2⁵² leaves no
+/// fraction bits, and the integer then sits in the low bits of the sum's representation. Plain
+/// float and integer operations: no libm call (the baseline x86-64 target has no rounding
+/// instruction) and none of the range checks of a saturating `as` cast, for every candidate box
+/// of every post.
+#[inline]
+fn round_to_int(x: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵²
+    (x + MAGIC).to_bits() as i64 - MAGIC.to_bits() as i64
+}
+
+/// ⌊x⌋ for |x| < 2⁵⁰ (callers check against `MAX_INDEX`).
 #[inline]
 fn floor(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) > x { t - 1 } else { t }
+    let r = round_to_int(x);
+    r - ((r as f64 > x) as i64)
 }
 
 /// ⌈x⌉ for |x| < 2⁵⁰.
 #[inline]
 fn ceil(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) < x { t + 1 } else { t }
+    let r = round_to_int(x);
+    r + (((r as f64) < x) as i64)
 }
 
 /// What one mode's successor computation needs.
@@ -248,9 +251,46 @@ struct Geometry<'a> {
     h: f64,
     lo: &'a [i64],
     shape: &'a [u64],
+    /// `coords[i][k]` = (lo_i + k)·h, the coordinate of index k on axis i.
+    coords: Vec<Vec<f64>>,
+    /// `first[i][k]` = ψ_i + Φ_i0·coords[0][k]: the first partial sum of post coordinate i,
+    /// which depends on the first axis only. Tabulating products and partial sums changes no
+    /// floating-point operation, only how often it is done.
+    first: Vec<Vec<f64>>,
 }
 
-impl Geometry<'_> {
+impl<'a> Geometry<'a> {
+    fn new(
+        phi: &'a [f64],
+        psi: &'a [f64],
+        eta: f64,
+        h: f64,
+        lo: &'a [i64],
+        shape: &'a [u64],
+    ) -> Self {
+        let n = shape.len();
+        let coords: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..shape[i] as i64)
+                    .map(|k| (lo[i] + k) as f64 * h)
+                    .collect()
+            })
+            .collect();
+        let first = (0..n)
+            .map(|i| coords[0].iter().map(|&x| psi[i] + phi[i * n] * x).collect())
+            .collect();
+        Geometry {
+            phi,
+            psi,
+            eta,
+            h,
+            lo,
+            shape,
+            coords,
+            first,
+        }
+    }
+
     /// Successor counts and concatenated successor lists of the points in `range`.
     fn rows(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
         let n = self.shape.len();
@@ -307,39 +347,51 @@ impl Geometry<'_> {
         let (inv_h, eta2) = (1.0 / h, eta * eta);
         let (lo0, lo1) = (self.lo[0], self.lo[1]);
         let (s0, s1) = (self.shape[0] as i64, self.shape[1] as i64);
-        let (p00, p01, p10, p11) = (self.phi[0], self.phi[1], self.phi[2], self.phi[3]);
-        let (c0, c1) = (self.psi[0], self.psi[1]);
-        let mut d0 = range.start as i64 % s0;
-        let mut d1 = range.start as i64 / s0;
+        let (p01, p11) = (self.phi[1], self.phi[3]);
+        let (xs0, xs1) = (&self.coords[0], &self.coords[1]);
+        let (f0, f1) = (&self.first[0], &self.first[1]);
+        let mut d0 = range.start % s0 as usize;
+        let mut d1 = range.start / s0 as usize;
+        // p01·x1 and p11·x1 for the current line.
+        let (mut t0, mut t1) = (p01 * xs1[d1], p11 * xs1[d1]);
         for _q in range {
-            let x0 = (lo0 + d0) as f64 * h;
-            let x1 = (lo1 + d1) as f64 * h;
+            // c + p·x0 + p'·x1, evaluated left to right as in the general path.
+            let y0 = f0[d0] + t0;
+            let y1 = f1[d0] + t1;
             d0 += 1;
-            if d0 == s0 {
+            if d0 == s0 as usize {
                 d0 = 0;
                 d1 += 1;
+                if d1 < s1 as usize {
+                    (t0, t1) = (p01 * xs1[d1], p11 * xs1[d1]);
+                }
             }
-            let y0 = c0 + p00 * x0 + p01 * x1;
-            let y1 = c1 + p10 * x0 + p11 * x1;
             let before = succ.len();
             let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
             let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
+            // Far outside (or not finite): no candidate. Then each axis's candidate range,
+            // leaving as soon as one is empty (a post off the domain, the common case at edges).
             if a0.abs() < MAX_INDEX
                 && b0.abs() < MAX_INDEX
                 && a1.abs() < MAX_INDEX
                 && b1.abs() < MAX_INDEX
             {
-                let (from0, to0) = ((ceil(a0) - lo0).max(0), (floor(b0) - lo0).min(s0 - 1));
                 let (from1, to1) = ((ceil(a1) - lo1).max(0), (floor(b1) - lo1).min(s1 - 1));
-                for k1 in from1..=to1 {
-                    let e1 = y1 - (lo1 + k1) as f64 * h;
+                let (from0, to0) = ((ceil(a0) - lo0).max(0), (floor(b0) - lo0).min(s0 - 1));
+                let mut k1 = from1;
+                while k1 <= to1 && from0 <= to0 {
+                    let e1 = y1 - xs1[k1 as usize];
                     let e1s = e1 * e1;
-                    for k0 in from0..=to0 {
-                        let e0 = y0 - (lo0 + k0) as f64 * h;
+                    let base = k1 * s0;
+                    let mut k0 = from0;
+                    while k0 <= to0 {
+                        let e0 = y0 - xs0[k0 as usize];
                         if e0 * e0 + e1s <= eta2 {
-                            succ.push((k0 + k1 * s0) as u32);
+                            succ.push((k0 + base) as u32);
                         }
+                        k0 += 1;
                     }
+                    k1 += 1;
                 }
             }
             counts.push((succ.len() - before) as u32);
@@ -455,14 +507,7 @@ mod tests {
             for m in &c.modes {
                 let phi: Vec<f64> = (0..4).map(|e| m.flow.phi[(e / 2, e % 2)]).collect();
                 let psi: Vec<f64> = m.flow.psi.iter().copied().collect();
-                let g = Geometry {
-                    phi: &phi,
-                    psi: &psi,
-                    eta: c.eta,
-                    h: c.lattice.spacing,
-                    lo: &c.lattice.lo,
-                    shape: &shape,
-                };
+                let g = Geometry::new(&phi, &psi, c.eta, c.lattice.spacing, &c.lattice.lo, &shape);
                 let points = shape.iter().product::<u64>() as usize;
                 // The general path, forced by calling it directly.
                 let mut general = (Vec::new(), Vec::new());
@@ -507,6 +552,41 @@ mod tests {
             .install(|| build(&c));
         assert_eq!(one, two);
         assert_eq!(one.points(), 642_001);
+    }
+}
+
+#[cfg(test)]
+mod rounding_tests {
+    /// Against the library's floor and ceil near integers, halves and the ends of the range.
+    #[test]
+    fn floor_and_ceil_match_the_library() {
+        let mut xs = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 1e-300, -1e-300];
+        for k in [0i64, 1, 2, 3, 7, 1000, 123_456_789, 1 << 40, (1 << 50) - 1] {
+            for sign in [1.0, -1.0] {
+                let x = sign * k as f64;
+                xs.extend([x, x + 0.5, x - 0.5, x + 0.25, x - 0.75]);
+                xs.extend([
+                    x.next_up(),
+                    x.next_down(),
+                    (x + 0.5).next_up(),
+                    (x - 0.5).next_down(),
+                ]);
+            }
+        }
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..100_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let scale = [1.0, 1e3, 1e6, 1e12, 1e15][(seed % 5) as usize];
+            xs.push(((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * scale);
+        }
+        for x in xs {
+            if x.abs() < super::MAX_INDEX {
+                assert_eq!(super::floor(x), x.floor() as i64, "floor {x:e}");
+                assert_eq!(super::ceil(x), x.ceil() as i64, "ceil {x:e}");
+            }
+        }
     }
 }
 
