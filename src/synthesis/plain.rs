@@ -3,14 +3,15 @@
 //!
 //! Each state keeps one byte, bit p set while mode p is allowed (all of post_p(q) winning). That
 //! byte *is* the controller's allowed-mode set (one mask byte per state), so nothing is packed
-//! afterwards, and a state is winning exactly while its byte is nonzero. The worklist holds the
-//! states that left W; popping t clears bit p of every q ∈ pred_p(t), and a q whose byte reaches
-//! 0 is pushed: each predecessor edge is read once, the linear-time algorithm of the generic
-//! solver with one byte of state per point instead of one per (point, mode). A test checks it
-//! equals the generic solver.
+//! afterwards, and a state is winning exactly while its byte is nonzero. The states that left W
+//! are processed level by level: t clears bit p of every q ∈ pred_p(t), and a q whose byte
+//! reaches 0 joins the next level. Each predecessor edge is read once, the linear-time algorithm
+//! of the generic solver with one byte of state per point instead of one per (point, mode), and
+//! large levels are shared between the threads. A test checks it equals the generic solver.
 
 use crate::abstraction::{Abstraction, Csr};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Points per parallel work item (fixed: the result never depends on the thread count).
 const CHUNK: usize = 16384;
@@ -48,28 +49,67 @@ pub fn safety(a: &Abstraction, preds: &[Csr], safe: &[bool]) -> Vec<u8> {
             lost
         })
         .collect();
-    let mut work: Vec<u32> = Vec::with_capacity(losing.iter().map(Vec::len).sum());
+    let mut frontier: Vec<u32> = Vec::with_capacity(losing.iter().map(Vec::len).sum());
     for l in &losing {
-        work.extend_from_slice(l);
+        frontier.extend_from_slice(l);
     }
     drop(losing);
-    while let Some(t) = work.pop() {
-        let t = t as usize;
+    // Level by level: the states that left W, then those that left because of them, … Each
+    // predecessor edge is still read once (a bit is cleared at most once). A large level is
+    // split over the threads; the bits are atomics, and exactly one thread sees a byte reach 0
+    // (fetch_and returns the old value), so each state enters the next level once. The levels'
+    // order may vary with the thread count, the greatest fixed point, which is all that is
+    // returned, does not.
+    let mask: Vec<AtomicU8> = mask.into_iter().map(AtomicU8::new).collect();
+    let clear = |t: u32, parallel: bool, out: &mut Vec<u32>| {
         for (p, pred) in preds.iter().enumerate() {
             let bit = 1u8 << p;
-            for &q in pred.row(t) {
-                let g = mask[q as usize];
-                if g & bit != 0 {
-                    mask[q as usize] = g & !bit;
-                    if g == bit {
-                        work.push(q);
-                    }
+            for &q in pred.row(t as usize) {
+                let cell = &mask[q as usize];
+                let g = cell.load(Ordering::Relaxed);
+                if g & bit == 0 {
+                    continue;
+                }
+                let old = if parallel {
+                    cell.fetch_and(!bit, Ordering::Relaxed)
+                } else {
+                    cell.store(g & !bit, Ordering::Relaxed);
+                    g
+                };
+                if old == bit {
+                    out.push(q);
                 }
             }
         }
+    };
+    while !frontier.is_empty() {
+        frontier = if frontier.len() < PARALLEL_LEVEL {
+            let mut next = Vec::new();
+            for &t in &frontier {
+                clear(t, false, &mut next);
+            }
+            next
+        } else {
+            let parts: Vec<Vec<u32>> = frontier
+                .par_chunks(LEVEL_BLOCK)
+                .map(|ts| {
+                    let mut next = Vec::new();
+                    for &t in ts {
+                        clear(t, true, &mut next);
+                    }
+                    next
+                })
+                .collect();
+            parts.concat()
+        };
     }
-    mask
+    mask.into_iter().map(AtomicU8::into_inner).collect()
 }
+
+/// Levels with at least this many states are split over the threads.
+const PARALLEL_LEVEL: usize = 8192;
+/// States of a level per parallel work item.
+const LEVEL_BLOCK: usize = 2048;
 
 #[cfg(test)]
 mod tests {
