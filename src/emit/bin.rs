@@ -659,14 +659,46 @@ fn pack_small<const M: usize>(out: &mut Vec<u8>, allowed: &[u8]) {
         .par_chunks_mut(BLOCK)
         .zip(allowed.par_chunks(BLOCK * per))
         .for_each(|(bytes, masks)| {
-            for (byte, states) in bytes.iter_mut().zip(masks.chunks(per)) {
+            let mut groups = masks.chunks_exact(per);
+            for (byte, states) in bytes.iter_mut().zip(&mut groups) {
+                *byte = pack_group::<M>(states);
+            }
+            // The last byte of the stream may hold fewer than 8 / M states.
+            let rest = groups.remainder();
+            if !rest.is_empty() {
                 let mut b = 0u8;
-                for (k, &mask) in states.iter().enumerate() {
+                for (k, &mask) in rest.iter().enumerate() {
                     b |= mask << (k * M);
                 }
-                *byte = b;
+                bytes[bytes.len() - 1] = b;
             }
         });
+}
+
+/// 8 / M mask bytes (each < 2^M) into one byte, the first in the low bits: shifts and masks on
+/// one machine word, which the compiler vectorises.
+#[inline]
+fn pack_group<const M: usize>(states: &[u8]) -> u8 {
+    match M {
+        1 => {
+            let x = u64::from_le_bytes(states.try_into().expect("8 states"));
+            // Bit 8k of x to bit 56 + k: the multiplier has bits 7i (i = 1..8), and 8k + 7i lands
+            // in the top byte exactly when i = 8 − k; all products 8k + 7i are distinct, so
+            // nothing carries (the classic byte-gather multiplication).
+            (((x & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080)) >> 56) as u8
+        }
+        2 => {
+            let x = u32::from_le_bytes(states.try_into().expect("4 states"));
+            ((x & 0x3) | ((x >> 6) & 0xC) | ((x >> 12) & 0x30) | ((x >> 18) & 0xC0)) as u8
+        }
+        _ => {
+            let mut b = 0u8;
+            for (k, &mask) in states.iter().enumerate() {
+                b |= mask << (k * M);
+            }
+            b
+        }
+    }
 }
 
 /// Any m: a bit accumulator fed one mask byte (8 bits, or the rest of m in a set's last byte)
@@ -891,6 +923,30 @@ fn payload(bytes: &[u8]) -> Result<Controller, FormatError> {
 
 #[cfg(test)]
 mod tests {
+    /// The word-at-a-time packing for m ∈ {1, 2, 4} against the bit accumulator, on random
+    /// sets and on every length up to three bytes' worth (the partial last byte).
+    #[test]
+    fn fast_packing_equals_the_generic_one() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for m in [1usize, 2, 4] {
+            for len in (0..=25).chain([1000, 70_001, 300_007]) {
+                let allowed: Vec<u8> = (0..len)
+                    .map(|_| {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 7;
+                        seed ^= seed << 17;
+                        (seed >> 32) as u8 & ((1u16 << m) - 1) as u8
+                    })
+                    .collect();
+                let (mut fast, mut generic) = (vec![0xAA], vec![0xAA]);
+                super::pack_allowed(&mut fast, &allowed, m);
+                super::pack_generic(&mut generic, &allowed, m);
+                assert_eq!(fast, generic, "m={m} len={len}");
+                assert_eq!(fast.len(), 1 + (len * m).div_ceil(8));
+            }
+        }
+    }
+
     use super::*;
     use crate::controller::UNREACHABLE;
 

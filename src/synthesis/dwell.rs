@@ -149,10 +149,14 @@ pub fn safety(
             }
             // Adversarial, q not lost: stay and switch are unchanged by this event, and the max
             // over post_p(q0) is now at least `new`, so the right-hand side is max(cur, new − 1)
-            // (new ≥ 1: it grew). Otherwise (q lost: stay may fail; or choice: the min may move)
+            // (new ≥ 1: it grew). Adversarial with N ≥ 2, q lost and the row already at N − 1:
+            // its stay had failed before, and its switch options are unchanged, so is its
+            // right-hand side. Otherwise (q lost: stay may fail; or choice: the min may move)
             // the whole right-hand side is recomputed.
             let cand = if adversarial && new < lose {
                 new - 1
+            } else if watch && cur == lose - 1 {
+                continue;
             } else {
                 threshold(&k, p, q0 as usize)
             };
