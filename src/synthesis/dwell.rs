@@ -56,12 +56,19 @@ pub fn safety(
         .enumerate()
         .map(|(b, block)| {
             let mut lost = Vec::new();
+            // (p, q) of the block's first row, then advanced row by row: no division per row.
+            let r0 = b * BLOCK;
+            let (mut p, mut q) = (r0 / points, r0 % points);
+            let mut offsets = &a.posts[p].offsets;
             for (j, x) in block.iter_mut().enumerate() {
-                let r = b * BLOCK + j;
-                let (p, q) = (r / points, r % points);
-                if !safe[q] || a.post(q as u32, p).is_empty() {
+                if !safe[q] || offsets[q] == offsets[q + 1] {
                     *x = lose;
-                    lost.push(r as u32);
+                    lost.push((r0 + j) as u32);
+                }
+                q += 1;
+                if q == points && p + 1 < m {
+                    (p, q) = (p + 1, 0);
+                    offsets = &a.posts[p].offsets;
                 }
             }
             lost
