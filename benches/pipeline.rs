@@ -1,6 +1,6 @@
 //! Per-stage benchmarks of `swc synth` on the paper's examples: check, abstract, solve, encode,
 //! and the whole in-process pipeline. Run with `cargo bench --bench pipeline`; whole-process
-//! wall time and peak RSS are measured by `bench/run.sh`.
+//! wall time and peak RSS are measured by `bench/run.py`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

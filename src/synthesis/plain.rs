@@ -82,26 +82,30 @@ pub fn safety(a: &Abstraction, preds: &[Csr], safe: &[bool]) -> Vec<u8> {
             }
         }
     };
+    let mut next = Vec::new();
     while !frontier.is_empty() {
-        frontier = if frontier.len() < PARALLEL_LEVEL {
-            let mut next = Vec::new();
+        next.clear();
+        if frontier.len() < PARALLEL_LEVEL {
             for &t in &frontier {
                 clear(t, false, &mut next);
             }
-            next
         } else {
             let parts: Vec<Vec<u32>> = frontier
                 .par_chunks(LEVEL_BLOCK)
                 .map(|ts| {
-                    let mut next = Vec::new();
+                    let mut part = Vec::new();
                     for &t in ts {
-                        clear(t, true, &mut next);
+                        clear(t, true, &mut part);
                     }
-                    next
+                    part
                 })
                 .collect();
-            parts.concat()
-        };
+            for part in parts {
+                next.extend_from_slice(&part);
+            }
+        }
+        // The two level buffers swap roles: no allocation per level once they have grown.
+        std::mem::swap(&mut frontier, &mut next);
     }
     mask.into_iter().map(AtomicU8::into_inner).collect()
 }
