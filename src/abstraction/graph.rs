@@ -112,7 +112,7 @@ impl<'a> Iterator for Edges<'a> {
             let row = self.a.post(self.q, self.p);
             if self.i < row.len() {
                 let t = row[self.i];
-                let position = self.a.posts[self.p].offsets[self.q as usize] as u64 + self.i as u64;
+                let position = self.a.posts[self.p].position(self.q as usize) + self.i as u64;
                 self.i += 1;
                 return Some(Transition {
                     source: self.q,

@@ -6,10 +6,12 @@
 //! successors are every lattice point q' of C with ‖x(τs, q, p) − q'‖ ≤ η (DESIGN.md,
 //! "Transitions"; successors outside C are not part of the model).
 //!
-//! The graph is stored as one compressed sparse row table per mode ([`Csr`]: row q lists its
-//! successors in increasing order), about 4 bytes per transition plus 4 per row. Rows are
-//! computed in parallel with rayon over fixed chunks and concatenated in order, so the tables are
-//! identical for any thread count. The dwell-time product (q, p, i) is *not* stored: the games
+//! The graph is stored as one successor table per mode ([`Posts`]: row q lists its successors in
+//! increasing order), about 4 bytes per transition plus 4 per row. Rows are computed in parallel
+//! with rayon over fixed blocks of points, and each block's lists stay where they were computed
+//! (no concatenation: the copy, and the first touch of a second array, was a third of the
+//! stage), so the tables are identical for any thread count. Predecessor tables are plain
+//! compressed sparse rows ([`Csr`]). The dwell-time product (q, p, i) is *not* stored: the games
 //! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
 pub mod graph;
@@ -36,48 +38,137 @@ impl Csr {
     }
 
     /// The transposed table over `columns` rows: row q' lists every r with q' in row r,
-    /// increasing (the predecessor lists the games walk).
+    /// increasing.
     pub fn transpose(&self, columns: usize) -> Csr {
-        self.transpose_of(columns, |_| true)
+        transpose(self.rows(), columns, |r| self.row(r), |_| true)
+    }
+}
+
+/// log₂ of the points per block of a [`Posts`] table (and per parallel work item of the build).
+const BLOCK_SHIFT: u32 = 13;
+/// Points per block: fixed, so the split never depends on the thread count.
+const CHUNK: usize = 1 << BLOCK_SHIFT;
+
+/// One mode's successor table, as the parallel build produced it: per block of [`CHUNK`] rows,
+/// the block's lists concatenated, and the block's bounds `[0, end of row 0, end of row 1, …]`.
+/// Row r of block b = r / CHUNK is `blocks[b][bounds[r + b] .. bounds[r + b + 1]]`: two loads
+/// and no branch, as in a plain CSR.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct Posts {
+    rows: usize,
+    bounds: Vec<u32>,
+    blocks: Vec<Vec<u32>>,
+    /// Transitions in the blocks before each block: global edge positions for petgraph.
+    before: Vec<u64>,
+}
+
+impl Posts {
+    /// A table from explicit rows (each increasing), blocked as the build blocks it.
+    pub fn from_rows(rows: &[Vec<u32>]) -> Posts {
+        let mut bounds = Vec::with_capacity(rows.len() + rows.len().div_ceil(CHUNK));
+        let blocks = rows
+            .chunks(CHUNK)
+            .map(|block| {
+                let mut out = Vec::new();
+                bounds.push(0);
+                for row in block {
+                    out.extend_from_slice(row);
+                    bounds.push(out.len() as u32);
+                }
+                out
+            })
+            .collect();
+        Posts::new(rows.len(), bounds, blocks)
     }
 
-    /// [`Csr::transpose`] of the rows r with `keep[r]` only. The games pass the safe points:
+    fn new(rows: usize, bounds: Vec<u32>, blocks: Vec<Vec<u32>>) -> Posts {
+        debug_assert_eq!(bounds.len(), rows + blocks.len());
+        let mut before = Vec::with_capacity(blocks.len());
+        let mut acc = 0u64;
+        for b in &blocks {
+            before.push(acc);
+            acc += b.len() as u64;
+        }
+        Posts {
+            rows,
+            bounds,
+            blocks,
+            before,
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The successors of row r, increasing.
+    #[inline]
+    pub fn row(&self, r: usize) -> &[u32] {
+        let b = r >> BLOCK_SHIFT;
+        let i = r + b;
+        &self.blocks[b][self.bounds[i] as usize..self.bounds[i + 1] as usize]
+    }
+
+    /// The position of row r's first transition among all transitions of the table.
+    pub fn position(&self, r: usize) -> u64 {
+        let b = r >> BLOCK_SHIFT;
+        self.before[b] + self.bounds[r + b] as u64
+    }
+
+    /// Number of transitions.
+    pub fn transitions(&self) -> usize {
+        self.blocks.iter().map(Vec::len).sum()
+    }
+
+    /// The predecessor table over `columns` points: row q' lists every r with q' in row r,
+    /// increasing (the lists the games walk).
+    pub fn transpose(&self, columns: usize) -> Csr {
+        transpose(self.rows(), columns, |r| self.row(r), |_| true)
+    }
+
+    /// [`Posts::transpose`] of the rows r with `keep[r]` only. The games pass the safe points:
     /// an unsafe point is never winning, so no update ever needs to reach it, and the lists of
     /// the (many) points inside an avoid box or outside the safe set come out empty.
     pub fn transpose_kept(&self, columns: usize, keep: &[bool]) -> Csr {
         assert_eq!(keep.len(), self.rows(), "one flag per row");
-        self.transpose_of(columns, |r| keep[r])
+        transpose(self.rows(), columns, |r| self.row(r), |r| keep[r])
     }
+}
 
-    fn transpose_of(&self, columns: usize, keep: impl Fn(usize) -> bool) -> Csr {
-        // Counts at t + 2, prefix sums so that offsets[t + 1] is the start of row t, then the
-        // scatter advances offsets[t + 1] to the end of row t = the start of row t + 1: the
-        // offsets come out right with no second array (the classic shifted counting sort).
-        let mut offsets = crate::memory::zeroed::<u32>(columns + 2);
-        let mut edges = 0usize;
-        for r in (0..self.rows()).filter(|&r| keep(r)) {
-            let row = self.row(r);
-            edges += row.len();
-            for &t in row {
-                offsets[t as usize + 2] += 1;
-            }
+/// The transposed table of `rows` rows over `columns` columns, taking the rows r with `keep(r)`.
+fn transpose<'a>(
+    rows: usize,
+    columns: usize,
+    row: impl Fn(usize) -> &'a [u32],
+    keep: impl Fn(usize) -> bool,
+) -> Csr {
+    // Counts at t + 2, prefix sums so that offsets[t + 1] is the start of row t, then the
+    // scatter advances offsets[t + 1] to the end of row t = the start of row t + 1: the
+    // offsets come out right with no second array (the classic shifted counting sort).
+    let mut offsets = crate::memory::zeroed::<u32>(columns + 2);
+    let mut edges = 0usize;
+    for r in (0..rows).filter(|&r| keep(r)) {
+        let list = row(r);
+        edges += list.len();
+        for &t in list {
+            offsets[t as usize + 2] += 1;
         }
-        let mut acc = 0u32;
-        for o in offsets.iter_mut() {
-            acc += *o;
-            *o = acc;
-        }
-        let mut targets = vec![0u32; edges];
-        for r in (0..self.rows()).filter(|&r| keep(r)) {
-            for &t in self.row(r) {
-                let f = &mut offsets[t as usize + 1];
-                targets[*f as usize] = r as u32;
-                *f += 1;
-            }
-        }
-        offsets.truncate(columns + 1);
-        Csr { offsets, targets }
     }
+    let mut acc = 0u32;
+    for o in offsets.iter_mut() {
+        acc += *o;
+        *o = acc;
+    }
+    let mut targets = vec![0u32; edges];
+    for r in (0..rows).filter(|&r| keep(r)) {
+        for &t in row(r) {
+            let f = &mut offsets[t as usize + 1];
+            targets[*f as usize] = r as u32;
+            *f += 1;
+        }
+    }
+    offsets.truncate(columns + 1);
+    Csr { offsets, targets }
 }
 
 /// The lattice abstraction over the domain: per mode, the successor lists of every point.
@@ -88,7 +179,7 @@ pub struct Abstraction {
     /// Lowest lattice index per axis (point q has indices lo + the digits of q).
     pub lo: Vec<i64>,
     /// `posts[p].row(q)`: the successors of q under mode p.
-    pub posts: Vec<Csr>,
+    pub posts: Vec<Posts>,
 }
 
 impl Abstraction {
@@ -108,7 +199,7 @@ impl Abstraction {
 
     /// Number of transitions (q, p, q').
     pub fn transitions(&self) -> usize {
-        self.posts.iter().map(|c| c.targets.len()).sum()
+        self.posts.iter().map(Posts::transitions).sum()
     }
 
     /// Lattice indices of flat point `q`.
@@ -125,24 +216,20 @@ impl Abstraction {
             .collect()
     }
 
-    /// Bytes held by the tables.
+    /// Bytes held by the tables: 4 per row end and 4 per transition.
     pub fn bytes(&self) -> usize {
         self.posts
             .iter()
-            .map(|c| 4 * (c.offsets.len() + c.targets.len()))
+            .map(|c| 4 * (c.rows() + c.transitions()))
             .sum()
     }
 }
 
-/// Points per parallel work item: fixed, so the split never depends on the thread count.
-const CHUNK: usize = 8192;
-
 /// Builds the abstraction of a certified system.
 ///
-/// One parallel pass computes the rows of every (mode, chunk) into per-chunk buffers; a second
-/// parallel pass copies each chunk into its place in the final tables (their offsets known from
-/// the chunk totals). The final arrays are first touched by that copy, spread over the threads,
-/// so no page is faulted twice and no sequential concatenation remains.
+/// One parallel pass over every (mode, block of points): each work item writes its rows' ends
+/// into its slice of the mode's `ends` (first touched there, spread over the threads) and
+/// returns its block's lists, which stay the table's storage.
 pub fn build(c: &Certified) -> Abstraction {
     let shape = c.lattice.shape();
     let lo = c.lattice.lo.clone();
@@ -161,61 +248,36 @@ pub fn build(c: &Certified) -> Abstraction {
         .iter()
         .map(|(phi, psi)| Geometry::new(phi, psi, c.eta, c.lattice.spacing, &lo, &shape))
         .collect();
-    let chunks = points.div_ceil(CHUNK);
-    let mut parts: Vec<(Vec<u32>, Vec<u32>)> = (0..geometries.len() * chunks)
-        .into_par_iter()
-        .map(|item| {
-            let (p, chunk) = (item / chunks, item % chunks);
-            geometries[p].rows(chunk * CHUNK..((chunk + 1) * CHUNK).min(points))
+    let blocks_per_mode = points.div_ceil(CHUNK);
+    // Zero-initialised by the allocator; pages are mapped at the first write, in the pass below.
+    // Each block's bounds are CHUNK + 1 entries (the last block's fewer), starting with its 0.
+    let mut bounds: Vec<Vec<u32>> = geometries
+        .iter()
+        .map(|_| vec![0u32; points + blocks_per_mode])
+        .collect();
+    let items: Vec<(usize, usize, &mut [u32])> = bounds
+        .iter_mut()
+        .enumerate()
+        .flat_map(|(p, e)| {
+            e.chunks_mut(CHUNK + 1)
+                .enumerate()
+                .map(move |(b, slice)| (p, b, slice))
         })
         .collect();
-    let mut posts = Vec::with_capacity(geometries.len());
-    for mode_parts in parts.chunks_mut(chunks) {
-        posts.push(assemble(points, mode_parts));
-    }
+    let blocks: Vec<Vec<u32>> = items
+        .into_par_iter()
+        .map(|(p, b, slice)| {
+            let start = b * CHUNK;
+            let ends = &mut slice[1..];
+            geometries[p].rows(start..start + ends.len(), ends)
+        })
+        .collect();
+    let mut blocks = blocks.into_iter();
+    let posts = bounds
+        .into_iter()
+        .map(|e| Posts::new(points, e, blocks.by_ref().take(blocks_per_mode).collect()))
+        .collect();
     Abstraction { shape, lo, posts }
-}
-
-/// Concatenates per-chunk (counts, successors) into one table, in parallel over the chunks.
-fn assemble(points: usize, parts: &mut [(Vec<u32>, Vec<u32>)]) -> Csr {
-    // Where each chunk's successors start.
-    let mut starts = Vec::with_capacity(parts.len());
-    let mut total = 0usize;
-    for (_, succ) in parts.iter() {
-        starts.push(total as u32);
-        total += succ.len();
-    }
-    assert!(
-        total < u32::MAX as usize,
-        "more than 2³² transitions in one mode"
-    );
-    // Zero-initialised by the allocator, pages mapped at the first (parallel) write below.
-    let mut offsets = vec![0u32; points + 1];
-    let mut targets = vec![0u32; total];
-    let mut target_slices: Vec<&mut [u32]> = Vec::with_capacity(parts.len());
-    let mut rest = targets.as_mut_slice();
-    for (_, succ) in parts.iter() {
-        let (head, tail) = rest.split_at_mut(succ.len());
-        target_slices.push(head);
-        rest = tail;
-    }
-    offsets[1..]
-        .par_chunks_mut(CHUNK)
-        .zip(target_slices)
-        .zip(parts.par_iter_mut())
-        .zip(starts)
-        .for_each(|(((offs, out), (counts, succ)), start)| {
-            let mut acc = start;
-            for (o, &k) in offs.iter_mut().zip(counts.iter()) {
-                acc += k;
-                *o = acc;
-            }
-            out.copy_from_slice(succ);
-            // Free the chunk's buffers here, on the thread that is done with them.
-            *counts = Vec::new();
-            *succ = Vec::new();
-        });
-    Csr { offsets, targets }
 }
 
 /// x rounded to the nearest integer (ties to even), for |x| < 2⁵¹: adding 1.5·2⁵² leaves no
@@ -291,13 +353,13 @@ impl<'a> Geometry<'a> {
         }
     }
 
-    /// Successor counts and concatenated successor lists of the points in `range`.
-    fn rows(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
+    /// The concatenated successor lists of the points in `range`, with the end of each point's
+    /// list written to `ends` (one per point of the range).
+    fn rows(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
         let n = self.shape.len();
         if n == 2 {
-            return self.rows_2d(range);
+            return self.rows_2d(range, ends);
         }
-        let mut counts = Vec::with_capacity(range.len());
         let mut succ = Vec::with_capacity(range.len() * 2);
         let mut x = vec![0.0; n];
         let mut post = vec![0.0; n];
@@ -311,7 +373,7 @@ impl<'a> Geometry<'a> {
             digit[i] = rest % self.shape[i];
             rest /= self.shape[i];
         }
-        for _q in range {
+        for end in ends.iter_mut().take(range.len()) {
             for i in 0..n {
                 x[i] = (self.lo[i] + digit[i] as i64) as f64 * self.h;
             }
@@ -330,18 +392,16 @@ impl<'a> Geometry<'a> {
                 }
                 post[i] = acc;
             }
-            let before = succ.len();
             self.successors(&post, &mut from, &mut to, &mut k, &mut succ);
-            counts.push((succ.len() - before) as u32);
+            *end = succ.len() as u32;
         }
-        (counts, succ)
+        succ
     }
 
     /// [`Geometry::rows`] for n = 2, unrolled. It performs the same floating-point operations in
     /// the same order as the general path (same post, same squared distance), so the two give
     /// identical tables (a test checks it).
-    fn rows_2d(&self, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
-        let mut counts = Vec::with_capacity(range.len());
+    fn rows_2d(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
         let mut succ = Vec::with_capacity(range.len() * 2);
         let (h, eta) = (self.h, self.eta);
         let (inv_h, eta2) = (1.0 / h, eta * eta);
@@ -354,7 +414,7 @@ impl<'a> Geometry<'a> {
         let mut d1 = range.start / s0 as usize;
         // p01·x1 and p11·x1 for the current line.
         let (mut t0, mut t1) = (p01 * xs1[d1], p11 * xs1[d1]);
-        for _q in range {
+        for end in ends.iter_mut().take(range.len()) {
             // c + p·x0 + p'·x1, evaluated left to right as in the general path.
             let y0 = f0[d0] + t0;
             let y1 = f1[d0] + t1;
@@ -366,7 +426,6 @@ impl<'a> Geometry<'a> {
                     (t0, t1) = (p01 * xs1[d1], p11 * xs1[d1]);
                 }
             }
-            let before = succ.len();
             let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
             let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
             // Far outside (or not finite): no candidate. Then each axis's candidate range,
@@ -394,9 +453,9 @@ impl<'a> Geometry<'a> {
                     k1 += 1;
                 }
             }
-            counts.push((succ.len() - before) as u32);
+            *end = succ.len() as u32;
         }
-        (counts, succ)
+        succ
     }
 
     /// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
@@ -528,11 +587,24 @@ mod tests {
                     g.successors(&post, &mut from, &mut to, &mut k, &mut general.1);
                     general.0.push((general.1.len() - before) as u32);
                 }
-                assert_eq!(g.rows_2d(0..points), general, "{name}");
-                assert_eq!(g.rows_2d(7..points), {
-                    let skip: usize = general.0[..7].iter().map(|c| *c as usize).sum();
-                    (general.0[7..].to_vec(), general.1[skip..].to_vec())
-                });
+                // Ends are cumulative counts within the range.
+                let cumulative = |counts: &[u32]| -> Vec<u32> {
+                    let mut acc = 0;
+                    counts
+                        .iter()
+                        .map(|&c| {
+                            acc += c;
+                            acc
+                        })
+                        .collect()
+                };
+                let mut ends = vec![0u32; points];
+                assert_eq!(g.rows_2d(0..points, &mut ends), general.1, "{name}");
+                assert_eq!(ends, cumulative(&general.0), "{name}");
+                let mut ends = vec![0u32; points - 7];
+                let skip: usize = general.0[..7].iter().map(|c| *c as usize).sum();
+                assert_eq!(g.rows_2d(7..points, &mut ends), general.1[skip..].to_vec());
+                assert_eq!(ends, cumulative(&general.0[7..]), "{name}");
             }
         }
     }
@@ -592,7 +664,7 @@ mod rounding_tests {
 
 #[cfg(test)]
 mod transpose_tests {
-    use super::Csr;
+    use super::{Csr, Posts};
 
     #[test]
     fn transpose_inverts_rows() {
@@ -606,9 +678,28 @@ mod transpose_tests {
         assert_eq!(t.row(2), &[2]);
         assert_eq!(t.row(3), &[0, 2]);
         assert_eq!(t.transpose(3), c);
-        let kept = c.transpose_kept(4, &[false, true, true]);
+        let posts = Posts::from_rows(&[vec![0, 3], vec![], vec![1, 2, 3]]);
+        assert_eq!(posts.transpose(4), t);
+        let kept = posts.transpose_kept(4, &[false, true, true]);
         assert_eq!(kept.row(0), &[] as &[u32]);
         assert_eq!(kept.row(3), &[2]);
         assert_eq!(kept.targets.len(), 3);
+    }
+
+    /// Rows across block boundaries, positions, transitions.
+    #[test]
+    fn posts_rows_span_blocks() {
+        let rows: Vec<Vec<u32>> = (0..3 * super::CHUNK + 5)
+            .map(|r| (0..(r % 3) as u32).map(|k| r as u32 + k).collect())
+            .collect();
+        let posts = Posts::from_rows(&rows);
+        assert_eq!(posts.rows(), rows.len());
+        let mut position = 0u64;
+        for (r, row) in rows.iter().enumerate() {
+            assert_eq!(posts.row(r), row.as_slice(), "row {r}");
+            assert_eq!(posts.position(r), position, "row {r}");
+            position += row.len() as u64;
+        }
+        assert_eq!(posts.transitions() as u64, position);
     }
 }

@@ -7,7 +7,7 @@
 //! points). Should a row ever have more than 255, the counter saturates, which can only make the
 //! safety game kill an action early — smaller winning sets, never unsound ones.
 
-use crate::abstraction::{Abstraction, Csr};
+use crate::abstraction::{Abstraction, Csr, Posts};
 use crate::syntax::ast::Semantics;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -86,7 +86,7 @@ fn row_value(q: usize, row: &[u32], safe: Option<&[bool]>, semantics: Semantics)
 }
 
 /// [`row_value`] for every point of one mode, in parallel over fixed chunks.
-fn mode_values(post: &Csr, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
+fn mode_values(post: &Posts, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
     let mut v = vec![0u8; post.rows()];
     v.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
         for (k, x) in out.iter_mut().enumerate() {

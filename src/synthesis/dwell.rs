@@ -59,16 +59,16 @@ pub fn safety(
             // (p, q) of the block's first row, then advanced row by row: no division per row.
             let r0 = b * BLOCK;
             let (mut p, mut q) = (r0 / points, r0 % points);
-            let mut offsets = &a.posts[p].offsets;
+            let mut post = &a.posts[p];
             for (j, x) in block.iter_mut().enumerate() {
-                if !safe[q] || offsets[q] == offsets[q + 1] {
+                if !safe[q] || post.row(q).is_empty() {
                     *x = lose;
                     lost.push((r0 + j) as u32);
                 }
                 q += 1;
                 if q == points && p + 1 < m {
                     (p, q) = (p + 1, 0);
-                    offsets = &a.posts[p].offsets;
+                    post = &a.posts[p];
                 }
             }
             lost
