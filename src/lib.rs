@@ -7,7 +7,8 @@
 //! - [`model`]: `lower(&ast::Spec) -> System` — names, constants, sizes, affine recognition;
 //! - [`certify`]: `check(System) -> Certified` — the conditions of Thm 4.1 / 4.2, η from ε, the
 //!   lattice and what the abstraction will hold;
-//! - [`abstraction`]: `build(&Certified) -> Abstraction` — posts and successor lists (CSR);
+//! - [`abstraction`]: `build(&Certified) -> Abstraction` — posts and successor lists (blocked
+//!   compressed rows);
 //! - [`synthesis`]: `solve(&Certified, &Abstraction, Semantics) -> Controller` — safety and
 //!   reach-avoid, with the dwell-time product derived from the base graph;
 //! - [`emit`]: artifacts, so far ctrl.bin ([`controller`] is what they hold);
