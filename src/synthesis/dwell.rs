@@ -230,7 +230,13 @@ fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
                         let mut bits = 0u8;
                         for p2 in 0..m {
                             let row2 = &k[p2 * points..(p2 + 1) * points];
-                            let ok = if p2 == p {
+                            let ok = if p2 == p && n >= 2 {
+                                // Staying is allowed iff no successor is lost, and a winning
+                                // row's k is N − 1 exactly when one is (k = max(0, v − 1) of
+                                // the max, or under choice the min, v of its successors): no
+                                // scan needed.
+                                row[q] <= lose - 2
+                            } else if p2 == p {
                                 all_or_any(row2, &|v| v < lose)
                             } else {
                                 all_or_any(row2, &|v| v == 0)
