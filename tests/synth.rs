@@ -222,3 +222,33 @@ fn cli_rejects_what_it_cannot_do() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every solver path gives byte-identical ctrl.bin files with 1, 2 and 3 threads (the plain
+/// game shares its levels between threads, the builds split work in fixed blocks).
+#[test]
+fn controllers_are_identical_for_1_2_and_3_threads() {
+    for (name, semantics) in [
+        ("boost.sw", Semantics::Adversarial),
+        ("boost.sw", Semantics::Choice),
+        ("dwell.sw", Semantics::Adversarial),
+        ("dwell.sw", Semantics::Choice),
+    ] {
+        let text = spec(name);
+        let bytes: Vec<Vec<u8>> = [1, 2, 3]
+            .iter()
+            .map(|&threads| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let s =
+                        driver::synthesize(&text, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+                    emit::bin::encode(&s.controller)
+                })
+            })
+            .collect();
+        assert_eq!(bytes[0], bytes[1], "{name} {semantics:?}: 1 and 2 threads");
+        assert_eq!(bytes[0], bytes[2], "{name} {semantics:?}: 1 and 3 threads");
+    }
+}
