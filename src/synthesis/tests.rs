@@ -397,3 +397,34 @@ fn threshold_solver_equals_the_product_game_on_a_finer_lattice() {
         assert!(product.contains(&1) && product.contains(&2) && product.contains(&3));
     }
 }
+
+/// Three modes in three dimensions, N = 1, 2, 5: the threshold solver (with its shortcuts for
+/// rows at N − 1 and its watched points) against the explicit product game.
+#[test]
+fn threshold_solver_equals_the_product_game_with_three_modes() {
+    let base = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/three_dimensional.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for dwell in ["0.25", "0.5", "1.25"] {
+        let text = base.replace(
+            "sampling 0.25\n",
+            &format!("sampling 0.25\ndwell {dwell}\n"),
+        );
+        let c = certified(&text);
+        let n = c.dwell_steps.unwrap() as usize;
+        let a = abstraction::build(&c);
+        assert_eq!(a.modes(), 3);
+        let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+        let safe = safe_points(&a, &c.safe, &c.avoid);
+        let arena = DwellArena::new(&a, &preds, n);
+        for sem in [Semantics::Adversarial, Semantics::Choice] {
+            let product = arena.pack(&safety(&arena, &safe, sem));
+            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
+            assert_eq!(thresholds, product, "N={n} {sem:?}");
+            let winning = product.iter().filter(|&&m| m != 0).count();
+            assert!(winning > 0 && winning < product.len(), "N={n} {sem:?}");
+        }
+    }
+}
