@@ -336,6 +336,27 @@ fn dwell_product_respects_the_dwell_time() {
     }
 }
 
+/// The threshold solver against the explicit product game under both semantics; returns the
+/// product game's masks (adversarial, choice) for further checks.
+fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
+    let n = c.dwell_steps.expect("a dwell time") as usize;
+    let a = abstraction::build(c);
+    let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+    let safe = safe_points(&a, &c.safe, &c.avoid);
+    let arena = DwellArena::new(&a, &preds, n);
+    [Semantics::Adversarial, Semantics::Choice]
+        .into_iter()
+        .map(|sem| {
+            let product = arena.pack(&safety(&arena, &safe, sem));
+            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
+            assert_eq!(thresholds, product, "N={n} {sem:?}");
+            let winning = product.iter().filter(|&&m| m != 0).count();
+            assert!(winning > 0, "N={n} {sem:?}: nothing winning");
+            product
+        })
+        .collect()
+}
+
 /// The threshold solver equals the explicit product game (generic worklist over the dwell
 /// arena) for N = 1, 2, 4 and both semantics.
 #[test]
@@ -357,17 +378,7 @@ fn threshold_solver_equals_the_product_game() {
             Err(e) => panic!("dwell {dwell}: {e:?}"),
         };
         assert!(c.dwell_steps.is_some(), "dwell {dwell}");
-        let n = c.dwell_steps.unwrap() as usize;
-        let a = abstraction::build(&c);
-        let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
-        let safe = safe_points(&a, &c.safe, &c.avoid);
-        let arena = DwellArena::new(&a, &preds, n);
-        for sem in [Semantics::Adversarial, Semantics::Choice] {
-            let product = arena.pack(&safety(&arena, &safe, sem));
-            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
-            assert_eq!(thresholds, product, "N={n} {sem:?}");
-            assert!(product.iter().any(|&m| m != 0));
-        }
+        thresholds_equal_product(&c);
     }
 }
 
@@ -381,19 +392,10 @@ fn threshold_solver_equals_the_product_game_on_a_finer_lattice() {
         "precision eta = 1/(20*sqrt(2))",
     );
     let c = certified(&text);
-    let n = c.dwell_steps.unwrap() as usize;
-    let a = abstraction::build(&c);
-    assert!(a.points() > 30_000, "{}", a.points());
-    let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
-    let safe = safe_points(&a, &c.safe, &c.avoid);
-    let arena = DwellArena::new(&a, &preds, n);
-    for sem in [Semantics::Adversarial, Semantics::Choice] {
-        let product = arena.pack(&safety(&arena, &safe, sem));
-        let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
-        assert_eq!(thresholds, product, "{sem:?}");
-        let winning = product.iter().filter(|&&m| m != 0).count();
-        assert!(winning > 0 && winning < product.len(), "{sem:?}: {winning}");
-        // Both counter phases and both single-mode sets occur.
+    assert!(c.lattice_points > 30_000, "{}", c.lattice_points);
+    for product in thresholds_equal_product(&c) {
+        assert!(product.contains(&0), "everything winning");
+        // Both single-mode sets and both modes occur.
         assert!(product.contains(&1) && product.contains(&2) && product.contains(&3));
     }
 }
@@ -413,18 +415,9 @@ fn threshold_solver_equals_the_product_game_with_three_modes() {
             &format!("sampling 0.25\ndwell {dwell}\n"),
         );
         let c = certified(&text);
-        let n = c.dwell_steps.unwrap() as usize;
-        let a = abstraction::build(&c);
-        assert_eq!(a.modes(), 3);
-        let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
-        let safe = safe_points(&a, &c.safe, &c.avoid);
-        let arena = DwellArena::new(&a, &preds, n);
-        for sem in [Semantics::Adversarial, Semantics::Choice] {
-            let product = arena.pack(&safety(&arena, &safe, sem));
-            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
-            assert_eq!(thresholds, product, "N={n} {sem:?}");
-            let winning = product.iter().filter(|&&m| m != 0).count();
-            assert!(winning > 0 && winning < product.len(), "N={n} {sem:?}");
+        assert_eq!(c.modes.len(), 3);
+        for product in thresholds_equal_product(&c) {
+            assert!(product.contains(&0), "dwell {dwell}: everything winning");
         }
     }
 }
