@@ -195,6 +195,12 @@ fn run(cli: Cli) -> ExitCode {
             );
         }
     };
+    // simulate and verify: the certified spec and the controller synthesized from it.
+    let checked_with_controller = |controller: &std::path::Path| {
+        let c = driver::check(&src.text).map_err(|errors| fail(&src, &errors, false))?;
+        let ctl = controller_for(controller, &src)?;
+        Ok::<_, ExitCode>((c, ctl))
+    };
     let mut out = std::io::stdout().lock();
     match cli.command {
         Command::Check {
@@ -285,12 +291,8 @@ fn run(cli: Cli) -> ExitCode {
             dense,
             ..
         } => {
-            let c = match driver::check(&src.text) {
-                Ok(c) => c,
-                Err(errors) => return fail(&src, &errors, false),
-            };
-            let ctl = match controller_for(&controller, &src) {
-                Ok(ctl) => ctl,
+            let (c, ctl) = match checked_with_controller(&controller) {
+                Ok(pair) => pair,
                 Err(code) => return code,
             };
             let mode0 = match &mode {
@@ -374,12 +376,8 @@ fn run(cli: Cli) -> ExitCode {
             }
         }
         Command::Verify { controller, .. } => {
-            let c = match driver::check(&src.text) {
-                Ok(c) => c,
-                Err(errors) => return fail(&src, &errors, false),
-            };
-            let ctl = match controller_for(&controller, &src) {
-                Ok(ctl) => ctl,
+            let (c, ctl) = match checked_with_controller(&controller) {
+                Ok(pair) => pair,
                 Err(code) => return code,
             };
             if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {

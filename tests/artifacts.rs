@@ -1,20 +1,9 @@
 //! Artifact formats of `swc synth -o …`: several at once, by extension; JSON and CSV list exactly
 //! the winning states; DOT lists every transition and refuses large models.
 
-use std::process::Command;
+mod common;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::swc as run;
 
 #[test]
 fn several_formats_at_once() {

@@ -7,6 +7,8 @@
 //! bad measurements (out of the domain, not finite, far from the model, a state never set up)
 //! return their error codes without disturbing the loop.
 
+mod common;
+
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,16 +23,7 @@ const SWC_ERR_OUTSIDE_DOMAIN: i64 = -3;
 const SWC_ERR_NOT_WINNING: i64 = -4;
 const SWC_ERR_TRACKING: i64 = -7;
 
-/// xorshift64*: a small seeded generator, so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use common::Rng;
 
 /// The driver: one command per input line, one output line per command.
 /// `I x…` swc_init; `J p x…` swc_init_mode; `S x…` swc_step; `Z x…` swc_step on a zeroed
@@ -101,9 +94,7 @@ int main(void)
 }
 "#;
 
-fn spec(name: &str) -> String {
-    std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
-}
+use common::spec;
 
 fn have_cc() -> bool {
     Command::new("cc").arg("--version").output().is_ok()

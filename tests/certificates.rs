@@ -3,11 +3,11 @@
 //! certificate reproducing the check when pasted back into the spec.
 #![cfg(feature = "sdp")]
 
+mod common;
+
 use swc::{driver, report};
 
-fn spec(name: &str) -> String {
-    std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
-}
+use common::spec;
 
 /// The spec with its `auto` certificate replaced by what `--print-certificate` prints.
 fn pasted(text: &str) -> (String, swc::certify::Certified) {

@@ -3,20 +3,13 @@
 //! the tracking refinement keeps every guarantee for 1000 periods (‖x − q‖ ≤ ε, the safe set
 //! inflated by ε, the avoid set deflated by ε, the dwell time).
 
+mod common;
+
 use swc::driver;
 use swc::simulate::{Policy, simulate};
 use swc::syntax::ast::Semantics;
 
-/// xorshift64*: a small seeded generator, so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use common::Rng;
 
 fn closed_loop(name: &str, semantics: Semantics, runs: usize, steps: usize, seed: u64) {
     let text =
@@ -112,18 +105,7 @@ fn a_wrong_controller_is_caught() {
 /// a controller of another spec, or a start outside the winning set, is refused (exit 1).
 #[test]
 fn simulate_cli() {
-    let run = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_swc"))
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let run = common::swc;
     let dir = std::env::temp_dir().join(format!("swc-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ctl = dir.join("c.bin");

@@ -1,21 +1,11 @@
 //! The numbers of the paper's Section 5 (and of issue #2's acceptance list), asserted on the
 //! JSON report of `swc check`, through the real binary: exit codes, stdout/stderr, JSON keys.
 
-use serde_json::Value;
-use std::process::Command;
+mod common;
 
-fn swc(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swc"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("running swc");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use serde_json::Value;
+
+use common::swc;
 
 fn check_json(spec: &str) -> Value {
     let (code, out, err) = swc(&["check", "--json", spec]);

@@ -1,6 +1,8 @@
 //! Controller maps (`swc::emit::plot`): PNG and SVG of the paper's examples at coarse
 //! precision, with a closed-loop trajectory; what is refused.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use swc::controller::Controller;
@@ -8,14 +10,7 @@ use swc::driver::{Synthesis, synthesize};
 use swc::emit::plot::controller_map;
 use swc::simulate::{Policy, Sample, simulate};
 
-fn spec(name: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("specs")
-            .join(name),
-    )
-    .unwrap()
-}
+use common::spec;
 
 fn synth(text: &str) -> Synthesis {
     synthesize(text, None, u128::MAX, &mut |_| {})

@@ -3,19 +3,13 @@
 //! every (mode, counter) file of the dwell example at a coarse precision), SCOTS's one-input
 //! form, and malformed files rejected without panicking.
 
-use std::path::Path;
+mod common;
+
 use swc::controller::Controller;
 use swc::driver;
 use swc::emit::scots::{self, ParsedController};
 
-fn spec(name: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("specs")
-            .join(name),
-    )
-    .unwrap()
-}
+use common::spec;
 
 fn synth(text: &str) -> Controller {
     driver::synthesize(text, None, u128::MAX, &mut |_| {})

@@ -2,20 +2,14 @@
 //! states and the allowed-mode breakdown) under both semantics, adversarial ⊆ choice, the
 //! controller file round trip, and identical output for any thread count.
 
+mod common;
+
 use std::path::Path;
-use std::process::Command;
 use swc::controller::Controller;
 use swc::syntax::ast::Semantics;
 use swc::{driver, emit, report};
 
-fn spec(name: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("specs")
-            .join(name),
-    )
-    .unwrap()
-}
+use common::spec;
 
 fn synth(name: &str, semantics: Semantics) -> driver::Synthesis {
     driver::synthesize(&spec(name), Some(semantics), u128::MAX, &mut |_| {}).unwrap()
@@ -95,17 +89,7 @@ fn controller_file_round_trip() {
 }
 
 fn run(args: &[&str], threads: &str) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swc"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", threads)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::swc_env(args, &[("RAYON_NUM_THREADS", threads)])
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! `swc verify`: accepts every controller `swc synth` writes for the examples (both semantics,
 //! safety and reach-avoid, with and without dwell time) and rejects hand-corrupted ones.
 
+mod common;
+
 use swc::syntax::ast::Semantics;
 use swc::{driver, verify};
 
@@ -76,18 +78,7 @@ fn corrupted_controllers_are_rejected() {
 /// (re-sealed with a valid checksum) and a controller of another spec.
 #[test]
 fn verify_cli() {
-    let run = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_swc"))
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let run = common::swc;
     let dir = std::env::temp_dir().join(format!("swc-verify-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("c.bin");

@@ -341,7 +341,7 @@ fn find_certificate(
     common: bool,
     at: Span,
     system: &System,
-) -> Result<search::Found, Vec<Error>> {
+) -> Result<Found, Vec<Error>> {
     let a = search::a_matrices(affine);
     let result = if common {
         search::common(&a, system.sampling.value)
@@ -378,19 +378,20 @@ fn find_certificate(
     Err(vec![Error::AutoUnavailable { at }])
 }
 
-/// Without the `sdp` feature there is nothing to find.
-#[cfg(not(feature = "sdp"))]
+/// What the certificate search found, for the report (only the `sdp` feature builds one).
 #[derive(Clone, Debug)]
 pub struct Found {
+    /// One matrix (common) or one per mode.
     pub matrices: Vec<DMatrix<f64>>,
+    /// The κ the LMIs were solved for (the checker recomputes the true one).
     pub kappa_target: f64,
+    /// μ² the LMIs were solved for (1 for common).
     pub mu_squared_target: f64,
+    /// With `multiple auto`: whether a common certificate (μ = 1) was found infeasible.
     pub no_common: bool,
+    /// Number of SDPs solved.
     pub solves: usize,
 }
-
-#[cfg(feature = "sdp")]
-pub use search::Found;
 
 /// `m` with every entry rounded to a multiple of 10^(e − digits + 1), e the decimal exponent of
 /// its largest entry.

@@ -16,20 +16,7 @@
 use super::lmi::{self, Lmi, Outcome};
 use nalgebra::{DMatrix, DVector};
 
-/// What the search found, for the report.
-#[derive(Clone, Debug)]
-pub struct Found {
-    /// One matrix (common) or one per mode.
-    pub matrices: Vec<DMatrix<f64>>,
-    /// The κ the LMIs were solved for (the checker recomputes the true one).
-    pub kappa_target: f64,
-    /// μ² the LMIs were solved for (1 for common).
-    pub mu_squared_target: f64,
-    /// With `multiple auto`: whether a common certificate (μ = 1) was found infeasible.
-    pub no_common: bool,
-    /// Number of SDPs solved.
-    pub solves: usize,
-}
+pub use super::Found;
 
 /// Why the search failed.
 #[derive(Clone, Debug, PartialEq)]

@@ -742,7 +742,22 @@ static int swc_successor(const int64_t k[SWC_DIM], int flow, int next, int next_
 
 "#;
 
-const SOURCE_INIT: &str = r#"/* The nearest lattice point (round halves away from zero, as swc), and the first mode whose
+const SOURCE_INIT: &str = r#"/* What every swc_step checks first: the arguments, the state, the domain (0: all hold). */
+static int swc_step_checks(const struct swc_state *s, const double x[SWC_DIM])
+{
+    if (s == NULL || x == NULL) {
+        return SWC_ERR_ARGUMENT;
+    }
+    if (!swc_valid(s)) {
+        return SWC_ERR_STATE;
+    }
+    if (!swc_near_domain(x)) {
+        return SWC_ERR_OUTSIDE_DOMAIN;
+    }
+    return 0;
+}
+
+/* The nearest lattice point (round halves away from zero, as swc), and the first mode whose
    initial symbolic state wins (or `mode` if >= 0). */
 static int swc_start(struct swc_state *s, const double x0[SWC_DIM], int mode)
 {
@@ -816,14 +831,9 @@ int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
 {
     int64_t k[SWC_DIM];
     int j, m;
-    if (s == NULL || x == NULL) {
-        return SWC_ERR_ARGUMENT;
-    }
-    if (!swc_valid(s)) {
-        return SWC_ERR_STATE;
-    }
-    if (!swc_near_domain(x)) {
-        return SWC_ERR_OUTSIDE_DOMAIN;
+    int err = swc_step_checks(s, x);
+    if (err != 0) {
+        return err;
     }
     for (j = 0; j < SWC_DIM; j++) {
         k[j] = s->k[j];
@@ -867,14 +877,9 @@ int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
 {
     int64_t k[SWC_DIM];
     int j, p, i, m, next_i;
-    if (s == NULL || x == NULL) {
-        return SWC_ERR_ARGUMENT;
-    }
-    if (!swc_valid(s)) {
-        return SWC_ERR_STATE;
-    }
-    if (!swc_near_domain(x)) {
-        return SWC_ERR_OUTSIDE_DOMAIN;
+    int err = swc_step_checks(s, x);
+    if (err != 0) {
+        return err;
     }
     for (j = 0; j < SWC_DIM; j++) {
         k[j] = s->k[j];

@@ -43,18 +43,7 @@ pub trait Arena {
     /// The allowed-mode masks (`mask_bytes` per state, in index order) of the slots that are
     /// nonzero in `good`.
     fn pack(&self, good: &[u8]) -> Vec<u8> {
-        let bytes = self.modes().div_ceil(8);
-        let mut out = crate::memory::zeroed::<u8>(self.states() * bytes);
-        self.for_each_state(|s, slots, forced| {
-            let start = slots.start;
-            for sl in slots {
-                if good[sl] > 0 {
-                    let p = forced.unwrap_or(sl - start);
-                    out[s * bytes + p / 8] |= 1 << (p % 8);
-                }
-            }
-        });
-        out
+        pack_by_states(self, good)
     }
     /// The states whose point is safe but whose slots are all zero in `counts` (as returned by
     /// [`Arena::initial_counts`]): the first to leave W, in any order.
@@ -67,6 +56,22 @@ pub trait Arena {
         });
         out
     }
+}
+
+/// [`Arena::pack`] by one walk over the states (any number of modes).
+fn pack_by_states<A: Arena + ?Sized>(arena: &A, good: &[u8]) -> Vec<u8> {
+    let bytes = arena.modes().div_ceil(8);
+    let mut out = crate::memory::zeroed::<u8>(arena.states() * bytes);
+    arena.for_each_state(|s, slots, forced| {
+        let start = slots.start;
+        for sl in slots {
+            if good[sl] > 0 {
+                let p = forced.unwrap_or(sl - start);
+                out[s * bytes + p / 8] |= 1 << (p % 8);
+            }
+        }
+    });
+    out
 }
 
 /// The per-(point q, mode) value of [`Arena::initial_counts`] (with `safe`) and
@@ -382,18 +387,7 @@ impl Arena for DwellArena<'_> {
     /// One plane of P states per (p, i), each filled in parallel (up to 8 modes: one byte each).
     fn pack(&self, good: &[u8]) -> Vec<u8> {
         if self.m > 8 {
-            let bytes = self.m.div_ceil(8);
-            let mut out = crate::memory::zeroed::<u8>(self.states() * bytes);
-            self.for_each_state(|s, slots, forced| {
-                let start = slots.start;
-                for sl in slots {
-                    if good[sl] > 0 {
-                        let p = forced.unwrap_or(sl - start);
-                        out[s * bytes + p / 8] |= 1 << (p % 8);
-                    }
-                }
-            });
-            return out;
+            return pack_by_states(self, good);
         }
         let mut out = vec![0u8; self.states()];
         out.par_chunks_mut(self.points)
