@@ -361,8 +361,20 @@ fn run(cli: Cli) -> ExitCode {
                 report::num(c.epsilon)
             );
             let _ = writeln!(out, "  switches          {switches}");
-            if let Some(k) = t.reached {
-                let _ = writeln!(out, "  target reached    at period {k}");
+            match (t.reached, t.bound) {
+                (Some(k), Some(b)) => {
+                    let _ = writeln!(
+                        out,
+                        "  target reached    at period {k} (guaranteed by period {b}); the run stops there"
+                    );
+                }
+                (None, Some(b)) if t.violation.is_none() => {
+                    let _ = writeln!(
+                        out,
+                        "  target not yet reached in {steps} periods (guaranteed by period {b}: run at least that long)"
+                    );
+                }
+                _ => {}
             }
             match t.violation {
                 None => {

@@ -8,6 +8,11 @@
 //! winning successor — every successor of (q, p) is related to x' (eq. 4.4), so the one nearest
 //! x' is chosen. Re-quantizing x alone would not be sound for this abstraction.
 //!
+//! For reach-avoid "winning" is not enough: the symbolic state moves only to successors with
+//! strictly fewer steps-to-target (nearest x' among those), so it enters the target within the
+//! start's steps-to-target; the loop stops there, the objective met (docs/theory.md, "Progress
+//! in the closed loop"). Not arriving within that bound is a [`Violation`].
+//!
 //! At every sampling instant the loop checks what the theorems promise: ‖x − q‖ ≤ ε, x in the
 //! safe points' hull inflated by ε, x outside each avoid box deflated by ε, and (with dwell time)
 //! no switch before N periods in a mode. A broken promise is a [`Violation`], never silent.
@@ -52,8 +57,12 @@ pub enum Violation {
     EnteredAvoid { k: usize },
     /// A switch at sample k after fewer than N periods in the mode.
     Dwell { k: usize, periods: usize },
-    /// No allowed mode, or no winning successor, at sample k.
+    /// No allowed mode, or no winning successor (for reach-avoid: none closer to the target),
+    /// at sample k.
     Stuck { k: usize },
+    /// Reach-avoid: the symbolic state was not in the target after `bound` periods, the
+    /// steps-to-target of the start that the controller promises.
+    NotReached { bound: usize },
 }
 
 /// Why a simulation could not start.
@@ -77,9 +86,15 @@ pub struct Trajectory {
     /// flow over τs / substeps; empty unless asked for.
     pub dense: Vec<(f64, Vec<f64>, usize)>,
     pub violation: Option<Violation>,
-    /// Reach-avoid: the first sample whose symbolic state is in the target.
+    /// Reach-avoid: the sample at which the symbolic state entered the target (steps-to-target
+    /// 0); the loop stops there, the objective being met.
     pub reached: Option<usize>,
+    /// Reach-avoid: the start's steps-to-target, the promised bound on the period of arrival.
+    pub bound: Option<usize>,
 }
+
+/// The plant over one sampling period: the state after τs in mode `p` from `x`.
+pub type Plant<'a> = &'a dyn Fn(usize, &[f64]) -> Vec<f64>;
 
 /// Runs the closed loop for `steps` periods from `x0`, starting in `mode0` (or the first mode
 /// whose initial symbolic state wins).
@@ -104,6 +119,36 @@ pub fn simulate_dense(
     steps: usize,
     policy: Policy,
     substeps: usize,
+) -> Result<Trajectory, StartError> {
+    let exact =
+        |p: usize, x: &[f64]| -> Vec<f64> { c.modes[p].flow.apply(x).iter().copied().collect() };
+    closed_loop(c, ctl, x0, mode0, steps, policy, substeps, &exact)
+}
+
+/// [`simulate`] with the plant integrated by `plant` (e.g. an integrator independent of the
+/// abstraction's flow, in tests); the symbolic side is unchanged.
+pub fn simulate_plant(
+    c: &Certified,
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+    steps: usize,
+    policy: Policy,
+    plant: Plant,
+) -> Result<Trajectory, StartError> {
+    closed_loop(c, ctl, x0, mode0, steps, policy, 1, plant)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn closed_loop(
+    c: &Certified,
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+    steps: usize,
+    policy: Policy,
+    substeps: usize,
+    plant: Plant,
 ) -> Result<Trajectory, StartError> {
     let substeps = substeps.max(1);
     let sub_flows: Vec<crate::flow::AffineFlow> = if substeps > 1 {
@@ -149,7 +194,11 @@ pub fn simulate_dense(
     let eps = c.epsilon * (1.0 + 1e-9);
     let inside =
         |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..n).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);
-    let target = c.reach.as_ref();
+    // Reach-avoid: steps-to-target per symbolic state; the loop moves only to successors with
+    // fewer steps, so it arrives within the start's steps (docs/theory.md, "Progress in the
+    // closed loop").
+    let to_target = ctl.steps.as_deref();
+    let bound = to_target.map(|st| st[state(q0, mode0, 0)] as usize);
 
     let mut x = x0.to_vec();
     let mut k = k0;
@@ -171,10 +220,8 @@ pub fn simulate_dense(
             .map(|(a, b)| (a - b) * (a - b))
             .sum::<f64>()
             .sqrt();
-        if reached.is_none() && target.is_some_and(|t| t.iter().any(|b| b.contains(&k))) {
-            reached = Some(step);
-        }
         let s = state(q, p, i);
+        let arrived = to_target.is_some_and(|st| st[s] == 0);
         // The mode for this period and the successor's discrete part.
         let choose = |allowed: &dyn Fn(usize) -> bool, keep: usize| -> Option<usize> {
             match policy {
@@ -183,6 +230,9 @@ pub fn simulate_dense(
             }
         };
         let (flow_mode, next_mode) = match dwell {
+            // At the target the objective is met: no further mode is chosen (the sample records
+            // the mode of the last period).
+            _ if arrived => (p, p),
             None => match choose(&|m| ctl.is_allowed(s, m), current) {
                 Some(m) => (m, m),
                 None => {
@@ -218,6 +268,10 @@ pub fn simulate_dense(
             violation = Some(Violation::EnteredAvoid { k: step });
             break;
         }
+        if arrived {
+            reached = Some(step);
+            break;
+        }
         if step == steps {
             break;
         }
@@ -239,7 +293,7 @@ pub fn simulate_dense(
 
         // The plant, exactly; the symbolic state, to the winning successor nearest the plant.
         let flow = &c.modes[flow_mode].flow;
-        let x2: Vec<f64> = flow.apply(&x).iter().copied().collect();
+        let x2 = plant(flow_mode, &x);
         if substeps > 1 {
             let mut y = x.clone();
             for j in 1..substeps {
@@ -271,7 +325,9 @@ pub fn simulate_dense(
             let d2: f64 = (0..n).map(|j| (post[j] - cand[j] as f64 * h).powi(2)).sum();
             if d2 <= c.eta * c.eta {
                 if let Some(q2) = index_of(&cand) {
-                    if ctl.is_winning(state(q2, next_mode, i2)) {
+                    let t = state(q2, next_mode, i2);
+                    let progress = to_target.is_none_or(|st| st[t] < st[s]);
+                    if progress && ctl.is_winning(t) {
                         let dx: f64 = (0..n).map(|j| (x2[j] - cand[j] as f64 * h).powi(2)).sum();
                         if best.as_ref().is_none_or(|b| dx < b.0) {
                             best = Some((dx, cand.clone(), q2));
@@ -298,11 +354,19 @@ pub fn simulate_dense(
         p = next_mode;
         i = i2;
     }
+    // Steps-to-target decrease every period, so arrival within the bound is part of the
+    // guarantee: a run of at least that many periods that did not arrive broke it.
+    if let Some(b) = bound {
+        if violation.is_none() && reached.is_none() && steps >= b {
+            violation = Some(Violation::NotReached { bound: b });
+        }
+    }
     Ok(Trajectory {
         samples,
         dense,
         violation,
         reached,
+        bound,
     })
 }
 

@@ -32,6 +32,12 @@
 //! precision (`FLT_EVAL_METHOD` 1, 2 or above 64), where the decisions could differ. The lattice
 //! point nearest x₀ is `round(x₀ⱼ / h)` per axis (halves away from zero, as Rust's `f64::round`).
 //!
+//! For reach-avoid the source also holds `swc_steps`, the steps-to-target of every symbolic state
+//! (the smallest unsigned type that fits; its maximum marks a losing state): step (1) then moves
+//! only to successors with strictly fewer steps, as `simulate` does, and once the symbolic state
+//! is in the target (0 steps) `swc_step` returns `SWC_REACHED`: the objective is met, and no
+//! further mode is given.
+//!
 //! Errors are negative `SWC_ERR_…` codes (documented in the header); on an error the state is
 //! left unchanged. Nothing is allocated, and every table index is checked (the state struct is
 //! validated on entry, so even a corrupted one cannot make the code read out of bounds).
@@ -39,7 +45,7 @@
 use std::fmt::Write as _;
 
 use crate::certify::Certified;
-use crate::controller::Controller;
+use crate::controller::{Controller, UNREACHABLE};
 
 /// The header (`.h`) and the source (`.c`) of a C99 controller for `ctl`, whose dynamics and
 /// lattice come from `c`. The source includes the header as `#include "header_name"`
@@ -62,6 +68,8 @@ struct Gen<'a> {
     points: u64,
     states: u64,
     table: Vec<u8>,
+    /// Reach-avoid: the C type of `swc_steps` and its value for a losing state.
+    steps_type: Option<(&'static str, u64)>,
 }
 
 impl<'a> Gen<'a> {
@@ -108,6 +116,21 @@ impl<'a> Gen<'a> {
             points: ctl.points() as u64,
             states: states as u64,
             table,
+            steps_type: ctl.steps.as_ref().map(|st| {
+                let max = st
+                    .iter()
+                    .filter(|&&k| k != UNREACHABLE)
+                    .max()
+                    .copied()
+                    .unwrap_or(0) as u64;
+                if max < u8::MAX as u64 {
+                    ("uint8_t", u8::MAX as u64)
+                } else if max < u16::MAX as u64 {
+                    ("uint16_t", u16::MAX as u64)
+                } else {
+                    ("uint32_t", u32::MAX as u64)
+                }
+            }),
         }
     }
 
@@ -148,6 +171,11 @@ impl<'a> Gen<'a> {
         let _ = writeln!(w, "#define SWC_STATES {}", self.states);
         let _ = writeln!(
             w,
+            "/* 1 for a reach-avoid controller (swc_step returns SWC_REACHED at the target), else 0. */"
+        );
+        let _ = writeln!(w, "#define SWC_REACH {}", self.steps_type.is_some() as u8);
+        let _ = writeln!(
+            w,
             "/* Bytes of the embedded allowed-mode table (SWC_MODES bits per symbolic state). */"
         );
         let _ = writeln!(w, "#define SWC_TABLE_BYTES {}", self.table.len());
@@ -158,7 +186,7 @@ impl<'a> Gen<'a> {
         let _ = writeln!(w, "#define SWC_TAU_S {}", float(ctl.tau_s));
         let _ = writeln!(
             w,
-            "/* The precision: the plant stays within SWC_EPSILON (Euclidean) of the symbolic state. */"
+            "/* The precision: at every sampling instant t_k the plant is within SWC_EPSILON (Euclidean) of\n   the symbolic state (Thm 4.1/4.2). Between sampling instants the theorems promise nothing;\n   `swc check` reports a proven bound on the excursion in one period. */"
         );
         let _ = writeln!(w, "#define SWC_EPSILON {}", float(self.c.epsilon));
         let _ = writeln!(
@@ -330,6 +358,31 @@ impl<'a> Gen<'a> {
         }
         let _ = writeln!(w, "}};\n");
 
+        if let (Some((ty, losing)), Some(st)) = (self.steps_type, ctl.steps.as_ref()) {
+            let _ = writeln!(
+                w,
+                "/* Reach-avoid: steps-to-target per symbolic state (same numbering; {losing}: not winning). From\n   a state with k > 0 steps the allowed modes have a successor with fewer steps (all of them\n   under adversarial semantics); step (1) moves only to such a successor. */"
+            );
+            let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
+            for chunk in st.chunks(16) {
+                let line = chunk
+                    .iter()
+                    .map(|&k| {
+                        if k == UNREACHABLE {
+                            losing.to_string()
+                        } else {
+                            k.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(",");
+                let _ = writeln!(w, "    {line},");
+            }
+            let _ = writeln!(w, "}};\n");
+            w.push_str(SOURCE_PROGRESS_REACH);
+        } else {
+            w.push_str(SOURCE_PROGRESS_SAFETY);
+        }
         w.push_str(SOURCE_COMMON);
         w.push_str(match self.dwell {
             None => SOURCE_PLAIN,
@@ -405,7 +458,12 @@ const HEADER_INTRO: &str = r#" *
  * (3) it remembers it and returns it. These are exactly the decisions of swc's closed loop
  * (src/simulate.rs, Policy::Lazy) fed the same measurements. With a dwell time the returned mode
  * is the one of the symbolic state (a switch takes effect one period after it is chosen), so a
- * mode is always kept for at least SWC_DWELL periods.
+ * mode is always kept for at least SWC_DWELL periods. A reach-avoid controller moves only to
+ * successors closer to the target and returns SWC_REACHED once the symbolic state is in it.
+ *
+ * What is promised (Thm 4.1/4.2 of Girard, Pola, Tabuada): at every sampling instant the plant is
+ * within SWC_EPSILON of the symbolic state, which is safe and not avoided. Between sampling
+ * instants nothing is promised by the theorems; `swc check` reports a proven excursion bound.
  *
  * Compile as C99 or later with IEEE-754 double arithmetic evaluated in double (no x87 excess
  * precision: not FLT_EVAL_METHOD 1 or 2; e.g. -msse2 -mfpmath=sse on 32-bit x86) and without
@@ -431,13 +489,22 @@ const HEADER_ERRORS: &str = r#"
 #define SWC_ERR_NOT_WINNING (-4)
 /* swc_init_mode: the mode does not exist. */
 #define SWC_ERR_NO_SUCH_MODE (-5)
-/* swc_step: no allowed mode, or no winning successor: the embedded tables do not belong
-   together (cannot happen for a generated controller). */
+/* swc_step: no allowed mode, or no winning successor (for reach-avoid: none with fewer steps to
+   the target): the embedded tables do not belong together (cannot happen for a generated
+   controller). */
 #define SWC_ERR_STUCK (-6)
 /* swc_step: the measured x is farther than SWC_EPSILON from the (new) symbolic state (what
    swc's closed loop reports as a violation): the measurements do not follow the model. Compile
    with -DSWC_NO_TRACKING_CHECK to skip this check. */
 #define SWC_ERR_TRACKING (-7)
+/* Not an error. swc_step of a reach-avoid controller (SWC_REACH 1): the symbolic state is in
+   the target: the objective is met at this sampling instant (the measured x is within
+   SWC_EPSILON of a target lattice point, and every earlier sampled state was within SWC_EPSILON
+   of a safe, non-avoided one). No mode is returned: the controller promises nothing after the
+   target (hand over, e.g. to a safety controller). The state records the arrival (the symbolic
+   state is the target point) and every later swc_step returns SWC_REACHED. It is returned at
+   the latest at the call at t_B, B the steps-to-target of the start. */
+#define SWC_REACHED (-8)
 "#;
 
 const HEADER_STATE: &str = r#"
@@ -459,6 +526,8 @@ struct swc_state {
     int next_counter;
     /* 0 until the first swc_step after swc_init. */
     int stepped;
+    /* Reach-avoid: 1 once swc_step has returned SWC_REACHED, else 0. */
+    int reached;
     /* Set by a successful swc_init (to a fixed nonzero magic value). */
     uint32_t initialized;
 };
@@ -484,8 +553,11 @@ int swc_init_mode(struct swc_state *s, const double x0[SWC_DIM], int mode);
    chosen at the symbolic state: the current mode if allowed there, else the allowed mode of
    smallest index (with a dwell time, this chooses the next symbolic state's mode, and the mode
    returned is the symbolic state's). (3) It is remembered and returned.
-   Returns the mode, or SWC_ERR_ARGUMENT, SWC_ERR_STATE, SWC_ERR_OUTSIDE_DOMAIN, SWC_ERR_STUCK
-   or SWC_ERR_TRACKING (then *s and *mode_out are unchanged). */
+   Reach-avoid (SWC_REACH 1): in (1) only successors with fewer steps to the target are
+   candidates, and if the (new) symbolic state is in the target, swc_step returns SWC_REACHED
+   instead of a mode (and keeps doing so); *mode_out is then unchanged.
+   Returns the mode, SWC_REACHED, or SWC_ERR_ARGUMENT, SWC_ERR_STATE, SWC_ERR_OUTSIDE_DOMAIN,
+   SWC_ERR_STUCK or SWC_ERR_TRACKING (then *s and *mode_out are unchanged). */
 int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out);
 "#;
 
@@ -648,7 +720,8 @@ static int swc_valid(const struct swc_state *s)
     return s->initialized == SWC_MAGIC && swc_in_lattice(s->k) && s->mode >= 0 &&
            s->mode < SWC_MODES && s->counter == 0 && s->applied >= 0 &&
            s->applied < SWC_MODES && s->next_mode >= 0 && s->next_mode < SWC_MODES &&
-           s->next_counter == 0 && (s->stepped == 0 || s->stepped == 1);
+           s->next_counter == 0 && (s->stepped == 0 || s->stepped == 1) &&
+           (s->reached == 0 || s->reached == 1);
 }
 
 "#;
@@ -667,18 +740,19 @@ static int swc_valid(const struct swc_state *s)
            s->mode < SWC_MODES && s->counter >= 0 && s->counter < SWC_DWELL &&
            s->applied >= 0 && s->applied < SWC_MODES && s->next_mode >= 0 &&
            s->next_mode < SWC_MODES && s->next_counter >= 0 && s->next_counter < SWC_DWELL &&
-           (s->stepped == 0 || s->stepped == 1);
+           (s->stepped == 0 || s->stepped == 1) && (s->reached == 0 || s->reached == 1);
 }
 
 "#;
 
 const SOURCE_SUCCESSOR: &str = r#"/* Step (1) of swc_step: the winning successor of (k, `flow`) with discrete part (`next`,
-   `next_i`) nearest the measured x, as swc's closed loop picks it. The successors are the
+   `next_i`) nearest the measured x, as swc's closed loop picks it; for reach-avoid only the
+   successors with fewer steps to the target than the current symbolic state `from`. The successors are the
    abstraction's: the lattice points c with ceil((y - eta)/h - 1e-9) <= c_j <= floor((y + eta)/h +
    1e-9) per axis (y = phi k h + psi) and ||y - c h||^2 <= eta^2. They are visited in odometer
    order (first axis fastest) and a later one replaces the best only if strictly nearer. The
    candidate box is clipped to the lattice, which only drops points swc rejects as well. */
-static int swc_successor(const int64_t k[SWC_DIM], int flow, int next, int next_i,
+static int swc_successor(const int64_t k[SWC_DIM], int flow, int next, int next_i, uint64_t from,
                          const double x[SWC_DIM], int64_t k_out[SWC_DIM])
 {
     double qx[SWC_DIM], post[SWC_DIM];
@@ -714,8 +788,8 @@ static int swc_successor(const int64_t k[SWC_DIM], int flow, int next, int next_
     }
     for (;;) {
         if (swc_dist2(post, cand) <= eta2) {
-            uint64_t q2 = swc_flat(cand);
-            if (swc_winning(swc_state_index(q2, next, next_i))) {
+            uint64_t t = swc_state_index(swc_flat(cand), next, next_i);
+            if (swc_progress(t, from) && swc_winning(t)) {
                 double dx = swc_dist2(x, cand);
                 if (!found || dx < best) {
                     found = 1;
@@ -806,6 +880,7 @@ static int swc_start(struct swc_state *s, const double x0[SWC_DIM], int mode)
     s->next_mode = p;
     s->next_counter = 0;
     s->stepped = 0;
+    s->reached = 0;
     s->initialized = SWC_MAGIC;
     return SWC_OK;
 }
@@ -838,12 +913,28 @@ int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
     for (j = 0; j < SWC_DIM; j++) {
         k[j] = s->k[j];
     }
+    if (s->reached) {
+        return SWC_REACHED;
+    }
     /* (1) Advance the symbolic state of the previous period, now that x is known. */
     if (s->stepped) {
-        int r = swc_successor(s->k, s->applied, s->next_mode, 0, x, k);
+        uint64_t from = swc_state_index(swc_flat(s->k), 0, 0);
+        int r = swc_successor(s->k, s->applied, s->next_mode, 0, from, x, k);
         if (r != SWC_OK) {
             return r;
         }
+    }
+    /* At the target the objective is met. */
+    if (swc_at_target(swc_state_index(swc_flat(k), 0, 0))) {
+        if (!swc_tracking(x, k)) {
+            return SWC_ERR_TRACKING;
+        }
+        for (j = 0; j < SWC_DIM; j++) {
+            s->k[j] = k[j];
+        }
+        s->stepped = 1;
+        s->reached = 1;
+        return SWC_REACHED;
     }
     /* (2) The lazy choice at the symbolic state: keep the current mode if allowed. */
     m = swc_choose(swc_state_index(swc_flat(k), 0, 0), s->mode);
@@ -886,14 +977,32 @@ int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
     }
     p = s->mode;
     i = s->counter;
+    if (s->reached) {
+        return SWC_REACHED;
+    }
     /* (1) Advance the symbolic state of the previous period, now that x is known. */
     if (s->stepped) {
-        int r = swc_successor(s->k, s->applied, s->next_mode, s->next_counter, x, k);
+        uint64_t from = swc_state_index(swc_flat(s->k), s->mode, s->counter);
+        int r = swc_successor(s->k, s->applied, s->next_mode, s->next_counter, from, x, k);
         if (r != SWC_OK) {
             return r;
         }
         p = s->next_mode;
         i = s->next_counter;
+    }
+    /* At the target the objective is met. */
+    if (swc_at_target(swc_state_index(swc_flat(k), p, i))) {
+        if (!swc_tracking(x, k)) {
+            return SWC_ERR_TRACKING;
+        }
+        for (j = 0; j < SWC_DIM; j++) {
+            s->k[j] = k[j];
+        }
+        s->mode = p;
+        s->counter = i;
+        s->stepped = 1;
+        s->reached = 1;
+        return SWC_REACHED;
     }
     /* (2) The lazy choice at (q, p, i): the next symbolic state's mode. */
     m = swc_choose(swc_state_index(swc_flat(k), p, i), p);
@@ -923,4 +1032,34 @@ int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out)
     }
     return p;
 }
+"#;
+
+const SOURCE_PROGRESS_SAFETY: &str = r#"/* A safety controller: every winning successor will do, and there is no target. */
+static int swc_progress(uint64_t t, uint64_t from)
+{
+    (void)t;
+    (void)from;
+    return 1;
+}
+
+static int swc_at_target(uint64_t s)
+{
+    (void)s;
+    return 0;
+}
+
+"#;
+
+const SOURCE_PROGRESS_REACH: &str = r#"/* Reach-avoid: a successor t of the symbolic state `from` makes progress iff it has fewer steps
+   to the target (a losing t has the largest value of the type and never does). */
+static int swc_progress(uint64_t t, uint64_t from)
+{
+    return swc_steps[t] < swc_steps[from];
+}
+
+static int swc_at_target(uint64_t s)
+{
+    return swc_steps[s] == 0;
+}
+
 "#;
