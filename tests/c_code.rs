@@ -22,6 +22,7 @@ const SWC_ERR_STATE: i64 = -2;
 const SWC_ERR_OUTSIDE_DOMAIN: i64 = -3;
 const SWC_ERR_NOT_WINNING: i64 = -4;
 const SWC_ERR_TRACKING: i64 = -7;
+const SWC_REACHED: i64 = -8;
 
 use common::Rng;
 
@@ -36,7 +37,7 @@ static void show(const struct swc_state *s, int r)
 {
     int j;
     printf("%d", r);
-    if (r >= 0) {
+    if (r >= 0 || r == SWC_REACHED) {
         printf(" %d", s->mode);
         for (j = 0; j < SWC_DIM; j++) {
             printf(" %lld", (long long)s->k[j]);
@@ -243,6 +244,7 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
     let (mut started, mut tries, mut outside, mut losing, mut compared) = (0, 0, 0, 0, 0);
     let mut tracking_tested = 0;
     let mut switches = 0;
+    let mut arrivals = 0;
     while started < runs {
         tries += 1;
         assert!(tries < 100 * runs, "{name}: too few winning initial states");
@@ -284,7 +286,15 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
             Ok(t) => t,
         };
         assert_eq!(t.violation, None, "{what}");
-        assert_eq!(t.samples.len(), steps + 1, "{what}");
+        // A reach-avoid run stops at the target; the C controller must say SWC_REACHED there.
+        match t.reached {
+            Some(k) => {
+                assert!(k <= t.bound.unwrap(), "{what}");
+                assert_eq!(t.samples.len(), k + 1, "{what}");
+                arrivals += 1;
+            }
+            None => assert_eq!(t.samples.len(), steps + 1, "{what}"),
+        }
         started += 1;
         let s0 = &t.samples[0];
         // The initial mode: the requested one, or the first whose initial state wins.
@@ -306,7 +316,7 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
         });
         // At one step of every run, bad measurements first: out of the domain, not finite, far
         // from the model. Each is refused and leaves the state as it was.
-        let bad_at = 1 + (rng.next() * (steps - 1) as f64) as usize;
+        let bad_at = 1 + (rng.next() * (t.samples.len().max(2) - 1) as f64) as usize;
         for (k, smp) in t.samples.iter().enumerate() {
             if k == bad_at {
                 let mut far = smp.x.clone();
@@ -361,12 +371,26 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
                 });
             }
             input.push_str(&point("S", &smp.x));
+            let arrived = t.reached == Some(k);
             expect.push(Expect {
-                code: smp.mode as i64,
+                code: if arrived {
+                    SWC_REACHED
+                } else {
+                    smp.mode as i64
+                },
                 state: Some((smp.mode, smp.q.clone(), smp.counter)),
                 what: format!("{what}: step {k}"),
             });
             compared += 1;
+            if arrived {
+                // And it keeps saying so, the state unchanged.
+                input.push_str(&point("S", &smp.x));
+                expect.push(Expect {
+                    code: SWC_REACHED,
+                    state: Some((smp.mode, smp.q.clone(), smp.counter)),
+                    what: format!("{what}: after arrival"),
+                });
+            }
         }
         switches += t
             .samples
@@ -401,10 +425,14 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
         }
     }
     eprintln!(
-        "{name}: {started} runs, {compared} steps compared, {switches} switches; refused starts: \
-         {outside} outside, {losing} not winning; {tracking_tested} tracking errors tested"
+        "{name}: {started} runs, {compared} steps compared, {switches} switches, {arrivals} \
+         arrivals; refused starts: {outside} outside, {losing} not winning; {tracking_tested} \
+         tracking errors tested"
     );
     assert!(switches > 0, "{name}: no switching at all");
+    if ctl.steps.is_some() {
+        assert_eq!(arrivals, runs, "{name}: every reach-avoid run arrives");
+    }
     assert!(outside > 0, "{name}: no start outside the domain");
     // SWC_KEEP_C=1 keeps the generated files for inspection.
     if std::env::var_os("SWC_KEEP_C").is_none() {
@@ -429,6 +457,34 @@ fn c_controller_decides_as_the_rust_closed_loop() {
     let a = compare("boost_coarse", &spec("boost_coarse.sw"), 10, 1000, 11);
     let b = compare("dwell_coarse", &dwell, 10, 1000, 12);
     assert!(a + b >= 10_000, "{} steps compared", a + b);
+}
+
+/// Reach-avoid (issue 9): the C controller moves only to successors with fewer steps and says
+/// SWC_REACHED in the same period as the Rust closed loop, under both semantics, with and
+/// without a dwell time.
+#[test]
+fn c_reach_avoid_controller_arrives_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    let choice = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/reach_avoid_choice.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let adversarial = choice.replace("semantics choice", "semantics adversarial");
+    let dwell = choice.replace("sampling 0.5", "sampling 0.5\ndwell 1");
+    assert!(adversarial != choice && dwell != choice);
+    let mut total = 0;
+    for (name, text, seed) in [
+        ("reach_choice", &choice, 31),
+        ("reach_adversarial", &adversarial, 32),
+        ("reach_dwell", &dwell, 33),
+    ] {
+        total += compare(name, text, 30, 1000, seed);
+    }
+    assert!(total >= 90, "{total} steps compared");
 }
 
 /// The paper's full-size controllers (boost: 642 001 states; dwell: 7 696 008) through the same

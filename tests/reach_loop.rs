@@ -62,8 +62,13 @@ fn check_spec(text: &str, what: &str, starts: usize, rng: &mut Rng) -> (usize, u
         runs += 1;
         let bound = t.bound.expect("a reach-avoid controller has steps");
         assert_eq!(t.violation, None, "{what} from {x0:?}\n{text}");
-        let k = t.reached.unwrap_or_else(|| panic!("{what} from {x0:?}: never reached"));
-        assert!(k <= bound, "{what} from {x0:?}: reached at {k} > bound {bound}");
+        let k = t
+            .reached
+            .unwrap_or_else(|| panic!("{what} from {x0:?}: never reached"));
+        assert!(
+            k <= bound,
+            "{what} from {x0:?}: reached at {k} > bound {bound}"
+        );
         assert_eq!(t.samples.len(), k + 1);
         latest = latest.max(k);
         if t.samples.windows(2).any(|w| w[0].mode != w[1].mode) {
@@ -80,7 +85,13 @@ fn random_spec(rng: &mut Rng, semantics: Semantics, dwell: bool) -> String {
     let r = |rng: &mut Rng, lo: f64, hi: f64| lo + rng.next() * (hi - lo);
     let a = r(rng, 0.4, 1.4);
     let d: Vec<f64> = (0..2)
-        .map(|_| if dwell { [1.0, 1.5, 2.0][(rng.next() * 3.0) as usize] } else { 1.0 })
+        .map(|_| {
+            if dwell {
+                [1.0, 1.5, 2.0][(rng.next() * 3.0) as usize]
+            } else {
+                1.0
+            }
+        })
         .collect();
     let mut modes = String::new();
     for (p, dp) in d.iter().enumerate() {
