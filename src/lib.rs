@@ -16,7 +16,7 @@
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
-//! flows and their error); [`memory`] (large buffers that fault each page once).
+//! flows and their error bound), [`interval`] (outward-rounded interval arithmetic); [`memory`] (large buffers that fault each page once).
 
 pub mod abstraction;
 pub mod certify;
@@ -24,7 +24,9 @@ pub mod controller;
 pub mod diag;
 pub mod driver;
 pub mod emit;
+pub mod excursion;
 pub mod flow;
+pub mod interval;
 pub mod lattice;
 pub mod memory;
 pub mod model;

@@ -379,6 +379,14 @@ fn run(cli: Cli) -> ExitCode {
             match t.violation {
                 None => {
                     let _ = writeln!(out, "  every guarantee held at every sampling instant");
+                    if !t.dense.is_empty() {
+                        let _ = writeln!(
+                            out,
+                            "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
+                            t.dense.len(),
+                            report::num(report::guarantees(&c).between.excursion)
+                        );
+                    }
                     ExitCode::SUCCESS
                 }
                 Some(v) => {

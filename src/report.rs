@@ -122,50 +122,83 @@ fn lattice_box(c: &Certified, b: &IndexBox) -> (Vec<f64>, Vec<f64>) {
     (lo, hi)
 }
 
-/// The sets the real plant is guaranteed to respect: the symbolic state stays in the safe
-/// lattice points and out of the avoid ones, and the plant stays within ε of it (Thm 4.1/4.2),
-/// so it stays in the safe points' hull inflated by ε and out of the avoid boxes deflated by ε.
+/// The sets the real plant is guaranteed to respect **at every sampling instant** t_k = k·τs:
+/// the symbolic state stays in the safe lattice points and out of the avoid ones, and the plant
+/// is within ε of it (Thm 4.1/4.2), so it is in the safe points' hull inflated by ε and out of
+/// the avoid boxes deflated by ε. Between the instants the theorems say nothing; [`Between`]
+/// adds a proven excursion bound δ (docs/theory.md, "Between sampling instants").
 pub struct Guarantees {
     pub stays_in: Vec<(Vec<f64>, Vec<f64>)>,
     /// `None` for an avoid box thinner than 2ε: nothing of it is guaranteed avoided.
     pub avoids: Vec<Option<(Vec<f64>, Vec<f64>)>>,
     pub reaches: Option<Vec<(Vec<f64>, Vec<f64>)>>,
+    pub between: Between,
+}
+
+/// What holds at every time t ≥ 0 (not only at sampling instants): the sets above with ε
+/// replaced by ε + δ, δ a proven bound on the plant's excursion within one period from any
+/// state it can have at a sampling instant ([`crate::excursion`]).
+pub struct Between {
+    /// δ (∞ if it could not be bounded).
+    pub excursion: f64,
+    pub stays_in: Vec<(Vec<f64>, Vec<f64>)>,
+    /// `None` for an avoid box thinner than 2(ε + δ).
+    pub avoids: Vec<Option<(Vec<f64>, Vec<f64>)>>,
 }
 
 pub fn guarantees(c: &Certified) -> Guarantees {
     let eps = c.epsilon;
-    let inflate = |(lo, hi): (Vec<f64>, Vec<f64>)| {
+    // Outward rounding of the printed sets: inflated boxes rounded out, deflated ones in.
+    let inflate = |(lo, hi): &(Vec<f64>, Vec<f64>), r: f64| {
         (
-            lo.iter().map(|x| x - eps).collect::<Vec<_>>(),
-            hi.iter().map(|x| x + eps).collect::<Vec<_>>(),
+            lo.iter().map(|x| (x - r).next_down()).collect::<Vec<_>>(),
+            hi.iter().map(|x| (x + r).next_up()).collect::<Vec<_>>(),
         )
     };
-    let stays_in = c
+    let deflate = |r: f64| -> Vec<Option<(Vec<f64>, Vec<f64>)>> {
+        c.system
+            .avoid
+            .iter()
+            .map(|b| {
+                let lo: Vec<f64> = b.lo.iter().map(|x| (x + r).next_up()).collect();
+                let hi: Vec<f64> = b.hi.iter().map(|x| (x - r).next_down()).collect();
+                lo.iter().zip(&hi).all(|(l, h)| l <= h).then_some((lo, hi))
+            })
+            .collect()
+    };
+    let safe_boxes: Vec<(Vec<f64>, Vec<f64>)> = c
         .safe
         .iter()
         .filter(|b| !b.is_empty())
-        .map(|b| inflate(lattice_box(c, b)))
+        .map(|b| lattice_box(c, b))
         .collect();
-    let avoids = c
-        .system
-        .avoid
-        .iter()
-        .map(|b| {
-            let lo: Vec<f64> = b.lo.iter().map(|x| x + eps).collect();
-            let hi: Vec<f64> = b.hi.iter().map(|x| x - eps).collect();
-            lo.iter().zip(&hi).all(|(l, h)| l <= h).then_some((lo, hi))
-        })
-        .collect();
+    let stays_in: Vec<_> = safe_boxes.iter().map(|b| inflate(b, eps)).collect();
     let reaches = c.reach.as_ref().map(|r| {
         r.iter()
             .filter(|b| !b.is_empty())
-            .map(|b| inflate(lattice_box(c, b)))
+            .map(|b| inflate(&lattice_box(c, b), eps))
             .collect()
     });
+    // Per safe box: the excursion from the states the plant can have there at an instant.
+    let deltas: Vec<f64> = stays_in
+        .iter()
+        .map(|(lo, hi)| crate::excursion::per_period(c, lo, hi))
+        .collect();
+    let excursion = deltas.iter().copied().fold(0.0, f64::max);
+    let between = Between {
+        excursion,
+        stays_in: safe_boxes
+            .iter()
+            .zip(&deltas)
+            .map(|(b, d)| inflate(b, (eps + d).next_up()))
+            .collect(),
+        avoids: deflate((eps + excursion).next_up()),
+    };
     Guarantees {
         stays_in,
-        avoids,
+        avoids: deflate(eps),
         reaches,
+        between,
     }
 }
 
@@ -447,7 +480,7 @@ pub fn text(c: &Certified) -> String {
     let g = guarantees(c);
     let _ = writeln!(
         o,
-        "  guaranteed for the plant, within ε = {} of the symbolic state:",
+        "  guaranteed for the plant at every sampling instant t = k·τs (within ε = {} of the\n  symbolic state):",
         num(c.epsilon)
     );
     for (lo, hi) in &g.stays_in {
@@ -468,8 +501,41 @@ pub fn text(c: &Certified) -> String {
     }
     if let Some(r) = &g.reaches {
         for (lo, hi) in r {
-            let _ = writeln!(o, "    reaches   {}", interval_box(lo, hi));
+            let _ = writeln!(
+                o,
+                "    reaches   {} (at a sampling instant, within the start's steps-to-target)",
+                interval_box(lo, hi)
+            );
         }
+    }
+    let b = &g.between;
+    if b.excursion.is_finite() {
+        let _ = writeln!(
+            o,
+            "  guaranteed at every time (the plant moves at most δ = {} within a period):",
+            num(b.excursion)
+        );
+        for (lo, hi) in &b.stays_in {
+            let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
+        }
+        for a in &b.avoids {
+            match a {
+                Some((lo, hi)) => {
+                    let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
+                }
+                None => {
+                    let _ = writeln!(
+                        o,
+                        "    avoids    nothing of an avoid box thinner than 2(ε + δ) (warning)"
+                    );
+                }
+            }
+        }
+    } else {
+        let _ = writeln!(
+            o,
+            "  between sampling instants nothing is guaranteed (the excursion could not be bounded)"
+        );
     }
     o
 }
@@ -539,6 +605,19 @@ pub fn json(c: &Certified) -> Value {
             .collect()
     };
     let g = guarantees(c);
+    let optional_boxes = |v: &[Option<(Vec<f64>, Vec<f64>)>]| -> Value {
+        v.iter()
+            .map(|a| match a {
+                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
+                None => Value::Null,
+            })
+            .collect()
+    };
+    let between = json!({
+        "excursion": g.between.excursion.is_finite().then_some(g.between.excursion),
+        "stays_in": boxes(&g.between.stays_in),
+        "avoids": optional_boxes(&g.between.avoids),
+    });
     json!({
         "system": s.name,
         "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
@@ -586,7 +665,9 @@ pub fn json(c: &Certified) -> Value {
                 None => Value::Null,
             }).collect::<Vec<_>>(),
             "reaches": g.reaches.as_deref().map(boxes),
+            "at": "sampling instants",
         },
+        "guaranteed_between_samples": between,
     })
 }
 

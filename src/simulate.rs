@@ -15,7 +15,9 @@
 //!
 //! At every sampling instant the loop checks what the theorems promise: ‖x − q‖ ≤ ε, x in the
 //! safe points' hull inflated by ε, x outside each avoid box deflated by ε, and (with dwell time)
-//! no switch before N periods in a mode. A broken promise is a [`Violation`], never silent.
+//! no switch before N periods in a mode; at the dense points between instants (if asked for),
+//! the same sets with ε + δ, δ the proven excursion bound ([`crate::excursion`]). A broken
+//! promise is a [`Violation`], never silent.
 
 use crate::certify::Certified;
 use crate::controller::Controller;
@@ -55,6 +57,9 @@ pub enum Violation {
     LeftSafe { k: usize },
     /// The plant entered a guaranteed avoided box at sample k.
     EnteredAvoid { k: usize },
+    /// Dense output only: between samples, at time t, the plant left the safe set inflated by
+    /// ε + δ or entered an avoid box deflated by ε + δ (δ the proven excursion bound).
+    Between { t: f64 },
     /// A switch at sample k after fewer than N periods in the mode.
     Dwell { k: usize, periods: usize },
     /// No allowed mode, or no winning successor (for reach-avoid: none closer to the target),
@@ -299,6 +304,13 @@ fn closed_loop(
             for j in 1..substeps {
                 y = sub_flows[flow_mode].apply(&y).iter().copied().collect();
                 let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
+                let b = &guarantees.between;
+                if b.excursion.is_finite()
+                    && (!b.stays_in.iter().any(|bx| inside(&y, bx))
+                        || b.avoids.iter().flatten().any(|bx| inside(&y, bx)))
+                {
+                    violation.get_or_insert(Violation::Between { t });
+                }
                 dense.push((t, y.clone(), flow_mode));
             }
         }

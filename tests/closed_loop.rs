@@ -183,3 +183,42 @@ fn dense_output_follows_the_flow() {
         .unwrap();
     assert_eq!(back.len(), t.samples.len() + t.dense.len());
 }
+
+/// Guarantees are for sampling instants (issue 9, item 4): a mode turning half a circle per
+/// period keeps every sampled guarantee, yet between two instants the plant is inside the box
+/// the report guarantees avoided at the instants. What `swc check` guarantees at every time (the
+/// sets with ε + δ) holds at every dense point, and δ bounds every observed excursion.
+#[test]
+fn guarantees_hold_at_samples_and_the_excursion_bound_between() {
+    let text = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/between_samples.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let g = swc::report::guarantees(c);
+    let avoided = g.avoids[0].clone().expect("the avoid box is wider than 2ε");
+    let inside =
+        |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..2).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);
+    let delta = g.between.excursion;
+    assert!(delta.is_finite() && delta > 0.0);
+    let t = swc::simulate::simulate_dense(c, ctl, &[1.0, 0.0], None, 20, Policy::Lazy, 20).unwrap();
+    assert_eq!(t.violation, None);
+    assert!(t.samples.iter().all(|smp| !inside(&smp.x, &avoided)));
+    let crossing = t
+        .dense
+        .iter()
+        .filter(|(_, x, _)| inside(x, &avoided))
+        .count();
+    assert!(
+        crossing > 0,
+        "the plant never entered the box between samples"
+    );
+    // δ bounds the excursion from the period's sample to every dense point of the period.
+    for (time, x, _) in &t.dense {
+        let smp = &t.samples[(time / c.tau_s).floor() as usize];
+        let d = ((x[0] - smp.x[0]).powi(2) + (x[1] - smp.x[1]).powi(2)).sqrt();
+        assert!(d <= delta, "excursion {d} > δ = {delta} at t = {time}");
+    }
+}
