@@ -411,7 +411,7 @@ fn run(cli: Cli) -> ExitCode {
                 Ok(v) => {
                     let _ = writeln!(
                         out,
-                        "swc verify: `{}` holds for `{}` ({}, {} semantics)\n  winning states    {}\n  actions checked   {}\n  borderline succ.  {} (within 1e-9 of a cell of η; not relied upon)",
+                        "swc verify: `{}` holds for `{}` ({}, {} semantics)\n  winning states    {}\n  actions checked   {}\n  borderline succ.  {} (within 1e-9 of a cell of η: never required; used only inside η)",
                         controller.display(),
                         src.name,
                         ctl.problem.name(),
@@ -420,6 +420,12 @@ fn run(cli: Cli) -> ExitCode {
                         report::count(v.actions_checked as u128),
                         v.borderline
                     );
+                    if let Some(b) = v.steps_bound {
+                        let _ = writeln!(
+                            out,
+                            "  progress          every allowed mode decreases steps-to-target: arrival within {b} periods from any winning start"
+                        );
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(f) => {

@@ -13,8 +13,11 @@
 //!
 //! Floating point: a lattice point whose distance to the post is within 10⁻⁹ of a cell of η is
 //! *borderline* — the abstraction may have counted it either way, and either is sound (eq. 4.4
-//! holds for every point within η + e). Borderline points are neither required nor trusted:
-//! "all winning" is checked on the points surely inside, "some winning" may use borderline ones.
+//! holds for every point within η + e of the exact post). Borderline points are not required:
+//! "all winning" is checked on the points surely inside (distance ≤ η − 10⁻⁹·h). "Some winning"
+//! (`choice`) may only use points that are related for sure: within η of this module's own post,
+//! hence within η + e of the exact one (e bounds the error of any evaluation of Φq + ψ) — never
+//! points out to η + 10⁻⁹·h, which the theorem's margin e does not cover.
 
 use crate::certify::Certified;
 use crate::controller::{Controller, Problem, UNREACHABLE};
@@ -35,8 +38,12 @@ pub struct Failure {
 pub struct Verified {
     pub winning_states: usize,
     pub actions_checked: usize,
-    /// Successors within 10⁻⁹ of a cell of the η boundary, not relied upon.
+    /// Successors within 10⁻⁹ of a cell of the η boundary: never required; used (`choice`) only
+    /// when within η of this module's post.
     pub borderline: usize,
+    /// Reach-avoid: the largest steps-to-target of a winning state, the bound on the periods to
+    /// arrival that the checked progress property implies.
+    pub steps_bound: Option<u32>,
 }
 
 /// Checks `ctl` against the spec `c` it claims to be for (the caller checks the spec hash).
@@ -66,6 +73,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
         winning_states: 0,
         actions_checked: 0,
         borderline: 0,
+        steps_bound: steps.map(|_| 0),
     };
     for p in 0..(if dwell.is_some() { m } else { 1 }) {
         for i in 0..layers {
@@ -92,6 +100,9 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                 let my_steps = steps.map(|st| st[s]);
                 if my_steps == Some(UNREACHABLE) {
                     return Err(failure(k, p, i, "a winning state without steps-to-target"));
+                }
+                if let (Some(b), Some(k)) = (report.steps_bound.as_mut(), my_steps) {
+                    *b = (*b).max(k);
                 }
                 let target = in_target(&k);
                 if ctl.problem == Problem::ReachAvoid && (my_steps == Some(0)) != target {
@@ -127,6 +138,8 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                             .sum::<f64>()
                             .sqrt();
                         if d <= c.eta + tol {
+                            // Related for sure: within η of this post (hence η + e of the exact).
+                            let related = d <= c.eta;
                             if let Some(q2) = flat(&cand) {
                                 let t = state(q2, next_mode, next_i);
                                 let good = match (ctl.problem, steps) {
@@ -142,7 +155,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                                 } else {
                                     report.borderline += 1;
                                 }
-                                any |= good;
+                                any |= good && related;
                             }
                         }
                         let mut j = 0;
