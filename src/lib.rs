@@ -16,7 +16,8 @@
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
-//! flows and their error bound), [`interval`] (outward-rounded interval arithmetic); [`memory`] (large buffers that fault each page once).
+//! flows and their error bound), [`interval`] (outward-rounded interval arithmetic); [`memory`]
+//! (large buffers that fault each page once).
 
 pub mod abstraction;
 pub mod certify;
