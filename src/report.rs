@@ -146,6 +146,43 @@ pub struct Between {
     pub avoids: Vec<Option<(Vec<f64>, Vec<f64>)>>,
 }
 
+fn json_boxes(v: &[(Vec<f64>, Vec<f64>)]) -> Value {
+    v.iter()
+        .map(|(lo, hi)| json!({"lo": lo, "hi": hi}))
+        .collect()
+}
+
+fn json_optional_boxes(v: &[Option<(Vec<f64>, Vec<f64>)>]) -> Value {
+    v.iter()
+        .map(|a| match a {
+            Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
+            None => Value::Null,
+        })
+        .collect()
+}
+
+impl Guarantees {
+    /// The `guaranteed` object of the JSON outputs (docs/check-json.md).
+    pub fn json_at_instants(&self) -> Value {
+        json!({
+            "stays_in": json_boxes(&self.stays_in),
+            "avoids": json_optional_boxes(&self.avoids),
+            "reaches": self.reaches.as_deref().map(json_boxes),
+            "at": "sampling instants",
+        })
+    }
+
+    /// The `guaranteed_between_samples` object of the JSON outputs.
+    pub fn json_between(&self) -> Value {
+        let b = &self.between;
+        json!({
+            "excursion": b.excursion.is_finite().then_some(b.excursion),
+            "stays_in": json_boxes(&b.stays_in),
+            "avoids": json_optional_boxes(&b.avoids),
+        })
+    }
+}
+
 pub fn guarantees(c: &Certified) -> Guarantees {
     let eps = c.epsilon;
     // Outward rounding of the printed sets: inflated boxes rounded out, deflated ones in.
@@ -599,25 +636,7 @@ fn superscript(n: usize) -> String {
 /// The JSON report of `swc check --json` (docs/check-json.md).
 pub fn json(c: &Certified) -> Value {
     let s = &c.system;
-    let boxes = |v: &[(Vec<f64>, Vec<f64>)]| -> Value {
-        v.iter()
-            .map(|(lo, hi)| json!({"lo": lo, "hi": hi}))
-            .collect()
-    };
     let g = guarantees(c);
-    let optional_boxes = |v: &[Option<(Vec<f64>, Vec<f64>)>]| -> Value {
-        v.iter()
-            .map(|a| match a {
-                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
-                None => Value::Null,
-            })
-            .collect()
-    };
-    let between = json!({
-        "excursion": g.between.excursion.is_finite().then_some(g.between.excursion),
-        "stays_in": boxes(&g.between.stays_in),
-        "avoids": optional_boxes(&g.between.avoids),
-    });
     json!({
         "system": s.name,
         "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
@@ -658,16 +677,8 @@ pub fn json(c: &Certified) -> Value {
             "mu_target": f.mu_squared_target.sqrt(),
         })),
         "semantics": s.semantics.name(),
-        "guaranteed": {
-            "stays_in": boxes(&g.stays_in),
-            "avoids": g.avoids.iter().map(|a| match a {
-                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
-                None => Value::Null,
-            }).collect::<Vec<_>>(),
-            "reaches": g.reaches.as_deref().map(boxes),
-            "at": "sampling instants",
-        },
-        "guaranteed_between_samples": between,
+        "guaranteed": g.json_at_instants(),
+        "guaranteed_between_samples": g.json_between(),
     })
 }
 

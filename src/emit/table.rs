@@ -103,11 +103,6 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
         states.push(v);
     });
     let g = crate::report::guarantees(c);
-    let boxes = |v: &[(Vec<f64>, Vec<f64>)]| -> Vec<serde_json::Value> {
-        v.iter()
-            .map(|(lo, hi)| json!({"lo": lo, "hi": hi}))
-            .collect()
-    };
     let doc = json!({
         "format": "swc-controller",
         "version": 1,
@@ -126,14 +121,8 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
             "index_lo": ctl.lo,
             "shape": ctl.shape,
         },
-        "guaranteed": {
-            "stays_in": boxes(&g.stays_in),
-            "avoids": g.avoids.iter().map(|a| match a {
-                Some((lo, hi)) => json!({"lo": lo, "hi": hi}),
-                None => serde_json::Value::Null,
-            }).collect::<Vec<_>>(),
-            "reaches": g.reaches.as_deref().map(boxes),
-        },
+        "guaranteed": g.json_at_instants(),
+        "guaranteed_between_samples": g.json_between(),
         "winning_states": states.len(),
         "states": states,
     });
