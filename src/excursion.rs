@@ -10,25 +10,20 @@
 //!   ‖x(t) − x‖₂ ≤ τs · √(λmax(M_p)/λmin(M_p)) · ‖A_p x + b_p‖₂,
 //!
 //! and over a box X of starts ‖A_p x + b_p‖₂ ≤ ‖(max_{x∈X} |(A_p x + b_p)_i|)_i‖₂, each maximum
-//! taken at a vertex coordinate-wise. Every operation is rounded outward (IEEE-754 operations are
-//! correctly rounded, so one step of `next_up`/`next_down` after each encloses the exact
-//! result), and the eigenvalue bounds are certify's safe-side ones: the result is an upper
-//! bound, not an estimate. Not for nonlinear modes (none are certified yet).
+//! taken at a vertex coordinate-wise. Every operation is rounded outward ([`crate::interval`]),
+//! and the eigenvalue bounds are certify's proven ones: the result is an upper bound, not an
+//! estimate. Not for nonlinear modes (none are certified yet).
 
 use crate::certify::Certified;
-
-fn up(x: f64) -> f64 {
-    x.next_up()
-}
-
-fn down(x: f64) -> f64 {
-    x.next_down()
-}
+use crate::interval::Interval;
 
 /// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τs], every mode, and every start x(0) in the
 /// box [lo, hi].
 pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
     let n = lo.len();
+    let start: Vec<Interval> = (0..n)
+        .map(|j| Interval::new(lo[j], hi[j]).unwrap_or(Interval::ENTIRE))
+        .collect();
     let mut worst: f64 = 0.0;
     for (p, mode) in c.modes.iter().enumerate() {
         let cert = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }];
@@ -36,23 +31,24 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
         if !(lmin > 0.0) {
             return f64::INFINITY;
         }
-        let ratio = up(up(lmax / lmin).sqrt());
-        // Per coordinate, an interval [l, u] containing (A x + b)_i for every x in the box.
-        let mut norm2 = 0.0f64;
+        // √(λmax/λmin), and ‖A x + b‖₂ over the box: each coordinate enclosed over the box
+        // (an affine function of each x_j, so its range is reached at the vertices and the
+        // interval sum is exact up to outward rounding).
+        let Some(ratio) = (Interval::point(lmax) / Interval::point(lmin)).sqrt() else {
+            return f64::INFINITY;
+        };
+        let mut norm2 = Interval::ZERO;
         for i in 0..n {
-            let (mut l, mut u) = (mode.b[i], mode.b[i]);
-            for j in 0..n {
-                let a = mode.a[(i, j)];
-                let (p1, p2) = (a * lo[j], a * hi[j]);
-                // The products rounded outward: the true ones lie in [down(min), up(max)].
-                let (small, large) = (down(p1.min(p2)), up(p1.max(p2)));
-                l = down(l + small);
-                u = up(u + large);
+            let mut v = Interval::point(mode.b[i]);
+            for (j, x) in start.iter().enumerate() {
+                v = v + *x * mode.a[(i, j)];
             }
-            let m = l.abs().max(u.abs());
-            norm2 = up(norm2 + up(m * m));
+            norm2 = norm2 + v.abs().square();
         }
-        let delta = up(up(c.tau_s * ratio) * up(norm2.sqrt()));
+        let Some(norm) = norm2.sqrt() else {
+            return f64::INFINITY;
+        };
+        let delta = (ratio * norm * c.tau_s).hi();
         worst = worst.max(delta);
     }
     if worst.is_finite() {

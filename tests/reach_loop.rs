@@ -185,3 +185,82 @@ fn random_reach_avoid_closed_loops_arrive_within_the_bound() {
     assert!(specs >= 30 && runs >= 1000, "{specs} specs, {runs} runs");
     assert!(switched > 0 && latest > 2);
 }
+
+/// The checks can fail: with steps-to-target that do not decrease along the abstraction (every
+/// winning non-target state claims 1 step), the loop finds no successor closer to the target
+/// and reports it, never a silent success.
+#[test]
+fn a_controller_without_progress_is_caught() {
+    let text = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/reach_avoid_choice.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let mut wrong = s.controller.clone();
+    for k in wrong.steps.as_mut().unwrap().iter_mut() {
+        if *k != u32::MAX && *k > 1 {
+            *k = 1;
+        }
+    }
+    let t = swc::simulate::simulate(
+        &s.certified,
+        &wrong,
+        &[-0.32, 0.74],
+        None,
+        100,
+        Policy::Lazy,
+    )
+    .unwrap();
+    assert_eq!(t.bound, Some(1));
+    assert!(
+        matches!(
+            t.violation,
+            Some(
+                swc::simulate::Violation::Stuck { .. }
+                    | swc::simulate::Violation::NotReached { .. }
+            )
+        ),
+        "{:?}",
+        t.violation
+    );
+}
+
+/// `swc simulate` says when the target was reached and by when it was promised, and stops.
+#[test]
+fn simulate_cli_reports_arrival() {
+    let dir = std::env::temp_dir().join(format!("swc-reach-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ctl = dir.join("ra.bin");
+    let spec = "tests/cases/ok/reach_avoid_choice.sw";
+    let (code, _, err) = common::swc(&["synth", spec, "-o", ctl.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = common::swc(&[
+        "simulate",
+        spec,
+        ctl.to_str().unwrap(),
+        "--from=-0.32,0.74",
+        "--steps",
+        "1000",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("swc simulate: 2 periods"), "{out}");
+    assert!(
+        out.contains("target reached    at period 2 (guaranteed by period 2)"),
+        "{out}"
+    );
+    let (code, out, _) = common::swc(&[
+        "simulate",
+        spec,
+        ctl.to_str().unwrap(),
+        "--from=-0.32,0.74",
+        "--steps",
+        "1",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("target not yet reached in 1 periods (guaranteed by period 2"),
+        "{out}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
