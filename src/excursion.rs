@@ -7,18 +7,37 @@
 //! The certificate makes e^{A_p s} a contraction in the M_p-norm (A_pᵀM_p + M_pA_p ⪯ −2κ_p M_p,
 //! κ_p > 0), and ‖v‖₂ ≤ ‖v‖_{M_p}/√λmin ≤ √(λmax/λmin)·‖v‖₂, so for t ∈ [0, τs]
 //!
-//!   ‖x(t) − x‖₂ ≤ τs · √(λmax(M_p)/λmin(M_p)) · ‖A_p x + b_p‖₂,
+//!   ‖x(t) − x‖₂ ≤ t · √(λmax(M_p)/λmin(M_p)) · ‖A_p x + b_p‖₂,
 //!
 //! and over a box X of starts ‖A_p x + b_p‖₂ ≤ ‖(max_{x∈X} |(A_p x + b_p)_i|)_i‖₂, each maximum
-//! taken at a vertex coordinate-wise. Every operation is rounded outward ([`crate::interval`]),
+//! taken at a vertex coordinate-wise. Applied on short pieces of the period, from the exactly
+//! enclosed flow at each piece's start ([`per_period`]). Every operation is rounded outward ([`crate::interval`]),
 //! and the eigenvalue bounds are certify's proven ones: the result is an upper bound, not an
 //! estimate. Not for nonlinear modes (none are certified yet).
 
 use crate::certify::Certified;
 use crate::interval::Interval;
 
+/// Sub-intervals of [0, τs] (see [`per_period`]).
+const PIECES: usize = 16;
+
+/// ‖v‖₂ over an interval vector, rounded up (`None` if unbounded).
+fn norm_hi(v: &[Interval]) -> Option<f64> {
+    let sum = v
+        .iter()
+        .fold(Interval::ZERO, |acc, x| acc + x.abs().square());
+    sum.sqrt().map(|r| r.hi()).filter(|r| r.is_finite())
+}
+
 /// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τs], every mode, and every start x(0) in the
 /// box [lo, hi].
+///
+/// [0, τs] is cut at t_k = k·τs/K (K = 16). At each t_k the flow is enclosed exactly
+/// ([`crate::flow::enclose_augmented_exp`]): D_k ≥ sup ‖x(t_k) − x‖ by interval evaluation of
+/// (Φ(t_k) − I)x + ψ(t_k) over the box, and Y_k ⊇ {x(t_k)} likewise. Within [t_k, t_{k+1}] the
+/// plant moves at most (t_{k+1} − t_k)·√(λmax/λmin)·sup_{y∈Y_k} ‖A y + b‖ (the module's
+/// contraction argument from t_k). So δ ≤ max_k D_k + that, and the displacement of a vector
+/// field that turns within a period is not counted as path length.
 pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
     let n = lo.len();
     let start: Vec<Interval> = (0..n)
@@ -31,25 +50,57 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
         if !(lmin > 0.0) {
             return f64::INFINITY;
         }
-        // √(λmax/λmin), and ‖A x + b‖₂ over the box: each coordinate enclosed over the box
-        // (an affine function of each x_j, so its range is reached at the vertices and the
-        // interval sum is exact up to outward rounding).
         let Some(ratio) = (Interval::point(lmax) / Interval::point(lmin)).sqrt() else {
             return f64::INFINITY;
         };
-        let mut norm2 = Interval::ZERO;
-        for i in 0..n {
-            let mut v = Interval::point(mode.b[i]);
-            for (j, x) in start.iter().enumerate() {
-                v = v + *x * mode.a[(i, j)];
-            }
-            norm2 = norm2 + v.abs().square();
-        }
-        let Some(norm) = norm2.sqrt() else {
-            return f64::INFINITY;
+        // A x + b over an interval vector (each x_j once per row: exact up to rounding).
+        let field = |x: &[Interval]| -> Vec<Interval> {
+            (0..n)
+                .map(|i| (0..n).fold(Interval::point(mode.b[i]), |v, j| v + x[j] * mode.a[(i, j)]))
+                .collect()
         };
-        let delta = (ratio * norm * c.tau_s).hi();
-        worst = worst.max(delta);
+        let times: Vec<f64> = (0..=PIECES)
+            .map(|k| {
+                if k == PIECES {
+                    c.tau_s
+                } else {
+                    c.tau_s * k as f64 / PIECES as f64
+                }
+            })
+            .collect();
+        for k in 0..PIECES {
+            // x(t_k) and x(t_k) − x over the box (t_0 = 0: the box itself, no displacement).
+            let (at, moved) = if k == 0 {
+                (start.clone(), 0.0)
+            } else {
+                let e = crate::flow::enclose_augmented_exp(&mode.a, &mode.b, times[k]);
+                let image: Vec<Interval> = (0..n)
+                    .map(|i| (0..n).fold(e.get(i, n), |v, j| v + e.get(i, j) * start[j]))
+                    .collect();
+                let shift: Vec<Interval> = (0..n)
+                    .map(|i| {
+                        (0..n).fold(e.get(i, n), |v, j| {
+                            let phi = if i == j {
+                                e.get(i, j) - Interval::ONE
+                            } else {
+                                e.get(i, j)
+                            };
+                            v + phi * start[j]
+                        })
+                    })
+                    .collect();
+                let Some(d) = norm_hi(&shift) else {
+                    return f64::INFINITY;
+                };
+                (image, d)
+            };
+            let Some(speed) = norm_hi(&field(&at)) else {
+                return f64::INFINITY;
+            };
+            let span = Interval::point(times[k + 1]) - Interval::point(times[k]);
+            let delta = (Interval::point(moved) + ratio * speed * span).hi();
+            worst = worst.max(delta);
+        }
     }
     if worst.is_finite() {
         worst
@@ -66,7 +117,7 @@ mod tests {
     /// loose (within a factor of 3 of the largest sampled excursion of the boost converter).
     #[test]
     fn bounds_sampled_excursions() {
-        for (spec, factor) in [("boost_coarse.sw", 3.0), ("dwell.sw", 30.0)] {
+        for (spec, factor) in [("boost_coarse.sw", 3.0), ("dwell.sw", 3.0)] {
             let text =
                 std::fs::read_to_string(format!("{}/specs/{spec}", env!("CARGO_MANIFEST_DIR")))
                     .unwrap();
