@@ -15,6 +15,7 @@ pub mod search;
 
 use crate::diag::{Error, Span};
 use crate::flow::{self, AffineFlow};
+use crate::interval::{Interval, UNIT_ROUNDOFF};
 use crate::lattice::{self, IndexBox, Lattice};
 use crate::model::{Certificate, Dynamics, Matrix, System};
 use nalgebra::DMatrix;
@@ -43,7 +44,7 @@ pub struct ModeCertificate {
     /// The affine data.
     pub a: DMatrix<f64>,
     pub b: nalgebra::DVector<f64>,
-    /// κ_p, the decay rate of V_p along mode p (rounded down).
+    /// κ_p, the decay rate of V_p along mode p (proven: a lower bound of the exact rate).
     pub kappa: f64,
     /// One sampling period of the mode.
     pub flow: AffineFlow,
@@ -53,7 +54,7 @@ pub struct ModeCertificate {
 #[derive(Clone, Debug)]
 pub struct MatrixCertificate {
     pub m: DMatrix<f64>,
-    /// λmin (rounded down) and λmax (rounded up).
+    /// Proven bounds: λmin ≥ spectrum.min > 0 and λmax ≤ spectrum.max.
     pub spectrum: quadratic::Spectrum,
 }
 
@@ -78,18 +79,23 @@ pub struct Certified {
     /// μ of eq. (2.4); 1 for a common certificate.
     pub mu: f64,
     pub tau_s: f64,
+    /// The dwell time the abstraction enforces, N·τs (rounded down if not a float), which the
+    /// conditions of Thm 4.2 are checked with (not the written τd, which may differ from N·τs
+    /// within the tolerance of `dwell_multiple`).
     pub tau_d: Option<f64>,
     /// N = τd / τs.
     pub dwell_steps: Option<u64>,
-    /// ln μ / κ (Thm 4.2); present with a dwell time.
+    /// ln μ / κ (Thm 4.2), rounded up; present with a dwell time.
     pub dwell_bound: Option<f64>,
-    /// The theorem's factor f: the conditions hold iff η + e ≤ f·ε.
+    /// The theorem's factor f, rounded down: the conditions hold if η + e ≤ f·ε.
     pub factor: f64,
     pub eta: f64,
     pub epsilon: f64,
     pub eta_given: bool,
     pub epsilon_given: bool,
-    /// e: evaluation of the flow's floating-point error, added to η in the theorem.
+    /// e: a bound on the floating-point error of the posts and of the abstraction's distance
+    /// test (every accepted successor is within η + e of the exact post), added to η in the
+    /// theorem.
     pub flow_error: f64,
     pub lattice: Lattice,
     /// `safe` (the domain when absent), `avoid`, `reach`, as lattice index boxes clipped to the
@@ -203,13 +209,22 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
 
     // α = min α_p, ᾱ = max ᾱ_p; (3.1) holds with γ_p = ᾱ_p by the triangle inequality of the
     // M_p-norm, so γ = ᾱ.
+    // √ rounded down for α, up for ᾱ: α² ≤ λmin and ᾱ² ≥ λmax exactly.
     let alpha_lower = certs
         .iter()
-        .map(|c| c.spectrum.min.sqrt())
+        .map(|c| {
+            Interval::point(c.spectrum.min)
+                .sqrt()
+                .map_or(0.0, Interval::lo)
+        })
         .fold(f64::INFINITY, f64::min);
     let alpha_upper = certs
         .iter()
-        .map(|c| c.spectrum.max.sqrt())
+        .map(|c| {
+            Interval::point(c.spectrum.max)
+                .sqrt()
+                .map_or(f64::INFINITY, Interval::hi)
+        })
         .fold(0.0, f64::max);
     let gamma = alpha_upper;
 
@@ -229,10 +244,11 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         mu
     };
 
-    // Time: τd = N τs, and τd > ln μ / κ (Thm 4.2).
+    // Time: τd = N τs, and τd > ln μ / κ (Thm 4.2), checked with the dwell N·τs that the
+    // abstraction enforces, rounded down, against ln μ / κ rounded up.
     let tau_s = system.sampling.value;
-    let bound = mu.ln() / kappa;
-    let smallest = ((bound / tau_s).floor() + 1.0) * tau_s;
+    let bound = dwell_bound(mu, kappa);
+    let smallest = smallest_dwell(bound, tau_s);
     let (theorem, tau_d, dwell_steps) = match system.dwell {
         None if mu > 1.0 => {
             return Err(vec![Error::DwellRequired {
@@ -245,30 +261,41 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         None => (Theorem::CommonLyapunov, None, None),
         Some(d) => {
             let steps = dwell_multiple(d.value, tau_s, d.span)?;
-            if d.value <= bound {
+            let enforced = enforced_dwell(steps, tau_s);
+            if enforced.lo() <= bound {
                 return Err(vec![Error::DwellTooShort {
                     at: d.span,
-                    tau_d: d.value,
+                    tau_d: enforced.lo(),
                     bound,
                     smallest,
                 }]);
             }
-            (Theorem::MultipleLyapunovDwell, Some(d.value), Some(steps))
+            (Theorem::MultipleLyapunovDwell, Some(enforced), Some(steps))
         }
     };
 
-    // Eq. (4.1) / (4.3): η ≤ f·ε, less the flow error e.
-    let factor = theorem_factor(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma);
-    let radius = corner_radius(&system.domain);
+    // Eq. (4.1) / (4.3): η + e ≤ f·ε, with f rounded down.
+    let factor =
+        theorem_factor_enclosure(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma).lo();
+    let tau_d = tau_d.map(Interval::lo);
+    let n = system.dimension();
+    // e is computed for the largest η the spec can end up with (η given, or at most f·ε).
+    let eta_max = match (system.precision.eta, system.precision.epsilon) {
+        (Some(eta), _) => eta.value,
+        (None, Some(eps)) => (Interval::point(factor) * eps.value).hi().max(0.0),
+        (None, None) => 0.0,
+    };
+    let reach = lattice_reach(&system.domain, eta_max);
     let flows: Vec<AffineFlow> = affine
         .iter()
         .map(|(a, b)| flow::affine_flow(a, b, tau_s))
         .collect();
-    let flow_error = flows
+    let post_error = flows
         .iter()
         .zip(&affine)
-        .map(|(f, (a, b))| flow::flow_error(f, a, b, tau_s, radius))
+        .map(|(f, (a, b))| flow::flow_error(f, a, b, tau_s, &reach))
         .fold(0.0, f64::max);
+    let flow_error = (Interval::point(post_error) + lattice_rounding(n, eta_max, &reach)).hi();
     let (eta, epsilon) = precision(&system, theorem, factor, flow_error)?;
 
     // The lattice and the sets on it.
@@ -429,14 +456,12 @@ fn positive_definite(m: &Matrix) -> Result<MatrixCertificate, Error> {
             }
         }
     }
+    // The certificate is this exactly symmetric float matrix: (a + b)/2 = (b + a)/2.
     let sym = (&m.value + m.value.transpose()) / 2.0;
-    let spectrum = quadratic::spectrum(&sym);
-    if spectrum.min <= 0.0 || sym.clone().cholesky().is_none() {
-        return Err(Error::NotPositiveDefinite {
-            at: m.span,
-            lambda_min: spectrum.min,
-        });
-    }
+    let spectrum = quadratic::spectrum(&sym).map_err(|lambda_min| Error::NotPositiveDefinite {
+        at: m.span,
+        lambda_min,
+    })?;
     Ok(MatrixCertificate { m: sym, spectrum })
 }
 
@@ -449,15 +474,13 @@ fn decreasing(
     cert_span: Span,
 ) -> Result<f64, Error> {
     let mode = &system.modes[p];
-    match quadratic::decay_rate(a, m) {
-        Some(k) if k > 0.0 => Ok(k),
-        k => Err(Error::NotDecreasing {
-            at: mode.span,
-            certificate: cert_span,
-            mode: mode.name.clone(),
-            kappa: k.unwrap_or(f64::NAN),
-        }),
-    }
+    // A κ > 0 is proven, or the mode is rejected with the float estimate of κ_p.
+    quadratic::decay_rate(a, m).map_err(|estimate| Error::NotDecreasing {
+        at: mode.span,
+        certificate: cert_span,
+        mode: mode.name.clone(),
+        kappa: estimate,
+    })
 }
 
 /// Sec. 4.2: τd = N·τs for an integer N ≥ 1.
@@ -470,9 +493,33 @@ fn dwell_multiple(tau_d: f64, tau_s: f64, at: Span) -> Result<u64, Vec<Error>> {
     Ok(n as u64)
 }
 
-/// The factor f of eq. (4.1) (Thm 4.1) or eq. (4.3) (Thm 4.2): the condition is η ≤ f·ε.
-///
-/// With linear class-K functions, γ⁻¹(c·α(ε)) = c·α/γ·ε and ᾱ⁻¹(α(ε)) = α/ᾱ·ε.
+/// ln μ / κ, rounded up (κ > 0, μ ≥ 1).
+fn dwell_bound(mu: f64, kappa: f64) -> f64 {
+    Interval::point(mu)
+        .ln()
+        .map_or(f64::INFINITY, |l| (l / Interval::point(kappa)).hi())
+}
+
+/// The dwell time the product enforces, N·τs, enclosed (a point when the product is a float).
+fn enforced_dwell(steps: u64, tau_s: f64) -> Interval {
+    Interval::point(steps as f64) * tau_s
+}
+
+/// The least multiple N·τs of τs whose enclosure lies strictly above `bound`.
+fn smallest_dwell(bound: f64, tau_s: f64) -> f64 {
+    let k = (bound / tau_s).floor() + 1.0;
+    if !(k.is_finite() && k < 1e15) {
+        return f64::INFINITY;
+    }
+    let mut k = k.max(1.0);
+    while enforced_dwell(k as u64, tau_s).lo() <= bound {
+        k += 1.0;
+    }
+    k * tau_s
+}
+
+/// The factor f of eq. (4.1) (Thm 4.1) or eq. (4.3) (Thm 4.2), rounded down: η ≤ f·ε is the
+/// condition (see [`theorem_factor_enclosure`]).
 pub fn theorem_factor(
     kappa: f64,
     tau_s: f64,
@@ -482,27 +529,86 @@ pub fn theorem_factor(
     alpha_upper: f64,
     gamma: f64,
 ) -> f64 {
-    let contraction = -(-kappa * tau_s).exp_m1(); // 1 − e^{−κτs}, accurately for small κτs
+    let tau_d = tau_d.map(Interval::point);
+    theorem_factor_enclosure(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma).lo()
+}
+
+/// The factor f of eq. (4.1) / (4.3) evaluated in interval arithmetic: the exact value of the
+/// formula at these (exact, float) arguments lies in the result, for every τd in the interval
+/// `tau_d`. With linear class-K functions, γ⁻¹(c·α(ε)) = c·α/γ·ε and ᾱ⁻¹(α(ε)) = α/ᾱ·ε:
+///
+/// f = min{ (1/μ − e^{−κτd})/(1 − e^{−κτd}) · (1 − e^{−κτs}) · α/γ, α/ᾱ },
+///
+/// the first factor being 1 without a dwell time (Thm 4.1). Any valid κ (a lower bound of the
+/// true rates), α (lower), ᾱ, γ, μ (upper) make the theorem's hypotheses hold, so the lower end
+/// of this enclosure is an admissible factor.
+pub fn theorem_factor_enclosure(
+    kappa: f64,
+    tau_s: f64,
+    tau_d: Option<Interval>,
+    mu: f64,
+    alpha_lower: f64,
+    alpha_upper: f64,
+    gamma: f64,
+) -> Interval {
+    let k = Interval::point(kappa);
+    // 1 − e^{−κτs} = −expm1(−κτs), accurate for small κτs.
+    let contraction = -(-(k * tau_s)).exp_m1();
     let dwell = match tau_d {
-        None => 1.0,
+        None => Interval::ONE,
         Some(td) => {
-            let decay = (-kappa * td).exp();
-            (1.0 / mu - decay) / -(-kappa * td).exp_m1()
+            let x = k * td;
+            (Interval::ONE / mu - (-x).exp()) / -(-x).exp_m1()
         }
     };
-    (dwell * contraction * alpha_lower / gamma).min(alpha_lower / alpha_upper)
+    let alpha = Interval::point(alpha_lower);
+    (dwell * contraction * alpha / gamma).min(alpha / alpha_upper)
 }
 
-/// The largest ‖x‖ over the domain's corners (posts are computed for points of the domain).
-fn corner_radius(b: &crate::model::BoxSet) -> f64 {
+/// Per axis, a bound on |q_j| for every lattice point q of the domain, for any η ≤ `eta_max`:
+/// an edge x snaps to an index k with |k| ≤ |x/h|(1 + u)(1 + 10⁻⁹) + 10⁻⁹ (`lattice::SNAP`),
+/// and h ≤ 2η, so |k·h| ≤ |x|·(1 + 10⁻⁸) + 10⁻⁸·η.
+fn lattice_reach(b: &crate::model::BoxSet, eta_max: f64) -> Vec<f64> {
     b.lo.iter()
         .zip(&b.hi)
-        .map(|(l, h)| l.abs().max(h.abs()).powi(2))
-        .sum::<f64>()
-        .sqrt()
+        .map(|(l, h)| {
+            let x = Interval::point(l.abs().max(h.abs()));
+            (x * (1.0 + 1e-8) + Interval::point(1e-8) * eta_max).hi()
+        })
+        .collect()
 }
 
-/// η and ε from what the spec gives: η + e ≤ f·ε must hold.
+/// The rounding the abstraction adds to the flow error (`abstraction::Geometry`), for η ≤
+/// `eta_max` in dimension n: a lattice point's coordinate is fl(k·h), within u·|k·h| + 2⁻¹⁰⁷⁵
+/// of k·h; and the test fl(Σ fl(fl(yᵢ − cᵢ)²)) ≤ fl(η·η) accepts only points with
+/// ‖y − c‖ ≤ η·√((1 + u)/(1 − u)^{n+2}) + √((n + 1)·2⁻¹⁰⁷⁵/(1 − u)^{n+2}) (docs/theory.md,
+/// "The flow error e"). The result is u‖reach‖ + √n·2⁻¹⁰⁷⁵ + the excess of that radius over
+/// η, rounded up.
+fn lattice_rounding(n: usize, eta_max: f64, reach: &[f64]) -> Interval {
+    let u = Interval::point(UNIT_ROUNDOFF);
+    let one_minus = Interval::point(1.0 - UNIT_ROUNDOFF); // exact
+    let shrink = one_minus.powi(n as u32 + 2);
+    let tiny = Interval::point(2f64.powi(-1074)) / 2.0;
+    let stretch = ((Interval::ONE + u) / shrink)
+        .sqrt()
+        .unwrap_or(Interval::ENTIRE);
+    let floor = (Interval::point((n + 1) as f64) * tiny / shrink)
+        .sqrt()
+        .unwrap_or(Interval::ENTIRE);
+    let test = (stretch - 1.0) * eta_max + floor;
+    let norm = reach
+        .iter()
+        .fold(Interval::ZERO, |acc, &r| acc + Interval::point(r).square())
+        .sqrt()
+        .unwrap_or(Interval::ENTIRE);
+    let coords = u * norm + Interval::point((n as f64).sqrt()) * 1.0001 * tiny;
+    Interval::point((test + coords).hi())
+}
+
+/// η and ε from what the spec gives: max(η + e, ρ) ≤ f·ε must hold, proven with η + e rounded
+/// up and f·ε rounded down, where ρ is the lattice's covering radius h·√n/2 (rounded up) with
+/// the float spacing h = 2η/√n: every point of the plane is within ρ of a lattice point, which
+/// the initial relation ᾱ(ρ) ≤ α(ε) needs (α/ᾱ ≥ f).
 fn precision(
     system: &System,
     theorem: Theorem,
@@ -510,24 +616,51 @@ fn precision(
     e: f64,
 ) -> Result<(f64, f64), Vec<Error>> {
     let p = &system.precision;
+    let n = system.dimension();
+    let admissible = |eta: f64, eps: f64| {
+        let lhs = (Interval::point(eta) + e).hi().max(covering_radius(eta, n));
+        lhs <= (Interval::point(factor) * eps).lo()
+    };
+    // The largest admissible η for ε: f·ε − e rounded down, then a few ulps lower if the
+    // covering radius needs it.
+    let max_eta = |eps: f64| {
+        let mut eta = (Interval::point(factor) * eps - e).lo();
+        for _ in 0..8 {
+            if admissible(eta, eps) || eta <= 0.0 {
+                break;
+            }
+            eta = crate::interval::next_down(eta);
+        }
+        eta
+    };
+    // The smallest admissible ε for η: (η + e)/f rounded up, then a few ulps higher if needed.
+    let min_epsilon = |eta: f64| {
+        let mut eps = ((Interval::point(eta) + e) / factor).hi();
+        for _ in 0..8 {
+            if admissible(eta, eps) || !eps.is_finite() {
+                break;
+            }
+            eps = crate::interval::next_up(eps);
+        }
+        eps
+    };
     match (p.epsilon, p.eta) {
         (Some(eps), Some(eta)) => {
-            let max_eta = factor * eps.value - e;
-            if eta.value > max_eta {
+            if !admissible(eta.value, eps.value) {
                 return Err(vec![Error::EtaTooLarge {
                     at: eta.span,
                     epsilon_at: eps.span,
                     theorem: theorem.number(),
                     eta: eta.value,
-                    max_eta,
-                    min_epsilon: (eta.value + e) / factor,
+                    max_eta: max_eta(eps.value),
+                    min_epsilon: min_epsilon(eta.value),
                 }]);
             }
             Ok((eta.value, eps.value))
         }
         (Some(eps), None) => {
-            let eta = factor * eps.value - e;
-            if eta <= 0.0 {
+            let eta = max_eta(eps.value);
+            if !(eta > 0.0 && admissible(eta, eps.value)) {
                 return Err(vec![Error::NotPositive {
                     at: eps.span,
                     what: "the derived η (ε is below the flow's numerical error)",
@@ -536,9 +669,27 @@ fn precision(
             }
             Ok((eta, eps.value))
         }
-        (None, Some(eta)) => Ok((eta.value, (eta.value + e) / factor)),
+        (None, Some(eta)) => {
+            let eps = min_epsilon(eta.value);
+            if !admissible(eta.value, eps) {
+                return Err(vec![Error::NotPositive {
+                    at: eta.span,
+                    what: "the theorem's factor f",
+                    value: factor,
+                }]);
+            }
+            Ok((eta.value, eps))
+        }
         (None, None) => Err(vec![Error::NoPrecision { at: p.span }]),
     }
+}
+
+/// The covering radius h·√n/2 of the lattice of parameter η, with h = 2η/√n as
+/// `Lattice::new` computes it in floating point, rounded up.
+fn covering_radius(eta: f64, n: usize) -> f64 {
+    let h = 2.0 * eta / (n as f64).sqrt();
+    let root = Interval::point(n as f64).sqrt().unwrap_or(Interval::ENTIRE);
+    (Interval::point(h) * root / 2.0).hi()
 }
 
 /// `safe`, `avoid`, `reach` on the lattice; the domain, safe and target sets must hold a point.
