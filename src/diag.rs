@@ -261,6 +261,17 @@ fn g(x: f64) -> String {
     crate::report::num(x)
 }
 
+/// Two numbers that must read as different (a comparison that failed): six significant digits,
+/// or all of them when six would print the same text.
+fn g2(a: f64, b: f64) -> (String, String) {
+    let (x, y) = (g(a), g(b));
+    if x == y && a != b {
+        (format!("{a:?}"), format!("{b:?}"))
+    } else {
+        (x, y)
+    }
+}
+
 impl Error {
     /// Where the error points first.
     pub fn span(&self) -> Span {
@@ -550,12 +561,28 @@ impl Error {
                 kappa,
             } => d(
                 "swc::certificate::not_decreasing",
-                format!(
-                    "the certificate does not decrease along mode `{mode}`: κ = {} ≤ 0",
-                    g(*kappa)
-                ),
+                if *kappa > 0.0 {
+                    // The float estimate is positive, but no κ > 0 could be proven: the margin
+                    // is below the rounding of the inputs (docs/theory.md, "Tolerances").
+                    format!(
+                        "the certificate is not proven to decrease along mode `{mode}`: κ > 0 not proven (estimate {}, within rounding of 0)",
+                        g(*kappa)
+                    )
+                } else {
+                    format!(
+                        "the certificate does not decrease along mode `{mode}`: κ = {} ≤ 0",
+                        g(*kappa)
+                    )
+                },
                 vec![
-                    (*at, format!("κ_{mode} = {} (needs > 0)", g(*kappa))),
+                    (
+                        *at,
+                        if *kappa > 0.0 {
+                            format!("κ_{mode} > 0 not proven (estimate {})", g(*kappa))
+                        } else {
+                            format!("κ_{mode} = {} (needs > 0)", g(*kappa))
+                        },
+                    ),
                     (*certificate, "for this certificate".into()),
                 ],
                 Some(format!(
@@ -617,11 +644,11 @@ impl Error {
             } => d(
                 "swc::time::dwell_too_short",
                 format!(
-                    "dwell time τd = {} is not larger than ln μ / κ = {}",
-                    g(*tau_d),
-                    g(*bound)
+                    "dwell time τd = N·τs = {} is not larger than ln μ / κ = {}",
+                    g2(*tau_d, *bound).0,
+                    g2(*tau_d, *bound).1
                 ),
-                vec![(*at, format!("needs τd > {}", g(*bound)))],
+                vec![(*at, format!("needs N·τs > {}", g2(*tau_d, *bound).1))],
                 Some(format!(
                     "Thm 4.2 needs τd > ln μ / κ: the smallest admissible multiple of τs is dwell {}",
                     g(*smallest)

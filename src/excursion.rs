@@ -47,7 +47,7 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
     for (p, mode) in c.modes.iter().enumerate() {
         let cert = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }];
         let (lmin, lmax) = (cert.spectrum.min, cert.spectrum.max);
-        if !(lmin > 0.0) {
+        if lmin.is_nan() || lmin <= 0.0 {
             return f64::INFINITY;
         }
         let Some(ratio) = (Interval::point(lmax) / Interval::point(lmin)).sqrt() else {

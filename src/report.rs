@@ -184,12 +184,13 @@ impl Guarantees {
 }
 
 pub fn guarantees(c: &Certified) -> Guarantees {
+    use crate::interval::{next_down, next_up};
     let eps = c.epsilon;
     // Outward rounding of the printed sets: inflated boxes rounded out, deflated ones in.
     let inflate = |(lo, hi): &(Vec<f64>, Vec<f64>), r: f64| {
         (
-            lo.iter().map(|x| (x - r).next_down()).collect::<Vec<_>>(),
-            hi.iter().map(|x| (x + r).next_up()).collect::<Vec<_>>(),
+            lo.iter().map(|x| next_down(x - r)).collect::<Vec<_>>(),
+            hi.iter().map(|x| next_up(x + r)).collect::<Vec<_>>(),
         )
     };
     let deflate = |r: f64| -> Vec<Option<(Vec<f64>, Vec<f64>)>> {
@@ -197,8 +198,8 @@ pub fn guarantees(c: &Certified) -> Guarantees {
             .avoid
             .iter()
             .map(|b| {
-                let lo: Vec<f64> = b.lo.iter().map(|x| (x + r).next_up()).collect();
-                let hi: Vec<f64> = b.hi.iter().map(|x| (x - r).next_down()).collect();
+                let lo: Vec<f64> = b.lo.iter().map(|x| next_up(x + r)).collect();
+                let hi: Vec<f64> = b.hi.iter().map(|x| next_down(x - r)).collect();
                 lo.iter().zip(&hi).all(|(l, h)| l <= h).then_some((lo, hi))
             })
             .collect()
@@ -227,9 +228,9 @@ pub fn guarantees(c: &Certified) -> Guarantees {
         stays_in: safe_boxes
             .iter()
             .zip(&deltas)
-            .map(|(b, d)| inflate(b, (eps + d).next_up()))
+            .map(|(b, d)| inflate(b, next_up(eps + d)))
             .collect(),
-        avoids: deflate((eps + excursion).next_up()),
+        avoids: deflate(next_up(eps + excursion)),
     };
     Guarantees {
         stays_in,
@@ -375,10 +376,10 @@ pub fn text(c: &Certified) -> String {
         );
         let n = c.dwell_steps.unwrap_or(1);
         let bound = c.dwell_bound.unwrap_or(0.0);
-        let smallest = ((bound / c.tau_s).floor() + 1.0) * c.tau_s;
+        let smallest = crate::certify::smallest_dwell(bound, c.tau_s);
         let _ = writeln!(
             o,
-            "  ✓ dwell  τd = {} > ln μ / κ = {}; N = τd / τs = {n} (smallest admissible τd: {})",
+            "  ✓ dwell  τd = N·τs = {} > ln μ / κ = {}; N = {n} (smallest admissible τd: {})",
             num(c.tau_d.unwrap_or(0.0)),
             num(bound),
             num(smallest)

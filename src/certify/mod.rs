@@ -506,7 +506,7 @@ fn enforced_dwell(steps: u64, tau_s: f64) -> Interval {
 }
 
 /// The least multiple N·τs of τs whose enclosure lies strictly above `bound`.
-fn smallest_dwell(bound: f64, tau_s: f64) -> f64 {
+pub fn smallest_dwell(bound: f64, tau_s: f64) -> f64 {
     let k = (bound / tau_s).floor() + 1.0;
     if !(k.is_finite() && k < 1e15) {
         return f64::INFINITY;
