@@ -27,7 +27,11 @@
 //! relies on them cannot pass silently. There is no empty interval: an empty intersection is
 //! `None`.
 //!
-//! What it is not: not IEEE 1788 (no decorations, no empty set, no trigonometric functions yet),
+//! `sin`, `cos`, `tan`, `tanh` are libm's results widened likewise, with the extrema (and the
+//! poles of tan, which make it refuse) located by an enclosure of π; real powers are
+//! exp(p ln x) on the monotone pieces, integer ones repeated products.
+//!
+//! What it is not: not IEEE 1788 (no decorations, no empty set, no inverse trigonometric functions),
 //! not arbitrary precision, and not fast (no SIMD, no rounding-mode switches). [`IMatrix`] is a
 //! small dense interval matrix with the products and the interval Cholesky test the
 //! certificate proofs need.
@@ -631,6 +635,187 @@ impl Div<f64> for Interval {
     }
 }
 
+// ---- powers and the trigonometric and hyperbolic functions ------------------------------------
+//
+// sin, cos, tan and tanh come from libm like exp and ln, widened by [`LIBM_ULPS`] on each side
+// (glibc's table of known errors lists at most 2 ulps for them on x86_64, and it reduces large
+// arguments exactly, so the error is relative to the result). For an interval argument the
+// extrema inside it are located with π enclosed ([`PI`]): a maximum or minimum (or a pole of
+// tan) is assumed to lie in the interval unless the enclosure proves it does not, so an
+// uncertain case only widens the result (to ±1), or makes tan refuse.
+
+/// π enclosed: fl(π) < π < next_up(fl(π)).
+pub const PI: Interval = Interval {
+    lo: std::f64::consts::PI,
+    hi: f64::from_bits(0x4009_21FB_5444_2D19),
+};
+
+/// Whether `x` may contain a point (c + period·k)·π for an integer k. If it contains one, k lies
+/// in (x − cπ)/(period·π) evaluated with π enclosed (inclusion isotonicity), so `false` is
+/// proven; `true` may be a false alarm near such a point.
+fn may_contain_phase(x: Interval, c: f64, period: f64) -> bool {
+    if !x.is_finite() {
+        return true;
+    }
+    let t = (x - PI * c) / (PI * period);
+    !t.is_finite() || t.lo.ceil() <= t.hi
+}
+
+/// f at the end `x` of an interval, from libm, widened by [`LIBM_ULPS`] and clamped into
+/// [floor, ceil] (the function's range); exact at 0 where f(0) = `at_zero`.
+fn libm_end(f: fn(f64) -> f64, x: f64, lower: bool, at_zero: f64, floor: f64, ceil: f64) -> f64 {
+    if x == 0.0 {
+        return at_zero;
+    }
+    let y = f(x);
+    if lower {
+        widen_down(y, LIBM_ULPS).max(floor)
+    } else {
+        widen_up(y, LIBM_ULPS).min(ceil)
+    }
+}
+
+impl Interval {
+    /// sin x.
+    pub fn sin(self) -> Interval {
+        self.periodic(f64::sin, 0.0, 0.5)
+    }
+
+    /// cos x.
+    pub fn cos(self) -> Interval {
+        self.periodic(f64::cos, 1.0, 0.0)
+    }
+
+    /// sin or cos, whose maxima are at (c + 2k)π and minima at (c + 1 + 2k)π: between extrema
+    /// the function is monotone, so the range is spanned by the ends and by ±1 where an extremum
+    /// may lie inside.
+    fn periodic(self, f: fn(f64) -> f64, at_zero: f64, c: f64) -> Interval {
+        if !self.is_finite() || self.width() >= 6.3 {
+            return Interval { lo: -1.0, hi: 1.0 };
+        }
+        let end = |x: f64, lower: bool| libm_end(f, x, lower, at_zero, -1.0, 1.0);
+        let hi = if may_contain_phase(self, c, 2.0) {
+            1.0
+        } else {
+            end(self.lo, false).max(end(self.hi, false))
+        };
+        let lo = if may_contain_phase(self, c + 1.0, 2.0) {
+            -1.0
+        } else {
+            end(self.lo, true).min(end(self.hi, true))
+        };
+        Interval { lo, hi }
+    }
+
+    /// tan x, or `None` if the interval may contain a pole (π/2 + kπ). Between poles tan is
+    /// increasing.
+    pub fn tan(self) -> Option<Interval> {
+        if !self.is_finite() || self.width() >= 3.2 || may_contain_phase(self, 0.5, 1.0) {
+            return None;
+        }
+        let end = |x: f64, lower: bool| {
+            libm_end(f64::tan, x, lower, 0.0, f64::NEG_INFINITY, f64::INFINITY)
+        };
+        Some(Interval {
+            lo: end(self.lo, true),
+            hi: end(self.hi, false),
+        })
+    }
+
+    /// tanh x (increasing, with range (−1, 1)).
+    pub fn tanh(self) -> Interval {
+        let end = |x: f64, lower: bool| libm_end(f64::tanh, x, lower, 0.0, -1.0, 1.0);
+        Interval {
+            lo: end(self.lo, true),
+            hi: end(self.hi, false),
+        }
+    }
+
+    /// xᵏ for an integer k, tight: odd powers are increasing, even ones are powers of |x|;
+    /// negative powers are 1/x^|k|. `None` if k < 0 and the interval contains 0.
+    pub fn pow_int(self, k: i32) -> Option<Interval> {
+        let m = k.unsigned_abs();
+        let positive = if m == 0 {
+            Interval::ONE
+        } else if m % 2 == 1 {
+            Interval {
+                lo: Interval::point(self.lo).powi(m).lo,
+                hi: Interval::point(self.hi).powi(m).hi,
+            }
+        } else {
+            Interval {
+                lo: Interval::point(self.mig()).powi(m).lo,
+                hi: Interval::point(self.mag()).powi(m).hi,
+            }
+        };
+        if k >= 0 {
+            Some(positive)
+        } else {
+            Interval::ONE.checked_div(positive)
+        }
+    }
+
+    /// xᵖ for a real constant p (the f64 p exactly). Integer p (|p| ≤ 2³⁰) is [`Self::pow_int`];
+    /// otherwise x must be ≥ 0 (> 0 if p < 0), and xᵖ = exp(p ln x) is monotone in x, so its
+    /// ends are those of the interval evaluation of exp(p ln x) at the ends of x (0ᵖ = 0 for
+    /// p > 0). `None` outside that domain, including integers beyond 2³⁰ of a base that reaches
+    /// below 0 (not proven, rather than handled).
+    pub fn pow_real(self, p: f64) -> Option<Interval> {
+        if !p.is_finite() {
+            return None;
+        }
+        if p == p.trunc() && p.abs() <= 1073741824.0 {
+            return self.pow_int(p as i32);
+        }
+        if self.lo < 0.0 || (p < 0.0 && self.lo == 0.0) {
+            return None;
+        }
+        // x^p at one end, enclosed; x = 0 only when p > 0.
+        let at = |x: f64| -> Option<Interval> {
+            if x == 0.0 {
+                Some(Interval::ZERO)
+            } else if x == f64::INFINITY {
+                Interval::new(0.0, f64::INFINITY)
+            } else {
+                Some((Interval::point(x).ln()? * p).exp())
+            }
+        };
+        let (a, b) = (at(self.lo)?, at(self.hi)?);
+        Some(if p > 0.0 {
+            Interval { lo: a.lo, hi: b.hi }
+        } else {
+            Interval { lo: b.lo, hi: a.hi }
+        })
+    }
+
+    /// xᵉ for an interval exponent: a point exponent is [`Self::pow_real`]; otherwise
+    /// xᵉ = exp(e ln x) needs x > 0, or x ≥ 0 with e > 0 (then 0 ≤ xᵉ ≤ (sup x)ᵉ). `None`
+    /// outside that domain.
+    pub fn pow(self, e: Interval) -> Option<Interval> {
+        if e.is_point() {
+            return self.pow_real(e.lo);
+        }
+        if self.lo > 0.0 {
+            return Some((self.ln()? * e).exp());
+        }
+        if self.lo == 0.0 && e.lo > 0.0 {
+            let top = if self.hi == 0.0 {
+                0.0
+            } else {
+                (Interval::point(self.hi).ln()? * e).exp().hi
+            };
+            return Some(Interval { lo: 0.0, hi: top });
+        }
+        None
+    }
+
+    /// The radius about [`Self::mid`], rounded up: [mid − rad, mid + rad] ⊇ self.
+    pub fn rad(self) -> f64 {
+        let m = self.mid();
+        add_up(self.hi, -m).max(add_up(m, -self.lo))
+    }
+}
+
 // ---- interval matrices -----------------------------------------------------------------------
 
 /// A dense interval matrix, row-major.
@@ -855,5 +1040,65 @@ mod tests {
         assert!(!m.is_positive_definite());
         let m = IMatrix::from_matrix(&DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]));
         assert!(!m.is_positive_definite());
+    }
+
+    #[test]
+    fn trigonometric_ranges_reach_their_extrema() {
+        let iv = |a: f64, b: f64| Interval::new(a, b).unwrap();
+        assert_eq!(Interval::ZERO.sin(), Interval::ZERO);
+        assert_eq!(Interval::ZERO.cos(), Interval::ONE);
+        assert_eq!(Interval::ZERO.tan(), Some(Interval::ZERO));
+        assert_eq!(Interval::ZERO.tanh(), Interval::ZERO);
+        // [0, 3] contains π/2 (the maximum of sin) but not 3π/2.
+        let s = iv(0.0, 3.0).sin();
+        assert_eq!(s.hi(), 1.0);
+        assert!(s.lo() <= 0.0 && s.lo() > -1e-300);
+        // cos on [−0.1, 0.1] reaches 1 at 0; on [1, 2] it is decreasing.
+        assert_eq!(iv(-0.1, 0.1).cos().hi(), 1.0);
+        let c = iv(1.0, 2.0).cos();
+        assert!(c.contains(2f64.cos()) && c.contains(1f64.cos()) && c.hi() < 0.55);
+        assert_eq!(iv(0.0, 7.0).sin(), iv(-1.0, 1.0));
+        assert_eq!(Interval::ENTIRE.cos(), iv(-1.0, 1.0));
+        // tan refuses across π/2, even when the interval ends at fl(π/2) < π/2 the enclosure
+        // cannot exclude the pole; it is fine just below.
+        assert_eq!(iv(1.0, 2.0).tan(), None);
+        assert_eq!(iv(1.0, std::f64::consts::FRAC_PI_2).tan(), None);
+        let t = iv(-1.5, 1.5).tan().unwrap();
+        assert!(t.contains(1.5f64.tan()) && t.contains(-(1.5f64.tan())));
+        let h = iv(-30.0, 30.0).tanh();
+        assert!(h.lo() >= -1.0 && h.hi() <= 1.0 && h.hi() > 0.999);
+    }
+
+    #[test]
+    fn powers_are_tight_and_refuse_outside_their_domain() {
+        let iv = |a: f64, b: f64| Interval::new(a, b).unwrap();
+        assert_eq!(iv(-1.0, 2.0).pow_int(3), Some(iv(-1.0, 8.0)));
+        assert_eq!(iv(-3.0, 2.0).pow_int(2), Some(iv(0.0, 9.0)));
+        assert_eq!(iv(2.0, 4.0).pow_int(-1), Some(iv(0.25, 0.5)));
+        assert_eq!(iv(-1.0, 1.0).pow_int(-2), None);
+        assert_eq!(iv(-1.0, 1.0).pow_int(0), Some(Interval::ONE));
+        let r = iv(4.0, 9.0).pow_real(0.5).unwrap();
+        assert!(r.contains(2.0) && r.contains(3.0) && r.width() < 1e-14 + 1.0);
+        assert!(r.lo() > 2.0 - 1e-14 && r.hi() < 3.0 + 1e-14);
+        assert_eq!(iv(0.0, 1.0).pow_real(1.5).unwrap().lo(), 0.0);
+        assert_eq!(iv(-1.0, 1.0).pow_real(1.5), None);
+        assert_eq!(iv(0.0, 1.0).pow_real(-0.5), None);
+        assert_eq!(iv(-2.0, -1.0).pow_real(2.0), Some(iv(1.0, 4.0)));
+        let e = iv(1.0, 2.0).pow(iv(1.0, 2.0)).unwrap();
+        assert!(e.contains(1.0) && e.contains(4.0) && e.hi() < 4.0 + 1e-13);
+        assert_eq!(iv(0.0, 2.0).pow(iv(0.5, 1.0)).unwrap().lo(), 0.0);
+        assert_eq!(iv(0.0, 2.0).pow(iv(-0.5, 1.0)), None);
+        assert_eq!(iv(-1.0, 2.0).pow(iv(1.0, 2.0)), None);
+    }
+
+    #[test]
+    fn pi_is_enclosed_and_radius_covers() {
+        assert!(PI.lo() < PI.hi() && PI.hi() == next_up(PI.lo()));
+        // fl(π) = 3.141592653589793115997… < π (checked against π's digits in
+        // tests/nonlinear_foundations.rs).
+        assert_eq!(PI.lo(), std::f64::consts::PI);
+        let x = Interval::new(0.1, 0.7).unwrap();
+        let (m, r) = (x.mid(), x.rad());
+        assert!(m - r <= 0.1 && m + r >= 0.7);
     }
 }

@@ -1,8 +1,11 @@
 //! Expressions after name resolution: constants folded, state variables replaced by their
 //! index. Every right-hand side is kept in this form (nonlinear modes are evaluated from it);
-//! affine ones are also recognised as `A x + b` while lowering.
+//! affine ones are also recognised as `A x + b` while lowering. [`Expr::eval_box`] encloses
+//! the values over a box in outward-rounded interval arithmetic and names the sub-expression
+//! (by its [`Path`]) that may be undefined there; the Jacobian is `diff.rs`.
 
 use crate::diag::{Error, Span};
+use crate::interval::Interval;
 use crate::syntax::ast::{self, BinOp};
 use std::collections::HashMap;
 
@@ -389,6 +392,172 @@ fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+// ---- interval evaluation ------------------------------------------------------------------------
+
+/// Where in an expression tree: the child indices from the root (the operands of a binary
+/// operator are 0 and 1, the operand of `-` is 0, the arguments of a call 0, 1, …). Lowering
+/// keeps the shape of the spec's expression except that constant subtrees become leaves and
+/// names become leaves, so a path to a node that depends on the state is also a path in the
+/// `ast::Expr` it was lowered from, and [`span_at`] turns it into a span.
+pub type Path = Vec<usize>;
+
+/// Why an expression has no value (or no bounded derivative) somewhere in a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DomainKind {
+    /// `sqrt` of an argument that may be < 0.
+    SqrtOfNegative,
+    /// `log` of an argument that may be ≤ 0.
+    LogOfNonPositive,
+    /// A divisor that may be 0.
+    DivisionByZero,
+    /// `tan` of an argument that may reach a pole π/2 + kπ.
+    TanPole,
+    /// A power outside its domain: a base that may be < 0 under a non-integer exponent, that
+    /// may be 0 under a negative one, or that may be ≤ 0 under an exponent that depends on the
+    /// state.
+    PowDomain,
+    /// Defined but with an unbounded derivative: `sqrt(u)`, or `u^p` with p < 1, where u may
+    /// be 0 (found when evaluating a Jacobian).
+    NotDifferentiable,
+}
+
+/// A sub-expression whose value may be undefined in the box: what and where (a path in the
+/// expression that was evaluated; for a Jacobian entry, a path in the right-hand side).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EvalError {
+    pub kind: DomainKind,
+    pub path: Path,
+}
+
+/// An error with its path built from the failing node upwards (reversed once at the top).
+pub(crate) type Reversed = (DomainKind, Vec<usize>);
+
+fn at_child<T>(r: Result<T, Reversed>, i: usize) -> Result<T, Reversed> {
+    r.map_err(|(k, mut p)| {
+        p.push(i);
+        (k, p)
+    })
+}
+
+impl Expr {
+    /// Whether the value does not depend on the state.
+    pub fn is_constant(&self) -> bool {
+        !self.any_state(&mut |_| true)
+    }
+
+    /// Whether the value may depend on state variable `i` (it appears in the tree).
+    pub fn depends_on(&self, i: usize) -> bool {
+        self.any_state(&mut |j| j == i)
+    }
+
+    fn any_state(&self, f: &mut impl FnMut(usize) -> bool) -> bool {
+        match self {
+            Expr::Const(_) => false,
+            Expr::State(j) => f(*j),
+            Expr::Neg(a) => a.any_state(f),
+            Expr::Binary(_, a, b) => a.any_state(f) || b.any_state(f),
+            Expr::Call(_, args) => args.iter().any(|a| a.any_state(f)),
+        }
+    }
+
+    /// The sub-expression at `path`, if there is one.
+    pub fn at(&self, path: &[usize]) -> Option<&Expr> {
+        let Some((&i, rest)) = path.split_first() else {
+            return Some(self);
+        };
+        let child = match self {
+            Expr::Neg(a) if i == 0 => a,
+            Expr::Binary(_, a, _) if i == 0 => a,
+            Expr::Binary(_, _, b) if i == 1 => b,
+            Expr::Call(_, args) => args.get(i)?,
+            _ => return None,
+        };
+        child.at(rest)
+    }
+
+    /// An enclosure of the values over the box `x` (one interval per state variable), with
+    /// outward rounding: every value f(z), z ∈ x, lies in it. `Err` names the first
+    /// sub-expression (in evaluation order) whose value may be undefined somewhere in the box;
+    /// a NaN is never produced. The enclosure may be wider than the range (each occurrence of
+    /// a variable is treated independently).
+    pub fn eval_box(&self, x: &[Interval]) -> Result<Interval, EvalError> {
+        self.enclose(x).map_err(|(kind, mut path)| {
+            path.reverse();
+            EvalError { kind, path }
+        })
+    }
+
+    pub(crate) fn enclose(&self, x: &[Interval]) -> Result<Interval, Reversed> {
+        let fail = |k: DomainKind| Err((k, Vec::new()));
+        Ok(match self {
+            Expr::Const(c) => Interval::point(*c),
+            Expr::State(i) => x[*i],
+            Expr::Neg(a) => -at_child(a.enclose(x), 0)?,
+            Expr::Binary(op, a, b) => {
+                let u = at_child(a.enclose(x), 0)?;
+                match (op, &**b) {
+                    (BinOp::Pow, Expr::Const(p)) => match u.pow_real(*p) {
+                        Some(v) => v,
+                        None => return fail(DomainKind::PowDomain),
+                    },
+                    _ => {
+                        let v = at_child(b.enclose(x), 1)?;
+                        match op {
+                            BinOp::Add => u + v,
+                            BinOp::Sub => u - v,
+                            BinOp::Mul => u * v,
+                            BinOp::Div => match u.checked_div(v) {
+                                Some(q) => q,
+                                None => return fail(DomainKind::DivisionByZero),
+                            },
+                            BinOp::Pow => match u.pow(v) {
+                                Some(p) => p,
+                                None => return fail(DomainKind::PowDomain),
+                            },
+                        }
+                    }
+                }
+            }
+            Expr::Call(f, args) => {
+                let mut v = Vec::with_capacity(args.len());
+                for (i, a) in args.iter().enumerate() {
+                    v.push(at_child(a.enclose(x), i)?);
+                }
+                let a = v[0];
+                let checked = |r: Option<Interval>, k| r.ok_or((k, Vec::new()));
+                match f {
+                    Func::Sqrt => checked(a.sqrt(), DomainKind::SqrtOfNegative)?,
+                    Func::Exp => a.exp(),
+                    Func::Log => checked(a.ln(), DomainKind::LogOfNonPositive)?,
+                    Func::Sin => a.sin(),
+                    Func::Cos => a.cos(),
+                    Func::Tan => checked(a.tan(), DomainKind::TanPole)?,
+                    Func::Tanh => a.tanh(),
+                    Func::Abs => a.abs(),
+                    Func::Min => v[1..].iter().fold(a, |m, &b| m.min(b)),
+                    Func::Max => v[1..].iter().fold(a, |m, &b| m.max(b)),
+                }
+            }
+        })
+    }
+}
+
+/// The span of the node at `path` in the spec's expression `e` (the tree an [`Expr`] was
+/// lowered from; see [`Path`]).
+pub fn span_at(e: &ast::Expr, path: &[usize]) -> Option<Span> {
+    let Some((&i, rest)) = path.split_first() else {
+        return Some(e.span);
+    };
+    let child = match &e.kind {
+        ast::ExprKind::Neg(a) if i == 0 => a,
+        ast::ExprKind::Binary(_, a, _) if i == 0 => a,
+        ast::ExprKind::Binary(_, _, b) if i == 1 => b,
+        ast::ExprKind::Call(_, args) => args.get(i)?,
+        _ => return None,
+    };
+    span_at(child, rest)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -447,5 +616,77 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    fn ast_of(src: &str) -> ast::Expr {
+        let spec = syntax::parse(&format!("const c = {src}")).unwrap();
+        let ast::StatementKind::Const(_, e) = &spec.statements[0].kind else {
+            unreachable!()
+        };
+        e.clone()
+    }
+
+    #[test]
+    fn box_evaluation_is_exact_where_floats_are() {
+        let v = lower("x*y + 3*x - y/4 + max(x, y) + abs(x)").unwrap().expr;
+        let b = [
+            Interval::new(1.0, 2.0).unwrap(),
+            Interval::new(-1.0, 4.0).unwrap(),
+        ];
+        let r = v.eval_box(&b).unwrap();
+        // x·y ∈ [−2, 8], 3x ∈ [3, 6], −y/4 ∈ [−1, 0.25], max ∈ [1, 4], |x| ∈ [1, 2].
+        assert_eq!((r.lo(), r.hi()), (2.0, 20.25));
+        assert!(!v.is_constant() && v.depends_on(0) && v.depends_on(1));
+        assert!(Expr::Const(1.0).is_constant());
+        let p = lower("x^2 - 2*x^3").unwrap().expr;
+        let r = p.eval_box(&[Interval::point(3.0), Interval::ZERO]).unwrap();
+        assert_eq!(r, Interval::point(-45.0));
+    }
+
+    #[test]
+    fn undefined_sub_expressions_are_named_by_path_and_span() {
+        let src = "y + 2*log(x - 1) + sqrt(y)";
+        let spec_expr = ast_of(src);
+        let v = lower(src).unwrap().expr;
+        let ok = [
+            Interval::new(2.0, 3.0).unwrap(),
+            Interval::new(0.0, 1.0).unwrap(),
+        ];
+        assert!(v.eval_box(&ok).is_ok());
+        let bad = [
+            Interval::new(0.5, 3.0).unwrap(),
+            Interval::new(0.0, 1.0).unwrap(),
+        ];
+        let e = v.eval_box(&bad).unwrap_err();
+        assert_eq!(e.kind, DomainKind::LogOfNonPositive);
+        let span = span_at(&spec_expr, &e.path).unwrap();
+        // Offsets into "const c = …".
+        assert_eq!(
+            &format!("const c = {src}")[span.start as usize..span.end as usize],
+            "log(x - 1)"
+        );
+        assert!(matches!(v.at(&e.path), Some(Expr::Call(Func::Log, _))));
+        let neg = [
+            Interval::new(2.0, 3.0).unwrap(),
+            Interval::new(-1.0, 1.0).unwrap(),
+        ];
+        let e = v.eval_box(&neg).unwrap_err();
+        assert_eq!(e.kind, DomainKind::SqrtOfNegative);
+        let span = span_at(&spec_expr, &e.path).unwrap();
+        assert_eq!(
+            &format!("const c = {src}")[span.start as usize..span.end as usize],
+            "sqrt(y)"
+        );
+        let d = lower("1/(x - y) + tan(x) + (x - 3)^0.5").unwrap().expr;
+        let kinds = |b: [(f64, f64); 2]| {
+            let b = b.map(|(lo, hi)| Interval::new(lo, hi).unwrap());
+            d.eval_box(&b).map_err(|e| e.kind)
+        };
+        assert_eq!(
+            kinds([(1.0, 2.0), (1.5, 1.6)]),
+            Err(DomainKind::DivisionByZero)
+        );
+        assert_eq!(kinds([(1.0, 2.0), (5.0, 6.0)]), Err(DomainKind::TanPole));
+        assert_eq!(kinds([(0.0, 1.0), (5.0, 6.0)]), Err(DomainKind::PowDomain));
     }
 }

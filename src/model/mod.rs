@@ -7,6 +7,7 @@
 //! All independent errors are collected, not just the first — except after a duplicated name,
 //! which makes everything that uses it ambiguous.
 
+pub mod diff;
 pub mod expr;
 
 use crate::diag::{Error, Span, plural};
