@@ -521,22 +521,7 @@ pub fn text(c: &Certified) -> String {
         "  guaranteed for the plant at every sampling instant t = k·τs (within ε = {} of the\n  symbolic state):",
         num(c.epsilon)
     );
-    for (lo, hi) in &g.stays_in {
-        let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
-    }
-    for a in &g.avoids {
-        match a {
-            Some((lo, hi)) => {
-                let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
-            }
-            None => {
-                let _ = writeln!(
-                    o,
-                    "    avoids    nothing of an avoid box thinner than 2ε (warning)"
-                );
-            }
-        }
-    }
+    sets(&mut o, &g.stays_in, &g.avoids, "2ε");
     if let Some(r) = &g.reaches {
         for (lo, hi) in r {
             let _ = writeln!(
@@ -553,22 +538,7 @@ pub fn text(c: &Certified) -> String {
             "  guaranteed at every time (the plant moves at most δ = {} within a period):",
             num(b.excursion)
         );
-        for (lo, hi) in &b.stays_in {
-            let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
-        }
-        for a in &b.avoids {
-            match a {
-                Some((lo, hi)) => {
-                    let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
-                }
-                None => {
-                    let _ = writeln!(
-                        o,
-                        "    avoids    nothing of an avoid box thinner than 2(ε + δ) (warning)"
-                    );
-                }
-            }
-        }
+        sets(&mut o, &b.stays_in, &b.avoids, "2(ε + δ)");
     } else {
         let _ = writeln!(
             o,
@@ -576,6 +546,32 @@ pub fn text(c: &Certified) -> String {
         );
     }
     o
+}
+
+/// The "stays in" and "avoids" lines of one set of guarantees; `thin` names the width below
+/// which an avoid box guarantees nothing.
+fn sets(
+    o: &mut String,
+    stays_in: &[(Vec<f64>, Vec<f64>)],
+    avoids: &[Option<(Vec<f64>, Vec<f64>)>],
+    thin: &str,
+) {
+    for (lo, hi) in stays_in {
+        let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
+    }
+    for a in avoids {
+        match a {
+            Some((lo, hi)) => {
+                let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
+            }
+            None => {
+                let _ = writeln!(
+                    o,
+                    "    avoids    nothing of an avoid box thinner than {thin} (warning)"
+                );
+            }
+        }
+    }
 }
 
 /// Number of lattice points in a union of index boxes, by inclusion–exclusion over the
