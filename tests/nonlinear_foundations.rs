@@ -4,12 +4,15 @@
 //! against the affine recognition's A, and the region certificate against the affine proof
 //! and on a damped pendulum.
 
+use nalgebra::DMatrix;
 use num_bigint::BigInt;
 use num_traits::{One, Signed, ToPrimitive, Zero};
+use region::{RegionFailure, RegionOptions};
 use std::collections::HashMap;
+use swc::certify::quadratic::{decay_rate, region};
 use swc::interval::{Interval, PI};
 use swc::model::diff::Jacobian;
-use swc::model::expr::{Expr, Func, Scope};
+use swc::model::expr::{DomainKind, Expr, Func, Scope};
 use swc::model::{self, Dynamics};
 use swc::syntax::{self, ast};
 
@@ -573,4 +576,187 @@ fn a_nonlinear_mode_with_a_constant_jacobian_is_recognised() {
             Interval::point(3.0)
         )
     );
+}
+
+// ---- the certificate over a region -------------------------------------------------------------
+
+/// The damped pendulum ẋ1 = x2, ẋ2 = −(g/l) sin x1 − c x2 with g/l = 9.81 s⁻², c = 1 s⁻¹.
+fn pendulum() -> Vec<Expr> {
+    vec![lower("y"), lower("-g*sin(x) - 1*y")]
+}
+
+/// The float κ of J = [[0, 1], [−a, −1]] in the metric M: −λmax(JᵀM + MJ, M)/2.
+fn float_kappa(a: f64, m: &DMatrix<f64>) -> f64 {
+    let j = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -a, -1.0]);
+    let g = j.transpose() * m + m * &j;
+    let l = m.clone().cholesky().unwrap().l();
+    let li = l.try_inverse().unwrap();
+    let s = &li * g * li.transpose();
+    let s = (&s + s.transpose()) / 2.0;
+    -s.symmetric_eigenvalues().max() / 2.0
+}
+
+/// A common M for a ∈ [9.81 cos 0.5, 9.81] (x1 ∈ [−0.5, 0.5]) found by a small grid search
+/// over M = [[p, q], [q, 1]], maximising the worst float κ over that range of a. (For the
+/// linearisation at 0 alone, M from the Lyapunov equation gives κ up to c/2 = 0.5.)
+fn pendulum_metric() -> DMatrix<f64> {
+    let mut best = (f64::NEG_INFINITY, DMatrix::identity(2, 2));
+    for pi in 1..=80 {
+        for qi in 0..=40 {
+            let (p, q) = (pi as f64 * 0.25, qi as f64 * 0.025);
+            if p <= q * q {
+                continue;
+            }
+            let m = DMatrix::from_row_slice(2, 2, &[p, q, q, 1.0]);
+            let worst = (0..=20)
+                .map(|k| float_kappa(9.81 * (0.5 * k as f64 / 20.0).cos(), &m))
+                .fold(f64::INFINITY, f64::min);
+            if worst > best.0 {
+                best = (worst, m);
+            }
+        }
+    }
+    assert!(best.0 > 0.3, "{}", best.0);
+    best.1
+}
+
+#[test]
+fn an_affine_mode_gives_the_affine_proof_s_kappa() {
+    // Mode 2 of the boost converter, through its der equations.
+    let src = std::fs::read_to_string("specs/boost.sw").unwrap();
+    let system = model::lower(&syntax::parse(&src).unwrap()).unwrap();
+    let swc::model::Certificate::Given { matrices, .. } = &system.certificate else {
+        panic!()
+    };
+    let m = &matrices[0].value;
+    for (name, rhs) in der_forms(&src) {
+        let mode = system.modes.iter().find(|mode| mode.name == name).unwrap();
+        let Dynamics::Affine { a, .. } = &mode.dynamics else {
+            panic!()
+        };
+        let region = [iv(1.3, 1.7), iv(5.7, 5.8)];
+        let p = region::prove_contraction(&rhs, m, &region, &RegionOptions::default()).unwrap();
+        let k = decay_rate(a, m).unwrap();
+        assert_eq!(p.boxes, 1);
+        assert!(
+            (p.kappa - k).abs() <= 1e-12 * k,
+            "mode {name}: {} vs {k}",
+            p.kappa
+        );
+    }
+}
+
+#[test]
+fn the_pendulum_contracts_near_the_origin() {
+    let m = pendulum_metric();
+    let region = [iv(-0.5, 0.5), iv(-2.0, 2.0)];
+    let t = std::time::Instant::now();
+    let p = region::prove_contraction(&pendulum(), &m, &region, &RegionOptions::default()).unwrap();
+    eprintln!(
+        "pendulum: M = {m:?}, κ = {} (estimate {}), {} boxes, {} evaluated, {:?}",
+        p.kappa,
+        p.kappa_estimate,
+        p.boxes,
+        p.evaluated,
+        t.elapsed()
+    );
+    assert!(p.kappa > 0.3 && p.kappa <= p.kappa_estimate);
+    assert!(p.kappa >= 0.99 * p.kappa_estimate);
+    // The proven κ holds at every sampled point (the float κ there is not below it).
+    for k in 0..=100 {
+        let x1 = -0.5 + k as f64 / 100.0;
+        assert!(float_kappa(9.81 * x1.cos(), &m) >= p.kappa - 1e-12);
+    }
+    // The worst box is at the edge of the region, where cos x1 is smallest.
+    assert!(
+        p.worst[0].lo() == -0.5 || p.worst[0].hi() == 0.5,
+        "{:?}",
+        p.worst
+    );
+    // Same result on a second run (the search is sequential and deterministic).
+    let again = region::prove_contraction(&pendulum(), &m, &region, &RegionOptions::default());
+    assert_eq!(again, Ok(p));
+}
+
+#[test]
+fn the_pendulum_does_not_contract_over_the_upright_position() {
+    let m = pendulum_metric();
+    let region = [iv(-0.5, 3.5), iv(-1.0, 1.0)];
+    match region::prove_contraction(&pendulum(), &m, &region, &RegionOptions::default()) {
+        Err(RegionFailure::NotContracting {
+            region_box,
+            point,
+            margin,
+        }) => {
+            eprintln!("fails at {point:?} in {region_box:?}, margin {margin}");
+            assert!(margin <= 0.0);
+            assert!(region_box[0].contains(point[0]) && region_box[1].contains(point[1]));
+            // Far from the proven region: the M-metric fails where cos x1 has dropped.
+            assert!(point[0] > 0.5, "{point:?}");
+            assert!(float_kappa(9.81 * point[0].cos(), &m) <= 0.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    // And at x1 = π no metric helps: J has a positive eigenvalue (9.81 − x + … ), so the box
+    // around it fails for the identity too.
+    let upright = [iv(3.0, 3.3), iv(-1.0, 1.0)];
+    let r = region::prove_contraction(
+        &pendulum(),
+        &DMatrix::identity(2, 2),
+        &upright,
+        &RegionOptions::default(),
+    );
+    assert!(
+        matches!(r, Err(RegionFailure::NotContracting { .. })),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn the_budget_stops_the_search() {
+    let m = pendulum_metric();
+    let region = [iv(-0.5, 0.5), iv(-2.0, 2.0)];
+    let options = RegionOptions {
+        max_boxes: 50,
+        tolerance: 0.0,
+    };
+    let t = std::time::Instant::now();
+    match region::prove_contraction(&pendulum(), &m, &region, &options) {
+        Err(RegionFailure::Budget {
+            evaluated, proven, ..
+        }) => {
+            assert!(evaluated <= 50);
+            assert!(proven.is_some(), "proven but not within the tolerance 0");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(t.elapsed().as_secs_f64() < 1.0);
+}
+
+#[test]
+fn undefined_right_hand_sides_are_found_in_the_region() {
+    // A tank with Torricelli outflow, ẋ = 1 − sqrt(x) (and a decoupled second state): on a
+    // region reaching below 0 the proof fails and names sqrt.
+    let rhs = vec![lower("1 - sqrt(x)"), lower("-y")];
+    let m = DMatrix::identity(2, 2);
+    let fine = [iv(0.25, 4.0), iv(-1.0, 1.0)];
+    let p = region::prove_contraction(&rhs, &m, &fine, &RegionOptions::default()).unwrap();
+    assert!(p.kappa > 0.24 && p.kappa <= 0.25, "{p:?}");
+    let bad = [iv(-1.0, 4.0), iv(-1.0, 1.0)];
+    let options = RegionOptions {
+        max_boxes: 2000,
+        tolerance: 0.5,
+    };
+    match region::prove_contraction(&rhs, &m, &bad, &options) {
+        Err(RegionFailure::Undefined {
+            point, undefined, ..
+        }) => {
+            // Found at the centre of a box reaching below 0, after a few splits.
+            assert!(point[0] < 0.0, "{point:?}");
+            assert_eq!(undefined.row, 0);
+            assert_eq!(undefined.error.kind, DomainKind::SqrtOfNegative);
+            assert_eq!(undefined.error.path, vec![1]);
+        }
+        other => panic!("{other:?}"),
+    }
 }

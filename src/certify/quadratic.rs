@@ -16,6 +16,11 @@
 use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF as U};
 use nalgebra::{DMatrix, SymmetricEigen};
 
+// The region certificate of nonlinear modes (issue 10), built on this module's proofs. Declared
+// here, not in certify/mod.rs, until it is wired into `check`.
+#[path = "region.rs"]
+pub mod region;
+
 /// Proven eigenvalue bounds of a symmetric positive definite matrix: every eigenvalue lies in
 /// [min, max], and min > 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,7 +37,12 @@ pub fn estimate(s: &DMatrix<f64>) -> (f64, f64) {
 
 /// The largest candidate below `est` for which `proven` holds: est − δ for δ = δ0, 4δ0, …
 /// while above `floor`, then floor + (est − floor)/2ᵏ. `None` if none is proven.
-fn prove_below(est: f64, delta0: f64, floor: f64, proven: impl Fn(f64) -> bool) -> Option<f64> {
+pub(crate) fn prove_below(
+    est: f64,
+    delta0: f64,
+    floor: f64,
+    proven: impl Fn(f64) -> bool,
+) -> Option<f64> {
     if !est.is_finite() || est <= floor {
         return None;
     }
