@@ -1,6 +1,6 @@
 // The two-mode system of Girard, Pola, Tabuada, Sec. 5.2, with the certificates found by the
 // compiler (`auto`; build with `--features sdp`). No common certificate exists (some switching
-// signals are unstable); the search minimises the dwell bound ln μ/κ over multiple ones.
+// signals are unstable); with the dwell given, the search maximises the factor of eq. (4.3).
 // Paper: both modes are stable, but some
 // switching signals make it unstable, so no common certificate exists. Each mode has its own,
 // V_p(x,y) = √((x−y)ᵀM_p(x−y)), with μ = √2 and κ = 0.25, and Thm 4.2 applies with the dwell

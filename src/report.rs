@@ -301,15 +301,38 @@ pub fn text(c: &Certified) -> String {
                 "  no common quadratic certificate exists (the LMIs are infeasible with μ = 1)"
             );
         }
+        use crate::certify::Objective;
         let _ = writeln!(
             o,
             "  search objective: {}",
-            if common {
-                "maximise (1 − e^{−κτs})·α/γ, the η/ε of Thm 4.1"
-            } else {
-                "minimise the dwell bound ln μ / κ"
+            match f.objective {
+                Objective::Factor => "maximise (1 − e^{−κτs})·α/γ, the η/ε of Thm 4.1",
+                Objective::DwellBound =>
+                    "minimise the dwell bound ln μ / κ (no dwell given: the shortest admissible dwell)",
+                Objective::DwellFactor =>
+                    "maximise the factor of eq. (4.3) at τd = N·τs, the η/ε of Thm 4.2",
             }
         );
+        let _ = writeln!(
+            o,
+            "  best found: {} = {}{}",
+            match f.objective {
+                Objective::DwellBound => "ln μ / κ",
+                _ => "f",
+            },
+            num(f.value),
+            match f.objective {
+                Objective::DwellBound => String::new(),
+                _ => format!(" (ε/η = {})", num(1.0 / f.value)),
+            }
+        );
+        if f.common_chosen {
+            let _ = writeln!(
+                o,
+                "  the common certificate does better than multiple ones here, and is used"
+            );
+        }
+        let _ = writeln!(o, "  search: {} SDPs in {:.2} s", f.solves, f.seconds);
     }
     let _ = writeln!(
         o,
@@ -634,6 +657,18 @@ fn superscript(n: usize) -> String {
 pub fn json(c: &Certified) -> Value {
     let s = &c.system;
     let g = guarantees(c);
+    let search = c.found.as_ref().map(|f| {
+        json!({
+            "solves": f.solves,
+            "no_common": f.no_common,
+            "objective": f.objective.name(),
+            "best_value": f.value,
+            "common_chosen": f.common_chosen,
+            "seconds": f.seconds,
+            "kappa_target": f.kappa_target,
+            "mu_target": f.mu_squared_target.sqrt(),
+        })
+    });
     json!({
         "system": s.name,
         "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
@@ -667,12 +702,7 @@ pub fn json(c: &Certified) -> Value {
         "symbolic_states": c.symbolic_states as u64,
         "memory_estimate_bytes": c.memory_estimate as u64,
         "specification": problem_kind(c),
-        "certificate_search": c.found.as_ref().map(|f| json!({
-            "solves": f.solves,
-            "no_common": f.no_common,
-            "kappa_target": f.kappa_target,
-            "mu_target": f.mu_squared_target.sqrt(),
-        })),
+        "certificate_search": search,
         "semantics": s.semantics.name(),
         "guaranteed": g.json_at_instants(),
         "guaranteed_between_samples": g.json_between(),

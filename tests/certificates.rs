@@ -65,7 +65,12 @@ fn three_modes_common_certificate() {
 
 #[test]
 fn printed_certificates_reproduce_the_check() {
-    for name in ["boost_auto.sw", "dwell_auto.sw", "three_auto.sw"] {
+    for name in [
+        "boost_auto.sw",
+        "dwell_auto.sw",
+        "three_auto.sw",
+        "three_dwell_auto.sw",
+    ] {
         let (text, found) = pasted(&spec(name));
         let given = driver::check(&text).unwrap_or_else(|e| panic!("{name}: {e:?}\n{text}"));
         assert_eq!(given.kappa, found.kappa, "{name}");
@@ -73,4 +78,52 @@ fn printed_certificates_reproduce_the_check() {
         assert_eq!(given.eta, found.eta, "{name}");
         assert_eq!(given.lattice_points, found.lattice_points, "{name}");
     }
+}
+
+/// With a dwell time, `multiple … auto` maximises the factor of eq. (4.3) — what the lattice
+/// costs — not the dwell bound (issue 15): no worse than a hand-written certificate, and the
+/// found certificate passes the same checks (Thm 4.2 with the enforced N·τs).
+#[test]
+fn with_a_dwell_the_search_maximises_the_lattice_factor() {
+    use swc::certify::Objective;
+    let found = driver::check(&spec("three_dwell_auto.sw")).unwrap();
+    let f = found.found.as_ref().unwrap();
+    assert_eq!(f.objective, Objective::DwellFactor);
+    let hand = spec("three_dwell_auto.sw").replace(
+        "lyapunov multiple quadratic auto",
+        "lyapunov multiple quadratic { M[1] = [[1.5, 0], [0, 1]]; M[2] = [[1, 0], [0, 1.5]]; \
+         M[3] = [[1.125, 0.375], [0.375, 1.125]] }",
+    );
+    let hand = driver::check(&hand).unwrap();
+    let (ours, theirs) = (1.0 / found.factor, 1.0 / hand.factor);
+    assert!(
+        (theirs - 27.1434).abs() < 1e-3,
+        "hand-written ε/η = {theirs}"
+    );
+    assert!(ours <= theirs, "ε/η = {ours} > {theirs}");
+    assert!(found.lattice_points <= hand.lattice_points);
+    // The checker's factor agrees with what the search predicted (to its rounding).
+    assert!(
+        (found.factor - f.value).abs() < 1e-3 * f.value,
+        "{} vs {}",
+        found.factor,
+        f.value
+    );
+    // The paper's example written with `auto` is no worse than the paper's certificates.
+    let dwell = driver::check(&spec("dwell_auto.sw")).unwrap();
+    let paper = driver::check(&spec("dwell.sw")).unwrap();
+    assert!(1.0 / dwell.factor <= 1.0 / paper.factor * (1.0 + 1e-5));
+    // Without a dwell, the objective is the dwell bound, as before: the paper's ln μ/κ ≈ 1.386.
+    let a: Vec<nalgebra::DMatrix<f64>> = paper.modes.iter().map(|m| m.a.clone()).collect();
+    let plain = swc::certify::search::multiple(&a, None).unwrap();
+    assert_eq!(plain.objective, Objective::DwellBound);
+    assert!(
+        (plain.value - 2f64.sqrt().ln() / 0.25).abs() < 1e-3,
+        "{}",
+        plain.value
+    );
+    let no_dwell = spec("dwell_auto.sw").replace("dwell 2\n", "");
+    assert!(no_dwell != spec("dwell_auto.sw"));
+    let errors = driver::check(&no_dwell).unwrap_err();
+    assert_eq!(errors[0].describe().code, "swc::time::dwell_required");
 }

@@ -23,7 +23,7 @@ fn golden(path: &Path) -> String {
         Err((src, errors)) => (src, Err(errors)),
     };
     match result {
-        Ok(c) => format!("== {name}: accepted\n{}", report::text(&c)),
+        Ok(c) => format!("== {name}: accepted\n{}", without_time(&report::text(&c))),
         Err(errors) => format!(
             "== {name}: rejected ({} diagnostic{})\n{}",
             errors.len(),
@@ -31,6 +31,20 @@ fn golden(path: &Path) -> String {
             diag::render(&errors, &name, &src.text, false, 80)
         ),
     }
+}
+
+/// The certificate search's wall time is the one line that differs between runs: kept, with
+/// the seconds replaced by `…`.
+fn without_time(report: &str) -> String {
+    report
+        .lines()
+        .map(|l| match l.find(" SDPs in ") {
+            Some(i) if l.trim_start().starts_with("search:") => format!("{} SDPs in … s", &l[..i]),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + if report.ends_with('\n') { "\n" } else { "" }
 }
 
 /// Specs that ask for certificate search (`auto`) have one golden output per build: found

@@ -370,13 +370,23 @@ fn find_certificate(
     system: &System,
 ) -> Result<Found, Vec<Error>> {
     let a = search::a_matrices(affine);
+    let tau_s = system.sampling.value;
+    // The dwell the product will enforce, N·τs (an ill-formed dwell is reported later).
+    let dwell = system
+        .dwell
+        .and_then(|d| dwell_multiple(d.value, tau_s, d.span).ok())
+        .map(|n| (tau_s, enforced_dwell(n, tau_s).lo()));
+    let start = std::time::Instant::now();
     let result = if common {
-        search::common(&a, system.sampling.value)
+        search::common(&a, tau_s)
     } else {
-        search::multiple(&a)
+        search::multiple(&a, dwell)
     };
+    let result = result.map(|f| Found {
+        seconds: start.elapsed().as_secs_f64(),
+        ..f
+    });
     result.map_err(|f| {
-        let tau_s = system.sampling.value;
         vec![match f {
             search::Failure::Unstable { mode, abscissa } => Error::NotDecreasing {
                 at: system.modes[mode].span,
@@ -387,7 +397,7 @@ fn find_certificate(
             search::Failure::NoCommon { dwell_bound } => Error::NoCommonCertificate {
                 at,
                 modes: system.modes.iter().map(|m| m.name.clone()).collect(),
-                smallest_dwell: dwell_bound.map(|b| ((b / tau_s).floor() + 1.0) * tau_s),
+                smallest_dwell: dwell_bound.map(|b| smallest_dwell(b, tau_s)),
             },
             search::Failure::NoMultiple => Error::NoCertificate { at },
             search::Failure::Solver(detail) => Error::SolverFailed { at, detail },
@@ -418,6 +428,36 @@ pub struct Found {
     pub no_common: bool,
     /// Number of SDPs solved.
     pub solves: usize,
+    /// What the search optimised, and the best value it found (the solver's, in floating
+    /// point; the checker's numbers are the ones that count).
+    pub objective: Objective,
+    pub value: f64,
+    /// `multiple … auto` with a dwell time: the common certificate was better and is used.
+    pub common_chosen: bool,
+    /// Wall time of the search, in seconds.
+    pub seconds: f64,
+}
+
+/// The objective of the certificate search (docs/theory.md, "Certificate search").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// Maximise the factor (1 − e^{−κτs})·α/γ of eq. (4.1): `common … auto`.
+    Factor,
+    /// Minimise the dwell bound ln μ/κ: `multiple … auto` without a dwell time.
+    DwellBound,
+    /// Maximise the factor of eq. (4.3) at the given dwell: `multiple … auto` with `dwell`.
+    DwellFactor,
+}
+
+impl Objective {
+    /// The name in `check --json` (docs/check-json.md).
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Factor => "factor_4_1",
+            Objective::DwellBound => "dwell_bound",
+            Objective::DwellFactor => "factor_4_3",
+        }
+    }
 }
 
 /// `m` with every entry rounded to a multiple of 10^(e − digits + 1), e the decimal exponent of

@@ -7,8 +7,16 @@
 //!   α/γ = √(λmin/λmax) of M. For each κ, minimise the condition number of M (I ⪯ M ⪯ t·I,
 //!   minimise t) subject to A_pᵀM + MA_p ⪯ −2κM for every mode; search κ over (0, κmax) by a
 //!   grid then golden section, κmax the smallest decay rate of the modes' eigenvalues.
-//! - multiple: minimise the dwell bound ln μ/κ. For each κ, bisect the smallest μ² = s with
-//!   M_p ⪯ s·M_q for all p ≠ q (an LMI once s is fixed), then search κ as above.
+//! - multiple, no dwell time given: minimise the dwell bound ln μ/κ (the shortest dwell that
+//!   Thm 4.2 admits). For each κ, bisect the smallest μ² = s with M_p ⪯ s·M_q for all p ≠ q (an
+//!   LMI once s is fixed), then search κ as above.
+//! - multiple, dwell τd = N·τs given: any certificate with ln μ/κ < τd is admissible, and what
+//!   the user pays for is the lattice, so maximise the factor of eq. (4.3),
+//!   f = c·(1 − e^{−κτs})·α/γ, c = (1/μ − e^{−κτd})/(1 − e^{−κτd}): an outer search over κ and,
+//!   for each κ, an inner one over ln s ∈ [0, 2κτd) (c > 0 needs μ < e^{κτd}), each point an SDP
+//!   minimising the condition number t. s = 1 forces one common matrix, so the common
+//!   certificate is a candidate of the same search; the common search is also run and the
+//!   better of the two kept.
 //!
 //! Nothing found here is trusted: the matrices go through the same checks as user-given ones
 //! (`certify::check`), so the κ, μ and f reported are the checker's, not the solver's.
@@ -16,7 +24,7 @@
 use super::lmi::{self, Lmi, Outcome};
 use nalgebra::{DMatrix, DVector};
 
-pub use super::Found;
+pub use super::{Found, Objective};
 
 /// Why the search failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -143,12 +151,25 @@ impl<'a> Search<'a> {
     fn maximise(
         &mut self,
         hi: f64,
+        g: impl FnMut(&mut Self, f64) -> Option<f64>,
+    ) -> Option<(f64, f64)> {
+        self.maximise_on(0.0, hi, 12, 24, g)
+    }
+
+    /// Maximises g over the open interval (lo, hi): `grid` equally spaced points, then
+    /// `iterations` golden-section steps around the best of them (deterministic).
+    fn maximise_on(
+        &mut self,
+        lo: f64,
+        hi: f64,
+        grid: usize,
+        iterations: usize,
         mut g: impl FnMut(&mut Self, f64) -> Option<f64>,
     ) -> Option<(f64, f64)> {
-        let grid = 12;
+        let width = hi - lo;
         let mut best: Option<(usize, f64, f64)> = None;
         let points: Vec<f64> = (1..=grid)
-            .map(|i| hi * i as f64 / (grid + 1) as f64)
+            .map(|i| lo + width * i as f64 / (grid + 1) as f64)
             .collect();
         for (i, &x) in points.iter().enumerate() {
             if let Some(v) = g(self, x) {
@@ -158,14 +179,14 @@ impl<'a> Search<'a> {
             }
         }
         let (i, mut bx, mut bv) = best?;
-        let step = hi / (grid + 1) as f64;
-        let (mut lo, mut up) = (points[i] - step, (points[i] + step).min(hi * 0.999_999));
+        let step = width / (grid + 1) as f64;
+        let (mut lo, mut up) = (points[i] - step, (points[i] + step).min(hi - width * 1e-6));
         let phi = (5f64.sqrt() - 1.0) / 2.0;
         let mut x1 = up - phi * (up - lo);
         let mut x2 = lo + phi * (up - lo);
         let mut f1 = g(self, x1).unwrap_or(f64::NEG_INFINITY);
         let mut f2 = g(self, x2).unwrap_or(f64::NEG_INFINITY);
-        for _ in 0..24 {
+        for _ in 0..iterations {
             if f1 >= f2 {
                 up = x2;
                 x2 = x1;
@@ -217,6 +238,34 @@ fn factor(ms: &[DMatrix<f64>], kappa: f64, tau_s: f64) -> f64 {
     -(-kappa * tau_s).exp_m1() * (lo / hi).sqrt()
 }
 
+/// μ = max_{p≠q} √λmax(M_q⁻¹M_p) of the matrices found (float; the checker proves its own).
+fn reset_factor(ms: &[DMatrix<f64>]) -> f64 {
+    let mut mu2: f64 = 1.0;
+    for (q, mq) in ms.iter().enumerate() {
+        let Some(chol) = mq.clone().cholesky() else {
+            return f64::INFINITY;
+        };
+        let Some(linv) = chol.l().try_inverse() else {
+            return f64::INFINITY;
+        };
+        for (p, mp) in ms.iter().enumerate() {
+            if p != q {
+                let s = &linv * mp * linv.transpose();
+                let s = (&s + s.transpose()) / 2.0;
+                mu2 = mu2.max(s.symmetric_eigenvalues().max());
+            }
+        }
+    }
+    mu2.sqrt()
+}
+
+/// The factor of eq. (4.3) for matrices `ms` decaying at κ with dwell τd (None if c ≤ 0).
+fn dwell_factor(ms: &[DMatrix<f64>], kappa: f64, tau_s: f64, tau_d: f64) -> Option<f64> {
+    let mu = reset_factor(ms);
+    let c = (1.0 / mu - (-kappa * tau_d).exp()) / -(-kappa * tau_d).exp_m1();
+    (c > 0.0).then(|| c * factor(ms, kappa, tau_s))
+}
+
 /// The best common certificate for the modes `a` (A matrices) at sampling period τs.
 pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
     let mut s = Search::new(a)?;
@@ -236,12 +285,17 @@ pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
     let (ms, _) = s
         .solve(kappa * (1.0 - 1e-6), None)
         .map_err(|o| Failure::Solver(format!("{o:?}")))?;
+    let value = factor(&ms, kappa, tau_s);
     Ok(Found {
         matrices: ms,
         kappa_target: kappa,
         mu_squared_target: 1.0,
         no_common: false,
         solves: s.solves,
+        objective: Objective::Factor,
+        value,
+        common_chosen: false,
+        seconds: 0.0,
     })
 }
 
@@ -268,19 +322,96 @@ fn multiple_search(a: &[DMatrix<f64>]) -> Result<Multiple, Failure> {
     Ok((ms, kappa, mu2, s.solves))
 }
 
-/// The best multiple certificates (one M per mode), minimising the dwell bound ln μ/κ.
-pub fn multiple(a: &[DMatrix<f64>]) -> Result<Found, Failure> {
+/// The best multiple certificates (one M per mode). Without a dwell time they minimise the
+/// dwell bound ln μ/κ; with a dwell τd (`dwell` = (τs, τd)) they maximise the factor of eq. (4.3),
+/// and the better of them and the best common certificate is returned.
+pub fn multiple(a: &[DMatrix<f64>], dwell: Option<(f64, f64)>) -> Result<Found, Failure> {
     let mut probe = Search::new(a)?;
     let hi = probe.kappa_max();
     // Is there a common certificate at all (μ = 1, for some small κ)?
     let no_common = (1..=4).all(|k| probe.solve(hi * 1e-3 * k as f64, None).is_err());
-    let (ms, kappa, mu2, solves) = multiple_search(a)?;
+    let Some((tau_s, tau_d)) = dwell else {
+        let (ms, kappa, mu2, solves) = multiple_search(a)?;
+        let value = mu2.ln() / (2.0 * kappa);
+        return Ok(Found {
+            matrices: ms,
+            kappa_target: kappa,
+            mu_squared_target: mu2,
+            no_common,
+            solves: solves + probe.solves,
+            objective: Objective::DwellBound,
+            value,
+            common_chosen: false,
+            seconds: 0.0,
+        });
+    };
+    let found = dwell_search(a, tau_s, tau_d);
+    let mut solves = probe.solves + found.as_ref().map_or(0, |f| f.solves);
+    let common = if no_common {
+        None
+    } else {
+        let c = common(a, tau_s).ok();
+        solves += c.as_ref().map_or(0, |c| c.solves);
+        c
+    };
+    let mut best = match (found, common) {
+        (Ok(m), Some(c)) if c.value > m.value => Found {
+            common_chosen: true,
+            objective: Objective::DwellFactor,
+            ..c
+        },
+        (Ok(m), _) => m,
+        (Err(_), Some(c)) => Found {
+            common_chosen: true,
+            objective: Objective::DwellFactor,
+            ..c
+        },
+        (Err(e), None) => return Err(e),
+    };
+    best.no_common = no_common;
+    best.solves = solves;
+    Ok(best)
+}
+
+/// The factor of eq. (4.3) maximised over κ and μ² (with dwell τd = N·τs).
+fn dwell_search(a: &[DMatrix<f64>], tau_s: f64, tau_d: f64) -> Result<Found, Failure> {
+    let mut s = Search::new(a)?;
+    let hi = s.kappa_max();
+    // For each κ, the best ln s in [0, 2κτd); s = 1 (one common matrix) tried first.
+    let inner = |s: &mut Search, kappa: f64| -> Option<(f64, f64)> {
+        let at = |s: &mut Search, u: f64| {
+            s.solve(kappa, Some(u.exp()))
+                .ok()
+                .and_then(|(ms, _)| dwell_factor(&ms, kappa, tau_s, tau_d))
+        };
+        let one = at(s, 0.0).map(|v| (0.0, v));
+        let rest = s.maximise_on(0.0, 2.0 * kappa * tau_d, 8, 12, at);
+        match (one, rest) {
+            (Some(a), Some(b)) => Some(if a.1 >= b.1 { a } else { b }),
+            (a, b) => a.or(b),
+        }
+    };
+    let best = s.maximise(hi, |s, kappa| inner(s, kappa).map(|(_, v)| v));
+    let Some((kappa, _)) = best else {
+        return Err(Failure::NoMultiple);
+    };
+    let (u, _) = inner(&mut s, kappa).ok_or(Failure::NoMultiple)?;
+    // Strictly feasible: a slightly smaller κ and a slightly larger μ².
+    let (kappa, mu2) = (kappa * (1.0 - 1e-6), u.exp() * (1.0 + 1e-6));
+    let (ms, _) = s
+        .solve(kappa, Some(mu2))
+        .map_err(|o| Failure::Solver(format!("{o:?}")))?;
+    let value = dwell_factor(&ms, kappa, tau_s, tau_d).ok_or(Failure::NoMultiple)?;
     Ok(Found {
         matrices: ms,
         kappa_target: kappa,
         mu_squared_target: mu2,
-        no_common,
-        solves: solves + probe.solves,
+        no_common: false,
+        solves: s.solves,
+        objective: Objective::DwellFactor,
+        value,
+        common_chosen: false,
+        seconds: 0.0,
     })
 }
 
