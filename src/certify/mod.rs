@@ -10,6 +10,9 @@
 #[cfg(feature = "sdp")]
 pub mod lmi;
 pub mod quadratic;
+/// The contraction certificate of nonlinear modes over a region (issue 10; not wired into
+/// [`check`] yet).
+pub mod region;
 #[cfg(feature = "sdp")]
 pub mod search;
 

@@ -16,11 +16,6 @@
 use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF as U};
 use nalgebra::{DMatrix, SymmetricEigen};
 
-// The region certificate of nonlinear modes (issue 10), built on this module's proofs. Declared
-// here, not in certify/mod.rs, until it is wired into `check`.
-#[path = "region.rs"]
-pub mod region;
-
 /// Proven eigenvalue bounds of a symmetric positive definite matrix: every eigenvalue lies in
 /// [min, max], and min > 0.
 #[derive(Clone, Copy, Debug, PartialEq)]

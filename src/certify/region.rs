@@ -18,7 +18,7 @@
 //! the pipeline), not a search for M (M is given), and not the excursion or flow-error bounds
 //! the region must also account for.
 
-use super::{pencil_estimate, prove_below};
+use super::quadratic::{pencil_estimate, prove_below};
 use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF};
 use crate::model::diff::{Jacobian, JacobianError};
 use crate::model::expr::{EvalError, Expr};
@@ -435,7 +435,7 @@ fn prove_box(j: &IMatrix, m: &DMatrix<f64>) -> (Option<f64>, f64) {
     if estimate.is_nan() || estimate <= 0.0 {
         return (None, estimate);
     }
-    let (lmin, _) = super::estimate(m);
+    let (lmin, _) = super::quadratic::estimate(m);
     let scale = (s0.norm() + 2.0 * estimate * m.norm()) / lmin.max(f64::MIN_POSITIVE);
     let proven = prove_below(estimate, UNIT_ROUNDOFF * scale, 0.0, |k| {
         shifted_decay_matrix(&jc, m, k, r).is_positive_definite()
