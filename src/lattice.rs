@@ -3,15 +3,16 @@
 //!
 //! Membership is decided on integer indices, never on coordinates. Converting a box edge to an
 //! index is the one place where floating point meets the lattice: `1.3 / 0.00025` is
-//! 5199.999… or 5200.000…1 depending on rounding, and the user means 5200. An edge whose
-//! quotient is within [`SNAP`] (relative) of an integer is snapped to it; otherwise the index
-//! is rounded inwards (ceil for lower edges, floor for upper ones). docs/theory.md explains why
+//! 5199.999… or 5200.000…1 depending on rounding, and the user means 5200. An edge within
+//! [`SNAP`] of a cell of a lattice point (|k·h − x| ≤ 10⁻⁹·h, decided on the exact product by a
+//! fused multiply-add) is snapped to it; otherwise the index is rounded inwards exactly (the
+//! smallest k with k·h ≥ lo, the largest with k·h ≤ hi). docs/theory.md explains why
 //! this errs on the safe side (the guaranteed sets are computed from the lattice points actually
 //! taken, and avoid boxes only grow).
 
 use crate::model::BoxSet;
 
-/// Relative tolerance for snapping a box edge onto the lattice.
+/// Tolerance for snapping a box edge onto the lattice, in cells (multiples of the spacing h).
 pub const SNAP: f64 = 1e-9;
 /// Largest index magnitude accepted (coordinates k·h stay exact integers times h).
 pub const MAX_INDEX: f64 = (1u64 << 50) as f64;
@@ -74,10 +75,21 @@ impl IndexBox {
     }
 }
 
-/// The index nearest to `r` if `r` is within [`SNAP`] of it.
-fn snapped(r: f64) -> Option<f64> {
-    let k = r.round();
-    ((r - k).abs() <= SNAP * r.abs().max(1.0)).then_some(k)
+/// k·h − x with one rounding (a fused multiply-add): its sign is the exact sign of the real
+/// k·h − x, and its size is exact to half an ulp.
+fn offset(k: f64, h: f64, x: f64) -> f64 {
+    k.mul_add(h, -x)
+}
+
+/// The index k whose point k·h is within [`SNAP`] of a cell of `x`, if any: in cells, not
+/// relative to the index, so a box far from the origin gains no point that lies a fraction of a
+/// cell outside it (decided on the exact product, not on the rounded quotient x/h). The written
+/// edge itself is only known to its float, so the tolerance is at least 4 ulps of x: 4u·|x/h|
+/// cells, which passes 10⁻⁹ of a cell beyond |x/h| ≈ 10⁶ and 10⁻³ of a cell beyond 2³⁸.
+fn snapped(x: f64, h: f64) -> Option<f64> {
+    let k = (x / h).round();
+    let tolerance = (SNAP * h).max(4.0 * f64::EPSILON * x.abs());
+    (offset(k, h, x).abs() <= tolerance).then_some(k)
 }
 
 /// The smallest index whose point is ≥ `x` (up to snapping).
@@ -86,7 +98,18 @@ pub fn index_at_or_above(x: f64, h: f64) -> Option<i64> {
     if !r.is_finite() || r.abs() > MAX_INDEX {
         return None;
     }
-    Some(snapped(r).unwrap_or_else(|| r.ceil()) as i64)
+    if let Some(k) = snapped(x, h) {
+        return Some(k as i64);
+    }
+    // The rounded quotient's ceiling, corrected on the exact sign of k·h − x.
+    let mut k = r.ceil();
+    while offset(k - 1.0, h, x) >= 0.0 {
+        k -= 1.0;
+    }
+    while offset(k, h, x) < 0.0 {
+        k += 1.0;
+    }
+    Some(k as i64)
 }
 
 /// The largest index whose point is ≤ `x` (up to snapping).
@@ -95,7 +118,17 @@ pub fn index_at_or_below(x: f64, h: f64) -> Option<i64> {
     if !r.is_finite() || r.abs() > MAX_INDEX {
         return None;
     }
-    Some(snapped(r).unwrap_or_else(|| r.floor()) as i64)
+    if let Some(k) = snapped(x, h) {
+        return Some(k as i64);
+    }
+    let mut k = r.floor();
+    while offset(k + 1.0, h, x) <= 0.0 {
+        k += 1.0;
+    }
+    while offset(k, h, x) > 0.0 {
+        k -= 1.0;
+    }
+    Some(k as i64)
 }
 
 /// The lattice indices inside a box, or `None` if an index would be out of range.
@@ -201,6 +234,22 @@ mod tests {
                 assert_eq!(index_at_or_above(x, h), Some(ceil), "x={x} m={m}");
                 assert_eq!(index_at_or_below(x, h), Some(floor), "x={x} m={m}");
             }
+        }
+    }
+
+    /// Issue 14: the tolerance is in cells, not relative to the index, so a box 10⁹ cells from
+    /// the origin takes the same points as at the origin (10, not 11 with a lower edge 0.4 cells
+    /// past a point).
+    #[test]
+    fn snapping_far_from_the_origin_is_in_cells() {
+        let h = 0.001;
+        for shift in [0.0, 1e3, 1e6] {
+            let b = index_box(&boxed(&[shift + 0.0004], &[shift + 0.01]), h).unwrap();
+            assert_eq!(b.count(), 10, "shift {shift}: {b:?}");
+            // Exactly rounded inwards: the points taken are inside the box, their neighbours not.
+            let (lo, hi) = (b.lo[0] as f64, b.hi[0] as f64);
+            assert!(lo * h >= shift + 0.0004 - 1e-9 * h && (lo - 1.0) * h < shift + 0.0004);
+            assert!(hi * h <= shift + 0.01 + 1e-9 * h && (hi + 1.0) * h > shift + 0.01);
         }
     }
 
