@@ -7,6 +7,22 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use swc::{diag, driver, report};
 
+// Text to stdout or stderr, ignoring write errors: a closed pipe (`swc info x.bin | head -c 10`)
+// ends the output quietly instead of panicking, as command-line tools do; the exit code is
+// still the command's.
+macro_rules! out_line {
+    ($($t:tt)*) => {{ let _ = writeln!(std::io::stdout(), $($t)*); }};
+}
+macro_rules! out_text {
+    ($($t:tt)*) => {{ let _ = write!(std::io::stdout(), $($t)*); }};
+}
+macro_rules! err_line {
+    ($($t:tt)*) => {{ let _ = writeln!(std::io::stderr(), $($t)*); }};
+}
+macro_rules! err_text {
+    ($($t:tt)*) => {{ let _ = write!(std::io::stderr(), $($t)*); }};
+}
+
 #[derive(Parser)]
 #[command(
     name = "swc",
@@ -158,13 +174,13 @@ fn run(cli: Cli) -> ExitCode {
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("error: cannot read `{}`: {e}", path.display());
+            err_line!("error: cannot read `{}`: {e}", path.display());
             return ExitCode::from(1);
         }
     };
     let name = path.display().to_string();
     let fail = |src: &driver::Source, errors: &[diag::Error], json: bool| {
-        eprint!(
+        err_text!(
             "{}",
             diag::render(errors, &src.name, &src.text, colour, 100)
         );
@@ -178,7 +194,7 @@ fn run(cli: Cli) -> ExitCode {
                                        "line": line, "column": column})
                 })
                 .collect();
-            println!("{}", serde_json::json!({"ok": false, "errors": list}));
+            out_line!("{}", serde_json::json!({"ok": false, "errors": list}));
         }
         ExitCode::from(1)
     };
@@ -236,7 +252,7 @@ fn run(cli: Cli) -> ExitCode {
                 match swc::emit::Format::of(o, format.as_deref()) {
                     Ok(f) => outputs.push((o.clone(), f)),
                     Err(e) => {
-                        eprintln!("error: {e}");
+                        err_line!("error: {e}");
                         return ExitCode::from(2);
                     }
                 }
@@ -262,7 +278,7 @@ fn run(cli: Cli) -> ExitCode {
             let written = swc::emit::write_artifacts(&s, &outputs);
             progress.finish();
             if let Err(e) = written {
-                eprintln!("error: {e}");
+                err_line!("error: {e}");
                 return ExitCode::from(1);
             }
             s.stage_seconds.push(("write", t.elapsed().as_secs_f64()));
@@ -300,7 +316,7 @@ fn run(cli: Cli) -> ExitCode {
                 Some(m) => match ctl.mode_names.iter().position(|x| x == m) {
                     Some(p) => Some(p),
                     None => {
-                        eprintln!(
+                        err_line!(
                             "error: no mode `{m}`; the modes are {}",
                             ctl.mode_names.join(", ")
                         );
@@ -317,7 +333,7 @@ fn run(cli: Cli) -> ExitCode {
                     Ok(t) => t,
                     Err(e) => {
                         use swc::simulate::StartError::*;
-                        eprintln!(
+                        err_line!(
                             "error: cannot start from {from:?}: {}",
                             match e {
                                 Dimension { expected, found } => format!(
@@ -338,7 +354,7 @@ fn run(cli: Cli) -> ExitCode {
             if let Some(path) = &output {
                 let csv = swc::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
                 if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {
-                    eprintln!("error: cannot write `{}`: {e}", path.display());
+                    err_line!("error: cannot write `{}`: {e}", path.display());
                     return ExitCode::from(1);
                 }
             }
@@ -390,7 +406,7 @@ fn run(cli: Cli) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Some(v) => {
-                    eprintln!("error: a guarantee was broken: {v:?}");
+                    err_line!("error: a guarantee was broken: {v:?}");
                     ExitCode::from(1)
                 }
             }
@@ -401,7 +417,7 @@ fn run(cli: Cli) -> ExitCode {
                 Err(code) => return code,
             };
             if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {
-                eprintln!(
+                err_line!(
                     "error: `{}` has another lattice than the spec",
                     controller.display()
                 );
@@ -434,7 +450,7 @@ fn run(cli: Cli) -> ExitCode {
                         .iter()
                         .map(|&k| report::num(k as f64 * ctl.spacing))
                         .collect();
-                    eprintln!(
+                    err_line!(
                         "error: `{}` does not hold: at the symbolic state ({}){}: {}",
                         controller.display(),
                         coords.join(", "),
@@ -476,20 +492,20 @@ fn info(path: &std::path::Path) -> ExitCode {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("error: cannot read `{}`: {e}", path.display());
+            err_line!("error: cannot read `{}`: {e}", path.display());
             return ExitCode::from(1);
         }
     };
     match swc::emit::bin::decode(&bytes) {
         Ok(c) => {
-            print!(
+            out_text!(
                 "{}",
                 report::info_text(&c, &path.display().to_string(), bytes.len())
             );
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!(
+            err_line!(
                 "error: `{}` is not a valid swc controller: {e}",
                 path.display()
             );
@@ -552,7 +568,7 @@ fn plot(
     let ctl = match swc::emit::bin::read(controller) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("error: cannot use `{}`: {e}", controller.display());
+            err_line!("error: cannot use `{}`: {e}", controller.display());
             return ExitCode::from(1);
         }
     };
@@ -562,14 +578,14 @@ fn plot(
             let text = match std::fs::read_to_string(t) {
                 Ok(s) => s,
                 Err(e) => {
-                    eprintln!("error: cannot read `{}`: {e}", t.display());
+                    err_line!("error: cannot read `{}`: {e}", t.display());
                     return ExitCode::from(1);
                 }
             };
             match swc::simulate::parse_csv(&text, &ctl.state_names, &ctl.mode_names) {
                 Ok(s) => Some(s),
                 Err(e) => {
-                    eprintln!("error: `{}`: {e}", t.display());
+                    err_line!("error: `{}`: {e}", t.display());
                     return ExitCode::from(1);
                 }
             }
@@ -578,7 +594,7 @@ fn plot(
     match swc::emit::plot::controller_map(&ctl, output, samples.as_deref()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: cannot draw `{}`: {e}", output.display());
+            err_line!("error: cannot draw `{}`: {e}", output.display());
             ExitCode::from(1)
         }
     }
@@ -590,12 +606,12 @@ fn controller_for(
     src: &driver::Source,
 ) -> Result<swc::controller::Controller, ExitCode> {
     let ctl = swc::emit::bin::read(path).map_err(|e| {
-        eprintln!("error: cannot use `{}`: {e}", path.display());
+        err_line!("error: cannot use `{}`: {e}", path.display());
         ExitCode::from(1)
     })?;
     let hash = swc::controller::spec_hash(&src.text);
     if ctl.spec_hash != hash {
-        eprintln!(
+        err_line!(
             "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {hash:016x}); run `swc synth` again",
             path.display(),
             ctl.spec_hash,

@@ -145,3 +145,30 @@ fn exit_codes_and_streams() {
     let (code, _, _) = swc(&["frobnicate"]);
     assert_eq!(code, 2);
 }
+
+/// A closed pipe ends the output quietly (issue 14): `swc check spec | head -c 10` must not
+/// panic (exit 101) when stdout or stderr is gone before swc writes.
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    use std::process::{Command, Stdio};
+    for args in [
+        &["check", "specs/boost_coarse.sw"][..],
+        &["check", "--json", "specs/boost_coarse.sw"],
+        &["check", "tests/cases/syntax/missing_brace.sw"],
+        &["check", "--json", "tests/cases/syntax/missing_brace.sw"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_swc"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Both read ends closed before swc has had time to write.
+        drop(child.stdout.take());
+        drop(child.stderr.take());
+        let status = child.wait().unwrap();
+        assert_ne!(status.code(), Some(101), "{args:?} panicked");
+        assert!(status.code().is_some(), "{args:?} killed by a signal");
+    }
+}
