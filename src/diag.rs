@@ -187,6 +187,14 @@ pub enum Error {
     // ---- time ---------------------------------------------------------------------------
     /// τd is not an integer multiple of τs.
     DwellNotMultiple { at: Span, tau_d: f64, tau_s: f64 },
+    /// ‖[A b]‖·τs so large that the flow over one period cannot be computed (or is meaningless
+    /// in floating point).
+    FlowOutOfRange {
+        at: Span,
+        sampling: Span,
+        mode: String,
+        norm: f64,
+    },
     /// τd ≤ ln μ / κ: Thm 4.2 does not apply.
     DwellTooShort {
         at: Span,
@@ -613,6 +621,23 @@ impl Error {
                 format!("mode `{mode}` is nonlinear; nonlinear modes are not supported yet"),
                 vec![(*at, "not affine in the state".into())],
                 Some("the checker certifies affine modes `der x = A x + b` only, for now".into()),
+            ),
+            FlowOutOfRange {
+                at,
+                sampling,
+                mode,
+                norm,
+            } => d(
+                "swc::time::flow_out_of_range",
+                format!(
+                    "the flow of mode `{mode}` over one sampling period cannot be computed: ‖[A b]‖·τs = {} exceeds 10³⁰",
+                    g(*norm)
+                ),
+                vec![
+                    (*at, format!("mode `{mode}`")),
+                    (*sampling, "over this sampling period".into()),
+                ],
+                Some("the matrix exponential is not computed reliably at this scale: rescale the state or time units, or choose a sampling period closer to the modes' time constants".into()),
             ),
             DwellNotMultiple { at, tau_d, tau_s } => d(
                 "swc::time::dwell_not_multiple",

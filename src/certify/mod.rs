@@ -289,6 +289,27 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         (None, None) => 0.0,
     };
     let reach = lattice_reach(&system.domain, eta_max);
+    // The matrix exponential (nalgebra's, and the enclosure's scaling) is meaningless, and
+    // nalgebra's does not return, far beyond the double range of its scaling: refuse first.
+    let scale_errors: Vec<Error> = affine
+        .iter()
+        .enumerate()
+        .filter_map(|(p, (a, b))| {
+            let norm = (0..a.nrows())
+                .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>() + b[i].abs())
+                .fold(0.0, f64::max)
+                * tau_s;
+            (norm.is_nan() || norm > MAX_FLOW_NORM).then(|| Error::FlowOutOfRange {
+                at: system.modes[p].span,
+                sampling: system.sampling.span,
+                mode: system.modes[p].name.clone(),
+                norm,
+            })
+        })
+        .collect();
+    if !scale_errors.is_empty() {
+        return Err(scale_errors);
+    }
     let flows: Vec<AffineFlow> = affine
         .iter()
         .map(|(a, b)| flow::affine_flow(a, b, tau_s))
@@ -542,6 +563,10 @@ fn dwell_bound(mu: f64, kappa: f64) -> f64 {
         .ln()
         .map_or(f64::INFINITY, |l| (l / Interval::point(kappa)).hi())
 }
+
+/// The largest ‖[A b]‖∞·τs for which the flow over one period is computed (nalgebra's
+/// exponential was seen not to return at 10⁴⁰).
+const MAX_FLOW_NORM: f64 = 1e30;
 
 /// The dwell time the product enforces, N·τs, enclosed (a point when the product is a float).
 fn enforced_dwell(steps: u64, tau_s: f64) -> Interval {
