@@ -388,20 +388,9 @@ fn interval_arguments_enclose_every_point_and_reach_the_extrema() {
 
 /// Lowers `src` over the states x, y.
 fn lower(src: &str) -> Expr {
-    let spec = syntax::parse(&format!("const c = {src}")).unwrap();
-    let ast::StatementKind::Const(_, e) = &spec.statements[0].kind else {
-        unreachable!()
-    };
-    let constants = HashMap::from([("g".to_string(), 9.81)]);
-    let states = HashMap::from([("x".to_string(), 0), ("y".to_string(), 1)]);
-    Scope {
-        constants: &constants,
-        states: &states,
-        dimension: 2,
-    }
-    .lower(e)
-    .unwrap()
-    .expr
+    swc::model::expr::lower_text(src, &["x", "y"], &[("g", 9.81)])
+        .unwrap()
+        .expr
 }
 
 const EXPRESSIONS: [&str; 10] = [

@@ -499,26 +499,12 @@ impl Jacobian {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::expr::Scope;
-    use crate::syntax::{self, ast};
-    use std::collections::HashMap;
 
     /// Lowers `src` over the states x, y (and the constant k = 2).
     fn lower(src: &str) -> Expr {
-        let spec = syntax::parse(&format!("const c = {src}")).unwrap();
-        let ast::StatementKind::Const(_, e) = &spec.statements[0].kind else {
-            unreachable!()
-        };
-        let constants = HashMap::from([("k".to_string(), 2.0)]);
-        let states = HashMap::from([("x".to_string(), 0), ("y".to_string(), 1)]);
-        Scope {
-            constants: &constants,
-            states: &states,
-            dimension: 2,
-        }
-        .lower(e)
-        .unwrap()
-        .expr
+        crate::model::expr::lower_text(src, &["x", "y"], &[("k", 2.0)])
+            .unwrap()
+            .expr
     }
 
     fn jac(srcs: &[&str]) -> Jacobian {

@@ -558,24 +558,37 @@ pub fn span_at(e: &ast::Expr, path: &[usize]) -> Option<Span> {
     span_at(child, rest)
 }
 
+/// An expression written as spec text, lowered over the named state variables (index = position)
+/// and constants: for tests and tools that need one expression without a whole spec. Syntax
+/// errors come back as the parser's error.
+pub fn lower_text(src: &str, states: &[&str], constants: &[(&str, f64)]) -> Result<Value, Error> {
+    let spec = crate::syntax::parse(&format!("const c = {src}"))?;
+    // The text starts with `const c =`, so a successful parse begins with that statement.
+    let Some(ast::StatementKind::Const(_, e)) = spec.statements.first().map(|s| &s.kind) else {
+        unreachable!("a parsed `const` statement")
+    };
+    let constants: HashMap<String, f64> =
+        constants.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+    let names: HashMap<String, usize> = states
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.to_string(), i))
+        .collect();
+    Scope {
+        constants: &constants,
+        states: &names,
+        dimension: states.len(),
+    }
+    .lower(e)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::syntax;
 
     fn lower(src: &str) -> Result<Value, Error> {
-        let spec = syntax::parse(&format!("const c = {src}")).unwrap();
-        let ast::StatementKind::Const(_, e) = &spec.statements[0].kind else {
-            unreachable!()
-        };
-        let constants = HashMap::from([("k".to_string(), 2.0)]);
-        let states = HashMap::from([("x".to_string(), 0), ("y".to_string(), 1)]);
-        Scope {
-            constants: &constants,
-            states: &states,
-            dimension: 2,
-        }
-        .lower(e)
+        lower_text(src, &["x", "y"], &[("k", 2.0)])
     }
 
     #[test]
