@@ -181,8 +181,47 @@ pub enum Error {
         claimed: f64,
         actual: f64,
     },
-    /// A mode whose right-hand side is not affine; the checker cannot certify it yet.
-    NonlinearUnsupported { at: Span, mode: String },
+    /// A nonlinear mode's right-hand side may be undefined (or not differentiable) somewhere
+    /// in the region R the plant can visit.
+    UndefinedInRegion {
+        at: Span,
+        mode: String,
+        what: &'static str,
+        region: Vec<(f64, f64)>,
+    },
+    /// A nonlinear mode does not contract in the certificate's metric at a point of R.
+    NotContractingRegion {
+        at: Span,
+        certificate: Span,
+        mode: String,
+        region_box: Vec<(f64, f64)>,
+        point: Vec<f64>,
+        margin: f64,
+    },
+    /// The contraction proof on R did not finish within its box budget.
+    RegionBudget {
+        at: Span,
+        mode: String,
+        evaluated: usize,
+        region_box: Vec<(f64, f64)>,
+        point: Vec<f64>,
+        margin: f64,
+        region: Vec<(f64, f64)>,
+    },
+    /// `lyapunov … auto` with a nonlinear mode (the search works on affine modes).
+    AutoNonlinear {
+        at: Span,
+        mode_at: Span,
+        mode: String,
+    },
+    /// The flow error of a nonlinear mode could not be proven small enough.
+    FlowErrorUnproven {
+        at: Span,
+        mode: String,
+        what: Option<&'static str>,
+        bound: f64,
+        eta: f64,
+    },
 
     // ---- time ---------------------------------------------------------------------------
     /// τd is not an integer multiple of τs.
@@ -195,6 +234,15 @@ pub enum Error {
         mode: String,
         norm: f64,
     },
+    /// No box around the domain holds every trajectory of one sampling period (the excursion
+    /// bound of a nonlinear mode does not close).
+    RegionUnbounded {
+        at: Span,
+        sampling: Span,
+        mode: String,
+    },
+    /// With η given, ε and the region R it needs did not settle (κ on a larger R is smaller).
+    EpsilonUnsettled { at: Span, epsilon: f64 },
     /// τd ≤ ln μ / κ: Thm 4.2 does not apply.
     DwellTooShort {
         at: Span,
@@ -263,6 +311,14 @@ pub struct Diagnostic {
 /// "1 entry", "2 entries".
 pub fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// "[a, b] × [c, d]".
+fn boxes(b: &[(f64, f64)]) -> String {
+    b.iter()
+        .map(|(lo, hi)| format!("[{}, {}]", g(*lo), g(*hi)))
+        .collect::<Vec<_>>()
+        .join(" × ")
 }
 
 fn g(x: f64) -> String {
@@ -616,11 +672,107 @@ impl Error {
                     crate::report::floor_sig(*actual, 6)
                 )),
             ),
-            NonlinearUnsupported { at, mode } => d(
-                "swc::mode::nonlinear_unsupported",
-                format!("mode `{mode}` is nonlinear; nonlinear modes are not supported yet"),
-                vec![(*at, "not affine in the state".into())],
-                Some("the checker certifies affine modes `der x = A x + b` only, for now".into()),
+            UndefinedInRegion {
+                at,
+                mode,
+                what,
+                region,
+            } => d(
+                "swc::mode::undefined_in_region",
+                format!("mode `{mode}`: {what} somewhere in the region the plant can visit"),
+                vec![(*at, format!("{what} on {}", boxes(region)))],
+                Some(format!(
+                    "the right-hand side must be defined and smooth on R (the domain inflated by ε and by one sampling period of motion, here {}); shrink the domain, ε or the sampling period, or rewrite the term so that it is defined there",
+                    boxes(region)
+                )),
+            ),
+            NotContractingRegion {
+                at,
+                certificate,
+                mode,
+                region_box,
+                point,
+                margin,
+            } => d(
+                "swc::certificate::not_contracting_region",
+                format!(
+                    "mode `{mode}` does not contract in the certificate's metric at x = ({}): the largest rate there is κ = {}",
+                    point.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", "),
+                    g(*margin)
+                ),
+                vec![
+                    (*at, format!("mode `{mode}` fails near x = ({}), in the box {}", point.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", "), boxes(region_box))),
+                    (*certificate, "the metric M".into()),
+                ],
+                Some("J(z)ᵀM + MJ(z) ⪯ −2κM must hold with κ > 0 at every z of the region R the plant can visit: choose another M, or a smaller domain, ε or sampling period".into()),
+            ),
+            RegionBudget {
+                at,
+                mode,
+                evaluated,
+                region_box,
+                point,
+                margin,
+                region,
+            } => d(
+                "swc::certificate::region_budget",
+                format!(
+                    "the contraction of mode `{mode}` on the region {} was not proven within {evaluated} boxes",
+                    boxes(region)
+                ),
+                vec![(
+                    *at,
+                    format!(
+                        "still unproven: the box {} (rate {} at its centre ({}))",
+                        boxes(region_box),
+                        g(*margin),
+                        point.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", ")
+                    ),
+                )],
+                Some("the mode contracts only barely there, or the interval bounds are too coarse: choose an M with more margin, or shrink the domain, ε or the sampling period".into()),
+            ),
+            AutoNonlinear { at, mode_at, mode } => d(
+                "swc::certificate::auto_nonlinear",
+                format!("`auto` cannot search a certificate for the nonlinear mode `{mode}`"),
+                vec![
+                    (*at, "the search works on affine modes".into()),
+                    (*mode_at, format!("mode `{mode}` is nonlinear")),
+                ],
+                Some("give M (for instance the matrix `auto` finds for the linearization at an equilibrium); swc proves it on the region the plant visits".into()),
+            ),
+            FlowErrorUnproven {
+                at,
+                mode,
+                what,
+                bound,
+                eta,
+            } => d(
+                "swc::mode::flow_error_unproven",
+                match what {
+                    Some(w) => format!("the flow error of mode `{mode}` cannot be bounded: {w} on the region the plant can visit"),
+                    None => format!(
+                        "the flow error of mode `{mode}` cannot be proven small: the best bound is e = {} against η ≈ {}",
+                        g(*bound),
+                        g(*eta)
+                    ),
+                },
+                vec![(*at, format!("mode `{mode}`"))],
+                Some("the Taylor integrator's error bound holds where the right-hand side is smooth on the region R; shorten the sampling period, shrink the domain, or choose a larger η".into()),
+            ),
+            RegionUnbounded { at, sampling, mode } => d(
+                "swc::time::region_unbounded",
+                format!("no box around the domain holds one sampling period of motion of mode `{mode}`"),
+                vec![
+                    (*at, format!("the speed of mode `{mode}` grows with the box")),
+                    (*sampling, "over this sampling period".into()),
+                ],
+                Some("nonlinear modes are certified on a region R that holds every trajectory of one period from the domain inflated by ε: shorten the sampling period or shrink the domain".into()),
+            ),
+            EpsilonUnsettled { at, epsilon } => d(
+                "swc::precision::epsilon_unsettled",
+                format!("with this η, ε and the region it needs do not settle (last ε = {})", g(*epsilon)),
+                vec![(*at, "η given without ε".into())],
+                Some("give ε (then the region is fixed), or a smaller η".into()),
             ),
             FlowOutOfRange {
                 at,

@@ -13,7 +13,8 @@
 //! taken at a vertex coordinate-wise. Applied on short pieces of the period, from the exactly
 //! enclosed flow at each piece's start ([`per_period`]). Every operation is rounded outward ([`crate::interval`]),
 //! and the eigenvalue bounds are certify's proven ones: the result is an upper bound, not an
-//! estimate. Not for nonlinear modes (none are certified yet).
+//! estimate. For a nonlinear mode the bound is τs·sup_R ‖f‖ (the speed bound that closes the
+//! region R, `certify::nonlinear`).
 
 use crate::certify::Certified;
 use crate::interval::Interval;
@@ -45,6 +46,24 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
         .collect();
     let mut worst: f64 = 0.0;
     for (p, mode) in c.modes.iter().enumerate() {
+        let Some((a, b, _)) = mode.affine() else {
+            // A nonlinear mode: from any start in the ε-inflated domain the trajectory stays in
+            // R for the period, where |f_i| ≤ speed_i, so ‖x(t) − x‖₂ ≤ τs·‖speed‖₂
+            // (`certify::nonlinear`; the boxes passed here lie in the ε-inflated domain).
+            let Some(nl) = mode.nonlinear() else {
+                return f64::INFINITY;
+            };
+            let Some(speed) = norm_hi(
+                &nl.speed
+                    .iter()
+                    .map(|&v| Interval::point(v))
+                    .collect::<Vec<_>>(),
+            ) else {
+                return f64::INFINITY;
+            };
+            worst = worst.max((Interval::point(speed) * c.tau_s).hi());
+            continue;
+        };
         let cert = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }];
         let (lmin, lmax) = (cert.spectrum.min, cert.spectrum.max);
         if lmin.is_nan() || lmin <= 0.0 {
@@ -56,7 +75,7 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
         // A x + b over an interval vector (each x_j once per row: exact up to rounding).
         let field = |x: &[Interval]| -> Vec<Interval> {
             (0..n)
-                .map(|i| (0..n).fold(Interval::point(mode.b[i]), |v, j| v + x[j] * mode.a[(i, j)]))
+                .map(|i| (0..n).fold(Interval::point(b[i]), |v, j| v + x[j] * a[(i, j)]))
                 .collect()
         };
         let times: Vec<f64> = (0..=PIECES)
@@ -73,7 +92,7 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
             let (at, moved) = if k == 0 {
                 (start.clone(), 0.0)
             } else {
-                let e = crate::flow::enclose_augmented_exp(&mode.a, &mode.b, times[k]);
+                let e = crate::flow::enclose_augmented_exp(a, b, times[k]);
                 let image: Vec<Interval> = (0..n)
                     .map(|i| (0..n).fold(e.get(i, n), |v, j| v + e.get(i, j) * start[j]))
                     .collect();
@@ -126,7 +145,8 @@ mod tests {
             let bound = per_period(&c, &d.lo, &d.hi);
             let mut seen: f64 = 0.0;
             for m in &c.modes {
-                let sub = crate::flow::affine_flow(&m.a, &m.b, c.tau_s / 50.0);
+                let (a, b, _) = m.affine().unwrap();
+                let sub = crate::flow::affine_flow(a, b, c.tau_s / 50.0);
                 for k in 0..=20 {
                     for l in 0..=20 {
                         let x0 = [

@@ -16,7 +16,8 @@
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
-//! flows and their error bound), [`interval`] (outward-rounded interval arithmetic); [`memory`]
+//! flows and their error bound), [`taylor`] (the Taylor integrator of nonlinear modes and the
+//! pieces of its error bound), [`ode`] (an adaptive reference integrator for the plant), [`interval`] (outward-rounded interval arithmetic); [`memory`]
 //! (large buffers that fault each page once).
 
 pub mod abstraction;
@@ -31,8 +32,10 @@ pub mod interval;
 pub mod lattice;
 pub mod memory;
 pub mod model;
+pub mod ode;
 pub mod report;
 pub mod simulate;
 pub mod syntax;
 pub mod synthesis;
+pub mod taylor;
 pub mod verify;

@@ -442,6 +442,15 @@ fn run(cli: Cli) -> ExitCode {
                             "  progress          every allowed mode decreases steps-to-target: arrival within {b} periods from any winning start"
                         );
                     }
+                    if v.posts_compared > 0 {
+                        let _ = writeln!(
+                            out,
+                            "  nonlinear posts   {} recomputed by an adaptive Dormand–Prince integration: largest difference {} (e = {})",
+                            report::count(v.posts_compared as u128),
+                            report::num(v.post_deviation),
+                            report::num(c.flow_error)
+                        );
+                    }
                     ExitCode::SUCCESS
                 }
                 Err(f) => {

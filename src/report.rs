@@ -248,26 +248,81 @@ fn problem_kind(c: &Certified) -> &'static str {
     }
 }
 
+/// "[a, b] × [c, d]" for an interval box.
+fn box_text(b: &[crate::interval::Interval]) -> String {
+    b.iter()
+        .map(|i| format!("[{}, {}]", num(i.lo()), num(i.hi())))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
 /// The text report of `swc check`.
 pub fn text(c: &Certified) -> String {
     let s = &c.system;
     let mut o = String::new();
     let names: Vec<&str> = s.states.iter().map(|v| v.name.as_str()).collect();
+    let nonlinear = c.modes.iter().filter(|m| m.affine().is_none()).count();
+    let kinds = if nonlinear == 0 {
+        format!("{} affine modes", s.modes.len())
+    } else {
+        format!(
+            "{} affine and {nonlinear} nonlinear modes",
+            s.modes.len() - nonlinear
+        )
+    };
     let _ = writeln!(
         o,
-        "system {} — {} state variables ({}), {} affine modes",
+        "system {} — {} state variables ({}), {kinds}",
         s.name,
         s.states.len(),
         names.join(", "),
-        s.modes.len()
     );
 
-    let _ = writeln!(o, "\nmodes (ẋ = A x + b)");
+    if nonlinear == 0 {
+        let _ = writeln!(o, "\nmodes (ẋ = A x + b)");
+    } else {
+        let _ = writeln!(
+            o,
+            "\nmodes (affine: ẋ = A x + b; nonlinear: ẋ = f(x), proven on R)"
+        );
+    }
     for (p, m) in c.modes.iter().enumerate() {
         let name = &s.modes[p].name;
-        let _ = writeln!(o, "  mode {name:<4} A = {}", matrix(&m.a));
-        let _ = writeln!(o, "            b = {}", vector(m.b.iter().copied()));
-        let _ = writeln!(o, "            κ_{name} = {}", num(m.kappa));
+        match (m.affine(), m.nonlinear()) {
+            (Some((a, b, _)), _) => {
+                let _ = writeln!(o, "  mode {name:<4} A = {}", matrix(a));
+                let _ = writeln!(o, "            b = {}", vector(b.iter().copied()));
+                let _ = writeln!(o, "            κ_{name} = {}", num(m.kappa));
+            }
+            (None, Some(nl)) => {
+                let _ = writeln!(o, "  mode {name:<4} nonlinear");
+                let _ = writeln!(
+                    o,
+                    "            κ_{name} = {}   (proven on R: {}, worst box {})",
+                    num(m.kappa),
+                    crate::diag::plural(nl.proof.boxes, "box", "boxes"),
+                    box_text(&nl.proof.worst)
+                );
+                let _ = writeln!(
+                    o,
+                    "            flow: Taylor degree {}, {} of {}; e ≤ {} (per step: remainder {}, rounding {})",
+                    nl.flow.order,
+                    crate::diag::plural(nl.flow.steps, "step", "steps"),
+                    num(nl.flow.h),
+                    num(nl.post_error),
+                    num(nl.remainder),
+                    num(nl.rounding)
+                );
+            }
+            (None, None) => {}
+        }
+    }
+    if let Some(r) = &c.region {
+        let _ = writeln!(
+            o,
+            "  region R = {}\n            (the domain ⊕ ε ⊕ one period of motion ⊕ a margin: every plant state that matters)",
+            box_text(&r.region)
+        );
     }
 
     let common = c.matrices.len() == 1;
@@ -669,6 +724,25 @@ pub fn json(c: &Certified) -> Value {
             "mu_target": f.mu_squared_target.sqrt(),
         })
     });
+    let region = c.region.as_ref().map(|r| {
+        json!({
+            "lo": r.region.iter().map(|i| i.lo()).collect::<Vec<_>>(),
+            "hi": r.region.iter().map(|i| i.hi()).collect::<Vec<_>>(),
+            "epsilon": r.epsilon,
+            "modes": c.modes.iter().enumerate().filter_map(|(p, m)| m.nonlinear().map(|nl| json!({
+                "mode": s.modes[p].name,
+                "kappa": m.kappa,
+                "boxes": nl.proof.boxes,
+                "boxes_evaluated": nl.proof.evaluated,
+                "worst_box_lo": nl.proof.worst.iter().map(|i| i.lo()).collect::<Vec<_>>(),
+                "worst_box_hi": nl.proof.worst.iter().map(|i| i.hi()).collect::<Vec<_>>(),
+                "taylor_degree": nl.flow.order,
+                "steps": nl.flow.steps,
+                "post_error": nl.post_error,
+                "speed": nl.speed,
+            }))).collect::<Vec<_>>(),
+        })
+    });
     json!({
         "system": s.name,
         "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
@@ -694,6 +768,9 @@ pub fn json(c: &Certified) -> Value {
         "epsilon_given": c.epsilon_given,
         "eps_over_eta": 1.0 / c.factor,
         "flow_error": c.flow_error,
+        "flow_error_bound": c.flow_error,
+        "mode_kinds": c.modes.iter().map(|m| if m.affine().is_some() { "affine" } else { "nonlinear" }).collect::<Vec<_>>(),
+        "region": region,
         "lattice_spacing": c.lattice.spacing,
         "lattice_index_lo": c.lattice.lo,
         "lattice_index_hi": c.lattice.hi,
@@ -764,13 +841,18 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
         count(winning as u128),
         100.0 * winning as f64 / states.max(1) as f64
     );
-    for (mask, k) in breakdown {
-        let _ = writeln!(
-            o,
-            "    {:<16}{}",
-            mode_set(&mask, &c.mode_names),
-            count(k as u128)
-        );
+    let labels: Vec<String> = breakdown
+        .iter()
+        .map(|(mask, _)| mode_set(mask, &c.mode_names))
+        .collect();
+    // One column for the counts: 16 wide as before, wider for long mode names.
+    let width = labels
+        .iter()
+        .map(|l| l.chars().count() + 1)
+        .fold(16, usize::max);
+    for (label, (_, k)) in labels.iter().zip(&breakdown) {
+        let pad = width - label.chars().count();
+        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
     }
     if let Some(steps) = &c.steps {
         let max = steps
@@ -883,13 +965,18 @@ pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usiz
     let breakdown = crate::synthesis::breakdown(c);
     let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(o, "  winning states   {}", count(winning as u128));
-    for (mask, k) in breakdown {
-        let _ = writeln!(
-            o,
-            "    {:<16}{}",
-            mode_set(&mask, &c.mode_names),
-            count(k as u128)
-        );
+    let labels: Vec<String> = breakdown
+        .iter()
+        .map(|(mask, _)| mode_set(mask, &c.mode_names))
+        .collect();
+    // One column for the counts: 16 wide as before, wider for long mode names.
+    let width = labels
+        .iter()
+        .map(|l| l.chars().count() + 1)
+        .fold(16, usize::max);
+    for (label, (_, k)) in labels.iter().zip(&breakdown) {
+        let pad = width - label.chars().count();
+        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
     }
     o
 }

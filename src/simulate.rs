@@ -101,6 +101,23 @@ pub struct Trajectory {
 /// The plant over one sampling period: the state after τs in mode `p` from `x`.
 pub type Plant<'a> = &'a dyn Fn(usize, &[f64]) -> Vec<f64>;
 
+/// The plant's state after time `t` in mode `p` from `x`: the exact affine flow (matrix
+/// exponential), or for a nonlinear mode the adaptive reference integrator ([`crate::ode`],
+/// local error 10⁻¹² relative), independent of the abstraction's Taylor posts. NaN if it fails.
+pub fn plant_flow(c: &Certified, p: usize, x: &[f64], t: f64) -> Vec<f64> {
+    let m = &c.modes[p];
+    match m.affine() {
+        Some(_) if t == c.tau_s => m.post(x),
+        Some((a, b, _)) => crate::flow::affine_flow(a, b, t)
+            .apply(x)
+            .iter()
+            .copied()
+            .collect(),
+        None => crate::ode::integrate(&|y| m.field(y), x, t, 1e-12)
+            .unwrap_or_else(|| vec![f64::NAN; x.len()]),
+    }
+}
+
 /// Runs the closed loop for `steps` periods from `x0`, starting in `mode0` (or the first mode
 /// whose initial symbolic state wins).
 pub fn simulate(
@@ -125,8 +142,7 @@ pub fn simulate_dense(
     policy: Policy,
     substeps: usize,
 ) -> Result<Trajectory, StartError> {
-    let exact =
-        |p: usize, x: &[f64]| -> Vec<f64> { c.modes[p].flow.apply(x).iter().copied().collect() };
+    let exact = |p: usize, x: &[f64]| -> Vec<f64> { plant_flow(c, p, x, c.tau_s) };
     closed_loop(c, ctl, x0, mode0, steps, policy, substeps, &exact)
 }
 
@@ -156,14 +172,7 @@ fn closed_loop(
     plant: Plant,
 ) -> Result<Trajectory, StartError> {
     let substeps = substeps.max(1);
-    let sub_flows: Vec<crate::flow::AffineFlow> = if substeps > 1 {
-        c.modes
-            .iter()
-            .map(|m| crate::flow::affine_flow(&m.a, &m.b, c.tau_s / substeps as f64))
-            .collect()
-    } else {
-        Vec::new()
-    };
+    let sub_tau = c.tau_s / substeps as f64;
     let mut dense = Vec::new();
     let n = ctl.dimension();
     if x0.len() != n {
@@ -297,12 +306,11 @@ fn closed_loop(
         periods_in_mode += 1;
 
         // The plant, exactly; the symbolic state, to the winning successor nearest the plant.
-        let flow = &c.modes[flow_mode].flow;
         let x2 = plant(flow_mode, &x);
         if substeps > 1 {
             let mut y = x.clone();
             for j in 1..substeps {
-                y = sub_flows[flow_mode].apply(&y).iter().copied().collect();
+                y = plant_flow(c, flow_mode, &y, sub_tau);
                 let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
                 let b = &guarantees.between;
                 if b.excursion.is_finite()
@@ -314,7 +322,7 @@ fn closed_loop(
                 dense.push((t, y.clone(), flow_mode));
             }
         }
-        let post: Vec<f64> = flow.apply(&qx).iter().copied().collect();
+        let post: Vec<f64> = c.modes[flow_mode].post(&qx);
         let i2 = match dwell {
             None => 0,
             Some(_) if next_mode == p => (i + 1).min(last),

@@ -11,6 +11,11 @@
 //!   (all successors, or one), and winning states are exactly those with finite steps;
 //! - with dwell time, the product's successors (q', p', i') of Sec. 4.2.
 //!
+//! Nonlinear modes: every post from every lattice point is recomputed by an adaptive
+//! Dormand–Prince integrator ([`crate::ode`]) and must agree with the abstraction's Taylor post
+//! within e (plus 10⁻⁹ relative for the reference's own error); the successors are then found
+//! around the Taylor post, the one e is proven for.
+//!
 //! Floating point: a lattice point whose distance to the post is within 10⁻⁹ of a cell of η is
 //! *borderline* — the abstraction may have counted it either way, and either is sound (eq. 4.4
 //! holds for every point within η + e of the exact post). Borderline points are not required:
@@ -44,6 +49,69 @@ pub struct Verified {
     /// Reach-avoid: the largest steps-to-target of a winning state, the bound on the periods to
     /// arrival that the checked progress property implies.
     pub steps_bound: Option<u32>,
+    /// With nonlinear modes: the posts compared with the reference integration, and the
+    /// largest difference (∞-norm) seen, against the certified e.
+    pub posts_compared: usize,
+    pub post_deviation: f64,
+}
+
+/// The tolerance of the reference integration ([`crate::ode`]) in `verify`, and the slack
+/// allowed on top of e when a Taylor post is compared with it: 10⁻⁹·(1 + ‖x‖∞).
+const REFERENCE_TOL: f64 = 1e-13;
+const REFERENCE_SLACK: f64 = 1e-9;
+
+/// Every nonlinear post from every lattice point of the domain, recomputed by the adaptive
+/// reference integrator and compared with the abstraction's Taylor post: they must agree within
+/// e + 10⁻⁹·(1 + ‖x‖∞). Returns (posts compared, largest difference) or the first failure.
+fn compare_posts(c: &Certified, ctl: &Controller) -> Result<(usize, f64), Failure> {
+    use rayon::prelude::*;
+    let h = ctl.spacing;
+    let nonlinear: Vec<usize> = (0..c.modes.len())
+        .filter(|&p| c.modes[p].affine().is_none())
+        .collect();
+    if nonlinear.is_empty() {
+        return Ok((0, 0.0));
+    }
+    let results: Vec<Result<f64, Failure>> = (0..ctl.points())
+        .into_par_iter()
+        .map(|q| {
+            let k = ctl.indices(q);
+            let x: Vec<f64> = k.iter().map(|&k| k as f64 * h).collect();
+            let mut worst: f64 = 0.0;
+            for &p in &nonlinear {
+                let m = &c.modes[p];
+                let taylor = m.post(&x);
+                let reference = crate::ode::integrate(&|y| m.field(y), &x, c.tau_s, REFERENCE_TOL);
+                let scale = 1.0 + x.iter().chain(&taylor).fold(0.0f64, |a, v| a.max(v.abs()));
+                let d = match reference {
+                    Some(r) => r
+                        .iter()
+                        .zip(&taylor)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0f64, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) }),
+                    None => f64::INFINITY,
+                };
+                if d.is_nan() || d > c.flow_error + REFERENCE_SLACK * scale {
+                    return Err(failure(
+                        k.clone(),
+                        p,
+                        0,
+                        &format!(
+                            "the post of mode {} differs from an independent integration by {d:e}, more than e = {:e}",
+                            ctl.mode_names[p], c.flow_error
+                        ),
+                    ));
+                }
+                worst = worst.max(d);
+            }
+            Ok(worst)
+        })
+        .collect();
+    let mut worst: f64 = 0.0;
+    for r in results {
+        worst = worst.max(r?);
+    }
+    Ok((ctl.points() * nonlinear.len(), worst))
 }
 
 /// Checks `ctl` against the spec `c` it claims to be for (the caller checks the spec hash).
@@ -69,11 +137,14 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
     let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
     let steps = ctl.steps.as_ref();
 
+    let (posts_compared, post_deviation) = compare_posts(c, ctl)?;
     let mut report = Verified {
         winning_states: 0,
         actions_checked: 0,
         borderline: 0,
         steps_bound: steps.map(|_| 0),
+        posts_compared,
+        post_deviation,
     };
     for p in 0..(if dwell.is_some() { m } else { 1 }) {
         for i in 0..layers {
@@ -125,8 +196,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                         }
                     };
                     report.actions_checked += 1;
-                    let f = &c.modes[flow_mode].flow;
-                    let post = &f.phi * &x + &f.psi;
+                    let post = c.modes[flow_mode].post(x.as_slice());
                     // Scan a box two cells wider than the η-ball on each side.
                     let r = (c.eta / h).ceil() as i64 + 2;
                     let base: Vec<i64> = (0..n).map(|j| (post[j] / h).round() as i64).collect();

@@ -334,12 +334,7 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
                 }
                 // A domain corner far from every successor of the previous symbolic state.
                 let prev = &t.samples[k - 1];
-                let post: Vec<f64> = c.modes[prev.mode]
-                    .flow
-                    .apply(&prev.q)
-                    .iter()
-                    .copied()
-                    .collect();
+                let post: Vec<f64> = c.modes[prev.mode].post(&prev.q);
                 let corner: Vec<f64> = (0..n)
                     .map(|i| {
                         if (post[i] - dom.lo[i]).abs() > (post[i] - dom.hi[i]).abs() {

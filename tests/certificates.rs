@@ -114,7 +114,11 @@ fn with_a_dwell_the_search_maximises_the_lattice_factor() {
     let paper = driver::check(&spec("dwell.sw")).unwrap();
     assert!(1.0 / dwell.factor <= 1.0 / paper.factor * (1.0 + 1e-5));
     // Without a dwell, the objective is the dwell bound, as before: the paper's ln μ/κ ≈ 1.386.
-    let a: Vec<nalgebra::DMatrix<f64>> = paper.modes.iter().map(|m| m.a.clone()).collect();
+    let a: Vec<nalgebra::DMatrix<f64>> = paper
+        .modes
+        .iter()
+        .map(|m| m.affine().unwrap().0.clone())
+        .collect();
     let plain = swc::certify::search::multiple(&a, None).unwrap();
     assert_eq!(plain.objective, Objective::DwellBound);
     assert!(

@@ -163,11 +163,8 @@ fn dense_output_follows_the_flow() {
         // One more substep from the period's last dense point reaches the next sample.
         let (_, last, mode) = &t.dense[4 * k + 3];
         assert_eq!(*mode, w[0].mode);
-        let sub = swc::flow::affine_flow(
-            &s.certified.modes[*mode].a,
-            &s.certified.modes[*mode].b,
-            s.certified.tau_s / 5.0,
-        );
+        let (a, b, _) = s.certified.modes[*mode].affine().unwrap();
+        let sub = swc::flow::affine_flow(a, b, s.certified.tau_s / 5.0);
         let next = sub.apply(last);
         for i in 0..2 {
             assert!((next[i] - w[1].x[i]).abs() < 1e-12, "period {k}");

@@ -397,7 +397,7 @@ fn assert_certified_exactly(c: &Certified) {
     for (p, mode) in c.modes.iter().enumerate() {
         let m = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }].m;
         assert!(
-            positive_definite(&decay_matrix(&mode.a, m, mode.kappa)),
+            positive_definite(&decay_matrix(mode.affine().unwrap().0, m, mode.kappa)),
             "κ_{p}"
         );
     }

@@ -533,7 +533,9 @@ fn jacobians_of_affine_der_forms_equal_the_recognised_a() {
         for (name, rhs) in der_forms(&src) {
             let mode = system.modes.iter().find(|m| m.name == name).unwrap();
             let Dynamics::Affine { a, .. } = &mode.dynamics else {
-                panic!("{path:?} mode {name} is not affine")
+                // A nonlinear mode (specs/pendulum.sw, …): its Jacobian is not constant.
+                assert!(!Jacobian::of(&rhs).is_constant(), "{path:?} mode {name}");
+                continue;
             };
             let jac = Jacobian::of(&rhs);
             assert!(jac.is_constant(), "{path:?} mode {name}");

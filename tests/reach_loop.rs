@@ -44,7 +44,10 @@ fn check_spec(text: &str, what: &str, starts: usize, rng: &mut Rng) -> (usize, u
     let s = driver::synthesize(text, None, u128::MAX, &mut |_| {})
         .unwrap_or_else(|e| panic!("{what}: {e:?}\n{text}"));
     let (c, ctl) = (&s.certified, &s.controller);
-    let plant = |p: usize, x: &[f64]| rk4(&c.modes[p].a, &c.modes[p].b, c.tau_s, x);
+    let plant = |p: usize, x: &[f64]| {
+        let (a, b, _) = c.modes[p].affine().unwrap();
+        rk4(a, b, c.tau_s, x)
+    };
     let dom = &c.system.domain;
     let (mut runs, mut latest, mut switched) = (0, 0, 0);
     for _ in 0..starts {

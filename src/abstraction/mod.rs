@@ -236,17 +236,25 @@ pub fn build(c: &Certified) -> Abstraction {
     let points: usize = shape.iter().product::<u64>() as usize;
     let n = shape.len();
     // Φ row-major and ψ as flat arrays, per mode: the hot loop allocates nothing.
+    // (Nonlinear modes: no Φ, ψ; their posts come from the Taylor integrator.)
     let flows: Vec<(Vec<f64>, Vec<f64>)> = c
         .modes
         .iter()
-        .map(|m| {
-            let phi: Vec<f64> = (0..n * n).map(|e| m.flow.phi[(e / n, e % n)]).collect();
-            (phi, m.flow.psi.iter().copied().collect())
+        .map(|m| match m.affine() {
+            Some((_, _, f)) => {
+                let phi: Vec<f64> = (0..n * n).map(|e| f.phi[(e / n, e % n)]).collect();
+                (phi, f.psi.iter().copied().collect())
+            }
+            None => (Vec::new(), Vec::new()),
         })
         .collect();
     let geometries: Vec<Geometry> = flows
         .iter()
-        .map(|(phi, psi)| Geometry::new(phi, psi, c.eta, c.lattice.spacing, &lo, &shape))
+        .zip(&c.modes)
+        .map(|((phi, psi), m)| {
+            let taylor = m.nonlinear().map(|nl| &nl.flow);
+            Geometry::new(phi, psi, taylor, c.eta, c.lattice.spacing, &lo, &shape)
+        })
         .collect();
     let blocks_per_mode = points.div_ceil(CHUNK);
     // Zero-initialised by the allocator; pages are mapped at the first write, in the pass below.
@@ -309,6 +317,8 @@ fn ceil(x: f64) -> i64 {
 struct Geometry<'a> {
     phi: &'a [f64],
     psi: &'a [f64],
+    /// A nonlinear mode's integrator (then `phi`, `psi` are empty).
+    taylor: Option<&'a crate::taylor::TaylorFlow>,
     eta: f64,
     h: f64,
     lo: &'a [i64],
@@ -325,6 +335,7 @@ impl<'a> Geometry<'a> {
     fn new(
         phi: &'a [f64],
         psi: &'a [f64],
+        taylor: Option<&'a crate::taylor::TaylorFlow>,
         eta: f64,
         h: f64,
         lo: &'a [i64],
@@ -338,12 +349,17 @@ impl<'a> Geometry<'a> {
                     .collect()
             })
             .collect();
-        let first = (0..n)
-            .map(|i| coords[0].iter().map(|&x| psi[i] + phi[i * n] * x).collect())
-            .collect();
+        let first = if taylor.is_some() {
+            Vec::new()
+        } else {
+            (0..n)
+                .map(|i| coords[0].iter().map(|&x| psi[i] + phi[i * n] * x).collect())
+                .collect()
+        };
         Geometry {
             phi,
             psi,
+            taylor,
             eta,
             h,
             lo,
@@ -357,9 +373,10 @@ impl<'a> Geometry<'a> {
     /// list written to `ends` (one per point of the range).
     fn rows(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
         let n = self.shape.len();
-        if n == 2 {
+        if n == 2 && self.taylor.is_none() {
             return self.rows_2d(range, ends);
         }
+        let mut ws = crate::taylor::Workspace::default();
         let mut succ = Vec::with_capacity(range.len() * 2);
         let mut x = vec![0.0; n];
         let mut post = vec![0.0; n];
@@ -384,13 +401,17 @@ impl<'a> Geometry<'a> {
                 }
                 digit[i] = 0;
             }
-            // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
-            for i in 0..n {
-                let mut acc = self.psi[i];
-                for j in 0..n {
-                    acc += self.phi[i * n + j] * x[j];
+            if let Some(t) = self.taylor {
+                t.apply_into(&x, &mut post, &mut ws);
+            } else {
+                // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
+                for i in 0..n {
+                    let mut acc = self.psi[i];
+                    for j in 0..n {
+                        acc += self.phi[i * n + j] * x[j];
+                    }
+                    post[i] = acc;
                 }
-                post[i] = acc;
             }
             self.successors(&post, &mut from, &mut to, &mut k, &mut succ);
             *end = succ.len() as u32;
@@ -544,7 +565,7 @@ mod tests {
         for q in 0..a.points() as u32 {
             let xq: Vec<f64> = a.indices(q).iter().map(|k| *k as f64 * h).collect();
             for p in 0..a.modes() {
-                let post = c.modes[p].flow.apply(&xq);
+                let post = c.modes[p].post(&xq);
                 let expected: Vec<u32> = (0..a.points() as u32)
                     .filter(|&q2| {
                         let y: Vec<f64> = a.indices(q2).iter().map(|k| *k as f64 * h).collect();
@@ -564,9 +585,18 @@ mod tests {
             let c = certified(name);
             let shape = c.lattice.shape();
             for m in &c.modes {
-                let phi: Vec<f64> = (0..4).map(|e| m.flow.phi[(e / 2, e % 2)]).collect();
-                let psi: Vec<f64> = m.flow.psi.iter().copied().collect();
-                let g = Geometry::new(&phi, &psi, c.eta, c.lattice.spacing, &c.lattice.lo, &shape);
+                let (_, _, f) = m.affine().unwrap();
+                let phi: Vec<f64> = (0..4).map(|e| f.phi[(e / 2, e % 2)]).collect();
+                let psi: Vec<f64> = f.psi.iter().copied().collect();
+                let g = Geometry::new(
+                    &phi,
+                    &psi,
+                    None,
+                    c.eta,
+                    c.lattice.spacing,
+                    &c.lattice.lo,
+                    &shape,
+                );
                 let points = shape.iter().product::<u64>() as usize;
                 // The general path, forced by calling it directly.
                 let mut general = (Vec::new(), Vec::new());

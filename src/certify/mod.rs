@@ -9,9 +9,9 @@
 
 #[cfg(feature = "sdp")]
 pub mod lmi;
+pub mod nonlinear;
 pub mod quadratic;
-/// The contraction certificate of nonlinear modes over a region (issue 10; not wired into
-/// [`check`] yet).
+/// The contraction certificate of nonlinear modes over a region.
 pub mod region;
 #[cfg(feature = "sdp")]
 pub mod search;
@@ -44,13 +44,59 @@ impl Theorem {
 /// What `certify` found for one mode.
 #[derive(Clone, Debug)]
 pub struct ModeCertificate {
-    /// The affine data.
-    pub a: DMatrix<f64>,
-    pub b: nalgebra::DVector<f64>,
-    /// κ_p, the decay rate of V_p along mode p (proven: a lower bound of the exact rate).
+    /// κ_p, the decay rate of V_p along mode p (proven: a lower bound of the exact rate; for a
+    /// nonlinear mode, on the region R).
     pub kappa: f64,
-    /// One sampling period of the mode.
-    pub flow: AffineFlow,
+    pub dynamics: ModeDynamics,
+}
+
+/// A mode's dynamics and its flow over one sampling period.
+#[derive(Clone, Debug)]
+pub enum ModeDynamics {
+    /// ẋ = A x + b and its exact flow.
+    Affine {
+        a: DMatrix<f64>,
+        b: nalgebra::DVector<f64>,
+        flow: AffineFlow,
+    },
+    /// ẋ = f(x): the Taylor integrator and what was proven on R.
+    Nonlinear(Box<nonlinear::NonlinearCertificate>),
+}
+
+impl ModeCertificate {
+    /// A, b and the flow, for an affine mode.
+    pub fn affine(&self) -> Option<(&DMatrix<f64>, &nalgebra::DVector<f64>, &AffineFlow)> {
+        match &self.dynamics {
+            ModeDynamics::Affine { a, b, flow } => Some((a, b, flow)),
+            ModeDynamics::Nonlinear(_) => None,
+        }
+    }
+
+    pub fn nonlinear(&self) -> Option<&nonlinear::NonlinearCertificate> {
+        match &self.dynamics {
+            ModeDynamics::Nonlinear(n) => Some(n),
+            ModeDynamics::Affine { .. } => None,
+        }
+    }
+
+    /// The post x(τs) from x as the abstraction computes it (Φx + ψ, or the Taylor
+    /// integrator), within the certified e of the exact one for lattice points of the domain.
+    pub fn post(&self, x: &[f64]) -> Vec<f64> {
+        match &self.dynamics {
+            ModeDynamics::Affine { flow, .. } => flow.apply(x).iter().copied().collect(),
+            ModeDynamics::Nonlinear(n) => n.flow.apply(x),
+        }
+    }
+
+    /// The vector field at x (for the plant's integrators).
+    pub fn field(&self, x: &[f64]) -> Vec<f64> {
+        match &self.dynamics {
+            ModeDynamics::Affine { a, b, .. } => (0..x.len())
+                .map(|i| (0..x.len()).fold(b[i], |acc, j| acc + a[(i, j)] * x[j]))
+                .collect(),
+            ModeDynamics::Nonlinear(n) => n.rhs.iter().map(|f| f.eval(x)).collect(),
+        }
+    }
 }
 
 /// What `certify` found for one certificate matrix.
@@ -111,30 +157,38 @@ pub struct Certified {
     pub memory_estimate: u128,
     /// With `auto`: what the certificate search found (the numbers above are the checker's).
     pub found: Option<Found>,
+    /// With nonlinear modes: the region R on which they are certified.
+    pub region: Option<nonlinear::Region>,
 }
 
 /// Checks the theorem conditions and derives the abstraction's parameters.
 pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     let mut errors = Vec::new();
 
-    // Affine data of every mode (nonlinear modes are not certified yet).
-    let mut affine = Vec::new();
-    for mode in &system.modes {
-        match &mode.dynamics {
-            Dynamics::Affine { a, b } => affine.push((a.clone(), b.clone())),
-            Dynamics::Nonlinear { nonlinear, .. } => errors.push(Error::NonlinearUnsupported {
-                at: *nonlinear,
-                mode: mode.name.clone(),
-            }),
-        }
-    }
-
-    if !errors.is_empty() {
+    // Affine data of every affine mode; nonlinear ones are certified on a region below.
+    let affine: Vec<Option<(DMatrix<f64>, nalgebra::DVector<f64>)>> = system
+        .modes
+        .iter()
+        .map(|mode| match &mode.dynamics {
+            Dynamics::Affine { a, b } => Some((a.clone(), b.clone())),
+            Dynamics::Nonlinear { .. } => None,
+        })
+        .collect();
+    let nonlinear_modes = nonlinear::modes(&system);
+    if let (Certificate::Auto { span, .. }, Some((p, _, _))) =
+        (&system.certificate, nonlinear_modes.first())
+    {
+        errors.push(Error::AutoNonlinear {
+            at: *span,
+            mode_at: system.modes[*p].span,
+            mode: system.modes[*p].name.clone(),
+        });
         return Err(errors);
     }
     let mut found = None;
     let (matrices, common, claim, cert_span) = match &system.certificate {
         Certificate::Auto { span, common } => {
+            let affine: Vec<_> = affine.iter().flatten().cloned().collect();
             let mut f = find_certificate(&affine, *common, *span, &system)?;
             // The solver's last digits are noise (and differ between BLAS builds): keep seven
             // significant digits of the largest entry. The checker below decides whether the
@@ -175,12 +229,210 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     }
     let m_of = |p: usize| &certs[if common { 0 } else { p }].m;
 
-    // (2.2): κ_p > 0 for every mode.
-    let mut kappas = Vec::new();
-    for (p, (a, _)) in affine.iter().enumerate() {
-        match decreasing(a, m_of(p), &system, p, cert_span) {
-            Ok(k) => kappas.push(k),
-            Err(e) => errors.push(e),
+    // (2.2): κ_p > 0 for every affine mode.
+    let mut affine_kappas = vec![f64::NAN; system.modes.len()];
+    for (p, ab) in affine.iter().enumerate() {
+        if let Some((a, _)) = ab {
+            match decreasing(a, m_of(p), &system, p, cert_span) {
+                Ok(k) => affine_kappas[p] = k,
+                Err(e) => errors.push(e),
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let tau_s = system.sampling.value;
+    // The matrix exponential (nalgebra's, and the enclosure's scaling) is meaningless, and
+    // nalgebra's does not return, far beyond the double range of its scaling: refuse first.
+    let scale_errors: Vec<Error> = affine
+        .iter()
+        .enumerate()
+        .filter_map(|(p, ab)| {
+            let (a, b) = ab.as_ref()?;
+            let norm = (0..a.nrows())
+                .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>() + b[i].abs())
+                .fold(0.0, f64::max)
+                * tau_s;
+            (norm.is_nan() || norm > MAX_FLOW_NORM).then(|| Error::FlowOutOfRange {
+                at: system.modes[p].span,
+                sampling: system.sampling.span,
+                mode: system.modes[p].name.clone(),
+                norm,
+            })
+        })
+        .collect();
+    if !scale_errors.is_empty() {
+        return Err(scale_errors);
+    }
+    let flows: Vec<Option<AffineFlow>> = affine
+        .iter()
+        .map(|ab| ab.as_ref().map(|(a, b)| flow::affine_flow(a, b, tau_s)))
+        .collect();
+
+    // Nonlinear modes: κ_p and e depend on the region R, which depends on ε. With ε given
+    // (or no nonlinear mode) one pass; with only η given, ε is guessed, R built for it, and
+    // the guess accepted once the ε the theorem then needs is at most the guess (R covers it).
+    let mut epsilon_guess = system.precision.epsilon.map_or(0.0, |e| e.value);
+    let mut attempt = 0;
+    let derived = loop {
+        let d = derive(
+            &system,
+            &certs,
+            common,
+            claim,
+            cert_span,
+            &affine,
+            &affine_kappas,
+            &flows,
+            &nonlinear_modes,
+            epsilon_guess,
+        )?;
+        let settled =
+            d.region.is_none() || system.precision.epsilon.is_some() || d.epsilon <= epsilon_guess;
+        if settled {
+            break d;
+        }
+        attempt += 1;
+        if attempt >= 8 || !d.epsilon.is_finite() {
+            return Err(vec![Error::EpsilonUnsettled {
+                at: system.precision.span,
+                epsilon: d.epsilon,
+            }]);
+        }
+        epsilon_guess = d.epsilon * 1.25;
+    };
+    let Derived {
+        theorem,
+        modes,
+        kappa,
+        kappa_computed,
+        kappa_mode,
+        alpha_lower,
+        alpha_upper,
+        gamma,
+        mu,
+        tau_d,
+        dwell_steps,
+        bound,
+        factor,
+        flow_error,
+        eta,
+        epsilon,
+        region,
+    } = derived;
+
+    // The lattice and the sets on it.
+    let lattice = Lattice::new(eta, &system.domain).ok_or_else(|| {
+        vec![Error::LatticeTooLarge {
+            at: system.precision.span,
+            points: f64::INFINITY,
+            spacing: 2.0 * eta / (system.dimension() as f64).sqrt(),
+        }]
+    })?;
+    let (safe, avoid, reach) = sets_on_lattice(&system, &lattice)?;
+    let lattice_points = lattice.points();
+    let symbolic_states = match dwell_steps {
+        None => lattice_points,
+        Some(n) => lattice_points * system.modes.len() as u128 * n as u128,
+    };
+    let memory_estimate = memory_estimate(
+        lattice_points,
+        system.modes.len(),
+        system.dimension(),
+        dwell_steps.unwrap_or(1) as u128,
+        symbolic_states,
+        system.reach.is_some(),
+    );
+
+    Ok(Certified {
+        theorem,
+        modes,
+        matrices: certs,
+        kappa,
+        kappa_computed,
+        kappa_mode,
+        alpha_lower,
+        alpha_upper,
+        gamma,
+        mu,
+        tau_s,
+        tau_d,
+        dwell_steps,
+        dwell_bound: tau_d.map(|_| bound),
+        factor,
+        eta,
+        epsilon,
+        eta_given: system.precision.eta.is_some(),
+        epsilon_given: system.precision.epsilon.is_some(),
+        flow_error,
+        lattice,
+        safe,
+        avoid,
+        reach,
+        lattice_points,
+        symbolic_states,
+        memory_estimate,
+        found,
+        region,
+        system,
+    })
+}
+
+/// What depends on the region R (with nonlinear modes) and so on ε.
+struct Derived {
+    theorem: Theorem,
+    modes: Vec<ModeCertificate>,
+    kappa: f64,
+    kappa_computed: f64,
+    kappa_mode: usize,
+    alpha_lower: f64,
+    alpha_upper: f64,
+    gamma: f64,
+    mu: f64,
+    tau_d: Option<f64>,
+    dwell_steps: Option<u64>,
+    bound: f64,
+    factor: f64,
+    flow_error: f64,
+    eta: f64,
+    epsilon: f64,
+    region: Option<nonlinear::Region>,
+}
+
+/// (2.2) for nonlinear modes on R(ε), then κ, α, ᾱ, γ, μ, the dwell conditions, the factor f,
+/// the flow error e and η, ε.
+#[allow(clippy::too_many_arguments)]
+fn derive(
+    system: &System,
+    certs: &[MatrixCertificate],
+    common: bool,
+    claim: Option<crate::model::Value>,
+    cert_span: Span,
+    affine: &[Option<(DMatrix<f64>, nalgebra::DVector<f64>)>],
+    affine_kappas: &[f64],
+    flows: &[Option<AffineFlow>],
+    nonlinear_modes: &[(usize, &[crate::model::Expr], &[crate::syntax::ast::Expr])],
+    epsilon: f64,
+) -> Result<Derived, Vec<Error>> {
+    let mut errors = Vec::new();
+    let cert_of = |p: usize| &certs[if common { 0 } else { p }];
+    let region = if nonlinear_modes.is_empty() {
+        None
+    } else {
+        Some(nonlinear::region(system, epsilon)?)
+    };
+    let mut kappas = affine_kappas.to_vec();
+    let mut proofs = vec![None; system.modes.len()];
+    if let Some(r) = &region {
+        for &(p, rhs, source) in nonlinear_modes {
+            match nonlinear::contraction(system, p, rhs, source, &cert_of(p).m, r, cert_span) {
+                Ok(proof) => {
+                    kappas[p] = proof.kappa;
+                    proofs[p] = Some(proof);
+                }
+                Err(e) => errors.push(e),
+            }
         }
     }
     if !errors.is_empty() {
@@ -289,72 +541,61 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         (None, None) => 0.0,
     };
     let reach = lattice_reach(&system.domain, eta_max);
-    // The matrix exponential (nalgebra's, and the enclosure's scaling) is meaningless, and
-    // nalgebra's does not return, far beyond the double range of its scaling: refuse first.
-    let scale_errors: Vec<Error> = affine
-        .iter()
-        .enumerate()
-        .filter_map(|(p, (a, b))| {
-            let norm = (0..a.nrows())
-                .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>() + b[i].abs())
-                .fold(0.0, f64::max)
-                * tau_s;
-            (norm.is_nan() || norm > MAX_FLOW_NORM).then(|| Error::FlowOutOfRange {
-                at: system.modes[p].span,
-                sampling: system.sampling.span,
-                mode: system.modes[p].name.clone(),
-                norm,
-            })
-        })
-        .collect();
-    if !scale_errors.is_empty() {
-        return Err(scale_errors);
+    let mut post_error: f64 = 0.0;
+    let mut modes = Vec::with_capacity(system.modes.len());
+    for (p, ab) in affine.iter().enumerate() {
+        let dynamics = match (ab, &flows[p]) {
+            (Some((a, b)), Some(f)) => {
+                post_error = post_error.max(flow::flow_error(f, a, b, tau_s, &reach));
+                ModeDynamics::Affine {
+                    a: a.clone(),
+                    b: b.clone(),
+                    flow: f.clone(),
+                }
+            }
+            _ => {
+                let (Some(r), Some(proof)) = (&region, proofs[p].take()) else {
+                    unreachable!("every nonlinear mode has a region proof here")
+                };
+                let Some(&(_, rhs, source)) = nonlinear_modes.iter().find(|m| m.0 == p) else {
+                    unreachable!("a mode without affine data is nonlinear")
+                };
+                let sp = &cert_of(p).spectrum;
+                match nonlinear::flow(system, p, rhs, source, r, (sp.min, sp.max), &reach, eta_max)
+                {
+                    Ok((flow, e, remainder, rounding)) => {
+                        post_error = post_error.max(e);
+                        let speed = speeds(rhs, &r.region);
+                        ModeDynamics::Nonlinear(Box::new(nonlinear::NonlinearCertificate {
+                            rhs: rhs.to_vec(),
+                            flow,
+                            proof,
+                            speed,
+                            post_error: e,
+                            remainder,
+                            rounding,
+                        }))
+                    }
+                    Err(e) => {
+                        errors.push(e);
+                        continue;
+                    }
+                }
+            }
+        };
+        modes.push(ModeCertificate {
+            kappa: kappas[p],
+            dynamics,
+        });
     }
-    let flows: Vec<AffineFlow> = affine
-        .iter()
-        .map(|(a, b)| flow::affine_flow(a, b, tau_s))
-        .collect();
-    let post_error = flows
-        .iter()
-        .zip(&affine)
-        .map(|(f, (a, b))| flow::flow_error(f, a, b, tau_s, &reach))
-        .fold(0.0, f64::max);
+    if !errors.is_empty() {
+        return Err(errors);
+    }
     let flow_error = (Interval::point(post_error) + lattice_rounding(n, eta_max, &reach)).hi();
-    let (eta, epsilon) = precision(&system, theorem, factor, flow_error)?;
-
-    // The lattice and the sets on it.
-    let lattice = Lattice::new(eta, &system.domain).ok_or_else(|| {
-        vec![Error::LatticeTooLarge {
-            at: system.precision.span,
-            points: f64::INFINITY,
-            spacing: 2.0 * eta / (system.dimension() as f64).sqrt(),
-        }]
-    })?;
-    let (safe, avoid, reach) = sets_on_lattice(&system, &lattice)?;
-    let lattice_points = lattice.points();
-    let symbolic_states = match dwell_steps {
-        None => lattice_points,
-        Some(n) => lattice_points * system.modes.len() as u128 * n as u128,
-    };
-    let memory_estimate = memory_estimate(
-        lattice_points,
-        system.modes.len(),
-        system.dimension(),
-        dwell_steps.unwrap_or(1) as u128,
-        symbolic_states,
-        system.reach.is_some(),
-    );
-
-    let modes = affine
-        .into_iter()
-        .zip(flows)
-        .zip(&kappas)
-        .map(|(((a, b), flow), &kappa)| ModeCertificate { flow, a, b, kappa })
-        .collect();
-    Ok(Certified {
+    let (eta, epsilon) = precision(system, theorem, factor, flow_error)?;
+    Ok(Derived {
         theorem,
         modes,
-        matrices: certs,
         kappa,
         kappa_computed,
         kappa_mode,
@@ -362,26 +603,22 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         alpha_upper,
         gamma,
         mu,
-        tau_s,
         tau_d,
         dwell_steps,
-        dwell_bound: tau_d.map(|_| bound),
+        bound,
         factor,
+        flow_error,
         eta,
         epsilon,
-        eta_given: system.precision.eta.is_some(),
-        epsilon_given: system.precision.epsilon.is_some(),
-        flow_error,
-        lattice,
-        safe,
-        avoid,
-        reach,
-        lattice_points,
-        symbolic_states,
-        memory_estimate,
-        found,
-        system,
+        region,
     })
+}
+
+/// Per axis, sup over the box of |f_i| (rounded up; the region proof has shown f defined there).
+fn speeds(rhs: &[crate::model::Expr], b: &[Interval]) -> Vec<f64> {
+    rhs.iter()
+        .map(|f| f.eval_box(b).map_or(f64::INFINITY, |v| v.mag()))
+        .collect()
 }
 
 /// `lyapunov … auto`: the SDP search (feature `sdp`), whose result is then checked like a

@@ -299,10 +299,18 @@ impl<'a> Gen<'a> {
         );
         for (p, mc) in c.modes.iter().enumerate() {
             let _ = writeln!(w, "    {{ /* {} */", comment(&ctl.mode_names[p]));
+            // `write_artifacts` refuses nonlinear specs before this; should one get here, the
+            // file does not compile.
+            let Some((_, _, flow)) = mc.affine() else {
+                let _ = writeln!(
+                    w,
+                    "#error \"mode {} is nonlinear\"",
+                    comment(&ctl.mode_names[p])
+                );
+                continue;
+            };
             for i in 0..n {
-                let row = (0..n)
-                    .map(|j| float(mc.flow.phi[(i, j)]))
-                    .collect::<Vec<_>>();
+                let row = (0..n).map(|j| float(flow.phi[(i, j)])).collect::<Vec<_>>();
                 let _ = writeln!(w, "        {{{}}},", row.join(", "));
             }
             let _ = writeln!(w, "    }},");
@@ -310,7 +318,10 @@ impl<'a> Gen<'a> {
         let _ = writeln!(w, "}};");
         let _ = writeln!(w, "static const double swc_psi[SWC_MODES][SWC_DIM] = {{");
         for (p, mc) in c.modes.iter().enumerate() {
-            let row = (0..n).map(|i| float(mc.flow.psi[i])).collect::<Vec<_>>();
+            let Some((_, _, flow)) = mc.affine() else {
+                continue;
+            };
+            let row = (0..n).map(|i| float(flow.psi[i])).collect::<Vec<_>>();
             let _ = writeln!(
                 w,
                 "    {{{}}}, /* {} */",

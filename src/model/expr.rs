@@ -77,6 +77,8 @@ impl Expr {
             Expr::State(i) => x[*i],
             Expr::Neg(a) => -a.eval(x),
             Expr::Binary(op, a, b) => binary(*op, a.eval(x), b.eval(x)),
+            // One argument (every function but min/max) without allocating.
+            Expr::Call(f, args) if args.len() == 1 => f.apply(&[args[0].eval(x)]),
             Expr::Call(f, args) => {
                 let v: Vec<f64> = args.iter().map(|a| a.eval(x)).collect();
                 f.apply(&v)
@@ -419,6 +421,26 @@ pub enum DomainKind {
     /// Defined but with an unbounded derivative: `sqrt(u)`, or `u^p` with p < 1, where u may
     /// be 0 (found when evaluating a Jacobian).
     NotDifferentiable,
+    /// `abs`, `min` or `max` whose argument may change sign (or whose arguments may change
+    /// order) in the box: not smooth there (found by the Taylor bounds of the flow error).
+    Kink,
+}
+
+impl DomainKind {
+    /// What goes wrong, for diagnostics.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DomainKind::SqrtOfNegative => "`sqrt` of an argument that may be negative",
+            DomainKind::LogOfNonPositive => "`log` of an argument that may be ≤ 0",
+            DomainKind::DivisionByZero => "a division by a value that may be 0",
+            DomainKind::TanPole => "`tan` of an argument that may reach a pole",
+            DomainKind::PowDomain => "a power outside its domain",
+            DomainKind::NotDifferentiable => {
+                "a term whose derivative is unbounded (`sqrt` or a power below 1 of a value that may be 0)"
+            }
+            DomainKind::Kink => "`abs`, `min` or `max` that may switch branch (not smooth)",
+        }
+    }
 }
 
 /// A sub-expression whose value may be undefined in the box: what and where (a path in the

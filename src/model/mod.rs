@@ -73,9 +73,14 @@ pub struct Mode {
 pub enum Dynamics {
     /// ẋ = A x + b.
     Affine { a: DMatrix<f64>, b: DVector<f64> },
-    /// ẋ = f(x), one expression per state variable; `nonlinear` points at the first term that is
-    /// not affine.
-    Nonlinear { rhs: Vec<Expr>, nonlinear: Span },
+    /// ẋ = f(x), one expression per state variable; `source` the right-hand sides as written
+    /// (in state order, for diagnostics that point into them); `nonlinear` points at the first
+    /// term that is not affine. A mode whose Jacobian is constant is lowered to `Affine`.
+    Nonlinear {
+        rhs: Vec<Expr>,
+        source: Vec<ast::Expr>,
+        nonlinear: Span,
+    },
 }
 
 /// The δ-GAS Lyapunov certificate V(x,y) = √((x−y)ᵀM(x−y)).
@@ -126,6 +131,33 @@ impl BoxSet {
     pub fn meets(&self, other: &BoxSet) -> bool {
         (0..self.lo.len()).all(|i| self.lo[i] <= other.hi[i] && other.lo[i] <= self.hi[i])
     }
+}
+
+/// `A x + b` for right-hand sides whose Jacobian is constant (a mode is affine exactly then):
+/// A the Jacobian, b = f(0), both only when their enclosures are single floats (exact), and f
+/// defined at 0. Otherwise `None`, and the mode stays nonlinear.
+fn constant_jacobian(rhs: &[Expr]) -> Option<(DMatrix<f64>, DVector<f64>)> {
+    let n = rhs.len();
+    let jac = diff::Jacobian::of(rhs);
+    let a = jac.constant()?;
+    let zero = vec![crate::interval::Interval::ZERO; n];
+    let mut am = DMatrix::zeros(n, n);
+    let mut b = DVector::zeros(n);
+    for i in 0..n {
+        for j in 0..n {
+            let x = a.get(i, j);
+            if !x.is_point() || !x.is_finite() {
+                return None;
+            }
+            am[(i, j)] = x.lo() + 0.0;
+        }
+        let v = rhs[i].eval_box(&zero).ok()?;
+        if !v.is_point() || !v.is_finite() {
+            return None;
+        }
+        b[i] = v.lo() + 0.0;
+    }
+    Some((am, b))
 }
 
 /// Lowers a parsed spec. Returns every error found.
@@ -690,6 +722,7 @@ impl Lowering {
         let mut amat = DMatrix::zeros(n, n);
         let mut bvec = DVector::zeros(n);
         let mut rhs = Vec::with_capacity(n);
+        let mut source = Vec::with_capacity(n);
         let mut nonlinear: Option<Span> = None;
         let empty = HashMap::new();
         for i in 0..n {
@@ -725,6 +758,7 @@ impl Lowering {
                         }
                     }
                     rhs.push(v.expr);
+                    source.push(e.clone());
                 }
                 Err(err) => {
                     self.errors.push(err);
@@ -736,7 +770,14 @@ impl Lowering {
             return None;
         }
         Some(match nonlinear {
-            Some(at) => Dynamics::Nonlinear { rhs, nonlinear: at },
+            Some(at) => match constant_jacobian(&rhs) {
+                Some((a, b)) => Dynamics::Affine { a, b },
+                None => Dynamics::Nonlinear {
+                    rhs,
+                    source,
+                    nonlinear: at,
+                },
+            },
             None => Dynamics::Affine { a: amat, b: bvec },
         })
     }

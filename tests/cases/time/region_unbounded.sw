@@ -1,4 +1,5 @@
-// A nonlinear mode parses and elaborates, but is not certified yet.
+// A nonlinear mode whose speed grows faster than the box around the domain (the y³ term): no
+// box holds one sampling period of motion, so no region R can be certified.
 system small
 const k = 2
 state x, y

@@ -1,0 +1,368 @@
+//! The conditions of the theorems for nonlinear modes (issue 10): the region R the plant can
+//! visit, the contraction rate κ_p proven on it, and the proven error e of the Taylor posts.
+//!
+//! - **R** is the domain inflated by ε (every plant state related to a lattice point of the
+//!   domain is within ε of it), then by the excursion r of one sampling period, then by a small
+//!   margin for the numerical solution. r is a fixed point found by iteration:
+//!   r_i ≥ τs·sup_R |f_{p,i}| (strictly) for every mode, so that no trajectory that starts in the
+//!   ε-inflated domain leaves R within a period (docs/theory.md, "Nonlinear modes").
+//! - **κ_p**: [`super::region::prove_contraction`] on R with the mode's matrix M_p.
+//! - **e**: S steps of the degree-K Taylor method; per step the Lagrange remainder and the
+//!   rounding of the f64 step are bounded over R (on a grid of sub-boxes, [`crate::taylor`]),
+//!   and the errors of the steps add up in the M_p-norm, in which exact trajectories in R do not
+//!   move apart. S is the smallest power of two that makes e small against η.
+
+use super::region::{self, RegionFailure, RegionOptions};
+use crate::diag::{Error, Span};
+use crate::interval::{Interval, UNIT_ROUNDOFF};
+use crate::model::expr::{DomainKind, Expr, span_at};
+use crate::model::{Dynamics, System};
+use crate::syntax::ast;
+use crate::taylor::TaylorFlow;
+use nalgebra::DMatrix;
+
+/// The degree of the Taylor polynomial of every step.
+pub const ORDER: usize = 6;
+/// The most steps per sampling period the integrator may take.
+pub const MAX_STEPS: usize = 4096;
+/// e is driven below this fraction of η (the largest η the spec may get).
+pub const TARGET: f64 = 1e-4;
+
+/// What was proven for one nonlinear mode.
+#[derive(Clone, Debug)]
+pub struct NonlinearCertificate {
+    pub rhs: Vec<Expr>,
+    pub flow: TaylorFlow,
+    /// The contraction proof on R.
+    pub proof: region::RegionProof,
+    /// Per axis, sup_R |f_i|: the speed bound that closes R, and the excursion between samples.
+    pub speed: Vec<f64>,
+    /// The proven bound on |computed post − exact post| over the lattice points of the domain
+    /// (before the abstraction's own rounding, which `certify` adds for every mode).
+    pub post_error: f64,
+    /// Per step: the remainder and rounding bounds (Euclidean norms), for the report.
+    pub remainder: f64,
+    pub rounding: f64,
+}
+
+/// The region R and the D_ε it was built around.
+#[derive(Clone, Debug)]
+pub struct Region {
+    /// R, one interval per state variable.
+    pub region: Vec<Interval>,
+    /// The ε-inflated domain.
+    pub inner: Vec<Interval>,
+    /// ε the region was built for.
+    pub epsilon: f64,
+}
+
+/// The nonlinear modes of the system: (mode index, right-hand sides, their source expressions).
+pub fn modes(system: &System) -> Vec<(usize, &[Expr], &[ast::Expr])> {
+    system
+        .modes
+        .iter()
+        .enumerate()
+        .filter_map(|(p, m)| match &m.dynamics {
+            Dynamics::Nonlinear { rhs, source, .. } => Some((p, &rhs[..], &source[..])),
+            Dynamics::Affine { .. } => None,
+        })
+        .collect()
+}
+
+fn bounds(r: &[Interval]) -> Vec<(f64, f64)> {
+    r.iter().map(|i| (i.lo(), i.hi())).collect()
+}
+
+fn grow(b: &[Interval], by: &[f64]) -> Vec<Interval> {
+    b.iter()
+        .zip(by)
+        .map(|(x, &r)| *x + Interval::symmetric(r))
+        .collect()
+}
+
+/// R for ε: the domain ⊕ ε ⊕ r ⊕ margin, r closed under one period of every nonlinear mode.
+pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
+    let d = &system.domain;
+    let n = system.dimension();
+    let inner: Vec<Interval> = (0..n)
+        .map(|i| {
+            Interval::new(d.lo[i], d.hi[i]).unwrap_or(Interval::ENTIRE)
+                + Interval::symmetric(epsilon)
+        })
+        .collect();
+    // The margin for the numerical solution, checked against e later.
+    let margin: Vec<f64> = inner
+        .iter()
+        .map(|x| (x.width().max(1e-3) * 1e-6).max(1e-300))
+        .collect();
+    let tau = Interval::point(system.sampling.value);
+    let nl = modes(system);
+    let mut r = vec![0.0; n];
+    for _ in 0..60 {
+        let with_margin: Vec<f64> = r.iter().zip(&margin).map(|(a, b)| a + b).collect();
+        let big = grow(&inner, &with_margin);
+        let mut need = vec![0.0f64; n];
+        for (p, rhs, source) in &nl {
+            for (i, f) in rhs.iter().enumerate() {
+                let v = f.eval_box(&big).map_err(|e| {
+                    vec![Error::UndefinedInRegion {
+                        at: span_at(&source[i], &e.path).unwrap_or(source[i].span),
+                        mode: system.modes[*p].name.clone(),
+                        what: e.kind.describe(),
+                        region: bounds(&big),
+                    }]
+                })?;
+                // Strictly above τs·sup|f_i|.
+                let s = (tau * v.mag() * (1.0 + 1.0 / 1048576.0) + 1e-300).hi();
+                need[i] = need[i].max(s);
+            }
+        }
+        if need.iter().zip(&r).all(|(a, b)| a <= b) {
+            return Ok(Region {
+                region: big,
+                inner,
+                epsilon,
+            });
+        }
+        let scale: f64 = inner.iter().map(|x| x.width()).fold(1.0, f64::max);
+        if need.iter().any(|x| !x.is_finite() || *x > 1e6 * scale) {
+            break;
+        }
+        for i in 0..n {
+            r[i] = r[i].max(need[i] * 1.0625);
+        }
+    }
+    Err(nl
+        .iter()
+        .take(1)
+        .map(|(p, _, _)| Error::RegionUnbounded {
+            at: system.modes[*p].span,
+            sampling: system.sampling.span,
+            mode: system.modes[*p].name.clone(),
+        })
+        .collect())
+}
+
+/// κ_p on R for nonlinear mode p (index `p`, right-hand sides `rhs`, source `source`), with
+/// its certificate matrix `m`.
+pub fn contraction(
+    system: &System,
+    p: usize,
+    rhs: &[Expr],
+    source: &[ast::Expr],
+    m: &DMatrix<f64>,
+    r: &Region,
+    certificate: Span,
+) -> Result<region::RegionProof, Error> {
+    let mode = &system.modes[p];
+    let options = RegionOptions::default();
+    let at_row = |row: usize, path: &[usize]| span_at(&source[row], path).unwrap_or(mode.span);
+    region::prove_contraction(rhs, m, &r.region, &options).map_err(|f| match f {
+        RegionFailure::NotContracting {
+            region_box, point, ..
+        } => Error::NotContractingRegion {
+            at: mode.span,
+            certificate,
+            mode: mode.name.clone(),
+            region_box: bounds(&region_box),
+            point: point.clone(),
+            margin: margin_at(rhs, m, &point),
+        },
+        RegionFailure::Undefined {
+            undefined, point, ..
+        } => Error::UndefinedInRegion {
+            at: at_row(undefined.row, &undefined.error.path),
+            mode: mode.name.clone(),
+            what: undefined.error.kind.describe(),
+            region: point.iter().map(|&x| (x, x)).collect(),
+        },
+        RegionFailure::Budget {
+            evaluated,
+            region_box,
+            point,
+            margin,
+            undefined,
+            ..
+        } => match undefined {
+            Some(u) => Error::UndefinedInRegion {
+                at: at_row(u.row, &u.error.path),
+                mode: mode.name.clone(),
+                what: u.error.kind.describe(),
+                region: bounds(&region_box),
+            },
+            None => Error::RegionBudget {
+                at: mode.span,
+                mode: mode.name.clone(),
+                evaluated,
+                region_box: bounds(&region_box),
+                point,
+                margin,
+                region: bounds(&r.region),
+            },
+        },
+        RegionFailure::Invalid(why) => Error::RegionBudget {
+            at: mode.span,
+            mode: why.into(),
+            evaluated: 0,
+            region_box: bounds(&r.region),
+            point: Vec::new(),
+            margin: f64::NAN,
+            region: bounds(&r.region),
+        },
+    })
+}
+
+/// The float margin −λmax(JᵀM + MJ, M)/2 at a point, for a diagnostic.
+fn margin_at(rhs: &[Expr], m: &DMatrix<f64>, z: &[f64]) -> f64 {
+    let j = crate::model::diff::Jacobian::of(rhs).eval(z);
+    let g = j.transpose() * m + m * &j;
+    super::quadratic::pencil_estimate(&g, m).map_or(f64::NAN, |(_, top)| -top / 2.0)
+}
+
+/// The sub-boxes of R the step bounds are taken over: a grid of at most 64 cells.
+fn cells(r: &[Interval]) -> Vec<Vec<Interval>> {
+    let n = r.len();
+    let per = ((64f64).powf(1.0 / n as f64).floor() as usize).max(1);
+    let total = per.pow(n as u32);
+    (0..total)
+        .map(|mut k| {
+            (0..n)
+                .map(|i| {
+                    let j = k % per;
+                    k /= per;
+                    let (lo, w) = (r[i].lo(), r[i].width());
+                    let a = if j == 0 {
+                        lo
+                    } else {
+                        lo + w * j as f64 / per as f64
+                    };
+                    let b = if j + 1 == per {
+                        r[i].hi()
+                    } else {
+                        lo + w * (j + 1) as f64 / per as f64
+                    };
+                    // Neighbouring cells overlap by rounding, never leave a gap: the ends are
+                    // the same floats.
+                    Interval::new(a.min(b), b.max(a)).unwrap_or(r[i])
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// ‖v‖₂ rounded up.
+fn norm(v: &[f64]) -> f64 {
+    v.iter()
+        .fold(Interval::ZERO, |acc, &x| acc + Interval::point(x).square())
+        .sqrt()
+        .map_or(f64::INFINITY, |s| s.hi())
+}
+
+/// The integrator of one mode and its proven post error, for posts from lattice points whose
+/// coordinates are within `reach` (per axis) of 0. `spectrum` is (λmin, λmax) of M_p, proven.
+/// The error of S steps in the M_p-norm is at most E₀ + S·√λmax·‖ℓ‖, ℓ the per-step bound
+/// (remainder + rounding), E₀ = √λmax·u·‖reach‖ the rounding of the lattice coordinates; in
+/// the Euclidean norm divide by √λmin.
+#[allow(clippy::too_many_arguments)]
+pub fn flow(
+    system: &System,
+    p: usize,
+    rhs: &[Expr],
+    source: &[ast::Expr],
+    r: &Region,
+    spectrum: (f64, f64),
+    reach: &[f64],
+    eta_scale: f64,
+) -> Result<(TaylorFlow, f64, f64, f64), Error> {
+    let tau = system.sampling.value;
+    let (lmin, lmax) = (Interval::point(spectrum.0), Interval::point(spectrum.1));
+    let (Some(smin), Some(smax)) = (lmin.sqrt(), lmax.sqrt()) else {
+        return Err(flow_error(
+            system,
+            p,
+            source,
+            None,
+            f64::INFINITY,
+            eta_scale,
+        ));
+    };
+    let e0 = smax * (Interval::point(UNIT_ROUNDOFF) * norm(reach));
+    let grid = cells(&r.region);
+    let target = TARGET * eta_scale;
+    let allowed: f64 = r
+        .region
+        .iter()
+        .zip(&r.inner)
+        .map(|(a, b)| (b.lo() - a.lo()).min(a.hi() - b.hi()))
+        .fold(f64::INFINITY, f64::min);
+    let mut best: Option<(TaylorFlow, f64, f64, f64)> = None;
+    let mut steps = 1;
+    while steps <= MAX_STEPS {
+        let fl = TaylorFlow::new(rhs, tau, ORDER, steps);
+        let (mut tail, mut rho) = (vec![0.0f64; rhs.len()], vec![0.0f64; rhs.len()]);
+        for cell in &grid {
+            let t = fl.remainder(cell);
+            let q = fl.rounding(cell);
+            match (t, q) {
+                (Ok(t), Ok(q)) => {
+                    for i in 0..rhs.len() {
+                        tail[i] = tail[i].max(t[i]);
+                        rho[i] = rho[i].max(q[i]);
+                    }
+                }
+                (Err(f), _) | (_, Err(f)) => {
+                    return Err(flow_error(
+                        system,
+                        p,
+                        source,
+                        Some(f.kind),
+                        f64::NAN,
+                        eta_scale,
+                    ));
+                }
+            }
+        }
+        let per_step: Vec<f64> = tail.iter().zip(&rho).map(|(a, b)| a + b).collect();
+        let total = (e0 + smax * (Interval::point(steps as f64) * norm(&per_step))) / smin;
+        let e = total.hi();
+        let found = (fl, e, norm(&tail), norm(&rho));
+        let better = best.as_ref().is_none_or(|b| e < b.1);
+        if better {
+            best = Some(found);
+        }
+        if e <= target {
+            break;
+        }
+        steps *= 2;
+    }
+    match best {
+        Some(b) if b.1.is_finite() && b.1 <= 0.1 * eta_scale.max(0.0) && b.1 <= allowed => Ok(b),
+        Some(b) => Err(flow_error(system, p, source, None, b.1, eta_scale)),
+        None => Err(flow_error(
+            system,
+            p,
+            source,
+            None,
+            f64::INFINITY,
+            eta_scale,
+        )),
+    }
+}
+
+fn flow_error(
+    system: &System,
+    p: usize,
+    _source: &[ast::Expr],
+    kind: Option<DomainKind>,
+    bound: f64,
+    eta_scale: f64,
+) -> Error {
+    let mode = &system.modes[p];
+    Error::FlowErrorUnproven {
+        at: mode.span,
+        mode: mode.name.clone(),
+        what: kind.map(DomainKind::describe),
+        bound,
+        eta: eta_scale,
+    }
+}

@@ -1,0 +1,141 @@
+//! An error-controlled reference integrator: the explicit Runge–Kutta pair of Dormand and Prince
+//! (order 5 with an embedded order-4 estimate), adaptive steps. It is what `swc simulate` moves a
+//! nonlinear plant with and what `swc verify` recomputes nonlinear posts with — deliberately a
+//! different method from the abstraction's Taylor integrator ([`crate::taylor`]), so that the two
+//! check each other. Its accuracy is an estimate (the local error control), not a proof; the
+//! proven bound is the abstraction's e.
+
+/// The Dormand–Prince 5(4) tableau (the nodes c_s are not needed: ẋ = f(x) is autonomous).
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+/// The order-5 weights (= the last row of A) and the order-4 ones.
+const B5: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+const B4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
+
+/// x(t) from x(0) = `x` for ẋ = `f`(x), with the local error per step kept below
+/// `tol`·(1 + |x|) componentwise. `None` if the step size collapses or a value is not finite.
+pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) -> Option<Vec<f64>> {
+    let n = x.len();
+    let mut y = x.to_vec();
+    if t <= 0.0 {
+        return Some(y);
+    }
+    let mut done = 0.0;
+    let mut h = t / 16.0;
+    let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; 7];
+    let mut tmp = vec![0.0; n];
+    let mut steps = 0usize;
+    while done < t {
+        steps += 1;
+        if steps > 1_000_000 || h <= t * 1e-14 {
+            return None;
+        }
+        let last = done + h >= t;
+        let h_now = if last { t - done } else { h };
+        k[0] = f(&y);
+        for s in 1..7 {
+            for i in 0..n {
+                let mut acc = y[i];
+                for (j, kj) in k.iter().enumerate().take(s) {
+                    acc += h_now * A[s][j] * kj[i];
+                }
+                tmp[i] = acc;
+            }
+            k[s] = f(&tmp);
+        }
+        let mut err: f64 = 0.0;
+        let mut next = vec![0.0; n];
+        for i in 0..n {
+            let (mut a5, mut a4) = (0.0, 0.0);
+            for s in 0..7 {
+                a5 += B5[s] * k[s][i];
+                a4 += B4[s] * k[s][i];
+            }
+            next[i] = y[i] + h_now * a5;
+            let scale = tol * (1.0 + y[i].abs().max(next[i].abs()));
+            err = err.max((h_now * (a5 - a4)).abs() / scale);
+        }
+        if !err.is_finite() || next.iter().any(|v| !v.is_finite()) {
+            h /= 4.0;
+            if !err.is_finite() && h <= t * 1e-14 {
+                return None;
+            }
+            continue;
+        }
+        if err <= 1.0 {
+            y = next;
+            done = if last { t } else { done + h_now };
+        }
+        let factor = if err == 0.0 {
+            4.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 4.0)
+        };
+        h = h_now * factor;
+    }
+    Some(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_closed_forms() {
+        // Harmonic oscillator and logistic growth.
+        let osc = |x: &[f64]| vec![x[1], -x[0]];
+        let y = integrate(&osc, &[0.0, 1.0], 3.0, 1e-12).unwrap();
+        assert!((y[0] - 3f64.sin()).abs() < 1e-10 && (y[1] - 3f64.cos()).abs() < 1e-10);
+        let logistic = |x: &[f64]| vec![x[0] * (1.0 - x[0])];
+        let y = integrate(&logistic, &[0.1], 2.0, 1e-12).unwrap();
+        let exact = 1.0 / (1.0 + 9.0 * (-2f64).exp());
+        assert!((y[0] - exact).abs() < 1e-10, "{} vs {exact}", y[0]);
+        // A blow-up in finite time is reported, not returned as a number.
+        let blow = |x: &[f64]| vec![x[0] * x[0]];
+        assert!(integrate(&blow, &[1.0], 2.0, 1e-10).is_none());
+    }
+}

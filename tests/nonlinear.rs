@@ -1,0 +1,256 @@
+//! Nonlinear modes end to end (issue 10): a constant Jacobian is the affine path byte for byte;
+//! an inactive nonlinearity gives the affine successor sets up to e; every Taylor post of a small
+//! spec is within the reported e of an independent fine integration; the closed loop of both
+//! nonlinear examples, with the plant integrated independently, keeps every guarantee; and the
+//! CLI (verify, simulate, the C refusal).
+
+mod common;
+
+use common::{Rng, spec, swc};
+use swc::driver;
+use swc::simulate::{Policy, simulate_plant};
+use swc::syntax::ast::Semantics;
+
+fn case(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+/// Classical RK4 with `n` steps over `t`, on the expression trees (`Expr::eval`): independent of
+/// the Taylor tape and of the adaptive reference.
+fn rk4(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, n: usize) -> Vec<f64> {
+    let h = t / n as f64;
+    let mut y = x.to_vec();
+    let d = y.len();
+    for _ in 0..n {
+        let k1 = f(&y);
+        let a: Vec<f64> = (0..d).map(|i| y[i] + h / 2.0 * k1[i]).collect();
+        let k2 = f(&a);
+        let b: Vec<f64> = (0..d).map(|i| y[i] + h / 2.0 * k2[i]).collect();
+        let k3 = f(&b);
+        let c: Vec<f64> = (0..d).map(|i| y[i] + h * k3[i]).collect();
+        let k4 = f(&c);
+        for i in 0..d {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    y
+}
+
+/// specs/pendulum.sw with ε = 0.3 on a smaller domain, without the avoid box: a few thousand
+/// lattice points.
+fn coarse_pendulum() -> String {
+    spec("pendulum.sw")
+        .replace("precision epsilon = 0.15", "precision epsilon = 0.3")
+        .replace(
+            "domain [-0.6, 0.6] x [-1.5, 1.5]",
+            "domain [-0.4, 0.4] x [-1, 1]",
+        )
+        .replace("avoid  [-0.25, 0.25] x [-0.6, 0.6]", "")
+}
+
+#[test]
+fn a_constant_jacobian_is_the_affine_path_byte_for_byte() {
+    let looks = case("nonlinear_constant_jacobian.sw");
+    let matrix = r#"
+system looks_nonlinear
+state x, y
+mode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }
+mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }
+lyapunov common quadratic { M = [[1, 0], [0, 1]] }
+sampling 0.5
+precision epsilon = 0.5
+domain [-2, 2] x [-2, 2]
+"#;
+    for semantics in [Semantics::Adversarial, Semantics::Choice] {
+        let a = driver::synthesize(&looks, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+        let b = driver::synthesize(matrix, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+        assert!(a.certified.modes.iter().all(|m| m.affine().is_some()));
+        for (ma, mb) in a.certified.modes.iter().zip(&b.certified.modes) {
+            let (aa, ba, _) = ma.affine().unwrap();
+            let (ab, bb, _) = mb.affine().unwrap();
+            assert_eq!((aa, ba), (ab, bb));
+        }
+        let (mut ca, cb) = (a.controller.clone(), b.controller.clone());
+        assert_ne!(ca.spec_hash, cb.spec_hash, "the spec texts differ");
+        ca.spec_hash = cb.spec_hash;
+        assert_eq!(
+            swc::emit::bin::encode(&ca),
+            swc::emit::bin::encode(&cb),
+            "{semantics:?}"
+        );
+    }
+}
+
+#[test]
+fn an_inactive_nonlinearity_gives_the_affine_successors_up_to_e() {
+    let nl = case("nonlinear_inactive.sw");
+    let affine = nl.replace("der x = -max(x, -100) + 0.5", "der x = -x + 0.5");
+    let a = driver::check(&nl).unwrap();
+    let b = driver::check(&affine).unwrap();
+    assert!(a.modes[0].nonlinear().is_some() && b.modes[0].affine().is_some());
+    assert_eq!(a.lattice.lo, b.lattice.lo);
+    assert_eq!(a.lattice.spacing, b.lattice.spacing);
+    let (ga, gb) = (swc::abstraction::build(&a), swc::abstraction::build(&b));
+    let h = a.lattice.spacing;
+    let slack = a.flow_error + b.flow_error + 1e-9 * h;
+    let (mut same, mut differ) = (0, 0);
+    for q in 0..ga.points() as u32 {
+        let x: Vec<f64> = ga.indices(q).iter().map(|&k| k as f64 * h).collect();
+        for p in 0..2 {
+            let (sa, sb) = (ga.post(q, p), gb.post(q, p));
+            if sa == sb {
+                same += 1;
+                continue;
+            }
+            // Only points whose distance to the exact post is within the two e of η may differ.
+            differ += 1;
+            let exact = b.modes[p].post(&x);
+            for &r in sa
+                .iter()
+                .filter(|r| !sb.contains(r))
+                .chain(sb.iter().filter(|r| !sa.contains(r)))
+            {
+                let y: Vec<f64> = ga.indices(r).iter().map(|&k| k as f64 * h).collect();
+                let d = ((y[0] - exact[0]).powi(2) + (y[1] - exact[1]).powi(2)).sqrt();
+                assert!(
+                    (d - a.eta).abs() <= slack,
+                    "q={q} p={p}: {d} vs η = {}",
+                    a.eta
+                );
+            }
+        }
+    }
+    eprintln!("inactive max: {same} equal successor sets, {differ} differing on the boundary");
+    assert!(same > 0);
+}
+
+#[test]
+fn every_post_is_within_e_of_an_independent_integration() {
+    // A small pendulum: every lattice point, every mode.
+    let text = coarse_pendulum().replace(
+        "domain [-0.4, 0.4] x [-1, 1]",
+        "domain [-0.1, 0.1] x [-0.2, 0.2]",
+    );
+    let c = driver::check(&text).unwrap();
+    let h = c.lattice.spacing;
+    let shape = c.lattice.shape();
+    let points: u64 = shape.iter().product();
+    assert!(points > 500, "{points}");
+    let mut worst: f64 = 0.0;
+    for k in 0..points {
+        let idx = [
+            c.lattice.lo[0] + (k % shape[0]) as i64,
+            c.lattice.lo[1] + (k / shape[0]) as i64,
+        ];
+        let x: Vec<f64> = idx.iter().map(|&i| i as f64 * h).collect();
+        for m in &c.modes {
+            let nl = m.nonlinear().unwrap();
+            let taylor = m.post(&x);
+            let fine = rk4(&|y| m.field(y), &x, c.tau_s, 400);
+            let d = ((taylor[0] - fine[0]).powi(2) + (taylor[1] - fine[1]).powi(2)).sqrt();
+            assert!(d <= nl.post_error, "{x:?}: {d} > e = {}", nl.post_error);
+            worst = worst.max(d / nl.post_error);
+        }
+    }
+    eprintln!("posts: {points} points × 3 modes, largest difference / e = {worst:.3e}");
+    // The bound is not vacuous: a degree-2, single-step integrator misses it somewhere.
+    let m = &c.modes[0];
+    let nl = m.nonlinear().unwrap();
+    let crude = swc::taylor::TaylorFlow::new(&nl.rhs, c.tau_s, 2, 1);
+    let x = [0.5, 1.2];
+    let d = crude
+        .apply(&x)
+        .iter()
+        .zip(rk4(&|y| m.field(y), &x, c.tau_s, 4000))
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(d > nl.post_error, "{d}");
+}
+
+/// Random winning starts, `steps` periods, the plant integrated by RK4 (400 steps per period
+/// on the expression trees): no guarantee may break at any sample.
+fn closed_loop(name: &str, semantics: Semantics, runs: usize, steps: usize, seed: u64) {
+    let s = driver::synthesize(&spec(name), Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let plant = |p: usize, x: &[f64]| rk4(&|y| c.modes[p].field(y), x, c.tau_s, 400);
+    let dom = &c.system.domain;
+    let mut rng = Rng(seed);
+    let (mut started, mut tries, mut switches) = (0, 0, 0);
+    while started < runs {
+        tries += 1;
+        assert!(tries < 200 * runs, "{name}: too few winning initial states");
+        let x0: Vec<f64> = (0..dom.lo.len())
+            .map(|i| dom.lo[i] + rng.next() * (dom.hi[i] - dom.lo[i]))
+            .collect();
+        let policy = if started % 2 == 0 {
+            Policy::Lazy
+        } else {
+            Policy::First
+        };
+        let Ok(t) = simulate_plant(c, ctl, &x0, None, steps, policy, &plant) else {
+            continue;
+        };
+        started += 1;
+        assert_eq!(t.violation, None, "{name} {semantics:?} from {x0:?}");
+        assert_eq!(t.samples.len(), steps + 1);
+        switches += t
+            .samples
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .count();
+    }
+    eprintln!("{name} {semantics:?}: {started} runs of {steps} periods, {switches} switches");
+    assert!(switches > 0, "{name}: no switching at all");
+}
+
+#[test]
+fn pendulum_closed_loop_keeps_every_guarantee() {
+    closed_loop("pendulum.sw", Semantics::Adversarial, 8, 1000, 11);
+    closed_loop("pendulum.sw", Semantics::Choice, 8, 1000, 12);
+}
+
+#[test]
+fn tanks_closed_loop_keeps_every_guarantee() {
+    closed_loop("tanks.sw", Semantics::Adversarial, 8, 1000, 13);
+    closed_loop("tanks.sw", Semantics::Choice, 8, 1000, 14);
+}
+
+#[test]
+fn cli_verify_simulate_and_the_c_refusal() {
+    let dir = std::env::temp_dir().join(format!("swc-nonlinear-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = coarse_pendulum();
+    let sw = dir.join("p.sw");
+    std::fs::write(&sw, text).unwrap();
+    let (sw, bin, c) = (
+        sw.to_str().unwrap().to_string(),
+        dir.join("p.bin").to_str().unwrap().to_string(),
+        dir.join("p.c"),
+    );
+    // C is refused before anything is written.
+    let (code, _, err) = swc(&["synth", &sw, "-o", &bin, "-o", c.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("affine modes only") && err.contains("nonlinear"),
+        "{err}"
+    );
+    assert!(!c.exists() && !dir.join("p.h").exists() && !std::path::Path::new(&bin).exists());
+    let (code, out, err) = swc(&["synth", &sw, "-o", &bin]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("Thm 4.1"), "{out}");
+    let (code, out, err) = swc(&["verify", &sw, &bin]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("nonlinear posts") && out.contains("Dormand"),
+        "{out}"
+    );
+    let (code, out, err) = swc(&["simulate", &sw, &bin, "--from=0.3,0.5", "--steps", "300"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("every guarantee held"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
