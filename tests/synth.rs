@@ -43,6 +43,18 @@ fn paper_examples_under_both_semantics() {
     }
 }
 
+/// The nonlinear examples (issue 10), both semantics: adversarial ⊆ choice.
+#[test]
+fn nonlinear_examples_under_both_semantics() {
+    for name in ["pendulum.sw", "tanks.sw"] {
+        let adv = synth(name, Semantics::Adversarial);
+        let cho = synth(name, Semantics::Choice);
+        subset(&adv.controller, &cho.controller);
+        let text = format!("{}\n\n{}\n", golden(&adv), golden(&cho));
+        insta::assert_snapshot!(name.trim_end_matches(".sw"), text);
+    }
+}
+
 /// Reach-avoid (a union of avoid boxes, a target) through the whole pipeline, both semantics:
 /// steps to target reported, adversarial ⊆ choice.
 #[test]
