@@ -3,7 +3,7 @@
 - `swc check` of each nonlinear example (region proof and flow-error bound included): median
   wall time of RUNS processes;
 - the abstraction of a 2-D nonlinear spec with about 10⁶ lattice points and 3 modes (the
-  pendulum of specs/pendulum.sw on a finer lattice, ε = 0.1 on [-0.7, 0.7] × [-2, 2]):
+  pendulum of specs/pendulum.sw on a finer lattice, ε = 0.1 instead of 0.15):
   median over RUNS of `swc synth --json`'s stage times (check, abstract, solve, write).
 Usage: python3 bench/nonlinear.py [RUNS]  (default 5)."""
 import json, os, statistics, subprocess, sys, tempfile, time
@@ -24,7 +24,6 @@ for spec in ["pendulum", "tanks"]:
 with tempfile.TemporaryDirectory() as out:
     text = open(os.path.join(root, "specs", "pendulum.sw")).read()
     text = text.replace("precision epsilon = 0.15", "precision epsilon = 0.1")
-    text = text.replace("domain [-0.6, 0.6] x [-1.5, 1.5]", "domain [-0.7, 0.7] x [-2, 2]")
     path = os.path.join(out, "pendulum_fine.sw")
     open(path, "w").write(text)
     stages, points = {}, None
