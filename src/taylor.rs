@@ -510,6 +510,48 @@ impl Tape {
         self.instrs.is_empty()
     }
 
+    /// Slots (state first, then one per operation output and auxiliary series).
+    pub fn slots(&self) -> usize {
+        self.slots
+    }
+
+    /// The slot of each f_i.
+    pub fn rhs_slots(&self) -> &[usize] {
+        &self.rhs
+    }
+
+    /// The operations in evaluation order, for code generators (`emit::c` runs the same
+    /// recurrences): (name, output slot, first operand, second operand or auxiliary slot,
+    /// constant), unused fields 0. The names are those of [`Op`] in lower case.
+    pub fn instructions(&self) -> Vec<(&'static str, usize, usize, usize, f64)> {
+        self.instrs
+            .iter()
+            .map(|ins| {
+                let o = ins.out;
+                match ins.op {
+                    Op::Const(c) => ("const", o, 0, 0, c),
+                    Op::Neg(a) => ("neg", o, a, 0, 0.0),
+                    Op::Add(a, b) => ("add", o, a, b, 0.0),
+                    Op::Sub(a, b) => ("sub", o, a, b, 0.0),
+                    Op::Mul(a, b) => ("mul", o, a, b, 0.0),
+                    Op::Scale(a, c) => ("scale", o, a, 0, c),
+                    Op::Div(a, b) => ("div", o, a, b, 0.0),
+                    Op::DivConst(a, c) => ("divconst", o, a, 0, c),
+                    Op::Exp(a) => ("exp", o, a, 0, 0.0),
+                    Op::Log(a) => ("log", o, a, 0, 0.0),
+                    Op::SinCos(a, w) => ("sincos", o, a, w, 0.0),
+                    Op::Tan(a, w) => ("tan", o, a, w, 0.0),
+                    Op::Tanh(a, w) => ("tanh", o, a, w, 0.0),
+                    Op::Sqrt(a) => ("sqrt", o, a, 0, 0.0),
+                    Op::PowReal(a, p) => ("powreal", o, a, 0, p),
+                    Op::Abs(a) => ("abs", o, a, 0, 0.0),
+                    Op::Min(a, b) => ("min", o, a, b, 0.0),
+                    Op::Max(a, b) => ("max", o, a, b, 0.0),
+                }
+            })
+            .collect()
+    }
+
     /// The Taylor coefficients x_[0..=order] of the solution through `y`, into `c`
     /// (`c[slot·(order + 1) + k]`, the state's slots first), using `choice` for the branch of
     /// each `abs`/`min`/`max` (decided at order 0).

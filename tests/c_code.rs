@@ -454,6 +454,36 @@ fn c_controller_decides_as_the_rust_closed_loop() {
     assert!(a + b >= 10_000, "{} steps compared", a + b);
 }
 
+/// Nonlinear modes (issue 10): the C controller runs the same Taylor integrator (the tape and
+/// its recurrences), so its posts and decisions are the Rust closed loop's, for the pendulum
+/// (sin) and the tanks (√, per-mode certificates, dwell time), on coarser lattices.
+#[test]
+fn c_nonlinear_controller_decides_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    let pendulum = spec("pendulum.sw")
+        .replace("precision epsilon = 0.15", "precision epsilon = 0.3")
+        .replace(
+            "domain [-0.6, 0.6] x [-1.5, 1.5]",
+            "domain [-0.4, 0.4] x [-1, 1]",
+        )
+        .replace(
+            "avoid  [-0.25, 0.25] x [-0.6, 0.6]",
+            "avoid  [-0.05, 0.05] x [-0.2, 0.2]",
+        );
+    let tanks = spec("tanks.sw")
+        .replace(
+            "domain [2, 3.5] x [2, 3.5]",
+            "domain [2.2, 3.3] x [2.2, 3.3]",
+        )
+        .replace("dwell 3.2", "dwell 2.4");
+    let a = compare("pendulum_coarse", &pendulum, 12, 1000, 31);
+    let b = compare("tanks_coarse", &tanks, 12, 1000, 32);
+    assert!(a + b >= 10_000, "{} steps compared", a + b);
+}
+
 /// Reach-avoid (issue 9): the C controller moves only to successors with fewer steps and says
 /// SWC_REACHED in the same period as the Rust closed loop, under both semantics, with and
 /// without a dwell time.

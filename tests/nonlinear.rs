@@ -2,7 +2,7 @@
 //! an inactive nonlinearity gives the affine successor sets up to e; every Taylor post of a small
 //! spec is within the reported e of an independent fine integration; the closed loop of both
 //! nonlinear examples, with the plant integrated independently, keeps every guarantee; and the
-//! CLI (verify, simulate, the C refusal).
+//! CLI (verify, simulate, the C output).
 
 mod common;
 
@@ -221,7 +221,7 @@ fn tanks_closed_loop_keeps_every_guarantee() {
 }
 
 #[test]
-fn cli_verify_simulate_and_the_c_refusal() {
+fn cli_verify_simulate_and_the_c_output() {
     let dir = std::env::temp_dir().join(format!("swc-nonlinear-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text = coarse_pendulum();
@@ -232,16 +232,12 @@ fn cli_verify_simulate_and_the_c_refusal() {
         dir.join("p.bin").to_str().unwrap().to_string(),
         dir.join("p.c"),
     );
-    // C is refused before anything is written.
-    let (code, _, err) = swc(&["synth", &sw, "-o", &bin, "-o", c.to_str().unwrap()]);
-    assert_eq!(code, 1, "{err}");
-    assert!(
-        err.contains("affine modes only") && err.contains("nonlinear"),
-        "{err}"
-    );
-    assert!(!c.exists() && !dir.join("p.h").exists() && !std::path::Path::new(&bin).exists());
-    let (code, out, err) = swc(&["synth", &sw, "-o", &bin]);
+    // Every artifact, C included (tests/c_code.rs compiles and runs it).
+    let (code, out, err) = swc(&["synth", &sw, "-o", &bin, "-o", c.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    let csrc = std::fs::read_to_string(&c).unwrap();
+    assert!(csrc.contains("swc_taylor_step") && csrc.contains("SWC_OP_SINCOS"));
+    assert!(dir.join("p.h").exists());
     assert!(out.contains("Thm 4.1"), "{out}");
     let (code, out, err) = swc(&["verify", &sw, &bin]);
     assert_eq!(code, 0, "{err}");

@@ -84,17 +84,6 @@ pub fn write_artifacts(
     outputs: &[(std::path::PathBuf, Format)],
 ) -> Result<Vec<std::path::PathBuf>, String> {
     let ctl = &s.controller;
-    // Refused before anything is written.
-    if let Some((path, _)) = outputs.iter().find(|(_, f)| *f == Format::C) {
-        let c = &s.certified;
-        if let Some(p) = c.modes.iter().position(|m| m.affine().is_none()) {
-            return Err(format!(
-                "cannot write `{}`: the C controller supports affine modes only, and mode `{}` is nonlinear (write ctrl.bin, JSON, CSV or SCOTS instead; their tables do not depend on the dynamics)",
-                path.display(),
-                c.system.modes[p].name
-            ));
-        }
-    }
     let mut written = Vec::new();
     for (path, format) in outputs {
         let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
