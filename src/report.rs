@@ -298,9 +298,10 @@ pub fn text(c: &Certified) -> String {
                 let _ = writeln!(o, "  mode {name:<4} nonlinear");
                 let _ = writeln!(
                     o,
-                    "            κ_{name} = {}   (proven on R: {}, worst box {})",
+                    "            κ_{name} = {}   (proven on R: {}; smallest rate at a box centre {}; worst box {})",
                     num(m.kappa),
                     crate::diag::plural(nl.proof.boxes, "box", "boxes"),
+                    num(nl.proof.kappa_estimate),
                     box_text(&nl.proof.worst)
                 );
                 let _ = writeln!(
@@ -734,6 +735,7 @@ pub fn json(c: &Certified) -> Value {
                 "kappa": m.kappa,
                 "boxes": nl.proof.boxes,
                 "boxes_evaluated": nl.proof.evaluated,
+                "kappa_estimate": nl.proof.kappa_estimate,
                 "worst_box_lo": nl.proof.worst.iter().map(|i| i.lo()).collect::<Vec<_>>(),
                 "worst_box_hi": nl.proof.worst.iter().map(|i| i.hi()).collect::<Vec<_>>(),
                 "taylor_degree": nl.flow.order,

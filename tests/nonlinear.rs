@@ -239,6 +239,28 @@ fn cli_verify_simulate_and_the_c_output() {
     assert!(csrc.contains("swc_taylor_step") && csrc.contains("SWC_OP_SINCOS"));
     assert!(dir.join("p.h").exists());
     assert!(out.contains("Thm 4.1"), "{out}");
+    let (code, out, err) = swc(&["check", &sw, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        v["mode_kinds"],
+        serde_json::json!(["nonlinear", "nonlinear", "nonlinear"])
+    );
+    assert!(v["flow_error_bound"].as_f64().unwrap() > 0.0);
+    let region = &v["region"];
+    assert_eq!(region["lo"].as_array().unwrap().len(), 2);
+    assert!(region["lo"][0].as_f64().unwrap() < -0.4 - 0.3, "{region}");
+    assert_eq!(region["modes"][1]["mode"], "zero");
+    assert!(region["modes"][0]["kappa"].as_f64().unwrap() > 0.0);
+    for f in ["p.json", "p.csv", "p.scs", "p.png"] {
+        let path = dir.join(f);
+        let (code, _, err) = swc(&["synth", &sw, "-o", path.to_str().unwrap()]);
+        assert_eq!(code, 0, "{f}: {err}");
+        assert!(std::fs::metadata(&path).unwrap().len() > 0, "{f}");
+    }
+    let (code, out, err) = swc(&["info", &bin]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("pendulum"), "{out}");
     let (code, out, err) = swc(&["verify", &sw, &bin]);
     assert_eq!(code, 0, "{err}");
     assert!(
