@@ -241,6 +241,8 @@ pub enum Error {
         sampling: Span,
         mode: String,
     },
+    /// η so large that the ε the theorem gives is not a finite number.
+    EpsilonInfinite { at: Span, eta: f64 },
     /// With η given, ε and the region R it needs did not settle (κ on a larger R is smaller).
     EpsilonUnsettled { at: Span, epsilon: f64 },
     /// τd ≤ ln μ / κ: Thm 4.2 does not apply.
@@ -768,6 +770,12 @@ impl Error {
                 ],
                 Some("nonlinear modes are certified on a region R that holds every trajectory of one period from the domain inflated by ε: shorten the sampling period or shrink the domain".into()),
             ),
+            EpsilonInfinite { at, eta } => d(
+                "swc::precision::not_finite",
+                format!("η = {} gives no finite ε: (η + e)/f overflows", g(*eta)),
+                vec![(*at, "the derived ε would be ∞".into())],
+                Some("choose a smaller η (the lattice spacing), well below the size of the domain".into()),
+            ),
             EpsilonUnsettled { at, epsilon } => d(
                 "swc::precision::epsilon_unsettled",
                 format!("with this η, ε and the region it needs do not settle (last ε = {})", g(*epsilon)),
@@ -1002,9 +1010,20 @@ pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: u
         .with_width(width)
         .with_links(false);
     let mut out = String::new();
-    for e in errors {
+    for e in errors.iter().take(MAX_RENDERED) {
+        let diag = e.describe();
+        // A label on a very long line is shown as a position, not a snippet (miette lays a line
+        // out whole, and panics past 65 535 columns).
+        if let Some(&(span, _)) = diag
+            .labels
+            .iter()
+            .find(|(span, _)| line_length(source, span.start) > MAX_SNIPPET_LINE)
+        {
+            out.push_str(&plain(&diag, name, source, span));
+            continue;
+        }
         let bound = Bound {
-            diag: e.describe(),
+            diag,
             src: miette::NamedSource::new(name, source.to_string()),
             text: source.to_string(),
         };
@@ -1012,5 +1031,56 @@ pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: u
             out.push_str(&format!("error: {}\n", bound.diag.message));
         }
     }
+    if errors.len() > MAX_RENDERED {
+        out.push_str(&format!(
+            "… and {} more {} (fix these first; `--json` lists them all)\n",
+            errors.len() - MAX_RENDERED,
+            if errors.len() - MAX_RENDERED == 1 {
+                "error"
+            } else {
+                "errors"
+            }
+        ));
+    }
     out
+}
+
+/// At most this many diagnostics are rendered; the rest are counted.
+pub const MAX_RENDERED: usize = 50;
+
+/// Longer lines are not shown as a snippet.
+const MAX_SNIPPET_LINE: usize = 400;
+
+/// The length in bytes of the line containing byte `offset`.
+fn line_length(source: &str, offset: u32) -> usize {
+    let b = source.as_bytes();
+    let at = (offset as usize).min(b.len());
+    let start = b[..at]
+        .iter()
+        .rposition(|&c| c == b'\n')
+        .map_or(0, |p| p + 1);
+    let end = b[at..]
+        .iter()
+        .position(|&c| c == b'\n')
+        .map_or(b.len(), |p| at + p);
+    end - start
+}
+
+/// A diagnostic without a source snippet: code, message, position, labels, help.
+fn plain(diag: &Diagnostic, name: &str, source: &str, at: Span) -> String {
+    let (line, column) = crate::driver::line_col(source, at.start);
+    let mut o = format!(
+        "{}\n\n  × {}\n  at {name}:{line}:{column} (a line of {} bytes, not shown)\n",
+        diag.code,
+        diag.message,
+        line_length(source, at.start)
+    );
+    for (span, label) in &diag.labels {
+        let (l, c) = crate::driver::line_col(source, span.start);
+        o.push_str(&format!("  {l}:{c}: {label}\n"));
+    }
+    if let Some(h) = &diag.help {
+        o.push_str(&format!("  help: {h}\n"));
+    }
+    o
 }

@@ -171,7 +171,8 @@ fn run(cli: Cli) -> ExitCode {
             trajectory,
         } => return plot(controller, output, trajectory.as_deref()),
     };
-    let bytes = match std::fs::read(&path) {
+    // At most one byte past the 1 MiB limit is read (then `decode` reports the size).
+    let bytes = match read_limited(&path, swc::syntax::MAX_SOURCE as u64 + 1) {
         Ok(b) => b,
         Err(e) => {
             err_line!("error: cannot read `{}`: {e}", path.display());
@@ -496,9 +497,22 @@ fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// The largest trajectory CSV `swc plot --trajectory` reads.
+const TRAJECTORY_LIMIT: u64 = 1 << 30;
+
+/// At most `limit` bytes of the file at `path` (an endless one, like `/dev/zero`, included).
+fn read_limited(path: &std::path::Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit)
+        .read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
 /// `swc info CTRL`.
 fn info(path: &std::path::Path) -> ExitCode {
-    let bytes = match std::fs::read(path) {
+    let bytes = match swc::emit::bin::read_declared(path) {
         Ok(b) => b,
         Err(e) => {
             err_line!("error: cannot read `{}`: {e}", path.display());
@@ -584,7 +598,13 @@ fn plot(
     let samples = match trajectory {
         None => None,
         Some(t) => {
-            let text = match std::fs::read_to_string(t) {
+            // A trajectory CSV is at most 1 GiB (a million-period run is about 60 MiB).
+            let text = match read_limited(t, TRAJECTORY_LIMIT + 1).and_then(|b| {
+                if b.len() as u64 > TRAJECTORY_LIMIT {
+                    return Err(std::io::Error::other("larger than 1 GiB"));
+                }
+                String::from_utf8(b).map_err(|_| std::io::Error::other("not UTF-8 text"))
+            }) {
                 Ok(s) => s,
                 Err(e) => {
                     err_line!("error: cannot read `{}`: {e}", t.display());

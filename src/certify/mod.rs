@@ -976,6 +976,12 @@ fn precision(
         }
         (None, Some(eta)) => {
             let eps = min_epsilon(eta.value);
+            if !eps.is_finite() {
+                return Err(vec![Error::EpsilonInfinite {
+                    at: eta.span,
+                    eta: eta.value,
+                }]);
+            }
             if !admissible(eta.value, eps) {
                 return Err(vec![Error::NotPositive {
                     at: eta.span,

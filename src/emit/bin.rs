@@ -467,8 +467,32 @@ fn sync_parent(path: &Path) {
 
 /// Reads and validates the ctrl.bin at `path`.
 pub fn read(path: &Path) -> Result<Controller, ReadError> {
-    let bytes = fs::read(path)?;
+    let bytes = read_declared(path)?;
     Ok(decode(&bytes)?)
+}
+
+/// The bytes of a ctrl.bin, read no further than its header declares: the 20-byte header
+/// first, then header + payload length + trailer, plus one byte to notice trailing data (which
+/// `decode` then rejects). A huge or endless file (a sparse 20 GiB file, `/dev/zero`) costs no
+/// more than what its header declares, and a declared length beyond the file's size is not
+/// allocated: reading stops at the end of the file and `decode` reports the mismatch.
+pub fn read_declared(path: &Path) -> io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let file = fs::File::open(path)?;
+    let mut bytes = Vec::with_capacity(HEADER);
+    file.take(HEADER as u64).read_to_end(&mut bytes)?;
+    if bytes.len() < HEADER || bytes[..8] != MAGIC {
+        return Ok(bytes);
+    }
+    let declared = le_u64(&bytes[12..20]);
+    let want = declared.saturating_add((TRAILER + 1) as u64);
+    // Re-open to read on from the header (a FIFO or device has no size to trust).
+    let mut file = fs::File::open(path)?;
+    io::copy(&mut (&mut file).take(HEADER as u64), &mut io::sink())?;
+    let mut rest = Vec::new();
+    file.take(want).read_to_end(&mut rest)?;
+    bytes.extend_from_slice(&rest);
+    Ok(bytes)
 }
 
 fn le_u32(b: &[u8]) -> u32 {
