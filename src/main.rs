@@ -329,6 +329,23 @@ fn run(cli: Cli) -> ExitCode {
                 PolicyArg::Lazy => swc::simulate::Policy::Lazy,
                 PolicyArg::First => swc::simulate::Policy::First,
             };
+            // The trajectory is held in memory (and its CSV text with -o): refuse, before
+            // running, what would not fit in half the RAM. Per point: n coordinates, the
+            // symbolic state and bookkeeping (~16n + 64 bytes), twice that with the CSV.
+            let n = ctl.dimension() as u128;
+            let points = (steps as u128 + 1) * (dense.max(1) as u128);
+            let per_point = (16 * n + 64) * if output.is_some() { 3 } else { 1 };
+            let need = points.saturating_mul(per_point);
+            let budget = driver::default_memory_budget();
+            if need > budget {
+                err_line!(
+                    "error: --steps {steps} with --dense {dense} would hold {} points ({} of trajectory), more than the budget of {}: simulate fewer periods (or fewer dense points), in several runs if needed",
+                    report::count(points),
+                    report::bytes(need),
+                    report::bytes(budget)
+                );
+                return ExitCode::from(2);
+            }
             let t =
                 match swc::simulate::simulate_dense(&c, &ctl, &from, mode0, steps, policy, dense) {
                     Ok(t) => t,

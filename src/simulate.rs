@@ -220,7 +220,8 @@ fn closed_loop(
     let mut p = mode0;
     let mut i = 0usize;
     let mut periods_in_mode = 0usize;
-    let mut samples = Vec::with_capacity(steps + 1);
+    // Grown as the run goes (a run that stops early, or a huge `steps`, reserves nothing).
+    let mut samples = Vec::with_capacity(steps.saturating_add(1).min(1 << 16));
     let mut violation = None;
     let mut reached = None;
     // Without dwell time the action is the mode of this period; with it, the mode of the next

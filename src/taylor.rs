@@ -51,6 +51,9 @@ pub trait Scalar: Copy {
     fn tanh(self) -> Self;
     /// x^p for a constant p that is not a small integer (x > 0 where p is not an integer).
     fn powf(self, p: f64) -> Result<Self, Fail>;
+    /// p·a − b for a constant p and small integers a, b, computed as `p * a as f64 - b as f64`
+    /// in f64 (the power recurrence's coefficient): its rounding is part of what is bounded.
+    fn coefficient(p: f64, a: usize, b: usize) -> Self;
     /// Whether the value is ≥ 0 (`Some(true)`) or < 0 (`Some(false)`) for sure; `None` if the
     /// sign is not decided (for a point: always decided).
     fn sign(self) -> Option<bool>;
@@ -95,6 +98,9 @@ impl Scalar for f64 {
     }
     fn powf(self, p: f64) -> Result<Self, Fail> {
         Ok(f64::powf(self, p))
+    }
+    fn coefficient(p: f64, a: usize, b: usize) -> Self {
+        p * a as f64 - b as f64
     }
     fn sign(self) -> Option<bool> {
         Some(self >= 0.0)
@@ -149,6 +155,10 @@ impl Scalar for Interval {
         self.pow_real(p)
             .map_or_else(|| fail(DomainKind::PowDomain), Ok)
     }
+    fn coefficient(p: f64, a: usize, b: usize) -> Self {
+        // The exact p·a − b (a, b small integers, exact in f64).
+        Interval::point(p) * a as f64 - Interval::point(b as f64)
+    }
     fn sign(self) -> Option<bool> {
         if self.is_positive() {
             Some(true)
@@ -196,6 +206,14 @@ impl Tracked {
     /// Result `v` of an exact operation whose arguments carried `propagated` error, rounded
     /// once more with relative error `rel`.
     fn rounded(v: Interval, propagated: Interval, rel: f64) -> Tracked {
+        // An unbounded enclosure (or error) bounds nothing: 0·∞ is 0 in interval arithmetic but
+        // NaN in f64.
+        if !v.is_finite() || !propagated.is_finite() {
+            return Tracked {
+                v,
+                e: f64::INFINITY,
+            };
+        }
         let size = Interval::point(v.mag()) + propagated;
         Tracked {
             v,
@@ -206,10 +224,18 @@ impl Tracked {
     /// A libm function g of `self`: |g(x̂) − g(x)| ≤ sup|g'|·e over the widened argument, and
     /// libm's own error, relative to |g(x̂)| ≤ sup |g| over the widened argument.
     fn unary(self, v: Interval, slope: f64, range: Interval, rel: f64) -> Tracked {
+        if !v.is_finite() || !range.is_finite() || !slope.is_finite() || !self.e.is_finite() {
+            return Tracked {
+                v,
+                e: f64::INFINITY,
+            };
+        }
         let prop = Interval::point(slope) * self.e;
+        // In the subnormal range an ulp is 2⁻¹⁰⁷⁴ absolute: LIBM_ULPS of them.
+        let floor = Interval::point(TINY) * crate::interval::LIBM_ULPS as f64;
         Tracked {
             v,
-            e: up(prop + Interval::point(range.mag()) * rel + TINY),
+            e: up(prop + Interval::point(range.mag()) * rel + floor),
         }
     }
 }
@@ -228,6 +254,13 @@ impl Scalar for Tracked {
         Tracked::rounded(self.v - o.v, Interval::point(self.e) + o.e, UNIT_ROUNDOFF)
     }
     fn mul(self, o: Self) -> Self {
+        if !self.computed().is_finite() || !o.computed().is_finite() {
+            // 0·(a value that may be ∞) is NaN in f64.
+            return Tracked {
+                v: self.v * o.v,
+                e: f64::INFINITY,
+            };
+        }
         let prop = Interval::point(self.v.mag()) * o.e
             + Interval::point(o.v.mag()) * self.e
             + Interval::point(self.e) * o.e;
@@ -286,8 +319,24 @@ impl Scalar for Tracked {
     fn powf(self, p: f64) -> Result<Self, Fail> {
         let wide = self.computed();
         let range = Scalar::powf(wide, p)?;
-        let slope = up(Interval::point(p.abs()) * Scalar::powf(wide, p - 1.0)?.abs());
+        // x^q is monotone in q for fixed x > 0: the exact p − 1 lies between the ends of its
+        // enclosure, and so does sup x^(p−1) between the sups at those ends.
+        let q = Interval::point(p) - 1.0;
+        let at = |e: f64| Scalar::powf(wide, e).map(|v| v.mag());
+        let top = at(q.lo())?.max(at(q.hi())?);
+        let slope = up(Interval::point(p.abs()) * top);
         Ok(self.unary(Scalar::powf(self.v, p)?, slope, range, LIBM_REL))
+    }
+    fn coefficient(p: f64, a: usize, b: usize) -> Self {
+        // Two roundings: fl(p·a) within u·|p·a|, then the subtraction within u·|result|.
+        let v = <Interval as Scalar>::coefficient(p, a, b);
+        let pa = Interval::point(p) * a as f64;
+        let first = Interval::point(pa.mag()) * UNIT_ROUNDOFF;
+        let second = (Interval::point(v.mag()) + first) * UNIT_ROUNDOFF;
+        Tracked {
+            v,
+            e: up(first + second + TINY),
+        }
     }
     fn sign(self) -> Option<bool> {
         Scalar::sign(self.computed())
@@ -691,8 +740,8 @@ impl Tape {
                         } else {
                             let mut acc = zero;
                             for j in 0..k {
-                                let coef = p * (k - j) as f64 - j as f64;
-                                acc = acc.add(c[at(a, k - j)].mul(c[o + j]).mul(T::cst(coef)));
+                                let coef = T::coefficient(p, k - j, j);
+                                acc = acc.add(c[at(a, k - j)].mul(c[o + j]).mul(coef));
                             }
                             acc.div(c[at(a, 0)].mul(T::cst(k as f64)))?
                         }
@@ -911,6 +960,20 @@ mod tests {
                 assert!((p[i] - x[i]).abs() < 1e-11, "{f}: {} vs {}", p[i], x[i]);
             }
         }
+    }
+
+    #[test]
+    fn tracked_values_cover_their_roundings() {
+        // The power recurrence's coefficient p·a − b, inexact for p = 0.1: the computed value
+        // lies within e of the enclosure of the exact one, and e > 0.
+        let t = <Tracked as Scalar>::coefficient(0.1, 3, 1);
+        let computed = <f64 as Scalar>::coefficient(0.1, 3, 1);
+        assert!(t.e > 0.0);
+        assert!(t.computed().contains(computed), "{t:?} vs {computed}");
+        // An unbounded factor makes the error unbounded (0·∞ is NaN in f64), not ~0.
+        let zero = Tracked::input(Interval::ZERO);
+        let wild = Tracked::input(Interval::ENTIRE);
+        assert_eq!(zero.mul(wild).e, f64::INFINITY);
     }
 
     #[test]

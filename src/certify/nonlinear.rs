@@ -54,6 +54,8 @@ pub struct Region {
     pub inner: Vec<Interval>,
     /// ε the region was built for.
     pub epsilon: f64,
+    /// The margin for the numerical solution, per axis (R = inner ⊕ r ⊕ margin).
+    pub margin: Vec<f64>,
 }
 
 /// The nonlinear modes of the system: (mode index, right-hand sides, their source expressions).
@@ -122,6 +124,7 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                 region: big,
                 inner,
                 epsilon,
+                margin,
             });
         }
         let scale: f64 = inner.iter().map(|x| x.width()).fold(1.0, f64::max);
@@ -222,7 +225,11 @@ fn margin_at(rhs: &[Expr], m: &DMatrix<f64>, z: &[f64]) -> f64 {
 /// The sub-boxes of R the step bounds are taken over: a grid of at most 64 cells.
 fn cells(r: &[Interval]) -> Vec<Vec<Interval>> {
     let n = r.len();
-    let per = ((64f64).powf(1.0 / n as f64).floor() as usize).max(1);
+    // The largest m with mⁿ ≤ 64 (integers: no rounding of 64^(1/n)).
+    let mut per = 1usize;
+    while (per + 1).checked_pow(n as u32).is_some_and(|t| t <= 64) {
+        per += 1;
+    }
     let total = per.pow(n as u32);
     (0..total)
         .map(|mut k| {
@@ -289,12 +296,11 @@ pub fn flow(
     let e0 = smax * (Interval::point(UNIT_ROUNDOFF) * norm(reach));
     let grid = cells(&r.region);
     let target = TARGET * eta_scale;
-    let allowed: f64 = r
-        .region
-        .iter()
-        .zip(&r.inner)
-        .map(|(a, b)| (b.lo() - a.lo()).min(a.hi() - b.hi()))
-        .fold(f64::INFINITY, f64::min);
+    // The trajectory from a computed point y_k stays within e of the exact one from the
+    // lattice point q ∈ C, which stays in C ⊕ r; R = C ⊕ ε ⊕ r ⊕ margin, so e ≤ ε + margin
+    // keeps it in R (docs/theory.md, "S steps").
+    let margin = r.margin.iter().copied().fold(f64::INFINITY, f64::min);
+    let allowed = (Interval::point(r.epsilon) + margin).lo();
     let mut best: Option<(TaylorFlow, f64, f64, f64)> = None;
     let mut steps = 1;
     while steps <= MAX_STEPS {
@@ -322,7 +328,11 @@ pub fn flow(
                 }
             }
         }
-        let per_step: Vec<f64> = tail.iter().zip(&rho).map(|(a, b)| a + b).collect();
+        let per_step: Vec<f64> = tail
+            .iter()
+            .zip(&rho)
+            .map(|(a, b)| (Interval::point(*a) + *b).hi())
+            .collect();
         let total = (e0 + smax * (Interval::point(steps as f64) * norm(&per_step))) / smin;
         let e = total.hi();
         let found = (fl, e, norm(&tail), norm(&rho));
