@@ -85,3 +85,23 @@ fn thousands_of_errors_are_counted_not_all_rendered() {
     let line = format!("… and {} more errors", total - swc::diag::MAX_RENDERED);
     assert!(err.contains(&line), "{}", &err[err.len() - 200..]);
 }
+
+#[test]
+fn simulate_refuses_runs_that_would_not_fit_before_running() {
+    let bin = temp("coarse.bin");
+    let (code, _, err) = swc(&["synth", "specs/boost_coarse.sw", "-o", bin.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let b = bin.to_str().unwrap();
+    let csv = temp("t.csv");
+    for args in [
+        vec!["--steps", "18446744073709551615"],
+        vec!["--steps", "5", "--dense", "100000000", "-o", csv.to_str().unwrap()],
+    ] {
+        let mut all = vec!["simulate", "specs/boost_coarse.sw", b, "--from=1.4,5.7"];
+        all.extend(args.iter().copied());
+        let (code, out, err) = swc(&all);
+        assert_eq!(code, 2, "{all:?}: {out}{err}");
+        assert!(err.contains("more than the budget"), "{err}");
+        assert!(!csv.exists());
+    }
+}
