@@ -263,6 +263,15 @@ fn run(cli: Cli) -> ExitCode {
                 SemanticsArg::Choice => swc::syntax::ast::Semantics::Choice,
             });
             let budget = max_memory.unwrap_or_else(driver::default_memory_budget);
+            // What can be refused from the check alone is refused before the long work.
+            if let Some((path, _)) = outputs.iter().find(|(_, f)| *f == swc::emit::Format::Dot) {
+                if let Ok(c) = driver::check(&src.text) {
+                    if let Err(e) = swc::emit::dot::fits(&c, path) {
+                        err_line!("error: {e}");
+                        return ExitCode::from(1);
+                    }
+                }
+            }
             let mut progress = Progress::new();
             let result = driver::synthesize(&src.text, semantics, budget, &mut |stage| {
                 progress.stage(stage)

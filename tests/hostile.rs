@@ -89,13 +89,25 @@ fn thousands_of_errors_are_counted_not_all_rendered() {
 #[test]
 fn simulate_refuses_runs_that_would_not_fit_before_running() {
     let bin = temp("coarse.bin");
-    let (code, _, err) = swc(&["synth", "specs/boost_coarse.sw", "-o", bin.to_str().unwrap()]);
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{err}");
     let b = bin.to_str().unwrap();
     let csv = temp("t.csv");
     for args in [
         vec!["--steps", "18446744073709551615"],
-        vec!["--steps", "5", "--dense", "100000000", "-o", csv.to_str().unwrap()],
+        vec![
+            "--steps",
+            "5",
+            "--dense",
+            "100000000",
+            "-o",
+            csv.to_str().unwrap(),
+        ],
     ] {
         let mut all = vec!["simulate", "specs/boost_coarse.sw", b, "--from=1.4,5.7"];
         all.extend(args.iter().copied());
@@ -104,4 +116,107 @@ fn simulate_refuses_runs_that_would_not_fit_before_running() {
         assert!(err.contains("more than the budget"), "{err}");
         assert!(!csv.exists());
     }
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_never_replace_what_is_not_a_regular_file() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = temp("files");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A device is written through, not replaced.
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        "/dev/null",
+        "--format",
+        "bin",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+    // A symlink is followed: its target is replaced, the link stays.
+    let real = dir.join("real.bin");
+    let link = dir.join("link.bin");
+    std::fs::write(&real, b"old").unwrap();
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        link.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(swc::emit::bin::read(&real).is_ok());
+    // A FIFO is written through to its reader.
+    let fifo = dir.join("pipe.json");
+    let status = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if status.is_ok_and(|s| s.success()) {
+        let f = fifo.clone();
+        let reader = std::thread::spawn(move || std::fs::read_to_string(f).unwrap());
+        let (code, _, err) = swc(&[
+            "synth",
+            "specs/boost_coarse.sw",
+            "-o",
+            fifo.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let text = reader.join().unwrap();
+        assert!(
+            text.contains("\"allowed\"") || text.contains("\"states\""),
+            "{text:.200}"
+        );
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+    // A directory is an error and stays a directory.
+    let sub = dir.join("sub.bin");
+    std::fs::create_dir_all(&sub).unwrap();
+    let (code, _, _) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        sub.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(sub.is_dir());
+    // Temporary names are not predictable, and an existing file is never opened for them: two
+    // writes leave only the target.
+    let target = dir.join("x.csv");
+    swc::emit::write_atomic(&target, b"1").unwrap();
+    swc::emit::write_atomic(&target, b"2").unwrap();
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("x.csv"))
+        .collect();
+    assert_eq!(names, vec!["x.csv".to_string()]);
+    assert_eq!(std::fs::read(&target).unwrap(), b"2");
+}
+
+#[test]
+fn what_the_check_can_refuse_is_refused_before_synthesis() {
+    let bin = temp("big.bin");
+    let dot = temp("big.dot");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/dwell.sw",
+        "-o",
+        bin.to_str().unwrap(),
+        "-o",
+        dot.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("DOT output is limited"), "{err}");
+    assert!(!bin.exists() && !dot.exists(), "nothing written");
 }

@@ -272,3 +272,36 @@ fn cli_verify_simulate_and_the_c_output() {
     assert!(out.contains("every guarantee held"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Reach-avoid with nonlinear modes: the pendulum brought into a band around θ = 0.2 (the
+/// torque +2 equilibrium) while avoiding a box it would otherwise swing through; both
+/// semantics, plant integrated by RK4: every winning start arrives within its bound.
+#[test]
+fn nonlinear_reach_avoid_arrives_within_the_bound() {
+    let text = coarse_pendulum().replace(
+        "domain [-0.4, 0.4] x [-1, 1]",
+        "domain [-0.4, 0.4] x [-1, 1]\nreach [0.1, 0.3] x [-0.3, 0.3]\navoid [-0.2, -0.1] x [0.3, 0.6]",
+    );
+    for semantics in [Semantics::Adversarial, Semantics::Choice] {
+        let s = driver::synthesize(&text, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+        let (c, ctl) = (&s.certified, &s.controller);
+        let plant = |p: usize, x: &[f64]| rk4(&|y| c.modes[p].field(y), x, c.tau_s, 400);
+        let mut rng = Rng(41);
+        let (mut runs, mut latest) = (0, 0);
+        for _ in 0..400 {
+            let x0 = [-0.4 + 0.8 * rng.next(), -1.0 + 2.0 * rng.next()];
+            let Ok(t) = simulate_plant(c, ctl, &x0, None, 500, Policy::Lazy, &plant) else {
+                continue;
+            };
+            runs += 1;
+            assert_eq!(t.violation, None, "{semantics:?} from {x0:?}");
+            let k = t
+                .reached
+                .unwrap_or_else(|| panic!("{semantics:?} from {x0:?}: not reached"));
+            assert!(k <= t.bound.unwrap(), "{semantics:?} from {x0:?}");
+            latest = latest.max(k);
+        }
+        eprintln!("pendulum reach {semantics:?}: {runs} runs, latest arrival at period {latest}");
+        assert!(runs >= 50 && latest > 0, "{runs} {latest}");
+    }
+}

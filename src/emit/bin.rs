@@ -26,12 +26,10 @@
 //! bytes left before allocating. Errors are [`FormatError`] variants holding facts; all their
 //! wording is in its `Display` impl.
 
-use std::ffi::OsString;
 use std::fmt;
 use std::fs;
-use std::io::{self, Write as _};
+use std::io;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::controller::{Controller, Problem};
 use crate::syntax::ast::Semantics;
@@ -400,67 +398,11 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     p
 }
 
-/// Distinguishes the temporary files of concurrent writes within one process.
-static WRITES: AtomicU64 = AtomicU64::new(0);
-
-/// Writes `c` to `path` atomically: into a temporary file in the same directory (named after the
-/// target and the process id), flushed to disk, then renamed onto `path`. A crash leaves either
-/// the old file or the new one under `path`, never a partial one; on error the temporary file is
-/// removed.
+/// Writes `c` to `path` with [`super::write_atomic`]: a crash leaves either the old file or the
+/// new one under `path`, never a partial one; links are followed, devices and FIFOs written
+/// through, temporary files created exclusively under unpredictable names.
 pub fn write(c: &Controller, path: &Path) -> io::Result<()> {
-    let bytes = encode(c);
-    let Some(name) = path.file_name() else {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("{} does not name a file", path.display()),
-        ));
-    };
-    let mut tmp_name = OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(
-        ".{}.{}.tmp",
-        std::process::id(),
-        WRITES.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp = path.with_file_name(tmp_name);
-    let result = (|| {
-        let mut f = fs::OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&tmp)?;
-        f.write_all(&bytes)?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)
-    })();
-    match result {
-        Ok(()) => {
-            sync_parent(path);
-            Ok(())
-        }
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
-}
-
-/// Makes the rename durable where the platform allows it (best effort: the file under `path`
-/// is complete either way).
-fn sync_parent(path: &Path) {
-    #[cfg(unix)]
-    {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        if let Ok(d) = fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
-    }
-    #[cfg(not(unix))]
-    let _ = path;
+    super::write_atomic(path, &encode(c))
 }
 
 // ---- reading --------------------------------------------------------------------------------
@@ -1262,7 +1204,7 @@ mod tests {
             .collect();
         assert_eq!(
             left,
-            vec![OsString::from("ctrl.bin")],
+            vec![std::ffi::OsString::from("ctrl.bin")],
             "no temporary file left behind"
         );
 

@@ -10,6 +10,20 @@ use std::fmt::Write;
 /// The largest lattice drawn.
 pub const MAX_POINTS: usize = 2000;
 
+/// Whether the abstraction of `c` is small enough for a DOT file at `path` (checked before
+/// synthesizing, so a refused DOT costs no synthesis).
+pub fn fits(c: &crate::certify::Certified, path: &std::path::Path) -> Result<(), String> {
+    if c.lattice_points > MAX_POINTS as u128 {
+        return Err(format!(
+            "cannot write `{}`: the abstraction has {} lattice points; DOT output is limited to {} (use a coarser η, or a png/svg map)",
+            path.display(),
+            c.lattice_points,
+            MAX_POINTS
+        ));
+    }
+    Ok(())
+}
+
 const EDGE_COLORS: [&str; 8] = [
     "red",
     "blue",

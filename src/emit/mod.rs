@@ -7,27 +7,124 @@ pub mod plot;
 pub mod scots;
 pub mod table;
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, flushed, then
-/// renamed over `path`, so a crash never leaves a half-written file under the final name.
+/// Writes `bytes` to `path`, never leaving a half-written file under the final name and never
+/// replacing what is not a regular file:
+///
+/// - a symbolic link is followed: its target is what gets replaced (atomically), not the link;
+/// - a device or FIFO (`/dev/null`, a pipe) is written through, as `cat > path` would, never
+///   replaced by a regular file; a directory is an error;
+/// - otherwise the bytes go to a temporary file in the target's directory, created exclusively
+///   (`create_new`: an existing file or a planted symlink under that name is never opened) with
+///   a name no other process can predict, flushed, renamed over the target, and the directory is
+///   synced where the platform allows.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let name = path
+    let target = resolve_links(path)?;
+    if let Ok(meta) = std::fs::metadata(&target) {
+        if meta.is_dir() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "is a directory",
+            ));
+        }
+        if !meta.is_file() {
+            let mut f = std::fs::OpenOptions::new().write(true).open(&target)?;
+            return f.write_all(bytes).and_then(|()| f.flush());
+        }
+    }
+    let name = target
         .file_name()
         .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
+    let mut attempt = 0;
+    let (tmp, mut f) = loop {
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(name);
+        tmp_name.push(format!(
+            ".{}.{:016x}.tmp",
+            std::process::id(),
+            unpredictable()
+        ));
+        let tmp = target.with_file_name(tmp_name);
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => {
+                attempt += 1;
+            }
+            Err(e) => return Err(e),
+        }
+    };
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        drop(f);
+        std::fs::rename(&tmp, &target)
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    match result {
+        Ok(()) => {
+            sync_parent(&target);
+            Ok(())
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
     }
-    result
+}
+
+/// `path` with symbolic links followed (a dangling link resolves to where it points); `path`
+/// itself when it is not a link or does not exist.
+fn resolve_links(path: &std::path::Path) -> std::io::Result<std::path::PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p)?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// 64 bits no other process can guess in advance: the clock, the process, a counter and an
+/// address, mixed (the name only has to be unpredictable; `create_new` makes it safe).
+fn unpredictable() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
+    h.write_u128(
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos()),
+    );
+    h.write_usize(&COUNTER as *const _ as usize);
+    h.finish()
+}
+
+/// Makes a rename durable where the platform allows it (best effort: the file under the final
+/// name is complete either way).
+fn sync_parent(path: &std::path::Path) {
+    #[cfg(unix)]
+    {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => std::path::Path::new("."),
+        };
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = path;
 }
 
 /// An artifact format, chosen by the output's extension or `--format`.
@@ -94,14 +191,7 @@ pub fn write_artifacts(
             }
             Format::Csv => write_atomic(path, table::csv(ctl).as_bytes()).map_err(err)?,
             Format::Dot => {
-                if s.certified.lattice_points > dot::MAX_POINTS as u128 {
-                    return Err(format!(
-                        "cannot write `{}`: the abstraction has {} lattice points; DOT output is limited to {} (use a coarser η, or a png/svg map)",
-                        path.display(),
-                        s.certified.lattice_points,
-                        dot::MAX_POINTS
-                    ));
-                }
+                dot::fits(&s.certified, path)?;
                 let a = crate::abstraction::build(&s.certified);
                 let text = dot::dot(&a, ctl)?;
                 write_atomic(path, text.as_bytes()).map_err(err)?;
