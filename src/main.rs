@@ -216,6 +216,14 @@ fn run(cli: Cli) -> ExitCode {
     let checked_with_controller = |controller: &std::path::Path| {
         let c = driver::check(&src.text).map_err(|errors| fail(&src, &errors, false))?;
         let ctl = controller_for(controller, &src)?;
+        // Every header field must be the spec's (verify and simulate use the spec's values).
+        if let Some(why) = swc::verify::header_mismatch(&c, &ctl) {
+            err_line!(
+                "error: `{}` is not this spec's controller: {why}; run `swc synth` again",
+                controller.display()
+            );
+            return Err(ExitCode::from(1));
+        }
         Ok::<_, ExitCode>((c, ctl))
     };
     let mut out = std::io::stdout().lock();
@@ -443,13 +451,6 @@ fn run(cli: Cli) -> ExitCode {
                 Ok(pair) => pair,
                 Err(code) => return code,
             };
-            if ctl.shape != c.lattice.shape() || ctl.lo != c.lattice.lo {
-                err_line!(
-                    "error: `{}` has another lattice than the spec",
-                    controller.display()
-                );
-                return ExitCode::from(1);
-            }
             match swc::verify::verify(&c, &ctl) {
                 Ok(v) => {
                     let _ = writeln!(

@@ -1,7 +1,9 @@
 //! `swc verify SPEC CTRL`: an independent check that a controller file does what it claims for
 //! its spec, without the abstraction or synthesis code.
 //!
-//! The posts are recomputed from the spec with nalgebra's matrix–vector product (not the
+//! First every header field of the file (lattice, η, ε, τs, dwell, names, problem) must be the
+//! spec's ([`header_mismatch`]; the CLI refuses the file otherwise, for `simulate` too). Then the
+//! posts are recomputed from the spec with nalgebra's matrix–vector product (not the
 //! abstraction's unrolled loops), successors are found by scanning a box of lattice points around
 //! each post, and the claims are checked state by state:
 //!
@@ -114,7 +116,76 @@ fn compare_posts(c: &Certified, ctl: &Controller) -> Result<(usize, f64), Failur
     Ok((ctl.points() * nonlinear.len(), worst))
 }
 
-/// Checks `ctl` against the spec `c` it claims to be for (the caller checks the spec hash).
+/// The first field of the controller file that differs from what the spec gives, as "field:
+/// file value, spec value" — `None` if every one agrees. The spec hash says which spec the file
+/// claims to be for; this says whether its contents are that spec's: the lattice (spacing,
+/// corner, shape), η, ε, τs, the dwell time, the names, and the problem (a safety controller
+/// carrying a reach-avoid spec's hash is not that spec's controller). Floats are compared bit
+/// for bit: they were copied from the spec's check, not recomputed.
+pub fn header_mismatch(c: &Certified, ctl: &Controller) -> Option<String> {
+    let s = &c.system;
+    let differ = |field: &str, file: String, spec: String| {
+        Some(format!(
+            "{field} is {file} in the file, {spec} for the spec"
+        ))
+    };
+    let states: Vec<String> = s.states.iter().map(|v| v.name.clone()).collect();
+    let modes: Vec<String> = s.modes.iter().map(|m| m.name.clone()).collect();
+    let problem = if s.reach.is_some() {
+        Problem::ReachAvoid
+    } else {
+        Problem::Safety
+    };
+    let floats = [
+        ("the lattice spacing", ctl.spacing, c.lattice.spacing),
+        ("η", ctl.eta, c.eta),
+        ("ε", ctl.epsilon, c.epsilon),
+        ("τs", ctl.tau_s, c.tau_s),
+    ];
+    if ctl.system != s.name {
+        return differ("the system name", ctl.system.clone(), s.name.clone());
+    }
+    if ctl.state_names != states {
+        return differ(
+            "the state variables",
+            ctl.state_names.join(", "),
+            states.join(", "),
+        );
+    }
+    if ctl.mode_names != modes {
+        return differ("the modes", ctl.mode_names.join(", "), modes.join(", "));
+    }
+    for (field, file, spec) in floats {
+        if file.to_bits() != spec.to_bits() {
+            return differ(field, format!("{file:e}"), format!("{spec:e}"));
+        }
+    }
+    if ctl.lo != c.lattice.lo || ctl.shape != c.lattice.shape() {
+        return differ(
+            "the lattice",
+            format!("corner {:?}, shape {:?}", ctl.lo, ctl.shape),
+            format!("corner {:?}, shape {:?}", c.lattice.lo, c.lattice.shape()),
+        );
+    }
+    if ctl.dwell_steps.map(u64::from) != c.dwell_steps {
+        return differ(
+            "the dwell time N",
+            format!("{:?}", ctl.dwell_steps),
+            format!("{:?}", c.dwell_steps),
+        );
+    }
+    if ctl.problem != problem || ctl.steps.is_some() != s.reach.is_some() {
+        return differ(
+            "the problem",
+            ctl.problem.name().into(),
+            problem.name().into(),
+        );
+    }
+    None
+}
+
+/// Checks `ctl` against the spec `c` it claims to be for (the caller checks the spec hash and
+/// [`header_mismatch`]).
 /// The semantics is the controller's own.
 pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
     let semantics = ctl.semantics;

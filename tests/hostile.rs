@@ -220,3 +220,65 @@ fn what_the_check_can_refuse_is_refused_before_synthesis() {
     assert!(err.contains("DOT output is limited"), "{err}");
     assert!(!bin.exists() && !dot.exists(), "nothing written");
 }
+
+/// `verify` and `simulate` trust nothing in the file but its bytes: a field changed (with the
+/// checksum recomputed, so the file is well-formed) is caught, field by field.
+#[test]
+fn verify_compares_every_header_field_with_the_spec() {
+    let spec = "specs/boost_coarse.sw";
+    let good = temp("good.bin");
+    let (code, _, err) = swc(&["synth", spec, "-o", good.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let ctl = swc::emit::bin::read(&good).unwrap();
+    type Edit = fn(&mut swc::controller::Controller);
+    let edits: [(&str, Edit); 8] = [
+        ("spacing", |c| c.spacing /= 2.0),
+        ("τs", |c| c.tau_s *= 2.0),
+        ("ε", |c| c.epsilon *= 1000.0),
+        ("η", |c| c.eta *= 1.0 + 1e-12),
+        ("modes", |c| c.mode_names[0] = "other".into()),
+        ("state variables", |c| c.state_names[1] = "renamed".into()),
+        ("system name", |c| c.system = "another".into()),
+        ("lattice", |c| c.lo[0] += 1),
+    ];
+    for (field, edit) in edits {
+        let mut bad = ctl.clone();
+        edit(&mut bad);
+        let path = temp("bad.bin");
+        swc::emit::bin::write(&bad, &path).unwrap();
+        for cmd in ["verify", "simulate"] {
+            let mut args = vec![cmd, spec, path.to_str().unwrap()];
+            if cmd == "simulate" {
+                args.push("--from=1.4,5.7");
+            }
+            let (code, _, err) = swc(&args);
+            assert_eq!(code, 1, "{field} {cmd}: {err}");
+            assert!(
+                err.contains("not this spec's controller") && err.contains(field),
+                "{field}: {err}"
+            );
+        }
+    }
+    // A safety controller carrying the hash of the reach-avoid spec it was derived from.
+    let reach = std::fs::read_to_string("tests/cases/ok/reach_avoid.sw").unwrap();
+    let safety: String = reach
+        .lines()
+        .filter(|l| !l.starts_with("reach"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let sp = temp("safety.sw");
+    std::fs::write(&sp, &safety).unwrap();
+    let bin = temp("safety.bin");
+    let (code, _, err) = swc(&["synth", sp.to_str().unwrap(), "-o", bin.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let mut c = swc::emit::bin::read(&bin).unwrap();
+    c.spec_hash = swc::controller::spec_hash(&reach);
+    swc::emit::bin::write(&c, &bin).unwrap();
+    let (code, _, err) = swc(&[
+        "verify",
+        "tests/cases/ok/reach_avoid.sw",
+        bin.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("the problem is safety"), "{err}");
+}
