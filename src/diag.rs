@@ -298,6 +298,14 @@ pub enum Error {
     },
     /// The lattice has more points than can be indexed or stored.
     LatticeTooLarge { at: Span, points: f64, spacing: f64 },
+    /// More symbolic states than the abstraction can index.
+    TooManyStates {
+        at: Span,
+        dwell: Option<Span>,
+        states: u128,
+        points: u128,
+        limit: u128,
+    },
 }
 
 /// The rendered form of an [`Error`]: code, message, labelled spans, help.
@@ -934,6 +942,41 @@ impl Error {
                 vec![(*at, "this precision sets the lattice".into())],
                 Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ — or raise the budget with --max-memory".into()),
             ),
+            TooManyStates {
+                at,
+                dwell,
+                states,
+                points,
+                limit,
+            } => {
+                let mut labels = vec![(
+                    *at,
+                    format!("{} lattice points", crate::report::count(*points)),
+                )];
+                if let Some(d) = dwell {
+                    labels.push((
+                        *d,
+                        format!(
+                            "× modes × N = {} symbolic states",
+                            crate::report::count(*states)
+                        ),
+                    ));
+                }
+                d(
+                    "swc::lattice::too_many_states",
+                    format!(
+                        "the abstraction would have {} symbolic states; swc indexes at most {}",
+                        crate::report::count(*states),
+                        crate::report::count(*limit)
+                    ),
+                    labels,
+                    Some(if dwell.is_some() {
+                        "choose a shorter dwell time (the states are lattice points × modes × N) or a coarser lattice (a larger η or ε)".into()
+                    } else {
+                        "choose a coarser lattice (a larger η or ε) or a smaller domain".into()
+                    }),
+                )
+            }
             LatticeTooLarge { at, points, spacing } => d(
                 "swc::lattice::too_large",
                 format!("the lattice would have {} points (spacing {})", g(*points), g(*spacing)),

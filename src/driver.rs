@@ -102,14 +102,7 @@ pub fn synthesize(
     let t = Instant::now();
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
-    // Every index of the abstraction and the games is a u32.
-    if certified.symbolic_states >= 1 << 32 {
-        return Err(vec![Error::LatticeTooLarge {
-            at: certified.system.precision.span,
-            points: certified.symbolic_states as f64,
-            spacing: certified.lattice.spacing,
-        }]);
-    }
+    // (The u32 limit on symbolic states is `check`'s: `certify::MAX_SYMBOLIC_STATES`.)
     if certified.memory_estimate > max_memory {
         return Err(vec![Error::MemoryBudget {
             at: certified.system.precision.span,

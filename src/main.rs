@@ -441,7 +441,7 @@ fn run(cli: Cli) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Some(v) => {
-                    err_line!("error: a guarantee was broken: {v:?}");
+                    err_line!("error: a guarantee was broken: {v}");
                     ExitCode::from(1)
                 }
             }

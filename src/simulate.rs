@@ -70,6 +70,45 @@ pub enum Violation {
     NotReached { bound: usize },
 }
 
+impl std::fmt::Display for Violation {
+    /// What broke, in words (the periods are sampling instants k·τs).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Violation::Distance { k, distance } => write!(
+                f,
+                "at period {k} the plant was {} from the symbolic state, more than ε",
+                crate::report::num(*distance)
+            ),
+            Violation::LeftSafe { k } => {
+                write!(f, "at period {k} the plant left the guaranteed safe set")
+            }
+            Violation::EnteredAvoid { k } => {
+                write!(
+                    f,
+                    "at period {k} the plant entered a guaranteed avoided box"
+                )
+            }
+            Violation::Between { t } => write!(
+                f,
+                "at time {} (between two samples) the plant left what holds at every time",
+                crate::report::num(*t)
+            ),
+            Violation::Dwell { k, periods } => write!(
+                f,
+                "at period {k} the mode switched after {periods} periods, before the dwell time"
+            ),
+            Violation::Stuck { k } => write!(
+                f,
+                "at period {k} the controller had no allowed mode with a winning successor"
+            ),
+            Violation::NotReached { bound } => write!(
+                f,
+                "the target was not reached within {bound} periods, the bound the controller promises"
+            ),
+        }
+    }
+}
+
 /// Why a simulation could not start.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StartError {

@@ -513,6 +513,7 @@ fn random_specs_hold_exactly() {
                     Error::NotDecreasing { .. }
                         | Error::NotPositive { .. }
                         | Error::LatticeTooLarge { .. }
+                        | Error::TooManyStates { .. }
                 )),
                 "{text}\n{e:?}"
             ),

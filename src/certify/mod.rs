@@ -161,6 +161,9 @@ pub struct Certified {
     pub region: Option<nonlinear::Region>,
 }
 
+/// The most symbolic states an abstraction may have: every index is a u32 (2³² − 1).
+pub const MAX_SYMBOLIC_STATES: u128 = (1 << 32) - 1;
+
 /// Checks the theorem conditions and derives the abstraction's parameters.
 pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     let mut errors = Vec::new();
@@ -336,6 +339,17 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         None => lattice_points,
         Some(n) => lattice_points * system.modes.len() as u128 * n as u128,
     };
+    // Every index of the abstraction and the games is a u32: refused here, by `check`, so that
+    // `check` accepts exactly what `synth` can build.
+    if symbolic_states > MAX_SYMBOLIC_STATES {
+        return Err(vec![Error::TooManyStates {
+            at: system.precision.span,
+            dwell: system.dwell.map(|d| d.span),
+            states: symbolic_states,
+            points: lattice_points,
+            limit: MAX_SYMBOLIC_STATES,
+        }]);
+    }
     let memory_estimate = memory_estimate(
         lattice_points,
         system.modes.len(),

@@ -234,20 +234,25 @@ pub fn controller_map(
     let fig = Figure::new(ctl, &panels, trajectory)?;
     match format {
         Format::Png => {
-            let tmp = temp_path(path, "png")?;
-            let result = (|| {
-                let root = BitMapBackend::new(&tmp, (fig.width, fig.height)).into_drawing_area();
+            // Drawn into memory and encoded here, then written like every artifact
+            // (`write_atomic`: links followed, devices written through, exclusive temp files).
+            let (w, h) = (fig.width, fig.height);
+            let mut rgb = vec![0u8; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
                 draw(&root, ctl, &panels, &fig, trajectory, format)?;
-                root.present().map_err(|e| e.to_string())
-            })();
-            let result = result.and_then(|()| {
-                std::fs::rename(&tmp, path)
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
-            });
-            if result.is_err() {
-                let _ = std::fs::remove_file(&tmp);
+                root.present().map_err(|e| e.to_string())?;
             }
-            result
+            let mut encoded = Vec::new();
+            {
+                let mut enc = png::Encoder::new(&mut encoded, w, h);
+                enc.set_color(png::ColorType::Rgb);
+                enc.set_depth(png::BitDepth::Eight);
+                let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+                writer.write_image_data(&rgb).map_err(|e| e.to_string())?;
+            }
+            super::write_atomic(path, &encoded)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))
         }
         Format::Svg => {
             let mut svg = String::new();
@@ -261,17 +266,6 @@ pub fn controller_map(
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))
         }
     }
-}
-
-/// A temporary file next to `path` whose extension tells the PNG encoder the format.
-fn temp_path(path: &Path, ext: &str) -> Result<std::path::PathBuf, String> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| format!("{} is not a file name", path.display()))?;
-    let mut tmp = std::ffi::OsString::from(".");
-    tmp.push(name);
-    tmp.push(format!(".{}.tmp.{ext}", std::process::id()));
-    Ok(path.with_file_name(tmp))
 }
 
 // ---------------------------------------------------------------------------------------------
