@@ -226,6 +226,14 @@ pub enum Error {
     // ---- time ---------------------------------------------------------------------------
     /// τd is not an integer multiple of τs.
     DwellNotMultiple { at: Span, tau_d: f64, tau_s: f64 },
+    /// N = τd/τs beyond the largest dwell count (2³² − 1).
+    DwellTooLong { at: Span, steps: f64 },
+    /// η = f·ε − e ≤ 0 for the given ε.
+    EtaNotPositive {
+        at: Span,
+        factor_epsilon: f64,
+        flow_error: f64,
+    },
     /// ‖[A b]‖·τs so large that the flow over one period cannot be computed (or is meaningless
     /// in floating point).
     FlowOutOfRange {
@@ -671,12 +679,14 @@ impl Error {
                 actual,
             } => d(
                 "swc::certificate::kappa_overclaimed",
-                format!(
-                    "claimed κ = {} is larger than the true rate of mode `{mode}`, {}",
-                    g(*claimed),
-                    g(*actual)
-                ),
-                vec![(*at, format!("mode `{mode}` only achieves κ = {}", g(*actual)))],
+                {
+                    let (c, a) = g2(*claimed, *actual);
+                    format!("claimed κ = {c} is larger than the true rate of mode `{mode}`, {a}")
+                },
+                vec![(
+                    *at,
+                    format!("mode `{mode}` only achieves κ = {}", g2(*claimed, *actual).1),
+                )],
                 Some(format!(
                     "claim at most κ = {} (or remove the claim: swc computes κ itself)",
                     crate::report::floor_sig(*actual, 6)
@@ -806,6 +816,33 @@ impl Error {
                     (*sampling, "over this sampling period".into()),
                 ],
                 Some("the matrix exponential is not computed reliably at this scale: rescale the state or time units, or choose a sampling period closer to the modes' time constants".into()),
+            ),
+            DwellTooLong { at, steps } => d(
+                "swc::time::dwell_too_long",
+                format!(
+                    "dwell time of N = τd/τs = {} periods: swc counts at most 2³² − 1 periods",
+                    g(*steps)
+                ),
+                vec![(*at, format!("N = {}", g(*steps)))],
+                Some("the dwell-time abstraction has lattice points × modes × N states: choose a dwell time of a few periods".into()),
+            ),
+            EtaNotPositive {
+                at,
+                factor_epsilon,
+                flow_error,
+            } => d(
+                "swc::value::not_positive",
+                format!(
+                    "the derived η = f·ε − e is not positive: f·ε = {} and e = {}",
+                    g(*factor_epsilon),
+                    g(*flow_error)
+                ),
+                vec![(*at, "this ε".into())],
+                Some(if *factor_epsilon > 0.0 && *factor_epsilon < *flow_error * 1e-3 {
+                    "the theorem's factor f is tiny (κ is small against 1/τs, e.g. a small claimed `kappa`, or μ close to its bound): raise κ, the dwell time or ε".into()
+                } else {
+                    "ε is below the flow's numerical error: choose a larger ε".into()
+                }),
             ),
             DwellNotMultiple { at, tau_d, tau_s } => d(
                 "swc::time::dwell_not_multiple",

@@ -15,10 +15,12 @@ pub struct Source {
 
 /// Decodes spec bytes; invalid UTF-8 is an error pointing at the first bad byte.
 pub fn decode(name: &str, bytes: &[u8]) -> Result<Source, (Source, Vec<Error>)> {
+    // A UTF-8 byte-order mark (some editors write one) is not part of the spec.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     match std::str::from_utf8(bytes) {
         Ok(t) => Ok(Source {
             name: name.to_string(),
-            text: t.to_string(),
+            text: line_ends(t),
         }),
         Err(e) => {
             let at = e.valid_up_to();
@@ -35,6 +37,25 @@ pub fn decode(name: &str, bytes: &[u8]) -> Result<Source, (Source, Vec<Error>)> 
             ))
         }
     }
+}
+
+/// Old Mac line ends (a lone CR) read as LF, byte for byte (so every offset stays the same):
+/// a `//` comment ends at the end of its line, and errors are reported on the right line.
+fn line_ends(t: &str) -> String {
+    if !t.contains('\r') {
+        return t.to_string();
+    }
+    let b = t.as_bytes();
+    let out: Vec<u8> = (0..b.len())
+        .map(|i| {
+            if b[i] == b'\r' && b.get(i + 1) != Some(&b'\n') {
+                b'\n'
+            } else {
+                b[i]
+            }
+        })
+        .collect();
+    String::from_utf8(out).unwrap_or_else(|_| t.to_string())
 }
 
 /// Stage 1.

@@ -126,6 +126,21 @@ enum Command {
     },
 }
 
+impl Command {
+    /// The subcommand's name, for messages.
+    fn name(&self) -> &'static str {
+        match self {
+            Command::Check { .. } => "check",
+            Command::Synth { .. } => "synth",
+            Command::Simulate { .. } => "simulate",
+            Command::Plot { .. } => "plot",
+            Command::Verify { .. } => "verify",
+            Command::Info { .. } => "info",
+            Command::Debug { .. } => "debug",
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum PolicyArg {
     /// Keep the current mode whenever it is allowed.
@@ -179,6 +194,14 @@ fn run(cli: Cli) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    if bytes.starts_with(&swc::emit::bin::MAGIC) {
+        err_line!(
+            "error: `{}` is a controller file, not a spec: the spec comes first (swc {} SPEC CTRL)",
+            path.display(),
+            cli.command.name()
+        );
+        return ExitCode::from(2);
+    }
     let name = path.display().to_string();
     let fail = |src: &driver::Source, errors: &[diag::Error], json: bool| {
         err_text!(

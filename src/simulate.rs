@@ -493,7 +493,9 @@ pub fn parse_csv(
         let num = |s: &str| {
             s.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("line {}: `{s}` is not a number", k + 2))
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("line {}: `{s}` is not a finite number", k + 2))
         };
         let x = (1..=n).map(|i| num(f[i])).collect::<Result<Vec<_>, _>>()?;
         let q = if is_sample {

@@ -514,6 +514,7 @@ fn random_specs_hold_exactly() {
                         | Error::NotPositive { .. }
                         | Error::LatticeTooLarge { .. }
                         | Error::TooManyStates { .. }
+                        | Error::EtaNotPositive { .. }
                 )),
                 "{text}\n{e:?}"
             ),

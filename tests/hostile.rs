@@ -282,3 +282,62 @@ fn verify_compares_every_header_field_with_the_spec() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("the problem is safety"), "{err}");
 }
+
+#[test]
+fn messages_name_the_real_cause() {
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        "x.xml",
+        "--format",
+        "xml",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown format `xml` (--format)"), "{err}");
+    // verify with its arguments swapped.
+    let bin = temp("swap.bin");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = swc(&["verify", bin.to_str().unwrap(), "specs/boost_coarse.sw"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("is a controller file, not a spec"), "{err}");
+    // A trajectory with a NaN row is refused by `plot`.
+    let csv = temp("nan.csv");
+    let (code, _, err) = swc(&[
+        "simulate",
+        "specs/boost_coarse.sw",
+        bin.to_str().unwrap(),
+        "--from=1.45,5.77",
+        "--steps",
+        "3",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let cols: Vec<String> = lines[2].split(',').map(String::from).collect();
+    lines[2] = std::iter::once(cols[0].clone())
+        .chain(std::iter::once("NaN".to_string()))
+        .chain(cols[2..].iter().cloned())
+        .collect::<Vec<_>>()
+        .join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let png = temp("nan.png");
+    let (code, _, err) = swc(&[
+        "plot",
+        bin.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--trajectory",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("not a finite number"), "{err}");
+}

@@ -528,7 +528,10 @@ fn jacobians_of_affine_der_forms_equal_the_recognised_a() {
     files.sort();
     let mut modes = 0;
     for path in files {
-        let src = std::fs::read_to_string(&path).unwrap();
+        // As the CLI reads it (a byte-order mark dropped, CR line ends read as LF).
+        let src = swc::driver::decode("", &std::fs::read(&path).unwrap())
+            .unwrap()
+            .text;
         let system = model::lower(&syntax::parse(&src).unwrap()).unwrap();
         for (name, rhs) in der_forms(&src) {
             let mode = system.modes.iter().find(|m| m.name == name).unwrap();

@@ -802,8 +802,11 @@ fn decreasing(
 fn dwell_multiple(tau_d: f64, tau_s: f64, at: Span) -> Result<u64, Vec<Error>> {
     let r = tau_d / tau_s;
     let n = r.round();
-    if n < 1.0 || (r - n).abs() > 1e-9 * r.max(1.0) || n > u32::MAX as f64 {
+    if n < 1.0 || (r - n).abs() > 1e-9 * r.max(1.0) {
         return Err(vec![Error::DwellNotMultiple { at, tau_d, tau_s }]);
+    }
+    if n > u32::MAX as f64 {
+        return Err(vec![Error::DwellTooLong { at, steps: n }]);
     }
     Ok(n as u64)
 }
@@ -980,10 +983,10 @@ fn precision(
         (Some(eps), None) => {
             let eta = max_eta(eps.value);
             if !(eta > 0.0 && admissible(eta, eps.value)) {
-                return Err(vec![Error::NotPositive {
+                return Err(vec![Error::EtaNotPositive {
                     at: eps.span,
-                    what: "the derived η (ε is below the flow's numerical error)",
-                    value: eta,
+                    factor_epsilon: (Interval::point(factor) * eps.value).lo(),
+                    flow_error: e,
                 }]);
             }
             Ok((eta, eps.value))

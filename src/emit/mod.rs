@@ -166,11 +166,14 @@ impl Format {
                 .unwrap_or("")
                 .to_string(),
         };
-        Format::named(&name).ok_or_else(|| {
-            format!(
+        Format::named(&name).ok_or_else(|| match forced {
+            Some(f) => format!(
+                "unknown format `{f}` (--format): use one of bin, json, csv, c, scots, dot, png, svg"
+            ),
+            None => format!(
                 "cannot tell the format of `{}` (`{name}`): use one of the extensions bin, json, csv, c, scots, dot, png, svg, or --format",
                 path.display()
-            )
+            ),
         })
     }
 }

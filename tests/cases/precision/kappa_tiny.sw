@@ -1,0 +1,9 @@
+// A claimed κ = 10⁻³⁰⁰ makes the factor f tiny: η = f·ε − e ≤ 0 is blamed on f, not on ε (issue 14).
+system t
+state x, y
+mode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }
+mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }
+lyapunov common quadratic { M = [[1, 0], [0, 1]]; kappa = 1e-300 }
+sampling 0.5
+precision epsilon = 0.5
+domain [-2, 2] x [-2, 2]
