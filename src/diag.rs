@@ -291,6 +291,8 @@ pub enum Error {
         what: &'static str,
         disjoint: bool,
     },
+    /// No lattice point of the target is in safe ∖ avoid.
+    TargetUnsafe { at: Span, spacing: f64 },
     /// A box that contains no lattice point.
     NoLatticePoint {
         at: Span,
@@ -962,6 +964,12 @@ impl Error {
                 format!("the {what} contains no lattice point"),
                 vec![(*at, format!("no point of the lattice (spacing {}) lies in here", g(*spacing)))],
                 Some("enlarge the box, or choose a smaller η".into()),
+            ),
+            TargetUnsafe { at, spacing } => d(
+                "swc::set::target_unsafe",
+                "no lattice point of the target is in the safe set outside the avoid boxes: it can never be reached".into(),
+                vec![(*at, format!("every lattice point here (spacing {}) is outside `safe` or inside `avoid`", g(*spacing)))],
+                Some("move the target into the safe set and out of the avoid boxes (or shrink the avoid boxes)".into()),
             ),
             MemoryBudget {
                 at,

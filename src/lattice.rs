@@ -44,6 +44,60 @@ impl IndexBox {
             .all(|(k, (l, h))| l <= k && k <= h)
     }
 
+    /// Whether some point of this box lies in none of `holes`, decided exactly: the holes'
+    /// edges cut the box into at most (2k + 1)ⁿ cells, each inside a hole or outside all, and a
+    /// cell is tested by one of its points. `None` if that would be more than `max_cells` cells.
+    pub fn has_point_outside(&self, holes: &[IndexBox], max_cells: u128) -> Option<bool> {
+        if self.is_empty() {
+            return Some(false);
+        }
+        let n = self.lo.len();
+        // Per axis, the starts of the cells: the box's low end and every hole edge inside it.
+        let cuts: Vec<Vec<i64>> = (0..n)
+            .map(|i| {
+                let mut c = vec![self.lo[i]];
+                for h in holes.iter().filter(|h| !h.is_empty()) {
+                    for x in [h.lo[i], h.hi[i].saturating_add(1)] {
+                        if x > self.lo[i] && x <= self.hi[i] {
+                            c.push(x);
+                        }
+                    }
+                }
+                c.sort_unstable();
+                c.dedup();
+                c
+            })
+            .collect();
+        let cells = cuts
+            .iter()
+            .try_fold(1u128, |acc, c| acc.checked_mul(c.len() as u128))?;
+        if cells > max_cells {
+            return None;
+        }
+        let mut digit = vec![0usize; n];
+        let mut point = vec![0i64; n];
+        loop {
+            for i in 0..n {
+                point[i] = cuts[i][digit[i]];
+            }
+            if !holes.iter().any(|h| h.contains(&point)) {
+                return Some(true);
+            }
+            let mut i = 0;
+            loop {
+                if i == n {
+                    return Some(false);
+                }
+                digit[i] += 1;
+                if digit[i] < cuts[i].len() {
+                    break;
+                }
+                digit[i] = 0;
+                i += 1;
+            }
+        }
+    }
+
     /// Clipped to `other`.
     pub fn intersect(&self, other: &IndexBox) -> IndexBox {
         IndexBox {
@@ -257,5 +311,42 @@ mod tests {
     fn huge_indices_are_refused() {
         assert_eq!(index_at_or_above(1e300, 1e-10), None);
         assert_eq!(index_at_or_above(f64::NAN, 1.0), None);
+    }
+
+    #[test]
+    fn points_outside_holes_are_found_exactly() {
+        let b = |lo: [i64; 2], hi: [i64; 2]| IndexBox {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+        };
+        let target = b([0, 0], [9, 9]);
+        // Two holes that together cover the box, and one that leaves a corner.
+        let cover = [b([0, 0], [9, 4]), b([-5, 5], [20, 9])];
+        assert_eq!(target.has_point_outside(&cover, 1000), Some(false));
+        let corner = [b([0, 0], [9, 4]), b([0, 5], [8, 9])];
+        assert_eq!(target.has_point_outside(&corner, 1000), Some(true));
+        // Brute force on random holes.
+        let mut seed = 7u64;
+        let mut next = |m: i64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as i64).rem_euclid(m)
+        };
+        for _ in 0..300 {
+            let holes: Vec<IndexBox> = (0..3)
+                .map(|_| {
+                    let (a, c) = (next(12) - 1, next(12) - 1);
+                    b([a, c], [a + next(8), c + next(8)])
+                })
+                .collect();
+            let brute =
+                (0..=9).any(|x| (0..=9).any(|y| !holes.iter().any(|h| h.contains(&[x, y]))));
+            assert_eq!(
+                target.has_point_outside(&holes, 1000),
+                Some(brute),
+                "{holes:?}"
+            );
+        }
     }
 }

@@ -1076,6 +1076,26 @@ fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Ve
         .reach
         .as_ref()
         .map(|r| on_lattice("target set", r, true));
+    // A target with no lattice point in safe ∖ avoid can never be reached: said here, not by an
+    // empty winning set after synthesis. Decided exactly on the boxes (skipped, never guessed,
+    // past 10⁶ cells).
+    if let (Some(targets), true) = (&reach, errors.is_empty()) {
+        let reachable = targets.iter().any(|t| {
+            safe.iter().any(|sb| {
+                t.intersect(sb)
+                    .has_point_outside(&avoid, 1_000_000)
+                    .unwrap_or(true)
+            })
+        });
+        if !reachable {
+            if let Some(boxes) = &system.reach {
+                errors.push(Error::TargetUnsafe {
+                    at: boxes[0].span,
+                    spacing: h,
+                });
+            }
+        }
+    }
     if errors.is_empty() {
         Ok((safe, avoid, reach))
     } else {

@@ -1,0 +1,11 @@
+// A target partly inside an avoid box: the rest of it is reachable, accepted (issue 14).
+system t
+state x, y
+mode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }
+mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }
+lyapunov common quadratic { M = [[1, 0], [0, 1]] }
+sampling 0.5
+precision epsilon = 0.5
+domain [-2, 2] x [-2, 2]
+avoid [-1, 1] x [-1, 1]
+reach [0.5, 1.5] x [-0.5, 0.5]
