@@ -1122,14 +1122,22 @@ pub fn memory_estimate(
     symbolic_states: u128,
     reach: bool,
 ) -> u128 {
+    // Saturating throughout: a huge estimate must stay huge, never wrap to a small one.
     let m = modes as u128;
-    let transitions = points * m * ball_cells(n).ceil() as u128;
-    let graphs = 2 * (4 * points * m + 4 * transitions);
-    let game = points * m * (dwell_steps + m)
-        + 4 * symbolic_states
-        + if reach { 5 * symbolic_states } else { 0 };
-    let output = 2 * symbolic_states * modes.div_ceil(8) as u128;
-    graphs + game + output
+    // A post has at most as many successors as there are lattice points (in 50-D the η-ball
+    // holds ~10¹⁰ cells, but a 1-point lattice has 1).
+    let per_post = (ball_cells(n).ceil() as u128).min(points).max(1);
+    let mul = |a: u128, b: u128| a.saturating_mul(b);
+    let transitions = mul(mul(points, m), per_post);
+    let graphs = mul(
+        2,
+        mul(4, mul(points, m)).saturating_add(mul(4, transitions)),
+    );
+    let game = mul(mul(points, m), dwell_steps.saturating_add(m))
+        .saturating_add(mul(4, symbolic_states))
+        .saturating_add(if reach { mul(5, symbolic_states) } else { 0 });
+    let output = mul(mul(2, symbolic_states), modes.div_ceil(8) as u128);
+    graphs.saturating_add(game).saturating_add(output)
 }
 
 /// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean
@@ -1161,6 +1169,26 @@ mod tests {
         assert!((ball_cells(2) - std::f64::consts::PI / 2.0).abs() < 1e-12);
         let r3: f64 = 3f64.sqrt() / 2.0;
         assert!((ball_cells(3) - 4.0 / 3.0 * std::f64::consts::PI * r3.powi(3)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn memory_estimates_do_not_wrap() {
+        // 150 state variables: the η-ball's cell count is astronomically large; the estimate
+        // must saturate, not wrap to something small.
+        let e = memory_estimate(1 << 40, 2, 150, 1, 1 << 40, false);
+        assert!(e > 1 << 80, "{e}");
+        let e = memory_estimate(
+            u128::MAX / 2,
+            200,
+            150,
+            u32::MAX as u128,
+            u128::MAX / 2,
+            true,
+        );
+        assert_eq!(e, u128::MAX);
+        // A 1-point lattice in 50-D: one successor at most, a few bytes.
+        let e = memory_estimate(1, 2, 50, 1, 1, false);
+        assert!(e < 1000, "{e}");
     }
 
     #[test]
