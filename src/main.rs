@@ -435,6 +435,16 @@ fn run(cli: Cli) -> ExitCode {
                 report::num(c.epsilon)
             );
             let _ = writeln!(out, "  switches          {switches}");
+            // `--mode` names the current mode at the start; the controller may not allow it.
+            if let (Some(p), Some(first)) = (mode0, t.samples.first()) {
+                if first.mode != p {
+                    let _ = writeln!(
+                        out,
+                        "  note              mode `{}` (--mode) is not allowed at the start; the controller applied `{}` first",
+                        ctl.mode_names[p], ctl.mode_names[first.mode]
+                    );
+                }
+            }
             match (t.reached, t.bound) {
                 (Some(k), Some(b)) => {
                     let _ = writeln!(

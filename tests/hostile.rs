@@ -341,3 +341,38 @@ fn messages_name_the_real_cause() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("not a finite number"), "{err}");
 }
+
+/// `simulate --mode` names the current mode at the start; where the controller does not allow
+/// it, the run says which mode it applied instead (it used to be silent).
+#[test]
+fn simulate_says_when_the_requested_mode_is_not_allowed() {
+    let bin = temp("mode.bin");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let run = |mode: &str| {
+        swc(&[
+            "simulate",
+            "specs/boost_coarse.sw",
+            bin.to_str().unwrap(),
+            "--from=1.31,5.79",
+            "--mode",
+            mode,
+            "--steps",
+            "3",
+        ])
+    };
+    let (code, out, err) = run("2");
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("mode `2` (--mode) is not allowed at the start"),
+        "{out}"
+    );
+    let (code, out, _) = run("1");
+    assert_eq!(code, 0);
+    assert!(!out.contains("not allowed at the start"), "{out}");
+}
