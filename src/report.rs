@@ -788,6 +788,23 @@ pub fn json(c: &Certified) -> Value {
     })
 }
 
+/// One line per allowed-mode set with its count of winning states, the counts in one column
+/// (16 wide, wider for long mode names).
+fn breakdown_lines(o: &mut String, breakdown: &[(Vec<u8>, usize)], names: &[String]) {
+    let labels: Vec<String> = breakdown
+        .iter()
+        .map(|(mask, _)| mode_set(mask, names))
+        .collect();
+    let width = labels
+        .iter()
+        .map(|l| l.chars().count() + 1)
+        .fold(16, usize::max);
+    for (label, (_, k)) in labels.iter().zip(breakdown) {
+        let pad = width - label.chars().count();
+        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
+    }
+}
+
 /// "mode 1 only", "both", "modes 1, 3": the words for one allowed-mode set.
 pub fn mode_set(mask: &[u8], names: &[String]) -> String {
     let chosen: Vec<&str> = (0..names.len())
@@ -843,19 +860,7 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
         count(winning as u128),
         100.0 * winning as f64 / states.max(1) as f64
     );
-    let labels: Vec<String> = breakdown
-        .iter()
-        .map(|(mask, _)| mode_set(mask, &c.mode_names))
-        .collect();
-    // One column for the counts: 16 wide as before, wider for long mode names.
-    let width = labels
-        .iter()
-        .map(|l| l.chars().count() + 1)
-        .fold(16, usize::max);
-    for (label, (_, k)) in labels.iter().zip(&breakdown) {
-        let pad = width - label.chars().count();
-        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
-    }
+    breakdown_lines(&mut o, &breakdown, &c.mode_names);
     if let Some(steps) = &c.steps {
         let max = steps
             .iter()
@@ -967,19 +972,7 @@ pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usiz
     let breakdown = crate::synthesis::breakdown(c);
     let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(o, "  winning states   {}", count(winning as u128));
-    let labels: Vec<String> = breakdown
-        .iter()
-        .map(|(mask, _)| mode_set(mask, &c.mode_names))
-        .collect();
-    // One column for the counts: 16 wide as before, wider for long mode names.
-    let width = labels
-        .iter()
-        .map(|l| l.chars().count() + 1)
-        .fold(16, usize::max);
-    for (label, (_, k)) in labels.iter().zip(&breakdown) {
-        let pad = width - label.chars().count();
-        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
-    }
+    breakdown_lines(&mut o, &breakdown, &c.mode_names);
     o
 }
 
