@@ -9,23 +9,7 @@
 
 use crate::syntax::ast::Semantics;
 
-/// Which game was solved.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Problem {
-    /// Stay in safe ∖ avoid forever.
-    Safety,
-    /// Reach the target while staying in safe ∖ avoid.
-    ReachAvoid,
-}
-
-impl Problem {
-    pub fn name(self) -> &'static str {
-        match self {
-            Problem::Safety => "safety",
-            Problem::ReachAvoid => "reach-avoid",
-        }
-    }
-}
+pub use crate::model::Problem;
 
 /// Steps-to-target of a state that cannot reach the target.
 pub const UNREACHABLE: u32 = u32::MAX;
@@ -53,7 +37,8 @@ pub struct Controller {
     /// Per symbolic state, `mask_bytes()` bytes: bit p (byte p / 8, bit p % 8) set iff mode p is
     /// allowed. All zero: the state is not winning.
     pub allowed: Vec<u8>,
-    /// Reach-avoid only: steps to the target per symbolic state ([`UNREACHABLE`] if losing).
+    /// Every problem but safety: per symbolic state the steps to its goal ([`UNREACHABLE`] if
+    /// losing; [`Problem::goal`] says what the goal is, where the steps are 0).
     pub steps: Option<Vec<u32>>,
 }
 

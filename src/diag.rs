@@ -293,6 +293,12 @@ pub enum Error {
     },
     /// No lattice point of the target is in safe ∖ avoid.
     TargetUnsafe { at: Span, spacing: f64 },
+    /// Two target statements of different kinds (`reach`, `stay`, `recur`): one objective each.
+    TwoObjectives {
+        at: Span,
+        first: Span,
+        kinds: (&'static str, &'static str),
+    },
     /// A box that contains no lattice point.
     NoLatticePoint {
         at: Span,
@@ -970,6 +976,12 @@ impl Error {
                 "no lattice point of the target is in the safe set outside the avoid boxes: it can never be reached".into(),
                 vec![(*at, format!("every lattice point here (spacing {}) is outside `safe` or inside `avoid`", g(*spacing)))],
                 Some("move the target into the safe set and out of the avoid boxes (or shrink the avoid boxes)".into()),
+            ),
+            TwoObjectives { at, first, kinds } => d(
+                "swc::set::two_objectives",
+                format!("`{}` and `{}` both give a target: a spec states one objective", kinds.0, kinds.1),
+                vec![(*at, format!("`{}` here", kinds.1)), (*first, format!("`{}` first given here", kinds.0))],
+                Some("keep one: `reach T` (get to T), `stay T` (get to T and remain there) or `recur T` (visit T again and again); write two specs for two objectives".into()),
             ),
             MemoryBudget {
                 at,

@@ -921,7 +921,7 @@ pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usiz
     let _ = writeln!(
         o,
         "{path}: swc controller, format version {}",
-        crate::emit::bin::VERSION
+        crate::emit::bin::version_for(c.problem)
     );
     let _ = writeln!(
         o,

@@ -11,6 +11,12 @@
 //!   all its successors winning (`adversarial`) or one (`choice`);
 //! - reach-avoid: every allowed mode of a non-target winning state decreases steps-to-target
 //!   (all successors, or one), and winning states are exactly those with finite steps;
+//! - reach-and-stay: the same outside the states with 0 steps (the goal); those are in the
+//!   target, and each allowed mode there keeps the state in the goal (all successors, or one) —
+//!   so from a winning state the target is reached within its steps and never left after;
+//! - recurrence: 0 steps exactly at the winning target states, each allowed mode there leads
+//!   to winning states, elsewhere it decreases the steps — so the target is visited again
+//!   within 1 + the largest steps of a winning state, for ever;
 //! - with dwell time, the product's successors (q', p', i') of Sec. 4.2.
 //!
 //! Nonlinear modes: every post from every lattice point is recomputed by an adaptive
@@ -131,11 +137,7 @@ pub fn header_mismatch(c: &Certified, ctl: &Controller) -> Option<String> {
     };
     let states: Vec<String> = s.states.iter().map(|v| v.name.clone()).collect();
     let modes: Vec<String> = s.modes.iter().map(|m| m.name.clone()).collect();
-    let problem = if s.reach.is_some() {
-        Problem::ReachAvoid
-    } else {
-        Problem::Safety
-    };
+    let problem = s.problem;
     let floats = [
         ("the lattice spacing", ctl.spacing, c.lattice.spacing),
         ("η", ctl.eta, c.eta),
@@ -174,7 +176,7 @@ pub fn header_mismatch(c: &Certified, ctl: &Controller) -> Option<String> {
             format!("{:?}", c.dwell_steps),
         );
     }
-    if ctl.problem != problem || ctl.steps.is_some() != s.reach.is_some() {
+    if ctl.problem != problem || ctl.steps.is_some() != (problem != Problem::Safety) {
         return differ(
             "the problem",
             ctl.problem.name().into(),
@@ -247,8 +249,15 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                     *b = (*b).max(k);
                 }
                 let target = in_target(&k);
-                if ctl.problem == Problem::ReachAvoid && (my_steps == Some(0)) != target {
-                    return Err(failure(k, p, i, "steps-to-target 0 exactly on the target"));
+                let at_goal = my_steps == Some(0);
+                match ctl.problem {
+                    Problem::ReachAvoid | Problem::Recurrence if at_goal != target => {
+                        return Err(failure(k, p, i, "steps-to-target 0 exactly on the target"));
+                    }
+                    Problem::ReachStay if at_goal && !target => {
+                        return Err(failure(k, p, i, "a state with 0 steps outside the target"));
+                    }
+                    _ => {}
                 }
                 let x = nalgebra::DVector::from_iterator(n, k.iter().map(|&k| k as f64 * h));
                 for a in 0..m {
@@ -283,10 +292,11 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                             let related = d <= c.eta;
                             if let Some(q2) = flat(&cand) {
                                 let t = state(q2, next_mode, next_i);
-                                let good = match (ctl.problem, steps) {
-                                    (Problem::ReachAvoid, Some(st)) if !target => {
-                                        st[t] < my_steps.unwrap_or(0)
-                                    }
+                                // What the successor must be: closer to the goal; at the goal,
+                                // still in it (reach-and-stay) or winning (recurrence).
+                                let good = match (ctl.problem, steps, my_steps) {
+                                    (_, Some(st), Some(k)) if k > 0 => st[t] < k,
+                                    (Problem::ReachStay, Some(st), _) => st[t] == 0,
                                     _ => ctl.is_winning(t),
                                 };
                                 let sure = d <= c.eta - tol;
@@ -312,7 +322,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                             break;
                         }
                     }
-                    if target && ctl.problem == Problem::ReachAvoid {
+                    if at_goal && ctl.problem == Problem::ReachAvoid {
                         continue; // at the target every admissible action is allowed
                     }
                     let ok = match semantics {
@@ -327,15 +337,25 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                             &format!(
                                 "mode {} is allowed, but {}",
                                 ctl.mode_names[a],
-                                match (semantics, ctl.problem) {
-                                    (Semantics::Adversarial, Problem::Safety) =>
+                                match (semantics, ctl.problem, at_goal) {
+                                    (Semantics::Adversarial, Problem::ReachStay, true) =>
+                                        "one of its successors leaves the target's invariant part",
+                                    (Semantics::Choice, Problem::ReachStay, true) =>
+                                        "none of its successors stays in the target's invariant part",
+                                    (Semantics::Adversarial, Problem::Safety, _)
+                                    | (Semantics::Adversarial, Problem::Recurrence, true) =>
                                         "one of its successors is not winning",
-                                    (Semantics::Choice, Problem::Safety) =>
+                                    (Semantics::Choice, Problem::Safety, _)
+                                    | (Semantics::Choice, Problem::Recurrence, true) =>
                                         "none of its successors is winning",
-                                    (Semantics::Adversarial, Problem::ReachAvoid) =>
+                                    (Semantics::Adversarial, Problem::ReachAvoid, _) =>
                                         "one of its successors is not closer to the target",
-                                    (Semantics::Choice, Problem::ReachAvoid) =>
+                                    (Semantics::Choice, Problem::ReachAvoid, _) =>
                                         "none of its successors is closer to the target",
+                                    (Semantics::Adversarial, _, _) =>
+                                        "one of its successors is not closer to its goal",
+                                    (Semantics::Choice, _, _) =>
+                                        "none of its successors is closer to its goal",
                                 }
                             ),
                         ));

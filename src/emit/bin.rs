@@ -9,7 +9,8 @@
 //!
 //! The CRC-32 (IEEE 802.3, reflected polynomial `0xEDB88320`) covers every byte before it. The
 //! payload is spec_hash u64; system name; n u32; m u32; dwell_steps u32 (0 = none); semantics u8
-//! (0 adversarial, 1 choice); problem u8 (0 safety, 1 reach-avoid); has_steps u8; spacing, eta,
+//! (0 adversarial, 1 choice); problem u8 (0 safety, 1 reach-avoid, and from version 2 on
+//! 2 reach-and-stay, 3 recurrence); has_steps u8; spacing, eta,
 //! epsilon, tau_s f64; lo\[n\] i64; shape\[n\] u64; n state names; m mode names (a string is a
 //! u32 byte length and that many UTF-8 bytes); states u64; bits u32 (= m); allowed
 //! (⌈states × m / 8⌉ bytes); and, if has_steps, steps u32 × states.
@@ -37,8 +38,22 @@ use crate::syntax::ast::Semantics;
 /// The first 8 bytes of every ctrl.bin.
 pub const MAGIC: [u8; 8] = *b"SWCCTRL\0";
 
-/// The format version this build writes, and the only one it reads.
-pub const VERSION: u32 = 1;
+/// The newest format version, the one this build writes for reach-and-stay and recurrence
+/// controllers. Version 2 has version 1's layout; only the problem byte may also be 2 or 3.
+/// Safety and reach-avoid controllers are still written as version 1 (byte for byte what an
+/// older swc writes, and what it can read); this build reads both.
+pub const VERSION: u32 = 2;
+
+/// The oldest format version this build reads.
+pub const OLDEST_VERSION: u32 = 1;
+
+/// The version a controller of `problem` is written with: the oldest that can hold it.
+pub fn version_for(problem: Problem) -> u32 {
+    match problem {
+        Problem::Safety | Problem::ReachAvoid => 1,
+        Problem::ReachStay | Problem::Recurrence => 2,
+    }
+}
 
 /// Bytes before the payload: magic, version, payload length.
 const HEADER: usize = 8 + 4 + 8;
@@ -95,8 +110,8 @@ impl fmt::Display for FormatError {
             }
             FormatError::UnsupportedVersion { found } => write!(
                 f,
-                "ctrl.bin format version {found} is not supported (this swc reads version \
-                 {VERSION}); rebuild the controller with this swc"
+                "ctrl.bin format version {found} is not supported (this swc reads versions \
+                 {OLDEST_VERSION} to {VERSION}); rebuild the controller with this swc"
             ),
             FormatError::ChecksumMismatch { stored, computed } => write!(
                 f,
@@ -119,8 +134,11 @@ impl fmt::Display for FormatError {
                 let rule = match *field {
                     "n" | "m" => "must be at least 1",
                     "semantics" => "must be 0 (adversarial) or 1 (choice)",
-                    "problem" => "must be 0 (safety) or 1 (reach-avoid)",
-                    "has_steps" => "must be 0 or 1",
+                    "problem" => {
+                        "must be 0 (safety) or 1 (reach-avoid), or from version 2 on 2 \
+                         (reach-and-stay) or 3 (recurrence)"
+                    }
+                    "has_steps" => "must be 0 or 1, and 1 for reach-and-stay and recurrence",
                     "spacing" | "eta" | "epsilon" | "tau_s" => "must be finite and positive",
                     "shape" => {
                         "every entry must be at least 1 and their product must fit in 64 bits"
@@ -350,7 +368,7 @@ pub fn encode(c: &Controller) -> Vec<u8> {
             + steps_len,
     );
     p.extend_from_slice(&MAGIC);
-    put_u32(&mut p, VERSION);
+    put_u32(&mut p, version_for(c.problem));
     put_u64(&mut p, 0);
     put_u64(&mut p, c.spec_hash);
     put_str(&mut p, &c.system);
@@ -367,6 +385,8 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     p.push(match c.problem {
         Problem::Safety => 0,
         Problem::ReachAvoid => 1,
+        Problem::ReachStay => 2,
+        Problem::Recurrence => 3,
     });
     p.push(c.steps.is_some() as u8);
     for v in [c.spacing, c.eta, c.epsilon, c.tau_s] {
@@ -461,7 +481,7 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, FormatError> {
         return Err(FormatError::TooShort { len });
     }
     let version = le_u32(&bytes[8..12]);
-    if version != VERSION {
+    if !(OLDEST_VERSION..=VERSION).contains(&version) {
         return Err(FormatError::UnsupportedVersion { found: version });
     }
     if len < MIN_LEN {
@@ -481,7 +501,7 @@ pub fn decode(bytes: &[u8]) -> Result<Controller, FormatError> {
     if stored != computed {
         return Err(FormatError::ChecksumMismatch { stored, computed });
     }
-    payload(&bytes[HEADER..len - TRAILER])
+    payload(&bytes[HEADER..len - TRAILER], version)
 }
 
 /// The unread rest of the payload. Every read checks the length first.
@@ -752,7 +772,7 @@ fn unpack_generic(packed: &[u8], m: usize, states: usize) -> Vec<u8> {
     out
 }
 
-fn payload(bytes: &[u8]) -> Result<Controller, FormatError> {
+fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
     let mut r = Reader { rest: bytes };
     let spec_hash = r.u64("spec_hash")?;
     let system = r.string("system")?;
@@ -773,12 +793,17 @@ fn payload(bytes: &[u8]) -> Result<Controller, FormatError> {
         1 => Semantics::Choice,
         _ => return Err(FormatError::Invalid { field: "semantics" }),
     };
-    let problem = match r.u8("problem")? {
-        0 => Problem::Safety,
-        1 => Problem::ReachAvoid,
+    let problem = match (r.u8("problem")?, version) {
+        (0, _) => Problem::Safety,
+        (1, _) => Problem::ReachAvoid,
+        (2, 2..) => Problem::ReachStay,
+        (3, 2..) => Problem::Recurrence,
         _ => return Err(FormatError::Invalid { field: "problem" }),
     };
     let has_steps = match r.u8("has_steps")? {
+        0 if matches!(problem, Problem::ReachStay | Problem::Recurrence) => {
+            return Err(FormatError::Invalid { field: "has_steps" });
+        }
         0 => false,
         1 => true,
         _ => return Err(FormatError::Invalid { field: "has_steps" }),
@@ -1017,8 +1042,18 @@ mod tests {
         }
     }
 
+    /// The reach-and-stay and recurrence variants of `dwell` (version 2 files).
+    fn objectives() -> Vec<Controller> {
+        [Problem::ReachStay, Problem::Recurrence]
+            .into_iter()
+            .map(|problem| Controller { problem, ..dwell() })
+            .collect()
+    }
+
     fn all() -> Vec<Controller> {
-        vec![plain(), dwell(), dwell_two(), nine()]
+        let mut v = vec![plain(), dwell(), dwell_two(), nine()];
+        v.extend(objectives());
+        v
     }
 
     /// The packed `allowed` of `c`, bit by bit from the definition: bit s·m + p of the stream
@@ -1138,7 +1173,7 @@ mod tests {
             let buf = encode(&c);
             let o = offsets(&c);
             assert_eq!(&buf[..8], b"SWCCTRL\0");
-            assert_eq!(le_u32(&buf[8..12]), VERSION);
+            assert_eq!(le_u32(&buf[8..12]), version_for(c.problem));
             assert_eq!(le_u64(&buf[12..20]), (buf.len() - MIN_LEN) as u64);
             assert_eq!(o.end + TRAILER, buf.len());
             assert_eq!(le_u64(&buf[20..28]), c.spec_hash);
@@ -1288,7 +1323,7 @@ mod tests {
 
     #[test]
     fn wrong_version() {
-        for v in [0u32, 2, u32::MAX] {
+        for v in [0u32, 3, u32::MAX] {
             let mut buf = encode(&dwell());
             patch(&mut buf, 8, &v.to_le_bytes());
             assert_eq!(
@@ -1296,6 +1331,33 @@ mod tests {
                 Err(FormatError::UnsupportedVersion { found: v })
             );
         }
+    }
+
+    #[test]
+    fn versions_and_objectives() {
+        // Safety and reach-avoid stay version 1; the new objectives are version 2.
+        assert_eq!(le_u32(&encode(&plain())[8..12]), 1);
+        assert_eq!(le_u32(&encode(&dwell())[8..12]), 1);
+        for c in objectives() {
+            let buf = encode(&c);
+            assert_eq!(le_u32(&buf[8..12]), 2);
+            assert_eq!(decode(&buf), Ok(c.clone()));
+            // Version 1 has no such problem.
+            let mut v1 = buf.clone();
+            patch(&mut v1, 8, &1u32.to_le_bytes());
+            assert_eq!(decode(&v1), Err(FormatError::Invalid { field: "problem" }));
+            // And these problems carry steps.
+            let mut none = c.clone();
+            none.steps = None;
+            assert_eq!(
+                decode(&encode(&none)),
+                Err(FormatError::Invalid { field: "has_steps" })
+            );
+        }
+        // A version 2 file of a version 1 problem loads too (same layout).
+        let mut buf = encode(&dwell());
+        patch(&mut buf, 8, &2u32.to_le_bytes());
+        assert_eq!(decode(&buf), Ok(dwell()));
     }
 
     #[test]
@@ -1727,8 +1789,8 @@ mod tests {
         }
         assert_eq!(
             FormatError::UnsupportedVersion { found: 7 }.to_string(),
-            "ctrl.bin format version 7 is not supported (this swc reads version 1); rebuild \
-             the controller with this swc"
+            "ctrl.bin format version 7 is not supported (this swc reads versions 1 to 2); \
+             rebuild the controller with this swc"
         );
     }
 }

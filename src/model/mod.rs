@@ -43,9 +43,55 @@ pub struct System {
     /// `safe` (defaults to the domain when absent).
     pub safe: Option<Vec<BoxSet>>,
     pub avoid: Vec<BoxSet>,
-    /// `reach`: present for reach-avoid problems.
+    /// The target of `reach`, `stay` or `recur` (which one: `problem`).
     pub reach: Option<Vec<BoxSet>>,
+    /// The objective: safety without a target, else the target statement's.
+    pub problem: Problem,
     pub semantics: Semantics,
+}
+
+/// The objective of the game, always within safe ∖ avoid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Problem {
+    /// Stay in safe ∖ avoid forever.
+    Safety,
+    /// `reach T`: reach the target.
+    ReachAvoid,
+    /// `stay T`: reach the target and stay in it for ever.
+    ReachStay,
+    /// `recur T`: visit the target again and again.
+    Recurrence,
+}
+
+impl Problem {
+    pub fn name(self) -> &'static str {
+        match self {
+            Problem::Safety => "safety",
+            Problem::ReachAvoid => "reach-avoid",
+            Problem::ReachStay => "reach-and-stay",
+            Problem::Recurrence => "recurrence",
+        }
+    }
+
+    /// The spec keyword of the target.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Problem::Safety => "safe",
+            Problem::ReachAvoid => "reach",
+            Problem::ReachStay => "stay",
+            Problem::Recurrence => "recur",
+        }
+    }
+
+    /// What the steps of a controller count down to (its states with 0 steps).
+    pub fn goal(self) -> &'static str {
+        match self {
+            Problem::Safety => "",
+            Problem::ReachAvoid => "the target",
+            Problem::ReachStay => "the target's invariant part",
+            Problem::Recurrence => "the next visit of the target",
+        }
+    }
 }
 
 impl System {
@@ -479,6 +525,7 @@ impl Lowering {
         let mut precision = None;
         let mut domain = None;
         let (mut safe, mut avoid, mut reach) = (None, Vec::new(), None);
+        let mut objective: Option<(Problem, Span)> = None;
         let mut semantics = Semantics::default();
         for s in &spec.statements {
             match &s.kind {
@@ -545,8 +592,26 @@ impl Lowering {
                 StatementKind::Avoid(bs) if once(&mut self, "avoid", s) => {
                     avoid = bs.iter().filter_map(|b| self.box_set(b, "avoid")).collect();
                 }
-                StatementKind::Reach(bs) if once(&mut self, "reach", s) => {
-                    reach = bs.iter().map(|b| self.box_set(b, "reach")).collect();
+                StatementKind::Reach(bs) | StatementKind::Stay(bs) | StatementKind::Recur(bs) => {
+                    let (kind, key) = match s.kind {
+                        StatementKind::Reach(_) => (Problem::ReachAvoid, "reach"),
+                        StatementKind::Stay(_) => (Problem::ReachStay, "stay"),
+                        _ => (Problem::Recurrence, "recur"),
+                    };
+                    if !once(&mut self, key, s) {
+                        continue;
+                    }
+                    // One objective per spec: a second target statement of another kind.
+                    if let Some((first, at)) = objective {
+                        self.errors.push(Error::TwoObjectives {
+                            at: s.keyword,
+                            first: at,
+                            kinds: (Problem::keyword(first), key),
+                        });
+                        continue;
+                    }
+                    objective = Some((kind, s.keyword));
+                    reach = bs.iter().map(|b| self.box_set(b, key)).collect();
                 }
                 StatementKind::Semantics(k) if once(&mut self, "semantics", s) => semantics = *k,
                 _ => {}
@@ -578,7 +643,8 @@ impl Lowering {
 
         // Sets against the domain.
         if let Some(d) = &domain {
-            for (what, boxes) in [("safe", safe.as_deref()), ("reach", reach.as_deref())] {
+            let target = objective.map_or("reach", |(p, _)| p.keyword());
+            for (what, boxes) in [("safe", safe.as_deref()), (target, reach.as_deref())] {
                 for b in boxes.unwrap_or_default() {
                     if !d.contains_box(b) {
                         self.errors.push(Error::OutsideDomain {
@@ -623,6 +689,7 @@ impl Lowering {
                 safe,
                 avoid,
                 reach,
+                problem: objective.map_or(Problem::Safety, |(p, _)| p),
                 semantics,
             }),
             // Each missing part has produced an error above; this is only reached without one if

@@ -39,6 +39,10 @@ pub enum StatementKind {
     Safe(Vec<BoxExpr>),
     Avoid(Vec<BoxExpr>),
     Reach(Vec<BoxExpr>),
+    /// `stay T`: reach T and stay in it for ever (reach-and-stay).
+    Stay(Vec<BoxExpr>),
+    /// `recur T`: visit T again and again (recurrence, Büchi).
+    Recur(Vec<BoxExpr>),
     Semantics(Semantics),
 }
 

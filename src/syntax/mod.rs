@@ -105,6 +105,8 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         kw_safe => "`safe`",
         kw_avoid => "`avoid`",
         kw_reach => "`reach`",
+        kw_stay => "`stay`",
+        kw_recur => "`recur`",
         kw_semantics => "`semantics`",
         kw_adversarial => "`adversarial`",
         kw_choice => "`choice`",
@@ -140,6 +142,8 @@ const STATEMENT_KEYWORDS: &[Rule] = &[
     Rule::kw_safe,
     Rule::kw_avoid,
     Rule::kw_reach,
+    Rule::kw_stay,
+    Rule::kw_recur,
     Rule::kw_semantics,
 ];
 
@@ -300,7 +304,11 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             StatementKind::Precision(items)
         }
         Rule::domain_decl => StatementKind::Domain(box_expr(children(p).next().unwrap())?),
-        Rule::safe_decl | Rule::avoid_decl | Rule::reach_decl => {
+        Rule::safe_decl
+        | Rule::avoid_decl
+        | Rule::reach_decl
+        | Rule::stay_decl
+        | Rule::recur_decl => {
             let union = children(p).next().unwrap();
             let boxes = union
                 .into_inner()
@@ -309,6 +317,8 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             match rule {
                 Rule::safe_decl => StatementKind::Safe(boxes),
                 Rule::avoid_decl => StatementKind::Avoid(boxes),
+                Rule::stay_decl => StatementKind::Stay(boxes),
+                Rule::recur_decl => StatementKind::Recur(boxes),
                 _ => StatementKind::Reach(boxes),
             }
         }

@@ -83,37 +83,34 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
         .par_iter()
         .map(|p| p.transpose_kept(a.points(), &safe))
         .collect();
-    let (problem, allowed, steps) = match (&c.reach, c.dwell_steps) {
-        (None, None) if a.modes() <= 8 && semantics == Semantics::Adversarial => {
-            (Problem::Safety, plain::safety(a, &preds, &safe), None)
-        }
-        (None, None) => {
-            let arena = PlainArena::new(a, &preds);
-            let good = safety(&arena, &safe, semantics);
-            (Problem::Safety, pack_safety(&arena, &good), None)
-        }
-        (None, Some(n)) if a.modes() <= 8 && n < 255 => (
-            Problem::Safety,
-            dwell::safety(a, &preds, &safe, n as usize, semantics),
-            None,
-        ),
-        (None, Some(n)) => {
-            let arena = DwellArena::new(a, &preds, n as usize);
-            let good = safety(&arena, &safe, semantics);
-            (Problem::Safety, pack_safety(&arena, &good), None)
-        }
-        (Some(reach), dwell) => {
+    let dwell = c.dwell_steps.map(|n| n as usize);
+    let problem = c.system.problem;
+    let (allowed, steps) = match &c.reach {
+        None => (safety_masks(a, &preds, &safe, dwell, semantics), None),
+        Some(reach) => {
             let target = target_points(a, reach, &c.safe, &c.avoid);
+            // Reach-and-stay: the most permissive safety controller of target ∩ safe ∖ avoid.
+            let invariant = (problem == Problem::ReachStay)
+                .then(|| safety_masks(a, &preds, &target, dwell, semantics));
             let (masks, steps) = match dwell {
-                None => reach_avoid(&PlainArena::new(a, &preds), &safe, &target, semantics),
-                Some(n) => reach_avoid(
-                    &DwellArena::new(a, &preds, n as usize),
+                None => target_game(
+                    &PlainArena::new(a, &preds),
                     &safe,
                     &target,
+                    problem,
+                    invariant.as_deref(),
+                    semantics,
+                ),
+                Some(n) => target_game(
+                    &DwellArena::new(a, &preds, n),
+                    &safe,
+                    &target,
+                    problem,
+                    invariant.as_deref(),
                     semantics,
                 ),
             };
-            (Problem::ReachAvoid, masks, Some(steps))
+            (masks, Some(steps))
         }
     };
     let s = &c.system;
@@ -133,6 +130,32 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
         problem,
         allowed,
         steps,
+    }
+}
+
+/// The allowed-mode masks of the most permissive controller that keeps the states whose point is
+/// in `safe` there for ever (the safety game; for reach-and-stay also the target's invariant
+/// part), by the fastest solver that applies.
+fn safety_masks(
+    a: &Abstraction,
+    preds: &[Csr],
+    safe: &[bool],
+    dwell: Option<usize>,
+    semantics: Semantics,
+) -> Vec<u8> {
+    match dwell {
+        None if a.modes() <= 8 && semantics == Semantics::Adversarial => {
+            plain::safety(a, preds, safe)
+        }
+        None => {
+            let arena = PlainArena::new(a, preds);
+            arena.pack(&safety(&arena, safe, semantics))
+        }
+        Some(n) if a.modes() <= 8 && n < 255 => dwell::safety(a, preds, safe, n, semantics),
+        Some(n) => {
+            let arena = DwellArena::new(a, preds, n);
+            arena.pack(&safety(&arena, safe, semantics))
+        }
     }
 }
 
@@ -164,10 +187,6 @@ pub fn safety<A: Arena>(arena: &A, safe: &[bool], semantics: Semantics) -> Vec<u
     good
 }
 
-fn pack_safety<A: Arena>(arena: &A, good: &[u8]) -> Vec<u8> {
-    arena.pack(good)
-}
-
 /// The reach-avoid game: allowed-mode masks and steps-to-target per state.
 pub fn reach_avoid<A: Arena>(
     arena: &A,
@@ -175,6 +194,128 @@ pub fn reach_avoid<A: Arena>(
     target: &[bool],
     semantics: Semantics,
 ) -> (Vec<u8>, Vec<u32>) {
+    target_game(arena, safe, target, Problem::ReachAvoid, None, semantics)
+}
+
+/// The games with a target (`target`: per lattice point, in target ∩ safe ∖ avoid), all within
+/// safe ∖ avoid (`safe`): allowed-mode masks and per state the steps to its goal.
+///
+/// - reach-avoid: the goal is the target; at the target every admissible action is allowed
+///   (the objective is met there);
+/// - reach-and-stay: the goal is I, the states from which the target is controlled invariant
+///   (`invariant`: the masks of the most permissive safety controller of the target, nonzero
+///   exactly on I), whose actions are kept on I;
+/// - recurrence (Büchi): Z = νZ. safe ∩ μY. (CPre(Y) ∪ (target ∩ CPre(Z))), computed by the
+///   classic iteration Z₀ = safe, Z_{j+1} = Attr(B_j), B_j = target ∩ Z_j ∩ CPre(Z_j), until it
+///   is stable: at most |target| + 1 attractors, each linear, so O(|target|·(slots + edges)) in
+///   the worst case (docs/theory.md, "Reach-and-stay and recurrence", says what it takes here).
+///   The goal is B (the target states of Z, which all have an action into Z); there the actions
+///   into Z are kept, elsewhere those that decrease the steps to the next visit.
+///
+/// Outside the goal, the actions kept are those that decrease the steps (all successors under
+/// `adversarial`, one under `choice`).
+pub fn target_game<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    target: &[bool],
+    problem: Problem,
+    invariant: Option<&[u8]>,
+    semantics: Semantics,
+) -> (Vec<u8>, Vec<u32>) {
+    let bytes = arena.modes().div_ceil(8);
+    match problem {
+        Problem::Safety => unreachable!("the safety game has no target"),
+        Problem::ReachAvoid => {
+            let steps = attractor(arena, safe, semantics, |s| target[arena.point(s)]);
+            let masks = progress_masks(arena, &steps, semantics, |_, _| true);
+            (masks, steps)
+        }
+        Problem::ReachStay => {
+            let inv = invariant.expect("reach-and-stay needs the target's safety controller");
+            let goal = |s: usize| inv[s * bytes..(s + 1) * bytes].iter().any(|&b| b != 0);
+            let steps = attractor(arena, safe, semantics, goal);
+            let masks = progress_masks(arena, &steps, semantics, |s, p| {
+                inv[s * bytes + p / 8] & (1 << (p % 8)) != 0
+            });
+            (masks, steps)
+        }
+        Problem::Recurrence => {
+            let (steps, _) = recurrence(arena, safe, target, semantics);
+            let masks = progress_masks(arena, &steps, semantics, |s, p| {
+                // At a visit: the actions into Z (the winning states).
+                arena.slots(s).any(|sl| {
+                    arena.action(sl) == p && into(arena, sl, semantics, |t| steps[t] != UNREACHABLE)
+                })
+            });
+            (masks, steps)
+        }
+    }
+}
+
+/// The recurrence game's steps to the next visit (`UNREACHABLE` outside Z) and the number of
+/// attractors the iteration computed.
+pub fn recurrence<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    target: &[bool],
+    semantics: Semantics,
+) -> (Vec<u32>, usize) {
+    let states = arena.states();
+    let mut z: Vec<bool> = (0..states).map(|s| safe[arena.point(s)]).collect();
+    let mut rounds = 0;
+    loop {
+        rounds += 1;
+        let steps = attractor(arena, safe, semantics, |s| {
+            z[s] && target[arena.point(s)]
+                && arena
+                    .slots(s)
+                    .any(|sl| into(arena, sl, semantics, |t| z[t]))
+        });
+        let mut changed = false;
+        for (s, zs) in z.iter_mut().enumerate() {
+            let w = steps[s] != UNREACHABLE;
+            // Z only shrinks: the next B is a subset of this one, so is its attractor.
+            debug_assert!(*zs || !w, "the recurrence iteration grew Z");
+            changed |= *zs != w;
+            *zs = w;
+        }
+        if !changed {
+            return (steps, rounds);
+        }
+    }
+}
+
+/// Whether action `slot` leads into the set `inside`: all its successors (and it has one) under
+/// `adversarial`, one of them under `choice`.
+fn into<A: Arena>(
+    arena: &A,
+    slot: usize,
+    semantics: Semantics,
+    inside: impl Fn(usize) -> bool,
+) -> bool {
+    let (mut count, mut all, mut any) = (0usize, true, false);
+    arena.successors(slot, |t| {
+        count += 1;
+        let i = inside(t);
+        all &= i;
+        any |= i;
+    });
+    match semantics {
+        Semantics::Adversarial => count > 0 && all,
+        Semantics::Choice => any,
+    }
+}
+
+/// The least fixed point W₀ = goal, W_{k+1} = W_k ∪ {s : point safe, some action of s has its
+/// successors (all, or one under `choice`) in W_k}: per state the smallest such k (0 on the
+/// goal, which the caller keeps within safe), [`UNREACHABLE`] outside. A linear-time backward
+/// search over the predecessor lists.
+fn attractor<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    semantics: Semantics,
+    goal: impl Fn(usize) -> bool,
+) -> Vec<u32> {
     let states = arena.states();
     // Adversarial: per action, successors not yet winning; choice: 1 until one is.
     let mut remaining = arena.successor_counts();
@@ -185,9 +326,9 @@ pub fn reach_avoid<A: Arena>(
     }
     let mut steps = vec![UNREACHABLE; states];
     let mut queue: Vec<u32> = Vec::new();
-    for s in 0..states {
-        if target[arena.point(s)] {
-            steps[s] = 0;
+    for (s, st) in steps.iter_mut().enumerate() {
+        if goal(s) {
+            *st = 0;
             queue.push(s as u32);
         }
     }
@@ -209,39 +350,37 @@ pub fn reach_avoid<A: Arena>(
             }
         });
     }
-    // Keep the actions that decrease steps-to-target; every admissible action at the target.
+    steps
+}
+
+/// The allowed-mode masks of a controller by steps: at a goal state (0 steps) the modes p with
+/// `at_goal(s, p)`, elsewhere the actions that decrease the steps (all successors, or one
+/// under `choice`); none at losing states.
+fn progress_masks<A: Arena>(
+    arena: &A,
+    steps: &[u32],
+    semantics: Semantics,
+    at_goal: impl Fn(usize, usize) -> bool,
+) -> Vec<u8> {
     let bytes = arena.modes().div_ceil(8);
-    let mut masks = crate::memory::zeroed::<u8>(states * bytes);
-    for s in 0..states {
-        let k = steps[s];
+    let mut masks = crate::memory::zeroed::<u8>(arena.states() * bytes);
+    for (s, &k) in steps.iter().enumerate() {
         if k == UNREACHABLE {
             continue;
         }
         for sl in arena.slots(s) {
+            let p = arena.action(sl);
             let allowed = if k == 0 {
-                true
+                at_goal(s, p)
             } else {
-                let mut any = false;
-                let mut all = true;
-                let mut count = 0;
-                arena.successors(sl, |t| {
-                    count += 1;
-                    let lower = steps[t] < k;
-                    any |= lower;
-                    all &= lower;
-                });
-                match semantics {
-                    Semantics::Adversarial => count > 0 && all,
-                    Semantics::Choice => any,
-                }
+                into(arena, sl, semantics, |t| steps[t] < k)
             };
             if allowed {
-                let p = arena.action(sl);
                 masks[s * bytes + p / 8] |= 1 << (p % 8);
             }
         }
     }
-    (masks, steps)
+    masks
 }
 
 /// How many winning states allow each set of modes: (mask, count), by mask.

@@ -421,3 +421,361 @@ fn threshold_solver_equals_the_product_game_with_three_modes() {
         }
     }
 }
+
+/// A random game graph for the solvers: `m` actions per state, each with 0 to 3 successors
+/// (0: an action that leaves the domain), no lattice behind it (point s = state s).
+struct Explicit {
+    m: usize,
+    succ: Vec<Vec<usize>>,
+    pred: Vec<Vec<usize>>,
+}
+
+impl Explicit {
+    fn random(seed: u64, states: usize, m: usize) -> Explicit {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move |k: usize| {
+            x ^= x >> 12;
+            x ^= x << 25;
+            x ^= x >> 27;
+            (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 33) as usize % k
+        };
+        let succ: Vec<Vec<usize>> = (0..states * m)
+            .map(|_| {
+                let k = [0, 1, 1, 2, 2, 3][next(6)];
+                let mut v: Vec<usize> = (0..k).map(|_| next(states)).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let mut pred = vec![Vec::new(); states];
+        for (sl, ts) in succ.iter().enumerate() {
+            for &t in ts {
+                pred[t].push(sl);
+            }
+        }
+        Explicit { m, succ, pred }
+    }
+}
+
+impl Arena for Explicit {
+    fn states(&self) -> usize {
+        self.succ.len() / self.m
+    }
+    fn modes(&self) -> usize {
+        self.m
+    }
+    fn point(&self, s: usize) -> usize {
+        s
+    }
+    fn slots(&self, s: usize) -> std::ops::Range<usize> {
+        s * self.m..(s + 1) * self.m
+    }
+    fn owner(&self, slot: usize) -> usize {
+        slot / self.m
+    }
+    fn action(&self, slot: usize) -> usize {
+        slot % self.m
+    }
+    fn successors(&self, slot: usize, mut f: impl FnMut(usize)) {
+        self.succ[slot].iter().for_each(|&t| f(t));
+    }
+    fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, std::ops::Range<usize>)) {
+        for &sl in &self.pred[t] {
+            let o = sl / self.m;
+            f(sl, o, self.slots(o));
+        }
+    }
+    fn for_each_state(&self, mut f: impl FnMut(usize, std::ops::Range<usize>, Option<usize>)) {
+        for s in 0..self.states() {
+            f(s, self.slots(s), None);
+        }
+    }
+    fn successor_counts(&self) -> Vec<u8> {
+        self.succ.iter().map(|v| v.len() as u8).collect()
+    }
+    fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8> {
+        (0..self.succ.len())
+            .map(|sl| {
+                let v = &self.succ[sl];
+                if !safe[sl / self.m] {
+                    return 0;
+                }
+                let inside = v.iter().filter(|&&t| safe[t]).count();
+                match semantics {
+                    Semantics::Adversarial => (!v.is_empty() && inside == v.len()) as u8,
+                    Semantics::Choice => inside as u8,
+                }
+            })
+            .collect()
+    }
+}
+
+/// CPre by definition: some action of `s` has its successors (all and at least one, or one)
+/// in `w`.
+fn cpre<A: Arena>(arena: &A, s: usize, semantics: Semantics, w: &dyn Fn(usize) -> bool) -> bool {
+    arena.slots(s).any(|sl| naive_into(arena, sl, semantics, w))
+}
+
+fn naive_into<A: Arena>(
+    arena: &A,
+    sl: usize,
+    semantics: Semantics,
+    w: &dyn Fn(usize) -> bool,
+) -> bool {
+    let mut succ = Vec::new();
+    arena.successors(sl, |t| succ.push(t));
+    match semantics {
+        Semantics::Adversarial => !succ.is_empty() && succ.iter().all(|&t| w(t)),
+        Semantics::Choice => succ.iter().any(|&t| w(t)),
+    }
+}
+
+/// Steps by full sweeps: 0 on `goal`, then k for the safe states that first have an action into
+/// the states with steps < k.
+fn naive_steps<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    goal: &dyn Fn(usize) -> bool,
+    semantics: Semantics,
+) -> Vec<u32> {
+    let mut steps: Vec<u32> = (0..arena.states())
+        .map(|s| if goal(s) { 0 } else { UNREACHABLE })
+        .collect();
+    for k in 1.. {
+        let prev = steps.clone();
+        for s in 0..arena.states() {
+            if prev[s] == UNREACHABLE
+                && safe[arena.point(s)]
+                && cpre(arena, s, semantics, &|t| prev[t] != UNREACHABLE)
+            {
+                steps[s] = k;
+            }
+        }
+        if steps == prev {
+            break;
+        }
+    }
+    steps
+}
+
+/// Reach-and-stay from the definitions: I = the greatest fixed point of safety in the target
+/// (sweeps), then steps to I by sweeps. Returns (steps, I's masks).
+fn naive_reach_stay<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    target: &[bool],
+    semantics: Semantics,
+) -> (Vec<u32>, Vec<u8>) {
+    let inv = naive_safety(arena, target, semantics);
+    let b = arena.modes().div_ceil(8);
+    let in_i = |s: usize| inv[s * b..(s + 1) * b].iter().any(|&x| x != 0);
+    (naive_steps(arena, safe, &in_i, semantics), inv)
+}
+
+/// Recurrence from the formula Z = νZ. safe ∩ μY. (CPre(Y) ∪ (target ∩ CPre(Z))), both fixed
+/// points by full sweeps, then the steps of the last inner iteration.
+fn naive_recurrence<A: Arena>(
+    arena: &A,
+    safe: &[bool],
+    target: &[bool],
+    semantics: Semantics,
+) -> Vec<u32> {
+    let n = arena.states();
+    let mut z: Vec<bool> = (0..n).map(|s| safe[arena.point(s)]).collect();
+    loop {
+        let mut y = vec![false; n];
+        loop {
+            let next: Vec<bool> = (0..n)
+                .map(|s| {
+                    safe[arena.point(s)]
+                        && (cpre(arena, s, semantics, &|t| y[t])
+                            || (target[arena.point(s)] && cpre(arena, s, semantics, &|t| z[t])))
+                })
+                .collect();
+            if next == y {
+                break;
+            }
+            y = next;
+        }
+        if y == z {
+            break;
+        }
+        z = y;
+    }
+    let goal = |s: usize| z[s] && target[arena.point(s)] && cpre(arena, s, semantics, &|t| z[t]);
+    naive_steps(arena, safe, &goal, semantics)
+}
+
+/// The masks a steps-based controller must have: at the goal what `at_goal` says, elsewhere
+/// the actions into states with fewer steps.
+fn naive_masks<A: Arena>(
+    arena: &A,
+    steps: &[u32],
+    semantics: Semantics,
+    at_goal: &dyn Fn(usize, usize) -> bool,
+) -> Vec<u8> {
+    let b = arena.modes().div_ceil(8);
+    let mut out = vec![0u8; arena.states() * b];
+    for s in 0..arena.states() {
+        if steps[s] == UNREACHABLE {
+            continue;
+        }
+        for sl in arena.slots(s) {
+            let p = arena.action(sl);
+            let ok = if steps[s] == 0 {
+                at_goal(s, sl)
+            } else {
+                naive_into(arena, sl, semantics, &|t| steps[t] < steps[s])
+            };
+            if ok {
+                out[s * b + p / 8] |= 1 << (p % 8);
+            }
+        }
+    }
+    out
+}
+
+/// Both new games on one arena against their naive definitions.
+fn check_new_games<A: Arena>(arena: &A, safe: &[bool], target: &[bool], what: &str) -> [usize; 4] {
+    let mut won = [0usize; 4];
+    let b = arena.modes().div_ceil(8);
+    for (j, sem) in [Semantics::Adversarial, Semantics::Choice]
+        .into_iter()
+        .enumerate()
+    {
+        // Reach-and-stay.
+        let invariant = arena.pack(&safety(arena, target, sem));
+        let (masks, steps) = target_game(
+            arena,
+            safe,
+            target,
+            Problem::ReachStay,
+            Some(&invariant),
+            sem,
+        );
+        let (naive, inv) = naive_reach_stay(arena, safe, target, sem);
+        assert_eq!(
+            invariant, inv,
+            "{what} {sem:?}: the target's invariant part"
+        );
+        assert_eq!(steps, naive, "{what} {sem:?}: reach-and-stay steps");
+        let expect = naive_masks(arena, &naive, sem, &|s, sl| {
+            inv[s * b + arena.action(sl) / 8] & (1 << (arena.action(sl) % 8)) != 0
+        });
+        assert_eq!(masks, expect, "{what} {sem:?}: reach-and-stay masks");
+        // Reach-and-stay wins at least the invariant part and at most what reach-avoid wins.
+        let (_, reach) = reach_avoid(arena, safe, target, sem);
+        for s in 0..arena.states() {
+            let in_i = inv[s * b..(s + 1) * b].iter().any(|&x| x != 0);
+            assert!(!in_i || steps[s] == 0, "{what}: I ⊆ reach-and-stay");
+            assert!(
+                steps[s] == UNREACHABLE || reach[s] != UNREACHABLE,
+                "{what}: ⊆ reach-avoid"
+            );
+        }
+        won[2 * j] = steps.iter().filter(|&&k| k != UNREACHABLE).count();
+        // Recurrence.
+        let (masks, steps) = target_game(arena, safe, target, Problem::Recurrence, None, sem);
+        let naive = naive_recurrence(arena, safe, target, sem);
+        assert_eq!(steps, naive, "{what} {sem:?}: recurrence steps");
+        let expect = naive_masks(arena, &naive, sem, &|_, sl| {
+            naive_into(arena, sl, sem, &|t| naive[t] != UNREACHABLE)
+        });
+        assert_eq!(masks, expect, "{what} {sem:?}: recurrence masks");
+        won[2 * j + 1] = steps.iter().filter(|&&k| k != UNREACHABLE).count();
+    }
+    won
+}
+
+#[test]
+fn reach_stay_and_recurrence_equal_naive_fixed_points_on_random_graphs() {
+    let mut nonempty = [0usize; 4];
+    for seed in 0..300u64 {
+        let states = 5 + (seed as usize % 40);
+        let m = 1 + (seed as usize % 3);
+        let g = Explicit::random(seed, states, m);
+        let mut x = seed;
+        let mut coin = |k: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) % k == 0
+        };
+        let safe: Vec<bool> = (0..states).map(|_| !coin(6)).collect();
+        let target: Vec<bool> = safe.iter().map(|&s| s && coin(3)).collect();
+        let won = check_new_games(&g, &safe, &target, &format!("seed {seed}"));
+        for (n, w) in nonempty.iter_mut().zip(won) {
+            *n += (w > 0) as usize;
+        }
+    }
+    // The random graphs exercise both outcomes of every game.
+    assert!(nonempty.iter().all(|&n| n > 30 && n < 300), "{nonempty:?}");
+}
+
+/// [`small_reach`] with a target that has a controlled-invariant part (the boost one has none
+/// on the coarse lattice).
+fn small_target(dwell: bool) -> String {
+    small_reach(dwell)
+        .replace(
+            "reach [1.45, 1.55] x [5.74, 5.76]",
+            "reach [1.35, 1.65] x [5.7, 5.8]",
+        )
+        .replace("reach [2, 4] x [2, 3]", "reach [-5.5, 5.5] x [-4, 4]")
+}
+
+#[test]
+fn reach_stay_and_recurrence_equal_naive_fixed_points_on_abstractions() {
+    for dwell in [false, true] {
+        let c = certified(&small_target(dwell));
+        let a = abstraction::build(&c);
+        let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+        let safe = safe_points(&a, &c.safe, &c.avoid);
+        let target = target_points(&a, c.reach.as_ref().unwrap(), &c.safe, &c.avoid);
+        let won = match c.dwell_steps {
+            None => check_new_games(&PlainArena::new(&a, &preds), &safe, &target, "boost"),
+            Some(n) => check_new_games(
+                &DwellArena::new(&a, &preds, n as usize),
+                &safe,
+                &target,
+                "dwell",
+            ),
+        };
+        assert!(won.iter().all(|&w| w > 0), "dwell={dwell}: {won:?}");
+    }
+}
+
+/// `solve` picks the specialised safety solvers for the target's invariant part; its
+/// controller must equal the generic game's.
+#[test]
+fn solve_reach_stay_and_recurrence_equal_the_generic_games() {
+    for dwell in [false, true] {
+        for (keyword, problem) in [("stay", Problem::ReachStay), ("recur", Problem::Recurrence)] {
+            let text = small_target(dwell).replace("reach [", &format!("{keyword} ["));
+            let c = certified(&text);
+            assert_eq!(c.system.problem, problem);
+            let a = abstraction::build(&c);
+            let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
+            let safe = safe_points(&a, &c.safe, &c.avoid);
+            let target = target_points(&a, c.reach.as_ref().unwrap(), &c.safe, &c.avoid);
+            for sem in [Semantics::Adversarial, Semantics::Choice] {
+                let ctl = solve(&c, &a, sem, 0);
+                assert_eq!(ctl.problem, problem);
+                let (masks, steps) = match c.dwell_steps {
+                    None => {
+                        let arena = PlainArena::new(&a, &preds);
+                        let inv = arena.pack(&safety(&arena, &target, sem));
+                        target_game(&arena, &safe, &target, problem, Some(&inv), sem)
+                    }
+                    Some(n) => {
+                        let arena = DwellArena::new(&a, &preds, n as usize);
+                        let inv = arena.pack(&safety(&arena, &target, sem));
+                        target_game(&arena, &safe, &target, problem, Some(&inv), sem)
+                    }
+                };
+                assert_eq!(ctl.allowed, masks, "{keyword} dwell={dwell} {sem:?}");
+                assert_eq!(ctl.steps.as_ref(), Some(&steps));
+            }
+        }
+    }
+}
