@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use swc::controller::Problem;
 use swc::{diag, driver, report};
 
 // Text to stdout or stderr, ignoring write errors: a closed pipe (`swc info x.bin | head -c 10`)
@@ -445,14 +446,32 @@ fn run(cli: Cli) -> ExitCode {
                     );
                 }
             }
-            match (t.reached, t.bound) {
-                (Some(k), Some(b)) => {
+            match (ctl.problem, t.reached, t.bound) {
+                (Problem::ReachAvoid, Some(k), Some(b)) => {
                     let _ = writeln!(
                         out,
                         "  target reached    at period {k} (guaranteed by period {b}); the run stops there"
                     );
                 }
-                (None, Some(b)) if t.violation.is_none() => {
+                (Problem::ReachStay, Some(k), Some(b)) => {
+                    let _ = writeln!(
+                        out,
+                        "  target entered    at period {k} (guaranteed by period {b}) and not left in the {} periods after",
+                        t.samples.len().saturating_sub(1).saturating_sub(k)
+                    );
+                }
+                (Problem::Recurrence, Some(k), Some(b)) => {
+                    let gap = t.largest_gap().map_or("one visit only".to_string(), |g| {
+                        format!("at most {g} periods apart")
+                    });
+                    let _ = writeln!(
+                        out,
+                        "  target visited    {} times, first at period {k} (guaranteed by period {b}), {gap} (guaranteed at most {})",
+                        t.visits.len(),
+                        t.gap_bound.unwrap_or(0)
+                    );
+                }
+                (_, None, Some(b)) if t.violation.is_none() => {
                     let _ = writeln!(
                         out,
                         "  target not yet reached in {steps} periods (guaranteed by period {b}: run at least that long)"
@@ -498,10 +517,21 @@ fn run(cli: Cli) -> ExitCode {
                         v.borderline
                     );
                     if let Some(b) = v.steps_bound {
-                        let _ = writeln!(
-                            out,
-                            "  progress          every allowed mode decreases steps-to-target: arrival within {b} periods from any winning start"
-                        );
+                        let _ = match ctl.problem {
+                            Problem::ReachStay => writeln!(
+                                out,
+                                "  progress          every allowed mode decreases the steps to the target's invariant part, or keeps the state in it: arrival within {b} periods from any winning start, and no exit after"
+                            ),
+                            Problem::Recurrence => writeln!(
+                                out,
+                                "  progress          every allowed mode decreases the steps to the next visit, or at a visit leads to a winning state: a visit within {b} periods from any winning start, then at most {} periods apart",
+                                b + 1
+                            ),
+                            _ => writeln!(
+                                out,
+                                "  progress          every allowed mode decreases steps-to-target: arrival within {b} periods from any winning start"
+                            ),
+                        };
                     }
                     if v.posts_compared > 0 {
                         let _ = writeln!(

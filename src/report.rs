@@ -241,10 +241,22 @@ pub fn guarantees(c: &Certified) -> Guarantees {
 }
 
 fn problem_kind(c: &Certified) -> &'static str {
-    if c.system.reach.is_some() {
-        "reach-avoid"
-    } else {
-        "safety"
+    c.system.problem.name()
+}
+
+/// What the plant is promised about the target ⊕ ε, at sampling instants.
+pub fn target_promise(problem: crate::model::Problem) -> &'static str {
+    use crate::model::Problem;
+    match problem {
+        Problem::Safety | Problem::ReachAvoid => {
+            "reaches   {} (at a sampling instant, within the start's steps-to-target)"
+        }
+        Problem::ReachStay => {
+            "reaches and then never leaves {} (at every sampling instant from the start's steps-to-target on)"
+        }
+        Problem::Recurrence => {
+            "visits    {} again and again (at sampling instants; the first visit within the start's steps, each next one within 1 + the controller's largest steps)"
+        }
     }
 }
 
@@ -592,7 +604,7 @@ pub fn text(c: &Certified) -> String {
     }
     if let Some(r) = &s.reach {
         let parts: Vec<String> = r.iter().map(|b| interval_box(&b.lo, &b.hi)).collect();
-        let _ = writeln!(o, "  reach    {}", parts.join(" ∪ "));
+        let _ = writeln!(o, "  {:<8} {}", s.problem.keyword(), parts.join(" ∪ "));
     }
     let g = guarantees(c);
     let _ = writeln!(
@@ -603,11 +615,8 @@ pub fn text(c: &Certified) -> String {
     sets(&mut o, &g.stays_in, &g.avoids, "2ε");
     if let Some(r) = &g.reaches {
         for (lo, hi) in r {
-            let _ = writeln!(
-                o,
-                "    reaches   {} (at a sampling instant, within the start's steps-to-target)",
-                interval_box(lo, hi)
-            );
+            let line = target_promise(s.problem).replace("{}", &interval_box(lo, hi));
+            let _ = writeln!(o, "    {line}");
         }
     }
     let b = &g.between;
@@ -866,9 +875,21 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
             .iter()
             .filter(|&&k| k != crate::controller::UNREACHABLE)
             .max()
-            .copied()
-            .unwrap_or(0);
-        let _ = writeln!(o, "  steps to target   at most {max}");
+            .copied();
+        let _ = match (max, c.problem) {
+            (None, _) => Ok(()),
+            (Some(max), crate::controller::Problem::ReachStay) => writeln!(
+                o,
+                "  steps to stay     at most {max} (into the target's invariant part, {} states)",
+                count(steps.iter().filter(|&&k| k == 0).count() as u128)
+            ),
+            (Some(max), crate::controller::Problem::Recurrence) => writeln!(
+                o,
+                "  steps to visit    at most {max} (between visits at most {})",
+                max + 1
+            ),
+            (Some(max), _) => writeln!(o, "  steps to target   at most {max}"),
+        };
     }
     let stages: Vec<String> = s
         .stage_seconds

@@ -8,10 +8,14 @@
 //! winning successor — every successor of (q, p) is related to x' (eq. 4.4), so the one nearest
 //! x' is chosen. Re-quantizing x alone would not be sound for this abstraction.
 //!
-//! For reach-avoid "winning" is not enough: the symbolic state moves only to successors with
-//! strictly fewer steps-to-target (nearest x' among those), so it enters the target within the
-//! start's steps-to-target; the loop stops there, the objective met (docs/theory.md, "Progress
-//! in the closed loop"). Not arriving within that bound is a [`Violation`].
+//! With a target "winning" is not enough: the symbolic state moves only to successors with
+//! strictly fewer steps to the goal (nearest x' among those), so it arrives within the start's
+//! steps (docs/theory.md, "Progress in the closed loop"). At the goal: reach-avoid stops, the
+//! objective met; reach-and-stay moves only to successors still in the goal (the target's
+//! invariant part), so the plant never leaves the target ⊕ ε again; recurrence moves to any
+//! winning successor, and the next visit follows within that successor's steps + 1. Not
+//! arriving by the bound, or a goal sample with the plant outside the target ⊕ ε, is a
+//! [`Violation`].
 //!
 //! At every sampling instant the loop checks what the theorems promise: ‖x − q‖ ≤ ε, x in the
 //! safe points' hull inflated by ε, x outside each avoid box deflated by ε, and (with dwell time)
@@ -20,7 +24,7 @@
 //! promise is a [`Violation`], never silent.
 
 use crate::certify::Certified;
-use crate::controller::Controller;
+use crate::controller::{Controller, Problem, UNREACHABLE};
 use crate::report;
 
 /// How to pick among the allowed modes.
@@ -65,9 +69,12 @@ pub enum Violation {
     /// No allowed mode, or no winning successor (for reach-avoid: none closer to the target),
     /// at sample k.
     Stuck { k: usize },
-    /// Reach-avoid: the symbolic state was not in the target after `bound` periods, the
-    /// steps-to-target of the start that the controller promises.
+    /// The symbolic state was not at its goal by period `bound`, which the controller's
+    /// steps promise (the start's steps; for recurrence, after a visit, the successor's + 1).
     NotReached { bound: usize },
+    /// At sample k the symbolic state was at its goal but the plant was outside the target
+    /// inflated by ε.
+    OutsideTarget { k: usize },
 }
 
 impl std::fmt::Display for Violation {
@@ -103,7 +110,11 @@ impl std::fmt::Display for Violation {
             ),
             Violation::NotReached { bound } => write!(
                 f,
-                "the target was not reached within {bound} periods, the bound the controller promises"
+                "the target was not reached by period {bound}, the bound the controller promises"
+            ),
+            Violation::OutsideTarget { k } => write!(
+                f,
+                "at period {k} the symbolic state was in the target but the plant was not within ε of it"
             ),
         }
     }
@@ -130,11 +141,24 @@ pub struct Trajectory {
     /// flow over τs / substeps; empty unless asked for.
     pub dense: Vec<(f64, Vec<f64>, usize)>,
     pub violation: Option<Violation>,
-    /// Reach-avoid: the sample at which the symbolic state entered the target (steps-to-target
-    /// 0); the loop stops there, the objective being met.
+    /// With a target: the first sample at which the symbolic state was at its goal (0 steps:
+    /// the target; for reach-and-stay its invariant part). Reach-avoid stops there.
     pub reached: Option<usize>,
-    /// Reach-avoid: the start's steps-to-target, the promised bound on the period of arrival.
+    /// With a target: the start's steps, the promised bound on the period of arrival.
     pub bound: Option<usize>,
+    /// The samples at the goal (reach-and-stay: every one from `reached` on; recurrence: the
+    /// visits).
+    pub visits: Vec<usize>,
+    /// Recurrence: the largest number of periods between two visits that the controller
+    /// promises (1 + its largest steps).
+    pub gap_bound: Option<usize>,
+}
+
+impl Trajectory {
+    /// The largest number of periods between two consecutive visits.
+    pub fn largest_gap(&self) -> Option<usize> {
+        self.visits.windows(2).map(|w| w[1] - w[0]).max()
+    }
 }
 
 /// The plant over one sampling period: the state after τs in mode `p` from `x`.
@@ -252,6 +276,17 @@ fn closed_loop(
     // closed loop").
     let to_target = ctl.steps.as_deref();
     let bound = to_target.map(|st| st[state(q0, mode0, 0)] as usize);
+    let gap_bound = match (ctl.problem, to_target) {
+        (Problem::Recurrence, Some(st)) => st
+            .iter()
+            .filter(|&&k| k != UNREACHABLE)
+            .max()
+            .map(|&k| k as usize + 1),
+        _ => None,
+    };
+    // The period by which the symbolic state must be at its goal next.
+    let mut deadline = bound;
+    let mut visits = Vec::new();
 
     let mut x = x0.to_vec();
     let mut k = k0;
@@ -275,7 +310,9 @@ fn closed_loop(
             .sum::<f64>()
             .sqrt();
         let s = state(q, p, i);
-        let arrived = to_target.is_some_and(|st| st[s] == 0);
+        let at_goal = to_target.is_some_and(|st| st[s] == 0);
+        // Reach-avoid is over at the goal; the other objectives go on.
+        let arrived = at_goal && ctl.problem == Problem::ReachAvoid;
         // The mode for this period and the successor's discrete part.
         let choose = |allowed: &dyn Fn(usize) -> bool, keep: usize| -> Option<usize> {
             match policy {
@@ -322,8 +359,21 @@ fn closed_loop(
             violation = Some(Violation::EnteredAvoid { k: step });
             break;
         }
+        if at_goal {
+            reached.get_or_insert(step);
+            visits.push(step);
+            if !guarantees.reaches.iter().flatten().any(|b| inside(&x, b)) {
+                violation = Some(Violation::OutsideTarget { k: step });
+                break;
+            }
+            deadline = None;
+        } else if let Some(d) = deadline {
+            if step >= d {
+                violation = Some(Violation::NotReached { bound: d });
+                break;
+            }
+        }
         if arrived {
-            reached = Some(step);
             break;
         }
         if step == steps {
@@ -386,7 +436,12 @@ fn closed_loop(
             if d2 <= c.eta * c.eta {
                 if let Some(q2) = index_of(&cand) {
                     let t = state(q2, next_mode, i2);
-                    let progress = to_target.is_none_or(|st| st[t] < st[s]);
+                    // Closer to the goal; at it, still in it (reach-and-stay) or anywhere winning.
+                    let progress = to_target.is_none_or(|st| match (st[s], ctl.problem) {
+                        (0, Problem::ReachStay) => st[t] == 0,
+                        (0, _) => true,
+                        (k, _) => st[t] < k,
+                    });
                     if progress && ctl.is_winning(t) {
                         let dx: f64 = (0..n).map(|j| (x2[j] - cand[j] as f64 * h).powi(2)).sum();
                         if best.as_ref().is_none_or(|b| dx < b.0) {
@@ -408,25 +463,26 @@ fn closed_loop(
             violation = Some(Violation::Stuck { k: step + 1 });
             break;
         };
+        if let (true, Some(st)) = (at_goal, to_target) {
+            // After a visit the next one is due within the successor's steps + 1.
+            deadline = Some(step + 1 + st[state(q2, next_mode, i2)] as usize);
+        }
         x = x2;
         k = k2;
         q = q2;
         p = next_mode;
         i = i2;
     }
-    // Steps-to-target decrease every period, so arrival within the bound is part of the
-    // guarantee: a run of at least that many periods that did not arrive broke it.
-    if let Some(b) = bound {
-        if violation.is_none() && reached.is_none() && steps >= b {
-            violation = Some(Violation::NotReached { bound: b });
-        }
-    }
+    // (A run of at least `deadline` periods that did not arrive was caught in the loop: the
+    // steps decrease every period, so arrival by the deadline is part of the guarantee.)
     Ok(Trajectory {
         samples,
         dense,
         violation,
         reached,
         bound,
+        visits,
+        gap_bound,
     })
 }
 

@@ -84,6 +84,64 @@ fn reach_avoid_case_under_both_semantics() {
     insta::assert_snapshot!("reach_avoid", text);
 }
 
+/// Reach-and-stay and recurrence (issue 12): golden summaries under both semantics; the
+/// winning sets nest (adversarial ⊆ choice); for the same target, reach-and-stay wins at least
+/// the target's invariant part (the safety game with safe = the target) and at most what
+/// reach-avoid wins; recurrence wins at most what safety wins.
+#[test]
+fn objective_examples_under_both_semantics() {
+    let winning =
+        |c: &Controller| -> Vec<bool> { (0..c.states()).map(|s| c.is_winning(s)).collect() };
+    let within = |a: &[bool], b: &[bool], what: &str| {
+        assert!(a.iter().zip(b).all(|(x, y)| !x || *y), "{what}");
+    };
+    for (name, keyword) in [("boost_regulate.sw", "stay"), ("patrol.sw", "recur")] {
+        let adv = synth(name, Semantics::Adversarial);
+        let cho = synth(name, Semantics::Choice);
+        let (wa, wc) = (winning(&adv.controller), winning(&cho.controller));
+        within(&wa, &wc, "adversarial ⊆ choice");
+        assert!(adv.controller.winning_states() > 0, "{name}: nothing won");
+        let text = format!("{}\n\n{}\n", golden(&adv), golden(&cho));
+        insta::assert_snapshot!(name.trim_end_matches(".sw"), text);
+        let line = spec(name)
+            .lines()
+            .find(|l| l.starts_with(keyword))
+            .unwrap()
+            .to_string();
+        let target = line.trim_start_matches(keyword).trim().to_string();
+        let variant = |replacement: &str| {
+            let text = spec(name).replace(&line, replacement);
+            let s = driver::synthesize(&text, Some(Semantics::Adversarial), u128::MAX, &mut |_| {})
+                .unwrap();
+            winning(&s.controller)
+        };
+        if keyword == "stay" {
+            let reach = variant(&format!("reach {target}"));
+            within(&wa, &reach, "reach-and-stay ⊆ reach-avoid");
+            // The invariant part: safety in the target (the safe line replaced by the target).
+            let text = spec(name)
+                .replace(&line, "")
+                .replace("safe   [1.3, 1.7] x [5.7, 5.8]", &format!("safe {target}"));
+            let inv =
+                driver::synthesize(&text, Some(Semantics::Adversarial), u128::MAX, &mut |_| {})
+                    .unwrap();
+            let inv = winning(&inv.controller);
+            assert!(inv.iter().any(|&x| x));
+            within(&inv, &wa, "the target's invariant part ⊆ reach-and-stay");
+            let steps = adv.controller.steps.as_ref().unwrap();
+            for (s, &i) in inv.iter().enumerate() {
+                assert_eq!(
+                    i,
+                    steps[s] == 0,
+                    "state {s}: 0 steps exactly on the invariant part"
+                );
+            }
+        } else {
+            within(&wa, &variant(""), "recurrence ⊆ safety");
+        }
+    }
+}
+
 #[test]
 fn controller_file_round_trip() {
     let s = synth("boost_coarse.sw", Semantics::Adversarial);

@@ -356,7 +356,7 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         system.dimension(),
         dwell_steps.unwrap_or(1) as u128,
         symbolic_states,
-        system.reach.is_some(),
+        system.problem,
     );
 
     Ok(Certified {
@@ -1111,8 +1111,9 @@ fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Ve
 ///   row offset, and per transition 4 bytes, twice; the expected number of transitions per
 ///   (point, mode) is the volume of the η-ball in lattice cells, V_n(√n/2), rounded up;
 /// - the game: per (point, mode) N + m bytes of counters (thresholds and flags, or action
-///   slots), per symbolic state 4 bytes of worklist at worst, and for reach-avoid 4 bytes of
-///   steps-to-target and 1 of counter;
+///   slots), per symbolic state 4 bytes of worklist at worst; with a target 4 bytes of steps
+///   and 1 of counter, for reach-and-stay also the target's safety controller (its allowed
+///   sets), for recurrence the steps of two rounds and a membership byte (10 bytes in all);
 /// - the output: the allowed-mode sets, twice (the controller and the encoded file).
 pub fn memory_estimate(
     points: u128,
@@ -1120,8 +1121,9 @@ pub fn memory_estimate(
     n: usize,
     dwell_steps: u128,
     symbolic_states: u128,
-    reach: bool,
+    problem: crate::model::Problem,
 ) -> u128 {
+    use crate::model::Problem;
     // Saturating throughout: a huge estimate must stay huge, never wrap to a small one.
     let m = modes as u128;
     // A post has at most as many successors as there are lattice points (in 50-D the η-ball
@@ -1135,7 +1137,12 @@ pub fn memory_estimate(
     );
     let game = mul(mul(points, m), dwell_steps.saturating_add(m))
         .saturating_add(mul(4, symbolic_states))
-        .saturating_add(if reach { mul(5, symbolic_states) } else { 0 });
+        .saturating_add(match problem {
+            Problem::Safety => 0,
+            Problem::ReachAvoid => mul(5, symbolic_states),
+            Problem::ReachStay => mul(5 + modes.div_ceil(8) as u128, symbolic_states),
+            Problem::Recurrence => mul(10, symbolic_states),
+        });
     let output = mul(mul(2, symbolic_states), modes.div_ceil(8) as u128);
     graphs.saturating_add(game).saturating_add(output)
 }
@@ -1162,6 +1169,7 @@ fn ball_cells(n: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Problem;
 
     #[test]
     fn ball_volumes() {
@@ -1175,7 +1183,7 @@ mod tests {
     fn memory_estimates_do_not_wrap() {
         // 150 state variables: the η-ball's cell count is astronomically large; the estimate
         // must saturate, not wrap to something small.
-        let e = memory_estimate(1 << 40, 2, 150, 1, 1 << 40, false);
+        let e = memory_estimate(1 << 40, 2, 150, 1, 1 << 40, Problem::Safety);
         assert!(e > 1 << 80, "{e}");
         let e = memory_estimate(
             u128::MAX / 2,
@@ -1183,11 +1191,11 @@ mod tests {
             150,
             u32::MAX as u128,
             u128::MAX / 2,
-            true,
+            Problem::Recurrence,
         );
         assert_eq!(e, u128::MAX);
         // A 1-point lattice in 50-D: one successor at most, a few bytes.
-        let e = memory_estimate(1, 2, 50, 1, 1, false);
+        let e = memory_estimate(1, 2, 50, 1, 1, Problem::Safety);
         assert!(e < 1000, "{e}");
     }
 

@@ -13,7 +13,9 @@
 //! 2 reach-and-stay, 3 recurrence); has_steps u8; spacing, eta,
 //! epsilon, tau_s f64; lo\[n\] i64; shape\[n\] u64; n state names; m mode names (a string is a
 //! u32 byte length and that many UTF-8 bytes); states u64; bits u32 (= m); allowed
-//! (⌈states × m / 8⌉ bytes); and, if has_steps, steps u32 × states.
+//! (⌈states × m / 8⌉ bytes); and, if has_steps, steps u32 × states (version 1) or
+//! steps_width u8 (1, 2 or 4) and steps as that many bytes × states (version 2: the narrowest
+//! width whose all-ones value, which stands for "losing", is above every finite steps).
 //!
 //! `allowed` is bit-packed, m bits per state with no per-state padding: the bit of (state s,
 //! mode p) is bit b = s·m + p of the stream, i.e. bit b % 8 (least significant first) of byte
@@ -32,7 +34,7 @@ use std::fs;
 use std::io;
 use std::path::Path;
 
-use crate::controller::{Controller, Problem};
+use crate::controller::{Controller, Problem, UNREACHABLE};
 use crate::syntax::ast::Semantics;
 
 /// The first 8 bytes of every ctrl.bin.
@@ -139,6 +141,7 @@ impl fmt::Display for FormatError {
                          (reach-and-stay) or 3 (recurrence)"
                     }
                     "has_steps" => "must be 0 or 1, and 1 for reach-and-stay and recurrence",
+                    "steps_width" => "must be 1, 2 or 4",
                     "spacing" | "eta" | "epsilon" | "tau_s" => "must be finite and positive",
                     "shape" => {
                         "every entry must be at least 1 and their product must fit in 64 bits"
@@ -270,6 +273,43 @@ fn crc32(data: &[u8]) -> u32 {
 
 // ---- writing --------------------------------------------------------------------------------
 
+/// Bytes per stored steps value: 4 in version 1; in version 2 the narrowest of 1, 2, 4 whose
+/// all-ones value (losing) is above every finite steps.
+fn steps_width(c: &Controller) -> usize {
+    if version_for(c.problem) < 2 {
+        return 4;
+    }
+    let max = c
+        .steps
+        .iter()
+        .flatten()
+        .filter(|&&k| k != UNREACHABLE)
+        .max()
+        .copied()
+        .unwrap_or(0);
+    match max {
+        0..0xff => 1,
+        0xff..0xffff => 2,
+        _ => 4,
+    }
+}
+
+/// Bytes of the stored steps of `states` states (with the width byte in version 2).
+#[cfg(test)]
+fn steps_len(c: &Controller, states: usize) -> usize {
+    let w = steps_width(c);
+    w * states + (version_for(c.problem) >= 2) as usize
+}
+
+/// The stored value of a losing state in `width` bytes: all ones.
+fn losing_value(width: usize) -> u32 {
+    if width >= 4 {
+        u32::MAX
+    } else {
+        (1u32 << (8 * width)) - 1
+    }
+}
+
 fn put_u32(out: &mut Vec<u8>, v: u32) {
     out.extend_from_slice(&v.to_le_bytes());
 }
@@ -350,7 +390,8 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         .chain(&c.mode_names)
         .map(|s| 4 + s.len())
         .sum();
-    let steps_len = c.steps.as_ref().map_or(0, |s| 4 * s.len());
+    let width = steps_width(c);
+    let steps_len = c.steps.as_ref().map_or(0, |s| 1 + width * s.len());
     // The header first, with the payload length patched in at the end: one buffer, the
     // (megabytes of) allowed sets packed straight into it.
     let mut p = Vec::with_capacity(
@@ -407,8 +448,13 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     pack_allowed(&mut p, &c.allowed, m);
     debug_assert_eq!(p.len() - start, packed_len);
     if let Some(steps) = &c.steps {
+        if version_for(c.problem) >= 2 {
+            p.push(width as u8);
+        }
+        let losing = losing_value(width);
         for &s in steps {
-            put_u32(&mut p, s);
+            let v = if s == UNREACHABLE { losing } else { s };
+            p.extend_from_slice(&v.to_le_bytes()[..width]);
         }
     }
     let payload = (p.len() - HEADER) as u64;
@@ -878,13 +924,33 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
     }
     let allowed = unpack_allowed(packed, m as usize, states as usize)?;
     let steps = if has_steps {
+        let width = if version >= 2 {
+            match r.u8("steps_width")? {
+                w @ (1 | 2 | 4) => w as u64,
+                _ => {
+                    return Err(FormatError::Invalid {
+                        field: "steps_width",
+                    });
+                }
+            }
+        } else {
+            4
+        };
         let steps_len = states
-            .checked_mul(4)
+            .checked_mul(width)
             .ok_or(FormatError::Invalid { field: "steps" })?;
         let raw = r.take("steps", steps_len)?;
+        let losing = losing_value(width as usize);
         Some(
-            raw.chunks_exact(4)
-                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            raw.chunks_exact(width as usize)
+                .map(|b| {
+                    let mut v = [0u8; 4];
+                    v[..b.len()].copy_from_slice(b);
+                    match u32::from_le_bytes(v) {
+                        x if x == losing => UNREACHABLE,
+                        x => x,
+                    }
+                })
                 .collect(),
         )
     } else {
@@ -1114,7 +1180,7 @@ mod tests {
         let states = state_names + strings;
         let allowed = states + 12;
         let allowed_end = allowed + (c.states() * c.modes()).div_ceil(8);
-        let end = allowed_end + c.steps.as_ref().map_or(0, |s| 4 * s.len());
+        let end = allowed_end + c.steps.as_ref().map_or(0, |s| super::steps_len(c, s.len()));
         Offsets {
             n,
             m: n + 4,
@@ -1354,10 +1420,37 @@ mod tests {
                 Err(FormatError::Invalid { field: "has_steps" })
             );
         }
-        // A version 2 file of a version 1 problem loads too (same layout).
-        let mut buf = encode(&dwell());
-        patch(&mut buf, 8, &2u32.to_le_bytes());
-        assert_eq!(decode(&buf), Ok(dwell()));
+        // Version 2 stores steps in the narrowest width that keeps all ones for "losing".
+        for (max, width) in [
+            (0u32, 1usize),
+            (254, 1),
+            (255, 2),
+            (65534, 2),
+            (65535, 4),
+            (u32::MAX - 1, 4),
+        ] {
+            let mut c = objectives()[0].clone();
+            let st = c.steps.as_mut().unwrap();
+            st[1] = max;
+            for k in st.iter_mut().skip(2) {
+                if *k != UNREACHABLE {
+                    *k = 0;
+                }
+            }
+            let buf = encode(&c);
+            let o = offsets(&c);
+            assert_eq!(buf[o.allowed_end] as usize, width, "max {max}");
+            assert_eq!(o.end - o.allowed_end, 1 + width * c.states());
+            assert_eq!(decode(&buf), Ok(c.clone()), "max {max}");
+            let mut bad = buf.clone();
+            patch(&mut bad, o.allowed_end, &[3]);
+            assert_eq!(
+                decode(&bad),
+                Err(FormatError::Invalid {
+                    field: "steps_width"
+                })
+            );
+        }
     }
 
     #[test]

@@ -148,13 +148,21 @@ impl<'a> PlainArena<'a> {
         }
     }
 
+    /// Slot q·m + p holds [`row_value`] of (q, p): written in place, in parallel over fixed
+    /// chunks of points.
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
-        let mut out = vec![0u8; self.a.points() * self.m];
-        for (p, post) in self.a.posts.iter().enumerate() {
-            for (q, v) in mode_values(post, safe, semantics).into_iter().enumerate() {
-                out[q * self.m + p] = v;
-            }
-        }
+        let m = self.m;
+        let mut out = vec![0u8; self.a.points() * m];
+        out.par_chunks_mut(CHUNK * m)
+            .enumerate()
+            .for_each(|(c, slots)| {
+                for (k, row) in slots.chunks_exact_mut(m).enumerate() {
+                    let q = c * CHUNK + k;
+                    for (p, post) in self.a.posts.iter().enumerate() {
+                        row[p] = row_value(q, post.row(q), safe, semantics);
+                    }
+                }
+            });
         out
     }
 }

@@ -88,10 +88,16 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     let (allowed, steps) = match &c.reach {
         None => (safety_masks(a, &preds, &safe, dwell, semantics), None),
         Some(reach) => {
-            let target = target_points(a, reach, &c.safe, &c.avoid);
-            // Reach-and-stay: the most permissive safety controller of target ∩ safe ∖ avoid.
-            let invariant = (problem == Problem::ReachStay)
-                .then(|| safety_masks(a, &preds, &target, dwell, semantics));
+            let inside = points_in(a, reach, &[]);
+            let target: Vec<bool> = safe.iter().zip(&inside).map(|(a, b)| *a && *b).collect();
+            drop(inside);
+            // Reach-and-stay: the most permissive safety controller of target ∩ safe ∖ avoid;
+            // recurrence: that of safe ∖ avoid, which holds Z (the iteration starts there).
+            let invariant = match problem {
+                Problem::ReachStay => Some(safety_masks(a, &preds, &target, dwell, semantics)),
+                Problem::Recurrence => Some(safety_masks(a, &preds, &safe, dwell, semantics)),
+                _ => None,
+            };
             let (masks, steps) = match dwell {
                 None => target_game(
                     &PlainArena::new(a, &preds),
@@ -223,64 +229,87 @@ pub fn target_game<A: Arena>(
     semantics: Semantics,
 ) -> (Vec<u8>, Vec<u32>) {
     let bytes = arena.modes().div_ceil(8);
+    let set = |masks: &mut [u8], s: usize, p: usize| masks[s * bytes + p / 8] |= 1 << (p % 8);
     match problem {
         Problem::Safety => unreachable!("the safety game has no target"),
         Problem::ReachAvoid => {
-            let steps = attractor(arena, safe, semantics, |s| target[arena.point(s)]);
-            let masks = progress_masks(arena, &steps, semantics, |_, _| true);
-            (masks, steps)
+            let mut a = attractor(arena, safe, semantics, |s| target[arena.point(s)]);
+            for &s in &a.goal {
+                for sl in arena.slots(s as usize) {
+                    set(&mut a.masks, s as usize, arena.action(sl));
+                }
+            }
+            (a.masks, a.steps)
         }
         Problem::ReachStay => {
             let inv = invariant.expect("reach-and-stay needs the target's safety controller");
             let goal = |s: usize| inv[s * bytes..(s + 1) * bytes].iter().any(|&b| b != 0);
-            let steps = attractor(arena, safe, semantics, goal);
-            let masks = progress_masks(arena, &steps, semantics, |s, p| {
-                inv[s * bytes + p / 8] & (1 << (p % 8)) != 0
-            });
-            (masks, steps)
+            let mut a = attractor(arena, safe, semantics, goal);
+            for &s in &a.goal {
+                let s = s as usize;
+                a.masks[s * bytes..(s + 1) * bytes]
+                    .copy_from_slice(&inv[s * bytes..(s + 1) * bytes]);
+            }
+            (a.masks, a.steps)
         }
         Problem::Recurrence => {
-            let (steps, _) = recurrence(arena, safe, target, semantics);
-            let masks = progress_masks(arena, &steps, semantics, |s, p| {
-                // At a visit: the actions into Z (the winning states).
-                arena.slots(s).any(|sl| {
-                    arena.action(sl) == p && into(arena, sl, semantics, |t| steps[t] != UNREACHABLE)
-                })
-            });
-            (masks, steps)
+            let (mut a, _) = recurrence(arena, safe, target, invariant, semantics);
+            // At a visit: the actions into Z (the winning states).
+            for &s in &a.goal {
+                for sl in arena.slots(s as usize) {
+                    if into(arena, sl, semantics, |t| a.steps[t] != UNREACHABLE) {
+                        set(&mut a.masks, s as usize, arena.action(sl));
+                    }
+                }
+            }
+            (a.masks, a.steps)
         }
     }
 }
 
-/// The recurrence game's steps to the next visit (`UNREACHABLE` outside Z) and the number of
-/// attractors the iteration computed.
+/// The recurrence game's attractor of its last round (steps to the next visit, `UNREACHABLE`
+/// outside Z) and the number of rounds. `safety`: the masks of the safety controller of
+/// safe ∖ avoid, if known, whose winning set W holds Z; the iteration then starts at W instead
+/// of safe. (It reaches the same fixed point: the operator F(Z) = Attr(target ∩ Z ∩ CPre(Z))
+/// is monotone, F(W) ⊆ W — a state that can force a visit with a way back into W can stay
+/// safe for ever — and Z = F(Z) ⊆ W, so F^j(W) decreases to a fixed point that contains Z and
+/// hence is Z, the greatest one. It takes far fewer rounds: with the band of
+/// `specs/boost_regulate.sw` as a `recur` target, 42 from safe and 1 from W.)
 pub fn recurrence<A: Arena>(
     arena: &A,
     safe: &[bool],
     target: &[bool],
+    safety: Option<&[u8]>,
     semantics: Semantics,
-) -> (Vec<u32>, usize) {
+) -> (Attracted, usize) {
     let states = arena.states();
-    let mut z: Vec<bool> = (0..states).map(|s| safe[arena.point(s)]).collect();
+    let bytes = arena.modes().div_ceil(8);
+    let mut z: Vec<bool> = match safety {
+        Some(w) => w
+            .chunks_exact(bytes)
+            .map(|m| m.iter().any(|&b| b != 0))
+            .collect(),
+        None => (0..states).map(|s| safe[arena.point(s)]).collect(),
+    };
     let mut rounds = 0;
     loop {
         rounds += 1;
-        let steps = attractor(arena, safe, semantics, |s| {
+        let a = attractor(arena, safe, semantics, |s| {
             z[s] && target[arena.point(s)]
                 && arena
                     .slots(s)
                     .any(|sl| into(arena, sl, semantics, |t| z[t]))
         });
         let mut changed = false;
-        for (s, zs) in z.iter_mut().enumerate() {
-            let w = steps[s] != UNREACHABLE;
+        for (zs, &k) in z.iter_mut().zip(&a.steps) {
+            let w = k != UNREACHABLE;
             // Z only shrinks: the next B is a subset of this one, so is its attractor.
             debug_assert!(*zs || !w, "the recurrence iteration grew Z");
             changed |= *zs != w;
             *zs = w;
         }
         if !changed {
-            return (steps, rounds);
+            return (a, rounds);
         }
     }
 }
@@ -306,25 +335,49 @@ fn into<A: Arena>(
     }
 }
 
+/// What [`attractor`] computes.
+pub struct Attracted {
+    /// Per state the steps to the goal (0 on it), [`UNREACHABLE`] outside the attractor.
+    pub steps: Vec<u32>,
+    /// Per state, outside the goal, the actions that decrease the steps (all successors, or
+    /// one under `choice`); nothing on the goal (the caller's to fill).
+    pub masks: Vec<u8>,
+    /// The goal states, in index order.
+    pub goal: Vec<u32>,
+}
+
 /// The least fixed point W₀ = goal, W_{k+1} = W_k ∪ {s : point safe, some action of s has its
 /// successors (all, or one under `choice`) in W_k}: per state the smallest such k (0 on the
 /// goal, which the caller keeps within safe), [`UNREACHABLE`] outside. A linear-time backward
 /// search over the predecessor lists.
+///
+/// The actions that decrease the steps are found on the way. A slot's counter reaches 0 while
+/// the search processes the states of some level k: under `adversarial` then k is the largest
+/// steps of its successors, under `choice` the smallest. Its owner o has steps ≤ k + 1 by
+/// then (it is winning once that slot is), and the slot decreases the steps — all its
+/// successors below steps(o), or one — exactly when steps(o) = k + 1.
 fn attractor<A: Arena>(
     arena: &A,
     safe: &[bool],
     semantics: Semantics,
     goal: impl Fn(usize) -> bool,
-) -> Vec<u32> {
+) -> Attracted {
     let states = arena.states();
+    let bytes = arena.modes().div_ceil(8);
     // Adversarial: per action, successors not yet winning; choice: 1 until one is.
     let mut remaining = arena.successor_counts();
-    if semantics == Semantics::Choice {
-        for r in remaining.iter_mut() {
-            *r = (*r > 0) as u8;
-        }
+    for r in remaining.iter_mut() {
+        *r = match semantics {
+            // A saturated count (a row of 255 successors or more) could reach 0 before the
+            // last successor wins: such an action is never taken (smaller winning sets, never
+            // unsound ones). 0 means "never again" below.
+            Semantics::Adversarial if *r == 255 => 0,
+            Semantics::Adversarial => *r,
+            Semantics::Choice => (*r > 0) as u8,
+        };
     }
     let mut steps = vec![UNREACHABLE; states];
+    let mut masks = crate::memory::zeroed::<u8>(states * bytes);
     let mut queue: Vec<u32> = Vec::new();
     for (s, st) in steps.iter_mut().enumerate() {
         if goal(s) {
@@ -332,6 +385,7 @@ fn attractor<A: Arena>(
             queue.push(s as u32);
         }
     }
+    let goals = queue.len();
     // Breadth first: states leave the queue in nondecreasing steps, so the first time an action
     // becomes winning is at the smallest k (W_k is the least fixed point's k-th iterate).
     let mut head = 0;
@@ -344,43 +398,25 @@ fn attractor<A: Arena>(
                 return;
             }
             remaining[sl] -= 1;
-            if remaining[sl] == 0 && steps[o] == UNREACHABLE && safe[arena.point(o)] {
+            if remaining[sl] != 0 || !safe[arena.point(o)] {
+                return;
+            }
+            if steps[o] == UNREACHABLE {
                 steps[o] = k + 1;
                 queue.push(o as u32);
             }
+            if steps[o] == k + 1 {
+                let p = arena.action(sl);
+                masks[o * bytes + p / 8] |= 1 << (p % 8);
+            }
         });
     }
-    steps
-}
-
-/// The allowed-mode masks of a controller by steps: at a goal state (0 steps) the modes p with
-/// `at_goal(s, p)`, elsewhere the actions that decrease the steps (all successors, or one
-/// under `choice`); none at losing states.
-fn progress_masks<A: Arena>(
-    arena: &A,
-    steps: &[u32],
-    semantics: Semantics,
-    at_goal: impl Fn(usize, usize) -> bool,
-) -> Vec<u8> {
-    let bytes = arena.modes().div_ceil(8);
-    let mut masks = crate::memory::zeroed::<u8>(arena.states() * bytes);
-    for (s, &k) in steps.iter().enumerate() {
-        if k == UNREACHABLE {
-            continue;
-        }
-        for sl in arena.slots(s) {
-            let p = arena.action(sl);
-            let allowed = if k == 0 {
-                at_goal(s, p)
-            } else {
-                into(arena, sl, semantics, |t| steps[t] < k)
-            };
-            if allowed {
-                masks[s * bytes + p / 8] |= 1 << (p % 8);
-            }
-        }
+    queue.truncate(goals);
+    Attracted {
+        steps,
+        masks,
+        goal: queue,
     }
-    masks
 }
 
 /// How many winning states allow each set of modes: (mask, count), by mask.

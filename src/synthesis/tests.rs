@@ -678,6 +678,14 @@ fn check_new_games<A: Arena>(arena: &A, safe: &[bool], target: &[bool], what: &s
         // Recurrence.
         let (masks, steps) = target_game(arena, safe, target, Problem::Recurrence, None, sem);
         let naive = naive_recurrence(arena, safe, target, sem);
+        // Started at the safety game's winning set instead of safe: the same fixed point.
+        let w = arena.pack(&safety(arena, safe, sem));
+        let from_w = target_game(arena, safe, target, Problem::Recurrence, Some(&w), sem);
+        assert_eq!(
+            from_w,
+            (masks.clone(), steps.clone()),
+            "{what} {sem:?}: from W"
+        );
         assert_eq!(steps, naive, "{what} {sem:?}: recurrence steps");
         let expect = naive_masks(arena, &naive, sem, &|_, sl| {
             naive_into(arena, sl, sem, &|t| naive[t] != UNREACHABLE)
@@ -762,15 +770,18 @@ fn solve_reach_stay_and_recurrence_equal_the_generic_games() {
                 let ctl = solve(&c, &a, sem, 0);
                 assert_eq!(ctl.problem, problem);
                 let (masks, steps) = match c.dwell_steps {
+                    // The generic solvers, recurrence started at safe.
                     None => {
                         let arena = PlainArena::new(&a, &preds);
                         let inv = arena.pack(&safety(&arena, &target, sem));
-                        target_game(&arena, &safe, &target, problem, Some(&inv), sem)
+                        let inv = (problem == Problem::ReachStay).then_some(&inv[..]);
+                        target_game(&arena, &safe, &target, problem, inv, sem)
                     }
                     Some(n) => {
                         let arena = DwellArena::new(&a, &preds, n as usize);
                         let inv = arena.pack(&safety(&arena, &target, sem));
-                        target_game(&arena, &safe, &target, problem, Some(&inv), sem)
+                        let inv = (problem == Problem::ReachStay).then_some(&inv[..]);
+                        target_game(&arena, &safe, &target, problem, inv, sem)
                     }
                 };
                 assert_eq!(ctl.allowed, masks, "{keyword} dwell={dwell} {sem:?}");

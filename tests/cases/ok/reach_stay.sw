@@ -1,0 +1,10 @@
+// Reach-and-stay (issue 12) on the basic system: a target around mode 1's equilibrium.
+system t
+state x, y
+mode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }
+mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }
+lyapunov common quadratic { M = [[1, 0], [0, 1]] }
+sampling 0.5
+precision epsilon = 0.5
+domain [-2, 2] x [-2, 2]
+stay [0, 1] x [-0.5, 0.5]
