@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use swc::controller::Controller;
+use swc::controller::{Controller, Problem};
 use swc::driver;
 use swc::simulate::{Policy, StartError, simulate};
 
@@ -287,7 +287,14 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
         };
         assert_eq!(t.violation, None, "{what}");
         // A reach-avoid run stops at the target; the C controller must say SWC_REACHED there.
+        // Reach-and-stay and recurrence runs go on (and arrive).
+        let stops = ctl.problem == Problem::ReachAvoid;
         match t.reached {
+            Some(k) if !stops => {
+                assert!(k <= t.bound.unwrap(), "{what}");
+                assert_eq!(t.samples.len(), steps + 1, "{what}");
+                arrivals += 1;
+            }
             Some(k) => {
                 assert!(k <= t.bound.unwrap(), "{what}");
                 assert_eq!(t.samples.len(), k + 1, "{what}");
@@ -366,7 +373,7 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
                 });
             }
             input.push_str(&point("S", &smp.x));
-            let arrived = t.reached == Some(k);
+            let arrived = stops && t.reached == Some(k);
             expect.push(Expect {
                 code: if arrived {
                     SWC_REACHED
@@ -426,7 +433,7 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
     );
     assert!(switches > 0, "{name}: no switching at all");
     if ctl.steps.is_some() {
-        assert_eq!(arrivals, runs, "{name}: every reach-avoid run arrives");
+        assert_eq!(arrivals, runs, "{name}: every run with a target arrives");
     }
     assert!(outside > 0, "{name}: no start outside the domain");
     // SWC_KEEP_C=1 keeps the generated files for inspection.
@@ -510,6 +517,49 @@ fn c_reach_avoid_controller_arrives_as_the_rust_closed_loop() {
         total += compare(name, text, 30, 1000, seed);
     }
     assert!(total >= 90, "{total} steps compared");
+}
+
+/// Reach-and-stay and recurrence (issue 12): the C controller keeps the goal's progress rule
+/// (at the goal: stay in it, or any winning successor) and decides as the Rust closed loop,
+/// period by period, both semantics, with and without a dwell time.
+#[test]
+fn c_reach_stay_and_recurrence_controllers_decide_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    let case = |name: &str| {
+        std::fs::read_to_string(format!(
+            "{}/tests/cases/ok/{name}.sw",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    };
+    let stay = case("reach_stay");
+    let recur = case("recurrence");
+    let stay_dwell = stay.replace("sampling 0.5", "sampling 0.5\ndwell 1\nsemantics choice");
+    let recur_plain = recur
+        .replace("dwell 1\n", "")
+        .replace("semantics choice", "semantics adversarial");
+    // The patrol example on a coarse lattice: visits that need switching, again and again.
+    let patrol = spec("patrol.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(4*sqrt(2))",
+    );
+    let patrol_choice = format!("{patrol}\nsemantics choice\n");
+    assert!(stay_dwell != stay && recur_plain != recur && patrol != spec("patrol.sw"));
+    let mut total = 0;
+    for (name, text, seed) in [
+        ("stay", &stay, 41),
+        ("stay_dwell_choice", &stay_dwell, 42),
+        ("recur_dwell_choice", &recur, 43),
+        ("recur", &recur_plain, 44),
+        ("patrol", &patrol, 45),
+        ("patrol_choice", &patrol_choice, 46),
+    ] {
+        total += compare(name, text, 10, 1000, seed);
+    }
+    assert!(total >= 60_000, "{total} steps compared");
 }
 
 /// The paper's full-size controllers (boost: 642 001 states; dwell: 7 696 008) through the same

@@ -37,11 +37,13 @@
 //! precision (`FLT_EVAL_METHOD` 1, 2 or above 64), where the decisions could differ. The lattice
 //! point nearest x₀ is `round(x₀ⱼ / h)` per axis (halves away from zero, as Rust's `f64::round`).
 //!
-//! For reach-avoid the source also holds `swc_steps`, the steps-to-target of every symbolic state
-//! (the smallest unsigned type that fits; its maximum marks a losing state): step (1) then moves
-//! only to successors with strictly fewer steps, as `simulate` does, and once the symbolic state
-//! is in the target (0 steps) `swc_step` returns `SWC_REACHED`: the objective is met, and no
-//! further mode is given.
+//! With a target the source also holds `swc_steps`, the steps to the goal of every symbolic
+//! state (the smallest unsigned type that fits; its maximum marks a losing state): step (1) then
+//! moves only to successors with strictly fewer steps, as `simulate` does. Reach-avoid: once
+//! the symbolic state is in the target (0 steps) `swc_step` returns `SWC_REACHED`: the
+//! objective is met, and no further mode is given. Reach-and-stay: at 0 steps (the target's
+//! invariant part) only successors with 0 steps are candidates, and it goes on for ever;
+//! recurrence: at 0 steps (a visit) every winning successor is.
 //!
 //! Errors are negative `SWC_ERR_…` codes (documented in the header); on an error the state is
 //! left unchanged. Nothing is allocated, and every table index is checked (the state struct is
@@ -50,7 +52,7 @@
 use std::fmt::Write as _;
 
 use crate::certify::Certified;
-use crate::controller::{Controller, UNREACHABLE};
+use crate::controller::{Controller, Problem, UNREACHABLE};
 
 /// The header (`.h`) and the source (`.c`) of a C99 controller for `ctl`, whose dynamics and
 /// lattice come from `c`. The source includes the header as `#include "header_name"`
@@ -178,7 +180,25 @@ impl<'a> Gen<'a> {
             w,
             "/* 1 for a reach-avoid controller (swc_step returns SWC_REACHED at the target), else 0. */"
         );
-        let _ = writeln!(w, "#define SWC_REACH {}", self.steps_type.is_some() as u8);
+        let _ = writeln!(
+            w,
+            "#define SWC_REACH {}",
+            (ctl.problem == Problem::ReachAvoid) as u8
+        );
+        let _ = writeln!(
+            w,
+            "/* The objective: 0 safety, 1 reach-avoid, 2 reach-and-stay (reach the target, then stay\n   in it), 3 recurrence (visit the target again and again). */"
+        );
+        let _ = writeln!(
+            w,
+            "#define SWC_OBJECTIVE {}",
+            match ctl.problem {
+                Problem::Safety => 0,
+                Problem::ReachAvoid => 1,
+                Problem::ReachStay => 2,
+                Problem::Recurrence => 3,
+            }
+        );
         let _ = writeln!(
             w,
             "/* Bytes of the embedded allowed-mode table (SWC_MODES bits per symbolic state). */"
@@ -384,7 +404,13 @@ impl<'a> Gen<'a> {
         if let (Some((ty, losing)), Some(st)) = (self.steps_type, ctl.steps.as_ref()) {
             let _ = writeln!(
                 w,
-                "/* Reach-avoid: steps-to-target per symbolic state (same numbering; {losing}: not winning). From\n   a state with k > 0 steps the allowed modes have a successor with fewer steps (all of them\n   under adversarial semantics); step (1) moves only to such a successor. */"
+                "/* {}: steps to {} per symbolic state (same numbering; {losing}: not winning). From\n   a state with k > 0 steps the allowed modes have a successor with fewer steps (all of them\n   under adversarial semantics); step (1) moves only to such a successor. */",
+                match ctl.problem {
+                    Problem::ReachStay => "Reach-and-stay",
+                    Problem::Recurrence => "Recurrence",
+                    _ => "Reach-avoid",
+                },
+                ctl.problem.goal()
             );
             let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
             for chunk in st.chunks(16) {
@@ -402,7 +428,11 @@ impl<'a> Gen<'a> {
                 let _ = writeln!(w, "    {line},");
             }
             let _ = writeln!(w, "}};\n");
-            w.push_str(SOURCE_PROGRESS_REACH);
+            w.push_str(match ctl.problem {
+                Problem::ReachStay => SOURCE_PROGRESS_STAY,
+                Problem::Recurrence => SOURCE_PROGRESS_RECUR,
+                _ => SOURCE_PROGRESS_REACH,
+            });
         } else {
             w.push_str(SOURCE_PROGRESS_SAFETY);
         }
@@ -1420,6 +1450,38 @@ static int swc_progress(uint64_t t, uint64_t from)
 static int swc_at_target(uint64_t s)
 {
     return swc_steps[s] == 0;
+}
+
+"#;
+
+const SOURCE_PROGRESS_STAY: &str = r#"/* Reach-and-stay: a successor t of `from` makes progress iff it has fewer steps to the target's
+   invariant part, or, once there (0 steps), stays in it (a losing t has the largest value of the
+   type and never does). The objective is never over: swc_step never returns SWC_REACHED. */
+static int swc_progress(uint64_t t, uint64_t from)
+{
+    return swc_steps[from] == 0 ? swc_steps[t] == 0 : swc_steps[t] < swc_steps[from];
+}
+
+static int swc_at_target(uint64_t s)
+{
+    (void)s;
+    return 0;
+}
+
+"#;
+
+const SOURCE_PROGRESS_RECUR: &str = r#"/* Recurrence: a successor t of `from` makes progress iff it has fewer steps to the next visit
+   of the target, or, at a visit (0 steps), is winning (checked beside this). The objective is
+   never over: swc_step never returns SWC_REACHED. */
+static int swc_progress(uint64_t t, uint64_t from)
+{
+    return swc_steps[from] == 0 || swc_steps[t] < swc_steps[from];
+}
+
+static int swc_at_target(uint64_t s)
+{
+    (void)s;
+    return 0;
 }
 
 "#;

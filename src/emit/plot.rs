@@ -27,6 +27,11 @@
 //! - otherwise *switch mode* (two modes: L(q, 1) = 2 and L(q, 2) = 1), in general *depends on
 //!   current mode*, in a distinct color, listed only if it occurs.
 //!
+//! **Goal.** A controller with a target outlines, in green, the lattice cells where its steps are
+//! 0 (with dwell time: in some current mode and counter): the target for reach-avoid, the
+//! target's invariant part for reach-and-stay, the target states from which a visit can be
+//! repeated for recurrence; the legend names which. (The target box itself is not in ctrl.bin.)
+//!
 //! **Trajectory.** Given samples of a closed loop (`simulate::Sample`), the plant's states x are
 //! drawn on every panel as a polyline with a dot per sample; the segment from sample k to k + 1
 //! and the dot of sample k have the color of the mode applied in that period (`Sample::mode`;
@@ -53,7 +58,7 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::controller::Controller;
+use crate::controller::{Controller, Problem};
 use crate::simulate::Sample;
 
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -540,6 +545,33 @@ fn compact(caption: String, classes: &[Class], mut cells: Vec<u16>, used: &[bool
 enum Swatch {
     Cell(RGBColor),
     Line(RGBColor),
+    /// An outlined, unfilled square: the goal's outline.
+    Outline(RGBColor),
+}
+
+/// The goal's outline.
+const GOAL: RGBColor = RGBColor(0, 150, 60);
+
+/// Per lattice point (flat index): whether some symbolic state there has 0 steps.
+fn goal_points(ctl: &Controller) -> Option<Vec<bool>> {
+    let steps = ctl.steps.as_ref()?;
+    let points = ctl.points();
+    let mut goal = vec![false; points];
+    for (s, &k) in steps.iter().enumerate() {
+        if k == 0 {
+            goal[s % points] = true;
+        }
+    }
+    goal.iter().any(|&g| g).then_some(goal)
+}
+
+/// The legend of the goal's outline.
+fn goal_label(ctl: &Controller) -> &'static str {
+    match ctl.problem {
+        Problem::ReachStay => "target's invariant part (0 steps)",
+        Problem::Recurrence => "target, visits that can repeat (0 steps)",
+        _ => "target (0 steps)",
+    }
 }
 
 struct Entry {
@@ -581,6 +613,9 @@ impl Figure {
                 .iter()
                 .map(|c| (Swatch::Cell(c.color), c.label.clone()))
                 .collect();
+            if goal_points(ctl).is_some() {
+                items.push((Swatch::Outline(GOAL), goal_label(ctl).to_string()));
+            }
             if trajectory.is_some_and(|t| !t.is_empty()) {
                 for &p in &traj_modes {
                     items.push((
@@ -732,6 +767,7 @@ fn draw<DB: DrawingBackend>(
     let (xt, xd) = ticks(xr.0, xr.1, 8);
     let (yt, yd) = ticks(yr.0, yr.1, 8);
     let block_h = fig.chart_h + fig.legend_h;
+    let goal = goal_points(ctl);
 
     for (k, panel) in panels.iter().enumerate() {
         let (col, row) = (k % fig.columns, k / fig.columns);
@@ -832,6 +868,50 @@ fn draw<DB: DrawingBackend>(
                 .map_err(err)?;
             }
         }
+        // The goal's outline: the cell sides between a goal cell and a cell that is not (or the
+        // edge), merged into runs.
+        if let Some(goal) = &goal {
+            let at = |ix: usize, iy: usize| ix < nx && iy < ny && goal[iy * nx + ix];
+            let px = |ix: usize| x0 + (ix as f64 * cw).round() as i32;
+            // Row iy (0 lowest) is drawn from the top: its upper side at pixel (ny − iy − 1)·ch.
+            let py = |iy: usize| y0 + ((ny - iy) as f64 * ch).round() as i32;
+            let style = GOAL.stroke_width(2);
+            let mut segments: Vec<[(i32, i32); 2]> = Vec::new();
+            // Vertical sides: between columns ix − 1 and ix, runs over iy.
+            for ix in 0..=nx {
+                let mut start = None;
+                for iy in 0..=ny {
+                    let edge = iy < ny && (ix > 0 && at(ix - 1, iy)) != at(ix, iy);
+                    match (edge, start) {
+                        (true, None) => start = Some(iy),
+                        (false, Some(a)) => {
+                            segments.push([(px(ix), py(a)), (px(ix), py(iy))]);
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            // Horizontal sides: between rows iy − 1 and iy, runs over ix.
+            for iy in 0..=ny {
+                let mut start = None;
+                for ix in 0..=nx {
+                    let edge = ix < nx && (iy > 0 && at(ix, iy - 1)) != at(ix, iy);
+                    match (edge, start) {
+                        (true, None) => start = Some(ix),
+                        (false, Some(a)) => {
+                            segments.push([(px(a), py(iy)), (px(ix), py(iy))]);
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            for [a, b] in segments {
+                root.draw(&PathElement::new(vec![a, b], style))
+                    .map_err(err)?;
+            }
+        }
         // Frame.
         root.draw(&Rectangle::new(
             [(x0, y0), (x0 + w as i32 - 1, y0 + hh as i32 - 1)],
@@ -894,6 +974,13 @@ fn draw<DB: DrawingBackend>(
                     root.draw(&Rectangle::new(
                         [(ex, ey), (ex + s, ey + s)],
                         BLACK.stroke_width(1),
+                    ))
+                    .map_err(err)?;
+                }
+                Swatch::Outline(c) => {
+                    root.draw(&Rectangle::new(
+                        [(ex, ey), (ex + s, ey + s)],
+                        c.stroke_width(2),
                     ))
                     .map_err(err)?;
                 }

@@ -105,7 +105,8 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
     let g = crate::report::guarantees(c);
     let doc = json!({
         "format": "swc-controller",
-        "version": 1,
+        // 2 with the objectives of format version 2 (reach-and-stay, recurrence), as ctrl.bin.
+        "version": crate::emit::bin::version_for(ctl.problem),
         "spec_hash": format!("{:016x}", ctl.spec_hash),
         "system": ctl.system,
         "state_names": ctl.state_names,
