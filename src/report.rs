@@ -994,6 +994,17 @@ pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usiz
     let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(o, "  winning states   {}", count(winning as u128));
     breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    if let Some(max) = c.steps.as_ref().and_then(|st| {
+        st.iter()
+            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .max()
+    }) {
+        let _ = writeln!(
+            o,
+            "  steps            at most {max} to {}",
+            c.problem.goal()
+        );
+    }
     o
 }
 
