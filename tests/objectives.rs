@@ -19,7 +19,7 @@ use swc::driver;
 use swc::simulate::{Policy, Violation, simulate_plant};
 use swc::syntax::ast::Semantics;
 
-use common::{Rng, spec};
+use common::{Rng, spec, swc};
 
 /// One period of ẋ = A x + b by RK4.
 fn rk4(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>, tau: f64, x: &[f64]) -> Vec<f64> {
@@ -197,4 +197,33 @@ fn a_wrong_recurrence_controller_is_caught() {
         "{:?}",
         t.violation
     );
+}
+
+/// Through the binary: synth writes a version 2 file, info and verify read it, simulate reports
+/// the entry or the visits (issue 12).
+#[test]
+fn cli_runs_both_objectives() {
+    let dir = std::env::temp_dir().join(format!("swc-objectives-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (case, from, expect) in [
+        ("reach_stay", "1.5,1.5", "target entered    at period"),
+        ("recurrence", "1.5,1.5", "target visited    "),
+    ] {
+        let spec = format!("tests/cases/ok/{case}.sw");
+        let bin = dir.join(format!("{case}.bin"));
+        let bin = bin.to_str().unwrap();
+        let (code, out, err) = swc(&["synth", &spec, "-o", bin]);
+        assert_eq!(code, 0, "{out}{err}");
+        let (code, out, _) = swc(&["info", bin]);
+        assert_eq!(code, 0);
+        assert!(out.contains("format version 2"), "{out}");
+        assert!(out.contains("steps            at most"), "{out}");
+        let (code, out, err) = swc(&["verify", &spec, bin]);
+        assert_eq!(code, 0, "{out}{err}");
+        let (code, out, err) = swc(&["simulate", &spec, bin, "--from", from, "--steps", "200"]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert!(out.contains(expect), "{case}: {out}");
+        assert!(out.contains("every guarantee held"), "{out}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -25,6 +25,10 @@ fn synthesized_controllers_verify() {
         ("dwell (coarse)", small_dwell()),
         ("dwell", text("specs/dwell.sw")),
         ("reach_avoid", text("tests/cases/ok/reach_avoid.sw")),
+        ("reach_stay", text("tests/cases/ok/reach_stay.sw")),
+        ("recurrence", text("tests/cases/ok/recurrence.sw")),
+        ("boost_regulate", text("specs/boost_regulate.sw")),
+        ("patrol", text("specs/patrol.sw")),
     ] {
         for sem in [Semantics::Adversarial, Semantics::Choice] {
             let s = driver::synthesize(&spec, Some(sem), u128::MAX, &mut |_| {}).unwrap();
@@ -71,6 +75,61 @@ fn corrupted_controllers_are_rejected() {
             }
         }
         assert!(caught >= 3, "only {caught} corrupted modes caught");
+    }
+}
+
+/// Reach-and-stay and recurrence controllers with a wrong goal or a wrong action at the goal
+/// are rejected (issue 12).
+#[test]
+fn corrupted_goals_are_rejected() {
+    use swc::controller::UNREACHABLE;
+    let patrol = text("specs/patrol.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(4*sqrt(2))",
+    );
+    for (name, spec) in [
+        ("reach_stay", text("tests/cases/ok/reach_stay.sw")),
+        ("boost_regulate", text("specs/boost_regulate.sw")),
+        ("patrol (coarse)", patrol),
+    ] {
+        let s = driver::synthesize(&spec, None, u128::MAX, &mut |_| {}).unwrap();
+        let ctl = &s.controller;
+        let steps = ctl.steps.as_ref().unwrap();
+        assert!(verify::verify(&s.certified, ctl).is_ok(), "{name}");
+        // 1. A winning state outside the goal claimed to be at it.
+        let outside = (0..ctl.states())
+            .find(|&st| steps[st] != UNREACHABLE && steps[st] > 0)
+            .unwrap_or_else(|| panic!("{name}: every winning state is at the goal"));
+        let mut bad = ctl.clone();
+        bad.steps.as_mut().unwrap()[outside] = 0;
+        let e = verify::verify(&s.certified, &bad);
+        assert!(e.is_err(), "{name}: a false goal state passed");
+        // 2. At the goal, a mode the game did not keep there: caught whenever it can lead out
+        //    of the goal (reach-and-stay) or of the winning set (recurrence).
+        let b = ctl.mask_bytes();
+        let mut caught = 0;
+        for st in (0..ctl.states()).filter(|&st| steps[st] == 0) {
+            for p in (0..ctl.modes()).filter(|&p| !ctl.is_allowed(st, p)) {
+                let mut bad = ctl.clone();
+                bad.allowed[st * b + p / 8] |= 1 << (p % 8);
+                if let Err(f) = verify::verify(&s.certified, &bad) {
+                    assert!(
+                        f.what.contains("is allowed, but") || f.what.contains("before the dwell"),
+                        "{name}: {}",
+                        f.what
+                    );
+                    caught += 1;
+                }
+            }
+            if caught >= 3 {
+                break;
+            }
+        }
+        assert!(caught >= 1, "{name}: no corrupted goal action caught");
+        eprintln!(
+            "{name}: {caught} corrupted goal actions caught; false goal: {:?}",
+            e.err().unwrap().what
+        );
     }
 }
 
