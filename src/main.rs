@@ -454,10 +454,15 @@ fn run(cli: Cli) -> ExitCode {
                     );
                 }
                 (Problem::ReachStay, Some(k), Some(b)) => {
+                    let last = t.samples.len().saturating_sub(1);
+                    let after = if t.violation.is_none() {
+                        format!(" and not left in the {} periods after", last - k.min(last))
+                    } else {
+                        String::new()
+                    };
                     let _ = writeln!(
                         out,
-                        "  target entered    at period {k} (guaranteed by period {b}) and not left in the {} periods after",
-                        t.samples.len().saturating_sub(1).saturating_sub(k)
+                        "  target entered    at period {k} (guaranteed by period {b}){after}"
                     );
                 }
                 (Problem::Recurrence, Some(k), Some(b)) => {

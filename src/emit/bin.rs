@@ -41,9 +41,11 @@ use crate::syntax::ast::Semantics;
 pub const MAGIC: [u8; 8] = *b"SWCCTRL\0";
 
 /// The newest format version, the one this build writes for reach-and-stay and recurrence
-/// controllers. Version 2 has version 1's layout; only the problem byte may also be 2 or 3.
-/// Safety and reach-avoid controllers are still written as version 1 (byte for byte what an
-/// older swc writes, and what it can read); this build reads both.
+/// controllers. Version 2 differs from version 1 in two places: the problem byte is 2 or 3
+/// (only those: a version 2 file holds no other problem), and the steps table starts with a
+/// width byte and stores each value in that many bytes. Safety and reach-avoid controllers are
+/// still written as version 1 (byte for byte what an older swc writes, and what it can read);
+/// this build reads both.
 pub const VERSION: u32 = 2;
 
 /// The oldest format version this build reads.
@@ -137,8 +139,8 @@ impl fmt::Display for FormatError {
                     "n" | "m" => "must be at least 1",
                     "semantics" => "must be 0 (adversarial) or 1 (choice)",
                     "problem" => {
-                        "must be 0 (safety) or 1 (reach-avoid), or from version 2 on 2 \
-                         (reach-and-stay) or 3 (recurrence)"
+                        "must be 0 (safety) or 1 (reach-avoid) in version 1, 2 (reach-and-stay) \
+                         or 3 (recurrence) in version 2"
                     }
                     "has_steps" => "must be 0 or 1, and 1 for reach-and-stay and recurrence",
                     "steps_width" => "must be 1, 2 or 4",
@@ -839,11 +841,13 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
         1 => Semantics::Choice,
         _ => return Err(FormatError::Invalid { field: "semantics" }),
     };
+    // Each problem has one version (`version_for`), so the version a file claims is the one
+    // its problem implies (what `swc info` prints).
     let problem = match (r.u8("problem")?, version) {
-        (0, _) => Problem::Safety,
-        (1, _) => Problem::ReachAvoid,
-        (2, 2..) => Problem::ReachStay,
-        (3, 2..) => Problem::Recurrence,
+        (0, 1) => Problem::Safety,
+        (1, 1) => Problem::ReachAvoid,
+        (2, 2) => Problem::ReachStay,
+        (3, 2) => Problem::Recurrence,
         _ => return Err(FormatError::Invalid { field: "problem" }),
     };
     let has_steps = match r.u8("has_steps")? {
@@ -1420,6 +1424,10 @@ mod tests {
                 Err(FormatError::Invalid { field: "has_steps" })
             );
         }
+        // Version 2 holds only its own problems.
+        let mut v2 = encode(&dwell());
+        patch(&mut v2, 8, &2u32.to_le_bytes());
+        assert_eq!(decode(&v2), Err(FormatError::Invalid { field: "problem" }));
         // Version 2 stores steps in the narrowest width that keeps all ones for "losing".
         for (max, width) in [
             (0u32, 1usize),

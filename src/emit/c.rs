@@ -614,6 +614,11 @@ int swc_init_mode(struct swc_state *s, const double x0[SWC_DIM], int mode);
    Reach-avoid (SWC_REACH 1): in (1) only successors with fewer steps to the target are
    candidates, and if the (new) symbolic state is in the target, swc_step returns SWC_REACHED
    instead of a mode (and keeps doing so); *mode_out is then unchanged.
+   Reach-and-stay and recurrence (SWC_OBJECTIVE 2, 3): in (1) only successors with fewer steps
+   to the goal are candidates, and at the goal (0 steps) only successors still in it
+   (reach-and-stay: the target's invariant part) or any winning one (recurrence: the next
+   visit then follows within that successor's steps + 1). The objective is never over: a mode
+   is always returned.
    Returns the mode, SWC_REACHED, or SWC_ERR_ARGUMENT, SWC_ERR_STATE, SWC_ERR_OUTSIDE_DOMAIN,
    SWC_ERR_STUCK or SWC_ERR_TRACKING (then *s and *mode_out are unchanged). */
 int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out);

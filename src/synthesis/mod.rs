@@ -213,7 +213,8 @@ pub fn reach_avoid<A: Arena>(
 ///   exactly on I), whose actions are kept on I;
 /// - recurrence (Büchi): Z = νZ. safe ∩ μY. (CPre(Y) ∪ (target ∩ CPre(Z))), computed by the
 ///   classic iteration Z₀ = safe, Z_{j+1} = Attr(B_j), B_j = target ∩ Z_j ∩ CPre(Z_j), until it
-///   is stable: at most |target| + 1 attractors, each linear, so O(|target|·(slots + edges)) in
+///   is stable: at most |target| + 2 attractors (each round that changes Z removes a target state
+///   from B; one more confirms), each linear, so O(|target|·(slots + edges)) in
 ///   the worst case (docs/theory.md, "Reach-and-stay and recurrence", says what it takes here).
 ///   The goal is B (the target states of Z, which all have an action into Z); there the actions
 ///   into Z are kept, elsewhere those that decrease the steps to the next visit.
@@ -275,6 +276,12 @@ pub fn target_game<A: Arena>(
 /// safe for ever — and Z = F(Z) ⊆ W, so F^j(W) decreases to a fixed point that contains Z and
 /// hence is Z, the greatest one. It takes far fewer rounds: with the band of
 /// `specs/boost_regulate.sw` as a `recur` target, 42 from safe and 1 from W.)
+///
+/// That argument needs W to be the exact safety winning set. The safety game's counters
+/// saturate at 255 successors (`arena`: an action may then die early, a smaller W), while the
+/// attractor's `choice` counters do not, so with rows of 256 successors or more Z could leave
+/// W. Should a round ever grow Z, the iteration starts again from safe, where the decreasing
+/// chain needs nothing of W (a test builds that case).
 pub fn recurrence<A: Arena>(
     arena: &A,
     safe: &[bool],
@@ -292,6 +299,7 @@ pub fn recurrence<A: Arena>(
         None => (0..states).map(|s| safe[arena.point(s)]).collect(),
     };
     let mut rounds = 0;
+    let mut from_w = safety.is_some();
     loop {
         rounds += 1;
         let a = attractor(arena, safe, semantics, |s| {
@@ -300,11 +308,21 @@ pub fn recurrence<A: Arena>(
                     .slots(s)
                     .any(|sl| into(arena, sl, semantics, |t| z[t]))
         });
+        // Z only shrinks (the next B is a subset of this one, so is its attractor), unless the
+        // start W was too small (see above): then start again from safe.
+        let grew = z
+            .iter()
+            .zip(&a.steps)
+            .any(|(&zs, &k)| !zs && k != UNREACHABLE);
+        if grew {
+            assert!(from_w, "the recurrence iteration from safe grew Z");
+            from_w = false;
+            z = (0..states).map(|s| safe[arena.point(s)]).collect();
+            continue;
+        }
         let mut changed = false;
         for (zs, &k) in z.iter_mut().zip(&a.steps) {
             let w = k != UNREACHABLE;
-            // Z only shrinks: the next B is a subset of this one, so is its attractor.
-            debug_assert!(*zs || !w, "the recurrence iteration grew Z");
             changed |= *zs != w;
             *zs = w;
         }

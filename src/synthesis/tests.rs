@@ -492,7 +492,8 @@ impl Arena for Explicit {
         }
     }
     fn successor_counts(&self) -> Vec<u8> {
-        self.succ.iter().map(|v| v.len() as u8).collect()
+        // Saturating, as the real arenas' counts.
+        self.succ.iter().map(|v| v.len().min(255) as u8).collect()
     }
     fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8> {
         (0..self.succ.len())
@@ -504,7 +505,7 @@ impl Arena for Explicit {
                 let inside = v.iter().filter(|&&t| safe[t]).count();
                 match semantics {
                     Semantics::Adversarial => (!v.is_empty() && inside == v.len()) as u8,
-                    Semantics::Choice => inside as u8,
+                    Semantics::Choice => inside.min(255) as u8,
                 }
             })
             .collect()
@@ -789,4 +790,50 @@ fn solve_reach_stay_and_recurrence_equal_the_generic_games() {
             }
         }
     }
+}
+
+/// A row of 300 successors under `choice`: the safety game's saturated counter kills the action
+/// early (s leaves W: sound, smaller), but the attractor finds the visit through it, so the
+/// recurrence iteration started at W would grow Z; it must start again from safe and give the
+/// same Z as from safe (review of issue 12).
+#[test]
+fn recurrence_from_a_too_small_safety_set_restarts_from_safe() {
+    // State 0: one action to states 1..=299 (safe dead ends, no successor) and 300 (the target,
+    // a self-loop). States 301: unused padding so that 300 is not the last.
+    let states = 302;
+    let mut succ = vec![Vec::new(); states];
+    succ[0] = (1..=300).collect();
+    succ[300] = vec![300];
+    let mut pred = vec![Vec::new(); states];
+    for (sl, ts) in succ.iter().enumerate() {
+        for &t in ts {
+            pred[t].push(sl);
+        }
+    }
+    let g = Explicit { m: 1, succ, pred };
+    let safe = vec![true; states];
+    let mut target = vec![false; states];
+    target[300] = true;
+    let sem = Semantics::Choice;
+    let w = g.pack(&safety(&g, &safe, sem));
+    assert_eq!(
+        w[0], 0,
+        "the saturated counter makes state 0 lose the safety game"
+    );
+    let (from_safe, rounds_safe) = recurrence(&g, &safe, &target, None, sem);
+    let (from_w, rounds_w) = recurrence(&g, &safe, &target, Some(&w), sem);
+    assert_eq!(
+        from_safe.steps[0], 1,
+        "state 0 visits the target in one step"
+    );
+    assert_eq!(from_w.steps, from_safe.steps);
+    assert!(
+        rounds_w > rounds_safe,
+        "{rounds_w} rounds from W: it restarted"
+    );
+    assert_eq!(
+        naive_recurrence(&g, &safe, &target, sem),
+        from_safe.steps,
+        "the definition"
+    );
 }
