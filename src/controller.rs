@@ -7,7 +7,7 @@
 //! p the current mode and i ∈ {0..N−1} the periods since the last switch (paper, Sec. 4.2), at
 //! index `(p·N + i)·P + q` (P = lattice points): one plane of lattice points per (p, i).
 
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 
 pub use crate::model::Problem;
 

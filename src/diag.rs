@@ -348,7 +348,7 @@ fn boxes(b: &[(f64, f64)]) -> String {
 }
 
 fn g(x: f64) -> String {
-    crate::report::num(x)
+    crate::numfmt::num(x)
 }
 
 /// Two numbers that must read as different (a comparison that failed): six significant digits,
@@ -697,7 +697,7 @@ impl Error {
                 )],
                 Some(format!(
                     "claim at most κ = {} (or remove the claim: swc computes κ itself)",
-                    crate::report::floor_sig(*actual, 6)
+                    crate::numfmt::floor_sig(*actual, 6)
                 )),
             ),
             UndefinedInRegion {
@@ -930,8 +930,8 @@ impl Error {
                 ],
                 Some(format!(
                     "choose η ≤ {} or ε ≥ {} (or give only one of them and let swc derive the other)",
-                    crate::report::floor_sig(*max_eta, 6),
-                    crate::report::ceil_sig(*min_epsilon, 6)
+                    crate::numfmt::floor_sig(*max_eta, 6),
+                    crate::numfmt::ceil_sig(*min_epsilon, 6)
                 )),
             ),
             NoPrecision { at } => d(
@@ -992,9 +992,9 @@ impl Error {
                 "swc::lattice::memory_budget",
                 format!(
                     "the abstraction would need about {} ({} symbolic states), more than the budget of {}",
-                    crate::report::bytes(*estimate),
-                    crate::report::count(*states),
-                    crate::report::bytes(*budget)
+                    crate::numfmt::bytes(*estimate),
+                    crate::numfmt::count(*states),
+                    crate::numfmt::bytes(*budget)
                 ),
                 vec![(*at, "this precision sets the lattice".into())],
                 Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ — or raise the budget with --max-memory".into()),
@@ -1008,14 +1008,14 @@ impl Error {
             } => {
                 let mut labels = vec![(
                     *at,
-                    format!("{} lattice points", crate::report::count(*points)),
+                    format!("{} lattice points", crate::numfmt::count(*points)),
                 )];
                 if let Some(d) = dwell {
                     labels.push((
                         *d,
                         format!(
                             "× modes × N = {} symbolic states",
-                            crate::report::count(*states)
+                            crate::numfmt::count(*states)
                         ),
                     ));
                 }
@@ -1023,8 +1023,8 @@ impl Error {
                     "swc::lattice::too_many_states",
                     format!(
                         "the abstraction would have {} symbolic states; swc indexes at most {}",
-                        crate::report::count(*states),
-                        crate::report::count(*limit)
+                        crate::numfmt::count(*states),
+                        crate::numfmt::count(*limit)
                     ),
                     labels,
                     Some(if dwell.is_some() {
@@ -1168,7 +1168,7 @@ fn line_length(source: &str, offset: u32) -> usize {
 
 /// A diagnostic without a source snippet: code, message, position, labels, help.
 fn plain(diag: &Diagnostic, name: &str, source: &str, at: Span) -> String {
-    let (line, column) = crate::driver::line_col(source, at.start);
+    let (line, column) = line_col(source, at.start);
     let mut o = format!(
         "{}\n\n  × {}\n  at {name}:{line}:{column} (a line of {} bytes, not shown)\n",
         diag.code,
@@ -1176,11 +1176,24 @@ fn plain(diag: &Diagnostic, name: &str, source: &str, at: Span) -> String {
         line_length(source, at.start)
     );
     for (span, label) in &diag.labels {
-        let (l, c) = crate::driver::line_col(source, span.start);
+        let (l, c) = line_col(source, span.start);
         o.push_str(&format!("  {l}:{c}: {label}\n"));
     }
     if let Some(h) = &diag.help {
         o.push_str(&format!("  help: {h}\n"));
     }
     o
+}
+
+/// 1-based line and column of a byte offset.
+pub fn line_col(text: &str, offset: u32) -> (usize, usize) {
+    let offset = (offset as usize).min(text.len());
+    let before = &text.as_bytes()[..offset];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |p| p + 1);
+    let col = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
+    (line, col)
 }

@@ -492,7 +492,7 @@ fn run(cli: Cli) -> ExitCode {
                             out,
                             "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
                             t.dense.len(),
-                            report::num(report::guarantees(&c).between.excursion)
+                            report::num(swc::guarantee::guarantees(&c).between.excursion)
                         );
                     }
                     ExitCode::SUCCESS

@@ -25,7 +25,6 @@
 
 use crate::certify::Certified;
 use crate::controller::{Controller, Problem, UNREACHABLE};
-use crate::report;
 
 /// How to pick among the allowed modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,7 +83,7 @@ impl std::fmt::Display for Violation {
             Violation::Distance { k, distance } => write!(
                 f,
                 "at period {k} the plant was {} from the symbolic state, more than ε",
-                crate::report::num(*distance)
+                crate::numfmt::num(*distance)
             ),
             Violation::LeftSafe { k } => {
                 write!(f, "at period {k} the plant left the guaranteed safe set")
@@ -98,7 +97,7 @@ impl std::fmt::Display for Violation {
             Violation::Between { t } => write!(
                 f,
                 "at time {} (between two samples) the plant left what holds at every time",
-                crate::report::num(*t)
+                crate::numfmt::num(*t)
             ),
             Violation::Dwell { k, periods } => write!(
                 f,
@@ -267,7 +266,7 @@ fn closed_loop(
             .ok_or(StartError::NotWinning)?,
     };
 
-    let guarantees = report::guarantees(c);
+    let guarantees = crate::guarantee::guarantees(c);
     let eps = c.epsilon * (1.0 + 1e-9);
     let inside =
         |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..n).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);

@@ -34,7 +34,7 @@
 
 use crate::certify::Certified;
 use crate::controller::{Controller, Problem, UNREACHABLE};
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 
 /// The first claim that does not hold.
 #[derive(Clone, Debug, PartialEq)]

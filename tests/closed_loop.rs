@@ -194,7 +194,7 @@ fn guarantees_hold_at_samples_and_the_excursion_bound_between() {
     .unwrap();
     let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
     let (c, ctl) = (&s.certified, &s.controller);
-    let g = swc::report::guarantees(c);
+    let g = swc::guarantee::guarantees(c);
     let avoided = g.avoids[0].clone().expect("the avoid box is wider than 2ε");
     let inside =
         |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..2).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);

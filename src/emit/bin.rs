@@ -35,7 +35,7 @@ use std::io;
 use std::path::Path;
 
 use crate::controller::{Controller, Problem, UNREACHABLE};
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 
 /// The first 8 bytes of every ctrl.bin.
 pub const MAGIC: [u8; 8] = *b"SWCCTRL\0";

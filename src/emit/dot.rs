@@ -53,7 +53,7 @@ pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
         let k = a.indices(q);
         let coords: Vec<String> = k
             .iter()
-            .map(|&k| crate::report::num(k as f64 * ctl.spacing))
+            .map(|&k| crate::numfmt::num(k as f64 * ctl.spacing))
             .collect();
         // Without dwell time the state is q; with it, color by (q, first mode, N−1).
         let s = ctl.state_index(q as usize, 0, ctl.dwell_steps.map_or(0, |d| d as usize - 1));

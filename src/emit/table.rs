@@ -102,7 +102,7 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
         }
         states.push(v);
     });
-    let g = crate::report::guarantees(c);
+    let g = crate::guarantee::guarantees(c);
     let doc = json!({
         "format": "swc-controller",
         // 2 with the objectives of format version 2 (reach-and-stay, recurrence), as ctrl.bin.

@@ -50,49 +50,7 @@ pub struct System {
     pub semantics: Semantics,
 }
 
-/// The objective of the game, always within safe ∖ avoid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Problem {
-    /// Stay in safe ∖ avoid forever.
-    Safety,
-    /// `reach T`: reach the target.
-    ReachAvoid,
-    /// `stay T`: reach the target and stay in it for ever.
-    ReachStay,
-    /// `recur T`: visit the target again and again.
-    Recurrence,
-}
-
-impl Problem {
-    pub fn name(self) -> &'static str {
-        match self {
-            Problem::Safety => "safety",
-            Problem::ReachAvoid => "reach-avoid",
-            Problem::ReachStay => "reach-and-stay",
-            Problem::Recurrence => "recurrence",
-        }
-    }
-
-    /// The spec keyword of the target.
-    pub fn keyword(self) -> &'static str {
-        match self {
-            Problem::Safety => "safe",
-            Problem::ReachAvoid => "reach",
-            Problem::ReachStay => "stay",
-            Problem::Recurrence => "recur",
-        }
-    }
-
-    /// What the steps of a controller count down to (its states with 0 steps).
-    pub fn goal(self) -> &'static str {
-        match self {
-            Problem::Safety => "",
-            Problem::ReachAvoid => "the target",
-            Problem::ReachStay => "the target's invariant part",
-            Problem::Recurrence => "the next visit of the target",
-        }
-    }
-}
+pub use crate::vocab::Problem;
 
 impl System {
     pub fn dimension(&self) -> usize {

@@ -25,6 +25,8 @@ pub struct Statement {
     pub keyword: Span,
 }
 
+pub use crate::vocab::Semantics;
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum StatementKind {
     System(Ident),
@@ -101,26 +103,6 @@ pub struct Matrix {
 pub struct Vector {
     pub entries: Vec<Expr>,
     pub span: Span,
-}
-
-/// Who resolves the abstraction's nondeterminism (DESIGN.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Semantics {
-    /// Every successor must be winning (the paper's).
-    #[default]
-    Adversarial,
-    /// Some successor must be winning; the closed loop picks it.
-    Choice,
-}
-
-impl Semantics {
-    pub fn name(self) -> &'static str {
-        match self {
-            Semantics::Adversarial => "adversarial",
-            Semantics::Choice => "choice",
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

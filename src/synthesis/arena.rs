@@ -8,7 +8,7 @@
 //! safety game kill an action early — smaller winning sets, never unsound ones.
 
 use crate::abstraction::{Abstraction, Csr, Posts};
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 use rayon::prelude::*;
 use std::ops::Range;
 

@@ -25,7 +25,7 @@
 //! bytes instead of m·N·P, and the result equals the explicit product game (tests).
 
 use crate::abstraction::{Abstraction, Csr};
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 use rayon::prelude::*;
 
 /// Rows per parallel work item of the initialisation (fixed: independent of the thread count).

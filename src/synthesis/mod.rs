@@ -23,7 +23,7 @@ use crate::abstraction::{Abstraction, Csr};
 use crate::certify::Certified;
 use crate::controller::{Controller, Problem, UNREACHABLE};
 use crate::lattice::IndexBox;
-use crate::syntax::ast::Semantics;
+use crate::vocab::Semantics;
 use arena::{Arena, DwellArena, PlainArena};
 use rayon::prelude::*;
 

@@ -1,0 +1,77 @@
+//! `swc info`: the header and counts of a controller file.
+
+use super::synth::breakdown_lines;
+use crate::numfmt::{bytes, count, num};
+use std::fmt::Write;
+
+/// `swc info`: the header and counts of a controller file.
+pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usize) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{path}: swc controller, format version {}",
+        crate::emit::bin::version_for(c.problem)
+    );
+    let _ = writeln!(
+        o,
+        "  file size        {} ({} bytes)",
+        bytes(file_bytes as u128),
+        count(file_bytes as u128)
+    );
+    let _ = writeln!(o, "  spec hash        {:016x}", c.spec_hash);
+    let _ = writeln!(o, "  system           {}", c.system);
+    let _ = writeln!(o, "  states           {}", c.state_names.join(", "));
+    let _ = writeln!(o, "  modes            {}", c.mode_names.join(", "));
+    let _ = writeln!(
+        o,
+        "  problem          {} ({} semantics)",
+        c.problem.name(),
+        c.semantics.name()
+    );
+    let _ = writeln!(
+        o,
+        "  τs, η, ε         {}, {}, {}",
+        num(c.tau_s),
+        num(c.eta),
+        num(c.epsilon)
+    );
+    let _ = writeln!(o, "  lattice spacing  {}", num(c.spacing));
+    let ranges: Vec<String> =
+        c.lo.iter()
+            .zip(&c.shape)
+            .map(|(l, s)| format!("{}..{}", l, l + *s as i64 - 1))
+            .collect();
+    let _ = writeln!(o, "  index ranges     {}", ranges.join(" × "));
+    let shape: Vec<String> = c.shape.iter().map(|s| s.to_string()).collect();
+    let _ = writeln!(
+        o,
+        "  lattice points   {} ({})",
+        count(c.points() as u128),
+        shape.join(" × ")
+    );
+    match c.dwell_steps {
+        Some(n) => {
+            let _ = writeln!(o, "  dwell steps      N = {n}");
+        }
+        None => {
+            let _ = writeln!(o, "  dwell steps      none");
+        }
+    }
+    let _ = writeln!(o, "  symbolic states  {}", count(c.states() as u128));
+    let breakdown = crate::synthesis::breakdown(c);
+    let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
+    let _ = writeln!(o, "  winning states   {}", count(winning as u128));
+    breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    if let Some(max) = c.steps.as_ref().and_then(|st| {
+        st.iter()
+            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .max()
+    }) {
+        let _ = writeln!(
+            o,
+            "  steps            at most {max} to {}",
+            c.problem.goal()
+        );
+    }
+    o
+}

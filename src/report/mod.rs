@@ -1,0 +1,63 @@
+//! What the commands print, text for people and JSON for machines, one module per command:
+//! [`check`] (the `swc check` report; keys in docs/check-json.md), [`synth`] (the summary of
+//! `swc synth`), [`info`] (`swc info`). Numbers in text are printed to six significant digits
+//! (`numfmt`), so golden files do not depend on the last bits of libm.
+
+mod check;
+mod info;
+mod synth;
+
+pub use crate::numfmt::{bytes, ceil_sig, count, floor_sig, num};
+pub use check::{certificate_snippet, json, text};
+pub use info::info_text;
+pub use synth::{mode_set, synth_json, synth_text};
+
+use crate::certify::Certified;
+
+pub(crate) fn vector(v: impl IntoIterator<Item = f64>) -> String {
+    let parts: Vec<String> = v.into_iter().map(num).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+pub(crate) fn matrix(m: &nalgebra::DMatrix<f64>) -> String {
+    let rows: Vec<String> = (0..m.nrows())
+        .map(|i| vector((0..m.ncols()).map(|j| m[(i, j)])))
+        .collect();
+    format!("[{}]", rows.join(", "))
+}
+
+pub(crate) fn interval_box(lo: &[f64], hi: &[f64]) -> String {
+    lo.iter()
+        .zip(hi)
+        .map(|(l, h)| format!("[{}, {}]", num(*l), num(*h)))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
+pub(crate) fn problem_kind(c: &Certified) -> &'static str {
+    c.system.problem.name()
+}
+
+/// What the plant is promised about the target ⊕ ε, at sampling instants.
+pub fn target_promise(problem: crate::model::Problem) -> &'static str {
+    use crate::model::Problem;
+    match problem {
+        Problem::Safety | Problem::ReachAvoid => {
+            "reaches   {} (at a sampling instant, within the start's steps-to-target)"
+        }
+        Problem::ReachStay => {
+            "reaches and then never leaves {} (at every sampling instant from the start's steps-to-target on)"
+        }
+        Problem::Recurrence => {
+            "visits    {} again and again (at sampling instants; the first visit within the start's steps, each next one within 1 + the controller's largest steps)"
+        }
+    }
+}
+
+/// "[a, b] × [c, d]" for an interval box.
+pub(crate) fn box_text(b: &[crate::interval::Interval]) -> String {
+    b.iter()
+        .map(|i| format!("[{}, {}]", num(i.lo()), num(i.hi())))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}

@@ -1,0 +1,145 @@
+//! The summary `swc synth` prints (text, and JSON with `--json`).
+
+use super::check;
+use crate::numfmt::{bytes, count};
+use serde_json::{Value, json};
+use std::fmt::Write;
+
+/// One line per allowed-mode set with its count of winning states, the counts in one column
+/// (16 wide, wider for long mode names).
+pub(super) fn breakdown_lines(o: &mut String, breakdown: &[(Vec<u8>, usize)], names: &[String]) {
+    let labels: Vec<String> = breakdown
+        .iter()
+        .map(|(mask, _)| mode_set(mask, names))
+        .collect();
+    let width = labels
+        .iter()
+        .map(|l| l.chars().count() + 1)
+        .fold(16, usize::max);
+    for (label, (_, k)) in labels.iter().zip(breakdown) {
+        let pad = width - label.chars().count();
+        let _ = writeln!(o, "    {label}{}{}", " ".repeat(pad), count(*k as u128));
+    }
+}
+
+/// "mode 1 only", "both", "modes 1, 3": the words for one allowed-mode set.
+pub fn mode_set(mask: &[u8], names: &[String]) -> String {
+    let chosen: Vec<&str> = (0..names.len())
+        .filter(|&p| mask[p / 8] & (1 << (p % 8)) != 0)
+        .map(|p| names[p].as_str())
+        .collect();
+    match chosen.len() {
+        1 => format!("mode {} only", chosen[0]),
+        k if k == names.len() && k == 2 => "both".to_string(),
+        k if k == names.len() => format!("all {k}"),
+        _ => format!("modes {}", chosen.join(", ")),
+    }
+}
+
+/// The text summary of `swc synth`.
+pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
+    let c = &s.controller;
+    let mut o = String::new();
+    let states = c.states();
+    let breakdown = crate::synthesis::breakdown(c);
+    let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
+    let _ = writeln!(
+        o,
+        "swc synth: {} ({}, {} semantics, Thm {}) → {output}",
+        c.system,
+        c.problem.name(),
+        s.semantics.name(),
+        s.certified.theorem.number()
+    );
+    let _ = writeln!(o, "  lattice points    {}", count(c.points() as u128));
+    match c.dwell_steps {
+        Some(n) => {
+            let _ = writeln!(
+                o,
+                "  symbolic states   {} (points × {} modes × N = {n})",
+                count(states as u128),
+                c.modes()
+            );
+        }
+        None => {
+            let _ = writeln!(o, "  symbolic states   {}", count(states as u128));
+        }
+    }
+    let _ = writeln!(
+        o,
+        "  transitions       {} (lattice abstraction, {} for the graph)",
+        count(s.transitions as u128),
+        bytes(s.graph_bytes as u128)
+    );
+    let _ = writeln!(
+        o,
+        "  winning states    {} ({:.2} %)",
+        count(winning as u128),
+        100.0 * winning as f64 / states.max(1) as f64
+    );
+    breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    if let Some(steps) = &c.steps {
+        let max = steps
+            .iter()
+            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .max()
+            .copied();
+        let _ = match (max, c.problem) {
+            (None, _) => Ok(()),
+            (Some(max), crate::controller::Problem::ReachStay) => writeln!(
+                o,
+                "  steps to stay     at most {max} (into the target's invariant part, {} states)",
+                count(steps.iter().filter(|&&k| k == 0).count() as u128)
+            ),
+            (Some(max), crate::controller::Problem::Recurrence) => writeln!(
+                o,
+                "  steps to visit    at most {max} (between visits at most {})",
+                max + 1
+            ),
+            (Some(max), _) => writeln!(o, "  steps to target   at most {max}"),
+        };
+    }
+    let stages: Vec<String> = s
+        .stage_seconds
+        .iter()
+        .map(|(name, t)| format!("{name} {}", seconds(*t)))
+        .collect();
+    let _ = writeln!(o, "  time              {}", stages.join(", "));
+    o
+}
+
+fn seconds(t: f64) -> String {
+    if t < 1.0 {
+        format!("{:.1} ms", t * 1000.0)
+    } else {
+        format!("{t:.2} s")
+    }
+}
+
+/// The JSON summary of `swc synth --json`: the keys of `check --json` and the synthesis ones.
+pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
+    let c = &s.controller;
+    let mut v = check::json(&s.certified);
+    v["semantics"] = s.semantics.name().into();
+    v["output"] = output.into();
+    v["transitions"] = (s.transitions as u64).into();
+    v["graph_bytes"] = (s.graph_bytes as u64).into();
+    v["winning_states"] = (c.winning_states() as u64).into();
+    v["allowed_modes"] = crate::synthesis::breakdown(c)
+        .into_iter()
+        .map(|(mask, k)| {
+            let modes: Vec<&str> = (0..c.modes())
+                .filter(|&p| mask[p / 8] & (1 << (p % 8)) != 0)
+                .map(|p| c.mode_names[p].as_str())
+                .collect();
+            json!({"modes": modes, "states": k})
+        })
+        .collect::<Vec<_>>()
+        .into();
+    let mut stages = serde_json::Map::new();
+    for (name, t) in &s.stage_seconds {
+        stages.insert((*name).into(), (*t).into());
+    }
+    v["stage_seconds"] = stages.into();
+    v
+}
