@@ -165,8 +165,13 @@ pub enum Error {
         mij: f64,
         mji: f64,
     },
-    /// M is not positive definite.
-    NotPositiveDefinite { at: Span, lambda_min: f64 },
+    /// M is not positive definite, or (`resolution`: the accuracy of its eigenvalues in f64,
+    /// above |λmin|) could not be proven so: too ill-conditioned to tell.
+    NotPositiveDefinite {
+        at: Span,
+        lambda_min: f64,
+        resolution: Option<f64>,
+    },
     /// A mode for which V does not decrease: κ_p ≤ 0 (eq. 2.2 fails).
     NotDecreasing {
         at: Span,
@@ -638,11 +643,25 @@ impl Error {
                 ],
                 Some("V(x,y) = √((x−y)ᵀM(x−y)) needs a symmetric M: make the two entries equal".into()),
             ),
-            NotPositiveDefinite { at, lambda_min } => d(
+            NotPositiveDefinite {
+                at,
+                lambda_min,
+                resolution: None,
+            } => d(
                 "swc::certificate::not_positive_definite",
                 format!("M is not positive definite: its smallest eigenvalue is {}", g(*lambda_min)),
                 vec![(*at, format!("λmin = {}", g(*lambda_min)))],
                 Some("V must be a norm (eq. 2.1 needs α(s) = √λmin(M)·s > 0): choose M with positive eigenvalues".into()),
+            ),
+            NotPositiveDefinite {
+                at,
+                resolution: Some(r),
+                ..
+            } => d(
+                "swc::certificate::not_positive_definite",
+                "M could not be proven positive definite: it is too ill-conditioned to tell in double precision".into(),
+                vec![(*at, format!("its smallest eigenvalue is within ±{} of 0 (what f64 can resolve for entries this large): its sign cannot be proven", g(*r)))],
+                Some("V must be a norm with a provable α (eq. 2.1): rescale the state variables (or M) so that M's eigenvalues lie within about 10¹² of each other, or check that M is not singular".into()),
             ),
             NotDecreasing {
                 at,

@@ -773,9 +773,14 @@ fn positive_definite(m: &Matrix) -> Result<MatrixCertificate, Error> {
     }
     // The certificate is this exactly symmetric float matrix: (a + b)/2 = (b + a)/2.
     let sym = (&m.value + m.value.transpose()) / 2.0;
+    // Below this, a float estimate of λmin says nothing about its sign: the eigenvalues of the
+    // rounded matrix are only known to within about n·u·‖M‖ (Weyl), so a smaller |λmin| is
+    // reported as "could not be proven", with the conditioning as the reason.
+    let resolution = 4.0 * sym.nrows() as f64 * crate::interval::UNIT_ROUNDOFF * sym.norm();
     let spectrum = quadratic::spectrum(&sym).map_err(|lambda_min| Error::NotPositiveDefinite {
         at: m.span,
         lambda_min,
+        resolution: (lambda_min.abs() <= resolution).then_some(resolution),
     })?;
     Ok(MatrixCertificate { m: sym, spectrum })
 }
