@@ -164,6 +164,13 @@ enum Stage {
 }
 
 fn main() -> ExitCode {
+    // Ctrl-C (and SIGTERM, SIGHUP): no temporary file is left behind; the final names are only
+    // ever complete files (written by rename). Exit status 130, as a shell reports SIGINT.
+    let _ = ctrlc::set_handler(|| {
+        swc::emit::remove_pending();
+        let _ = writeln!(std::io::stderr(), "swc: interrupted");
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     driver::with_stack(move || run(cli))
 }

@@ -376,3 +376,65 @@ fn simulate_says_when_the_requested_mode_is_not_allowed() {
     assert_eq!(code, 0);
     assert!(!out.contains("not allowed at the start"), "{out}");
 }
+
+/// Ctrl-C while the artifacts are written (issue 14, 2nd section): the process exits with 130
+/// and leaves no temporary file; the final name holds nothing or the complete file, never a
+/// part. Interrupts at 12 moments spread over a whole run, measured first.
+#[test]
+fn an_interrupt_leaves_no_temporary_file() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let dir = temp("interrupt");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = format!("{}/specs/boost.sw", env!("CARGO_MANIFEST_DIR"));
+    let run = |out: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_swc"))
+            .args(["synth", &spec, "-o"])
+            .arg(out.join("ctrl.csv"))
+            .arg("-o")
+            .arg(out.join("ctrl.json"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let full = dir.join("full");
+    std::fs::create_dir_all(&full).unwrap();
+    let t0 = Instant::now();
+    assert!(run(&full).wait().unwrap().success());
+    let total = t0.elapsed();
+    let sizes: Vec<u64> = ["ctrl.csv", "ctrl.json"]
+        .iter()
+        .map(|f| std::fs::metadata(full.join(f)).unwrap().len())
+        .collect();
+    let mut interrupted = 0;
+    for k in 1..=12u32 {
+        let out = dir.join(format!("k{k}"));
+        std::fs::create_dir_all(&out).unwrap();
+        let mut child = run(&out);
+        std::thread::sleep(total * k / 12 - Duration::from_millis(5).min(total * k / 12));
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        if !status.success() {
+            assert_eq!(status.code(), Some(130), "interrupt {k}: {status:?}");
+            interrupted += 1;
+        }
+        for entry in std::fs::read_dir(&out).unwrap() {
+            let name = entry.unwrap().file_name().into_string().unwrap();
+            assert!(!name.ends_with(".tmp"), "interrupt {k}: left {name}");
+            let i = ["ctrl.csv", "ctrl.json"]
+                .iter()
+                .position(|f| *f == name)
+                .unwrap();
+            let len = std::fs::metadata(out.join(&name)).unwrap().len();
+            assert_eq!(len, sizes[i], "interrupt {k}: {name} is partial");
+        }
+    }
+    assert!(
+        interrupted >= 6,
+        "only {interrupted} of 12 runs were interrupted"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

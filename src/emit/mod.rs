@@ -50,7 +50,10 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
             .create_new(true)
             .open(&tmp)
         {
-            Ok(f) => break (tmp, f),
+            Ok(f) => {
+                pending().push(tmp.clone());
+                break (tmp, f);
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => {
                 attempt += 1;
             }
@@ -61,7 +64,12 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
         f.write_all(bytes)?;
         f.sync_all()?;
         drop(f);
-        std::fs::rename(&tmp, &target)
+        // Held across the rename, so that an interrupt's `remove_pending` runs before it (and
+        // removes the temporary file) or after it (and finds it gone from the list).
+        let mut list = pending();
+        let renamed = std::fs::rename(&tmp, &target);
+        list.retain(|p| p != &tmp);
+        renamed
     })();
     match result {
         Ok(()) => {
@@ -69,9 +77,28 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
             Ok(())
         }
         Err(e) => {
+            pending().retain(|p| p != &tmp);
             let _ = std::fs::remove_file(&tmp);
             Err(e)
         }
+    }
+}
+
+/// The temporary files [`write_atomic`] is writing now: removed by [`remove_pending`] when the
+/// process is interrupted (the CLI's Ctrl-C handler), so that an interrupt leaves neither a
+/// partial file under the final name (the rename is atomic) nor a temporary one.
+static PENDING: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file a [`write_atomic`] in progress has created (for a signal
+/// handler about to exit; the writes themselves are abandoned). A file already renamed to its
+/// final name is not among them.
+pub fn remove_pending() {
+    for tmp in pending().drain(..) {
+        let _ = std::fs::remove_file(tmp);
     }
 }
 
