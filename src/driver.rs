@@ -106,6 +106,18 @@ pub fn synthesize(
     max_memory: u128,
     on_stage: &mut dyn FnMut(&'static str),
 ) -> Result<Synthesis, Vec<Error>> {
+    synthesize_with(src, semantics, max_memory, &|_| 0, on_stage)
+}
+
+/// [`synthesize`], with `artifacts(certified)` bytes more counted against `max_memory` (what
+/// writing the requested artifacts will need, `emit::memory_estimate`).
+pub fn synthesize_with(
+    src: &str,
+    semantics: Option<ast::Semantics>,
+    max_memory: u128,
+    artifacts: &dyn Fn(&Certified) -> u128,
+    on_stage: &mut dyn FnMut(&'static str),
+) -> Result<Synthesis, Vec<Error>> {
     use std::time::Instant;
     let mut stage_seconds = Vec::new();
     on_stage("check");
@@ -113,10 +125,13 @@ pub fn synthesize(
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
     // (The u32 limit on symbolic states is `check`'s: `certify::MAX_SYMBOLIC_STATES`.)
-    if certified.memory_estimate > max_memory {
+    let estimate = certified
+        .memory_estimate
+        .saturating_add(artifacts(&certified));
+    if estimate > max_memory {
         return Err(vec![Error::MemoryBudget {
             at: certified.system.precision.span,
-            estimate: certified.memory_estimate,
+            estimate,
             budget: max_memory,
             states: certified.symbolic_states,
         }]);

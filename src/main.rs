@@ -312,9 +312,17 @@ fn run(cli: Cli) -> ExitCode {
                 }
             }
             let mut progress = Progress::new();
-            let result = driver::synthesize(&src.text, semantics, budget, &mut |stage| {
-                progress.stage(stage)
-            });
+            let formats: Vec<swc::emit::Format> = outputs.iter().map(|(_, f)| *f).collect();
+            let artifacts = |c: &swc::certify::Certified| -> u128 {
+                formats
+                    .iter()
+                    .map(|&f| swc::emit::memory_estimate(c, f))
+                    .fold(0u128, u128::saturating_add)
+            };
+            let result =
+                driver::synthesize_with(&src.text, semantics, budget, &artifacts, &mut |stage| {
+                    progress.stage(stage)
+                });
             let mut s = match result {
                 Ok(s) => s,
                 Err(errors) => {

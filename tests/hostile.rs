@@ -438,3 +438,86 @@ fn an_interrupt_leaves_no_temporary_file() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The memory guard counts the text artifacts built in memory (issue 14, 1st section): SCOTS
+/// files of 4.5 million states (about 85 MB of text) do not fit 100 MB beside the 30 MiB
+/// abstraction and are refused before synthesis; JSON and CSV are streamed and need nothing.
+#[test]
+fn the_memory_guard_counts_the_artifacts() {
+    let spec = temp("dwell5000.sw");
+    std::fs::write(
+        &spec,
+        "system t\nstate x, y\nmode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }\n\
+         mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }\n\
+         lyapunov common quadratic { M = [[1, 0], [0, 1]] }\nsampling 0.5\n\
+         precision epsilon = 0.5\ndomain [-2, 2] x [-2, 2]\ndwell 5000\n",
+    )
+    .unwrap();
+    let spec = spec.to_str().unwrap();
+    let out = temp("guard.scs");
+    let (code, _, err) = swc(&[
+        "synth",
+        spec,
+        "--max-memory",
+        "100M",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("swc::lattice::memory_budget"), "{err}");
+    assert!(!out.exists(), "nothing is written when refused");
+    // The same budget with streamed outputs (to /dev/null: the guard, not the disk, is tested).
+    for format in ["json", "csv"] {
+        let (code, _, err) = swc(&[
+            "synth",
+            spec,
+            "--max-memory",
+            "100M",
+            "-o",
+            "/dev/null",
+            "--format",
+            format,
+        ]);
+        assert_eq!(code, 0, "{format}: {err}");
+    }
+}
+
+/// JSON and CSV are written state by state: no write is larger than one state's text, and the
+/// bytes are those of the whole-document functions.
+#[test]
+fn json_and_csv_are_streamed() {
+    struct Largest(Vec<u8>, usize);
+    impl std::io::Write for Largest {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.1 = self.1.max(b.len());
+            self.0.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let text = common::spec("dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(10*sqrt(2))",
+    );
+    let s = swc::driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let mut w = Largest(Vec::new(), 0);
+    swc::emit::table::write_csv(ctl, &mut w).unwrap();
+    assert_eq!(w.0, swc::emit::table::csv(ctl).into_bytes());
+    assert!(w.1 < 200, "a CSV write of {} bytes", w.1);
+    let mut w = Largest(Vec::new(), 0);
+    swc::emit::table::write_json(c, ctl, &mut w).unwrap();
+    let whole = swc::emit::table::json(c, ctl);
+    assert_eq!(String::from_utf8(w.0).unwrap(), whole);
+    // The header (with the guarantees) is the one large write; states come one at a time.
+    let states = whole.matches("\"allowed\"").count();
+    assert!(states > 10);
+    assert!(
+        w.1 < whole.len() / 4,
+        "a JSON write of {} of {} bytes",
+        w.1,
+        whole.len()
+    );
+}

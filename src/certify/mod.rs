@@ -1119,7 +1119,8 @@ fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Ve
 ///   slots), per symbolic state 4 bytes of worklist at worst; with a target 4 bytes of steps
 ///   and 1 of counter, for reach-and-stay also the target's safety controller (its allowed
 ///   sets), for recurrence the steps of two rounds and a membership byte (10 bytes in all);
-/// - the output: the allowed-mode sets, twice (the controller and the encoded file).
+/// - the output: the allowed-mode sets, twice (the controller and the encoded file); the other
+///   artifacts `swc synth` is asked for add `emit::memory_estimate` (`driver::synthesize_with`).
 pub fn memory_estimate(
     points: u128,
     modes: usize,

@@ -18,6 +18,15 @@ pub mod table;
 ///   a name no other process can predict, flushed, renamed over the target, and the directory is
 ///   synced where the platform allows.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_with(path, &mut |w| w.write_all(bytes))
+}
+
+/// [`write_atomic`] of what `write` streams (through a buffer) instead of bytes in memory: the
+/// text artifacts of large controllers are never held whole.
+pub fn write_atomic_with(
+    path: &std::path::Path,
+    write: &mut dyn FnMut(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     use std::io::Write;
     let target = resolve_links(path)?;
     if let Ok(meta) = std::fs::metadata(&target) {
@@ -28,8 +37,10 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
             ));
         }
         if !meta.is_file() {
-            let mut f = std::fs::OpenOptions::new().write(true).open(&target)?;
-            return f.write_all(bytes).and_then(|()| f.flush());
+            let f = std::fs::OpenOptions::new().write(true).open(&target)?;
+            let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+            write(&mut w)?;
+            return w.flush();
         }
     }
     let name = target
@@ -61,7 +72,10 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()>
         }
     };
     let result = (|| {
-        f.write_all(bytes)?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, &mut f);
+        write(&mut w)?;
+        w.flush()?;
+        drop(w);
         f.sync_all()?;
         drop(f);
         // Held across the rename, so that an interrupt's `remove_pending` runs before it (and
@@ -205,6 +219,27 @@ impl Format {
     }
 }
 
+/// Bytes an artifact needs in memory beyond the controller while it is written (an upper
+/// estimate, for the memory guard: `certify::memory_estimate` counts ctrl.bin). JSON and CSV are
+/// streamed and DOT is bounded by its own limit, so they need next to nothing; the C source
+/// and SCOTS files are built as text first: "0x00," per table byte and up to 11 characters of
+/// steps per state (C), a row of up to 11 + 4·m characters per state (SCOTS).
+pub fn memory_estimate(c: &crate::certify::Certified, format: Format) -> u128 {
+    let states = c.symbolic_states;
+    let m = c.modes.len() as u128;
+    let table = states.saturating_mul(m).div_ceil(8);
+    let steps = if c.system.problem == crate::vocab::Problem::Safety {
+        0
+    } else {
+        states.saturating_mul(11)
+    };
+    match format {
+        Format::C => table.saturating_mul(6).saturating_add(steps),
+        Format::Scots => states.saturating_mul(11 + 4 * m),
+        _ => 0,
+    }
+}
+
 /// Writes every requested artifact of a synthesis; returns the files written.
 pub fn write_artifacts(
     s: &crate::driver::Synthesis,
@@ -217,9 +252,12 @@ pub fn write_artifacts(
         match format {
             Format::Bin => bin::write(ctl, path).map_err(err)?,
             Format::Json => {
-                write_atomic(path, table::json(&s.certified, ctl).as_bytes()).map_err(err)?
+                write_atomic_with(path, &mut |w| table::write_json(&s.certified, ctl, w))
+                    .map_err(err)?
             }
-            Format::Csv => write_atomic(path, table::csv(ctl).as_bytes()).map_err(err)?,
+            Format::Csv => {
+                write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
+            }
             Format::Dot => {
                 dot::fits(&s.certified, path)?;
                 let a = crate::abstraction::build(&s.certified);

@@ -52,8 +52,15 @@ fn allowed_names(ctl: &Controller, s: usize) -> Vec<&str> {
 
 /// The CSV: header row, then one row per winning symbolic state; its first columns are its
 /// coordinates, then (with dwell time) current mode and counter, then the allowed modes
-/// separated by `|`, then (reach-avoid) the steps to the target.
+/// separated by `|`, then (with a target) the steps to the goal.
 pub fn csv(ctl: &Controller) -> String {
+    let mut out = Vec::new();
+    write_csv(ctl, &mut out).expect("writing to memory");
+    String::from_utf8(out).expect("the CSV is UTF-8")
+}
+
+/// [`csv`], streamed to `w` row by row: memory independent of the number of states.
+pub fn write_csv(ctl: &Controller, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     let mut o = ctl.state_names.join(",");
     let dwell = ctl.dwell_steps.is_some();
     if dwell {
@@ -64,7 +71,13 @@ pub fn csv(ctl: &Controller) -> String {
         o.push_str(",steps");
     }
     o.push('\n');
+    w.write_all(o.as_bytes())?;
+    let mut result = Ok(());
     winning(ctl, |s, k, p, i| {
+        if result.is_err() {
+            return;
+        }
+        o.clear();
         for (j, &kj) in k.iter().enumerate() {
             if j > 0 {
                 o.push(',');
@@ -79,30 +92,30 @@ pub fn csv(ctl: &Controller) -> String {
             let _ = write!(o, ",{}", st[s]);
         }
         o.push('\n');
+        result = w.write_all(o.as_bytes());
     });
-    o
+    result
 }
 
 /// The JSON controller: a header (lattice, modes, dwell, guarantees) and the winning states.
 pub fn json(c: &Certified, ctl: &Controller) -> String {
-    let mut states = Vec::new();
-    winning(ctl, |s, k, p, i| {
-        let mut v = json!({
-            "x": k.iter().map(|&kj| coord(kj, ctl.spacing)).collect::<Vec<_>>(),
-            "allowed": allowed_names(ctl, s),
-        });
-        if ctl.dwell_steps.is_some() {
-            v["current_mode"] = ctl.mode_names[p].clone().into();
-            v["counter"] = i.into();
-        }
-        if let Some(st) = &ctl.steps {
-            if st[s] != UNREACHABLE {
-                v["steps"] = st[s].into();
-            }
-        }
-        states.push(v);
-    });
+    let mut out = Vec::new();
+    write_json(c, ctl, &mut out).expect("writing to memory");
+    String::from_utf8(out).expect("the JSON is UTF-8")
+}
+
+/// [`json`], streamed to `w` state by state: memory independent of the number of states. The
+/// header is one pretty-printed object with `states` as a placeholder (keys in serde_json's
+/// sorted order); each state object is pretty-printed on its own and indented into the array,
+/// so the bytes are those of pretty-printing the whole document at once.
+pub fn write_json(
+    c: &Certified,
+    ctl: &Controller,
+    w: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
     let g = crate::guarantee::guarantees(c);
+    let winning_states = ctl.winning_states();
+    const PLACEHOLDER: &str = "\u{1}states\u{1}";
     let doc = json!({
         "format": "swc-controller",
         // 2 with the objectives of format version 2 (reach-and-stay, recurrence), as ctrl.bin.
@@ -124,8 +137,48 @@ pub fn json(c: &Certified, ctl: &Controller) -> String {
         },
         "guaranteed": g.json_at_instants(),
         "guaranteed_between_samples": g.json_between(),
-        "winning_states": states.len(),
-        "states": states,
+        "winning_states": winning_states,
+        "states": PLACEHOLDER,
     });
-    serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"
+    let header = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;
+    let marker = format!("\"{}\"", PLACEHOLDER.replace('\u{1}', "\\u0001"));
+    let (before, after) = header
+        .split_once(&marker)
+        .ok_or_else(|| std::io::Error::other("the JSON header lost its placeholder"))?;
+    w.write_all(before.as_bytes())?;
+    if winning_states == 0 {
+        w.write_all(b"[]")?;
+    } else {
+        w.write_all(b"[")?;
+        let mut first = true;
+        let mut result = Ok(());
+        winning(ctl, |s, k, p, i| {
+            if result.is_err() {
+                return;
+            }
+            let mut v = json!({
+                "x": k.iter().map(|&kj| coord(kj, ctl.spacing)).collect::<Vec<_>>(),
+                "allowed": allowed_names(ctl, s),
+            });
+            if ctl.dwell_steps.is_some() {
+                v["current_mode"] = ctl.mode_names[p].clone().into();
+                v["counter"] = i.into();
+            }
+            if let Some(st) = &ctl.steps {
+                if st[s] != UNREACHABLE {
+                    v["steps"] = st[s].into();
+                }
+            }
+            let text = serde_json::to_string_pretty(&v).unwrap_or_default();
+            let mut item = String::with_capacity(text.len() + 64);
+            item.push_str(if first { "\n    " } else { ",\n    " });
+            first = false;
+            item.push_str(&text.replace('\n', "\n    "));
+            result = w.write_all(item.as_bytes());
+        });
+        result?;
+        w.write_all(b"\n  ]")?;
+    }
+    w.write_all(after.as_bytes())?;
+    w.write_all(b"\n")
 }
