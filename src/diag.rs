@@ -317,6 +317,13 @@ pub enum Error {
         budget: u128,
         states: u128,
     },
+    /// The estimate exceeds the machine's RAM and swap, whatever `--max-memory` allows.
+    MemoryMachine {
+        at: Span,
+        estimate: u128,
+        machine: u128,
+        states: u128,
+    },
     /// The lattice has more points than can be indexed or stored.
     LatticeTooLarge { at: Span, points: f64, spacing: f64 },
     /// More symbolic states than the abstraction can index.
@@ -995,6 +1002,22 @@ impl Error {
                 "no lattice point of the target is in the safe set outside the avoid boxes: it can never be reached".into(),
                 vec![(*at, format!("every lattice point here (spacing {}) is outside `safe` or inside `avoid`", g(*spacing)))],
                 Some("move the target into the safe set and out of the avoid boxes (or shrink the avoid boxes)".into()),
+            ),
+            MemoryMachine {
+                at,
+                estimate,
+                machine,
+                states,
+            } => d(
+                "swc::lattice::memory_machine",
+                format!(
+                    "the abstraction would need about {} ({} symbolic states), more than this machine has ({} of RAM and swap)",
+                    crate::numfmt::bytes(*estimate),
+                    crate::numfmt::count(*states),
+                    crate::numfmt::bytes(*machine)
+                ),
+                vec![(*at, "this precision sets the lattice".into())],
+                Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ; --max-memory cannot raise what the machine has".into()),
             ),
             TwoObjectives { at, first, kinds } => d(
                 "swc::set::two_objectives",

@@ -128,6 +128,18 @@ pub fn synthesize_with(
     let estimate = certified
         .memory_estimate
         .saturating_add(artifacts(&certified));
+    // Beyond what the machine has, refused whatever the budget (checked first: it names the
+    // machine, not the flag, as the limit).
+    if let Some(machine) = machine_memory() {
+        if estimate > machine && max_memory > machine {
+            return Err(vec![Error::MemoryMachine {
+                at: certified.system.precision.span,
+                estimate,
+                machine,
+                states: certified.symbolic_states,
+            }]);
+        }
+    }
     if estimate > max_memory {
         return Err(vec![Error::MemoryBudget {
             at: certified.system.precision.span,
@@ -160,15 +172,27 @@ pub fn synthesize_with(
     })
 }
 
-/// The default memory budget: half of the machine's RAM (4 GiB if it cannot be read).
-pub fn default_memory_budget() -> u128 {
-    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+/// A field of /proc/meminfo, in bytes.
+fn meminfo(field: &str) -> Option<u128> {
+    std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
-            .find(|l| l.starts_with("MemTotal:"))
+            .find(|l| l.starts_with(field) && l[field.len()..].starts_with(':'))
             .and_then(|l| l.split_whitespace().nth(1))
             .and_then(|v| v.parse::<u128>().ok())
-    });
-    total_kib.map_or(4 << 30, |k| k * 1024 / 2)
+            .map(|k| k * 1024)
+    })
+}
+
+/// The default memory budget: half of the machine's RAM (4 GiB if it cannot be read).
+pub fn default_memory_budget() -> u128 {
+    meminfo("MemTotal").map_or(4 << 30, |b| b / 2)
+}
+
+/// What the machine can hold at all: RAM and swap (`None` if it cannot be read). A budget
+/// given with `--max-memory` may exceed it; the work may not, whatever the budget: its buffers
+/// would be allocated one by one until the allocator, or the kernel, kills the process.
+pub fn machine_memory() -> Option<u128> {
+    Some(meminfo("MemTotal")? + meminfo("SwapTotal").unwrap_or(0))
 }
 
 /// Parses a byte size: `800M`, `2G`, `1.5GiB`, `123456`.

@@ -521,3 +521,43 @@ fn json_and_csv_are_streamed() {
         whole.len()
     );
 }
+
+/// `--max-memory` above what the machine has (issue 14, 1st section): a 44.7 GiB abstraction is
+/// refused before anything is allocated, naming the machine as the limit, instead of being
+/// allocated buffer by buffer until the process dies.
+#[test]
+fn more_than_the_machine_has_is_refused_whatever_the_budget() {
+    let estimate: u128 = 48_002_473_500;
+    match swc::driver::machine_memory() {
+        Some(m) if m < estimate => {}
+        other => {
+            eprintln!(
+                "SKIPPED: this machine has {other:?} bytes of RAM and swap, the case needs < {estimate}"
+            );
+            return;
+        }
+    }
+    let spec = temp("eta1e-4.sw");
+    std::fs::write(
+        &spec,
+        "system t\nstate x, y\nmode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }\n\
+         mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }\n\
+         lyapunov common quadratic { M = [[1, 0], [0, 1]] }\nsampling 0.5\n\
+         precision eta = 0.0001\ndomain [-2, 2] x [-2, 2]\n",
+    )
+    .unwrap();
+    let out = temp("eta1e-4.bin");
+    let t = std::time::Instant::now();
+    let (code, _, err) = swc(&[
+        "synth",
+        spec.to_str().unwrap(),
+        "--max-memory",
+        "1T",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("swc::lattice::memory_machine"), "{err}");
+    assert!(t.elapsed().as_secs() < 30, "refused before the work");
+    assert!(!out.exists());
+}
