@@ -185,6 +185,74 @@ pub fn index_at_or_below(x: f64, h: f64) -> Option<i64> {
     Some(k as i64)
 }
 
+/// Calls `f(k)` for a superset of the lattice indices k with ‖center − k·h‖ ≤ radius, in odometer
+/// order (axis 0 fastest), visiting about as many candidates as the ball holds instead of the
+/// (2⌈radius/h⌉ + 3)ⁿ of its bounding box (issue 14: a 9ⁿ scan does not finish in 8-D).
+///
+/// Axis by axis from the last, a partial sum of squares over the axes fixed so far prunes: a
+/// candidate is dropped only when that partial sum already exceeds radius²·(1 + 10⁻⁹), and a
+/// sum of nonnegative terms in any order is at least its part minus a relative n·u, so every
+/// point within `radius` (the caller's exact test, in its own order) is visited. Each axis
+/// ranges one index beyond ⌊(c − radius)/h⌋ … ⌈(c + radius)/h⌉.
+pub fn for_each_candidate(center: &[f64], h: f64, radius: f64, mut f: impl FnMut(&[i64])) {
+    let n = center.len();
+    if n == 0
+        || radius.is_nan()
+        || radius < 0.0
+        || h.is_nan()
+        || h <= 0.0
+        || center.iter().any(|c| !c.is_finite())
+    {
+        return;
+    }
+    let ranges: Vec<(i64, i64)> = center
+        .iter()
+        .map(|c| {
+            (
+                ((c - radius) / h).floor() as i64 - 1,
+                ((c + radius) / h).ceil() as i64 + 1,
+            )
+        })
+        .collect();
+    let mut walk = Walk {
+        center,
+        h,
+        bound: radius * radius * (1.0 + 1e-9),
+        k: ranges.iter().map(|r| r.0).collect(),
+        ranges,
+    };
+    walk.axis(n - 1, 0.0, &mut f);
+}
+
+/// The state of [`for_each_candidate`]'s walk: the indices fixed so far in `k`.
+struct Walk<'a> {
+    center: &'a [f64],
+    h: f64,
+    bound: f64,
+    ranges: Vec<(i64, i64)>,
+    k: Vec<i64>,
+}
+
+impl Walk<'_> {
+    /// Axis `j` and below, with `partial` the sum of squares over the axes above `j`.
+    fn axis(&mut self, j: usize, partial: f64, f: &mut dyn FnMut(&[i64])) {
+        let (lo, hi) = self.ranges[j];
+        for v in lo..=hi {
+            let d = self.center[j] - v as f64 * self.h;
+            let sum = partial + d * d;
+            if sum > self.bound {
+                continue;
+            }
+            self.k[j] = v;
+            if j == 0 {
+                f(&self.k);
+            } else {
+                self.axis(j - 1, sum, f);
+            }
+        }
+    }
+}
+
 /// The lattice indices inside a box, or `None` if an index would be out of range.
 pub fn index_box(b: &BoxSet, h: f64) -> Option<IndexBox> {
     let mut lo = Vec::with_capacity(b.lo.len());
@@ -244,6 +312,65 @@ impl Lattice {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The pruned walk visits every lattice point within the radius (exact test, natural order,
+    /// as the callers do), in odometer order, and far fewer candidates than the bounding box.
+    #[test]
+    fn candidates_cover_the_ball_in_odometer_order() {
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in 1..=6usize {
+            for _ in 0..40 {
+                let h = 0.1 + next();
+                let radius = h * (n as f64).sqrt() / 2.0 * (0.5 + next());
+                let center: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 20.0).collect();
+                let mut seen = Vec::new();
+                for_each_candidate(&center, h, radius, |k| seen.push(k.to_vec()));
+                // Odometer order: axis 0 fastest = lexicographic on the reversed vector.
+                for w in seen.windows(2) {
+                    let (a, b): (Vec<i64>, Vec<i64>) = (
+                        w[0].iter().rev().copied().collect(),
+                        w[1].iter().rev().copied().collect(),
+                    );
+                    assert!(a < b, "{a:?} then {b:?}");
+                }
+                // Brute force over a generous box.
+                let r = (radius / h).ceil() as i64 + 2;
+                let base: Vec<i64> = center.iter().map(|c| (c / h).round() as i64).collect();
+                let mut k: Vec<i64> = base.iter().map(|b| b - r).collect();
+                let mut inside = 0;
+                loop {
+                    let d2: f64 = (0..n).map(|j| (center[j] - k[j] as f64 * h).powi(2)).sum();
+                    if d2 <= radius * radius {
+                        inside += 1;
+                        assert!(
+                            seen.contains(&k),
+                            "n={n}: {k:?} within the radius not visited"
+                        );
+                    }
+                    let mut j = 0;
+                    while j < n && k[j] == base[j] + r {
+                        k[j] = base[j] - r;
+                        j += 1;
+                    }
+                    if j == n {
+                        break;
+                    }
+                    k[j] += 1;
+                }
+                assert!(
+                    seen.len() <= 4 * inside.max(1) * n,
+                    "n={n}: {} visited, {inside} inside",
+                    seen.len()
+                );
+            }
+        }
+    }
     use crate::diag::Span;
 
     fn boxed(lo: &[f64], hi: &[f64]) -> BoxSet {

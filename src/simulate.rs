@@ -429,11 +429,15 @@ fn closed_loop(
                 )
             })
             .collect();
-        let mut cand: Vec<i64> = ranges.iter().map(|r| r.0).collect();
-        'odometer: loop {
+        // The candidates within η of the post, pruned per axis (in 16-D a box scan is 4¹⁶), in
+        // the box's odometer order, so the nearest is the one the box scan found.
+        crate::lattice::for_each_candidate(&post, h, c.eta, |cand| {
+            if (0..n).any(|j| cand[j] < ranges[j].0 || cand[j] > ranges[j].1) {
+                return;
+            }
             let d2: f64 = (0..n).map(|j| (post[j] - cand[j] as f64 * h).powi(2)).sum();
             if d2 <= c.eta * c.eta {
-                if let Some(q2) = index_of(&cand) {
+                if let Some(q2) = index_of(cand) {
                     let t = state(q2, next_mode, i2);
                     // Closer to the goal; at it, still in it (reach-and-stay) or anywhere winning.
                     let progress = to_target.is_none_or(|st| match (st[s], ctl.problem) {
@@ -444,20 +448,12 @@ fn closed_loop(
                     if progress && ctl.is_winning(t) {
                         let dx: f64 = (0..n).map(|j| (x2[j] - cand[j] as f64 * h).powi(2)).sum();
                         if best.as_ref().is_none_or(|b| dx < b.0) {
-                            best = Some((dx, cand.clone(), q2));
+                            best = Some((dx, cand.to_vec(), q2));
                         }
                     }
                 }
             }
-            for j in 0..n {
-                if cand[j] < ranges[j].1 {
-                    cand[j] += 1;
-                    continue 'odometer;
-                }
-                cand[j] = ranges[j].0;
-            }
-            break;
-        }
+        });
         let Some((_, k2, q2)) = best else {
             violation = Some(Violation::Stuck { k: step + 1 });
             break;

@@ -277,12 +277,10 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                     };
                     report.actions_checked += 1;
                     let post = c.modes[flow_mode].post(x.as_slice());
-                    // Scan a box two cells wider than the η-ball on each side.
-                    let r = (c.eta / h).ceil() as i64 + 2;
-                    let base: Vec<i64> = (0..n).map(|j| (post[j] / h).round() as i64).collect();
-                    let mut cand: Vec<i64> = base.iter().map(|b| b - r).collect();
+                    // The lattice points within η + tol of the post (pruned per axis: as many
+                    // candidates as the ball holds, not a box around it).
                     let (mut any, mut all, mut any_inside) = (false, true, false);
-                    loop {
+                    crate::lattice::for_each_candidate(&post, h, c.eta + tol, |cand| {
                         let d = (0..n)
                             .map(|j| (post[j] - cand[j] as f64 * h).powi(2))
                             .sum::<f64>()
@@ -290,7 +288,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                         if d <= c.eta + tol {
                             // Related for sure: within η of this post (hence η + e of the exact).
                             let related = d <= c.eta;
-                            if let Some(q2) = flat(&cand) {
+                            if let Some(q2) = flat(cand) {
                                 let t = state(q2, next_mode, next_i);
                                 // What the successor must be: closer to the goal; at the goal,
                                 // still in it (reach-and-stay) or winning (recurrence).
@@ -309,19 +307,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                                 any |= good && related;
                             }
                         }
-                        let mut j = 0;
-                        while j < n {
-                            if cand[j] < base[j] + r {
-                                cand[j] += 1;
-                                break;
-                            }
-                            cand[j] = base[j] - r;
-                            j += 1;
-                        }
-                        if j == n {
-                            break;
-                        }
-                    }
+                    });
                     if at_goal && ctl.problem == Problem::ReachAvoid {
                         continue; // at the target every admissible action is allowed
                     }

@@ -561,3 +561,56 @@ fn more_than_the_machine_has_is_refused_whatever_the_budget() {
     assert!(t.elapsed().as_secs() < 30, "refused before the work");
     assert!(!out.exists());
 }
+
+/// A spec with `n` state variables, A = −I, M = I, ε = 1, the domain [−d, d]ⁿ.
+fn high_dimensional(n: usize, d: f64) -> String {
+    let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let row = |i: usize, v: &str, other: &str| -> String {
+        let r: Vec<&str> = (0..n).map(|j| if i == j { v } else { other }).collect();
+        format!("[{}]", r.join(", "))
+    };
+    let a: Vec<String> = (0..n).map(|i| row(i, "-1", "0")).collect();
+    let m: Vec<String> = (0..n).map(|i| row(i, "1", "0")).collect();
+    let b = |s: &str| row(0, s, "0");
+    let domain: Vec<String> = (0..n).map(|_| format!("[{}, {d}]", -d)).collect();
+    format!(
+        "system hd\nstate {}\nmode 1 {{ A = [{}]; b = {} }}\nmode 2 {{ A = [{}]; b = {} }}\n\
+         lyapunov common quadratic {{ M = [{}] }}\nsampling 0.5\nprecision epsilon = 1\n\
+         domain {}\n",
+        names.join(", "),
+        a.join(", "),
+        b("0.1"),
+        a.join(", "),
+        b("-0.1"),
+        m.join(", "),
+        domain.join(" x ")
+    )
+}
+
+/// `verify` in 8-D and `simulate` in 16-D finish in moments (issue 14, 1st section: their
+/// box scans of ~9ⁿ cells did not finish in a minute); the successors are walked within the
+/// η-ball (`lattice::for_each_candidate`).
+#[test]
+fn verify_and_simulate_in_high_dimension_are_quick() {
+    for (n, d, what) in [(8, 0.3, "verify"), (16, 0.1, "simulate")] {
+        let spec = temp(&format!("hd{n}.sw"));
+        std::fs::write(&spec, high_dimensional(n, d)).unwrap();
+        let (spec, bin) = (spec.to_str().unwrap(), temp(&format!("hd{n}.bin")));
+        let bin = bin.to_str().unwrap();
+        let (code, _, err) = swc(&["synth", spec, "-o", bin]);
+        assert_eq!(code, 0, "{err}");
+        let t = std::time::Instant::now();
+        let from = vec!["0"; n].join(",");
+        let (code, out, err) = if what == "verify" {
+            swc(&["verify", spec, bin])
+        } else {
+            swc(&["simulate", spec, bin, "--from", &from, "--steps", "20"])
+        };
+        assert_eq!(code, 0, "{n}-D {what}: {out}{err}");
+        assert!(
+            t.elapsed().as_secs() < 30,
+            "{n}-D {what} took {:?}",
+            t.elapsed()
+        );
+    }
+}
