@@ -492,7 +492,11 @@ impl Error {
             ),
             NonFinite { at, value } => d(
                 "swc::expr::non_finite",
-                format!("this expression evaluates to {}", g(*value)),
+                if value.is_nan() {
+                    "this expression is not a number (NaN)".to_string()
+                } else {
+                    format!("this expression evaluates to {}", g(*value))
+                },
                 vec![(*at, format!("= {}", g(*value)))],
                 Some(
                     "every value must be a finite number: check for division by zero, \

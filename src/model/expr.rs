@@ -237,10 +237,11 @@ impl Scope<'_> {
                     _ => None,
                 };
                 // Division by a zero constant is an error even when the numerator is a state.
+                // (The value shown: ±∞ for a nonzero constant, NaN for 0/0, ∞ over a state.)
                 if *op == BinOp::Div && cb == Some(0.0) {
                     return Err(Error::NonFinite {
                         at: e.span,
-                        value: f64::INFINITY,
+                        value: ca.map_or(f64::INFINITY, |a| a / 0.0),
                     });
                 }
                 fold(
