@@ -2,7 +2,9 @@
 # Runs every fuzz target for RUNS executions (default 10 000 000) or SECONDS of wall time per
 # target, whichever comes first, on the seeded corpora; prints the executions each one did.
 # Usage: bash fuzz/run.sh [RUNS] [SECONDS] [TARGET…]   (needs nightly and cargo-fuzz)
-# A crash leaves its input in fuzz/artifacts/TARGET/ and stops that target with exit 1; make it
+# The timeout is 120 s per input: instrumented, `check` runs ~25× slower than natively (a spec
+# certified in 0.7 s took over 20 s). A crash leaves its input in fuzz/artifacts/TARGET/ and
+# stops that target with exit 1; make it
 # a regression test (tests/fuzz_regressions.rs) before fixing it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +18,7 @@ for t in $targets; do
   mkdir -p "fuzz/corpus/$t"
   log=$(mktemp)
   if cargo +nightly fuzz run "$t" "fuzz/corpus/$t" -- -runs="$runs" -max_total_time="$secs" \
-      -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 > "$log" 2>&1; then
+      -timeout=120 -rss_limit_mb=4096 -print_final_stats=1 > "$log" 2>&1; then
     echo "$t: $(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') executions, no crash"
   else
     echo "$t: FAILED"; tail -40 "$log"; status=1
