@@ -19,33 +19,7 @@ use swc::driver;
 use swc::simulate::{Policy, Violation, simulate_plant};
 use swc::syntax::ast::Semantics;
 
-use common::{Rng, spec, swc};
-
-/// One period of ẋ = A x + b by RK4.
-fn rk4(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>, tau: f64, x: &[f64]) -> Vec<f64> {
-    let n = x.len();
-    let f = |y: &[f64]| -> Vec<f64> {
-        (0..n)
-            .map(|i| b[i] + (0..n).map(|j| a[(i, j)] * y[j]).sum::<f64>())
-            .collect()
-    };
-    let steps = 400;
-    let h = tau / steps as f64;
-    let mut y = x.to_vec();
-    for _ in 0..steps {
-        let k1 = f(&y);
-        let y2: Vec<f64> = (0..n).map(|i| y[i] + h / 2.0 * k1[i]).collect();
-        let k2 = f(&y2);
-        let y3: Vec<f64> = (0..n).map(|i| y[i] + h / 2.0 * k2[i]).collect();
-        let k3 = f(&y3);
-        let y4: Vec<f64> = (0..n).map(|i| y[i] + h * k3[i]).collect();
-        let k4 = f(&y4);
-        for i in 0..n {
-            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-        }
-    }
-    y
-}
+use common::{Rng, rk4, spec, swc};
 
 /// The steps of the symbolic state of a sample, found from its lattice point, mode and counter.
 fn steps_at(ctl: &Controller, q: &[f64], mode: usize, counter: usize) -> u32 {
