@@ -40,5 +40,6 @@ pub mod simulate;
 pub mod syntax;
 pub mod synthesis;
 pub mod taylor;
+pub mod tree;
 pub mod verify;
 pub mod vocab;

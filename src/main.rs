@@ -61,7 +61,8 @@ enum Command {
     Synth {
         spec: PathBuf,
         /// Output files (repeat `-o` for several); the format follows each extension: bin, json,
-        /// csv, c (writes .c and .h), scots, dot, png, svg.
+        /// csv, c (writes .c and .h), scots, dot, png, svg; decision trees: tree.json, tree.dot,
+        /// tree.c (ctrl.tree.c and ctrl.tree.h: the C controller with the trees, not the table).
         #[arg(short, long, required = true)]
         output: Vec<PathBuf>,
         /// The format of every output, whatever its extension.
@@ -76,6 +77,9 @@ enum Command {
         /// Refuse to build when the estimated memory exceeds this (e.g. 800M, 4G; default: half the RAM).
         #[arg(long, value_parser = driver::parse_bytes)]
         max_memory: Option<u128>,
+        /// What a leaf of the decision trees holds (ctrl.tree.json, .tree.dot, .tree.c).
+        #[arg(long, value_enum, default_value_t = LeavesArg::One)]
+        tree_leaves: LeavesArg,
     },
     /// Run the closed loop on the real dynamics with the tracking refinement, checking every
     /// guarantee at every sampling instant.
@@ -148,6 +152,14 @@ enum PolicyArg {
     Lazy,
     /// The allowed mode with the smallest index.
     First,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LeavesArg {
+    /// One mode per leaf (determinized: the allowed mode of smallest index).
+    One,
+    /// Every mode allowed throughout the leaf (the lazy policy keeps the current one there).
+    Sets,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -285,8 +297,13 @@ fn run(cli: Cli) -> ExitCode {
             json,
             semantics,
             max_memory,
+            tree_leaves,
             ..
         } => {
+            let leaves = match tree_leaves {
+                LeavesArg::One => swc::tree::Leaves::One,
+                LeavesArg::Sets => swc::tree::Leaves::Sets,
+            };
             let mut outputs = Vec::new();
             for o in &output {
                 match swc::emit::Format::of(o, format.as_deref()) {
@@ -307,6 +324,18 @@ fn run(cli: Cli) -> ExitCode {
                 if let Ok(c) = driver::check(&src.text) {
                     if let Err(e) = swc::emit::dot::fits(&c, path) {
                         err_line!("error: {e}");
+                        return ExitCode::from(1);
+                    }
+                }
+            }
+            let wants_tree = outputs.iter().any(|(_, f)| {
+                use swc::emit::Format::*;
+                matches!(f, TreeJson | TreeDot | TreeC)
+            });
+            if wants_tree {
+                if let Ok(c) = driver::check(&src.text) {
+                    if c.system.problem != swc::model::Problem::Safety {
+                        err_line!("error: {}", swc::tree::TreeError::Target(c.system.problem));
                         return ExitCode::from(1);
                     }
                 }
@@ -332,7 +361,7 @@ fn run(cli: Cli) -> ExitCode {
             };
             progress.stage("write");
             let t = std::time::Instant::now();
-            let written = swc::emit::write_artifacts(&s, &outputs);
+            let written = swc::emit::write_artifacts(&s, &outputs, leaves);
             progress.finish();
             if let Err(e) = written {
                 err_line!("error: {e}");
@@ -620,28 +649,23 @@ fn read_limited(path: &std::path::Path, limit: u64) -> std::io::Result<Vec<u8>> 
     Ok(bytes)
 }
 
-/// `swc info CTRL`.
+/// `swc info CTRL` (ctrl.bin or a tree file).
 fn info(path: &std::path::Path) -> ExitCode {
-    let bytes = match swc::emit::bin::read_declared(path) {
-        Ok(b) => b,
-        Err(e) => {
-            err_line!("error: cannot read `{}`: {e}", path.display());
-            return ExitCode::from(1);
-        }
-    };
-    match swc::emit::bin::decode(&bytes) {
-        Ok(c) => {
+    match swc::emit::read_controller(path) {
+        Ok(l) => {
             out_text!(
                 "{}",
-                report::info_text(&c, &path.display().to_string(), bytes.len())
+                report::info_text(
+                    &l.controller,
+                    l.trees.as_ref(),
+                    &path.display().to_string(),
+                    l.bytes
+                )
             );
             ExitCode::SUCCESS
         }
         Err(e) => {
-            err_line!(
-                "error: `{}` is not a valid swc controller: {e}",
-                path.display()
-            );
+            err_line!("error: {e}");
             ExitCode::from(1)
         }
     }
@@ -698,12 +722,9 @@ fn plot(
     output: &std::path::Path,
     trajectory: Option<&std::path::Path>,
 ) -> ExitCode {
-    let ctl = match swc::emit::bin::read(controller) {
+    let ctl = match load(controller) {
         Ok(c) => c,
-        Err(e) => {
-            err_line!("error: cannot use `{}`: {e}", controller.display());
-            return ExitCode::from(1);
-        }
+        Err(code) => return code,
     };
     let samples = match trajectory {
         None => None,
@@ -739,15 +760,28 @@ fn plot(
     }
 }
 
+/// Reads a controller file: ctrl.bin, or a tree file (the controller its trees define).
+fn load(path: &std::path::Path) -> Result<swc::controller::Controller, ExitCode> {
+    if swc::emit::is_tree_file(path) {
+        return swc::emit::read_controller(path)
+            .map(|l| l.controller)
+            .map_err(|e| {
+                err_line!("error: {e}");
+                ExitCode::from(1)
+            });
+    }
+    swc::emit::bin::read(path).map_err(|e| {
+        err_line!("error: cannot use `{}`: {e}", path.display());
+        ExitCode::from(1)
+    })
+}
+
 /// Reads a controller file and checks that it was synthesized from this spec (by hash).
 fn controller_for(
     path: &std::path::Path,
     src: &driver::Source,
 ) -> Result<swc::controller::Controller, ExitCode> {
-    let ctl = swc::emit::bin::read(path).map_err(|e| {
-        err_line!("error: cannot use `{}`: {e}", path.display());
-        ExitCode::from(1)
-    })?;
+    let ctl = load(path)?;
     let hash = swc::controller::spec_hash(&src.text);
     if ctl.spec_hash != hash {
         err_line!(

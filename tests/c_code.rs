@@ -209,10 +209,44 @@ fn check_table(src: &str, ctl: &Controller) -> usize {
 /// Random starts (some outside the domain), Rust trajectories of `steps` periods, the same
 /// decisions from C. Returns the number of steps compared.
 fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usize {
-    let s = driver::synthesize(text, None, u128::MAX, &mut |_| {}).unwrap();
-    let (c, ctl) = (&s.certified, &s.controller);
-    let (h, src) = swc::emit::c::emit(c, ctl, "ctrl.h");
-    let bytes = check_table(&src, ctl);
+    compare_with(name, text, None, None, runs, steps, seed)
+}
+
+/// [`compare`] under `semantics` (else the spec's), and with `trees`: the C controller with the
+/// decision trees (issue 13) against the Rust closed loop on the controller the trees define.
+fn compare_with(
+    name: &str,
+    text: &str,
+    semantics: Option<swc::syntax::ast::Semantics>,
+    trees: Option<swc::tree::Leaves>,
+    runs: usize,
+    steps: usize,
+    seed: u64,
+) -> usize {
+    let s = driver::synthesize(text, semantics, u128::MAX, &mut |_| {}).unwrap();
+    let c = &s.certified;
+    let trees = trees.map(|l| swc::tree::build(&s.controller, l).unwrap());
+    let from_trees = trees.as_ref().map(|t| t.controller(s.controller.clone()));
+    let ctl = from_trees.as_ref().unwrap_or(&s.controller);
+    let (h, src) = swc::emit::c::emit_with(c, &s.controller, trees.as_ref(), "ctrl.h");
+    let bytes = match &trees {
+        None => check_table(&src, ctl),
+        Some(t) => {
+            assert!(
+                !src.contains("swc_table["),
+                "{name}: a table beside the trees"
+            );
+            assert!(h.contains(&format!(
+                "#define SWC_TREE_NODES {}\n",
+                t.decision.nodes.len()
+            )));
+            assert!(h.contains(&format!(
+                "#define SWC_WINNING_NODES {}\n",
+                t.winning.nodes.len()
+            )));
+            0
+        }
+    };
     assert!(h.contains(&format!("#define SWC_TABLE_BYTES {bytes}\n")));
     assert!(h.contains("#ifndef SWC_CTRL_H_INCLUDED"));
     eprintln!(
@@ -443,6 +477,63 @@ fn compare(name: &str, text: &str, runs: usize, steps: usize, seed: u64) -> usiz
         eprintln!("{name}: kept {}", dir.display());
     }
     compared
+}
+
+/// Issue 13: the C controller with the decision trees instead of the table decides as the Rust
+/// closed loop fed the controller the trees define, determinized and set-valued, both
+/// semantics, with and without dwell time (the full-size boost converter: its table is the one
+/// the trees replace).
+#[test]
+fn c_tree_controller_decides_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    use swc::syntax::ast::Semantics::{Adversarial, Choice};
+    use swc::tree::Leaves::{One, Sets};
+    let dwell = spec("dwell.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(10*sqrt(2))",
+    );
+    let boost = spec("boost.sw");
+    let mut total = 0;
+    total += compare_with(
+        "boost_tree",
+        &boost,
+        Some(Adversarial),
+        Some(One),
+        10,
+        1000,
+        41,
+    );
+    total += compare_with(
+        "boost_tree_sets_choice",
+        &boost,
+        Some(Choice),
+        Some(Sets),
+        10,
+        1000,
+        42,
+    );
+    total += compare_with(
+        "dwell_tree",
+        &dwell,
+        Some(Adversarial),
+        Some(One),
+        10,
+        1000,
+        43,
+    );
+    total += compare_with(
+        "dwell_tree_sets_choice",
+        &dwell,
+        Some(Choice),
+        Some(Sets),
+        10,
+        1000,
+        44,
+    );
+    assert!(total >= 10_000, "{total} steps compared");
 }
 
 #[test]

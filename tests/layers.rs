@@ -25,6 +25,7 @@ const RANKS: &[(&str, u32)] = &[
     ("abstraction", 9),
     ("controller", 10),
     ("synthesis", 11),
+    ("tree", 11),
     ("driver", 12),
     ("verify", 13),
     ("simulate", 13),

@@ -53,12 +53,25 @@ use std::fmt::Write as _;
 
 use crate::certify::Certified;
 use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::tree::Trees;
 
 /// The header (`.h`) and the source (`.c`) of a C99 controller for `ctl`, whose dynamics and
 /// lattice come from `c`. The source includes the header as `#include "header_name"`
 /// (characters that cannot appear there — `"`, `\`, control characters — become `_`).
 pub fn emit(c: &Certified, ctl: &Controller, header_name: &str) -> (String, String) {
-    let g = Gen::new(c, ctl, header_name);
+    emit_with(c, ctl, None, header_name)
+}
+
+/// [`emit`], with the decision trees of `ctl` (`crate::tree`) in place of the table when given:
+/// the same interface and the same closed loop, with `swc_allowed` and `swc_winning` answered
+/// by walking the trees (the controller [`Trees::controller`] defines).
+pub fn emit_with(
+    c: &Certified,
+    ctl: &Controller,
+    trees: Option<&Trees>,
+    header_name: &str,
+) -> (String, String) {
+    let g = Gen::new(c, ctl, trees, header_name);
     (g.header(), g.source())
 }
 
@@ -75,12 +88,19 @@ struct Gen<'a> {
     points: u64,
     states: u64,
     table: Vec<u8>,
+    /// The decision trees, in place of the table.
+    trees: Option<&'a Trees>,
     /// Reach-avoid: the C type of `swc_steps` and its value for a losing state.
     steps_type: Option<(&'static str, u64)>,
 }
 
 impl<'a> Gen<'a> {
-    fn new(c: &'a Certified, ctl: &'a Controller, header_name: &str) -> Gen<'a> {
+    fn new(
+        c: &'a Certified,
+        ctl: &'a Controller,
+        trees: Option<&'a Trees>,
+        header_name: &str,
+    ) -> Gen<'a> {
         let include: String = header_name
             .chars()
             .map(|ch| {
@@ -102,9 +122,13 @@ impl<'a> Gen<'a> {
         guard.push_str("_INCLUDED");
         let m = ctl.modes();
         let states = ctl.states();
-        let bits = states as u64 * m as u64;
+        let bits = if trees.is_some() {
+            0
+        } else {
+            states as u64 * m as u64
+        };
         let mut table = vec![0u8; bits.div_ceil(8) as usize];
-        for s in 0..states {
+        for s in (0..states).take_while(|_| trees.is_none()) {
             for p in 0..m {
                 if ctl.is_allowed(s, p) {
                     let b = s as u64 * m as u64 + p as u64;
@@ -123,6 +147,7 @@ impl<'a> Gen<'a> {
             points: ctl.points() as u64,
             states: states as u64,
             table,
+            trees,
             steps_type: ctl.steps.as_ref().map(|st| {
                 let max = st
                     .iter()
@@ -204,6 +229,14 @@ impl<'a> Gen<'a> {
             "/* Bytes of the embedded allowed-mode table (SWC_MODES bits per symbolic state). */"
         );
         let _ = writeln!(w, "#define SWC_TABLE_BYTES {}", self.table.len());
+        if let Some(t) = self.trees {
+            let _ = writeln!(
+                w,
+                "/* The decision trees replace the table: nodes of the decision tree (which mode) and of the\n   winning tree (which symbolic states are winning). */"
+            );
+            let _ = writeln!(w, "#define SWC_TREE_NODES {}", t.decision.nodes.len());
+            let _ = writeln!(w, "#define SWC_WINNING_NODES {}", t.winning.nodes.len());
+        }
         let _ = writeln!(
             w,
             "/* Sampling period in seconds: call swc_step once per period. */"
@@ -252,7 +285,7 @@ impl<'a> Gen<'a> {
     }
 
     fn source(&self) -> String {
-        let (c, ctl, n, m) = (self.c, self.ctl, self.n, self.m);
+        let (c, ctl, n) = (self.c, self.ctl, self.n);
         let mut o = String::new();
         let w = &mut o;
         let _ = writeln!(
@@ -363,7 +396,73 @@ impl<'a> Gen<'a> {
             taylor_tables(w, c, &ctl.mode_names);
         }
 
-        // The table.
+        if let Some(t) = self.trees {
+            self.tree_tables(w, t);
+        } else {
+            self.table_section(w);
+        }
+        if let (Some((ty, losing)), Some(st)) = (self.steps_type, ctl.steps.as_ref()) {
+            let _ = writeln!(
+                w,
+                "/* {}: steps to {} per symbolic state (same numbering; {losing}: not winning). From\n   a state with k > 0 steps the allowed modes have a successor with fewer steps (all of them\n   under adversarial semantics); step (1) moves only to such a successor. */",
+                match ctl.problem {
+                    Problem::ReachStay => "Reach-and-stay",
+                    Problem::Recurrence => "Recurrence",
+                    _ => "Reach-avoid",
+                },
+                ctl.problem.goal()
+            );
+            let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
+            for chunk in st.chunks(16) {
+                let line = chunk
+                    .iter()
+                    .map(|&k| {
+                        if k == UNREACHABLE {
+                            losing.to_string()
+                        } else {
+                            k.to_string()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(",");
+                let _ = writeln!(w, "    {line},");
+            }
+            let _ = writeln!(w, "}};\n");
+            w.push_str(match ctl.problem {
+                Problem::ReachStay => SOURCE_PROGRESS_STAY,
+                Problem::Recurrence => SOURCE_PROGRESS_RECUR,
+                _ => SOURCE_PROGRESS_REACH,
+            });
+        } else {
+            w.push_str(SOURCE_PROGRESS_SAFETY);
+        }
+        let mut common = SOURCE_COMMON.to_string();
+        if c.modes.iter().any(|m| m.affine().is_none()) {
+            // The flow of a nonlinear mode is its Taylor integrator.
+            common = common.replace(FLOW_ENTRY, FLOW_ENTRY_TAYLOR);
+        }
+        if self.trees.is_some() {
+            common = common.replace(ALLOWED_TABLE, ALLOWED_TREE);
+        }
+        w.push_str(&common);
+        w.push_str(match self.dwell {
+            None => SOURCE_PLAIN,
+            Some(_) => SOURCE_DWELL,
+        });
+        w.push_str(SOURCE_SUCCESSOR);
+        w.push_str(SOURCE_INIT);
+        w.push_str(match self.dwell {
+            None => SOURCE_STEP_PLAIN,
+            Some(_) => SOURCE_STEP_DWELL,
+        });
+        o
+    }
+}
+
+impl Gen<'_> {
+    /// The bit-packed allowed-mode table.
+    fn table_section(&self, w: &mut String) {
+        let m = self.m;
         let numbering = match self.dwell {
             None => "the flat lattice index q = sum_j (k_j - lo_j) * prod_{l<j} shape_l".to_string(),
             Some(_) => "(p*SWC_DWELL + i)*SWC_POINTS + q for the mode p, the periods i since the last switch\n   and the flat lattice index q = sum_j (k_j - lo_j) * prod_{l<j} shape_l".to_string(),
@@ -400,59 +499,46 @@ impl<'a> Gen<'a> {
             let _ = writeln!(w, "    {line},");
         }
         let _ = writeln!(w, "}};\n");
+    }
 
-        if let (Some((ty, losing)), Some(st)) = (self.steps_type, ctl.steps.as_ref()) {
-            let _ = writeln!(
-                w,
-                "/* {}: steps to {} per symbolic state (same numbering; {losing}: not winning). From\n   a state with k > 0 steps the allowed modes have a successor with fewer steps (all of them\n   under adversarial semantics); step (1) moves only to such a successor. */",
-                match ctl.problem {
-                    Problem::ReachStay => "Reach-and-stay",
-                    Problem::Recurrence => "Recurrence",
-                    _ => "Reach-avoid",
-                },
-                ctl.problem.goal()
-            );
-            let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
-            for chunk in st.chunks(16) {
-                let line = chunk
-                    .iter()
-                    .map(|&k| {
-                        if k == UNREACHABLE {
-                            losing.to_string()
-                        } else {
-                            k.to_string()
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .join(",");
-                let _ = writeln!(w, "    {line},");
+    /// The two trees as node arrays: a node tests `c[axis] <= value` (children `low`, `high`),
+    /// or is a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning).
+    fn tree_tables(&self, w: &mut String, t: &Trees) {
+        let axes = crate::tree::axes(self.ctl);
+        let _ = writeln!(
+            w,
+            "/* The decision trees (swc's src/tree.rs, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
+            if self.dwell.is_some() {
+                ", then its mode p and its counter i"
+            } else {
+                ""
+            }
+        );
+        let _ = writeln!(w, "#define SWC_AXES {axes}");
+        let _ = writeln!(
+            w,
+            "struct swc_node {{\n    int32_t axis;   /* -1: a leaf */\n    uint32_t low;   /* c[axis] <= value */\n    uint32_t high;  /* c[axis] > value */\n    int64_t value;  /* the threshold, or the leaf's set */\n}};\n"
+        );
+        for (name, tree, count) in [
+            ("swc_decision", &t.decision, "SWC_TREE_NODES"),
+            ("swc_winning_tree", &t.winning, "SWC_WINNING_NODES"),
+        ] {
+            let _ = writeln!(w, "static const struct swc_node {name}[{count}] = {{");
+            for node in &tree.nodes {
+                let _ = match *node {
+                    crate::tree::Node::Split {
+                        axis,
+                        le,
+                        low,
+                        high,
+                    } => writeln!(w, "    {{{axis}, {low}, {high}, {}}},", int(le)),
+                    crate::tree::Node::Leaf(set) => {
+                        writeln!(w, "    {{-1, 0, 0, {}}},", int(set as i64))
+                    }
+                };
             }
             let _ = writeln!(w, "}};\n");
-            w.push_str(match ctl.problem {
-                Problem::ReachStay => SOURCE_PROGRESS_STAY,
-                Problem::Recurrence => SOURCE_PROGRESS_RECUR,
-                _ => SOURCE_PROGRESS_REACH,
-            });
-        } else {
-            w.push_str(SOURCE_PROGRESS_SAFETY);
         }
-        if c.modes.iter().any(|m| m.affine().is_none()) {
-            // The flow of a nonlinear mode is its Taylor integrator.
-            w.push_str(&SOURCE_COMMON.replace(FLOW_ENTRY, FLOW_ENTRY_TAYLOR));
-        } else {
-            w.push_str(SOURCE_COMMON);
-        }
-        w.push_str(match self.dwell {
-            None => SOURCE_PLAIN,
-            Some(_) => SOURCE_DWELL,
-        });
-        w.push_str(SOURCE_SUCCESSOR);
-        w.push_str(SOURCE_INIT);
-        w.push_str(match self.dwell {
-            None => SOURCE_STEP_PLAIN,
-            Some(_) => SOURCE_STEP_DWELL,
-        });
-        o
     }
 }
 
@@ -978,6 +1064,77 @@ const SOURCE_PRELUDE: &str = r#"#include <float.h>
 #endif
 
 #define SWC_MAGIC UINT32_C(0x53574331)
+
+"#;
+
+/// The table's answers, in [`SOURCE_COMMON`]; replaced by [`ALLOWED_TREE`] with trees.
+const ALLOWED_TABLE: &str = r#"/* Is the symbolic state s (< SWC_STATES) allowed mode p (< SWC_MODES)? */
+static int swc_allowed(uint64_t s, int p)
+{
+    uint64_t b = s * (uint64_t)SWC_MODES + (uint64_t)p;
+    return (swc_table[b >> 3] >> (unsigned)(b & 7u)) & 1u;
+}
+
+static int swc_winning(uint64_t s)
+{
+    int p;
+    for (p = 0; p < SWC_MODES; p++) {
+        if (swc_allowed(s, p)) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+"#;
+
+const ALLOWED_TREE: &str = r#"/* The leaf set of the tree t (count nodes) at the coordinates c. A generated tree's children come
+   after their parent, so the walk ends within count steps. */
+static int64_t swc_tree_leaf(const struct swc_node *t, uint32_t count, const int64_t c[SWC_AXES])
+{
+    uint32_t n = 0, walked;
+    for (walked = 0; walked < count && n < count; walked++) {
+        if (t[n].axis < 0) {
+            return t[n].value;
+        }
+        n = c[t[n].axis] <= t[n].value ? t[n].low : t[n].high;
+    }
+    return 0;
+}
+
+/* The coordinates of symbolic state s: its lattice indices, then (with dwell time) p and i. */
+static void swc_coordinates(uint64_t s, int64_t c[SWC_AXES])
+{
+    uint64_t q = s % (uint64_t)SWC_POINTS;
+    int j;
+    for (j = 0; j < SWC_DIM; j++) {
+        c[j] = swc_lo[j] + (int64_t)(q % swc_shape[j]);
+        q /= swc_shape[j];
+    }
+#if SWC_DWELL > 0
+    c[SWC_DIM] = (int64_t)(s / (uint64_t)SWC_POINTS / (uint64_t)SWC_DWELL);
+    c[SWC_DIM + 1] = (int64_t)(s / (uint64_t)SWC_POINTS % (uint64_t)SWC_DWELL);
+#endif
+}
+
+static int swc_winning(uint64_t s)
+{
+    int64_t c[SWC_AXES];
+    swc_coordinates(s, c);
+    return swc_tree_leaf(swc_winning_tree, SWC_WINNING_NODES, c) == 2;
+}
+
+/* Is the symbolic state s (< SWC_STATES) allowed mode p (< SWC_MODES)? The decision leaf's
+   modes at a winning state; none at a losing one. */
+static int swc_allowed(uint64_t s, int p)
+{
+    int64_t c[SWC_AXES];
+    if (!swc_winning(s)) {
+        return 0;
+    }
+    swc_coordinates(s, c);
+    return (int)(((uint64_t)swc_tree_leaf(swc_decision, SWC_TREE_NODES, c) >> (unsigned)p) & 1u);
+}
 
 "#;
 

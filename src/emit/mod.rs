@@ -6,6 +6,7 @@ pub mod dot;
 pub mod plot;
 pub mod scots;
 pub mod table;
+pub mod tree;
 
 /// Writes `bytes` to `path`, never leaving a half-written file under the final name and never
 /// replacing what is not a regular file:
@@ -179,6 +180,12 @@ pub enum Format {
     Dot,
     Png,
     Svg,
+    /// The decision trees as JSON (`ctrl.tree.json`).
+    TreeJson,
+    /// The decision trees as Graphviz (`ctrl.tree.dot`).
+    TreeDot,
+    /// The C controller with the decision trees instead of the table (`ctrl.tree.c`).
+    TreeC,
 }
 
 impl Format {
@@ -193,6 +200,9 @@ impl Format {
             "dot" | "gv" => Format::Dot,
             "png" => Format::Png,
             "svg" => Format::Svg,
+            "tree.json" => Format::TreeJson,
+            "tree.dot" | "tree.gv" => Format::TreeDot,
+            "tree.c" | "tree.h" => Format::TreeC,
             _ => return None,
         })
     }
@@ -201,18 +211,30 @@ impl Format {
     pub fn of(path: &std::path::Path, forced: Option<&str>) -> Result<Format, String> {
         let name = match forced {
             Some(f) => f.to_string(),
-            None => path
-                .extension()
-                .and_then(|e| e.to_str())
-                .unwrap_or("")
-                .to_string(),
+            None => {
+                let ext = path
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .unwrap_or("")
+                    .to_string();
+                // `ctrl.tree.json`: the tree formats have a double extension.
+                let inner = path
+                    .file_stem()
+                    .map(std::path::Path::new)
+                    .and_then(|s| s.extension())
+                    .and_then(|e| e.to_str());
+                match inner {
+                    Some(t) if t.eq_ignore_ascii_case("tree") => format!("tree.{ext}"),
+                    _ => ext,
+                }
+            }
         };
         Format::named(&name).ok_or_else(|| match forced {
             Some(f) => format!(
-                "unknown format `{f}` (--format): use one of bin, json, csv, c, scots, dot, png, svg"
+                "unknown format `{f}` (--format): use one of bin, json, csv, c, scots, dot, png, svg, tree.json, tree.dot, tree.c"
             ),
             None => format!(
-                "cannot tell the format of `{}` (`{name}`): use one of the extensions bin, json, csv, c, scots, dot, png, svg, or --format",
+                "cannot tell the format of `{}` (`{name}`): use one of the extensions bin, json, csv, c, scots, dot, png, svg, tree.json, tree.dot, tree.c, or --format",
                 path.display()
             ),
         })
@@ -241,13 +263,20 @@ pub fn memory_estimate(c: &crate::certify::Certified, format: Format) -> u128 {
 }
 
 /// Writes every requested artifact of a synthesis; returns the files written.
+/// `leaves` is what the leaves of the decision trees hold (tree formats only).
 pub fn write_artifacts(
     s: &crate::driver::Synthesis,
     outputs: &[(std::path::PathBuf, Format)],
+    leaves: crate::tree::Leaves,
 ) -> Result<Vec<std::path::PathBuf>, String> {
     let ctl = &s.controller;
     let mut written = Vec::new();
+    // The trees, built once for every tree artifact.
+    let mut trees: Option<crate::tree::Trees> = None;
     for (path, format) in outputs {
+        if matches!(format, Format::TreeJson | Format::TreeDot | Format::TreeC) && trees.is_none() {
+            trees = Some(crate::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
+        }
         let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
         match format {
             Format::Bin => bin::write(ctl, path).map_err(err)?,
@@ -279,15 +308,28 @@ pub fn write_artifacts(
                     continue;
                 }
             }
-            Format::C => {
-                // ctrl.c and ctrl.h side by side.
+            Format::TreeJson => {
+                let t = trees.as_ref().expect("built above");
+                write_atomic_with(path, &mut |w| tree::write_json(ctl, t, w)).map_err(err)?
+            }
+            Format::TreeDot => {
+                let text = tree::dot(ctl, trees.as_ref().expect("built above"));
+                write_atomic(path, text.as_bytes()).map_err(err)?;
+            }
+            Format::C | Format::TreeC => {
+                // ctrl.c and ctrl.h side by side (ctrl.tree.c and ctrl.tree.h).
                 let source = path.with_extension("c");
                 let header = path.with_extension("h");
                 let header_name = header
                     .file_name()
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_else(|| "ctrl.h".into());
-                let (h, c) = c::emit(&s.certified, ctl, &header_name);
+                let tree = if *format == Format::TreeC {
+                    trees.as_ref()
+                } else {
+                    None
+                };
+                let (h, c) = c::emit_with(&s.certified, ctl, tree, &header_name);
                 write_atomic(&header, h.as_bytes())
                     .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
                 write_atomic(&source, c.as_bytes())
@@ -320,4 +362,57 @@ fn with_suffix(path: &std::path::Path, suffix: &str) -> std::path::PathBuf {
         None => format!("{stem}{suffix}"),
     };
     path.with_file_name(name)
+}
+
+/// Whether the file at `path` starts like a tree file (JSON), not like ctrl.bin.
+pub fn is_tree_file(path: &std::path::Path) -> bool {
+    use std::io::Read as _;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(64).read_to_end(&mut head))
+        .is_ok()
+        && tree::is_tree(&head)
+}
+
+/// A controller file read back: ctrl.bin, or a tree file (`ctrl.tree.json`) with the
+/// controller its trees define. `bytes` is the file's length.
+pub struct Loaded {
+    pub controller: crate::controller::Controller,
+    pub trees: Option<crate::tree::Trees>,
+    pub bytes: usize,
+}
+
+/// Reads a controller file of either kind, told apart by its first bytes (ctrl.bin's magic,
+/// or JSON's `{`); reads no more than a ctrl.bin header declares or [`tree::LIMIT`].
+pub fn read_controller(path: &std::path::Path) -> Result<Loaded, String> {
+    use std::io::Read as _;
+    if is_tree_file(path) {
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(tree::LIMIT + 1).read_to_end(&mut bytes))
+            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        if bytes.len() as u64 > tree::LIMIT {
+            return Err(format!(
+                "`{}` is larger than a tree file can be (1 GiB)",
+                path.display()
+            ));
+        }
+        let budget = crate::driver::default_memory_budget();
+        let (controller, trees) = tree::decode(&bytes, budget)
+            .map_err(|e| format!("`{}` is not a valid swc tree file: {e}", path.display()))?;
+        return Ok(Loaded {
+            controller,
+            trees: Some(trees),
+            bytes: bytes.len(),
+        });
+    }
+    let bytes =
+        bin::read_declared(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let controller = bin::decode(&bytes)
+        .map_err(|e| format!("`{}` is not a valid swc controller: {e}", path.display()))?;
+    Ok(Loaded {
+        controller,
+        trees: None,
+        bytes: bytes.len(),
+    })
 }

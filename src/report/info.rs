@@ -5,13 +5,50 @@ use crate::numfmt::{bytes, count, num};
 use std::fmt::Write;
 
 /// `swc info`: the header and counts of a controller file.
-pub fn info_text(c: &crate::controller::Controller, path: &str, file_bytes: usize) -> String {
+/// With `trees`, a tree file (`ctrl.tree.json`): its trees' sizes, and the counts of the
+/// controller they define.
+pub fn info_text(
+    c: &crate::controller::Controller,
+    trees: Option<&crate::tree::Trees>,
+    path: &str,
+    file_bytes: usize,
+) -> String {
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        "{path}: swc controller, format version {}",
-        crate::emit::bin::version_for(c.problem)
-    );
+    match trees {
+        None => {
+            let _ = writeln!(
+                o,
+                "{path}: swc controller, format version {}",
+                crate::emit::bin::version_for(c.problem)
+            );
+        }
+        Some(t) => {
+            let _ = writeln!(
+                o,
+                "{path}: swc decision trees, format {} version {}",
+                crate::emit::tree::FORMAT,
+                crate::emit::tree::VERSION
+            );
+            let _ = writeln!(
+                o,
+                "  decision tree    {} nodes, depth {}, {} leaves ({})",
+                count(t.decision.nodes.len() as u128),
+                t.decision.depth(),
+                count(t.decision.leaves() as u128),
+                match t.leaves {
+                    crate::tree::Leaves::One => "one mode each",
+                    crate::tree::Leaves::Sets => "sets of modes",
+                }
+            );
+            let _ = writeln!(
+                o,
+                "  winning tree     {} nodes, depth {}, {} leaves",
+                count(t.winning.nodes.len() as u128),
+                t.winning.depth(),
+                count(t.winning.leaves() as u128)
+            );
+        }
+    }
     let _ = writeln!(
         o,
         "  file size        {} ({} bytes)",

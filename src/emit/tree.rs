@@ -1,0 +1,411 @@
+//! Decision-tree artifacts (`crate::tree`): `ctrl.tree.json` (what `swc info`, `verify`,
+//! `simulate` and `plot` read back) and `ctrl.tree.dot`. docs/formats.md describes the JSON.
+//!
+//! The JSON holds the controller's header (the lattice, the modes, the semantics) and both
+//! trees as flat node lists, root first, children after their parent; `nodes` at the top level
+//! is the total of both. A loader trusts nothing: every field is checked, the node lists must
+//! form trees over the declared axes and modes, and the lattice must fit in memory before the
+//! controller it defines is built.
+
+use crate::controller::{Controller, Problem};
+use crate::tree::{Leaves, Node, Tree, Trees};
+use crate::vocab::Semantics;
+use serde_json::{Value, json};
+use std::io::Write;
+
+/// The `format` value of a tree file.
+pub const FORMAT: &str = "swc-tree";
+/// The version written (and the only one read).
+pub const VERSION: u64 = 1;
+/// The largest tree file read (a tree of 10⁷ nodes is about 500 MiB).
+pub const LIMIT: u64 = 1 << 30;
+
+/// The names of the coordinates a tree tests: the state variables, then `mode` and `counter`
+/// with a dwell time.
+pub fn axis_names(ctl: &Controller) -> Vec<String> {
+    let mut names = ctl.state_names.clone();
+    if ctl.dwell_steps.is_some() {
+        names.push("mode".into());
+        names.push("counter".into());
+    }
+    names
+}
+
+fn tree_json(ctl: &Controller, tree: &Tree, leaf: &dyn Fn(u64) -> Value) -> Value {
+    let axes = axis_names(ctl);
+    let nodes: Vec<Value> = tree
+        .nodes
+        .iter()
+        .map(|n| match *n {
+            Node::Split {
+                axis,
+                le,
+                low,
+                high,
+            } => {
+                let mut v = json!({
+                    "axis": axis,
+                    "name": axes[axis],
+                    "le": le,
+                    "low": low,
+                    "high": high,
+                });
+                if axis < ctl.dimension() {
+                    // For people: the coordinate of the last lattice point on the low side.
+                    v["le_value"] = json!(le as f64 * ctl.spacing);
+                } else if axis == ctl.dimension() {
+                    v["le_mode"] = json!(ctl.mode_names.get(le as usize));
+                }
+                v
+            }
+            Node::Leaf(set) => leaf(set),
+        })
+        .collect();
+    json!({
+        "nodes": tree.nodes.len(),
+        "depth": tree.depth(),
+        "leaves": tree.leaves(),
+        "tree": nodes,
+    })
+}
+
+/// Writes the tree JSON of `trees` for controller `ctl`.
+pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io::Result<()> {
+    let modes = |set: u64| -> Value {
+        json!({
+            "modes": (0..ctl.modes())
+                .filter(|&p| set >> p & 1 == 1)
+                .map(|p| ctl.mode_names[p].as_str())
+                .collect::<Vec<_>>()
+        })
+    };
+    let winning = |set: u64| json!({ "winning": set == 0b10 });
+    let v = json!({
+        "format": FORMAT,
+        "version": VERSION,
+        "system": ctl.system,
+        "spec_hash": format!("{:016x}", ctl.spec_hash),
+        "state_names": ctl.state_names,
+        "mode_names": ctl.mode_names,
+        "spacing": ctl.spacing,
+        "eta": ctl.eta,
+        "epsilon": ctl.epsilon,
+        "tau_s": ctl.tau_s,
+        "lo": ctl.lo,
+        "shape": ctl.shape,
+        "dwell": ctl.dwell_steps,
+        "semantics": ctl.semantics.name(),
+        "problem": ctl.problem.name(),
+        "axes": axis_names(ctl),
+        "leaves": match trees.leaves { Leaves::One => "one", Leaves::Sets => "sets" },
+        "nodes": trees.nodes(),
+        "decision": tree_json(ctl, &trees.decision, &modes),
+        "winning": tree_json(ctl, &trees.winning, &winning),
+    });
+    serde_json::to_writer_pretty(&mut *w, &v)?;
+    writeln!(w)
+}
+
+/// The DOT of both trees: the decision tree (leaves: the modes) and the winning tree (leaves:
+/// winning or losing), as two clusters.
+pub fn dot(ctl: &Controller, trees: &Trees) -> String {
+    use std::fmt::Write as _;
+    let axes = axis_names(ctl);
+    let mut o = String::from("digraph tree {\n  node [fontname=\"Helvetica\"];\n");
+    for (prefix, title, tree) in [
+        ("d", "decision tree", &trees.decision),
+        ("w", "winning tree", &trees.winning),
+    ] {
+        let _ = writeln!(
+            o,
+            "  subgraph cluster_{prefix} {{\n    label=\"{title} ({} nodes)\";",
+            tree.nodes.len()
+        );
+        for (i, n) in tree.nodes.iter().enumerate() {
+            match *n {
+                Node::Split {
+                    axis,
+                    le,
+                    low,
+                    high,
+                } => {
+                    let test = if axis < ctl.dimension() {
+                        format!(
+                            "{} ≤ {} (k ≤ {le})",
+                            axes[axis],
+                            crate::numfmt::num(le as f64 * ctl.spacing)
+                        )
+                    } else if axis == ctl.dimension() {
+                        format!(
+                            "mode ≤ {}",
+                            ctl.mode_names.get(le as usize).map_or("?", |s| s)
+                        )
+                    } else {
+                        format!("counter ≤ {le}")
+                    };
+                    let _ = writeln!(
+                        o,
+                        "    {prefix}{i} [shape=box, label=\"{}\"];\n    {prefix}{i} -> {prefix}{low} [label=\"yes\"];\n    {prefix}{i} -> {prefix}{high} [label=\"no\"];",
+                        escape(&test)
+                    );
+                }
+                Node::Leaf(set) => {
+                    let label = if prefix == "d" {
+                        (0..ctl.modes())
+                            .filter(|&p| set >> p & 1 == 1)
+                            .map(|p| ctl.mode_names[p].as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    } else if set == 0b10 {
+                        "winning".into()
+                    } else {
+                        "losing".into()
+                    };
+                    let _ = writeln!(
+                        o,
+                        "    {prefix}{i} [shape=ellipse, label=\"{}\"];",
+                        escape(&label)
+                    );
+                }
+            }
+        }
+        o.push_str("  }\n");
+    }
+    o.push_str("}\n");
+    o
+}
+
+fn escape(s: &str) -> String {
+    s.replace('\\', "\\\\").replace('"', "\\\"")
+}
+
+/// Whether `bytes` look like a tree file (JSON, not ctrl.bin): the first non-blank byte is `{`.
+pub fn is_tree(bytes: &[u8]) -> bool {
+    bytes
+        .iter()
+        .find(|b| !b.is_ascii_whitespace())
+        .is_some_and(|&b| b == b'{')
+}
+
+/// Decodes a tree file: the controller it defines (on its lattice, with the masks the trees
+/// give) and the trees. `max_bytes` bounds the controller's table.
+pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), String> {
+    let v: Value = serde_json::from_slice(bytes).map_err(|e| format!("not valid JSON: {e}"))?;
+    let field = |k: &str| v.get(k).ok_or_else(|| format!("no `{k}` field"));
+    let string = |k: &str| -> Result<String, String> {
+        field(k)?
+            .as_str()
+            .map(str::to_string)
+            .ok_or_else(|| format!("`{k}` is not a string"))
+    };
+    let number = |k: &str| -> Result<f64, String> {
+        let x = field(k)?
+            .as_f64()
+            .ok_or_else(|| format!("`{k}` is not a number"))?;
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("`{k}` is {x}, not a positive number"))
+        }
+    };
+    let strings = |k: &str| -> Result<Vec<String>, String> {
+        field(k)?
+            .as_array()
+            .ok_or_else(|| format!("`{k}` is not a list"))?
+            .iter()
+            .map(|s| {
+                s.as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| format!("`{k}` holds a non-string"))
+            })
+            .collect()
+    };
+    if string("format")? != FORMAT {
+        return Err(format!("`format` is not \"{FORMAT}\""));
+    }
+    let version = field("version")?.as_u64();
+    if version != Some(VERSION) {
+        return Err(format!(
+            "version {} is not supported (this swc reads version {VERSION})",
+            field("version")?
+        ));
+    }
+    let spec_hash = string("spec_hash")?;
+    let spec_hash = (spec_hash.len() == 16)
+        .then(|| u64::from_str_radix(&spec_hash, 16).ok())
+        .flatten()
+        .ok_or("`spec_hash` is not 16 hexadecimal digits")?;
+    let state_names = strings("state_names")?;
+    let mode_names = strings("mode_names")?;
+    let n = state_names.len();
+    let m = mode_names.len();
+    if n == 0 || m == 0 || m > 64 {
+        return Err(format!(
+            "{n} state variables and {m} modes: a tree needs at least one of each and at most 64 modes"
+        ));
+    }
+    let lo: Vec<i64> = field("lo")?
+        .as_array()
+        .ok_or("`lo` is not a list")?
+        .iter()
+        .map(|x| x.as_i64().ok_or("`lo` holds a non-integer"))
+        .collect::<Result<_, _>>()?;
+    let shape: Vec<u64> = field("shape")?
+        .as_array()
+        .ok_or("`shape` is not a list")?
+        .iter()
+        .map(|x| {
+            x.as_u64()
+                .filter(|&s| s > 0)
+                .ok_or("`shape` holds a non-positive or non-integer entry")
+        })
+        .collect::<Result<_, _>>()?;
+    if lo.len() != n || shape.len() != n {
+        return Err(format!(
+            "`lo` has {} entries and `shape` {}; there are {n} state variables",
+            lo.len(),
+            shape.len()
+        ));
+    }
+    if lo
+        .iter()
+        .zip(&shape)
+        .any(|(&l, &s)| l.checked_add(s as i64).is_none() || s > i64::MAX as u64)
+    {
+        return Err("`lo` + `shape` overflows".into());
+    }
+    let dwell = match field("dwell")? {
+        Value::Null => None,
+        d => Some(
+            d.as_u64()
+                .filter(|&d| (1..=u32::MAX as u64).contains(&d))
+                .ok_or("`dwell` is neither null nor a positive integer")? as u32,
+        ),
+    };
+    let semantics = match string("semantics")?.as_str() {
+        "adversarial" => Semantics::Adversarial,
+        "choice" => Semantics::Choice,
+        s => return Err(format!("unknown semantics `{s}`")),
+    };
+    if string("problem")? != Problem::Safety.name() {
+        return Err("`problem` is not \"safety\": trees hold safety controllers".into());
+    }
+    let leaves = match string("leaves")?.as_str() {
+        "one" => Leaves::One,
+        "sets" => Leaves::Sets,
+        s => return Err(format!("`leaves` is `{s}`, not \"one\" or \"sets\"")),
+    };
+    // The controller's size, before anything is allocated.
+    let points = shape
+        .iter()
+        .try_fold(1u128, |a, &s| a.checked_mul(s as u128))
+        .ok_or("the lattice's size overflows")?;
+    let states = match dwell {
+        None => points,
+        Some(d) => points.saturating_mul(m as u128 * d as u128),
+    };
+    let bytes_needed = states.saturating_mul(m.div_ceil(8) as u128);
+    if states > u32::MAX as u128 || bytes_needed > max_bytes {
+        return Err(format!(
+            "it declares {states} symbolic states ({bytes_needed} bytes of table), more than this machine's budget of {max_bytes} bytes or 2^32 states"
+        ));
+    }
+    let ctl = Controller {
+        spec_hash,
+        system: string("system")?,
+        state_names,
+        mode_names,
+        spacing: number("spacing")?,
+        eta: number("eta")?,
+        epsilon: number("epsilon")?,
+        tau_s: number("tau_s")?,
+        lo,
+        shape,
+        dwell_steps: dwell,
+        semantics,
+        problem: Problem::Safety,
+        allowed: Vec::new(),
+        steps: None,
+    };
+    let axes = crate::tree::axes(&ctl);
+    let mode_index = |name: &str| ctl.mode_names.iter().position(|x| x == name);
+    let decision = read_tree(field("decision")?, "decision", axes, &|leaf| {
+        let modes = leaf
+            .get("modes")?
+            .as_array()?
+            .iter()
+            .map(|x| x.as_str().and_then(mode_index))
+            .collect::<Option<Vec<usize>>>()?;
+        let set = modes.iter().fold(0u64, |a, &p| a | 1 << p);
+        (set != 0 && (leaves == Leaves::Sets || set.count_ones() == 1)).then_some(set)
+    })?;
+    let winning = read_tree(field("winning")?, "winning", axes, &|leaf| {
+        Some(if leaf.get("winning")?.as_bool()? {
+            0b10
+        } else {
+            0b01
+        })
+    })?;
+    let trees = Trees {
+        leaves,
+        decision,
+        winning,
+    };
+    if let Some(total) = field("nodes")?.as_u64() {
+        if total != trees.nodes() as u64 {
+            return Err(format!(
+                "`nodes` says {total}; the trees have {}",
+                trees.nodes()
+            ));
+        }
+    } else {
+        return Err("`nodes` is not a count".into());
+    }
+    let ctl = trees.controller(ctl);
+    Ok((ctl, trees))
+}
+
+fn read_tree(
+    v: &Value,
+    name: &str,
+    axes: usize,
+    leaf: &dyn Fn(&Value) -> Option<u64>,
+) -> Result<Tree, String> {
+    let list = v
+        .get("tree")
+        .and_then(Value::as_array)
+        .ok_or_else(|| format!("`{name}.tree` is not a list"))?;
+    let mut nodes = Vec::with_capacity(list.len());
+    for (i, n) in list.iter().enumerate() {
+        let bad = || format!("`{name}.tree[{i}]` is neither a split nor a valid leaf");
+        if let Some(axis) = n.get("axis") {
+            let int = |k: &str| n.get(k).and_then(Value::as_i64).ok_or_else(bad);
+            let axis = axis.as_u64().ok_or_else(bad)? as usize;
+            let child = |k: &str| {
+                n.get(k)
+                    .and_then(Value::as_u64)
+                    .filter(|&c| c <= u32::MAX as u64)
+                    .map(|c| c as u32)
+                    .ok_or_else(bad)
+            };
+            nodes.push(Node::Split {
+                axis,
+                le: int("le")?,
+                low: child("low")?,
+                high: child("high")?,
+            });
+        } else {
+            nodes.push(Node::Leaf(leaf(n).ok_or_else(bad)?));
+        }
+    }
+    let tree = Tree { nodes };
+    tree.well_formed(axes)
+        .map_err(|e| format!("`{name}.tree`: {e}"))?;
+    if v.get("nodes").and_then(Value::as_u64) != Some(tree.nodes.len() as u64) {
+        return Err(format!(
+            "`{name}.nodes` does not match the {} nodes of its tree",
+            tree.nodes.len()
+        ));
+    }
+    Ok(tree)
+}
