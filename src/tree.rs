@@ -95,6 +95,31 @@ impl Tree {
         deepest
     }
 
+    /// The nodes the root reaches, numbered breadth-first: children after their parent, and
+    /// siblings consecutive (`high == low + 1`), which the C tables rely on.
+    pub fn renumbered(&self) -> Tree {
+        let mut out: Vec<Node> = Vec::new();
+        let mut queue = std::collections::VecDeque::from([(0usize, usize::MAX, false)]);
+        while let Some((old, parent, is_high)) = queue.pop_front() {
+            let new = out.len() as u32;
+            if parent != usize::MAX {
+                if let Node::Split { low, high, .. } = &mut out[parent] {
+                    if is_high {
+                        *high = new;
+                    } else {
+                        *low = new;
+                    }
+                }
+            }
+            out.push(self.nodes[old].clone());
+            if let Node::Split { low, high, .. } = self.nodes[old] {
+                queue.push_back((low as usize, new as usize, false));
+                queue.push_back((high as usize, new as usize, true));
+            }
+        }
+        Tree { nodes: out }
+    }
+
     pub fn leaves(&self) -> usize {
         self.nodes
             .iter()
@@ -466,7 +491,7 @@ fn accept_total(accept: &[u64], lo: usize, hi: usize, labels: usize) -> Vec<u64>
 }
 
 /// Bottom-up merging of sibling leaves whose sets meet, then renumbering of what the root
-/// still reaches (children after parents).
+/// still reaches ([`Tree::renumbered`]).
 fn prune(tree: &mut Tree) {
     for n in (0..tree.nodes.len()).rev() {
         if let Node::Split { low, high, .. } = tree.nodes[n] {
@@ -479,26 +504,7 @@ fn prune(tree: &mut Tree) {
             }
         }
     }
-    let mut out: Vec<Node> = Vec::new();
-    let mut queue = std::collections::VecDeque::from([(0usize, usize::MAX, false)]);
-    while let Some((old, parent, is_high)) = queue.pop_front() {
-        let new = out.len() as u32;
-        if parent != usize::MAX {
-            if let Node::Split { low, high, .. } = &mut out[parent] {
-                if is_high {
-                    *high = new;
-                } else {
-                    *low = new;
-                }
-            }
-        }
-        out.push(tree.nodes[old].clone());
-        if let Node::Split { low, high, .. } = tree.nodes[old] {
-            queue.push_back((low as usize, new as usize, false));
-            queue.push_back((high as usize, new as usize, true));
-        }
-    }
-    tree.nodes = out;
+    *tree = tree.renumbered();
 }
 
 impl Trees {

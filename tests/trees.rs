@@ -117,3 +117,209 @@ fn every_tree_is_exact_on_its_controller() {
     }
     assert!(checked >= 40, "only {checked} trees checked");
 }
+
+/// A temporary directory for one test.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("swc-trees-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn tree_json_reads_back_to_the_same_trees_and_controller() {
+    for semantics in [Semantics::Adversarial, Semantics::Choice] {
+        for spec in ["boost_coarse.sw", "dwell.sw"] {
+            let text = common::spec(spec).replace(
+                "precision eta = 1/(100*sqrt(2))",
+                "precision eta = 1/(10*sqrt(2))",
+            );
+            let ctl = controller(&text, semantics).unwrap();
+            for leaves in [Leaves::One, Leaves::Sets] {
+                let trees = tree::build(&ctl, leaves).unwrap();
+                let mut json = Vec::new();
+                swc::emit::tree::write_json(&ctl, &trees, &mut json).unwrap();
+                let (back, read) = swc::emit::tree::decode(&json, 1 << 30).unwrap();
+                assert_eq!(read, trees, "{spec}");
+                assert_eq!(back, trees.controller(ctl.clone()), "{spec}");
+                // The controller the trees define wins exactly where the table does.
+                assert_eq!(back.winning_states(), ctl.winning_states(), "{spec}");
+            }
+        }
+    }
+}
+
+#[test]
+fn swc_writes_reads_and_verifies_tree_files() {
+    let d = scratch("cli");
+    let (json, dot, c) = (
+        d.join("b.tree.json"),
+        d.join("b.tree.dot"),
+        d.join("b.tree.c"),
+    );
+    let (code, out, err) = common::swc(&[
+        "synth",
+        "specs/boost.sw",
+        "-o",
+        json.to_str().unwrap(),
+        "-o",
+        dot.to_str().unwrap(),
+        "-o",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("b.tree.json"), "{out}");
+    assert!(d.join("b.tree.h").exists());
+    assert!(
+        std::fs::read_to_string(&dot)
+            .unwrap()
+            .starts_with("digraph tree {")
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let decision = v["decision"]["nodes"].as_u64().unwrap();
+    let winning = v["winning"]["nodes"].as_u64().unwrap();
+    assert_eq!(v["nodes"].as_u64(), Some(decision + winning));
+    // Issue 13's acceptance: at most 7 nodes for boost, determinized.
+    assert!(decision <= 7, "{decision} nodes");
+
+    let (code, out, err) = common::swc(&["info", json.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains(&format!("decision tree    {decision} nodes")),
+        "{out}"
+    );
+    assert!(out.contains("winning states   259 763"), "{out}");
+
+    let (code, out, err) = common::swc(&["verify", "specs/boost.sw", json.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("holds"), "{out}");
+
+    let (code, out, err) = common::swc(&[
+        "simulate",
+        "specs/boost.sw",
+        json.to_str().unwrap(),
+        "--from",
+        "1.4,5.75",
+        "--steps",
+        "200",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+
+    // A tree file of another spec is refused by its hash.
+    let (code, _, err) = common::swc(&["verify", "specs/dwell.sw", json.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("another spec"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// `verify` checks the controller the trees define, trusting nothing: a winning tree that
+/// calls a losing region winning is caught.
+#[test]
+fn verify_catches_a_wrong_tree() {
+    let d = scratch("wrong");
+    let json = d.join("c.tree.json");
+    let (code, _, err) = common::swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let nodes = v["winning"]["tree"].as_array_mut().unwrap();
+    let mut flipped = 0;
+    for n in nodes.iter_mut() {
+        if n.get("winning") == Some(&serde_json::Value::Bool(false)) {
+            n["winning"] = true.into();
+            flipped += 1;
+        }
+    }
+    assert!(flipped > 0);
+    std::fs::write(&json, serde_json::to_vec(&v).unwrap()).unwrap();
+    let (code, out, err) =
+        common::swc(&["verify", "specs/boost_coarse.sw", json.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// Malformed tree files end in a clear error, never a panic or an allocation of what they
+/// declare.
+#[test]
+fn malformed_tree_files_are_refused() {
+    let ctl = controller(&common::spec("boost_coarse.sw"), Semantics::Adversarial).unwrap();
+    let trees = tree::build(&ctl, Leaves::One).unwrap();
+    let mut json = Vec::new();
+    swc::emit::tree::write_json(&ctl, &trees, &mut json).unwrap();
+    let good: serde_json::Value = serde_json::from_slice(&json).unwrap();
+    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+        (
+            "after their parent",
+            Box::new(|v| v["decision"]["tree"][0]["low"] = 0.into()),
+        ),
+        (
+            "neither a split",
+            Box::new(|v| {
+                let t = v["decision"]["tree"].as_array_mut().unwrap();
+                let leaf = t.iter_mut().find(|n| n.get("modes").is_some()).unwrap();
+                leaf["modes"] = serde_json::json!(["no such mode"]);
+            }),
+        ),
+        (
+            "tests axis",
+            Box::new(|v| v["winning"]["tree"][0]["axis"] = 7.into()),
+        ),
+        (
+            "does not match",
+            Box::new(|v| v["decision"]["nodes"] = 1.into()),
+        ),
+        ("`nodes` says", Box::new(|v| v["nodes"] = 3.into())),
+        (
+            "budget",
+            Box::new(|v| v["shape"] = serde_json::json!([4294967296u64, 4294967296u64])),
+        ),
+        ("version", Box::new(|v| v["version"] = 2.into())),
+        (
+            "positive number",
+            Box::new(|v| v["spacing"] = (-1.0).into()),
+        ),
+        ("safety", Box::new(|v| v["problem"] = "reach-avoid".into())),
+    ];
+    for (want, corrupt) in &cases {
+        let mut v = good.clone();
+        corrupt(&mut v);
+        let bytes = serde_json::to_vec(&v).unwrap();
+        match swc::emit::tree::decode(&bytes, 1 << 30) {
+            Ok(_) => panic!("accepted a tree file whose {want} is wrong"),
+            Err(e) => assert!(e.contains(want), "{want}: {e}"),
+        }
+    }
+    assert!(swc::emit::tree::decode(b"{\"format\": ", 1 << 30).is_err());
+    // Through the CLI: exit 1, a message, no panic.
+    let d = scratch("malformed");
+    let path = d.join("bad.tree.json");
+    std::fs::write(&path, b"{ \"format\": \"swc-tree\" }").unwrap();
+    let (code, _, err) = common::swc(&["info", path.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not a valid swc tree file"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// A controller with a target needs its steps: a tree artifact is refused before synthesis.
+#[test]
+fn trees_of_target_controllers_are_refused_before_synthesis() {
+    let d = scratch("target");
+    let json = d.join("r.tree.json");
+    let (code, out, err) = common::swc(&[
+        "synth",
+        "specs/boost_regulate.sw",
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{out}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("decision trees are built for safety controllers"),
+        "{err}"
+    );
+    assert!(!json.exists());
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -515,25 +515,32 @@ impl Gen<'_> {
             }
         );
         let _ = writeln!(w, "#define SWC_AXES {axes}");
+        // Breadth-first numbering: a split's children are `low` and `low + 1`. The values are
+        // 32-bit where every threshold and leaf set fits.
+        let (decision, winning) = (t.decision.renumbered(), t.winning.renumbered());
+        let narrow = [&decision, &winning].iter().all(|tree| {
+            tree.nodes.iter().all(|n| match *n {
+                crate::tree::Node::Split { le, .. } => i32::try_from(le).is_ok(),
+                crate::tree::Node::Leaf(set) => set <= i32::MAX as u64,
+            })
+        });
+        let value = if narrow { "int32_t" } else { "int64_t" };
         let _ = writeln!(
             w,
-            "struct swc_node {{\n    int32_t axis;   /* -1: a leaf */\n    uint32_t low;   /* c[axis] <= value */\n    uint32_t high;  /* c[axis] > value */\n    int64_t value;  /* the threshold, or the leaf's set */\n}};\n"
+            "struct swc_node {{\n    {value} value;  /* the threshold (c[axis] <= value: child low, else low + 1), or the leaf's set */\n    uint32_t low;   /* the first child */\n    int16_t axis;   /* -1: a leaf */\n}};\n"
         );
         for (name, tree, count) in [
-            ("swc_decision", &t.decision, "SWC_TREE_NODES"),
-            ("swc_winning_tree", &t.winning, "SWC_WINNING_NODES"),
+            ("swc_decision", &decision, "SWC_TREE_NODES"),
+            ("swc_winning_tree", &winning, "SWC_WINNING_NODES"),
         ] {
             let _ = writeln!(w, "static const struct swc_node {name}[{count}] = {{");
             for node in &tree.nodes {
                 let _ = match *node {
-                    crate::tree::Node::Split {
-                        axis,
-                        le,
-                        low,
-                        high,
-                    } => writeln!(w, "    {{{axis}, {low}, {high}, {}}},", int(le)),
+                    crate::tree::Node::Split { axis, le, low, .. } => {
+                        writeln!(w, "    {{{}, {low}, {axis}}},", int(le))
+                    }
                     crate::tree::Node::Leaf(set) => {
-                        writeln!(w, "    {{-1, 0, 0, {}}},", int(set as i64))
+                        writeln!(w, "    {{{}, 0, -1}},", int(set as i64))
                     }
                 };
             }
@@ -1095,9 +1102,9 @@ static int64_t swc_tree_leaf(const struct swc_node *t, uint32_t count, const int
     uint32_t n = 0, walked;
     for (walked = 0; walked < count && n < count; walked++) {
         if (t[n].axis < 0) {
-            return t[n].value;
+            return (int64_t)t[n].value;
         }
-        n = c[t[n].axis] <= t[n].value ? t[n].low : t[n].high;
+        n = c[t[n].axis] <= (int64_t)t[n].value ? t[n].low : t[n].low + 1u;
     }
     return 0;
 }
