@@ -11,8 +11,8 @@ cd "$(dirname "$0")/.."
 runs=${1:-10000000}
 secs=${2:-100000}
 shift $(( $# < 2 ? $# : 2 ))
-targets=${*:-lower check ctrl_bin scots trajectory_csv}
-[ -d fuzz/corpus/check ] || bash fuzz/seed.sh
+targets=${*:-lower check ctrl_bin scots trajectory_csv tree_json}
+[ -d fuzz/corpus/tree_json ] || bash fuzz/seed.sh
 status=0
 for t in $targets; do
   mkdir -p "fuzz/corpus/$t"

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 cargo build --quiet
 swc=target/debug/swc
 c=fuzz/corpus
-mkdir -p $c/check $c/lower $c/ctrl_bin $c/scots $c/trajectory_csv
+mkdir -p $c/check $c/lower $c/ctrl_bin $c/scots $c/trajectory_csv $c/tree_json
 for f in specs/*.sw $(find tests/cases -name '*.sw'); do
   cp "$f" "$c/check/$(echo "$f" | tr '/' '_')"
   cp "$f" "$c/lower/$(echo "$f" | tr '/' '_')"
@@ -21,6 +21,11 @@ for spec in specs/boost_coarse.sw tests/cases/ok/reach_avoid.sw tests/cases/ok/r
   cp "$tmp/$b.bin" "$c/ctrl_bin/$b.bin"
   cp "$tmp"/"$b"*.scs "$c/scots/" 2>/dev/null || true
 done
+for spec in specs/boost_coarse.sw tests/cases/ok/common_with_dwell.sw; do
+  b=$(basename "$spec" .sw)
+  $swc synth "$spec" -o "$c/tree_json/$b.tree.json" > /dev/null
+done
+$swc synth specs/boost_coarse.sw -o "$c/tree_json/boost_coarse_sets.tree.json" --tree-leaves sets > /dev/null
 $swc simulate specs/boost_coarse.sw "$tmp/boost_coarse.bin" --from 1.5,5.75 --steps 20 \
   --dense 4 -o "$c/trajectory_csv/boost_coarse.csv" > /dev/null
-echo "seeded: $(ls $c/check | wc -l) specs, $(ls $c/ctrl_bin | wc -l) controllers, $(ls $c/scots | wc -l) SCOTS files, $(ls $c/trajectory_csv | wc -l) trajectories"
+echo "seeded: $(ls $c/check | wc -l) specs, $(ls $c/ctrl_bin | wc -l) controllers, $(ls $c/scots | wc -l) SCOTS files, $(ls $c/trajectory_csv | wc -l) trajectories, $(ls $c/tree_json | wc -l) tree files"

@@ -9,6 +9,6 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(c) = bin::decode(data) {
         let again = bin::encode(&c);
         assert_eq!(bin::decode(&again).as_ref(), Ok(&c), "a decoded controller re-encodes");
-        let _ = swc::report::info_text(&c, "fuzz.bin", data.len());
+        let _ = swc::report::info_text(&c, None, "fuzz.bin", data.len());
     }
 });
