@@ -3,6 +3,7 @@
 // The precision is the paper's ε = 0.026; the search maximises (1 − e^{−κτs})·α/γ, so the lattice
 // for this ε is coarser than with the paper's M (ε/η ≈ 145).
 // Parameters in per unit from Beccuti et al. (2005); the second state is v = 5·v_c, the
+// paper's rescaling for a better-conditioned certificate.
 // Goal: keep the converter in [1.3, 1.7] × [5.7, 5.8] (the paper's I').
 system boost_auto
 

@@ -1,7 +1,7 @@
 // The two-mode system of Girard, Pola, Tabuada, Sec. 5.2: both modes are stable, but some
 // switching signals make it unstable, so no common certificate exists. Each mode has its own,
 // V_p(x,y) = √((x−y)ᵀM_p(x−y)), with μ = √2 and κ = 0.25, and Thm 4.2 applies with the dwell
-// time τd = 2 > ln μ / κ ≈ 1.386. η = 1/(100√2) gives ε ≈ 0.34 and 7 696 008 symbolic states.
+// time τd = 2 > ln μ / κ ≈ 1.386. η = 1/(100√2) gives ε ≈ 0.333 and 7 696 008 symbolic states.
 // Goal: stay in [-6, 6] × [-4, 4] while avoiding [-1.5, 1.5] × [-1, 1], which contains both
 // modes' equilibria (the paper's Figs. 4 and 5).
 system two_modes

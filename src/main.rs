@@ -431,29 +431,51 @@ fn run(cli: Cli) -> ExitCode {
                 );
                 return ExitCode::from(2);
             }
-            let t =
-                match swc::simulate::simulate_dense(&c, &ctl, &from, mode0, steps, policy, dense) {
-                    Ok(t) => t,
-                    Err(e) => {
-                        use swc::simulate::StartError::*;
-                        err_line!(
-                            "error: cannot start from {from:?}: {}",
-                            match e {
-                                Dimension { expected, found } => format!(
-                                    "the spec has {expected} state variables, --from gives {found}"
+            let t = match swc::simulate::simulate_dense(
+                &c, &ctl, &from, mode0, steps, policy, dense,
+            ) {
+                Ok(t) => t,
+                Err(e) => {
+                    use swc::simulate::StartError::*;
+                    err_line!(
+                        "error: cannot start from {from:?}: {}",
+                        match e {
+                            Dimension { expected, found } => format!(
+                                "the spec has {expected} state variables, --from gives {found}"
+                            ),
+                            OutsideDomain =>
+                                "its nearest lattice point is outside the controller's domain"
+                                    .into(),
+                            NotWinning => match mode0 {
+                                Some(p) => format!(
+                                    "it is not in the controller's winning set in mode {}",
+                                    ctl.mode_names[p]
                                 ),
-                                OutsideDomain =>
-                                    "its nearest lattice point is outside the controller's domain"
-                                        .into(),
-                                NotWinning =>
-                                    "it is not in the controller's winning set (for this mode)"
-                                        .into(),
-                                NoSuchMode(p) => format!("no mode {p}"),
-                            }
-                        );
-                        return ExitCode::from(1);
+                                None =>
+                                    "it is not in the controller's winning set in any mode".into(),
+                            },
+                            NoSuchMode(p) => format!("no mode {p}"),
+                        }
+                    );
+                    if matches!(e, NotWinning | OutsideDomain) {
+                        if let Some((x, p)) =
+                            swc::simulate::nearest_winning_start(&ctl, &from, mode0)
+                        {
+                            let at = x.iter().map(|v| v.to_string()).collect::<Vec<_>>();
+                            err_line!(
+                                "  the nearest winning start is [{}] in mode {}: --from {} --mode {}",
+                                at.join(", "),
+                                ctl.mode_names[p],
+                                at.join(","),
+                                ctl.mode_names[p]
+                            );
+                        } else {
+                            err_line!("  no state of this controller is winning");
+                        }
                     }
-                };
+                    return ExitCode::from(1);
+                }
+            };
             if let Some(path) = &output {
                 let csv = swc::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
                 if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {

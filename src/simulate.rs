@@ -132,6 +132,49 @@ pub enum StartError {
     NoSuchMode(usize),
 }
 
+/// The winning start nearest to `x0` (Euclidean distance to the lattice point): its coordinates
+/// (rounded to 10 decimals, which name the same lattice point) and mode — of `mode0` if given,
+/// else the first winning one there. What `swc simulate` suggests when a start is refused.
+/// `None` if nothing is winning.
+pub fn nearest_winning_start(
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+) -> Option<(Vec<f64>, usize)> {
+    let h = ctl.spacing;
+    let modes: Vec<usize> = match mode0 {
+        Some(p) if p < ctl.modes() => vec![p],
+        Some(_) => return None,
+        None => (0..ctl.modes()).collect(),
+    };
+    let mut best: Option<(f64, usize, usize)> = None;
+    for q in 0..ctl.points() {
+        let Some(&p) = modes
+            .iter()
+            .find(|&&p| ctl.is_winning(ctl.state_index(q, p, 0)))
+        else {
+            continue;
+        };
+        let d: f64 = ctl
+            .indices(q)
+            .iter()
+            .zip(x0)
+            .map(|(&k, &x)| (k as f64 * h - x).powi(2))
+            .sum();
+        if best.is_none_or(|(b, _, _)| d < b) {
+            best = Some((d, q, p));
+        }
+    }
+    best.map(|(_, q, p)| {
+        let x = ctl
+            .indices(q)
+            .iter()
+            .map(|&k| ((k as f64 * h) * 1e10).round() / 1e10)
+            .collect();
+        (x, p)
+    })
+}
+
 /// The result: every sample, and the first violation if any.
 #[derive(Clone, Debug)]
 pub struct Trajectory {

@@ -250,7 +250,8 @@ fn malformed_tree_files_are_refused() {
     let mut json = Vec::new();
     swc::emit::tree::write_json(&ctl, &trees, &mut json).unwrap();
     let good: serde_json::Value = serde_json::from_slice(&json).unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+    type Corrupt = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Corrupt)> = vec![
         (
             "after their parent",
             Box::new(|v| v["decision"]["tree"][0]["low"] = 0.into()),
