@@ -118,6 +118,16 @@ enum Command {
         /// A trajectory written by `swc simulate -o traj.csv`.
         #[arg(long)]
         trajectory: Option<PathBuf>,
+        /// The controller's spec: its safe, avoid and target boxes are outlined.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// The two state variables to draw (x, then y), e.g. `--axes t1,t2` (default: the first two).
+        #[arg(long, value_delimiter = ',')]
+        axes: Vec<String>,
+        /// Where the slice cuts the other state variables, e.g. `--at t3=21` (default: the middle
+        /// of the domain; the nearest lattice point is taken).
+        #[arg(long, value_delimiter = ',')]
+        at: Vec<String>,
     },
     /// Check a controller file against its spec, independently of the synthesis code.
     Verify { spec: PathBuf, controller: PathBuf },
@@ -204,7 +214,20 @@ fn run(cli: Cli) -> ExitCode {
             controller,
             output,
             trajectory,
-        } => return plot(controller, output, trajectory.as_deref()),
+            spec,
+            axes,
+            at,
+        } => {
+            return plot(
+                controller,
+                output,
+                trajectory.as_deref(),
+                spec.as_deref(),
+                axes,
+                at,
+                colour,
+            );
+        }
     };
     // At most one byte past the 1 MiB limit is read (then `decode` reports the size).
     let bytes = match read_limited(&path, swc::syntax::MAX_SOURCE as u64 + 1) {
@@ -332,6 +355,22 @@ fn run(cli: Cli) -> ExitCode {
                 use swc::emit::Format::*;
                 matches!(f, TreeJson | TreeDot | TreeC)
             });
+            let wants_map = outputs.iter().any(|(_, f)| {
+                use swc::emit::Format::*;
+                matches!(f, Png | Svg)
+            });
+            if wants_map {
+                if let Ok(c) = driver::check(&src.text) {
+                    if c.system.dimension() < 2 {
+                        err_line!(
+                            "error: a controller map needs 2 state variables; {} has {}",
+                            c.system.name,
+                            c.system.dimension()
+                        );
+                        return ExitCode::from(1);
+                    }
+                }
+            }
             if wants_tree {
                 if let Ok(c) = driver::check(&src.text) {
                     if c.system.problem != swc::model::Problem::Safety {
@@ -743,10 +782,105 @@ fn plot(
     controller: &std::path::Path,
     output: &std::path::Path,
     trajectory: Option<&std::path::Path>,
+    spec: Option<&std::path::Path>,
+    axes: &[String],
+    at: &[String],
+    colour: bool,
 ) -> ExitCode {
     let ctl = match load(controller) {
         Ok(c) => c,
         Err(code) => return code,
+    };
+    let index = |name: &str| -> Result<usize, ExitCode> {
+        ctl.state_names
+            .iter()
+            .position(|x| x == name)
+            .ok_or_else(|| {
+                err_line!(
+                    "error: no state variable `{name}`; the controller's are {}",
+                    ctl.state_names.join(", ")
+                );
+                ExitCode::from(2)
+            })
+    };
+    let pair = match axes {
+        [] => (0, 1),
+        [x, y] => match (index(x), index(y)) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(code), _) | (_, Err(code)) => return code,
+        },
+        _ => {
+            err_line!(
+                "error: --axes takes two state variables, e.g. --axes {}",
+                ctl.state_names.join(",")
+            );
+            return ExitCode::from(2);
+        }
+    };
+    let mut cut = vec![None; ctl.dimension()];
+    for item in at {
+        let Some((name, value)) = item.split_once('=') else {
+            err_line!(
+                "error: --at takes name=value, e.g. --at {}=0; got `{item}`",
+                ctl.state_names.last().map_or("x", |s| s)
+            );
+            return ExitCode::from(2);
+        };
+        let j = match index(name.trim()) {
+            Ok(j) => j,
+            Err(code) => return code,
+        };
+        match value.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => cut[j] = Some(v),
+            _ => {
+                err_line!("error: --at {item}: `{value}` is not a number");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let certified = match spec {
+        None => None,
+        Some(path) => {
+            let text = match read_limited(path, swc::syntax::MAX_SOURCE as u64 + 1) {
+                Ok(b) => b,
+                Err(e) => {
+                    err_line!("error: cannot read `{}`: {e}", path.display());
+                    return ExitCode::from(1);
+                }
+            };
+            let src = match driver::decode(&path.display().to_string(), &text) {
+                Ok(s) => s,
+                Err((s, errors)) => {
+                    err_text!("{}", diag::render(&errors, &s.name, &s.text, colour, 100));
+                    return ExitCode::from(1);
+                }
+            };
+            if swc::controller::spec_hash(&src.text) != ctl.spec_hash {
+                err_line!(
+                    "error: `{}` was synthesized from another spec than `{}`; run `swc synth` again",
+                    controller.display(),
+                    path.display()
+                );
+                return ExitCode::from(1);
+            }
+            match driver::check(&src.text) {
+                Ok(c) => Some(c),
+                Err(errors) => {
+                    err_text!(
+                        "{}",
+                        diag::render(&errors, &src.name, &src.text, colour, 100)
+                    );
+                    return ExitCode::from(1);
+                }
+            }
+        }
+    };
+    let (map, overlay) = match swc::emit::plot::view(&ctl, certified.as_ref(), pair, &cut) {
+        Ok(v) => v,
+        Err(e) => {
+            err_line!("error: cannot draw `{}`: {e}", output.display());
+            return ExitCode::from(1);
+        }
     };
     let samples = match trajectory {
         None => None,
@@ -773,7 +907,18 @@ fn plot(
             }
         }
     };
-    match swc::emit::plot::controller_map(&ctl, output, samples.as_deref()) {
+    // The trajectory on the picture's two axes.
+    let samples = samples.map(|t| {
+        t.into_iter()
+            .map(|mut s| {
+                if s.x.len() == ctl.dimension() {
+                    s.x = vec![s.x[pair.0], s.x[pair.1]];
+                }
+                s
+            })
+            .collect::<Vec<_>>()
+    });
+    match swc::emit::plot::controller_map(&map, output, samples.as_deref(), &overlay) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             err_line!("error: cannot draw `{}`: {e}", output.display());

@@ -543,9 +543,22 @@ fn jacobians_of_affine_der_forms_equal_the_recognised_a() {
             let jac = Jacobian::of(&rhs);
             assert!(jac.is_constant(), "{path:?} mode {name}");
             let c = jac.constant().unwrap();
+            // The recogniser computes each coefficient in floating point (one rounding per
+            // operation); the Jacobian folds the same constants in interval arithmetic. Where
+            // the sums are exact (every spec before heater3) the interval is that very point;
+            // otherwise (heater3: −(0.05 + 0.05 + 0.005 + 0.01)) it encloses the coefficient
+            // within a few ulps.
             for i in 0..a.nrows() {
                 for j in 0..a.ncols() {
-                    assert_eq!(c.get(i, j), Interval::point(a[(i, j)]), "{path:?} {name}");
+                    let (x, iv) = (a[(i, j)], c.get(i, j));
+                    assert!(iv.contains(x), "{path:?} {name}: {iv:?} ∌ {x}");
+                    assert!(
+                        iv.width() <= 8.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE),
+                        "{path:?} {name}: {iv:?} is wider than a few ulps of {x}"
+                    );
+                    if iv.lo() == iv.hi() {
+                        assert_eq!(iv, Interval::point(x), "{path:?} {name}");
+                    }
                 }
             }
             modes += 1;

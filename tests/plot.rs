@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use swc::controller::Controller;
 use swc::driver::{Synthesis, synthesize};
-use swc::emit::plot::controller_map;
+use swc::emit::plot::{Overlay, controller_map};
 use swc::simulate::{Policy, Sample, simulate};
 
 use common::spec;
@@ -79,9 +79,15 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
 fn check_pictures(ctl: &Controller, traj: &[Sample], dir: &Path, stem: &str, panels: u32) {
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
-    controller_map(ctl, &png, Some(traj)).unwrap();
-    controller_map(ctl, &svg, Some(traj)).unwrap();
-    controller_map(ctl, &dir.join(format!("{stem}_plain.svg")), None).unwrap();
+    controller_map(ctl, &png, Some(traj), &Overlay::default()).unwrap();
+    controller_map(ctl, &svg, Some(traj), &Overlay::default()).unwrap();
+    controller_map(
+        ctl,
+        &dir.join(format!("{stem}_plain.svg")),
+        None,
+        &Overlay::default(),
+    )
+    .unwrap();
 
     let bytes = std::fs::read(&png).unwrap();
     let (w, h) = png_size(&bytes);
@@ -151,7 +157,8 @@ fn refused() {
     let dir = temp_dir("refused");
     // Not a picture format.
     for name in ["map.txt", "map", "map.jpg"] {
-        let e = controller_map(&s.controller, &dir.join(name), None).unwrap_err();
+        let e =
+            controller_map(&s.controller, &dir.join(name), None, &Overlay::default()).unwrap_err();
         assert!(e.contains(".png or .svg"), "{e}");
         assert!(!dir.join(name).exists());
     }
@@ -161,7 +168,7 @@ fn refused() {
     three.lo.push(0);
     three.shape.push(1);
     for name in ["map.png", "map.svg"] {
-        let e = controller_map(&three, &dir.join(name), None).unwrap_err();
+        let e = controller_map(&three, &dir.join(name), None, &Overlay::default()).unwrap_err();
         assert!(e.contains("2 state variables"), "{e}");
         assert!(e.contains("3"), "{e}");
         assert!(!dir.join(name).exists());
@@ -175,7 +182,15 @@ fn refused() {
         counter: 0,
         distance: 0.0,
     }];
-    assert!(controller_map(&s.controller, &dir.join("map.png"), Some(&bad)).is_err());
+    assert!(
+        controller_map(
+            &s.controller,
+            &dir.join("map.png"),
+            Some(&bad),
+            &Overlay::default()
+        )
+        .is_err()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -194,11 +209,17 @@ fn full_precision_pictures() {
         ("boost_map_traj.png", Some(&traj[..])),
     ] {
         let t0 = Instant::now();
-        controller_map(&s.controller, &out.join(name), t).unwrap();
+        controller_map(&s.controller, &out.join(name), t, &Overlay::default()).unwrap();
         println!("{name}: {:.3} s", t0.elapsed().as_secs_f64());
     }
     let t0 = Instant::now();
-    controller_map(&s.controller, &out.join("boost_map.svg"), Some(&traj)).unwrap();
+    controller_map(
+        &s.controller,
+        &out.join("boost_map.svg"),
+        Some(&traj),
+        &Overlay::default(),
+    )
+    .unwrap();
     println!("boost_map.svg: {:.3} s", t0.elapsed().as_secs_f64());
 
     for (name, text) in [
@@ -207,16 +228,34 @@ fn full_precision_pictures() {
     ] {
         let s = synth(&text);
         let traj = trajectory(&s, &[3.0, 2.0], 200);
-        controller_map(&s.controller, &out.join(name), Some(&traj)).unwrap();
+        controller_map(
+            &s.controller,
+            &out.join(name),
+            Some(&traj),
+            &Overlay::default(),
+        )
+        .unwrap();
     }
 
     let s = synth(&spec("dwell.sw"));
     let traj = trajectory(&s, &[3.0, 2.0], 200);
     let t0 = Instant::now();
-    controller_map(&s.controller, &out.join("dwell_map.png"), Some(&traj)).unwrap();
+    controller_map(
+        &s.controller,
+        &out.join("dwell_map.png"),
+        Some(&traj),
+        &Overlay::default(),
+    )
+    .unwrap();
     println!("dwell_map.png: {:.3} s", t0.elapsed().as_secs_f64());
     let t0 = Instant::now();
-    controller_map(&s.controller, &out.join("dwell_map.svg"), Some(&traj)).unwrap();
+    controller_map(
+        &s.controller,
+        &out.join("dwell_map.svg"),
+        Some(&traj),
+        &Overlay::default(),
+    )
+    .unwrap();
     println!("dwell_map.svg: {:.3} s", t0.elapsed().as_secs_f64());
 }
 
@@ -250,8 +289,8 @@ fn three_modes_with_dwell() {
     };
     let dir = temp_dir("three");
     let svg = dir.join("three.svg");
-    controller_map(&ctl, &svg, None).unwrap();
-    controller_map(&ctl, &dir.join("three.png"), None).unwrap();
+    controller_map(&ctl, &svg, None, &Overlay::default()).unwrap();
+    controller_map(&ctl, &dir.join("three.png"), None, &Overlay::default()).unwrap();
     let text = std::fs::read_to_string(&svg).unwrap();
     for label in [
         "current mode z, dwell time elapsed",
@@ -264,4 +303,87 @@ fn three_modes_with_dwell() {
         assert!(text.contains(label), "{label}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 16: a controller with more than two state variables is drawn as a 2-D slice; the
+/// slice holds the 3-D controller's allowed sets at the fixed coordinate, state by state.
+#[test]
+fn slices_of_a_three_dimensional_controller() {
+    let s = synth(&std::fs::read_to_string("tests/cases/ok/three_dimensional.sw").unwrap());
+    let ctl = &s.controller;
+    assert_eq!(ctl.dimension(), 3);
+    let at = [None, None, Some(0.5)];
+    for (a, b) in [(0, 1), (0, 2), (2, 1)] {
+        let (map, overlay) = swc::emit::plot::view(ctl, Some(&s.certified), (a, b), &at).unwrap();
+        assert_eq!(map.dimension(), 2);
+        assert_eq!(
+            map.state_names,
+            vec![ctl.state_names[a].clone(), ctl.state_names[b].clone()]
+        );
+        let title = overlay.slice.clone().unwrap();
+        let fixed = (0..3).find(|j| *j != a && *j != b).unwrap();
+        assert!(title.contains(&ctl.state_names[fixed]), "{title}");
+        // Every state of the slice is the 3-D state with the fixed index.
+        let kf = if fixed == 2 {
+            (0.5 / ctl.spacing).round() as i64
+        } else {
+            ctl.lo[fixed] + (ctl.shape[fixed] as i64 - 1) / 2
+        };
+        for q in 0..map.points() {
+            let k2 = map.indices(q);
+            let mut k = vec![0i64; 3];
+            k[a] = k2[0];
+            k[b] = k2[1];
+            k[fixed] = kf;
+            let q3 = ctl.flat_index(&k).unwrap();
+            assert_eq!(map.mask(q), ctl.mask(q3), "slice point {k:?}");
+        }
+        let dir = temp_dir("slice");
+        controller_map(&map, &dir.join(format!("slice_{a}{b}.png")), None, &overlay).unwrap();
+    }
+    // Through the CLI: synth draws the default slice, plot the one asked for.
+    let dir = temp_dir("slice_cli");
+    let (bin, png) = (dir.join("t.bin"), dir.join("t.svg"));
+    let (code, _, err) = common::swc(&[
+        "synth",
+        "tests/cases/ok/three_dimensional.sw",
+        "-o",
+        bin.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::read_to_string(&png)
+            .unwrap()
+            .contains("slice z = ")
+    );
+    let (code, _, err) = common::swc(&[
+        "plot",
+        bin.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--axes",
+        "x,z",
+        "--at",
+        "y=0.2",
+        "--spec",
+        "tests/cases/ok/three_dimensional.sw",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::read_to_string(&png)
+            .unwrap()
+            .contains("slice y = ")
+    );
+    let (code, _, err) = common::swc(&[
+        "plot",
+        bin.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--at",
+        "w=1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no state variable `w`"), "{err}");
 }

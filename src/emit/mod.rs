@@ -339,7 +339,9 @@ pub fn write_artifacts(
                 continue;
             }
             Format::Png | Format::Svg => {
-                plot::controller_map(ctl, path, None)
+                let (map, overlay) = plot::view(ctl, Some(&s.certified), (0, 1), &[])
+                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
+                plot::controller_map(&map, path, None, &overlay)
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
             }
         }

@@ -30,12 +30,22 @@
 //! **Goal.** A controller with a target outlines, in green, the lattice cells where its steps are
 //! 0 (with dwell time: in some current mode and counter): the target for reach-avoid, the
 //! target's invariant part for reach-and-stay, the target states from which a visit can be
-//! repeated for recurrence; the legend names which. (The target box itself is not in ctrl.bin.)
+//! repeated for recurrence; the legend names which. (The target box itself is not in ctrl.bin:
+//! it is drawn from the spec, below.)
+//!
+//! **Boxes.** Given the spec ([`Overlay`], from `swc synth` or `swc plot --spec`), its safe boxes
+//! are outlined in black, its avoid boxes hatched and outlined in purple (so that they differ
+//! from the white of "uncontrollable"), its target in dark green.
 //!
 //! **Trajectory.** Given samples of a closed loop (`simulate::Sample`), the plant's states x are
-//! drawn on every panel as a polyline with a dot per sample; the segment from sample k to k + 1
-//! and the dot of sample k have the color of the mode applied in that period (`Sample::mode`;
-//! mode 1 red, mode 2 blue, as the paper's transition arrows). Parts outside the axes are clipped.
+//! drawn on every panel as a thin polyline with a small dot per sample, an arrowhead every tenth
+//! of the run (its direction) and a ring at the start; the segment from sample k to k + 1 and
+//! the dot of sample k have the color of the mode applied in that period (`Sample::mode`; mode 1
+//! red, mode 2 blue, as the paper's transition arrows). Parts outside the axes are clipped.
+//!
+//! **Slices.** A controller with more than two state variables is drawn as the 2-D [`slice`] on
+//! two of them, the others fixed at lattice indices ([`view`]); the panels' captions say where.
+//! The title names the system, the objective and the semantics.
 //!
 //! **Rendering.** The cells are first rasterized at the output resolution: every pixel of the
 //! plotting area is mapped to the lattice cell under its center, so the cost is one lookup per
@@ -170,10 +180,201 @@ enum Format {
 
 /// Draws the controller map of a 2-D controller into `path` (`.png` or `.svg`), with the
 /// closed-loop `trajectory` on every panel if given. See the module documentation.
+/// What is drawn besides the controller: the spec's boxes (ctrl.bin does not hold them) and,
+/// for a slice of a controller with more than two state variables, what the slice is.
+#[derive(Clone, Debug, Default)]
+pub struct Overlay {
+    /// (kind, lo, hi) in the picture's two coordinates.
+    pub boxes: Vec<(BoxKind, [f64; 2], [f64; 2])>,
+    /// E.g. "slice t3 = 21", shown in the title.
+    pub slice: Option<String>,
+}
+
+/// Which of the spec's sets a box is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoxKind {
+    Safe,
+    Avoid,
+    Target,
+}
+
+impl BoxKind {
+    fn color(self) -> RGBColor {
+        match self {
+            BoxKind::Safe => BLACK,
+            BoxKind::Avoid => AVOID,
+            BoxKind::Target => TARGET,
+        }
+    }
+
+    fn label(self, problem: crate::controller::Problem) -> String {
+        match self {
+            BoxKind::Safe => "safe box".into(),
+            BoxKind::Avoid => "avoid box".into(),
+            BoxKind::Target => format!("{} box", problem.keyword()),
+        }
+    }
+}
+
+/// The avoid boxes' outline and hatching; the target box's outline.
+const AVOID: RGBColor = RGBColor(150, 40, 160);
+const TARGET: RGBColor = RGBColor(0, 110, 40);
+
+/// The spec's boxes seen on the plane of state variables `a` and `b` at the coordinates `at`
+/// of the others (a box that does not contain them is not on the slice).
+pub fn overlay(c: &crate::certify::Certified, a: usize, b: usize, at: &[f64]) -> Overlay {
+    let sys = &c.system;
+    let mut boxes = Vec::new();
+    let on_slice = |bx: &crate::model::BoxSet| {
+        (0..sys.dimension())
+            .filter(|&j| j != a && j != b)
+            .all(|j| bx.lo[j] <= at[j] && at[j] <= bx.hi[j])
+    };
+    let mut push = |kind, list: &[crate::model::BoxSet]| {
+        for bx in list.iter().filter(|bx| on_slice(bx)) {
+            boxes.push((kind, [bx.lo[a], bx.lo[b]], [bx.hi[a], bx.hi[b]]));
+        }
+    };
+    if let Some(safe) = &sys.safe {
+        push(BoxKind::Safe, safe);
+    }
+    push(BoxKind::Avoid, &sys.avoid);
+    if let Some(t) = &sys.reach {
+        push(BoxKind::Target, t);
+    }
+    Overlay { boxes, slice: None }
+}
+
+/// The 2-D slice of a controller with more than two state variables: state variables `a` and
+/// `b` (a < b or not: the picture's x and y), the others at the lattice indices `at` (one per
+/// state variable; those of a and b ignored). The states of the slice keep their modes,
+/// counters, allowed sets and steps. `None` if an index of `at` is outside the lattice.
+pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Controller> {
+    let n = ctl.dimension();
+    let mut base = 0usize;
+    let mut stride = 1usize;
+    let mut strides = vec![0usize; n];
+    for j in 0..n {
+        strides[j] = stride;
+        if j != a && j != b {
+            let d = at[j].checked_sub(ctl.lo[j])?;
+            if d < 0 || d >= ctl.shape[j] as i64 {
+                return None;
+            }
+            base += d as usize * stride;
+        }
+        stride *= ctl.shape[j] as usize;
+    }
+    let (na, nb) = (ctl.shape[a] as usize, ctl.shape[b] as usize);
+    let planes = ctl.states() / ctl.points();
+    let mb = ctl.mask_bytes();
+    let mut allowed = Vec::with_capacity(planes * na * nb * mb);
+    let mut steps = ctl
+        .steps
+        .as_ref()
+        .map(|_| Vec::with_capacity(planes * na * nb));
+    for plane in 0..planes {
+        for kb in 0..nb {
+            for ka in 0..na {
+                let s = plane * ctl.points() + base + ka * strides[a] + kb * strides[b];
+                allowed.extend_from_slice(ctl.mask(s));
+                if let (Some(out), Some(all)) = (steps.as_mut(), ctl.steps.as_ref()) {
+                    out.push(all[s]);
+                }
+            }
+        }
+    }
+    Some(Controller {
+        state_names: vec![ctl.state_names[a].clone(), ctl.state_names[b].clone()],
+        lo: vec![ctl.lo[a], ctl.lo[b]],
+        shape: vec![na as u64, nb as u64],
+        allowed,
+        steps,
+        spec_hash: ctl.spec_hash,
+        system: ctl.system.clone(),
+        mode_names: ctl.mode_names.clone(),
+        spacing: ctl.spacing,
+        eta: ctl.eta,
+        epsilon: ctl.epsilon,
+        tau_s: ctl.tau_s,
+        dwell_steps: ctl.dwell_steps,
+        semantics: ctl.semantics,
+        problem: ctl.problem,
+    })
+}
+
+/// The picture of `ctl` on state variables `axes` (x, y): the controller itself for a 2-D one
+/// on its own axes, else the [`slice`] through the lattice points nearest to `at` (a value per
+/// state variable; `None`: the middle of the domain), with what the slice is in the title; and
+/// the spec's boxes when the certified spec is given. Errors name what to change.
+pub fn view(
+    ctl: &Controller,
+    c: Option<&crate::certify::Certified>,
+    axes: (usize, usize),
+    at: &[Option<f64>],
+) -> Result<(Controller, Overlay), String> {
+    let n = ctl.dimension();
+    let (a, b) = axes;
+    if n < 2 {
+        return Err(format!(
+            "a controller map needs 2 state variables; {} has {n}",
+            ctl.system
+        ));
+    }
+    if a >= n || b >= n || a == b {
+        return Err("the two axes must be two different state variables".into());
+    }
+    let h = ctl.spacing;
+    let mut k = vec![0i64; n];
+    let mut x = vec![0.0; n];
+    let mut fixed = Vec::new();
+    for j in 0..n {
+        k[j] = match at.get(j).copied().flatten() {
+            Some(v) => {
+                let kj = (v / h).round();
+                if !(kj.is_finite()
+                    && kj >= ctl.lo[j] as f64
+                    && kj < (ctl.lo[j] + ctl.shape[j] as i64) as f64)
+                {
+                    return Err(format!(
+                        "{} = {v} is outside the domain ({} to {})",
+                        ctl.state_names[j],
+                        crate::numfmt::num(ctl.lo[j] as f64 * h),
+                        crate::numfmt::num((ctl.lo[j] + ctl.shape[j] as i64 - 1) as f64 * h)
+                    ));
+                }
+                kj as i64
+            }
+            None => ctl.lo[j] + (ctl.shape[j] as i64 - 1) / 2,
+        };
+        x[j] = k[j] as f64 * h;
+        if j != a && j != b {
+            fixed.push(format!(
+                "{} = {}",
+                ctl.state_names[j],
+                crate::numfmt::num(x[j])
+            ));
+        }
+    }
+    let mut overlay = match c {
+        Some(c) => overlay(c, a, b, &x),
+        None => Overlay::default(),
+    };
+    if n == 2 && (a, b) == (0, 1) {
+        return Ok((ctl.clone(), overlay));
+    }
+    let sliced = slice(ctl, a, b, &k).ok_or("the slice is outside the lattice")?;
+    if !fixed.is_empty() {
+        overlay.slice = Some(format!("slice {}", fixed.join(", ")));
+    }
+    Ok((sliced, overlay))
+}
+
 pub fn controller_map(
     ctl: &Controller,
     path: &Path,
     trajectory: Option<&[Sample]>,
+    overlay: &Overlay,
 ) -> Result<(), String> {
     let ext = path
         .extension()
@@ -191,7 +392,7 @@ pub fn controller_map(
     };
     if ctl.dimension() != 2 {
         return Err(format!(
-            "a controller map needs 2 state variables; {} has {} ({})",
+            "a controller map is drawn on 2 state variables; {} has {} ({}): draw a slice (`swc plot --axes`)",
             ctl.system,
             ctl.dimension(),
             ctl.state_names.join(", ")
@@ -235,8 +436,13 @@ pub fn controller_map(
     }
     ensure_font()?;
 
-    let panels = panels(ctl);
-    let fig = Figure::new(ctl, &panels, trajectory)?;
+    let mut panels = panels(ctl);
+    if let Some(slice) = &overlay.slice {
+        for p in &mut panels {
+            p.caption = format!("{}, {slice}", p.caption);
+        }
+    }
+    let fig = Figure::new(ctl, &panels, trajectory, overlay)?;
     match format {
         Format::Png => {
             // Drawn into memory and encoded here, then written like every artifact
@@ -245,7 +451,7 @@ pub fn controller_map(
             let mut rgb = vec![0u8; w as usize * h as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                draw(&root, ctl, &panels, &fig, trajectory, format)?;
+                draw(&root, ctl, &panels, &fig, trajectory, overlay, format)?;
                 root.present().map_err(|e| e.to_string())?;
             }
             let mut encoded = Vec::new();
@@ -264,7 +470,7 @@ pub fn controller_map(
             {
                 let root =
                     SVGBackend::with_string(&mut svg, (fig.width, fig.height)).into_drawing_area();
-                draw(&root, ctl, &panels, &fig, trajectory, format)?;
+                draw(&root, ctl, &panels, &fig, trajectory, overlay, format)?;
                 root.present().map_err(|e| e.to_string())?;
             }
             super::write_atomic(path, svg.as_bytes())
@@ -545,6 +751,10 @@ fn compact(caption: String, classes: &[Class], mut cells: Vec<u16>, used: &[bool
 enum Swatch {
     Cell(RGBColor),
     Line(RGBColor),
+    /// A hatched, outlined square: an avoid box.
+    Hatched(RGBColor),
+    /// The trajectory's start marker.
+    Start,
     /// An outlined, unfilled square: the goal's outline.
     Outline(RGBColor),
 }
@@ -598,6 +808,7 @@ impl Figure {
         ctl: &Controller,
         panels: &[Panel],
         trajectory: Option<&[Sample]>,
+        overlay: &Overlay,
     ) -> Result<Figure, String> {
         let font = (FONT, LEGEND_FONT).into_font();
         let mut traj_modes: Vec<usize> = trajectory
@@ -616,7 +827,18 @@ impl Figure {
             if goal_points(ctl).is_some() {
                 items.push((Swatch::Outline(GOAL), goal_label(ctl).to_string()));
             }
+            for kind in [BoxKind::Safe, BoxKind::Avoid, BoxKind::Target] {
+                if overlay.boxes.iter().any(|(k, ..)| *k == kind) {
+                    let swatch = if kind == BoxKind::Avoid {
+                        Swatch::Hatched(kind.color())
+                    } else {
+                        Swatch::Outline(kind.color())
+                    };
+                    items.push((swatch, kind.label(ctl.problem)));
+                }
+            }
             if trajectory.is_some_and(|t| !t.is_empty()) {
+                items.push((Swatch::Start, "start".to_string()));
                 for &p in &traj_modes {
                     items.push((
                         Swatch::Line(mode_color(p)),
@@ -653,7 +875,13 @@ impl Figure {
             .round()
             .clamp(PLOT_H_MIN as f64, PLOT_H_MAX as f64);
         let chart_h = plot_h as u32 + CHART_EXTRA;
-        let title = format!("{}: {} controller", ctl.system, ctl.problem.name());
+        let title = format!(
+            "{}: {} controller, {} semantics",
+            ctl.system,
+            ctl.problem.name(),
+            ctl.semantics.name()
+        );
+
         Ok(Figure {
             width: PANEL_W * columns as u32,
             height: TITLE_H + rows as u32 * (chart_h + legend_h),
@@ -738,12 +966,25 @@ fn draw<DB: DrawingBackend>(
     panels: &[Panel],
     fig: &Figure,
     trajectory: Option<&[Sample]>,
+    overlay: &Overlay,
     format: Format,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(err)?;
+    // The title's font shrinks until it fits the width (a long system name).
+    let mut size = 26.0;
+    while size > 12.0 {
+        let (tw, _) = (FONT, size)
+            .into_font()
+            .box_size(&fig.title)
+            .map_err(|e| e.to_string())?;
+        if tw + 24 <= fig.width {
+            break;
+        }
+        size -= 1.0;
+    }
     root.draw_text(
         &fig.title,
-        &(FONT, 26.0)
+        &(FONT, size)
             .into_font()
             .color(&BLACK)
             .pos(plotters::style::text_anchor::Pos::new(
@@ -912,6 +1153,55 @@ fn draw<DB: DrawingBackend>(
                     .map_err(err)?;
             }
         }
+        // The spec's boxes: outlines (clipped to the plotting area), avoid boxes hatched.
+        let to_px = |x: f64, y: f64| -> (f64, f64) {
+            (
+                x0 as f64 + (x - xr.0) / (xr.1 - xr.0) * w as f64,
+                y0 as f64 + (yr.1 - y) / (yr.1 - yr.0) * hh as f64,
+            )
+        };
+        let area_rect = (
+            x0 as f64,
+            y0 as f64,
+            (x0 + w as i32) as f64,
+            (y0 + hh as i32) as f64,
+        );
+        let line = |a: (f64, f64), b: (f64, f64), style: ShapeStyle| -> Result<(), String> {
+            if let Some((a, b)) = clip(a, b, area_rect) {
+                root.draw(&PathElement::new(
+                    vec![
+                        (a.0.round() as i32, a.1.round() as i32),
+                        (b.0.round() as i32, b.1.round() as i32),
+                    ],
+                    style,
+                ))
+                .map_err(err)?;
+            }
+            Ok(())
+        };
+        for &(kind, lo, hi) in &overlay.boxes {
+            let (p0, p1) = (to_px(lo[0], hi[1]), to_px(hi[0], lo[1]));
+            if ![p0.0, p0.1, p1.0, p1.1].iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            let style = kind.color().stroke_width(2);
+            if kind == BoxKind::Avoid {
+                // Diagonal hatching every 10 pixels, clipped to the box.
+                let hatch = kind.color().stroke_width(1);
+                let (bw, bh) = (p1.0 - p0.0, p1.1 - p0.1);
+                let mut t = 0.0;
+                while t < bw + bh {
+                    let a = (p0.0 + t.min(bw), p0.1 + (t - bw).max(0.0));
+                    let b = (p0.0 + (t - bh).max(0.0), p0.1 + t.min(bh));
+                    line(a, b, hatch)?;
+                    t += 10.0;
+                }
+            }
+            let corners = [p0, (p1.0, p0.1), p1, (p0.0, p1.1), p0];
+            for pair in corners.windows(2) {
+                line(pair[0], pair[1], style)?;
+            }
+        }
         // Frame.
         root.draw(&Rectangle::new(
             [(x0, y0), (x0 + w as i32 - 1, y0 + hh as i32 - 1)],
@@ -932,31 +1222,66 @@ fn draw<DB: DrawingBackend>(
                 (x0 + w as i32) as f64,
                 (y0 + hh as i32) as f64,
             );
-            for pair in t.windows(2) {
+            // Thin segments in the mode's color, small dots at the samples, an arrowhead
+            // every tenth of the run (the direction), and a ring at the start.
+            let every = (t.len() / 10).max(1);
+            for (i, pair) in t.windows(2).enumerate() {
                 let (a, b) = (to_px(&pair[0].x), to_px(&pair[1].x));
                 if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
                     continue;
                 }
+                let color = mode_color(pair[0].mode);
                 if let Some((a, b)) = clip(a, b, rect) {
                     root.draw(&PathElement::new(
                         vec![
                             (a.0.round() as i32, a.1.round() as i32),
                             (b.0.round() as i32, b.1.round() as i32),
                         ],
-                        mode_color(pair[0].mode).stroke_width(2),
+                        color.stroke_width(1),
+                    ))
+                    .map_err(err)?;
+                    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                    if i % every == every / 2 && len >= 4.0 {
+                        let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+                        let tip = ((a.0 + b.0) / 2.0 + 3.0 * ux, (a.1 + b.1) / 2.0 + 3.0 * uy);
+                        let back = (tip.0 - 8.0 * ux, tip.1 - 8.0 * uy);
+                        let head = vec![
+                            (tip.0.round() as i32, tip.1.round() as i32),
+                            (
+                                (back.0 - 4.0 * uy).round() as i32,
+                                (back.1 + 4.0 * ux).round() as i32,
+                            ),
+                            (
+                                (back.0 + 4.0 * uy).round() as i32,
+                                (back.1 - 4.0 * ux).round() as i32,
+                            ),
+                        ];
+                        root.draw(&Polygon::new(head, color.filled()))
+                            .map_err(err)?;
+                    }
+                }
+            }
+            let inside =
+                |(x, y): (f64, f64)| x >= rect.0 && x < rect.2 && y >= rect.1 && y < rect.3;
+            for s in t {
+                let p = to_px(&s.x);
+                if inside(p) {
+                    root.draw(&Circle::new(
+                        (p.0.round() as i32, p.1.round() as i32),
+                        1,
+                        mode_color(s.mode).filled(),
                     ))
                     .map_err(err)?;
                 }
             }
-            for s in t {
-                let (x, y) = to_px(&s.x);
-                if x >= rect.0 && x < rect.2 && y >= rect.1 && y < rect.3 {
-                    root.draw(&Circle::new(
-                        (x.round() as i32, y.round() as i32),
-                        3,
-                        mode_color(s.mode).filled(),
-                    ))
-                    .map_err(err)?;
+            if let Some(first) = t.first() {
+                let p = to_px(&first.x);
+                if inside(p) {
+                    let at = (p.0.round() as i32, p.1.round() as i32);
+                    root.draw(&Circle::new(at, 6, WHITE.filled()))
+                        .map_err(err)?;
+                    root.draw(&Circle::new(at, 6, BLACK.stroke_width(2)))
+                        .map_err(err)?;
                 }
             }
         }
@@ -987,10 +1312,32 @@ fn draw<DB: DrawingBackend>(
                 Swatch::Line(c) => {
                     root.draw(&PathElement::new(
                         vec![(ex, ey + s / 2), (ex + s, ey + s / 2)],
+                        c.stroke_width(1),
+                    ))
+                    .map_err(err)?;
+                    root.draw(&Circle::new((ex + s / 2, ey + s / 2), 1, c.filled()))
+                        .map_err(err)?;
+                }
+                Swatch::Hatched(c) => {
+                    for d in (4..2 * s).step_by(6) {
+                        let (a, b) = (
+                            (ex + d.min(s), ey + (d - s).max(0)),
+                            (ex + (d - s).max(0), ey + d.min(s)),
+                        );
+                        root.draw(&PathElement::new(vec![a, b], c.stroke_width(1)))
+                            .map_err(err)?;
+                    }
+                    root.draw(&Rectangle::new(
+                        [(ex, ey), (ex + s, ey + s)],
                         c.stroke_width(2),
                     ))
                     .map_err(err)?;
-                    root.draw(&Circle::new((ex + s / 2, ey + s / 2), 3, c.filled()))
+                }
+                Swatch::Start => {
+                    let at = (ex + s / 2, ey + s / 2);
+                    root.draw(&Circle::new(at, 6, WHITE.filled()))
+                        .map_err(err)?;
+                    root.draw(&Circle::new(at, 6, BLACK.stroke_width(2)))
                         .map_err(err)?;
                 }
             }
