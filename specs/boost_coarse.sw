@@ -12,7 +12,7 @@ const rl = 0.05
 const r0 = 1
 const vs = 1
 
-state i_l, v
+state i_l "inductor current i_l [p.u.]", v "output voltage v = 5·v_c [p.u.]"
 
 mode 1 {   // switch open
   der i_l = -rl/xl*i_l + vs/xl

@@ -6,7 +6,7 @@ const beta  = 0.005  // loss to the outside, at te
 const gamma = 0.01   // heater power, at th
 const te = 10
 const th = 50
-state t1, t2, t3
+state t1 "room 1 [°C]", t2 "room 2 [°C]", t3 "room 3 [°C]"
 mode h1 {
   der t1 = alpha*(t2 - t1) + alpha*(t3 - t1) + beta*(te - t1) + gamma*(th - t1)
   der t2 = alpha*(t1 - t2) + alpha*(t3 - t2) + beta*(te - t2)

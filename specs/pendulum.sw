@@ -16,7 +16,7 @@ const g = 9.81   // gravity over length, s⁻²
 const c = 2      // damping, s⁻¹
 const u = 2      // torque, rad/s²
 
-state theta, omega
+state theta "angle θ [rad]", omega "angular velocity ω [rad/s]"
 
 mode minus {
   der theta = omega

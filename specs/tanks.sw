@@ -16,7 +16,7 @@
 // this a Thm 4.2 system. √ needs h > 0 on R, which swc proves.
 system tanks
 
-state h1, h2
+state h1 "level of tank 1 [dm]", h2 "level of tank 2 [dm]"
 
 mode fill {
   der h1 = 2 - sqrt(h1)

@@ -487,7 +487,7 @@ fn der_forms(src: &str) -> Vec<(String, Vec<Expr>)> {
                 .unwrap();
                 constants.insert(id.name.clone(), v);
             }
-            ast::StatementKind::State(ids) => {
+            ast::StatementKind::State(ids, _) => {
                 for (i, id) in ids.iter().enumerate() {
                     states.insert(id.name.clone(), i);
                 }

@@ -387,3 +387,19 @@ fn slices_of_a_three_dimensional_controller() {
     assert_eq!(code, 2);
     assert!(err.contains("no state variable `w`"), "{err}");
 }
+
+/// Issue 16: a state variable's label from the spec is the picture's axis title.
+#[test]
+fn labels_from_the_spec_title_the_axes() {
+    let dir = temp_dir("labels");
+    let svg = dir.join("l.svg");
+    let (code, _, err) = common::swc(&[
+        "synth",
+        "tests/cases/ok/labels.sw",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("position [m]") && text.contains("velocity [m/s]"));
+}

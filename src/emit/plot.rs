@@ -186,8 +186,10 @@ enum Format {
 pub struct Overlay {
     /// (kind, lo, hi) in the picture's two coordinates.
     pub boxes: Vec<(BoxKind, [f64; 2], [f64; 2])>,
-    /// E.g. "slice t3 = 21", shown in the title.
+    /// E.g. "slice t3 = 21", shown in the panels' captions.
     pub slice: Option<String>,
+    /// The axis titles (x, y): the state variables' labels from the spec, or their names.
+    pub axis_titles: Option<[String; 2]>,
 }
 
 /// Which of the spec's sets a box is.
@@ -242,7 +244,15 @@ pub fn overlay(c: &crate::certify::Certified, a: usize, b: usize, at: &[f64]) ->
     if let Some(t) = &sys.reach {
         push(BoxKind::Target, t);
     }
-    Overlay { boxes, slice: None }
+    let title = |j: usize| {
+        let v = &sys.states[j];
+        v.label.clone().unwrap_or_else(|| v.name.clone())
+    };
+    Overlay {
+        boxes,
+        slice: None,
+        axis_titles: Some([title(a), title(b)]),
+    }
 }
 
 /// The 2-D slice of a controller with more than two state variables: state variables `a` and
@@ -1046,8 +1056,18 @@ fn draw<DB: DrawingBackend>(
             .y_labels(yt.len() + 1)
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
-            .x_desc(ctl.state_names[0].as_str())
-            .y_desc(ctl.state_names[1].as_str())
+            .x_desc(
+                overlay
+                    .axis_titles
+                    .as_ref()
+                    .map_or(ctl.state_names[0].as_str(), |t| t[0].as_str()),
+            )
+            .y_desc(
+                overlay
+                    .axis_titles
+                    .as_ref()
+                    .map_or(ctl.state_names[1].as_str(), |t| t[1].as_str()),
+            )
             .label_style((FONT, 16.0))
             .axis_desc_style((FONT, 19.0))
             .draw()

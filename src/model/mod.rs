@@ -62,6 +62,8 @@ impl System {
 pub struct StateVar {
     pub name: String,
     pub span: Span,
+    /// For people (axis titles in pictures): `state i_l "inductor current [p.u.]"`.
+    pub label: Option<String>,
 }
 
 /// One mode p of the switched system.
@@ -382,7 +384,7 @@ impl Lowering {
             .unwrap_or_default();
         let mut state_list: Vec<StateVar> = Vec::new();
         for s in &spec.statements {
-            if let StatementKind::State(ids) = &s.kind {
+            if let StatementKind::State(ids, _) = &s.kind {
                 self.declared_states
                     .extend(ids.iter().map(|id| id.name.clone()));
             }
@@ -393,13 +395,14 @@ impl Lowering {
                     name = Some(id.name.clone());
                     header = id.span;
                 }
-                StatementKind::State(ids) if once(&mut self, "state", s) => {
-                    for id in ids {
+                StatementKind::State(ids, labels) if once(&mut self, "state", s) => {
+                    for (id, label) in ids.iter().zip(labels) {
                         if self.define(id, "state variable") {
                             self.states.insert(id.name.clone(), state_list.len());
                             state_list.push(StateVar {
                                 name: id.name.clone(),
                                 span: id.span,
+                                label: label.clone(),
                             });
                         }
                     }

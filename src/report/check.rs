@@ -15,19 +15,22 @@ pub fn text(c: &Certified) -> String {
     let mut o = String::new();
     let names: Vec<&str> = s.states.iter().map(|v| v.name.as_str()).collect();
     let nonlinear = c.modes.iter().filter(|m| m.affine().is_none()).count();
+    let plural = |k: usize| if k == 1 { "" } else { "s" };
     let kinds = if nonlinear == 0 {
-        format!("{} affine modes", s.modes.len())
+        format!("{} affine mode{}", s.modes.len(), plural(s.modes.len()))
     } else {
         format!(
-            "{} affine and {nonlinear} nonlinear modes",
-            s.modes.len() - nonlinear
+            "{} affine and {nonlinear} nonlinear mode{}",
+            s.modes.len() - nonlinear,
+            plural(nonlinear)
         )
     };
     let _ = writeln!(
         o,
-        "system {} — {} state variables ({}), {kinds}",
+        "system {} — {} state variable{} ({}), {kinds}",
         s.name,
         s.states.len(),
+        plural(s.states.len()),
         names.join(", "),
     );
 

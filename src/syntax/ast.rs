@@ -31,7 +31,8 @@ pub use crate::vocab::Semantics;
 pub enum StatementKind {
     System(Ident),
     Const(Ident, Expr),
-    State(Vec<Ident>),
+    /// The state variables, each with its optional label (`state i_l "inductor current"`).
+    State(Vec<Ident>, Vec<Option<String>>),
     Mode(Ident, Vec<ModeItem>),
     Lyapunov(Lyapunov),
     Sampling(Expr),

@@ -112,6 +112,10 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         kw_choice => "`choice`",
         kw_x => "`x`",
         ident => "a name",
+        state_var => "a state variable",
+        // Not offered after every state variable ("expected a statement, … or a label" would
+        // mislead more than help); an unterminated label is reported at its end.
+        label | label_text => return None,
         mode_name => "a mode name",
         system_name => "a system name",
         number => "a number",
@@ -186,6 +190,11 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
             first.to_string()
         }
     };
+    // A `"` the grammar did not take is a state variable's label left open (or a label where
+    // none may be): say so rather than list statements.
+    if token == "\"" {
+        expected = vec!["a label closed by `\"` on the same line, after a state variable".into()];
+    }
     let found = if token.is_empty() {
         "end of file".to_string()
     } else if token.trim().is_empty() {
@@ -232,7 +241,19 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             let name = ident(c.next().unwrap());
             StatementKind::Const(name, expr(c.next().unwrap())?)
         }
-        Rule::state_decl => StatementKind::State(children(p).map(ident).collect()),
+        Rule::state_decl => {
+            let (mut ids, mut labels) = (Vec::new(), Vec::new());
+            for var in children(p) {
+                let mut parts = var.into_inner();
+                ids.push(ident(parts.next().unwrap()));
+                labels.push(parts.next().map(|l| {
+                    l.into_inner()
+                        .next()
+                        .map_or(String::new(), |t| t.as_str().to_string())
+                }));
+            }
+            StatementKind::State(ids, labels)
+        }
         Rule::mode_decl => {
             let mut c = children(p);
             let name = ident(c.next().unwrap());
