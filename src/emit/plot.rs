@@ -44,8 +44,8 @@
 //! red, mode 2 blue, as the paper's transition arrows). Parts outside the axes are clipped.
 //!
 //! **Slices.** A controller with more than two state variables is drawn as the 2-D [`slice`] on
-//! two of them, the others fixed at lattice indices ([`view`]); the panels' captions say where.
-//! The title names the system, the objective and the semantics.
+//! two of them, the others fixed at lattice indices ([`view`]). The title names the system, the
+//! objective, the semantics and the slice (its font shrinks until the title fits).
 //!
 //! **Rendering.** The cells are first rasterized at the output resolution: every pixel of the
 //! plotting area is mapped to the lattice cell under its center, so the cost is one lookup per
@@ -186,7 +186,7 @@ enum Format {
 pub struct Overlay {
     /// (kind, lo, hi) in the picture's two coordinates.
     pub boxes: Vec<(BoxKind, [f64; 2], [f64; 2])>,
-    /// E.g. "slice t3 = 21", shown in the panels' captions.
+    /// E.g. "slice t3 = 21", shown in the title.
     pub slice: Option<String>,
     /// The axis titles (x, y): the state variables' labels from the spec, or their names.
     pub axis_titles: Option<[String; 2]>,
@@ -446,12 +446,7 @@ pub fn controller_map(
     }
     ensure_font()?;
 
-    let mut panels = panels(ctl);
-    if let Some(slice) = &overlay.slice {
-        for p in &mut panels {
-            p.caption = format!("{}, {slice}", p.caption);
-        }
-    }
+    let panels = panels(ctl);
     let fig = Figure::new(ctl, &panels, trajectory, overlay)?;
     match format {
         Format::Png => {
@@ -885,12 +880,15 @@ impl Figure {
             .round()
             .clamp(PLOT_H_MIN as f64, PLOT_H_MAX as f64);
         let chart_h = plot_h as u32 + CHART_EXTRA;
-        let title = format!(
+        let mut title = format!(
             "{}: {} controller, {} semantics",
             ctl.system,
             ctl.problem.name(),
             ctl.semantics.name()
         );
+        if let Some(slice) = &overlay.slice {
+            title.push_str(&format!(" — {slice}"));
+        }
 
         Ok(Figure {
             width: PANEL_W * columns as u32,
