@@ -324,3 +324,27 @@ fn trees_of_target_controllers_are_refused_before_synthesis() {
     assert!(!json.exists());
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// The tree formats are named by a double extension; other names with `.tree.` keep their
+/// format (`x.tree.bin` is a ctrl.bin).
+#[test]
+fn tree_formats_are_told_by_their_double_extension() {
+    use std::path::Path;
+    use swc::emit::Format;
+    for (name, f) in [
+        ("ctrl.tree.json", Format::TreeJson),
+        ("CTRL.TREE.DOT", Format::TreeDot),
+        ("a/b.tree.c", Format::TreeC),
+        ("ctrl.tree.h", Format::TreeC),
+        ("ctrl.json", Format::Json),
+        ("x.tree.bin", Format::Bin),
+        ("x.tree.png", Format::Png),
+        ("tree.json", Format::Json),
+    ] {
+        assert_eq!(Format::of(Path::new(name), None), Ok(f), "{name}");
+    }
+    assert_eq!(
+        Format::of(Path::new("x.json"), Some("tree.json")),
+        Ok(Format::TreeJson)
+    );
+}

@@ -223,8 +223,14 @@ impl Format {
                     .map(std::path::Path::new)
                     .and_then(|s| s.extension())
                     .and_then(|e| e.to_str());
+                // (Only where that names a tree format: `x.tree.bin` is still a ctrl.bin.)
                 match inner {
-                    Some(t) if t.eq_ignore_ascii_case("tree") => format!("tree.{ext}"),
+                    Some(t)
+                        if t.eq_ignore_ascii_case("tree")
+                            && Format::named(&format!("tree.{ext}")).is_some() =>
+                    {
+                        format!("tree.{ext}")
+                    }
                     _ => ext,
                 }
             }
