@@ -359,9 +359,9 @@ fn run(cli: Cli) -> ExitCode {
                 use swc::emit::Format::*;
                 matches!(f, Png | Svg)
             });
-            if wants_map {
+            if wants_map || wants_tree {
                 if let Ok(c) = driver::check(&src.text) {
-                    if c.system.dimension() < 2 {
+                    if wants_map && c.system.dimension() < 2 {
                         err_line!(
                             "error: a controller map needs 2 state variables; {} has {}",
                             c.system.name,
@@ -369,11 +369,7 @@ fn run(cli: Cli) -> ExitCode {
                         );
                         return ExitCode::from(1);
                     }
-                }
-            }
-            if wants_tree {
-                if let Ok(c) = driver::check(&src.text) {
-                    if c.system.problem != swc::model::Problem::Safety {
+                    if wants_tree && c.system.problem != swc::model::Problem::Safety {
                         err_line!("error: {}", swc::tree::TreeError::Target(c.system.problem));
                         return ExitCode::from(1);
                     }
@@ -930,7 +926,7 @@ fn plot(
 /// Reads a controller file: ctrl.bin, or a tree file (the controller its trees define).
 fn load(path: &std::path::Path) -> Result<swc::controller::Controller, ExitCode> {
     if swc::emit::is_tree_file(path) {
-        return swc::emit::read_controller(path)
+        return swc::emit::read_tree_file(path)
             .map(|l| l.controller)
             .map_err(|e| {
                 err_line!("error: {e}");

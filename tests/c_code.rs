@@ -491,10 +491,7 @@ fn c_tree_controller_decides_as_the_rust_closed_loop() {
     }
     use swc::syntax::ast::Semantics::{Adversarial, Choice};
     use swc::tree::Leaves::{One, Sets};
-    let dwell = spec("dwell.sw").replace(
-        "precision eta = 1/(100*sqrt(2))",
-        "precision eta = 1/(10*sqrt(2))",
-    );
+    let dwell = common::dwell_coarse();
     let boost = spec("boost.sw");
     let mut total = 0;
     total += compare_with(
@@ -542,10 +539,7 @@ fn c_controller_decides_as_the_rust_closed_loop() {
         eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
         return;
     }
-    let dwell = spec("dwell.sw").replace(
-        "precision eta = 1/(100*sqrt(2))",
-        "precision eta = 1/(10*sqrt(2))",
-    );
+    let dwell = common::dwell_coarse();
     assert!(dwell.contains("precision eta = 1/(10*sqrt(2))"));
     let a = compare("boost_coarse", &spec("boost_coarse.sw"), 10, 1000, 11);
     let b = compare("dwell_coarse", &dwell, 10, 1000, 12);

@@ -436,15 +436,18 @@ impl<'a> Gen<'a> {
         } else {
             w.push_str(SOURCE_PROGRESS_SAFETY);
         }
-        let mut common = SOURCE_COMMON.to_string();
+        w.push_str(SOURCE_ARITHMETIC);
+        w.push_str(if self.trees.is_some() {
+            ALLOWED_TREE
+        } else {
+            ALLOWED_TABLE
+        });
         if c.modes.iter().any(|m| m.affine().is_none()) {
             // The flow of a nonlinear mode is its Taylor integrator.
-            common = common.replace(FLOW_ENTRY, FLOW_ENTRY_TAYLOR);
+            w.push_str(&SOURCE_COMMON.replace(FLOW_ENTRY, FLOW_ENTRY_TAYLOR));
+        } else {
+            w.push_str(SOURCE_COMMON);
         }
-        if self.trees.is_some() {
-            common = common.replace(ALLOWED_TABLE, ALLOWED_TREE);
-        }
-        w.push_str(&common);
         w.push_str(match self.dwell {
             None => SOURCE_PLAIN,
             Some(_) => SOURCE_DWELL,
@@ -1074,7 +1077,15 @@ const SOURCE_PRELUDE: &str = r#"#include <float.h>
 
 "#;
 
-/// The table's answers, in [`SOURCE_COMMON`]; replaced by [`ALLOWED_TREE`] with trees.
+/// What opens the common functions.
+const SOURCE_ARITHMETIC: &str = r#"/* Note on arithmetic: every product is a statement of its own, so that no compiler contracts
+   a*b + c into a fused multiply-add (ISO C permits contraction only within an expression; see
+   also the pragmas above); the results are then bit-identical to swc's. */
+
+"#;
+
+/// The table's answers to "allowed?" and "winning?", before [`SOURCE_COMMON`]; with trees,
+/// [`ALLOWED_TREE`] instead.
 const ALLOWED_TABLE: &str = r#"/* Is the symbolic state s (< SWC_STATES) allowed mode p (< SWC_MODES)? */
 static int swc_allowed(uint64_t s, int p)
 {
@@ -1145,29 +1156,7 @@ static int swc_allowed(uint64_t s, int p)
 
 "#;
 
-const SOURCE_COMMON: &str = r#"/* Note on arithmetic: every product is a statement of its own, so that no compiler contracts
-   a*b + c into a fused multiply-add (ISO C permits contraction only within an expression; see
-   also the pragmas above); the results are then bit-identical to swc's. */
-
-/* Is the symbolic state s (< SWC_STATES) allowed mode p (< SWC_MODES)? */
-static int swc_allowed(uint64_t s, int p)
-{
-    uint64_t b = s * (uint64_t)SWC_MODES + (uint64_t)p;
-    return (swc_table[b >> 3] >> (unsigned)(b & 7u)) & 1u;
-}
-
-static int swc_winning(uint64_t s)
-{
-    int p;
-    for (p = 0; p < SWC_MODES; p++) {
-        if (swc_allowed(s, p)) {
-            return 1;
-        }
-    }
-    return 0;
-}
-
-/* The lazy policy: `keep` if allowed at s, else the allowed mode of smallest index, else -1. */
+const SOURCE_COMMON: &str = r#"/* The lazy policy: `keep` if allowed at s, else the allowed mode of smallest index, else -1. */
 static int swc_choose(uint64_t s, int keep)
 {
     int p;

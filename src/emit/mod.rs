@@ -382,6 +382,30 @@ pub fn is_tree_file(path: &std::path::Path) -> bool {
         && tree::is_tree(&head)
 }
 
+/// Reads a tree file (`ctrl.tree.json`, at most [`tree::LIMIT`] bytes): the controller its
+/// trees define, and the trees.
+pub fn read_tree_file(path: &std::path::Path) -> Result<Loaded, String> {
+    use std::io::Read as _;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(tree::LIMIT + 1).read_to_end(&mut bytes))
+        .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    if bytes.len() as u64 > tree::LIMIT {
+        return Err(format!(
+            "`{}` is larger than a tree file can be (1 GiB)",
+            path.display()
+        ));
+    }
+    let budget = crate::driver::default_memory_budget();
+    let (controller, trees) = tree::decode(&bytes, budget)
+        .map_err(|e| format!("`{}` is not a valid swc tree file: {e}", path.display()))?;
+    Ok(Loaded {
+        controller,
+        trees: Some(trees),
+        bytes: bytes.len(),
+    })
+}
+
 /// A controller file read back: ctrl.bin, or a tree file (`ctrl.tree.json`) with the
 /// controller its trees define. `bytes` is the file's length.
 pub struct Loaded {
@@ -393,26 +417,8 @@ pub struct Loaded {
 /// Reads a controller file of either kind, told apart by its first bytes (ctrl.bin's magic,
 /// or JSON's `{`); reads no more than a ctrl.bin header declares or [`tree::LIMIT`].
 pub fn read_controller(path: &std::path::Path) -> Result<Loaded, String> {
-    use std::io::Read as _;
     if is_tree_file(path) {
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| f.take(tree::LIMIT + 1).read_to_end(&mut bytes))
-            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-        if bytes.len() as u64 > tree::LIMIT {
-            return Err(format!(
-                "`{}` is larger than a tree file can be (1 GiB)",
-                path.display()
-            ));
-        }
-        let budget = crate::driver::default_memory_budget();
-        let (controller, trees) = tree::decode(&bytes, budget)
-            .map_err(|e| format!("`{}` is not a valid swc tree file: {e}", path.display()))?;
-        return Ok(Loaded {
-            controller,
-            trees: Some(trees),
-            bytes: bytes.len(),
-        });
+        return read_tree_file(path);
     }
     let bytes =
         bin::read_declared(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;

@@ -9,6 +9,14 @@ pub fn spec(name: &str) -> String {
     std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
+/// `specs/dwell.sw` at η = 1/(10√2) instead of 1/(100√2): 100 times fewer lattice points.
+pub fn dwell_coarse() -> String {
+    let text = spec("dwell.sw");
+    let fine = "precision eta = 1/(100*sqrt(2))";
+    assert!(text.contains(fine));
+    text.replace(fine, "precision eta = 1/(10*sqrt(2))")
+}
+
 /// Runs the `swc` binary from the crate root: (exit code, stdout, stderr).
 pub fn swc(args: &[&str]) -> (i32, String, String) {
     swc_env(args, &[])
