@@ -317,6 +317,8 @@ pub enum Error {
         budget: u128,
         states: u128,
     },
+    /// `--abstraction implicit` for a system the implicit abstraction does not cover.
+    ImplicitInapplicable { at: Span, why: String },
     /// The estimate exceeds the machine's RAM and swap, whatever `--max-memory` allows.
     MemoryMachine {
         at: Span,
@@ -1044,6 +1046,12 @@ impl Error {
                 ),
                 vec![(*at, "this precision sets the lattice".into())],
                 Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ — or raise the budget with --max-memory".into()),
+            ),
+            ImplicitInapplicable { at, why } => d(
+                "swc::lattice::implicit_inapplicable",
+                format!("--abstraction implicit cannot be used here: {why}"),
+                vec![(*at, "this spec's lattice".into())],
+                Some("leave --abstraction at auto (or stored): the stored tables handle every spec".into()),
             ),
             TooManyStates {
                 at,

@@ -86,11 +86,78 @@ pub fn with_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> 
 
 pub use crate::diag::line_col;
 
+/// Which abstraction `swc synth` builds (`--abstraction`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Graph {
+    /// The implicit one where it applies and pays (see [`plan`]), else the stored tables.
+    #[default]
+    Auto,
+    /// Successor tables (and predecessor tables for the games), as `abstraction::build`.
+    Stored,
+    /// Computed on demand (`abstraction::implicit`): affine modes, the safety game of Thm 4.1.
+    Implicit,
+}
+
+/// What `swc synth` will build for a certified system, and the memory it will need.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The implicit abstraction (else the stored tables).
+    pub implicit: bool,
+    /// Upper estimate of the bytes the abstraction, the game and ctrl.bin need.
+    pub estimate: u128,
+}
+
+/// The abstraction `choice` selects for `c` under the memory budget `budget`, or why the
+/// implicit one cannot be used when it was asked for.
+///
+/// `auto` takes the implicit abstraction where it applies and either the stored tables would
+/// not fit the budget or the lattice has 3 or more axes (where the stored build is the slower
+/// one: heater3 at η = 0.025, 0.08 s against 0.21 s). In 2-D the stored tables are faster when
+/// they fit (boost: 38 against 60 ms; boost at η/3: 0.35 against 0.52 s) and the implicit
+/// abstraction needs ~4× to 11× less memory (`bench/scale.py`).
+pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
+    let why_not = if !crate::synthesis::implicit_game(c) {
+        Some(
+            "it solves the safety game of Thm 4.1 only (no dwell time, no target, at most 8 modes)"
+                .to_string(),
+        )
+    } else {
+        match crate::abstraction::implicit::Implicit::new(c) {
+            Ok(_) => None,
+            Err(crate::abstraction::implicit::Inapplicable::Nonlinear(p)) => Some(format!(
+                "mode {} is nonlinear (the implicit abstraction needs affine modes)",
+                c.system.modes[p].name
+            )),
+            Err(crate::abstraction::implicit::Inapplicable::IllConditioned(p)) => Some(format!(
+                "mode {}'s flow is too ill-conditioned for its predecessor enumeration",
+                c.system.modes[p].name
+            )),
+        }
+    };
+    let implicit = match (choice, &why_not) {
+        (Graph::Stored, _) => false,
+        (Graph::Implicit, Some(why)) => return Err(why.clone()),
+        (Graph::Implicit, None) => true,
+        (Graph::Auto, w) => {
+            w.is_none() && (c.system.dimension() >= 3 || c.memory_estimate > budget)
+        }
+    };
+    let estimate = if implicit {
+        certify::implicit_memory_estimate(c.lattice_points, c.modes.len())
+    } else {
+        c.memory_estimate
+    };
+    Ok(Plan { implicit, estimate })
+}
+
 /// Everything `swc synth` computed, with the time of each stage.
 pub struct Synthesis {
     pub certified: Certified,
+    /// The transitions of the abstraction (the implicit one counts those leaving safe points).
     pub transitions: usize,
-    /// Bytes of the abstraction's successor tables.
+    /// Whether the abstraction was implicit (computed on demand, nothing stored).
+    pub implicit: bool,
+    /// Bytes of the abstraction's successor tables (0 for the implicit abstraction).
     pub graph_bytes: usize,
     pub controller: crate::controller::Controller,
     pub semantics: ast::Semantics,
@@ -106,7 +173,7 @@ pub fn synthesize(
     max_memory: u128,
     on_stage: &mut dyn FnMut(&'static str),
 ) -> Result<Synthesis, Vec<Error>> {
-    synthesize_with(src, semantics, max_memory, &|_| 0, on_stage)
+    synthesize_with(src, semantics, max_memory, Graph::Auto, &|_| 0, on_stage)
 }
 
 /// [`synthesize`], with `artifacts(certified)` bytes more counted against `max_memory` (what
@@ -115,6 +182,7 @@ pub fn synthesize_with(
     src: &str,
     semantics: Option<ast::Semantics>,
     max_memory: u128,
+    graph: Graph,
     artifacts: &dyn Fn(&Certified) -> u128,
     on_stage: &mut dyn FnMut(&'static str),
 ) -> Result<Synthesis, Vec<Error>> {
@@ -124,10 +192,14 @@ pub fn synthesize_with(
     let t = Instant::now();
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
+    let plan = plan(&certified, graph, max_memory).map_err(|why| {
+        vec![Error::ImplicitInapplicable {
+            at: certified.system.precision.span,
+            why,
+        }]
+    })?;
     // (The u32 limit on symbolic states is `check`'s: `certify::MAX_SYMBOLIC_STATES`.)
-    let estimate = certified
-        .memory_estimate
-        .saturating_add(artifacts(&certified));
+    let estimate = plan.estimate.saturating_add(artifacts(&certified));
     // Beyond what the machine has, refused whatever the budget (checked first: it names the
     // machine, not the flag, as the limit).
     if let Some(machine) = machine_memory() {
@@ -148,22 +220,39 @@ pub fn synthesize_with(
             states: certified.symbolic_states,
         }]);
     }
+    let semantics = semantics.unwrap_or(certified.system.semantics);
+    let hash = crate::controller::spec_hash(src);
+    if plan.implicit {
+        // Abstraction and game are one pass: the transitions are computed where the game
+        // needs them.
+        on_stage("solve");
+        let t = Instant::now();
+        let imp = crate::abstraction::implicit::Implicit::new(&certified)
+            .expect("plan checked that the implicit abstraction applies");
+        let (controller, transitions) =
+            crate::synthesis::solve_implicit(&certified, &imp, semantics, hash);
+        stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
+        return Ok(Synthesis {
+            transitions: transitions as usize,
+            implicit: true,
+            graph_bytes: 0,
+            certified,
+            controller,
+            semantics,
+            stage_seconds,
+        });
+    }
     on_stage("abstract");
     let t = Instant::now();
     let abstraction = crate::abstraction::build(&certified);
     stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
     on_stage("solve");
     let t = Instant::now();
-    let semantics = semantics.unwrap_or(certified.system.semantics);
-    let controller = crate::synthesis::solve(
-        &certified,
-        &abstraction,
-        semantics,
-        crate::controller::spec_hash(src),
-    );
+    let controller = crate::synthesis::solve(&certified, &abstraction, semantics, hash);
     stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
     Ok(Synthesis {
         transitions: abstraction.transitions(),
+        implicit: false,
         graph_bytes: abstraction.bytes(),
         certified,
         controller,

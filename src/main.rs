@@ -80,6 +80,10 @@ enum Command {
         /// What a leaf of the decision trees holds (ctrl.tree.json, .tree.dot, .tree.c).
         #[arg(long, value_enum, default_value_t = LeavesArg::One)]
         tree_leaves: LeavesArg,
+        /// The abstraction: computed on demand (implicit: affine modes, safety without dwell
+        /// time), stored tables, or chosen by the system (auto). Same controller either way.
+        #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
+        abstraction: GraphArg,
     },
     /// Run the closed loop on the real dynamics with the tracking refinement, checking every
     /// guarantee at every sampling instant.
@@ -162,6 +166,16 @@ enum PolicyArg {
     Lazy,
     /// The allowed mode with the smallest index.
     First,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum GraphArg {
+    /// The implicit abstraction where it applies, else the stored tables.
+    Auto,
+    /// Successor and predecessor tables in memory.
+    Stored,
+    /// Computed on demand: memory per lattice point, not per transition.
+    Implicit,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -321,8 +335,14 @@ fn run(cli: Cli) -> ExitCode {
             semantics,
             max_memory,
             tree_leaves,
+            abstraction,
             ..
         } => {
+            let graph = match abstraction {
+                GraphArg::Auto => driver::Graph::Auto,
+                GraphArg::Stored => driver::Graph::Stored,
+                GraphArg::Implicit => driver::Graph::Implicit,
+            };
             let leaves = match tree_leaves {
                 LeavesArg::One => swc::tree::Leaves::One,
                 LeavesArg::Sets => swc::tree::Leaves::Sets,
@@ -383,10 +403,14 @@ fn run(cli: Cli) -> ExitCode {
                     .map(|&f| swc::emit::memory_estimate(c, f))
                     .fold(0u128, u128::saturating_add)
             };
-            let result =
-                driver::synthesize_with(&src.text, semantics, budget, &artifacts, &mut |stage| {
-                    progress.stage(stage)
-                });
+            let result = driver::synthesize_with(
+                &src.text,
+                semantics,
+                budget,
+                graph,
+                &artifacts,
+                &mut |stage| progress.stage(stage),
+            );
             let mut s = match result {
                 Ok(s) => s,
                 Err(errors) => {

@@ -15,6 +15,7 @@
 //! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
 pub mod graph;
+pub mod implicit;
 
 use crate::certify::Certified;
 use crate::lattice::MAX_INDEX;
@@ -313,16 +314,17 @@ fn ceil(x: f64) -> i64 {
     r + (((r as f64) < x) as i64)
 }
 
-/// What one mode's successor computation needs.
-struct Geometry<'a> {
-    phi: &'a [f64],
-    psi: &'a [f64],
+/// What one mode's successor computation needs (owned: the implicit abstraction keeps one per
+/// mode for the whole synthesis).
+pub(crate) struct Geometry<'a> {
+    phi: Vec<f64>,
+    psi: Vec<f64>,
     /// A nonlinear mode's integrator (then `phi`, `psi` are empty).
     taylor: Option<&'a crate::taylor::TaylorFlow>,
     eta: f64,
     h: f64,
-    lo: &'a [i64],
-    shape: &'a [u64],
+    lo: Vec<i64>,
+    shape: Vec<u64>,
     /// `coords[i][k]` = (lo_i + k)·h, the coordinate of index k on axis i.
     coords: Vec<Vec<f64>>,
     /// `first[i][k]` = ψ_i + Φ_i0·coords[0][k]: the first partial sum of post coordinate i,
@@ -332,14 +334,14 @@ struct Geometry<'a> {
 }
 
 impl<'a> Geometry<'a> {
-    fn new(
-        phi: &'a [f64],
-        psi: &'a [f64],
+    pub(crate) fn new(
+        phi: &[f64],
+        psi: &[f64],
         taylor: Option<&'a crate::taylor::TaylorFlow>,
         eta: f64,
         h: f64,
-        lo: &'a [i64],
-        shape: &'a [u64],
+        lo: &[i64],
+        shape: &[u64],
     ) -> Self {
         let n = shape.len();
         let coords: Vec<Vec<f64>> = (0..n)
@@ -357,13 +359,13 @@ impl<'a> Geometry<'a> {
                 .collect()
         };
         Geometry {
-            phi,
-            psi,
+            phi: phi.to_vec(),
+            psi: psi.to_vec(),
             taylor,
             eta,
             h,
-            lo,
-            shape,
+            lo: lo.to_vec(),
+            shape: shape.to_vec(),
             coords,
             first,
         }
@@ -479,8 +481,51 @@ impl<'a> Geometry<'a> {
         succ
     }
 
+    /// Φ x + ψ at the lattice point with indices `lo + digit`, into `post`: the coordinates and
+    /// the sums of [`Geometry::rows`], in the same order (affine modes only).
+    pub(crate) fn affine_post(&self, digit: &[u64], x: &mut [f64], post: &mut [f64]) {
+        let n = self.shape.len();
+        for i in 0..n {
+            x[i] = (self.lo[i] + digit[i] as i64) as f64 * self.h;
+        }
+        for i in 0..n {
+            let mut acc = self.psi[i];
+            for j in 0..n {
+                acc += self.phi[i * n + j] * x[j];
+            }
+            post[i] = acc;
+        }
+    }
+
+    /// Whether [`Geometry::successors`] of `post` lists the point with indices `lo + k`: the
+    /// same candidate bounds and the same distance, so that a predecessor confirmed here is
+    /// exactly a forward transition.
+    pub(crate) fn emits(&self, post: &[f64], k: &[i64]) -> bool {
+        let n = self.shape.len();
+        let (eta, h) = (self.eta, self.h);
+        let inv_h = 1.0 / h;
+        let mut d2 = 0.0;
+        for i in 0..n {
+            let a = (post[i] - eta) * inv_h - 1e-9;
+            let b = (post[i] + eta) * inv_h + 1e-9;
+            if !(a.abs() < MAX_INDEX && b.abs() < MAX_INDEX) {
+                return false;
+            }
+            let a = (ceil(a) - self.lo[i]).max(0);
+            let b = (floor(b) - self.lo[i]).min(self.shape[i] as i64 - 1);
+            if k[i] < a || k[i] > b {
+                return false;
+            }
+        }
+        for i in 0..n {
+            let d = post[i] - (self.lo[i] + k[i]) as f64 * h;
+            d2 += d * d;
+        }
+        d2 <= eta * eta
+    }
+
     /// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
-    fn successors(
+    pub(crate) fn successors(
         &self,
         post: &[f64],
         from: &mut [i64],

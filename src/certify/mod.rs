@@ -1153,6 +1153,27 @@ pub fn memory_estimate(
     graphs.saturating_add(game).saturating_add(output)
 }
 
+/// [`memory_estimate`] for the implicit abstraction's safety game (`synthesis::implicit`).
+/// Nothing grows with the transitions. The peak is the larger of two phases, on top of the
+/// process itself (`BASE`: the binary, its libraries, the thread stacks in use):
+/// - the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist levels,
+///   each a list of at most points/64 states (4 bytes) plus, past it, a bit per point:
+///   points · (mask + 1/8 + 2·(1/16 + 1/8));
+/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state;
+///
+/// plus 1/64 of the points for what the allocator keeps around the large buffers. Measured
+/// (`bench/scale.py`): within 2 % above the peak RSS of heater3 at η = 0.005 and 0.0025, and
+/// 10–20 % above it for the small lattices where `BASE` dominates.
+pub fn implicit_memory_estimate(points: u128, modes: usize) -> u128 {
+    const BASE: u128 = 7 << 20;
+    let m = modes as u128;
+    let mask = points.saturating_mul(modes.div_ceil(8) as u128);
+    let game = mask.saturating_add(points.div_ceil(8).saturating_mul(4));
+    let write = mask.saturating_add(points.saturating_mul(m).div_ceil(8));
+    BASE.saturating_add(game.max(write))
+        .saturating_add(points / 64)
+}
+
 /// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean
 /// number of lattice points within η of a post.
 fn ball_cells(n: usize) -> f64 {

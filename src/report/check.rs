@@ -10,6 +10,16 @@ use serde_json::{Value, json};
 use std::fmt::Write;
 
 /// The text report of `swc check`.
+/// What `swc synth` will build with its defaults (`--abstraction auto`, the default budget).
+fn plan(c: &Certified) -> crate::driver::Plan {
+    crate::driver::plan(
+        c,
+        crate::driver::Graph::Auto,
+        crate::driver::default_memory_budget(),
+    )
+    .expect("auto always has a plan")
+}
+
 pub fn text(c: &Certified) -> String {
     let s = &c.system;
     let mut o = String::new();
@@ -318,11 +328,13 @@ pub fn text(c: &Certified) -> String {
             let _ = writeln!(o, "  symbolic states   {}", count(c.symbolic_states));
         }
     }
+    let plan = plan(c);
     let _ = writeln!(
         o,
-        "  memory estimate   {} ({} bytes)",
-        bytes(c.memory_estimate),
-        count(c.memory_estimate)
+        "  memory estimate   {} ({} bytes; {} abstraction)",
+        bytes(plan.estimate),
+        count(plan.estimate),
+        if plan.implicit { "implicit" } else { "stored" }
     );
 
     let _ = writeln!(
@@ -532,7 +544,8 @@ pub fn json(c: &Certified) -> Value {
         "lattice_shape": c.lattice.shape(),
         "lattice_points": c.lattice_points as u64,
         "symbolic_states": c.symbolic_states as u64,
-        "memory_estimate_bytes": c.memory_estimate as u64,
+        "memory_estimate_bytes": plan(c).estimate as u64,
+        "abstraction": if plan(c).implicit { "implicit" } else { "stored" },
         "specification": problem_kind(c),
         "certificate_search": search,
         "semantics": s.semantics.name(),

@@ -65,12 +65,20 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
             let _ = writeln!(o, "  symbolic states   {}", count(states as u128));
         }
     }
-    let _ = writeln!(
-        o,
-        "  transitions       {} (lattice abstraction, {} for the graph)",
-        count(s.transitions as u128),
-        bytes(s.graph_bytes as u128)
-    );
+    if s.implicit {
+        let _ = writeln!(
+            o,
+            "  transitions       {} from safe points (implicit abstraction: computed on demand, none stored)",
+            count(s.transitions as u128)
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "  transitions       {} (lattice abstraction, {} for the graph)",
+            count(s.transitions as u128),
+            bytes(s.graph_bytes as u128)
+        );
+    }
     let _ = writeln!(
         o,
         "  winning states    {} ({:.2} %)",
@@ -124,6 +132,7 @@ pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
     v["output"] = output.into();
     v["transitions"] = (s.transitions as u64).into();
     v["graph_bytes"] = (s.graph_bytes as u64).into();
+    v["abstraction"] = if s.implicit { "implicit" } else { "stored" }.into();
     v["winning_states"] = (c.winning_states() as u64).into();
     v["allowed_modes"] = crate::synthesis::breakdown(c)
         .into_iter()

@@ -17,6 +17,7 @@
 
 pub mod arena;
 pub mod dwell;
+pub mod implicit;
 pub mod plain;
 
 use crate::abstraction::{Abstraction, Csr};
@@ -119,6 +120,45 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
             (masks, Some(steps))
         }
     };
+    controller(c, semantics, spec_hash, allowed, steps)
+}
+
+/// Whether [`solve_implicit`] solves this system's game: the safety game of Thm 4.1 (no dwell
+/// time, no target) with at most 8 modes. (The implicit abstraction itself needs affine modes:
+/// `abstraction::implicit::Implicit::new`.)
+pub fn implicit_game(c: &Certified) -> bool {
+    c.reach.is_none() && c.dwell_steps.is_none() && (1..=8).contains(&c.modes.len())
+}
+
+/// [`solve`] on the implicit abstraction (for systems where [`implicit_game`] holds): the same
+/// controller, in memory proportional to the lattice points. Also returns the transitions that
+/// leave safe points.
+pub fn solve_implicit(
+    c: &Certified,
+    imp: &crate::abstraction::implicit::Implicit,
+    semantics: Semantics,
+    spec_hash: u64,
+) -> (Controller, u64) {
+    assert!(
+        implicit_game(c),
+        "solve_implicit: a safety game without dwell time"
+    );
+    let safe = implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
+    let solved = implicit::safety(imp, &safe, semantics);
+    (
+        controller(c, semantics, spec_hash, solved.masks, None),
+        solved.transitions,
+    )
+}
+
+/// The controller of `c` with these masks (and steps).
+fn controller(
+    c: &Certified,
+    semantics: Semantics,
+    spec_hash: u64,
+    allowed: Vec<u8>,
+    steps: Option<Vec<u32>>,
+) -> Controller {
     let s = &c.system;
     Controller {
         spec_hash,
@@ -129,11 +169,11 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
         eta: c.eta,
         epsilon: c.epsilon,
         tau_s: c.tau_s,
-        lo: a.lo.clone(),
-        shape: a.shape.clone(),
+        lo: c.lattice.lo.clone(),
+        shape: c.lattice.shape(),
         dwell_steps: c.dwell_steps.map(|n| n as u32),
         semantics,
-        problem,
+        problem: s.problem,
         allowed,
         steps,
     }

@@ -1,0 +1,290 @@
+//! The implicit abstraction (issue 11): the same transitions as the stored tables of
+//! [`super::build`], computed on demand for affine modes, so that nothing proportional to the
+//! transitions is ever held.
+//!
+//! - **Successors** of (q, p): the post Φ_p x_q + ψ_p and the lattice points within η of it, by
+//!   the very code the stored build runs ([`Geometry::affine_post`], [`Geometry::successors`]),
+//!   so the lists are identical, bit for bit of every float operation.
+//! - **Predecessors** of (t, p): the points q with ‖h·Φ_p k_q + ψ_p − x_t‖ ≤ η, a lattice
+//!   ellipsoid. With h·Φ_p = Q R (Householder QR, R upper triangular) the condition reads
+//!   ‖R k − Qᵀ(x_t − ψ_p)‖ ≤ η, and the points are enumerated axis by axis from the last
+//!   (Fincke–Pohst): given k_{j+1..n}, the admissible k_j form one interval. The enumeration runs
+//!   with a radius η + `slack`, larger than every rounding error of the float computations
+//!   involved (bounded per mode in [`Implicit::new`], which refuses the mode otherwise), so it
+//!   finds a superset of the predecessors; each candidate is then confirmed by the forward test
+//!   itself ([`Geometry::emits`]). Every backward edge is therefore exactly a forward edge, and
+//!   every forward edge is found (docs/theory.md, "The implicit abstraction").
+//!
+//! Predecessors and successors come out in increasing flat order, as the stored tables hold them.
+
+use super::Geometry;
+use crate::certify::Certified;
+
+/// Why a system has no implicit abstraction (the stored tables are used instead).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Inapplicable {
+    /// Mode p is nonlinear: its posts come from the Taylor integrator, not from Φ, ψ.
+    Nonlinear(usize),
+    /// Mode p's rounding-error bound is not small against η (an ill-conditioned Φ_p, or lattice
+    /// indices so large that floats lose the cell): the enumeration could not be trusted cheaply.
+    IllConditioned(usize),
+}
+
+/// One mode's predecessor geometry.
+struct Backward {
+    /// R of h·Φ = Q R, row-major, upper triangular (R_jj ≠ 0).
+    r: Vec<f64>,
+    /// Qᵀ, row-major.
+    qt: Vec<f64>,
+    /// (η + slack)²: the enumeration radius, squared.
+    radius2: f64,
+}
+
+/// The lattice abstraction of an affine system, computed on demand.
+pub struct Implicit {
+    pub shape: Vec<u64>,
+    pub lo: Vec<i64>,
+    h: f64,
+    forward: Vec<Geometry<'static>>,
+    backward: Vec<Backward>,
+}
+
+/// Buffers one thread reuses across calls (no allocation per query).
+#[derive(Default, Clone)]
+pub struct Scratch {
+    digit: Vec<u64>,
+    x: Vec<f64>,
+    post: Vec<f64>,
+    from: Vec<i64>,
+    to: Vec<i64>,
+    k: Vec<i64>,
+    z: Vec<f64>,
+    sums: Vec<f64>,
+    /// Φ_ij·x_j for j ≥ 1 on the current line of candidates (row-major n × n).
+    prod: Vec<f64>,
+    /// The target's coordinates.
+    xt: Vec<f64>,
+}
+
+impl Scratch {
+    fn fit(&mut self, n: usize) {
+        if self.x.len() != n {
+            *self = Scratch {
+                digit: vec![0; n],
+                x: vec![0.0; n],
+                post: vec![0.0; n],
+                from: vec![0; n],
+                to: vec![0; n],
+                k: vec![0; n],
+                z: vec![0.0; n],
+                sums: vec![0.0; n + 1],
+                prod: vec![0.0; n * n],
+                xt: vec![0.0; n],
+            };
+        }
+    }
+}
+
+const U: f64 = f64::EPSILON / 2.0;
+
+impl Implicit {
+    /// The implicit abstraction of `c`, or why it has none.
+    pub fn new(c: &Certified) -> Result<Implicit, Inapplicable> {
+        let shape = c.lattice.shape();
+        let lo = c.lattice.lo.clone();
+        let n = shape.len();
+        let h = c.lattice.spacing;
+        let mut forward = Vec::new();
+        let mut backward = Vec::new();
+        // The largest |coordinate| of a lattice point of the domain.
+        let reach = (0..n)
+            .map(|i| {
+                (lo[i]
+                    .unsigned_abs()
+                    .max((lo[i] + shape[i] as i64 - 1).unsigned_abs())) as f64
+            })
+            .fold(0.0, f64::max)
+            * h;
+        for (p, m) in c.modes.iter().enumerate() {
+            let (_, _, f) = m.affine().ok_or(Inapplicable::Nonlinear(p))?;
+            let phi: Vec<f64> = (0..n * n).map(|e| f.phi[(e / n, e % n)]).collect();
+            let psi: Vec<f64> = f.psi.iter().copied().collect();
+            let b = f.phi.map(|v| v * h);
+            let qr = b.clone().qr();
+            let (q, r) = (qr.q(), qr.r());
+            // How far the float factors are from an exact orthogonal Q and from h·Φ = Q R.
+            let eye = nalgebra::DMatrix::<f64>::identity(n, n);
+            let orth = (q.transpose() * &q - eye).amax();
+            let fact = (&q * &r - &b).amax() / b.amax().max(f64::MIN_POSITIVE);
+            let phi_norm = (0..n)
+                .map(|i| (0..n).map(|j| f.phi[(i, j)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            let psi_max = f.psi.amax();
+            // A bound on every rounding error of the forward test (post and distance) and of
+            // the enumeration (Qᵀw, the partial sums of R k, the sums of squares), in the
+            // units of a residual: relative errors of order n·u, orth or fact, on magnitudes at
+            // most |Φ|·|x| + |ψ| + |x_t|, with a factor 16 (n + 2)² for the accumulations.
+            let magnitude = phi_norm * reach + psi_max + reach + c.eta;
+            let err = 16.0 * ((n + 2) * (n + 2)) as f64 * (U + orth + fact) * magnitude;
+            let slack = (1e3 * err).max(1e-9 * c.eta);
+            let min_diag = (0..n)
+                .map(|j| r[(j, j)].abs())
+                .fold(f64::INFINITY, f64::min);
+            if !(slack <= 1e-3 * c.eta && min_diag > 0.0 && err.is_finite()) {
+                return Err(Inapplicable::IllConditioned(p));
+            }
+            let radius = c.eta + slack;
+            backward.push(Backward {
+                r: (0..n * n).map(|e| r[(e / n, e % n)]).collect(),
+                qt: (0..n * n).map(|e| q[(e % n, e / n)]).collect(),
+                radius2: radius * radius * (1.0 + 4.0 * U),
+            });
+            forward.push(Geometry::new(&phi, &psi, None, c.eta, h, &lo, &shape));
+        }
+        Ok(Implicit {
+            shape,
+            lo,
+            h,
+            forward,
+            backward,
+        })
+    }
+
+    pub fn points(&self) -> usize {
+        self.shape.iter().product::<u64>() as usize
+    }
+
+    pub fn modes(&self) -> usize {
+        self.forward.len()
+    }
+
+    fn digits(&self, q: u64, digit: &mut [u64]) {
+        let mut rest = q;
+        for (d, &s) in digit.iter_mut().zip(&self.shape) {
+            *d = rest % s;
+            rest /= s;
+        }
+    }
+
+    /// Appends the successors of point `q` under mode `p`, increasing: the stored table's row.
+    pub fn post(&self, q: u32, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+        let n = self.shape.len();
+        s.fit(n);
+        self.digits(q as u64, &mut s.digit);
+        let g = &self.forward[p];
+        g.affine_post(&s.digit, &mut s.x, &mut s.post);
+        g.successors(&s.post, &mut s.from, &mut s.to, &mut s.k, out);
+    }
+
+    /// The concatenated successor lists of the points in `range` under mode `p`, with the end of
+    /// each point's list in `ends`: the stored build's own routine ([`Geometry::rows`]), for
+    /// sweeps over consecutive points.
+    pub fn rows(&self, p: usize, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
+        self.forward[p].rows(range, ends)
+    }
+
+    /// Appends the predecessors of point `t` under mode `p` (every q with t among the successors
+    /// of (q, p)), increasing.
+    pub fn pre(&self, t: u32, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+        let n = self.shape.len();
+        s.fit(n);
+        self.digits(t as u64, &mut s.digit);
+        let g = &self.forward[p];
+        let b = &self.backward[p];
+        // w = x_t − ψ, z = Qᵀ w.
+        for i in 0..n {
+            s.x[i] = (self.lo[i] + s.digit[i] as i64) as f64 * self.h - g.psi[i];
+        }
+        for i in 0..n {
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += b.qt[i * n + j] * s.x[j];
+            }
+            s.z[i] = acc;
+        }
+        // The target's relative indices and coordinates, for the forward confirmation.
+        for i in 0..n {
+            s.to[i] = s.digit[i] as i64;
+            s.xt[i] = (self.lo[i] + s.to[i]) as f64 * self.h;
+        }
+        s.sums[n] = 0.0;
+        self.level(n - 1, p, s, out);
+    }
+
+    /// Enumerates axis `j` given the (absolute) indices `s.k[j + 1..]` and their residual sum
+    /// of squares `s.sums[j + 1]`.
+    fn level(&self, j: usize, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+        let n = self.shape.len();
+        let b = &self.backward[p];
+        let rest = b.radius2 - s.sums[j + 1];
+        if rest < 0.0 {
+            return;
+        }
+        let mut partial = 0.0;
+        for l in j + 1..n {
+            partial += b.r[j * n + l] * s.k[l] as f64;
+        }
+        let rjj = b.r[j * n + j];
+        let centre = (s.z[j] - partial) / rjj;
+        let half = rest.sqrt() / rjj.abs();
+        // Widened by a millionth of a cell (and the division's rounding) so that ⌈⌉ and ⌊⌋
+        // can only add a candidate.
+        let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
+        let (a, z) = (centre - half - tiny, centre + half + tiny);
+        if !(a.abs() < super::MAX_INDEX && z.abs() < super::MAX_INDEX) {
+            return;
+        }
+        let first = super::ceil(a).max(self.lo[j]);
+        let last = super::floor(z).min(self.lo[j] + self.shape[j] as i64 - 1);
+        if j == 0 {
+            if first <= last {
+                self.confirm_line(p, first, last, s, out);
+            }
+            return;
+        }
+        for kj in first..=last {
+            s.k[j] = kj;
+            let res = rjj * kj as f64 + partial - s.z[j];
+            s.sums[j] = s.sums[j + 1] + res * res;
+            self.level(j - 1, p, s, out);
+        }
+    }
+
+    /// Pushes every candidate k_0 ∈ [first, last] (with `s.k[1..]`) whose forward test lists the
+    /// target. The post is Φ x + ψ summed exactly as [`Geometry::affine_post`] sums it — the
+    /// first partial sum ψ_i + Φ_i0·x_0 from the table `first`, then the products Φ_ij·x_j of the
+    /// line, which do not depend on k_0 — and the distance as [`Geometry::emits`] computes it
+    /// (which decides when the distance passes: it also checks the candidate bounds).
+    fn confirm_line(&self, p: usize, first: i64, last: i64, s: &mut Scratch, out: &mut Vec<u32>) {
+        let n = self.shape.len();
+        let g = &self.forward[p];
+        let mut base = 0u64;
+        let mut stride = self.shape[0];
+        for j in 1..n {
+            let d = s.k[j] - self.lo[j];
+            base += d as u64 * stride;
+            stride *= self.shape[j];
+            let x = (self.lo[j] + d) as f64 * self.h;
+            for i in 0..n {
+                s.prod[i * n + j] = g.phi[i * n + j] * x;
+            }
+        }
+        let eta2 = g.eta * g.eta;
+        for k0 in first..=last {
+            let d0 = (k0 - self.lo[0]) as usize;
+            let mut d2 = 0.0;
+            for i in 0..n {
+                let mut acc = g.first[i][d0];
+                for j in 1..n {
+                    acc += s.prod[i * n + j];
+                }
+                s.post[i] = acc;
+                let d = acc - s.xt[i];
+                d2 += d * d;
+            }
+            if d2 <= eta2 && g.emits(&s.post, &s.to) {
+                out.push((base + d0 as u64) as u32);
+            }
+        }
+    }
+}

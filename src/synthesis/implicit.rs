@@ -1,0 +1,309 @@
+//! The safety game of Thm 4.1 on the implicit abstraction (issue 11): memory proportional to the
+//! lattice points, not to the transitions.
+//!
+//! Per point one byte, bit p set while mode p is allowed — the controller's mask itself, as in
+//! [`super::plain`] — and one bit of safe ∖ avoid. Successors and predecessors are computed on
+//! demand ([`Implicit::post`], [`Implicit::pre`]), never stored. The same level-by-level worklist
+//! as the stored solver:
+//!
+//! - initial masks: bit p of a safe q is set when post_p(q) is non-empty and all safe
+//!   (`adversarial`), or has a safe point (`choice`);
+//! - a state t that left W visits its predecessors (q, p): under `adversarial` bit p of q is
+//!   cleared; under `choice` it is cleared when no successor of (q, p) is still winning
+//!   (re-counted on demand instead of a stored counter per (point, mode)). A q whose byte
+//!   reaches 0 joins the next level.
+//!
+//! A bit is cleared at most once and each (t, p) is expanded once, so the work is one sweep of
+//! every (point, mode) and one predecessor enumeration per (lost state, mode) — plus, under
+//! `choice`, one successor enumeration per predecessor visited. The greatest fixed point does
+//! not depend on the order in which a level is processed, so the masks are identical for any
+//! thread count (the levels are shared between threads with atomic bit clears).
+
+use crate::abstraction::implicit::{Implicit, Scratch};
+use crate::lattice::IndexBox;
+use crate::vocab::Semantics;
+use rayon::prelude::*;
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU8, AtomicU64, AtomicUsize, Ordering};
+
+/// Points per parallel work item of the initial sweep (fixed: the split never depends on the
+/// thread count).
+const CHUNK: usize = 16384;
+/// Levels with at least this many states are split over the threads.
+const PARALLEL_LEVEL: usize = 1024;
+/// States of a level per parallel work item.
+const LEVEL_BLOCK: usize = 256;
+
+/// One bit per lattice point.
+pub struct Bits(Vec<u64>);
+
+impl Bits {
+    #[inline]
+    pub fn get(&self, i: usize) -> bool {
+        self.0[i >> 6] >> (i & 63) & 1 == 1
+    }
+
+    fn fill(&mut self, from: usize, to: usize, value: bool) {
+        for i in from..=to {
+            let (w, b) = (i >> 6, 1u64 << (i & 63));
+            if value {
+                self.0[w] |= b;
+            } else {
+                self.0[w] &= !b;
+            }
+        }
+    }
+
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        8 * self.0.len()
+    }
+}
+
+/// The points of the lattice `shape`, `lo` in the union of `inside` minus the union of `outside`
+/// (the bit version of `super::points_in`: each box covers one interval of every line).
+pub fn points_in(shape: &[u64], lo: &[i64], inside: &[IndexBox], outside: &[IndexBox]) -> Bits {
+    let n = shape.len();
+    let points = shape.iter().product::<u64>() as usize;
+    let s0 = shape[0] as usize;
+    let mut out = Bits(crate::memory::zeroed::<u64>(points.div_ceil(64)));
+    let mut k: Vec<i64> = lo.to_vec();
+    for line in 0..points / s0.max(1) {
+        for (boxes, value) in [(inside, true), (outside, false)] {
+            for b in boxes {
+                if (1..n).all(|i| b.lo[i] <= k[i] && k[i] <= b.hi[i]) {
+                    let from = (b.lo[0] - lo[0]).max(0);
+                    let to = (b.hi[0] - lo[0]).min(s0 as i64 - 1);
+                    if from <= to {
+                        out.fill(line * s0 + from as usize, line * s0 + to as usize, value);
+                    }
+                }
+            }
+        }
+        for i in 1..n {
+            if k[i] < lo[i] + shape[i] as i64 - 1 {
+                k[i] += 1;
+                break;
+            }
+            k[i] = lo[i];
+        }
+    }
+    out
+}
+
+/// The states of one level of the worklist: a bounded list, and a bit per point past it.
+struct Level {
+    list: Vec<u32>,
+    bits: Option<Vec<AtomicU64>>,
+}
+
+impl Level {
+    fn is_empty(&self) -> bool {
+        self.list.is_empty() && self.bits.is_none()
+    }
+}
+
+/// Where a work item puts the states that join the next level: its own list while the level's
+/// lists hold fewer than `limit` states, then the level's bit array (allocated on first use).
+struct Sink<'a> {
+    part: Vec<u32>,
+    listed: &'a AtomicUsize,
+    limit: usize,
+    spill: &'a OnceLock<Vec<AtomicU64>>,
+    points: usize,
+}
+
+impl Sink<'_> {
+    fn push(&mut self, q: u32) {
+        if self.listed.fetch_add(1, Ordering::Relaxed) < self.limit {
+            self.part.push(q);
+        } else {
+            let bits = self.spill.get_or_init(|| {
+                crate::memory::zeroed::<u64>(self.points.div_ceil(64))
+                    .into_iter()
+                    .map(AtomicU64::new)
+                    .collect()
+            });
+            bits[q as usize >> 6].fetch_or(1 << (q & 63), Ordering::Relaxed);
+        }
+    }
+}
+
+/// What the safety game computed: the masks (the controller) and the transitions leaving safe
+/// points (counted in the sweep, for the summary).
+pub struct Solved {
+    pub masks: Vec<u8>,
+    pub transitions: u64,
+}
+
+/// The allowed-mode masks of the most permissive safety controller (m ≤ 8).
+pub fn safety(imp: &Implicit, safe: &Bits, semantics: Semantics) -> Solved {
+    let m = imp.modes();
+    assert!((1..=8).contains(&m), "implicit::safety: 1 to 8 modes");
+    let choice = semantics == Semantics::Choice;
+    let points = imp.points();
+    let mut mask = crate::memory::zeroed::<u8>(points);
+    let swept: Vec<(Vec<u32>, u64)> = mask
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map_init(Vec::new, |ends, (c, out)| {
+            let mut lost = Vec::new();
+            let mut transitions = 0u64;
+            let start = c * CHUNK;
+            // Runs of consecutive safe points, each swept mode by mode with the stored
+            // build's row routine (no division per point; the 2-D fast path).
+            let mut i = 0;
+            while i < out.len() {
+                if !safe.get(start + i) {
+                    i += 1;
+                    continue;
+                }
+                let mut j = i;
+                while j < out.len() && safe.get(start + j) {
+                    j += 1;
+                }
+                ends.resize(j - i, 0);
+                for p in 0..m {
+                    let list = imp.rows(p, start + i..start + j, ends);
+                    transitions += list.len() as u64;
+                    let mut from = 0usize;
+                    for (x, &end) in out[i..j].iter_mut().zip(ends.iter()) {
+                        let row = &list[from..end as usize];
+                        from = end as usize;
+                        let ok = if choice {
+                            row.iter().any(|&t| safe.get(t as usize))
+                        } else {
+                            !row.is_empty() && row.iter().all(|&t| safe.get(t as usize))
+                        };
+                        *x |= (ok as u8) << p;
+                    }
+                }
+                for (k, x) in out[i..j].iter().enumerate() {
+                    if *x == 0 {
+                        lost.push((start + i + k) as u32);
+                    }
+                }
+                i = j;
+            }
+            (lost, transitions)
+        })
+        .collect();
+    let transitions = swept.iter().map(|(_, t)| t).sum();
+    let mut frontier: Vec<u32> = Vec::with_capacity(swept.iter().map(|(l, _)| l.len()).sum());
+    for (l, _) in &swept {
+        frontier.extend_from_slice(l);
+    }
+    drop(swept);
+    let mask: Vec<AtomicU8> = mask.into_iter().map(AtomicU8::new).collect();
+    // t left W: visit its predecessors. `parallel` selects atomic read-modify-writes.
+    let clear = |t: u32,
+                 parallel: bool,
+                 s: &mut Scratch,
+                 pre: &mut Vec<u32>,
+                 row: &mut Vec<u32>,
+                 out: &mut Sink| {
+        for p in 0..m {
+            let bit = 1u8 << p;
+            pre.clear();
+            imp.pre(t, p, s, pre);
+            for &q in pre.iter() {
+                let cell = &mask[q as usize];
+                let g = cell.load(Ordering::Relaxed);
+                if g & bit == 0 {
+                    continue;
+                }
+                if choice {
+                    row.clear();
+                    imp.post(q, p, s, row);
+                    if row
+                        .iter()
+                        .any(|&u| mask[u as usize].load(Ordering::Relaxed) != 0)
+                    {
+                        continue;
+                    }
+                }
+                let old = if parallel {
+                    cell.fetch_and(!bit, Ordering::Relaxed)
+                } else {
+                    cell.store(g & !bit, Ordering::Relaxed);
+                    g
+                };
+                if old == bit {
+                    out.push(q);
+                }
+            }
+        }
+    };
+    // A level is a list of at most `limit` states plus, past that, a bit per point (so that
+    // a level never needs more than points/16 + points/8 bytes: the memory estimate's bound).
+    let limit = (points / 64).max(PARALLEL_LEVEL);
+    let mut level = Level {
+        list: frontier,
+        bits: None,
+    };
+    let (mut s, mut pre, mut row) = (Scratch::default(), Vec::new(), Vec::new());
+    while !level.is_empty() {
+        let listed = AtomicUsize::new(0);
+        let spill = OnceLock::new();
+        let sink = || Sink {
+            part: Vec::new(),
+            listed: &listed,
+            limit,
+            spill: &spill,
+            points,
+        };
+        let mut list = Vec::new();
+        if level.list.len() < PARALLEL_LEVEL && level.bits.is_none() {
+            let mut out = sink();
+            for &t in &level.list {
+                clear(t, false, &mut s, &mut pre, &mut row, &mut out);
+            }
+            list = out.part;
+        } else {
+            let init = || (Scratch::default(), Vec::new(), Vec::new());
+            let mut parts: Vec<Vec<u32>> = level
+                .list
+                .par_chunks(LEVEL_BLOCK)
+                .map_init(init, |(s, pre, row), ts| {
+                    let mut out = sink();
+                    for &t in ts {
+                        clear(t, true, s, pre, row, &mut out);
+                    }
+                    out.part
+                })
+                .collect();
+            if let Some(bits) = &level.bits {
+                parts.extend(
+                    bits.par_chunks(LEVEL_BLOCK / 64)
+                        .enumerate()
+                        .map_init(init, |(s, pre, row), (c, words)| {
+                            let mut out = sink();
+                            for (w, word) in words.iter().enumerate() {
+                                let mut x = word.load(Ordering::Relaxed);
+                                while x != 0 {
+                                    let t = (c * (LEVEL_BLOCK / 64) + w) * 64
+                                        + x.trailing_zeros() as usize;
+                                    x &= x - 1;
+                                    clear(t as u32, true, s, pre, row, &mut out);
+                                }
+                            }
+                            out.part
+                        })
+                        .collect::<Vec<_>>(),
+                );
+            }
+            list.reserve_exact(parts.iter().map(Vec::len).sum());
+            for part in parts {
+                list.extend_from_slice(&part);
+            }
+        }
+        level = Level {
+            list,
+            bits: spill.into_inner(),
+        };
+    }
+    Solved {
+        masks: mask.into_iter().map(AtomicU8::into_inner).collect(),
+        transitions,
+    }
+}

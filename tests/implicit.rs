@@ -1,0 +1,261 @@
+//! The implicit abstraction (issue 11) against the stored tables: identical successor and
+//! predecessor lists, point by point and mode by mode, on every affine spec of `specs/` and
+//! `tests/cases/ok` and on random affine 2-D and 3-D specs; identical controllers (ctrl.bin
+//! bytes) from its bit game, under both semantics; the same bytes for 1 and 2 threads; the
+//! choice of `--abstraction`.
+
+mod common;
+
+use common::Rng;
+use swc::abstraction::{self, implicit::Implicit, implicit::Scratch};
+use swc::driver::{self, Graph};
+use swc::syntax::ast::Semantics;
+
+/// Every successor and predecessor list of the implicit abstraction equals the stored one.
+/// Returns the transitions compared.
+fn same_graph(text: &str, what: &str) -> usize {
+    let c = driver::check(text).unwrap_or_else(|e| panic!("{what}: {e:?}"));
+    let imp = Implicit::new(&c).unwrap_or_else(|e| panic!("{what}: {e:?}"));
+    let a = abstraction::build(&c);
+    let mut s = Scratch::default();
+    let mut row = Vec::new();
+    for p in 0..a.modes() {
+        let preds = a.posts[p].transpose(a.points());
+        for q in 0..a.points() {
+            row.clear();
+            imp.post(q as u32, p, &mut s, &mut row);
+            assert_eq!(
+                row,
+                a.post(q as u32, p),
+                "{what}: successors of {q} under mode {p}"
+            );
+            row.clear();
+            imp.pre(q as u32, p, &mut s, &mut row);
+            assert_eq!(
+                row,
+                preds.row(q),
+                "{what}: predecessors of {q} under mode {p}"
+            );
+        }
+    }
+    a.transitions()
+}
+
+fn affine(text: &str) -> bool {
+    driver::check(text).is_ok_and(|c| c.modes.iter().all(|m| m.affine().is_some()))
+}
+
+/// The ctrl.bin bytes of both abstractions, under both semantics, where the implicit game
+/// applies; returns whether it did.
+fn same_controllers(text: &str, what: &str) -> bool {
+    // (The `auto` certificates need the sdp build.)
+    let Ok(c) = driver::check(text) else {
+        return false;
+    };
+    if driver::plan(&c, Graph::Implicit, u128::MAX).is_err() {
+        return false;
+    }
+    for sem in [Semantics::Adversarial, Semantics::Choice] {
+        let run = |g: Graph| {
+            let s = driver::synthesize_with(text, Some(sem), u128::MAX, g, &|_| 0, &mut |_| {})
+                .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+            assert_eq!(s.implicit, g == Graph::Implicit, "{what}");
+            swc::emit::bin::encode(&s.controller)
+        };
+        let (stored, implicit) = (run(Graph::Stored), run(Graph::Implicit));
+        assert!(
+            stored == implicit,
+            "{what} ({sem:?}): the controllers differ"
+        );
+    }
+    true
+}
+
+fn spec_files() -> Vec<std::path::PathBuf> {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut files: Vec<_> = std::fs::read_dir(format!("{root}/specs"))
+        .unwrap()
+        .chain(std::fs::read_dir(format!("{root}/tests/cases/ok")).unwrap())
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "sw"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn example_and_accepted_specs_have_identical_controllers() {
+    let mut compared = Vec::new();
+    for f in spec_files() {
+        let text = std::fs::read_to_string(&f).unwrap();
+        if same_controllers(&text, &f.display().to_string()) {
+            compared.push(f.file_name().unwrap().to_string_lossy().into_owned());
+        }
+    }
+    for name in ["boost.sw", "boost_coarse.sw", "heater3.sw"] {
+        assert!(
+            compared.iter().any(|c| c == name),
+            "{name} not compared: {compared:?}"
+        );
+    }
+}
+
+#[test]
+fn random_affine_specs_have_identical_controllers() {
+    let mut rng = Rng(0x5eed_0011);
+    let mut compared = 0;
+    for k in 0..16 {
+        let text = random_spec(&mut rng, 2 + k % 2);
+        if affine(&text) && same_controllers(&text, &format!("random spec {k}:\n{text}")) {
+            compared += 1;
+        }
+    }
+    assert!(compared >= 12, "only {compared} random specs were compared");
+}
+
+/// `auto` picks the implicit abstraction in 3-D and the stored tables for a 2-D spec that fits;
+/// `implicit` is refused with a diagnostic where it does not apply; the implicit ctrl.bin is the
+/// same for 1 and 2 threads.
+#[test]
+fn the_cli_chooses_and_refuses() {
+    let dir = std::env::temp_dir().join(format!("swc-implicit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let heater = format!("{root}/specs/heater3.sw");
+    let out = |n: &str| dir.join(n).display().to_string();
+    let (code, stdout, _) = common::swc(&["synth", &heater, "-o", &out("h.bin"), "--json"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("\"abstraction\": \"implicit\""), "{stdout}");
+    let (code, stdout, _) = common::swc(&[
+        "synth",
+        &format!("{root}/specs/boost_coarse.sw"),
+        "-o",
+        &out("b.bin"),
+    ]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("for the graph"), "{stdout}");
+    let (code, _, stderr) = common::swc(&[
+        "synth",
+        &format!("{root}/specs/dwell.sw"),
+        "-o",
+        &out("d.bin"),
+        "--abstraction",
+        "implicit",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("swc::lattice::implicit_inapplicable") && stderr.contains("dwell"),
+        "{stderr}"
+    );
+    assert!(!dir.join("d.bin").exists());
+    let mut files = Vec::new();
+    for threads in ["1", "2"] {
+        let name = out(&format!("h{threads}.bin"));
+        let (code, _, e) = common::swc_env(
+            &["synth", &heater, "-o", &name, "--abstraction", "implicit"],
+            &[("RAYON_NUM_THREADS", threads)],
+        );
+        assert_eq!(code, 0, "{e}");
+        files.push(std::fs::read(&name).unwrap());
+    }
+    assert!(
+        files[0] == files[1],
+        "the implicit ctrl.bin depends on the thread count"
+    );
+    assert!(files[0] == std::fs::read(out("h.bin")).unwrap());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn example_and_accepted_specs_have_identical_graphs() {
+    let files = spec_files();
+    let mut compared = 0;
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        if affine(&text) {
+            let n = same_graph(&text, &f.display().to_string());
+            assert!(n > 0, "{}: no transitions", f.display());
+            compared += 1;
+        }
+    }
+    assert!(compared >= 12, "only {compared} affine specs compared");
+}
+
+/// A random δ-GAS affine spec in `n` dimensions: A = −a I + K + E with K skew and |E| small
+/// against a, so that M = I decreases at a rate ≥ a − ‖E‖ (the check proves it).
+fn random_spec(rng: &mut Rng, n: usize) -> String {
+    let r = |rng: &mut Rng, lo: f64, hi: f64| lo + rng.next() * (hi - lo);
+    let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let mut modes = String::new();
+    for p in 0..2 {
+        let a = r(rng, 0.3, 1.5);
+        let mut m = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in 0..i {
+                let k = r(rng, -2.0, 2.0);
+                m[i][j] = k + r(rng, -0.1, 0.1) * a;
+                m[j][i] = -k + r(rng, -0.1, 0.1) * a;
+            }
+            m[i][i] = -a + r(rng, -0.1, 0.1) * a;
+        }
+        let rows: Vec<String> = m
+            .iter()
+            .map(|row| {
+                format!(
+                    "[{}]",
+                    row.iter()
+                        .map(f64::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+            .collect();
+        let b: Vec<String> = (0..n).map(|_| r(rng, -1.0, 1.0).to_string()).collect();
+        modes += &format!(
+            "mode m{p} {{ A = [{}]; b = [{}] }}\n",
+            rows.join(", "),
+            b.join(", ")
+        );
+    }
+    let eye: Vec<String> = (0..n)
+        .map(|i| {
+            format!(
+                "[{}]",
+                (0..n)
+                    .map(|j| if i == j { "1" } else { "0" })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect();
+    let domain = vec!["[-1.5, 1.5]"; n].join(" x ");
+    let safe = vec!["[-1.2, 1.2]"; n].join(" x ");
+    let tau = r(rng, 0.2, 1.0);
+    let eta = if n == 2 {
+        r(rng, 0.01, 0.04)
+    } else {
+        r(rng, 0.06, 0.12)
+    };
+    format!(
+        "system random\nstate {}\n{modes}lyapunov common quadratic {{ M = [{}] }}\n\
+         sampling {tau}\nprecision eta = {eta}\ndomain {domain}\nsafe {safe}\n",
+        names.join(", "),
+        eye.join(", ")
+    )
+}
+
+#[test]
+fn random_affine_specs_have_identical_graphs() {
+    let mut rng = Rng(0x1d_2024);
+    let mut compared = 0;
+    for k in 0..40 {
+        let n = if k % 2 == 0 { 2 } else { 3 };
+        let text = random_spec(&mut rng, n);
+        if !affine(&text) {
+            continue;
+        }
+        same_graph(&text, &format!("random spec {k}:\n{text}"));
+        compared += 1;
+    }
+    assert!(compared >= 30, "only {compared} random specs were accepted");
+}
