@@ -118,7 +118,7 @@ pub struct Plan {
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = if !crate::synthesis::implicit_game(c) {
         Some(
-            "it solves the safety game of Thm 4.1 only (no dwell time, no target, at most 8 modes)"
+            "it solves safety games only: no target, at most 8 modes, a dwell time under 255 periods"
                 .to_string(),
         )
     } else {
@@ -143,7 +143,11 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
         }
     };
     let estimate = if implicit {
-        certify::implicit_memory_estimate(c.lattice_points, c.modes.len())
+        certify::implicit_memory_estimate(
+            c.lattice_points,
+            c.modes.len(),
+            c.dwell_steps.map(|n| n as u128),
+        )
     } else {
         c.memory_estimate
     };

@@ -1,7 +1,7 @@
 //! The implicit abstraction (issue 11) against the stored tables: identical successor and
 //! predecessor lists, point by point and mode by mode, on every affine spec of `specs/` and
 //! `tests/cases/ok` and on random affine 2-D and 3-D specs; identical controllers (ctrl.bin
-//! bytes) from its bit game, under both semantics; the same bytes for 1 and 2 threads; the
+//! bytes) from its bit game and the dwell-time threshold game, under both semantics; the same bytes for 1 and 2 threads; the
 //! choice of `--abstraction`.
 
 mod common;
@@ -136,18 +136,18 @@ fn the_cli_chooses_and_refuses() {
     assert!(stdout.contains("for the graph"), "{stdout}");
     let (code, _, stderr) = common::swc(&[
         "synth",
-        &format!("{root}/specs/dwell.sw"),
+        &format!("{root}/specs/boost_regulate.sw"),
         "-o",
-        &out("d.bin"),
+        &out("r.bin"),
         "--abstraction",
         "implicit",
     ]);
     assert_eq!(code, 1, "{stderr}");
     assert!(
-        stderr.contains("swc::lattice::implicit_inapplicable") && stderr.contains("dwell"),
+        stderr.contains("swc::lattice::implicit_inapplicable") && stderr.contains("no target"),
         "{stderr}"
     );
-    assert!(!dir.join("d.bin").exists());
+    assert!(!dir.join("r.bin").exists());
     let mut files = Vec::new();
     for threads in ["1", "2"] {
         let name = out(&format!("h{threads}.bin"));

@@ -17,7 +17,7 @@
 //!
 //! Predecessors and successors come out in increasing flat order, as the stored tables hold them.
 
-use super::Geometry;
+use super::{Geometry, Transitions};
 use crate::certify::Certified;
 
 /// Why a system has no implicit abstraction (the stored tables are used instead).
@@ -286,5 +286,29 @@ impl Implicit {
                 out.push((base + d0 as u64) as u32);
             }
         }
+    }
+}
+
+impl Transitions for Implicit {
+    type Buf = (Scratch, Vec<u32>);
+
+    fn points(&self) -> usize {
+        Implicit::points(self)
+    }
+
+    fn modes(&self) -> usize {
+        Implicit::modes(self)
+    }
+
+    fn post<'a>(&'a self, q: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
+        buf.1.clear();
+        Implicit::post(self, q, p, &mut buf.0, &mut buf.1);
+        &buf.1
+    }
+
+    fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
+        buf.1.clear();
+        Implicit::pre(self, t, p, &mut buf.0, &mut buf.1);
+        &buf.1
     }
 }

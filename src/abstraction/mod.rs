@@ -226,6 +226,49 @@ impl Abstraction {
     }
 }
 
+/// The transitions a game reads, stored ([`Stored`]) or computed on demand
+/// ([`implicit::Implicit`]): one interface, so that a solver written once runs on both.
+pub trait Transitions: Sync {
+    /// What a query needs between calls (nothing for stored tables; buffers for the implicit
+    /// abstraction). One per thread, and one per list held at a time.
+    type Buf: Default + Send;
+    fn points(&self) -> usize;
+    fn modes(&self) -> usize;
+    /// The successors of point `q` under mode `p`, increasing.
+    fn post<'a>(&'a self, q: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32];
+    /// The predecessors of point `t` under mode `p` (the points whose successors contain t),
+    /// increasing; for stored tables, those the predecessor tables were built with.
+    fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32];
+}
+
+/// Stored successor tables with their predecessor tables.
+pub struct Stored<'a> {
+    pub abstraction: &'a Abstraction,
+    pub preds: &'a [Csr],
+}
+
+impl Transitions for Stored<'_> {
+    type Buf = ();
+
+    fn points(&self) -> usize {
+        self.abstraction.points()
+    }
+
+    fn modes(&self) -> usize {
+        self.abstraction.modes()
+    }
+
+    #[inline]
+    fn post<'a>(&'a self, q: u32, p: usize, _: &'a mut ()) -> &'a [u32] {
+        self.abstraction.post(q, p)
+    }
+
+    #[inline]
+    fn pre<'a>(&'a self, t: u32, p: usize, _: &'a mut ()) -> &'a [u32] {
+        self.preds[p].row(t as usize)
+    }
+}
+
 /// Builds the abstraction of a certified system.
 ///
 /// One parallel pass over every (mode, block of points): each work item writes its rows' ends

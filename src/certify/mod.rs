@@ -1153,25 +1153,49 @@ pub fn memory_estimate(
     graphs.saturating_add(game).saturating_add(output)
 }
 
-/// [`memory_estimate`] for the implicit abstraction's safety game (`synthesis::implicit`).
-/// Nothing grows with the transitions. The peak is the larger of two phases, on top of the
-/// process itself (`BASE`: the binary, its libraries, the thread stacks in use):
-/// - the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist levels,
-///   each a list of at most points/64 states (4 bytes) plus, past it, a bit per point:
+/// [`memory_estimate`] for the implicit abstraction's games (`synthesis::implicit`, and the
+/// dwell-time threshold game `synthesis::dwell` with `dwell_steps`). Nothing grows with the
+/// transitions. The peak is the largest of the phases, on top of the process itself (`BASE`:
+/// the binary, its libraries, the thread stacks in use), plus a slack for what the allocator
+/// keeps around the large buffers:
+/// - Thm 4.1, the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist
+///   levels, each a list of at most points/64 states (4 bytes) plus, past it, a bit per point:
 ///   points · (mask + 1/8 + 2·(1/16 + 1/8));
-/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state;
+/// - with N: the thresholds k and the values `told` (m bytes per point each), `watched` and safe
+///   (a byte per point each), the safe bits, and the event stack (taken as one 4-byte entry per
+///   point: it holds each raised row once per raise, and most rows are never raised); then the
+///   masks, m·N bytes per point, computed while k and safe are alive;
+/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state.
 ///
-/// plus 1/64 of the points for what the allocator keeps around the large buffers. Measured
-/// (`bench/scale.py`): within 2 % above the peak RSS of heater3 at η = 0.005 and 0.0025, and
-/// 10–20 % above it for the small lattices where `BASE` dominates.
-pub fn implicit_memory_estimate(points: u128, modes: usize) -> u128 {
+/// Measured (`bench/scale.py`): within 2 % above the peak RSS of heater3 at η = 0.005 and
+/// 0.0025 and of the paper's second example at η/10, and 5–20 % above it for the small lattices
+/// where `BASE` dominates.
+pub fn implicit_memory_estimate(points: u128, modes: usize, dwell_steps: Option<u128>) -> u128 {
     const BASE: u128 = 7 << 20;
     let m = modes as u128;
-    let mask = points.saturating_mul(modes.div_ceil(8) as u128);
-    let game = mask.saturating_add(points.div_ceil(8).saturating_mul(4));
-    let write = mask.saturating_add(points.saturating_mul(m).div_ceil(8));
-    BASE.saturating_add(game.max(write))
-        .saturating_add(points / 64)
+    let mul = |a: u128, b: u128| a.saturating_mul(b);
+    let states = mul(points, dwell_steps.map_or(1, |n| mul(m, n)));
+    let mask = mul(states, modes.div_ceil(8) as u128);
+    let bits = points.div_ceil(8);
+    let game = match dwell_steps {
+        None => mask.saturating_add(mul(bits, 4)),
+        Some(_) => {
+            let k = mul(points, m);
+            let events = mul(points, 4)
+                .saturating_add(mul(2, k))
+                .saturating_add(mul(2, points));
+            let masks = k.saturating_add(mask).saturating_add(points);
+            events.max(masks).saturating_add(bits)
+        }
+    };
+    let write = mask.saturating_add(mul(states, m).div_ceil(8));
+    // What the allocator keeps around the large buffers: measured below 1/64 of the points for
+    // Thm 4.1 and near 1/40 of the symbolic states with a dwell time.
+    let slack = match dwell_steps {
+        None => points / 64,
+        Some(_) => states / 24,
+    };
+    BASE.saturating_add(game.max(write)).saturating_add(slack)
 }
 
 /// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean

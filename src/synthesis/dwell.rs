@@ -24,7 +24,7 @@
 //! leaves 0 (a switch may be lost) makes a row recompute its whole equation. The state is m·P
 //! bytes instead of m·N·P, and the result equals the explicit product game (tests).
 
-use crate::abstraction::{Abstraction, Csr};
+use crate::abstraction::Transitions;
 use crate::vocab::Semantics;
 use rayon::prelude::*;
 
@@ -32,15 +32,15 @@ use rayon::prelude::*;
 const BLOCK: usize = 1 << 16;
 
 /// The allowed-mode masks (one byte per product state, m ≤ 8, index (p·N + i)·P + q) of the
-/// most permissive safety controller on the dwell-time product.
-pub fn safety(
-    a: &Abstraction,
-    preds: &[Csr],
+/// most permissive safety controller on the dwell-time product, on stored or implicit
+/// transitions. Also returns the transitions leaving safe points (counted on the way).
+pub fn safety<G: Transitions>(
+    g: &G,
     safe: &[bool],
     n: usize,
     semantics: Semantics,
-) -> Vec<u8> {
-    let (m, points) = (a.modes(), a.points());
+) -> (Vec<u8>, u64) {
+    let (m, points) = (g.modes(), g.points());
     assert!(
         m <= 8 && (1..255).contains(&n),
         "threshold solver: m ≤ 8, N < 255"
@@ -48,35 +48,41 @@ pub fn safety(
     let lose = n as u8;
     // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
     // other row starts at 0 (everything winning: the top of the lattice) and only grows.
-    let mut k = vec![0u8; m * points];
+    let mut k = crate::memory::zeroed::<u8>(m * points);
     // In parallel over fixed blocks of rows, each listing its lost rows (the first events) in
     // index order.
-    let seeds: Vec<Vec<u32>> = k
+    let seeds: Vec<(Vec<u32>, u64)> = k
         .par_chunks_mut(BLOCK)
         .enumerate()
-        .map(|(b, block)| {
+        .map_init(G::Buf::default, |buf, (b, block)| {
             let mut lost = Vec::new();
+            let mut transitions = 0u64;
             // (p, q) of the block's first row, then advanced row by row: no division per row.
             let r0 = b * BLOCK;
             let (mut p, mut q) = (r0 / points, r0 % points);
-            let mut post = &a.posts[p];
             for (j, x) in block.iter_mut().enumerate() {
-                if !safe[q] || post.row(q).is_empty() {
+                let successors = if safe[q] {
+                    g.post(q as u32, p, buf).len()
+                } else {
+                    0
+                };
+                transitions += successors as u64;
+                if successors == 0 {
                     *x = lose;
                     lost.push((r0 + j) as u32);
                 }
                 q += 1;
                 if q == points && p + 1 < m {
                     (p, q) = (p + 1, 0);
-                    post = &a.posts[p];
                 }
             }
-            lost
+            (lost, transitions)
         })
         .collect();
+    let transitions = seeds.iter().map(|(_, t)| t).sum();
     // The full right-hand side of the fixed-point equation of row (p, q).
-    let threshold = |k: &[u8], p: usize, q: usize| -> u8 {
-        let s = a.post(q as u32, p);
+    let threshold = |k: &[u8], p: usize, q: usize, buf: &mut G::Buf| -> u8 {
+        let s = g.post(q as u32, p, buf);
         if s.is_empty() {
             return lose;
         }
@@ -112,8 +118,8 @@ pub fn safety(
     // sets a row to at most its right-hand side, so from the top the iteration stays above the
     // greatest fixed point and ends on it (k only grows, ≤ N: at most N events per row).
     let mut told = crate::memory::zeroed::<u8>(m * points);
-    let mut work: Vec<u32> = Vec::with_capacity(seeds.iter().map(Vec::len).sum());
-    for s in &seeds {
+    let mut work: Vec<u32> = Vec::with_capacity(seeds.iter().map(|(l, _)| l.len()).sum());
+    for (s, _) in &seeds {
         work.extend_from_slice(s);
     }
     drop(seeds);
@@ -130,25 +136,29 @@ pub fn safety(
                  told: &[u8],
                  r0: usize,
                  cur: u8,
-                 cand: u8| {
+                 cand: u8,
+                 buf: &mut G::Buf| {
         if told[r0] == cur {
             work.push(r0 as u32);
         }
         k[r0] = cand;
         if watch && cand == lose - 1 {
             let (p0, q0) = by_points.divmod(r0);
-            for &t in a.post(q0 as u32, p0) {
+            for &t in g.post(q0 as u32, p0, buf) {
                 watched[t as usize] = true;
             }
         }
     };
+    // One buffer for the predecessor list being walked, one for the successor lists read
+    // meanwhile.
+    let (mut pre_buf, mut buf) = (G::Buf::default(), G::Buf::default());
     while let Some(r) = work.pop() {
         let r = r as usize;
         let (old, new) = (told[r], k[r]);
         told[r] = new;
         let (p, q) = by_points.divmod(r);
         // Rows (p, q0) with q ∈ post_p(q0) read k(p, q) through max (adversarial) or min.
-        for &q0 in preds[p].row(q) {
+        for &q0 in g.pre(q as u32, p, &mut pre_buf) {
             let r0 = p * points + q0 as usize;
             let cur = k[r0];
             if cur == lose {
@@ -165,10 +175,19 @@ pub fn safety(
             } else if watch && cur == lose - 1 {
                 continue;
             } else {
-                threshold(&k, p, q0 as usize)
+                threshold(&k, p, q0 as usize, &mut buf)
             };
             if cand > cur {
-                raise(&mut k, &mut work, &mut watched, &told, r0, cur, cand);
+                raise(
+                    &mut k,
+                    &mut work,
+                    &mut watched,
+                    &told,
+                    r0,
+                    cur,
+                    cand,
+                    &mut buf,
+                );
             }
         }
         if old != 0 || (watch && !watched[q]) {
@@ -179,27 +198,37 @@ pub fn safety(
         // exactly the rows at N − 1 (a stay fails iff a successor is at N, and then the row is
         // N − 1 or lost), up to pending events, which recompute them anyway.
         for p2 in (0..m).filter(|&p2| p2 != p) {
-            for &q0 in preds[p2].row(q) {
+            for &q0 in g.pre(q as u32, p2, &mut pre_buf) {
                 let r0 = p2 * points + q0 as usize;
                 let cur = k[r0];
                 if cur == lose || (adversarial && n >= 2 && cur != lose - 1) {
                     continue;
                 }
-                let cand = threshold(&k, p2, q0 as usize);
+                let cand = threshold(&k, p2, q0 as usize, &mut buf);
                 if cand > cur {
-                    raise(&mut k, &mut work, &mut watched, &told, r0, cur, cand);
+                    raise(
+                        &mut k,
+                        &mut work,
+                        &mut watched,
+                        &told,
+                        r0,
+                        cur,
+                        cand,
+                        &mut buf,
+                    );
                 }
             }
         }
     }
-    masks(a, &k, n, semantics)
+    drop((told, watched, work));
+    (masks(g, &k, n, semantics), transitions)
 }
 
 /// The allowed modes of every product state from the thresholds.
-fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
-    let (m, points) = (a.modes(), a.points());
+fn masks<G: Transitions>(g: &G, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
+    let (m, points) = (g.modes(), g.points());
     let lose = n as u8;
-    let mut out = vec![0u8; m * n * points];
+    let mut out = crate::memory::zeroed::<u8>(m * n * points);
     // Planes (p, i) in parallel, and each in fixed blocks: the planes at i = N − 1 do nearly all
     // the work, and blocks let both threads share them.
     out.par_chunks_mut(points)
@@ -207,10 +236,9 @@ fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
         .for_each(|(plane, masks)| {
             let (p, i) = (plane / n, plane % n);
             let row = &k[p * points..(p + 1) * points];
-            masks
-                .par_chunks_mut(BLOCK)
-                .enumerate()
-                .for_each(|(b, block)| {
+            masks.par_chunks_mut(BLOCK).enumerate().for_each_init(
+                G::Buf::default,
+                |buf, (b, block)| {
                     for (j, mask) in block.iter_mut().enumerate() {
                         let q = b * BLOCK + j;
                         if (i as u8) < row[q] {
@@ -220,7 +248,7 @@ fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
                             *mask = 1 << p;
                             continue;
                         }
-                        let s = a.post(q as u32, p);
+                        let s = g.post(q as u32, p, buf);
                         let all_or_any = |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
                             Semantics::Adversarial => {
                                 !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
@@ -247,7 +275,8 @@ fn masks(a: &Abstraction, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
                         }
                         *mask = bits;
                     }
-                });
+                },
+            );
         });
     out
 }

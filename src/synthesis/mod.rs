@@ -123,11 +123,13 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     controller(c, semantics, spec_hash, allowed, steps)
 }
 
-/// Whether [`solve_implicit`] solves this system's game: the safety game of Thm 4.1 (no dwell
-/// time, no target) with at most 8 modes. (The implicit abstraction itself needs affine modes:
-/// `abstraction::implicit::Implicit::new`.)
+/// Whether [`solve_implicit`] solves this system's game: a safety game (no target) with at most
+/// 8 modes, under Thm 4.1 or with a dwell time of fewer than 255 periods (the threshold solver).
+/// (The implicit abstraction itself needs affine modes: `abstraction::implicit::Implicit::new`.)
 pub fn implicit_game(c: &Certified) -> bool {
-    c.reach.is_none() && c.dwell_steps.is_none() && (1..=8).contains(&c.modes.len())
+    c.reach.is_none()
+        && c.dwell_steps.is_none_or(|n| (1..255).contains(&n))
+        && (1..=8).contains(&c.modes.len())
 }
 
 /// [`solve`] on the implicit abstraction (for systems where [`implicit_game`] holds): the same
@@ -141,13 +143,23 @@ pub fn solve_implicit(
 ) -> (Controller, u64) {
     assert!(
         implicit_game(c),
-        "solve_implicit: a safety game without dwell time"
+        "solve_implicit: a safety game, m ≤ 8, N < 255"
     );
     let safe = implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
-    let solved = implicit::safety(imp, &safe, semantics);
+    let (masks, transitions) = match c.dwell_steps {
+        None => {
+            let solved = implicit::safety(imp, &safe, semantics);
+            (solved.masks, solved.transitions)
+        }
+        Some(n) => {
+            // The threshold solver reads a byte per point for safe ∖ avoid.
+            let safe: Vec<bool> = (0..imp.points()).map(|q| safe.get(q)).collect();
+            dwell::safety(imp, &safe, n as usize, semantics)
+        }
+    };
     (
-        controller(c, semantics, spec_hash, solved.masks, None),
-        solved.transitions,
+        controller(c, semantics, spec_hash, masks, None),
+        transitions,
     )
 }
 
@@ -197,7 +209,13 @@ fn safety_masks(
             let arena = PlainArena::new(a, preds);
             arena.pack(&safety(&arena, safe, semantics))
         }
-        Some(n) if a.modes() <= 8 && n < 255 => dwell::safety(a, preds, safe, n, semantics),
+        Some(n) if a.modes() <= 8 && n < 255 => {
+            let stored = crate::abstraction::Stored {
+                abstraction: a,
+                preds,
+            };
+            dwell::safety(&stored, safe, n, semantics).0
+        }
         Some(n) => {
             let arena = DwellArena::new(a, preds, n);
             arena.pack(&safety(&arena, safe, semantics))

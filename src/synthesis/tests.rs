@@ -348,7 +348,16 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
         .into_iter()
         .map(|sem| {
             let product = arena.pack(&safety(&arena, &safe, sem));
-            let thresholds = dwell::safety(&a, &preds, &safe, n, sem);
+            let thresholds = dwell::safety(
+                &crate::abstraction::Stored {
+                    abstraction: &a,
+                    preds: &preds,
+                },
+                &safe,
+                n,
+                sem,
+            )
+            .0;
             assert_eq!(thresholds, product, "N={n} {sem:?}");
             let winning = product.iter().filter(|&&m| m != 0).count();
             assert!(winning > 0, "N={n} {sem:?}: nothing winning");
