@@ -177,11 +177,21 @@ pub fn synthesize(
     max_memory: u128,
     on_stage: &mut dyn FnMut(&'static str),
 ) -> Result<Synthesis, Vec<Error>> {
-    synthesize_with(src, semantics, max_memory, Graph::Auto, &|_| 0, on_stage)
+    let meter = crate::progress::Meter::default();
+    synthesize_with(
+        src,
+        semantics,
+        max_memory,
+        Graph::Auto,
+        &|_| 0,
+        on_stage,
+        &meter,
+    )
 }
 
 /// [`synthesize`], with `artifacts(certified)` bytes more counted against `max_memory` (what
-/// writing the requested artifacts will need, `emit::memory_estimate`).
+/// writing the requested artifacts will need, `emit::memory_estimate`), the abstraction chosen
+/// by `graph`, and the long stages' progress counted on `meter` (for a progress bar).
 pub fn synthesize_with(
     src: &str,
     semantics: Option<ast::Semantics>,
@@ -189,6 +199,7 @@ pub fn synthesize_with(
     graph: Graph,
     artifacts: &dyn Fn(&Certified) -> u128,
     on_stage: &mut dyn FnMut(&'static str),
+    meter: &crate::progress::Meter,
 ) -> Result<Synthesis, Vec<Error>> {
     use std::time::Instant;
     let mut stage_seconds = Vec::new();
@@ -234,7 +245,7 @@ pub fn synthesize_with(
         let imp = crate::abstraction::implicit::Implicit::new(&certified)
             .expect("plan checked that the implicit abstraction applies");
         let (controller, transitions) =
-            crate::synthesis::solve_implicit(&certified, &imp, semantics, hash);
+            crate::synthesis::solve_implicit(&certified, &imp, semantics, hash, meter);
         stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
         return Ok(Synthesis {
             transitions: transitions as usize,
@@ -248,7 +259,7 @@ pub fn synthesize_with(
     }
     on_stage("abstract");
     let t = Instant::now();
-    let abstraction = crate::abstraction::build(&certified);
+    let abstraction = crate::abstraction::build_metered(&certified, meter);
     stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
     on_stage("solve");
     let t = Instant::now();

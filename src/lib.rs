@@ -35,6 +35,7 @@ pub mod memory;
 pub mod model;
 pub mod numfmt;
 pub mod ode;
+pub mod progress;
 pub mod report;
 pub mod simulate;
 pub mod syntax;

@@ -57,9 +57,37 @@ fn same_controllers(text: &str, what: &str) -> bool {
     }
     for sem in [Semantics::Adversarial, Semantics::Choice] {
         let run = |g: Graph| {
-            let s = driver::synthesize_with(text, Some(sem), u128::MAX, g, &|_| 0, &mut |_| {})
-                .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+            let meter = swc::progress::Meter::default();
+            let s =
+                driver::synthesize_with(text, Some(sem), u128::MAX, g, &|_| 0, &mut |_| {}, &meter)
+                    .unwrap_or_else(|e| panic!("{what}: {e:?}"));
             assert_eq!(s.implicit, g == Graph::Implicit, "{what}");
+            // The progress meter ends on the game's last phase: with a dwell time the
+            // controller's states, all of them; else the lost states, every safe point that
+            // did not win.
+            let (phase, done, total) = meter.read();
+            match (g, c.dwell_steps) {
+                (Graph::Implicit, Some(_)) => {
+                    assert_eq!((phase, done), ("controller: states", total), "{what}");
+                    assert_eq!(total as usize, s.controller.states(), "{what}");
+                }
+                (Graph::Implicit, None) => {
+                    assert_eq!(phase, "worklist: states lost", "{what}");
+                    let safe = swc::synthesis::implicit::points_in(
+                        &s.controller.shape,
+                        &s.controller.lo,
+                        &c.safe,
+                        &c.avoid,
+                    );
+                    let safe = (0..s.controller.points()).filter(|&q| safe.get(q)).count();
+                    assert_eq!(
+                        done as usize,
+                        safe - s.controller.winning_states(),
+                        "{what}"
+                    );
+                }
+                _ => assert_eq!(phase, "rows", "{what}"),
+            }
             swc::emit::bin::encode(&s.controller)
         };
         let (stored, implicit) = (run(Graph::Stored), run(Graph::Implicit));

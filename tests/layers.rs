@@ -11,6 +11,7 @@ const RANKS: &[(&str, u32)] = &[
     ("interval", 0),
     ("memory", 0),
     ("numfmt", 0),
+    ("progress", 0),
     ("vocab", 0),
     ("diag", 1),
     ("syntax", 2),

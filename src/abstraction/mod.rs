@@ -275,6 +275,11 @@ impl Transitions for Stored<'_> {
 /// into its slice of the mode's `ends` (first touched there, spread over the threads) and
 /// returns its block's lists, which stay the table's storage.
 pub fn build(c: &Certified) -> Abstraction {
+    build_metered(c, &crate::progress::Meter::default())
+}
+
+/// [`build`], advancing `meter` by the rows computed (points × modes in all).
+pub fn build_metered(c: &Certified, meter: &crate::progress::Meter) -> Abstraction {
     let shape = c.lattice.shape();
     let lo = c.lattice.lo.clone();
     let points: usize = shape.iter().product::<u64>() as usize;
@@ -316,12 +321,15 @@ pub fn build(c: &Certified) -> Abstraction {
                 .map(move |(b, slice)| (p, b, slice))
         })
         .collect();
+    meter.start("rows", (points * geometries.len()) as u64);
     let blocks: Vec<Vec<u32>> = items
         .into_par_iter()
         .map(|(p, b, slice)| {
             let start = b * CHUNK;
             let ends = &mut slice[1..];
-            geometries[p].rows(start..start + ends.len(), ends)
+            let rows = geometries[p].rows(start..start + ends.len(), ends);
+            meter.add(ends.len() as u64);
+            rows
         })
         .collect();
     let mut blocks = blocks.into_iter();

@@ -39,6 +39,7 @@ pub fn safety<G: Transitions>(
     safe: &[bool],
     n: usize,
     semantics: Semantics,
+    meter: &crate::progress::Meter,
 ) -> (Vec<u8>, u64) {
     let (m, points) = (g.modes(), g.points());
     assert!(
@@ -49,6 +50,7 @@ pub fn safety<G: Transitions>(
     // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
     // other row starts at 0 (everything winning: the top of the lattice) and only grows.
     let mut k = crate::memory::zeroed::<u8>(m * points);
+    meter.start("sweep: rows", (m * points) as u64);
     // In parallel over fixed blocks of rows, each listing its lost rows (the first events) in
     // index order.
     let seeds: Vec<(Vec<u32>, u64)> = k
@@ -76,6 +78,7 @@ pub fn safety<G: Transitions>(
                     (p, q) = (p + 1, 0);
                 }
             }
+            meter.add(block.len() as u64);
             (lost, transitions)
         })
         .collect();
@@ -152,7 +155,13 @@ pub fn safety<G: Transitions>(
     // One buffer for the predecessor list being walked, one for the successor lists read
     // meanwhile.
     let (mut pre_buf, mut buf) = (G::Buf::default(), G::Buf::default());
+    meter.start("threshold events", 0);
+    let mut events = 0u64;
     while let Some(r) = work.pop() {
+        events += 1;
+        if events % 65536 == 0 {
+            meter.add(65536);
+        }
         let r = r as usize;
         let (old, new) = (told[r], k[r]);
         told[r] = new;
@@ -221,11 +230,18 @@ pub fn safety<G: Transitions>(
         }
     }
     drop((told, watched, work));
-    (masks(g, &k, n, semantics), transitions)
+    meter.start("controller: states", (m * n * points) as u64);
+    (masks(g, &k, n, semantics, meter), transitions)
 }
 
 /// The allowed modes of every product state from the thresholds.
-fn masks<G: Transitions>(g: &G, k: &[u8], n: usize, semantics: Semantics) -> Vec<u8> {
+fn masks<G: Transitions>(
+    g: &G,
+    k: &[u8],
+    n: usize,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+) -> Vec<u8> {
     let (m, points) = (g.modes(), g.points());
     let lose = n as u8;
     let mut out = crate::memory::zeroed::<u8>(m * n * points);
@@ -275,6 +291,7 @@ fn masks<G: Transitions>(g: &G, k: &[u8], n: usize, semantics: Semantics) -> Vec
                         }
                         *mask = bits;
                     }
+                    meter.add(block.len() as u64);
                 },
             );
         });

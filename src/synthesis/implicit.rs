@@ -137,12 +137,18 @@ pub struct Solved {
 }
 
 /// The allowed-mode masks of the most permissive safety controller (m ≤ 8).
-pub fn safety(imp: &Implicit, safe: &Bits, semantics: Semantics) -> Solved {
+pub fn safety(
+    imp: &Implicit,
+    safe: &Bits,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+) -> Solved {
     let m = imp.modes();
     assert!((1..=8).contains(&m), "implicit::safety: 1 to 8 modes");
     let choice = semantics == Semantics::Choice;
     let points = imp.points();
     let mut mask = crate::memory::zeroed::<u8>(points);
+    meter.start("sweep: points", points as u64);
     let swept: Vec<(Vec<u32>, u64)> = mask
         .par_chunks_mut(CHUNK)
         .enumerate()
@@ -185,6 +191,7 @@ pub fn safety(imp: &Implicit, safe: &Bits, semantics: Semantics) -> Solved {
                 }
                 i = j;
             }
+            meter.add(out.len() as u64);
             (lost, transitions)
         })
         .collect();
@@ -237,6 +244,8 @@ pub fn safety(imp: &Implicit, safe: &Bits, semantics: Semantics) -> Solved {
     // A level is a list of at most `limit` states plus, past that, a bit per point (so that
     // a level never needs more than points/16 + points/8 bytes: the memory estimate's bound).
     let limit = (points / 64).max(PARALLEL_LEVEL);
+    meter.start("worklist: states lost", 0);
+    meter.add(frontier.len() as u64);
     let mut level = Level {
         list: frontier,
         bits: None,
@@ -297,6 +306,7 @@ pub fn safety(imp: &Implicit, safe: &Bits, semantics: Semantics) -> Solved {
                 list.extend_from_slice(&part);
             }
         }
+        meter.add(listed.load(Ordering::Relaxed) as u64);
         level = Level {
             list,
             bits: spill.into_inner(),

@@ -140,6 +140,7 @@ pub fn solve_implicit(
     imp: &crate::abstraction::implicit::Implicit,
     semantics: Semantics,
     spec_hash: u64,
+    meter: &crate::progress::Meter,
 ) -> (Controller, u64) {
     assert!(
         implicit_game(c),
@@ -148,13 +149,13 @@ pub fn solve_implicit(
     let safe = implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
     let (masks, transitions) = match c.dwell_steps {
         None => {
-            let solved = implicit::safety(imp, &safe, semantics);
+            let solved = implicit::safety(imp, &safe, semantics, meter);
             (solved.masks, solved.transitions)
         }
         Some(n) => {
             // The threshold solver reads a byte per point for safe ∖ avoid.
             let safe: Vec<bool> = (0..imp.points()).map(|q| safe.get(q)).collect();
-            dwell::safety(imp, &safe, n as usize, semantics)
+            dwell::safety(imp, &safe, n as usize, semantics, meter)
         }
     };
     (
@@ -214,7 +215,7 @@ fn safety_masks(
                 abstraction: a,
                 preds,
             };
-            dwell::safety(&stored, safe, n, semantics).0
+            dwell::safety(&stored, safe, n, semantics, &Default::default()).0
         }
         Some(n) => {
             let arena = DwellArena::new(a, preds, n);

@@ -356,6 +356,7 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
                 &safe,
                 n,
                 sem,
+                &Default::default(),
             )
             .0;
             assert_eq!(thresholds, product, "N={n} {sem:?}");
