@@ -1084,7 +1084,7 @@ impl Error {
                     Some(if dwell.is_some() {
                         "choose a shorter dwell time (the states are lattice points × modes × N) or a coarser lattice (a larger η or ε)".into()
                     } else {
-                        "choose a coarser lattice (a larger η or ε) or a smaller domain".into()
+                        "choose a coarser lattice (a larger η or ε) or a smaller domain (past this many states only the implicit abstraction numbers them, and it solves affine safety games without dwell time, no targets)".into()
                     }),
                 )
             }

@@ -68,9 +68,29 @@ pub fn lower(src: &str) -> Result<System, Vec<Error>> {
     model::lower(&parse(src)?)
 }
 
-/// Stages 1–3: everything `swc check` does.
+/// Stages 1–3: everything `swc check` does. Past 2³² − 1 symbolic states only the implicit
+/// abstraction's safety game of Thm 4.1 can number the states (in 64 bits); anything else is
+/// refused here, so that `check` accepts exactly what `synth` can build.
 pub fn check(src: &str) -> Result<Certified, Vec<Error>> {
-    certify::check(lower(src)?)
+    let c = certify::check(lower(src)?)?;
+    if c.symbolic_states > certify::MAX_SYMBOLIC_STATES && !wide_implicit(&c) {
+        return Err(vec![Error::TooManyStates {
+            at: c.system.precision.span,
+            dwell: c.system.dwell.map(|d| d.span),
+            states: c.symbolic_states,
+            points: c.lattice_points,
+            limit: certify::MAX_SYMBOLIC_STATES,
+        }]);
+    }
+    Ok(c)
+}
+
+/// Whether the implicit abstraction solves `c` with 64-bit point numbers: affine modes, the
+/// safety game of Thm 4.1 (no dwell time: the threshold game's rows are u32).
+fn wide_implicit(c: &Certified) -> bool {
+    crate::synthesis::implicit_game(c)
+        && c.dwell_steps.is_none()
+        && crate::abstraction::implicit::Implicit::new(c).is_ok()
 }
 
 /// Runs `f` on a thread with a large stack: the recursive stages are bounded by
@@ -134,7 +154,11 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
             )),
         }
     };
+    let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
     let implicit = match (choice, &why_not) {
+        // (`check` refused a wide spec the implicit abstraction does not solve, and
+        // `synthesize_with` a wide one forced onto the stored tables.)
+        (Graph::Auto, None) if wide => true,
         (Graph::Stored, _) => false,
         (Graph::Implicit, Some(why)) => return Err(why.clone()),
         (Graph::Implicit, None) => true,
@@ -207,6 +231,15 @@ pub fn synthesize_with(
     let t = Instant::now();
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
+    if graph == Graph::Stored && certified.symbolic_states > certify::MAX_SYMBOLIC_STATES {
+        return Err(vec![Error::TooManyStates {
+            at: certified.system.precision.span,
+            dwell: certified.system.dwell.map(|d| d.span),
+            states: certified.symbolic_states,
+            points: certified.lattice_points,
+            limit: certify::MAX_SYMBOLIC_STATES,
+        }]);
+    }
     let plan = plan(&certified, graph, max_memory).map_err(|why| {
         vec![Error::ImplicitInapplicable {
             at: certified.system.precision.span,

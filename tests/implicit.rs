@@ -18,24 +18,41 @@ fn same_graph(text: &str, what: &str) -> usize {
     let imp = Implicit::new(&c).unwrap_or_else(|e| panic!("{what}: {e:?}"));
     let a = abstraction::build(&c);
     let mut s = Scratch::default();
-    let mut row = Vec::new();
+    let (mut row, mut wide) = (Vec::<u32>::new(), Vec::<u64>::new());
     for p in 0..a.modes() {
         let preds = a.posts[p].transpose(a.points());
         for q in 0..a.points() {
             row.clear();
-            imp.post(q as u32, p, &mut s, &mut row);
+            imp.post(q as u64, p, &mut s, &mut row);
             assert_eq!(
                 row,
                 a.post(q as u32, p),
                 "{what}: successors of {q} under mode {p}"
             );
             row.clear();
-            imp.pre(q as u32, p, &mut s, &mut row);
+            imp.pre(q as u64, p, &mut s, &mut row);
             assert_eq!(
                 row,
                 preds.row(q),
                 "{what}: predecessors of {q} under mode {p}"
             );
+            // The 64-bit numbering (past 2³² points) lists the same points.
+            if q % 7 == 0 {
+                wide.clear();
+                imp.pre(q as u64, p, &mut s, &mut wide);
+                assert!(
+                    wide.iter().map(|&x| x as u32).eq(row.iter().copied()),
+                    "{what}: u64 predecessors of {q}"
+                );
+                wide.clear();
+                imp.post(q as u64, p, &mut s, &mut wide);
+                assert!(
+                    wide.iter()
+                        .map(|&x| x as u32)
+                        .eq(a.post(q as u32, p).iter().copied()),
+                    "{what}: u64 successors of {q}"
+                );
+            }
         }
     }
     a.transitions()
@@ -286,4 +303,52 @@ fn random_affine_specs_have_identical_graphs() {
         compared += 1;
     }
     assert!(compared >= 30, "only {compared} random specs were accepted");
+}
+
+/// Past 2³² − 1 states (issue 11): heater3 at η = 0.0015 has 5.2·10⁹ points; `check` accepts it
+/// for the implicit abstraction (64-bit point numbers), a target or the stored tables are
+/// refused by name before anything is allocated. (Synthesizing it takes minutes and 7.3 GiB:
+/// `bench/scale.py --big`.)
+#[test]
+fn past_two_to_the_32_states() {
+    let wide = common::spec("heater3.sw").replace("eta = 0.025", "eta = 0.0015");
+    let c = driver::check(&wide).unwrap_or_else(|e| panic!("{e:?}"));
+    assert!(
+        c.symbolic_states > u32::MAX as u128,
+        "{}",
+        c.symbolic_states
+    );
+    let plan = driver::plan(&c, Graph::Auto, u128::MAX).unwrap();
+    assert!(plan.implicit);
+    assert!(
+        plan.estimate < 8 << 30 && plan.estimate > c.lattice_points,
+        "{plan:?}"
+    );
+    let code = |e: &[swc::diag::Error]| e[0].describe().code.to_string();
+    let stored = driver::synthesize_with(
+        &wide,
+        None,
+        u128::MAX,
+        Graph::Stored,
+        &|_| 0,
+        &mut |_| {},
+        &Default::default(),
+    );
+    assert_eq!(
+        code(&stored.err().unwrap_or_else(|| panic!("accepted"))),
+        "swc::lattice::too_many_states"
+    );
+    let target = wide.replace(
+        "safe   [20, 22]",
+        "reach [20.5, 21.5] x [20.5, 21.5] x [20.5, 21.5]\nsafe   [20, 22]",
+    );
+    assert_ne!(target, wide);
+    assert_eq!(
+        code(
+            &driver::check(&target)
+                .err()
+                .unwrap_or_else(|| panic!("accepted"))
+        ),
+        "swc::lattice::too_many_states"
+    );
 }

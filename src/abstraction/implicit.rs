@@ -17,7 +17,7 @@
 //!
 //! Predecessors and successors come out in increasing flat order, as the stored tables hold them.
 
-use super::{Geometry, Transitions};
+use super::{Flat, Geometry, Transitions};
 use crate::certify::Certified;
 
 /// Why a system has no implicit abstraction (the stored tables are used instead).
@@ -167,10 +167,10 @@ impl Implicit {
     }
 
     /// Appends the successors of point `q` under mode `p`, increasing: the stored table's row.
-    pub fn post(&self, q: u32, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+    pub fn post<I: Flat>(&self, q: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
         s.fit(n);
-        self.digits(q as u64, &mut s.digit);
+        self.digits(q, &mut s.digit);
         let g = &self.forward[p];
         g.affine_post(&s.digit, &mut s.x, &mut s.post);
         g.successors(&s.post, &mut s.from, &mut s.to, &mut s.k, out);
@@ -179,16 +179,21 @@ impl Implicit {
     /// The concatenated successor lists of the points in `range` under mode `p`, with the end of
     /// each point's list in `ends`: the stored build's own routine ([`Geometry::rows`]), for
     /// sweeps over consecutive points.
-    pub fn rows(&self, p: usize, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
+    pub fn rows<I: Flat>(
+        &self,
+        p: usize,
+        range: std::ops::Range<usize>,
+        ends: &mut [u32],
+    ) -> Vec<I> {
         self.forward[p].rows(range, ends)
     }
 
     /// Appends the predecessors of point `t` under mode `p` (every q with t among the successors
     /// of (q, p)), increasing.
-    pub fn pre(&self, t: u32, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+    pub fn pre<I: Flat>(&self, t: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
         s.fit(n);
-        self.digits(t as u64, &mut s.digit);
+        self.digits(t, &mut s.digit);
         let g = &self.forward[p];
         let b = &self.backward[p];
         // w = x_t − ψ, z = Qᵀ w.
@@ -213,7 +218,7 @@ impl Implicit {
 
     /// Enumerates axis `j` given the (absolute) indices `s.k[j + 1..]` and their residual sum
     /// of squares `s.sums[j + 1]`.
-    fn level(&self, j: usize, p: usize, s: &mut Scratch, out: &mut Vec<u32>) {
+    fn level<I: Flat>(&self, j: usize, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
         let b = &self.backward[p];
         let rest = b.radius2 - s.sums[j + 1];
@@ -255,7 +260,14 @@ impl Implicit {
     /// first partial sum ψ_i + Φ_i0·x_0 from the table `first`, then the products Φ_ij·x_j of the
     /// line, which do not depend on k_0 — and the distance as [`Geometry::emits`] computes it
     /// (which decides when the distance passes: it also checks the candidate bounds).
-    fn confirm_line(&self, p: usize, first: i64, last: i64, s: &mut Scratch, out: &mut Vec<u32>) {
+    fn confirm_line<I: Flat>(
+        &self,
+        p: usize,
+        first: i64,
+        last: i64,
+        s: &mut Scratch,
+        out: &mut Vec<I>,
+    ) {
         let n = self.shape.len();
         let g = &self.forward[p];
         let mut base = 0u64;
@@ -283,7 +295,7 @@ impl Implicit {
                 d2 += d * d;
             }
             if d2 <= eta2 && g.emits(&s.post, &s.to) {
-                out.push((base + d0 as u64) as u32);
+                out.push(I::from_u64(base + d0 as u64));
             }
         }
     }
@@ -302,13 +314,13 @@ impl Transitions for Implicit {
 
     fn post<'a>(&'a self, q: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
         buf.1.clear();
-        Implicit::post(self, q, p, &mut buf.0, &mut buf.1);
+        Implicit::post(self, q as u64, p, &mut buf.0, &mut buf.1);
         &buf.1
     }
 
     fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
         buf.1.clear();
-        Implicit::pre(self, t, p, &mut buf.0, &mut buf.1);
+        Implicit::pre(self, t as u64, p, &mut buf.0, &mut buf.1);
         &buf.1
     }
 }

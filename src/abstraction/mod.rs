@@ -21,6 +21,38 @@ use crate::certify::Certified;
 use crate::lattice::MAX_INDEX;
 use rayon::prelude::*;
 
+/// A flat point index: `u32` in the stored tables (and wherever the points fit it), `u64` on the
+/// implicit path past 2³² points. The code that lists successors is generic over it, so both
+/// widths run the same float operations.
+pub trait Flat: Copy + Send + Sync + std::fmt::Debug + PartialEq + 'static {
+    fn from_u64(x: u64) -> Self;
+    fn get(self) -> usize;
+}
+
+impl Flat for u32 {
+    #[inline]
+    fn from_u64(x: u64) -> u32 {
+        x as u32
+    }
+
+    #[inline]
+    fn get(self) -> usize {
+        self as usize
+    }
+}
+
+impl Flat for u64 {
+    #[inline]
+    fn from_u64(x: u64) -> u64 {
+        x
+    }
+
+    #[inline]
+    fn get(self) -> usize {
+        self as usize
+    }
+}
+
 /// A compressed sparse row table: row r is `targets[offsets[r]..offsets[r + 1]]`.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct Csr {
@@ -424,7 +456,7 @@ impl<'a> Geometry<'a> {
 
     /// The concatenated successor lists of the points in `range`, with the end of each point's
     /// list written to `ends` (one per point of the range).
-    fn rows(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
+    fn rows<I: Flat>(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<I> {
         let n = self.shape.len();
         if n == 2 && self.taylor.is_none() {
             return self.rows_2d(range, ends);
@@ -475,7 +507,7 @@ impl<'a> Geometry<'a> {
     /// [`Geometry::rows`] for n = 2, unrolled. It performs the same floating-point operations in
     /// the same order as the general path (same post, same squared distance), so the two give
     /// identical tables (a test checks it).
-    fn rows_2d(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<u32> {
+    fn rows_2d<I: Flat>(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<I> {
         let mut succ = Vec::with_capacity(range.len() * 2);
         let (h, eta) = (self.h, self.eta);
         let (inv_h, eta2) = (1.0 / h, eta * eta);
@@ -520,7 +552,7 @@ impl<'a> Geometry<'a> {
                     while k0 <= to0 {
                         let e0 = y0 - xs0[k0 as usize];
                         if e0 * e0 + e1s <= eta2 {
-                            succ.push((k0 + base) as u32);
+                            succ.push(I::from_u64((k0 + base) as u64));
                         }
                         k0 += 1;
                     }
@@ -576,13 +608,13 @@ impl<'a> Geometry<'a> {
     }
 
     /// Appends, in increasing flat order, every lattice point of the domain within η of `post`.
-    pub(crate) fn successors(
+    pub(crate) fn successors<I: Flat>(
         &self,
         post: &[f64],
         from: &mut [i64],
         to: &mut [i64],
         k: &mut [i64],
-        out: &mut Vec<u32>,
+        out: &mut Vec<I>,
     ) {
         let n = self.shape.len();
         let (eta, h) = (self.eta, self.h);
@@ -621,7 +653,7 @@ impl<'a> Geometry<'a> {
                 stride *= self.shape[i];
             }
             if d2 <= eta2 {
-                out.push(flat as u32);
+                out.push(I::from_u64(flat));
             }
             let mut i = 0;
             loop {
@@ -695,7 +727,7 @@ mod tests {
                 );
                 let points = shape.iter().product::<u64>() as usize;
                 // The general path, forced by calling it directly.
-                let mut general = (Vec::new(), Vec::new());
+                let mut general = (Vec::new(), Vec::<u32>::new());
                 let n = 2;
                 let (mut x, mut post) = (vec![0.0; n], vec![0.0; n]);
                 let (mut from, mut to, mut k) = (vec![0; n], vec![0; n], vec![0; n]);
@@ -725,11 +757,14 @@ mod tests {
                         .collect()
                 };
                 let mut ends = vec![0u32; points];
-                assert_eq!(g.rows_2d(0..points, &mut ends), general.1, "{name}");
+                assert_eq!(g.rows_2d::<u32>(0..points, &mut ends), general.1, "{name}");
                 assert_eq!(ends, cumulative(&general.0), "{name}");
                 let mut ends = vec![0u32; points - 7];
                 let skip: usize = general.0[..7].iter().map(|c| *c as usize).sum();
-                assert_eq!(g.rows_2d(7..points, &mut ends), general.1[skip..].to_vec());
+                assert_eq!(
+                    g.rows_2d::<u32>(7..points, &mut ends),
+                    general.1[skip..].to_vec()
+                );
                 assert_eq!(ends, cumulative(&general.0[7..]), "{name}");
             }
         }

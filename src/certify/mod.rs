@@ -161,7 +161,10 @@ pub struct Certified {
     pub region: Option<nonlinear::Region>,
 }
 
-/// The most symbolic states an abstraction may have: every index is a u32 (2³² − 1).
+/// The most symbolic states an abstraction may have where its indices are u32 (2³² − 1): the
+/// stored tables, the dwell-time and target games. Only the implicit abstraction's safety game
+/// of Thm 4.1 numbers points in 64 bits past it (`driver::check` enforces the limit, since only
+/// it knows which abstraction applies).
 pub const MAX_SYMBOLIC_STATES: u128 = (1 << 32) - 1;
 
 /// Checks the theorem conditions and derives the abstraction's parameters.
@@ -339,17 +342,6 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         None => lattice_points,
         Some(n) => lattice_points * system.modes.len() as u128 * n as u128,
     };
-    // Every index of the abstraction and the games is a u32: refused here, by `check`, so that
-    // `check` accepts exactly what `synth` can build.
-    if symbolic_states > MAX_SYMBOLIC_STATES {
-        return Err(vec![Error::TooManyStates {
-            at: system.precision.span,
-            dwell: system.dwell.map(|d| d.span),
-            states: symbolic_states,
-            points: lattice_points,
-            limit: MAX_SYMBOLIC_STATES,
-        }]);
-    }
     let memory_estimate = memory_estimate(
         lattice_points,
         system.modes.len(),

@@ -19,6 +19,7 @@
 //! not depend on the order in which a level is processed, so the masks are identical for any
 //! thread count (the levels are shared between threads with atomic bit clears).
 
+use crate::abstraction::Flat;
 use crate::abstraction::implicit::{Implicit, Scratch};
 use crate::lattice::IndexBox;
 use crate::vocab::Semantics;
@@ -92,12 +93,12 @@ pub fn points_in(shape: &[u64], lo: &[i64], inside: &[IndexBox], outside: &[Inde
 }
 
 /// The states of one level of the worklist: a bounded list, and a bit per point past it.
-struct Level {
-    list: Vec<u32>,
+struct Level<I> {
+    list: Vec<I>,
     bits: Option<Vec<AtomicU64>>,
 }
 
-impl Level {
+impl<I> Level<I> {
     fn is_empty(&self) -> bool {
         self.list.is_empty() && self.bits.is_none()
     }
@@ -105,16 +106,16 @@ impl Level {
 
 /// Where a work item puts the states that join the next level: its own list while the level's
 /// lists hold fewer than `limit` states, then the level's bit array (allocated on first use).
-struct Sink<'a> {
-    part: Vec<u32>,
+struct Sink<'a, I> {
+    part: Vec<I>,
     listed: &'a AtomicUsize,
     limit: usize,
     spill: &'a OnceLock<Vec<AtomicU64>>,
     points: usize,
 }
 
-impl Sink<'_> {
-    fn push(&mut self, q: u32) {
+impl<I: Flat> Sink<'_, I> {
+    fn push(&mut self, q: I) {
         if self.listed.fetch_add(1, Ordering::Relaxed) < self.limit {
             self.part.push(q);
         } else {
@@ -124,7 +125,7 @@ impl Sink<'_> {
                     .map(AtomicU64::new)
                     .collect()
             });
-            bits[q as usize >> 6].fetch_or(1 << (q & 63), Ordering::Relaxed);
+            bits[q.get() >> 6].fetch_or(1 << (q.get() & 63), Ordering::Relaxed);
         }
     }
 }
@@ -136,8 +137,22 @@ pub struct Solved {
     pub transitions: u64,
 }
 
-/// The allowed-mode masks of the most permissive safety controller (m ≤ 8).
+/// The allowed-mode masks of the most permissive safety controller (m ≤ 8). Points are
+/// numbered in u32 where they fit, else in u64 (the lists then take twice the bytes).
 pub fn safety(
+    imp: &Implicit,
+    safe: &Bits,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+) -> Solved {
+    if imp.points() <= u32::MAX as usize {
+        safety_in::<u32>(imp, safe, semantics, meter)
+    } else {
+        safety_in::<u64>(imp, safe, semantics, meter)
+    }
+}
+
+fn safety_in<I: Flat>(
     imp: &Implicit,
     safe: &Bits,
     semantics: Semantics,
@@ -149,7 +164,7 @@ pub fn safety(
     let points = imp.points();
     let mut mask = crate::memory::zeroed::<u8>(points);
     meter.start("sweep: points", points as u64);
-    let swept: Vec<(Vec<u32>, u64)> = mask
+    let swept: Vec<(Vec<I>, u64)> = mask
         .par_chunks_mut(CHUNK)
         .enumerate()
         .map_init(Vec::new, |ends, (c, out)| {
@@ -170,23 +185,23 @@ pub fn safety(
                 }
                 ends.resize(j - i, 0);
                 for p in 0..m {
-                    let list = imp.rows(p, start + i..start + j, ends);
+                    let list = imp.rows::<I>(p, start + i..start + j, ends);
                     transitions += list.len() as u64;
                     let mut from = 0usize;
                     for (x, &end) in out[i..j].iter_mut().zip(ends.iter()) {
                         let row = &list[from..end as usize];
                         from = end as usize;
                         let ok = if choice {
-                            row.iter().any(|&t| safe.get(t as usize))
+                            row.iter().any(|&t| safe.get(t.get()))
                         } else {
-                            !row.is_empty() && row.iter().all(|&t| safe.get(t as usize))
+                            !row.is_empty() && row.iter().all(|&t| safe.get(t.get()))
                         };
                         *x |= (ok as u8) << p;
                     }
                 }
                 for (k, x) in out[i..j].iter().enumerate() {
                     if *x == 0 {
-                        lost.push((start + i + k) as u32);
+                        lost.push(I::from_u64((start + i + k) as u64));
                     }
                 }
                 i = j;
@@ -196,35 +211,35 @@ pub fn safety(
         })
         .collect();
     let transitions = swept.iter().map(|(_, t)| t).sum();
-    let mut frontier: Vec<u32> = Vec::with_capacity(swept.iter().map(|(l, _)| l.len()).sum());
+    let mut frontier: Vec<I> = Vec::with_capacity(swept.iter().map(|(l, _)| l.len()).sum());
     for (l, _) in &swept {
         frontier.extend_from_slice(l);
     }
     drop(swept);
     let mask: Vec<AtomicU8> = mask.into_iter().map(AtomicU8::new).collect();
     // t left W: visit its predecessors. `parallel` selects atomic read-modify-writes.
-    let clear = |t: u32,
+    let clear = |t: I,
                  parallel: bool,
                  s: &mut Scratch,
-                 pre: &mut Vec<u32>,
-                 row: &mut Vec<u32>,
-                 out: &mut Sink| {
+                 pre: &mut Vec<I>,
+                 row: &mut Vec<I>,
+                 out: &mut Sink<I>| {
         for p in 0..m {
             let bit = 1u8 << p;
             pre.clear();
-            imp.pre(t, p, s, pre);
+            imp.pre(t.get() as u64, p, s, pre);
             for &q in pre.iter() {
-                let cell = &mask[q as usize];
+                let cell = &mask[q.get()];
                 let g = cell.load(Ordering::Relaxed);
                 if g & bit == 0 {
                     continue;
                 }
                 if choice {
                     row.clear();
-                    imp.post(q, p, s, row);
+                    imp.post(q.get() as u64, p, s, row);
                     if row
                         .iter()
-                        .any(|&u| mask[u as usize].load(Ordering::Relaxed) != 0)
+                        .any(|&u| mask[u.get()].load(Ordering::Relaxed) != 0)
                     {
                         continue;
                     }
@@ -270,7 +285,7 @@ pub fn safety(
             list = out.part;
         } else {
             let init = || (Scratch::default(), Vec::new(), Vec::new());
-            let mut parts: Vec<Vec<u32>> = level
+            let mut parts: Vec<Vec<I>> = level
                 .list
                 .par_chunks(LEVEL_BLOCK)
                 .map_init(init, |(s, pre, row), ts| {
@@ -293,7 +308,7 @@ pub fn safety(
                                     let t = (c * (LEVEL_BLOCK / 64) + w) * 64
                                         + x.trailing_zeros() as usize;
                                     x &= x - 1;
-                                    clear(t as u32, true, s, pre, row, &mut out);
+                                    clear(I::from_u64(t as u64), true, s, pre, row, &mut out);
                                 }
                             }
                             out.part
@@ -315,5 +330,35 @@ pub fn safety(
     Solved {
         masks: mask.into_iter().map(AtomicU8::into_inner).collect(),
         transitions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 64-bit numbering (used past 2³² points) gives the masks of the 32-bit one, both
+    /// semantics, on the 3-D example and the coarse boost converter.
+    #[test]
+    fn wide_numbering_gives_the_same_masks() {
+        for name in ["heater3.sw", "boost_coarse.sw"] {
+            let text =
+                std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR")))
+                    .unwrap();
+            let c = crate::driver::check(&text).unwrap();
+            let imp = Implicit::new(&c).unwrap();
+            let safe = points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
+            for sem in [Semantics::Adversarial, Semantics::Choice] {
+                let meter = Default::default();
+                let narrow = safety_in::<u32>(&imp, &safe, sem, &meter);
+                let wide = safety_in::<u64>(&imp, &safe, sem, &meter);
+                assert!(narrow.masks == wide.masks, "{name} {sem:?}");
+                assert_eq!(narrow.transitions, wide.transitions);
+                assert!(
+                    narrow.masks.iter().any(|&x| x != 0),
+                    "{name}: nothing winning"
+                );
+            }
+        }
     }
 }
