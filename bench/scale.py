@@ -5,14 +5,17 @@ RSS (GNU time's %M; Debian package `time`), and the memory estimate `swc check -
 for the plan synth takes, with its ratio to the peak RSS. Stored against implicit runs are
 interleaved (A B A B …) so the shared machine's drift hits both alike, and their ctrl.bin bytes
 are compared.
-Usage: python3 bench/scale.py [RUNS] [--big]  (default 5; --big adds heater3 at η = 0.0025,
-1.12·10⁹ points, one run of about two minutes and 1.7 GB)."""
+Usage: python3 bench/scale.py [RUNS] [--big] [--wide]  (default 5; --big adds heater3 at
+η = 0.0025, 1.12·10⁹ points, and the paper's second example at η/10, 7.7·10⁸ symbolic states,
+one run each of one to two minutes and 1–1.7 GB; --wide adds heater3 at η = 0.0015, 5.2·10⁹
+points past 2³², one run of several minutes and about 7.5 GB)."""
 import json, os, statistics, subprocess, sys, tempfile, time
 
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 runs = int(args[0]) if args else 5
 big = "--big" in sys.argv
+wide = "--wide" in sys.argv
 subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=root, check=True)
 swc = os.path.join(root, "target", "release", "swc")
 
@@ -51,14 +54,22 @@ with tempfile.TemporaryDirectory() as out:
              ("heater3 η = 0.005", spec_at(out, "heater3", "eta = 0.025", "eta = 0.005"), min(runs, 3))]
     if big:
         cases.append(("heater3 η = 0.0025", spec_at(out, "heater3", "eta = 0.025", "eta = 0.0025"), 1))
+        cases.append(("dwell η/10", spec_at(out, "dwell", "eta = 1/(100*sqrt(2))", "eta = 1/(1000*sqrt(2))"), 1))
+    if wide:
+        cases.append(("heater3 η = 0.0015", spec_at(out, "heater3", "eta = 0.025", "eta = 0.0015"), 1))
     for label, spec, n in cases:
         est, plan, points = estimate(spec)
         walls, rss = [], 0
+        # The dwell example's stored tables fit the default budget (auto keeps them in 2-D):
+        # the implicit abstraction is asked for, and the estimate is its own.
+        force = ["--abstraction", "implicit"] if plan == "stored" else []
+        if force:
+            est = None
         for _ in range(n):
-            w, r = timed([swc, "synth", spec, "-o", f"{out}/h.bin"])
+            w, r = timed([swc, "synth", spec, "-o", f"{out}/h.bin", *force])
             walls.append(w)
             rss = max(rss, r)
-        report(f"{label} ({points:.3g} points, {plan})", walls, rss, est)
+        report(f"{label} ({points:.3g} points, {'implicit' if force else plan})", walls, rss, est)
     # Stored against implicit, interleaved, on the paper's first example and heater3.
     for name in ["boost", "heater3"]:
         spec = os.path.join(root, "specs", f"{name}.sw")
