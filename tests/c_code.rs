@@ -254,7 +254,8 @@ fn compare_with(
         ctl.states(),
         ctl.modes()
     );
-    let dir = std::env::temp_dir().join(format!("swc-c-{name}-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-c-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("ctrl.h"), &h).unwrap();
     std::fs::write(dir.join("ctrl.c"), &src).unwrap();

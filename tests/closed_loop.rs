@@ -106,7 +106,8 @@ fn a_wrong_controller_is_caught() {
 #[test]
 fn simulate_cli() {
     let run = common::swc;
-    let dir = std::env::temp_dir().join(format!("swc-sim-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let ctl = dir.join("c.bin");
     let csv = dir.join("t.csv");

@@ -163,7 +163,8 @@ fn random_affine_specs_have_identical_controllers() {
 /// same for 1 and 2 threads.
 #[test]
 fn the_cli_chooses_and_refuses() {
-    let dir = std::env::temp_dir().join(format!("swc-implicit-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-implicit-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let root = env!("CARGO_MANIFEST_DIR");
     let heater = format!("{root}/specs/heater3.sw");

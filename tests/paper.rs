@@ -74,7 +74,8 @@ fn dwell() {
 /// The paper's stated pairs (ε, η) satisfy the theorem when both are given.
 #[test]
 fn paper_precisions_are_admissible() {
-    let dir = std::env::temp_dir().join(format!("swc-paper-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-paper-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (spec, from, to) in [
         (

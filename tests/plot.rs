@@ -63,7 +63,8 @@ fn trajectory(s: &Synthesis, x0: &[f64], steps: usize) -> Vec<Sample> {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("swc-plot-{name}-{}", std::process::id()));
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-plot-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -201,7 +202,7 @@ fn refused() {
 #[ignore]
 fn full_precision_pictures() {
     use std::time::Instant;
-    let out = std::env::temp_dir();
+    let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     let s = synth(&spec("boost.sw"));
     let traj = trajectory(&s, &[1.5, 5.75], 200);
     for (name, t) in [

@@ -120,7 +120,8 @@ fn every_tree_is_exact_on_its_controller() {
 
 /// A temporary directory for one test.
 fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("swc-trees-{name}-{}", std::process::id()));
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-trees-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }

@@ -138,7 +138,8 @@ fn corrupted_goals_are_rejected() {
 #[test]
 fn verify_cli() {
     let run = common::swc;
-    let dir = std::env::temp_dir().join(format!("swc-verify-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-verify-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("c.bin");
     let p = path.to_str().unwrap();
