@@ -1153,10 +1153,10 @@ pub fn memory_estimate(
 /// - Thm 4.1, the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist
 ///   levels, each a list of at most points/64 states (4 bytes) plus, past it, a bit per point:
 ///   points · (mask + 1/8 + 2·(1/16 + 1/8));
-/// - with N: the thresholds k and the values `told` (m bytes per point each), `watched` and safe
-///   (a byte per point each), the safe bits, and the event stack (taken as one 4-byte entry per
-///   point: it holds each raised row once per raise, and most rows are never raised); then the
-///   masks, m·N bytes per point, computed while k and safe are alive;
+/// - with N: the thresholds k and the values `told` (m bytes per point each), `watched` (a byte
+///   per point), the safe bits, and the event stack (taken as one 4-byte entry per point: it
+///   holds each raised row once per raise, and most rows are never raised); then the masks,
+///   m·N bytes per point, computed while k and the safe bits are alive;
 /// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state.
 ///
 /// Measured (`bench/scale.py`): within 2 % above the peak RSS of heater3 at η = 0.005 and
@@ -1175,8 +1175,8 @@ pub fn implicit_memory_estimate(points: u128, modes: usize, dwell_steps: Option<
             let k = mul(points, m);
             let events = mul(points, 4)
                 .saturating_add(mul(2, k))
-                .saturating_add(mul(2, points));
-            let masks = k.saturating_add(mask).saturating_add(points);
+                .saturating_add(points);
+            let masks = k.saturating_add(mask);
             events.max(masks).saturating_add(bits)
         }
     };

@@ -36,7 +36,7 @@ const BLOCK: usize = 1 << 16;
 /// transitions. Also returns the transitions leaving safe points (counted on the way).
 pub fn safety<G: Transitions>(
     g: &G,
-    safe: &[bool],
+    safe: &(dyn Fn(usize) -> bool + Sync),
     n: usize,
     semantics: Semantics,
     meter: &crate::progress::Meter,
@@ -63,7 +63,7 @@ pub fn safety<G: Transitions>(
             let r0 = b * BLOCK;
             let (mut p, mut q) = (r0 / points, r0 % points);
             for (j, x) in block.iter_mut().enumerate() {
-                let successors = if safe[q] {
+                let successors = if safe(q) {
                     g.post(q as u32, p, buf).len()
                 } else {
                     0

@@ -152,11 +152,7 @@ pub fn solve_implicit(
             let solved = implicit::safety(imp, &safe, semantics, meter);
             (solved.masks, solved.transitions)
         }
-        Some(n) => {
-            // The threshold solver reads a byte per point for safe ∖ avoid.
-            let safe: Vec<bool> = (0..imp.points()).map(|q| safe.get(q)).collect();
-            dwell::safety(imp, &safe, n as usize, semantics, meter)
-        }
+        Some(n) => dwell::safety(imp, &|q| safe.get(q), n as usize, semantics, meter),
     };
     (
         controller(c, semantics, spec_hash, masks, None),
@@ -215,7 +211,7 @@ fn safety_masks(
                 abstraction: a,
                 preds,
             };
-            dwell::safety(&stored, safe, n, semantics, &Default::default()).0
+            dwell::safety(&stored, &|q| safe[q], n, semantics, &Default::default()).0
         }
         Some(n) => {
             let arena = DwellArena::new(a, preds, n);

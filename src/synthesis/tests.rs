@@ -353,7 +353,7 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
                     abstraction: &a,
                     preds: &preds,
                 },
-                &safe,
+                &|q| safe[q],
                 n,
                 sem,
                 &Default::default(),
