@@ -169,9 +169,20 @@ impl Implicit {
     /// Appends the successors of point `q` under mode `p`, increasing: the stored table's row.
     pub fn post<I: Flat>(&self, q: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
+        let g = &self.forward[p];
+        if n == 2 && q <= u32::MAX as u64 && self.shape[0] <= u32::MAX as u64 {
+            // The stored build's 2-D path for one point: the post from the tabulated first
+            // partial sums, then the unrolled candidates (32-bit division for the digits).
+            let s0 = self.shape[0] as u32;
+            let (d0, d1) = ((q as u32 % s0) as usize, (q as u32 / s0) as usize);
+            let x1 = g.coords[1][d1];
+            let y0 = g.first[0][d0] + g.phi[1] * x1;
+            let y1 = g.first[1][d0] + g.phi[3] * x1;
+            g.successors_2d(y0, y1, out);
+            return;
+        }
         s.fit(n);
         self.digits(q, &mut s.digit);
-        let g = &self.forward[p];
         g.affine_post(&s.digit, &mut s.x, &mut s.post);
         g.successors(&s.post, &mut s.from, &mut s.to, &mut s.k, out);
     }

@@ -509,12 +509,9 @@ impl<'a> Geometry<'a> {
     /// identical tables (a test checks it).
     fn rows_2d<I: Flat>(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<I> {
         let mut succ = Vec::with_capacity(range.len() * 2);
-        let (h, eta) = (self.h, self.eta);
-        let (inv_h, eta2) = (1.0 / h, eta * eta);
-        let (lo0, lo1) = (self.lo[0], self.lo[1]);
         let (s0, s1) = (self.shape[0] as i64, self.shape[1] as i64);
         let (p01, p11) = (self.phi[1], self.phi[3]);
-        let (xs0, xs1) = (&self.coords[0], &self.coords[1]);
+        let xs1 = &self.coords[1];
         let (f0, f1) = (&self.first[0], &self.first[1]);
         let mut d0 = range.start % s0 as usize;
         let mut d1 = range.start / s0 as usize;
@@ -532,36 +529,49 @@ impl<'a> Geometry<'a> {
                     (t0, t1) = (p01 * xs1[d1], p11 * xs1[d1]);
                 }
             }
-            let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
-            let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
-            // Far outside (or not finite): no candidate. Then each axis's candidate range,
-            // leaving as soon as one is empty (a post off the domain, the common case at edges).
-            if a0.abs() < MAX_INDEX
-                && b0.abs() < MAX_INDEX
-                && a1.abs() < MAX_INDEX
-                && b1.abs() < MAX_INDEX
-            {
-                let (from1, to1) = ((ceil(a1) - lo1).max(0), (floor(b1) - lo1).min(s1 - 1));
-                let (from0, to0) = ((ceil(a0) - lo0).max(0), (floor(b0) - lo0).min(s0 - 1));
-                let mut k1 = from1;
-                while k1 <= to1 && from0 <= to0 {
-                    let e1 = y1 - xs1[k1 as usize];
-                    let e1s = e1 * e1;
-                    let base = k1 * s0;
-                    let mut k0 = from0;
-                    while k0 <= to0 {
-                        let e0 = y0 - xs0[k0 as usize];
-                        if e0 * e0 + e1s <= eta2 {
-                            succ.push(I::from_u64((k0 + base) as u64));
-                        }
-                        k0 += 1;
-                    }
-                    k1 += 1;
-                }
-            }
+            self.successors_2d(y0, y1, &mut succ);
             *end = succ.len() as u32;
         }
         succ
+    }
+
+    /// The successors of the post (y0, y1) for n = 2, increasing: the candidate ranges and the
+    /// squared distance of [`Geometry::successors`], unrolled (the same operations in the same
+    /// order). Shared by [`Geometry::rows_2d`] and the implicit abstraction's 2-D path.
+    #[inline(always)]
+    pub(crate) fn successors_2d<I: Flat>(&self, y0: f64, y1: f64, succ: &mut Vec<I>) {
+        let (h, eta) = (self.h, self.eta);
+        let (inv_h, eta2) = (1.0 / h, eta * eta);
+        let (lo0, lo1) = (self.lo[0], self.lo[1]);
+        let (s0, s1) = (self.shape[0] as i64, self.shape[1] as i64);
+        let (xs0, xs1) = (&self.coords[0], &self.coords[1]);
+        let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
+        let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
+        // Far outside (or not finite): no candidate. Then each axis's candidate range,
+        // leaving as soon as one is empty (a post off the domain, the common case at edges).
+        if a0.abs() < MAX_INDEX
+            && b0.abs() < MAX_INDEX
+            && a1.abs() < MAX_INDEX
+            && b1.abs() < MAX_INDEX
+        {
+            let (from1, to1) = ((ceil(a1) - lo1).max(0), (floor(b1) - lo1).min(s1 - 1));
+            let (from0, to0) = ((ceil(a0) - lo0).max(0), (floor(b0) - lo0).min(s0 - 1));
+            let mut k1 = from1;
+            while k1 <= to1 && from0 <= to0 {
+                let e1 = y1 - xs1[k1 as usize];
+                let e1s = e1 * e1;
+                let base = k1 * s0;
+                let mut k0 = from0;
+                while k0 <= to0 {
+                    let e0 = y0 - xs0[k0 as usize];
+                    if e0 * e0 + e1s <= eta2 {
+                        succ.push(I::from_u64((k0 + base) as u64));
+                    }
+                    k0 += 1;
+                }
+                k1 += 1;
+            }
+        }
     }
 
     /// Φ x + ψ at the lattice point with indices `lo + digit`, into `post`: the coordinates and
