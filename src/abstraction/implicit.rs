@@ -203,6 +203,10 @@ impl Implicit {
     /// of (q, p)), increasing.
     pub fn pre<I: Flat>(&self, t: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
+        if n == 2 && t <= u32::MAX as u64 && self.shape[0] <= u32::MAX as u64 {
+            self.pre_2d(t as u32, p, out);
+            return;
+        }
         s.fit(n);
         self.digits(t, &mut s.digit);
         let g = &self.forward[p];
@@ -225,6 +229,60 @@ impl Implicit {
         }
         s.sums[n] = 0.0;
         self.level(n - 1, p, s, out);
+    }
+
+    /// [`Implicit::pre`] for n = 2, unrolled: the same two levels of the enumeration and the
+    /// same forward confirmation (post from the first partial sums, the distance, then
+    /// [`Geometry::emits`]), without the scratch vectors.
+    fn pre_2d<I: Flat>(&self, t: u32, p: usize, out: &mut Vec<I>) {
+        let g = &self.forward[p];
+        let b = &self.backward[p];
+        let s0 = self.shape[0] as u32;
+        let (d0, d1) = ((t % s0) as usize, (t / s0) as usize);
+        let (xt0, xt1) = (g.coords[0][d0], g.coords[1][d1]);
+        let (w0, w1) = (xt0 - g.psi[0], xt1 - g.psi[1]);
+        let z0 = b.qt[0] * w0 + b.qt[1] * w1;
+        let z1 = b.qt[2] * w0 + b.qt[3] * w1;
+        let (r00, r01, r11) = (b.r[0], b.r[1], b.r[3]);
+        let eta2 = g.eta * g.eta;
+        let target = [d0 as i64, d1 as i64];
+        let range = |centre: f64, half: f64, axis: usize| -> Option<(i64, i64)> {
+            let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
+            let (a, z) = (centre - half - tiny, centre + half + tiny);
+            if !(a.abs() < super::MAX_INDEX && z.abs() < super::MAX_INDEX) {
+                return None;
+            }
+            let first = super::ceil(a).max(self.lo[axis]);
+            let last = super::floor(z).min(self.lo[axis] + self.shape[axis] as i64 - 1);
+            (first <= last).then_some((first, last))
+        };
+        let Some((first1, last1)) = range(z1 / r11, b.radius2.sqrt() / r11.abs(), 1) else {
+            return;
+        };
+        for k1 in first1..=last1 {
+            let res = r11 * k1 as f64 - z1;
+            let rest = b.radius2 - res * res;
+            if rest < 0.0 {
+                continue;
+            }
+            let Some((first0, last0)) =
+                range((z0 - r01 * k1 as f64) / r00, rest.sqrt() / r00.abs(), 0)
+            else {
+                continue;
+            };
+            let e1 = (k1 - self.lo[1]) as usize;
+            let x1 = g.coords[1][e1];
+            let (q0, q1) = (g.phi[1] * x1, g.phi[3] * x1);
+            let base = e1 as u64 * self.shape[0];
+            for k0 in first0..=last0 {
+                let e0 = (k0 - self.lo[0]) as usize;
+                let post = [g.first[0][e0] + q0, g.first[1][e0] + q1];
+                let (a, c) = (post[0] - xt0, post[1] - xt1);
+                if a * a + c * c <= eta2 && g.emits(&post, &target) {
+                    out.push(I::from_u64(base + e0 as u64));
+                }
+            }
+        }
     }
 
     /// Enumerates axis `j` given the (absolute) indices `s.k[j + 1..]` and their residual sum
