@@ -133,8 +133,9 @@ pub struct Plan {
 /// `auto` takes the implicit abstraction where it applies and either the stored tables would
 /// not fit the budget or the lattice has 3 or more axes (where the stored build is the slower
 /// one: heater3 at η = 0.025, 0.08 s against 0.21 s). In 2-D the stored tables are faster when
-/// they fit (boost: 38 against 60 ms; boost at η/3: 0.35 against 0.52 s) and the implicit
-/// abstraction needs ~4× to 11× less memory (`bench/scale.py`).
+/// they fit (boost: 41 against 52 ms; boost at η/3: 0.36 against 0.51 s) and the implicit
+/// abstraction needs ~3× to 11× less memory (boost at η/3: 18 against 197 MiB;
+/// `bench/scale.py`).
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = if !crate::synthesis::implicit_game(c) {
         Some(
