@@ -73,24 +73,46 @@ pub fn lower(src: &str) -> Result<System, Vec<Error>> {
 /// refused here, so that `check` accepts exactly what `synth` can build.
 pub fn check(src: &str) -> Result<Certified, Vec<Error>> {
     let c = certify::check(lower(src)?)?;
-    if c.symbolic_states > certify::MAX_SYMBOLIC_STATES && !wide_implicit(&c) {
-        return Err(vec![Error::TooManyStates {
-            at: c.system.precision.span,
-            dwell: c.system.dwell.map(|d| d.span),
-            states: c.symbolic_states,
-            points: c.lattice_points,
-            limit: certify::MAX_SYMBOLIC_STATES,
-        }]);
+    // The implicit abstraction numbers points in 64 bits for the safety game of Thm 4.1 only
+    // (with a dwell time, the threshold game's rows are u32).
+    let wide_implicit = c.dwell_steps.is_none() && why_not_implicit(&c).is_none();
+    if c.symbolic_states > certify::MAX_SYMBOLIC_STATES && !wide_implicit {
+        return Err(too_many_states(&c));
     }
     Ok(c)
 }
 
-/// Whether the implicit abstraction solves `c` with 64-bit point numbers: affine modes, the
-/// safety game of Thm 4.1 (no dwell time: the threshold game's rows are u32).
-fn wide_implicit(c: &Certified) -> bool {
-    crate::synthesis::implicit_game(c)
-        && c.dwell_steps.is_none()
-        && crate::abstraction::implicit::Implicit::new(c).is_ok()
+/// `swc::lattice::too_many_states` for `c`.
+fn too_many_states(c: &Certified) -> Vec<Error> {
+    vec![Error::TooManyStates {
+        at: c.system.precision.span,
+        dwell: c.system.dwell.map(|d| d.span),
+        states: c.symbolic_states,
+        points: c.lattice_points,
+        limit: certify::MAX_SYMBOLIC_STATES,
+    }]
+}
+
+/// Why the implicit abstraction and its games cannot solve `c` (`None`: they can).
+fn why_not_implicit(c: &Certified) -> Option<String> {
+    use crate::abstraction::implicit::{Implicit, Inapplicable};
+    if !crate::synthesis::implicit_game(c) {
+        return Some(
+            "it solves safety games only: no target, at most 8 modes, a dwell time under 255 periods"
+                .to_string(),
+        );
+    }
+    match Implicit::new(c) {
+        Ok(_) => None,
+        Err(Inapplicable::Nonlinear(p)) => Some(format!(
+            "mode {} is nonlinear (the implicit abstraction needs affine modes)",
+            c.system.modes[p].name
+        )),
+        Err(Inapplicable::IllConditioned(p)) => Some(format!(
+            "mode {}'s flow is too ill-conditioned for its predecessor enumeration",
+            c.system.modes[p].name
+        )),
+    }
 }
 
 /// Runs `f` on a thread with a large stack: the recursive stages are bounded by
@@ -137,24 +159,7 @@ pub struct Plan {
 /// abstraction needs ~3× to 11× less memory (boost at η/3: 18 against 197 MiB;
 /// `bench/scale.py`).
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
-    let why_not = if !crate::synthesis::implicit_game(c) {
-        Some(
-            "it solves safety games only: no target, at most 8 modes, a dwell time under 255 periods"
-                .to_string(),
-        )
-    } else {
-        match crate::abstraction::implicit::Implicit::new(c) {
-            Ok(_) => None,
-            Err(crate::abstraction::implicit::Inapplicable::Nonlinear(p)) => Some(format!(
-                "mode {} is nonlinear (the implicit abstraction needs affine modes)",
-                c.system.modes[p].name
-            )),
-            Err(crate::abstraction::implicit::Inapplicable::IllConditioned(p)) => Some(format!(
-                "mode {}'s flow is too ill-conditioned for its predecessor enumeration",
-                c.system.modes[p].name
-            )),
-        }
-    };
+    let why_not = why_not_implicit(c);
     let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
     let implicit = match (choice, &why_not) {
         // (`check` refused a wide spec the implicit abstraction does not solve, and
@@ -233,13 +238,7 @@ pub fn synthesize_with(
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
     if graph == Graph::Stored && certified.symbolic_states > certify::MAX_SYMBOLIC_STATES {
-        return Err(vec![Error::TooManyStates {
-            at: certified.system.precision.span,
-            dwell: certified.system.dwell.map(|d| d.span),
-            states: certified.symbolic_states,
-            points: certified.lattice_points,
-            limit: certify::MAX_SYMBOLIC_STATES,
-        }]);
+        return Err(too_many_states(&certified));
     }
     let plan = plan(&certified, graph, max_memory).map_err(|why| {
         vec![Error::ImplicitInapplicable {

@@ -7,9 +7,7 @@ use common::swc as run;
 
 #[test]
 fn several_formats_at_once() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-art-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("art");
     let f = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let (code, _, err) = run(&[
         "synth",

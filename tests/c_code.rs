@@ -254,9 +254,7 @@ fn compare_with(
         ctl.states(),
         ctl.modes()
     );
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-c-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir(&format!("c-{name}"));
     std::fs::write(dir.join("ctrl.h"), &h).unwrap();
     std::fs::write(dir.join("ctrl.c"), &src).unwrap();
     std::fs::write(dir.join("main.c"), MAIN).unwrap();

@@ -106,9 +106,7 @@ fn a_wrong_controller_is_caught() {
 #[test]
 fn simulate_cli() {
     let run = common::swc;
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("sim");
     let ctl = dir.join("c.bin");
     let csv = dir.join("t.csv");
     let (ctl_s, csv_s) = (ctl.to_str().unwrap(), csv.to_str().unwrap());

@@ -86,12 +86,7 @@ fn matches(quoted: &[String], printed: &[&str]) -> Result<(), String> {
 fn run_document(doc: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join(doc)).unwrap();
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(
-        "swc-docs-{}-{}",
-        doc.replace('/', "_"),
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir(&format!("docs-{}", doc.replace('/', "_")));
     let specs = dir.join("specs");
     if !specs.exists() {
         std::os::unix::fs::symlink(root.join("specs"), &specs).unwrap();
@@ -160,9 +155,7 @@ fn the_matching_rule() {
 /// A refused start says where the nearest winning start is, and that start runs.
 #[test]
 fn a_refused_start_suggests_the_nearest_winning_one() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-docs-start-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("docs-start");
     let bin = dir.join("bc.bin");
     let (code, _, err) = common::swc(&[
         "synth",

@@ -7,10 +7,7 @@ mod common;
 use common::swc;
 
 fn temp(name: &str) -> std::path::PathBuf {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-hostile-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::temp_dir("hostile").join(name)
 }
 
 #[test]

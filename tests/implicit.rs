@@ -163,9 +163,7 @@ fn random_affine_specs_have_identical_controllers() {
 /// same for 1 and 2 threads.
 #[test]
 fn the_cli_chooses_and_refuses() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-implicit-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("implicit");
     let root = env!("CARGO_MANIFEST_DIR");
     let heater = format!("{root}/specs/heater3.sw");
     let out = |n: &str| dir.join(n).display().to_string();

@@ -222,9 +222,7 @@ fn tanks_closed_loop_keeps_every_guarantee() {
 
 #[test]
 fn cli_verify_simulate_and_the_c_output() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-nonlinear-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("nonlinear");
     let text = coarse_pendulum();
     let sw = dir.join("p.sw");
     std::fs::write(&sw, text).unwrap();

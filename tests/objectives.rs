@@ -177,9 +177,7 @@ fn a_wrong_recurrence_controller_is_caught() {
 /// the entry or the visits (issue 12).
 #[test]
 fn cli_runs_both_objectives() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-objectives-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("objectives");
     for (case, from, expect) in [
         ("reach_stay", "1.5,1.5", "target entered    at period"),
         ("recurrence", "1.5,1.5", "target visited    "),

@@ -74,9 +74,7 @@ fn dwell() {
 /// The paper's stated pairs (ε, η) satisfy the theorem when both are given.
 #[test]
 fn paper_precisions_are_admissible() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-paper-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("paper");
     for (spec, from, to) in [
         (
             "specs/boost.sw",

@@ -63,10 +63,7 @@ fn trajectory(s: &Synthesis, x0: &[f64], steps: usize) -> Vec<Sample> {
 }
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-plot-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir(&format!("plot-{name}"))
 }
 
 /// Width and height from a PNG's IHDR, after checking the signature.

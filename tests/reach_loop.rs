@@ -206,9 +206,7 @@ fn a_controller_without_progress_is_caught() {
 /// `swc simulate` says when the target was reached and by when it was promised, and stops.
 #[test]
 fn simulate_cli_reports_arrival() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-reach-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("reach");
     let ctl = dir.join("ra.bin");
     let spec = "tests/cases/ok/reach_avoid_choice.sw";
     let (code, _, err) = common::swc(&["synth", spec, "-o", ctl.to_str().unwrap()]);

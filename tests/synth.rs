@@ -145,9 +145,7 @@ fn objective_examples_under_both_semantics() {
 #[test]
 fn controller_file_round_trip() {
     let s = synth("boost_coarse.sw", Semantics::Adversarial);
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-synth-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("synth");
     let path = dir.join("ctrl.bin");
     emit::bin::write(&s.controller, &path).unwrap();
     let back = emit::bin::read(&path).unwrap();
@@ -165,9 +163,7 @@ fn run(args: &[&str], threads: &str) -> (i32, String, String) {
 
 #[test]
 fn cli_output_is_identical_for_any_thread_count() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-threads-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("threads");
     let mut files = Vec::new();
     for threads in ["1", "2"] {
         let path = dir.join(format!("t{threads}.bin"));
@@ -221,9 +217,7 @@ fn cli_rejects_what_it_cannot_do() {
     );
     assert!(!Path::new("/tmp/never.bin").exists());
     // A corrupted controller is refused by `swc info`, not a panic.
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-corrupt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("corrupt");
     let path = dir.join("c.bin");
     let (code, _, _) = run(
         &[

@@ -120,10 +120,7 @@ fn every_tree_is_exact_on_its_controller() {
 
 /// A temporary directory for one test.
 fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-trees-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir(&format!("trees-{name}"))
 }
 
 #[test]

@@ -138,9 +138,7 @@ fn corrupted_goals_are_rejected() {
 #[test]
 fn verify_cli() {
     let run = common::swc;
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("swc-verify-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("verify");
     let path = dir.join("c.bin");
     let p = path.to_str().unwrap();
     assert_eq!(run(&["synth", "specs/boost_coarse.sw", "-o", p]).0, 0);

@@ -478,6 +478,7 @@ fn superscript(n: usize) -> String {
 pub fn json(c: &Certified) -> Value {
     let s = &c.system;
     let g = guarantees(c);
+    let plan = plan(c);
     let search = c.found.as_ref().map(|f| {
         json!({
             "solves": f.solves,
@@ -544,8 +545,8 @@ pub fn json(c: &Certified) -> Value {
         "lattice_shape": c.lattice.shape(),
         "lattice_points": c.lattice_points as u64,
         "symbolic_states": c.symbolic_states as u64,
-        "memory_estimate_bytes": plan(c).estimate as u64,
-        "abstraction": if plan(c).implicit { "implicit" } else { "stored" },
+        "memory_estimate_bytes": plan.estimate as u64,
+        "abstraction": if plan.implicit { "implicit" } else { "stored" },
         "specification": problem_kind(c),
         "certificate_search": search,
         "semantics": s.semantics.name(),

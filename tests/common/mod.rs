@@ -1,8 +1,17 @@
 //! Helpers shared by the integration tests: the example specs, the real binary, a seeded
-//! generator. (Each test crate uses a part of them.)
+//! generator, a temporary directory. (Each test crate uses a part of them.)
 #![allow(dead_code)]
 
 use std::process::Command;
+
+/// A fresh directory `swc-NAME-PID` under Cargo's temporary directory for tests
+/// (`target/tmp`), so that nothing is left in the system's /tmp.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("swc-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
 
 /// The text of `specs/NAME`.
 pub fn spec(name: &str) -> String {
