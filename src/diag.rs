@@ -319,6 +319,13 @@ pub enum Error {
     },
     /// `--abstraction implicit` for a system the implicit abstraction does not cover.
     ImplicitInapplicable { at: Span, why: String },
+    /// The allocator refused a buffer of `bytes` (a limit such as `ulimit -v` below what the
+    /// machine has), with the whole run estimated at `estimate`.
+    MemoryRefused {
+        at: Span,
+        bytes: u128,
+        estimate: u128,
+    },
     /// The estimate exceeds the machine's RAM and swap, whatever `--max-memory` allows.
     MemoryMachine {
         at: Span,
@@ -1017,13 +1024,27 @@ impl Error {
             } => d(
                 "swc::lattice::memory_machine",
                 format!(
-                    "the abstraction would need about {} ({} symbolic states), more than this machine has ({} of RAM and swap)",
+                    "the controller and the requested outputs would need about {} ({} symbolic states), more than this machine has ({} of RAM and swap)",
                     crate::numfmt::bytes(*estimate),
                     crate::numfmt::count(*states),
                     crate::numfmt::bytes(*machine)
                 ),
                 vec![(*at, "this precision sets the lattice".into())],
                 Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ; --max-memory cannot raise what the machine has".into()),
+            ),
+            MemoryRefused {
+                at,
+                bytes,
+                estimate,
+            } => d(
+                "swc::lattice::memory_refused",
+                format!(
+                    "the system refused {} of memory (the run was estimated at {}), so nothing was built",
+                    crate::numfmt::bytes(*bytes),
+                    crate::numfmt::bytes(*estimate)
+                ),
+                vec![(*at, "this precision sets the lattice".into())],
+                Some("a limit on this process (ulimit -v, a container) or other programs leave less memory than the estimate: free memory, raise the limit, or choose a larger η (or ε)".into()),
             ),
             TwoObjectives { at, first, kinds } => d(
                 "swc::set::two_objectives",
@@ -1039,7 +1060,7 @@ impl Error {
             } => d(
                 "swc::lattice::memory_budget",
                 format!(
-                    "the abstraction would need about {} ({} symbolic states), more than the budget of {}",
+                    "the controller and the requested outputs would need about {} ({} symbolic states), more than the budget of {}",
                     crate::numfmt::bytes(*estimate),
                     crate::numfmt::count(*states),
                     crate::numfmt::bytes(*budget)

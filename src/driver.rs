@@ -268,6 +268,18 @@ pub fn synthesize_with(
             states: certified.symbolic_states,
         }]);
     }
+    // The whole estimate asked for once, untouched, before the long work (a limit below it is
+    // reported now, not midway); then every large buffer is allocated fallibly, and a refusal
+    // abandons the work with this error (`memory::guard`).
+    let at = certified.system.precision.span;
+    let refused = |e: crate::memory::Exhausted| {
+        vec![Error::MemoryRefused {
+            at,
+            bytes: e.bytes,
+            estimate,
+        }]
+    };
+    crate::memory::available(estimate).map_err(refused)?;
     let semantics = semantics.unwrap_or(certified.system.semantics);
     let hash = crate::controller::spec_hash(src);
     if plan.implicit {
@@ -275,10 +287,12 @@ pub fn synthesize_with(
         // needs them.
         on_stage("solve");
         let t = Instant::now();
-        let imp = crate::abstraction::implicit::Implicit::new(&certified)
-            .expect("plan checked that the implicit abstraction applies");
-        let (controller, transitions) =
-            crate::synthesis::solve_implicit(&certified, &imp, semantics, hash, meter);
+        let (controller, transitions) = crate::memory::guard(|| {
+            let imp = crate::abstraction::implicit::Implicit::new(&certified)
+                .expect("plan checked that the implicit abstraction applies");
+            crate::synthesis::solve_implicit(&certified, &imp, semantics, hash, meter)
+        })
+        .map_err(refused)?;
         stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
         return Ok(Synthesis {
             transitions: transitions as usize,
@@ -292,11 +306,14 @@ pub fn synthesize_with(
     }
     on_stage("abstract");
     let t = Instant::now();
-    let abstraction = crate::abstraction::build_metered(&certified, meter);
+    let abstraction = crate::memory::guard(|| crate::abstraction::build_metered(&certified, meter))
+        .map_err(refused)?;
     stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
     on_stage("solve");
     let t = Instant::now();
-    let controller = crate::synthesis::solve(&certified, &abstraction, semantics, hash);
+    let controller =
+        crate::memory::guard(|| crate::synthesis::solve(&certified, &abstraction, semantics, hash))
+            .map_err(refused)?;
     stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
     Ok(Synthesis {
         transitions: abstraction.transitions(),

@@ -208,7 +208,22 @@ fn main() -> ExitCode {
         std::process::exit(130);
     });
     let cli = Cli::parse();
-    driver::with_stack(move || run(cli))
+    // A large buffer the system refuses (swc::memory) abandons the work; what the driver has not
+    // already reported as `swc::lattice::memory_refused` (loading or writing a huge controller)
+    // ends here, with no temporary file left, instead of an abort.
+    swc::memory::quiet_when_exhausted();
+    match swc::memory::guard(move || driver::with_stack(move || run(cli))) {
+        Ok(code) => code,
+        Err(e) => {
+            swc::emit::remove_pending();
+            let _ = writeln!(
+                std::io::stderr(),
+                "error[swc::memory_refused]: the system refused {} of memory; nothing was written\n  help: free memory or raise this process's limit (ulimit -v, a container's)",
+                swc::numfmt::bytes(e.bytes)
+            );
+            ExitCode::from(1)
+        }
+    }
 }
 
 fn run(cli: Cli) -> ExitCode {
@@ -397,12 +412,8 @@ fn run(cli: Cli) -> ExitCode {
             }
             let mut progress = Progress::new();
             let formats: Vec<swc::emit::Format> = outputs.iter().map(|(_, f)| *f).collect();
-            let artifacts = |c: &swc::certify::Certified| -> u128 {
-                formats
-                    .iter()
-                    .map(|&f| swc::emit::memory_estimate(c, f))
-                    .fold(0u128, u128::saturating_add)
-            };
+            let artifacts =
+                |c: &swc::certify::Certified| -> u128 { swc::emit::memory_estimate(c, &formats) };
             let meter = progress.meter.clone();
             let result = driver::synthesize_with(
                 &src.text,

@@ -7,12 +7,81 @@
 //! multithreaded process a TLB shootdown on every other core. Measured on `swc synth
 //! specs/boost.sw`, that path was 9 % of the run. [`zeroed`] writes the zeros itself, so every
 //! page takes one write fault and nothing else.
+//!
+//! The buffers that grow with the lattice (masks, tables, steps, bit sets) are allocated here,
+//! and *fallibly*: where the allocator refuses one (an address-space limit such as `ulimit -v`,
+//! strict overcommit, a request beyond RAM and swap), the work is abandoned with an
+//! [`Exhausted`] payload that [`guard`] turns into an error, instead of the process aborting.
+//! Unwinding is the way out because these buffers are allocated deep inside parallel stages
+//! that have no error path; [`guard`] catches only this payload, and a real panic goes on.
+
+/// A buffer of `bytes` bytes that the allocator refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Exhausted {
+    /// The size of the refused request.
+    pub bytes: u128,
+}
+
+/// Abandons the current work for want of `bytes` bytes (caught by [`guard`]).
+fn exhausted(bytes: u128) -> ! {
+    std::panic::panic_any(Exhausted { bytes })
+}
+
+/// An empty vector with room for `n` elements, or the work abandoned with [`Exhausted`].
+pub fn with_capacity<T>(n: usize) -> Vec<T> {
+    let mut v = Vec::new();
+    if v.try_reserve_exact(n).is_err() {
+        exhausted(n as u128 * std::mem::size_of::<T>().max(1) as u128);
+    }
+    v
+}
 
 /// A vector of `n` copies of `value`, every page written once before it is returned.
 pub fn filled<T: Copy>(n: usize, value: T) -> Vec<T> {
-    let mut v = Vec::with_capacity(n);
+    let mut v = with_capacity(n);
     v.resize(n, value);
     v
+}
+
+/// `vec![0; n]` (pages mapped lazily, at their first write), for a buffer that is written before
+/// it is read; the request is first tried fallibly, so that a refusal is [`Exhausted`].
+pub fn lazy_zeroed<T: Copy + Default>(n: usize) -> Vec<T> {
+    drop(with_capacity::<T>(n));
+    vec![T::default(); n]
+}
+
+/// Whether `bytes` bytes can be had at all right now: a request of that size, made and returned
+/// untouched (so it costs no page). The driver asks it for the whole estimate before the long
+/// work, so that a limit below the estimate is reported at once, not midway.
+pub fn available(bytes: u128) -> Result<(), Exhausted> {
+    let mut v: Vec<u8> = Vec::new();
+    match usize::try_from(bytes) {
+        Ok(b) if v.try_reserve_exact(b).is_ok() => Ok(()),
+        _ => Err(Exhausted { bytes }),
+    }
+}
+
+/// Runs `f`; a buffer of this module that could not be allocated, on this thread or on a
+/// rayon worker it waited for, is returned as `Err` (any other panic is resumed).
+pub fn guard<T>(f: impl FnOnce() -> T) -> Result<T, Exhausted> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(v) => Ok(v),
+        Err(payload) => match payload.downcast::<Exhausted>() {
+            Ok(e) => Err(*e),
+            Err(other) => std::panic::resume_unwind(other),
+        },
+    }
+}
+
+/// Installs a panic hook that says nothing about [`Exhausted`] (the caller of [`guard`] reports
+/// it as an error) and leaves every other panic to the previous hook.
+pub fn quiet_when_exhausted() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if info.payload().downcast_ref::<Exhausted>().is_none() {
+            previous(info)
+        }
+    }));
 }
 
 /// A vector of `n` zeros (`T::default()`), written, not lazily mapped: see the module docs.
@@ -27,5 +96,33 @@ mod tests {
         assert_eq!(super::zeroed::<u32>(5), vec![0; 5]);
         assert_eq!(super::filled(3, 7u8), vec![7, 7, 7]);
         assert!(super::zeroed::<bool>(0).is_empty());
+    }
+
+    #[test]
+    fn a_refused_buffer_is_an_error_not_an_abort() {
+        super::quiet_when_exhausted();
+        // 2⁶² bytes: more than any machine's address space, refused by the allocator.
+        let huge = 1usize << 62;
+        let e = super::guard(|| super::zeroed::<u8>(huge).len()).unwrap_err();
+        assert_eq!(e.bytes, huge as u128);
+        // Inside a rayon stage too: the payload crosses the worker boundary.
+        use rayon::prelude::*;
+        let e = super::guard(|| {
+            (0..4usize)
+                .into_par_iter()
+                .map(|i| super::lazy_zeroed::<u64>(if i == 3 { huge } else { 1 }).len())
+                .sum::<usize>()
+        })
+        .unwrap_err();
+        assert_eq!(e.bytes, huge as u128 * 8);
+        assert!(super::available(huge as u128).is_err());
+        assert!(super::available(1 << 20).is_ok());
+        assert_eq!(super::guard(|| super::filled(3, 1u8)), Ok(vec![1, 1, 1]));
+    }
+
+    #[test]
+    #[should_panic(expected = "a real bug")]
+    fn other_panics_go_on() {
+        let _ = super::guard(|| panic!("a real bug"));
     }
 }

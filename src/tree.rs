@@ -549,7 +549,7 @@ impl Trees {
     pub fn controller(&self, mut ctl: Controller) -> Controller {
         let b = ctl.mask_bytes();
         let mut c = vec![0i64; axes(&ctl)];
-        let mut allowed = vec![0u8; ctl.states() * b];
+        let mut allowed = crate::memory::zeroed::<u8>(ctl.states() * b);
         for s in 0..ctl.states() {
             coordinates(&ctl, s, &mut c);
             if self.winning.eval(&c) == 0b10 {

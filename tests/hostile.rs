@@ -439,7 +439,8 @@ fn an_interrupt_leaves_no_temporary_file() {
 
 /// The memory guard counts the text artifacts built in memory (issue 14, 1st section): SCOTS
 /// files of 4.5 million states (about 85 MB of text) do not fit 100 MB beside the 30 MiB
-/// abstraction and are refused before synthesis; JSON and CSV are streamed and need nothing.
+/// abstraction and are refused before synthesis; JSON and CSV are streamed and need nothing; the
+/// trees' worst case is counted.
 #[test]
 fn the_memory_guard_counts_the_artifacts() {
     let spec = temp("dwell5000.sw");
@@ -478,6 +479,20 @@ fn the_memory_guard_counts_the_artifacts() {
         ]);
         assert_eq!(code, 0, "{format}: {err}");
     }
+    // Trees are known only after synthesis: their worst case (at most one leaf per state, two
+    // trees) is counted before it, ~1.1 GiB here, though the trees have a few nodes.
+    let tree = temp("guard.tree.json");
+    let tree = tree.to_str().unwrap();
+    let (code, _, err) = swc(&["synth", spec, "--max-memory", "100M", "-o", tree]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("swc::lattice::memory_budget"), "{err}");
+    assert!(
+        err.contains("requested outputs would need about 1.1 GiB"),
+        "{err}"
+    );
+    let (code, _, err) = swc(&["synth", spec, "--max-memory", "2G", "-o", tree]);
+    assert_eq!(code, 0, "{err}");
+    assert!(swc(&["info", tree]).0 == 0);
 }
 
 /// JSON and CSV are written state by state: no write is larger than one state's text, and the
@@ -518,6 +533,52 @@ fn json_and_csv_are_streamed() {
         w.1,
         whole.len()
     );
+}
+
+/// The tree JSON is written node by node (no write is more than the header's fields or one
+/// node), and the text is exactly the pretty-printed form of
+/// the document it parses to (what serde_json wrote when the whole document was one value).
+#[test]
+fn tree_json_is_streamed() {
+    struct Largest(Vec<u8>, usize);
+    impl std::io::Write for Largest {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.1 = self.1.max(b.len());
+            self.0.extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    for (spec, leaves) in [
+        ("boost.sw", swc::tree::Leaves::One),
+        ("dwell.sw", swc::tree::Leaves::Sets),
+    ] {
+        let text = common::spec(spec).replace(
+            "precision eta = 1/(100*sqrt(2))",
+            "precision eta = 1/(10*sqrt(2))",
+        );
+        let s = swc::driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+        let trees = swc::tree::build(&s.controller, leaves).unwrap();
+        let mut w = Largest(Vec::new(), 0);
+        swc::emit::tree::write_json(&s.controller, &trees, &mut w).unwrap();
+        let streamed = String::from_utf8(w.0).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&streamed).unwrap();
+        assert_eq!(
+            streamed,
+            serde_json::to_string_pretty(&v).unwrap() + "\n",
+            "{spec}"
+        );
+        assert_eq!(v["nodes"].as_u64(), Some(trees.nodes() as u64));
+        assert!(trees.nodes() > 50, "{spec}: {} nodes", trees.nodes());
+        assert!(
+            w.1 < 4096 && w.1 * 20 < streamed.len(),
+            "{spec}: a write of {} of {} bytes",
+            w.1,
+            streamed.len()
+        );
+    }
 }
 
 /// `--max-memory` above what the machine has (issue 14, 1st section): a 44.7 GiB abstraction is
@@ -611,4 +672,36 @@ fn verify_and_simulate_in_high_dimension_are_quick() {
             t.elapsed()
         );
     }
+}
+
+/// A limit below the estimate that the machine would allow (issue 14, 1st section: allocation
+/// failure aborted the process): under `ulimit -v` of 2 GB, a 2.8 GiB run with `--max-memory 1T`
+/// ends in `swc::lattice::memory_refused`, exit 1, before any work and with nothing written.
+/// (A refusal midway, inside a parallel stage, is `memory`'s unit test.)
+#[test]
+fn a_limit_below_the_estimate_is_a_clear_error() {
+    let spec = temp("eta4e-4.sw");
+    std::fs::write(
+        &spec,
+        "system t\nstate x, y\nmode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }\n\
+         mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }\n\
+         lyapunov common quadratic { M = [[1, 0], [0, 1]] }\nsampling 0.5\n\
+         precision eta = 0.0004\ndomain [-2, 2] x [-2, 2]\n",
+    )
+    .unwrap();
+    let out = temp("eta4e-4.bin");
+    let run = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 2000000 && exec \"$0\" synth \"$1\" --max-memory 1T -o \"$2\"")
+        .arg(env!("CARGO_BIN_EXE_swc"))
+        .arg(&spec)
+        .arg(&out)
+        .output()
+        .expect("running sh");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(err.contains("swc::lattice::memory_refused"), "{err}");
+    assert!(err.contains("estimated at 2.8 GiB"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists());
 }

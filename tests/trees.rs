@@ -292,6 +292,15 @@ fn malformed_tree_files_are_refused() {
         }
     }
     assert!(swc::emit::tree::decode(b"{\"format\": ", 1 << 30).is_err());
+    // A file is parsed only where 32 times its length fits the budget (a JSON value can take
+    // that much memory per byte of text): the good file is refused one byte under, read at it.
+    let need = json.len() as u128 * swc::emit::tree::PARSED_PER_BYTE;
+    let e = swc::emit::tree::decode(&json, need - 1).unwrap_err();
+    assert!(
+        e.contains("would need up to") && e.contains("budget"),
+        "{e}"
+    );
+    assert!(swc::emit::tree::decode(&json, need.max(1 << 20)).is_ok());
     // Through the CLI: exit 1, a message, no panic.
     let d = scratch("malformed");
     let path = d.join("bad.tree.json");

@@ -192,7 +192,7 @@ fn transpose<'a>(
         acc += *o;
         *o = acc;
     }
-    let mut targets = vec![0u32; edges];
+    let mut targets = crate::memory::zeroed::<u32>(edges);
     for r in (0..rows).filter(|&r| keep(r)) {
         for &t in row(r) {
             let f = &mut offsets[t as usize + 1];
@@ -338,11 +338,12 @@ pub fn build_metered(c: &Certified, meter: &crate::progress::Meter) -> Abstracti
         })
         .collect();
     let blocks_per_mode = points.div_ceil(CHUNK);
-    // Zero-initialised by the allocator; pages are mapped at the first write, in the pass below.
+    // Zero-initialised by the allocator (fallibly); pages are mapped at the first write, in the
+    // pass below.
     // Each block's bounds are CHUNK + 1 entries (the last block's fewer), starting with its 0.
     let mut bounds: Vec<Vec<u32>> = geometries
         .iter()
-        .map(|_| vec![0u32; points + blocks_per_mode])
+        .map(|_| crate::memory::lazy_zeroed::<u32>(points + blocks_per_mode))
         .collect();
     let items: Vec<(usize, usize, &mut [u32])> = bounds
         .iter_mut()

@@ -396,7 +396,7 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     let steps_len = c.steps.as_ref().map_or(0, |s| 1 + width * s.len());
     // The header first, with the payload length patched in at the end: one buffer, the
     // (megabytes of) allowed sets packed straight into it.
-    let mut p = Vec::with_capacity(
+    let mut p = crate::memory::with_capacity(
         MIN_LEN
             + 8
             + 4
@@ -783,7 +783,7 @@ fn unpack_allowed(packed: &[u8], m: usize, states: usize) -> Result<Vec<u8>, For
 fn unpack_small<const M: usize>(packed: &[u8], states: usize) -> Vec<u8> {
     let per = 8 / M;
     let low = ((1u16 << M) - 1) as u8;
-    let mut out = Vec::with_capacity(packed.len() * per);
+    let mut out = crate::memory::with_capacity(packed.len() * per);
     for &byte in packed {
         for k in 0..per {
             out.push((byte >> (k * M)) & low);
@@ -799,7 +799,7 @@ fn unpack_generic(packed: &[u8], m: usize, states: usize) -> Vec<u8> {
     let mask_bytes = m.div_ceil(8);
     let last = (m - 8 * (mask_bytes - 1)) as u32;
     let last_low = ((1u32 << last) - 1) as u8;
-    let mut out = Vec::with_capacity(states * mask_bytes);
+    let mut out = crate::memory::with_capacity(states * mask_bytes);
     let mut bytes = packed.iter();
     let mut acc: u32 = 0;
     let mut pending: u32 = 0; // fewer than 8 between sets

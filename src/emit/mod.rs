@@ -247,12 +247,20 @@ impl Format {
     }
 }
 
-/// Bytes an artifact needs in memory beyond the controller while it is written (an upper
-/// estimate, for the memory guard: `certify::memory_estimate` counts ctrl.bin). JSON and CSV are
-/// streamed and DOT is bounded by its own limit, so they need next to nothing; the C source
-/// and SCOTS files are built as text first: "0x00," per table byte and up to 11 characters of
-/// steps per state (C), a row of up to 11 + 4·m characters per state (SCOTS).
-pub fn memory_estimate(c: &crate::certify::Certified, format: Format) -> u128 {
+/// Bytes the requested artifacts need in memory beyond the controller while they are written
+/// (an upper estimate, for the memory guard: `certify::memory_estimate` counts ctrl.bin).
+///
+/// - JSON, CSV and the tree JSON are streamed, and DOT is bounded by its own limit: next to
+///   nothing.
+/// - The C source and SCOTS files are built as text first: "0x00," per table byte and up to 11
+///   characters of steps per state (C), a row of up to 11 + 4·m characters per state (SCOTS).
+/// - The decision trees (built once for every tree artifact) are only known after synthesis, so
+///   their worst case is counted: each of the two trees has at most one leaf per symbolic state
+///   (every leaf holds one), so at most 2·states − 1 nodes, in a vector that may be twice full;
+///   their check rebuilds the controller's table. The tree C source adds a renumbered copy of
+///   both trees and at most 64 characters per node, the tree DOT at most 160 characters per node
+///   plus the names in its labels (twice, escaped).
+pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u128 {
     let states = c.symbolic_states;
     let m = c.modes.len() as u128;
     let table = states.saturating_mul(m).div_ceil(8);
@@ -261,11 +269,38 @@ pub fn memory_estimate(c: &crate::certify::Certified, format: Format) -> u128 {
     } else {
         states.saturating_mul(11)
     };
-    match format {
-        Format::C => table.saturating_mul(6).saturating_add(steps),
-        Format::Scots => states.saturating_mul(11 + 4 * m),
-        _ => 0,
+    let nodes = states.saturating_mul(4);
+    let node = std::mem::size_of::<crate::tree::Node>() as u128;
+    let names: u128 = c
+        .system
+        .states
+        .iter()
+        .map(|v| v.name.len() as u128)
+        .sum::<u128>()
+        + c.system
+            .modes
+            .iter()
+            .map(|p| p.name.len() as u128 + 2)
+            .sum::<u128>();
+    let mut total = 0u128;
+    if formats
+        .iter()
+        .any(|f| matches!(f, Format::TreeJson | Format::TreeDot | Format::TreeC))
+    {
+        let bytes = states.saturating_mul(m.div_ceil(8));
+        total = nodes.saturating_mul(2 * node).saturating_add(bytes);
     }
+    for format in formats {
+        let text = match format {
+            Format::C => table.saturating_mul(6).saturating_add(steps),
+            Format::Scots => states.saturating_mul(11 + 4 * m),
+            Format::TreeC => nodes.saturating_mul(node + 64),
+            Format::TreeDot => nodes.saturating_mul(160 + 4 * names),
+            _ => 0,
+        };
+        total = total.saturating_add(text);
+    }
+    total
 }
 
 /// Writes every requested artifact of a synthesis; returns the files written.

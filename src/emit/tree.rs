@@ -17,8 +17,14 @@ use std::io::Write;
 pub const FORMAT: &str = "swc-tree";
 /// The version written (and the only one read).
 pub const VERSION: u64 = 1;
-/// The largest tree file read (a tree of 10⁷ nodes is about 500 MiB).
+/// The largest tree file read (a tree of 10⁷ nodes is about 1 GiB, pretty-printed).
 pub const LIMIT: u64 = 1 << 30;
+
+/// Bytes of memory a parsed JSON value may need per byte of its text: measured 8.45 on swc's
+/// tree files (pretty-printed objects); a hostile `[0,0,0,…]` needs a 32-byte value per 2 bytes
+/// of text, in a vector up to twice full: 32. A file is parsed only if 32 times its length fits
+/// the memory budget.
+pub const PARSED_PER_BYTE: u128 = 32;
 
 /// The names of the coordinates a tree tests: the state variables, then `mode` and `counter`
 /// with a dwell time.
@@ -31,45 +37,51 @@ pub fn axis_names(ctl: &Controller) -> Vec<String> {
     names
 }
 
-fn tree_json(ctl: &Controller, tree: &Tree, leaf: &dyn Fn(u64) -> Value) -> Value {
-    let axes = axis_names(ctl);
-    let nodes: Vec<Value> = tree
-        .nodes
-        .iter()
-        .map(|n| match *n {
-            Node::Split {
-                axis,
-                le,
-                low,
-                high,
-            } => {
-                let mut v = json!({
-                    "axis": axis,
-                    "name": axes[axis],
-                    "le": le,
-                    "low": low,
-                    "high": high,
-                });
-                if axis < ctl.dimension() {
-                    // For people: the coordinate of the last lattice point on the low side.
-                    v["le_value"] = json!(le as f64 * ctl.spacing);
-                } else if axis == ctl.dimension() {
-                    v["le_mode"] = json!(ctl.mode_names.get(le as usize));
-                }
-                v
+/// One node of a tree as the file holds it.
+fn node_json(ctl: &Controller, axes: &[String], node: &Node, leaf: &dyn Fn(u64) -> Value) -> Value {
+    match *node {
+        Node::Split {
+            axis,
+            le,
+            low,
+            high,
+        } => {
+            let mut v = json!({
+                "axis": axis,
+                "name": axes[axis],
+                "le": le,
+                "low": low,
+                "high": high,
+            });
+            if axis < ctl.dimension() {
+                // For people: the coordinate of the last lattice point on the low side.
+                v["le_value"] = json!(le as f64 * ctl.spacing);
+            } else if axis == ctl.dimension() {
+                v["le_mode"] = json!(ctl.mode_names.get(le as usize));
             }
-            Node::Leaf(set) => leaf(set),
-        })
-        .collect();
+            v
+        }
+        Node::Leaf(set) => leaf(set),
+    }
+}
+
+/// A tree's summary object; its `tree` array is left empty, for [`write_json`] to stream.
+fn tree_json(tree: &Tree) -> Value {
     json!({
         "nodes": tree.nodes.len(),
         "depth": tree.depth(),
         "leaves": tree.leaves(),
-        "tree": nodes,
+        "tree": [],
     })
 }
 
-/// Writes the tree JSON of `trees` for controller `ctl`.
+/// Where a tree summary's empty `tree` array stands in the pretty-printed document (the only
+/// key `tree`: names are identifiers inside string arrays, never an object key here).
+const EMPTY_TREE: &str = "\"tree\": []";
+
+/// Writes the tree JSON of `trees` for controller `ctl`, node by node: a tree of millions of
+/// nodes is never held as one JSON value (≈ 8 times the text in memory). The bytes are those
+/// of the whole document pretty-printed (keys in serde_json's order), which a test checks.
 pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io::Result<()> {
     let modes = |set: u64| -> Value {
         json!({
@@ -99,10 +111,36 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
         "axes": axis_names(ctl),
         "leaves": match trees.leaves { Leaves::One => "one", Leaves::Sets => "sets" },
         "nodes": trees.nodes(),
-        "decision": tree_json(ctl, &trees.decision, &modes),
-        "winning": tree_json(ctl, &trees.winning, &winning),
+        "decision": tree_json(&trees.decision),
+        "winning": tree_json(&trees.winning),
     });
-    serde_json::to_writer_pretty(&mut *w, &v)?;
+    let skeleton = serde_json::to_string_pretty(&v)?;
+    // `decision` sorts before `winning`: the first empty array is the decision tree's.
+    let axes = axis_names(ctl);
+    let mut rest = skeleton.as_str();
+    for (tree, leaf) in [
+        (&trees.decision, &modes as &dyn Fn(u64) -> Value),
+        (&trees.winning, &winning),
+    ] {
+        let at = rest
+            .find(EMPTY_TREE)
+            .expect("the skeleton holds both trees");
+        w.write_all(&rest.as_bytes()[..at])?;
+        w.write_all(b"\"tree\": [")?;
+        // The array stands at depth 2 (4 spaces); its elements at depth 3.
+        for (i, node) in tree.nodes.iter().enumerate() {
+            let text = serde_json::to_string_pretty(&node_json(ctl, &axes, node, leaf))?;
+            w.write_all(if i == 0 { b"\n      " } else { b",\n      " })?;
+            w.write_all(text.replace('\n', "\n      ").as_bytes())?;
+        }
+        w.write_all(if tree.nodes.is_empty() {
+            b"]"
+        } else {
+            b"\n    ]"
+        })?;
+        rest = &rest[at + EMPTY_TREE.len()..];
+    }
+    w.write_all(rest.as_bytes())?;
     writeln!(w)
 }
 
@@ -188,8 +226,18 @@ pub fn is_tree(bytes: &[u8]) -> bool {
 }
 
 /// Decodes a tree file: the controller it defines (on its lattice, with the masks the trees
-/// give) and the trees. `max_bytes` bounds the controller's table.
+/// give) and the trees. `max_bytes` bounds the parse ([`PARSED_PER_BYTE`]) and the controller's
+/// table.
 pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), String> {
+    let parsed = (bytes.len() as u128).saturating_mul(PARSED_PER_BYTE);
+    if parsed > max_bytes {
+        return Err(format!(
+            "reading its {} would need up to {} of memory, more than the budget of {} (half the RAM)",
+            crate::numfmt::bytes(bytes.len() as u128),
+            crate::numfmt::bytes(parsed),
+            crate::numfmt::bytes(max_bytes)
+        ));
+    }
     let v: Value = serde_json::from_slice(bytes).map_err(|e| format!("not valid JSON: {e}"))?;
     let field = |k: &str| v.get(k).ok_or_else(|| format!("no `{k}` field"));
     let string = |k: &str| -> Result<String, String> {

@@ -92,7 +92,7 @@ fn row_value(q: usize, row: &[u32], safe: Option<&[bool]>, semantics: Semantics)
 
 /// [`row_value`] for every point of one mode, in parallel over fixed chunks.
 fn mode_values(post: &Posts, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
-    let mut v = vec![0u8; post.rows()];
+    let mut v = crate::memory::zeroed::<u8>(post.rows());
     v.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
         for (k, x) in out.iter_mut().enumerate() {
             let q = c * CHUNK + k;
@@ -152,7 +152,7 @@ impl<'a> PlainArena<'a> {
     /// chunks of points.
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
         let m = self.m;
-        let mut out = vec![0u8; self.a.points() * m];
+        let mut out = crate::memory::zeroed::<u8>(self.a.points() * m);
         out.par_chunks_mut(CHUNK * m)
             .enumerate()
             .for_each(|(c, slots)| {
@@ -285,7 +285,7 @@ impl<'a> DwellArena<'a> {
     }
 
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
-        let mut out = vec![0u8; self.region_a + self.m * self.m * self.points];
+        let mut out = crate::memory::zeroed::<u8>(self.region_a + self.m * self.m * self.points);
         for (p, post) in self.a.posts.iter().enumerate() {
             let v = mode_values(post, safe, semantics);
             for i in 0..self.n - 1 {
@@ -397,7 +397,7 @@ impl Arena for DwellArena<'_> {
         if self.m > 8 {
             return pack_by_states(self, good);
         }
-        let mut out = vec![0u8; self.states()];
+        let mut out = crate::memory::zeroed::<u8>(self.states());
         out.par_chunks_mut(self.points)
             .enumerate()
             .for_each(|(plane, masks)| {

@@ -121,7 +121,7 @@ pub fn safety<G: Transitions>(
     // sets a row to at most its right-hand side, so from the top the iteration stays above the
     // greatest fixed point and ends on it (k only grows, ≤ N: at most N events per row).
     let mut told = crate::memory::zeroed::<u8>(m * points);
-    let mut work: Vec<u32> = Vec::with_capacity(seeds.iter().map(|(l, _)| l.len()).sum());
+    let mut work: Vec<u32> = crate::memory::with_capacity(seeds.iter().map(|(l, _)| l.len()).sum());
     for (s, _) in &seeds {
         work.extend_from_slice(s);
     }

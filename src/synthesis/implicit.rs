@@ -211,7 +211,8 @@ fn safety_in<I: Flat>(
         })
         .collect();
     let transitions = swept.iter().map(|(_, t)| t).sum();
-    let mut frontier: Vec<I> = Vec::with_capacity(swept.iter().map(|(l, _)| l.len()).sum());
+    let mut frontier: Vec<I> =
+        crate::memory::with_capacity(swept.iter().map(|(l, _)| l.len()).sum());
     for (l, _) in &swept {
         frontier.extend_from_slice(l);
     }

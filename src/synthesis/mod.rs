@@ -50,7 +50,7 @@ pub fn target_points(
 fn points_in(a: &Abstraction, inside: &[IndexBox], outside: &[IndexBox]) -> Vec<bool> {
     let n = a.shape.len();
     let s0 = a.shape[0] as usize;
-    let mut out = vec![false; a.points()];
+    let mut out = crate::memory::filled(a.points(), false);
     // Lattice indices of the current line (axis 0 ignored), advanced by an odometer.
     let mut k: Vec<i64> = a.lo.clone();
     for line in out.chunks_exact_mut(s0) {
@@ -449,7 +449,7 @@ fn attractor<A: Arena>(
             Semantics::Choice => (*r > 0) as u8,
         };
     }
-    let mut steps = vec![UNREACHABLE; states];
+    let mut steps = crate::memory::filled(states, UNREACHABLE);
     let mut masks = crate::memory::zeroed::<u8>(states * bytes);
     let mut queue: Vec<u32> = Vec::new();
     for (s, st) in steps.iter_mut().enumerate() {

@@ -23,7 +23,7 @@ pub fn safety(a: &Abstraction, preds: &[Csr], safe: &[bool]) -> Vec<u8> {
     let points = a.points();
     // Initial masks: q safe, post_p(q) nonempty and all safe. Parallel over fixed chunks; each
     // chunk also lists its safe states with no allowed mode, the first to leave W.
-    let mut mask = vec![0u8; points];
+    let mut mask = crate::memory::zeroed::<u8>(points);
     let losing: Vec<Vec<u32>> = mask
         .par_chunks_mut(CHUNK)
         .enumerate()
@@ -49,7 +49,7 @@ pub fn safety(a: &Abstraction, preds: &[Csr], safe: &[bool]) -> Vec<u8> {
             lost
         })
         .collect();
-    let mut frontier: Vec<u32> = Vec::with_capacity(losing.iter().map(Vec::len).sum());
+    let mut frontier: Vec<u32> = crate::memory::with_capacity(losing.iter().map(Vec::len).sum());
     for l in &losing {
         frontier.extend_from_slice(l);
     }
