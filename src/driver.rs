@@ -177,6 +177,7 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
             c.lattice_points,
             c.modes.len(),
             c.dwell_steps.map(|n| n as u128),
+            c.lattice.most_successors(),
         )
     } else {
         c.memory_estimate

@@ -884,8 +884,22 @@ impl IMatrix {
     /// The product, each entry summed in interval arithmetic.
     pub fn mul(&self, b: &IMatrix) -> IMatrix {
         assert_eq!(self.cols, b.rows, "matrix product shapes");
+        // A term with an exact zero factor is the point 0 (whatever the other factor, even
+        // unbounded: `mul_end` makes 0·∞ = 0), and adding the point 0 changes no end. So the
+        // terms of self's zero entries are skipped, with the others summed in the same order:
+        // the same result, bit for bit, at the cost of the non-zeros (a 150-D diagonal mode's
+        // exponential took seconds of dense products).
+        let nonzero: Vec<Vec<usize>> = (0..self.rows)
+            .map(|i| {
+                (0..self.cols)
+                    .filter(|&k| self.get(i, k) != Interval::ZERO)
+                    .collect()
+            })
+            .collect();
         IMatrix::from_fn(self.rows, b.cols, |i, j| {
-            (0..self.cols).fold(Interval::ZERO, |acc, k| acc + self.get(i, k) * b.get(k, j))
+            nonzero[i]
+                .iter()
+                .fold(Interval::ZERO, |acc, &k| acc + self.get(i, k) * b.get(k, j))
         })
     }
 

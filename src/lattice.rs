@@ -290,6 +290,18 @@ impl Lattice {
             .collect()
     }
 
+    /// At most how many lattice points lie within η of any point (a post's successors): along
+    /// each axis those within η = h·√n/2 of a coordinate span at most √n spacings, so at most
+    /// ⌈√n⌉ + 1 values (and at most the axis's points); the product over the axes, saturating.
+    /// A bound on memory (one post's list), never used for what is proven.
+    pub fn most_successors(&self) -> u128 {
+        let n = self.dimension();
+        let per_axis = (n as f64).sqrt().ceil() as u128 + 1;
+        self.shape().iter().fold(1u128, |acc, &s| {
+            acc.saturating_mul((s as u128).min(per_axis))
+        })
+    }
+
     /// The whole lattice as an index box.
     pub fn bounds(&self) -> IndexBox {
         IndexBox {

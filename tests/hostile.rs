@@ -623,6 +623,11 @@ fn more_than_the_machine_has_is_refused_whatever_the_budget() {
 
 /// A spec with `n` state variables, A = −I, M = I, ε = 1, the domain [−d, d]ⁿ.
 fn high_dimensional(n: usize, d: f64) -> String {
+    high_dimensional_in(n, &|_| format!("[{}, {d}]", -d))
+}
+
+/// [`high_dimensional`] with axis i of the domain `domain(i)`.
+fn high_dimensional_in(n: usize, domain: &dyn Fn(usize) -> String) -> String {
     let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
     let row = |i: usize, v: &str, other: &str| -> String {
         let r: Vec<&str> = (0..n).map(|j| if i == j { v } else { other }).collect();
@@ -631,7 +636,7 @@ fn high_dimensional(n: usize, d: f64) -> String {
     let a: Vec<String> = (0..n).map(|i| row(i, "-1", "0")).collect();
     let m: Vec<String> = (0..n).map(|i| row(i, "1", "0")).collect();
     let b = |s: &str| row(0, s, "0");
-    let domain: Vec<String> = (0..n).map(|_| format!("[{}, {d}]", -d)).collect();
+    let domain: Vec<String> = (0..n).map(domain).collect();
     format!(
         "system hd\nstate {}\nmode 1 {{ A = [{}]; b = {} }}\nmode 2 {{ A = [{}]; b = {} }}\n\
          lyapunov common quadratic {{ M = [{}] }}\nsampling 0.5\nprecision epsilon = 1\n\
@@ -704,4 +709,45 @@ fn a_limit_below_the_estimate_is_a_clear_error() {
     assert!(err.contains("estimated at 2.8 GiB"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
+}
+
+/// The issue's 150-variable spec (A = −I, M = I, ε = 1, 12 axes of [0, 0.06426] and a point on
+/// the others: 2¹² lattice points, each within η of every other). `check` took 33 s in dense
+/// 151 × 151 interval products (now the non-zeros only: 0.4 s), and the implicit sweep held a
+/// chunk's 16.7 million successors at once (67 MB beside a 7 MiB estimate; now pieces of
+/// `LIST` transitions). `check` finishes; with 10 such axes (kept small for CI) both
+/// abstractions build the same controller.
+#[test]
+fn the_150_variable_spec_is_checked_and_built_at_its_real_size() {
+    let spec_with = |axes: usize| {
+        let spec = temp(&format!("v150_{axes}.sw"));
+        let text = high_dimensional_in(150, &|i| {
+            if i < axes { "[0, 0.06426]" } else { "[0, 0]" }.to_string()
+        });
+        std::fs::write(&spec, text).unwrap();
+        spec.to_str().unwrap().to_string()
+    };
+    let spec = spec_with(12);
+    let t = std::time::Instant::now();
+    let (code, out, err) = swc(&["check", &spec]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("lattice points    4096"), "{out}");
+    assert!(t.elapsed().as_secs() < 30, "check took {:?}", t.elapsed());
+    let spec = spec_with(10);
+    let (implicit, stored) = (temp("v150i.bin"), temp("v150s.bin"));
+    for (path, graph) in [(&implicit, "implicit"), (&stored, "stored")] {
+        let (code, _, err) = swc(&[
+            "synth",
+            &spec,
+            "--abstraction",
+            graph,
+            "-o",
+            path.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{graph}: {err}");
+    }
+    assert_eq!(
+        std::fs::read(implicit).unwrap(),
+        std::fs::read(stored).unwrap()
+    );
 }

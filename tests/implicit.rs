@@ -29,6 +29,13 @@ fn same_graph(text: &str, what: &str) -> usize {
                 a.post(q as u32, p),
                 "{what}: successors of {q} under mode {p}"
             );
+            // The memory bound of one post's list holds.
+            assert!(
+                row.len() as u128 <= imp.most_successors,
+                "{what}: {} successors, bound {}",
+                row.len(),
+                imp.most_successors
+            );
             row.clear();
             imp.pre(q as u64, p, &mut s, &mut row);
             assert_eq!(

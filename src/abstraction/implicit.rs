@@ -43,6 +43,8 @@ struct Backward {
 /// The lattice abstraction of an affine system, computed on demand.
 pub struct Implicit {
     pub shape: Vec<u64>,
+    /// At most how many successors a post has (`Lattice::most_successors`).
+    pub most_successors: u128,
     pub lo: Vec<i64>,
     h: f64,
     forward: Vec<Geometry<'static>>,
@@ -91,6 +93,7 @@ impl Implicit {
     /// The implicit abstraction of `c`, or why it has none.
     pub fn new(c: &Certified) -> Result<Implicit, Inapplicable> {
         let shape = c.lattice.shape();
+        let most_successors = c.lattice.most_successors();
         let lo = c.lattice.lo.clone();
         let n = shape.len();
         let h = c.lattice.spacing;
@@ -143,6 +146,7 @@ impl Implicit {
         }
         Ok(Implicit {
             shape,
+            most_successors,
             lo,
             h,
             forward,

@@ -1157,12 +1157,22 @@ pub fn memory_estimate(
 ///   per point), the safe bits, and the event stack (taken as one 4-byte entry per point: it
 ///   holds each raised row once per raise, and most rows are never raised); then the masks,
 ///   m·N bytes per point, computed while k and the safe bits are alive;
-/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state.
+/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state;
+/// - the sweep's lists: each thread holds the successors of at most
+///   `synthesis::implicit::LIST` transitions, or of one post where a post may have more
+///   (`most_successors`, from `Lattice::most_successors`): in a 150-D lattice of 2¹² points
+///   every point is within η of every other. The excess over `LIST` is counted (4 bytes each,
+///   twice for the vector's growth, for up to 64 threads); the rest is in `BASE`.
 ///
 /// Measured (`bench/scale.py`): within 2 % above the peak RSS of heater3 at η = 0.005 and
 /// 0.0025 and of the paper's second example at η/10, and 5–20 % above it for the small lattices
 /// where `BASE` dominates.
-pub fn implicit_memory_estimate(points: u128, modes: usize, dwell_steps: Option<u128>) -> u128 {
+pub fn implicit_memory_estimate(
+    points: u128,
+    modes: usize,
+    dwell_steps: Option<u128>,
+    most_successors: u128,
+) -> u128 {
     const BASE: u128 = 7 << 20;
     let m = modes as u128;
     let mul = |a: u128, b: u128| a.saturating_mul(b);
@@ -1187,7 +1197,12 @@ pub fn implicit_memory_estimate(points: u128, modes: usize, dwell_steps: Option<
         None => points / 64,
         Some(_) => states / 24,
     };
-    BASE.saturating_add(game.max(write)).saturating_add(slack)
+    let lists = most_successors
+        .saturating_sub(crate::synthesis::implicit::LIST as u128)
+        .saturating_mul(8 * 64);
+    BASE.saturating_add(game.max(write))
+        .saturating_add(slack)
+        .saturating_add(lists)
 }
 
 /// The volume of the n-ball of radius √n/2 (η in units of the lattice spacing): the mean

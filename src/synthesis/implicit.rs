@@ -30,6 +30,10 @@ use std::sync::atomic::{AtomicU8, AtomicU64, AtomicUsize, Ordering};
 /// Points per parallel work item of the initial sweep (fixed: the split never depends on the
 /// thread count).
 const CHUNK: usize = 16384;
+/// The sweep asks for the successors of at most this many transitions at once (per thread):
+/// a run of safe points is cut into pieces of `LIST / most_successors` points, so that a
+/// lattice whose posts have thousands of successors (150-D) does not hold a chunk's worth.
+pub const LIST: usize = 1 << 14;
 /// Levels with at least this many states are split over the threads.
 const PARALLEL_LEVEL: usize = 1024;
 /// States of a level per parallel work item.
@@ -163,6 +167,7 @@ fn safety_in<I: Flat>(
     let choice = semantics == Semantics::Choice;
     let points = imp.points();
     let mut mask = crate::memory::zeroed::<u8>(points);
+    let piece = (LIST as u128 / imp.most_successors).max(1) as usize;
     meter.start("sweep: points", points as u64);
     let swept: Vec<(Vec<I>, u64)> = mask
         .par_chunks_mut(CHUNK)
@@ -180,7 +185,7 @@ fn safety_in<I: Flat>(
                     continue;
                 }
                 let mut j = i;
-                while j < out.len() && safe.get(start + j) {
+                while j < out.len() && j - i < piece && safe.get(start + j) {
                     j += 1;
                 }
                 ends.resize(j - i, 0);
