@@ -26,6 +26,11 @@ for spec in specs/boost_coarse.sw tests/cases/ok/common_with_dwell.sw; do
   $swc synth "$spec" -o "$c/tree_json/$b.tree.json" > /dev/null
 done
 $swc synth specs/boost_coarse.sw -o "$c/tree_json/boost_coarse_sets.tree.json" --tree-leaves sets > /dev/null
+# The inputs earlier runs reported (tests/fuzz/TARGET/), kept as regression tests.
+for d in tests/fuzz/*/; do
+  t=$(basename "$d")
+  for f in "$d"*; do cp "$f" "$c/$t/regression_$(basename "$f")"; done
+done
 $swc simulate specs/boost_coarse.sw "$tmp/boost_coarse.bin" --from 1.5,5.75 --steps 20 \
   --dense 4 -o "$c/trajectory_csv/boost_coarse.csv" > /dev/null
 echo "seeded: $(ls $c/check | wc -l) specs, $(ls $c/ctrl_bin | wc -l) controllers, $(ls $c/scots | wc -l) SCOTS files, $(ls $c/trajectory_csv | wc -l) trajectories, $(ls $c/tree_json | wc -l) tree files"

@@ -887,8 +887,8 @@ impl IMatrix {
         // A term with an exact zero factor is the point 0 (whatever the other factor, even
         // unbounded: `mul_end` makes 0·∞ = 0), and adding the point 0 changes no end. So the
         // terms of self's zero entries are skipped, with the others summed in the same order:
-        // the same result, bit for bit, at the cost of the non-zeros (a 150-D diagonal mode's
-        // exponential took seconds of dense products).
+        // the same ends (a −0 end may stay −0 where the dense sum made it +0: the same value),
+        // at the cost of the non-zeros (a 150-D diagonal mode's exponential took seconds).
         let nonzero: Vec<Vec<usize>> = (0..self.rows)
             .map(|i| {
                 (0..self.cols)

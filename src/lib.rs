@@ -28,6 +28,7 @@ pub mod driver;
 pub mod emit;
 pub mod excursion;
 pub mod flow;
+pub mod fuzzing;
 pub mod guarantee;
 pub mod interval;
 pub mod lattice;

@@ -32,6 +32,7 @@ const RANKS: &[(&str, u32)] = &[
     ("simulate", 13),
     ("emit", 14),
     ("report", 15),
+    ("fuzzing", 16),
 ];
 
 fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {

@@ -1,10 +1,7 @@
-//! SCOTS controller text → the reader. Nothing may panic.
+//! SCOTS text → the reader (`swc::fuzzing::scots`). The body is in the library, shared with
+//! the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        let _ = swc::emit::scots::parse(text);
-    }
-});
+fuzz_target!(|data: &[u8]| swc::fuzzing::scots(data));

@@ -1,13 +1,7 @@
-//! Trajectory CSV text (`swc plot --trajectory`) → the reader, for a 2-D controller with modes
-//! `1` and `2`. Nothing may panic.
+//! Trajectory CSV → the reader (`swc::fuzzing::trajectory_csv`). The body is in the library, shared with
+//! the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    if let Ok(text) = std::str::from_utf8(data) {
-        let states = ["i_l".to_string(), "v".to_string()];
-        let modes = ["1".to_string(), "2".to_string()];
-        let _ = swc::simulate::parse_csv(text, &states, &modes);
-    }
-});
+fuzz_target!(|data: &[u8]| swc::fuzzing::trajectory_csv(data));

@@ -1145,6 +1145,9 @@ pub fn memory_estimate(
     graphs.saturating_add(game).saturating_add(output)
 }
 
+/// The most transitions the implicit sweep (`synthesis::implicit`) lists at once per thread.
+pub const SWEEP_LIST: usize = 1 << 14;
+
 /// [`memory_estimate`] for the implicit abstraction's games (`synthesis::implicit`, and the
 /// dwell-time threshold game `synthesis::dwell` with `dwell_steps`). Nothing grows with the
 /// transitions. The peak is the largest of the phases, on top of the process itself (`BASE`:
@@ -1159,7 +1162,7 @@ pub fn memory_estimate(
 ///   m·N bytes per point, computed while k and the safe bits are alive;
 /// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state;
 /// - the sweep's lists: each thread holds the successors of at most
-///   `synthesis::implicit::LIST` transitions, or of one post where a post may have more
+///   [`SWEEP_LIST`] transitions, or of one post where a post may have more
 ///   (`most_successors`, from `Lattice::most_successors`): in a 150-D lattice of 2¹² points
 ///   every point is within η of every other. The excess over `LIST` is counted (4 bytes each,
 ///   twice for the vector's growth, for up to 64 threads); the rest is in `BASE`.
@@ -1198,7 +1201,7 @@ pub fn implicit_memory_estimate(
         Some(_) => states / 24,
     };
     let lists = most_successors
-        .saturating_sub(crate::synthesis::implicit::LIST as u128)
+        .saturating_sub(SWEEP_LIST as u128)
         .saturating_mul(8 * 64);
     BASE.saturating_add(game.max(write))
         .saturating_add(slack)

@@ -33,7 +33,8 @@ const CHUNK: usize = 16384;
 /// The sweep asks for the successors of at most this many transitions at once (per thread):
 /// a run of safe points is cut into pieces of `LIST / most_successors` points, so that a
 /// lattice whose posts have thousands of successors (150-D) does not hold a chunk's worth.
-pub const LIST: usize = 1 << 14;
+/// (Defined in `certify`, whose estimate counts it.)
+pub const LIST: usize = crate::certify::SWEEP_LIST;
 /// Levels with at least this many states are split over the threads.
 const PARALLEL_LEVEL: usize = 1024;
 /// States of a level per parallel work item.
