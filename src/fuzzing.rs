@@ -5,8 +5,11 @@
 
 use crate::{diag, driver, emit, model, report, syntax};
 
+/// A target's body: the input bytes in, a panic if something that must hold does not.
+pub type Body = fn(&[u8]);
+
 /// The targets by name (the fuzz crate's binaries, the folders of `tests/fuzz/`).
-pub const TARGETS: &[(&str, fn(&[u8]))] = &[
+pub const TARGETS: &[(&str, Body)] = &[
     ("lower", lower),
     ("check", check),
     ("ctrl_bin", ctrl_bin),
