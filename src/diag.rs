@@ -61,6 +61,8 @@ pub enum Error {
     },
     /// Brackets nested deeper than the parser allows.
     TooDeep { at: Span, limit: usize },
+    /// An expression tree deeper than the limit without deep brackets: a long operator chain.
+    TooLongChain { at: Span, limit: usize },
 
     // ---- names and values -------------------------------------------------------------
     /// A name that is neither a constant, a state variable nor a built-in.
@@ -436,6 +438,12 @@ impl Error {
                 format!("brackets or operators nested more than {limit} deep"),
                 vec![(*at, "nesting exceeds the limit here".into())],
                 Some("split the expression with `const` definitions".into()),
+            ),
+            TooLongChain { at, limit } => d(
+                "swc::syntax::too_deep",
+                format!("this expression is more than {limit} operations deep: each operator of a chain like `a + b + c + …` is one level"),
+                vec![(*at, "this expression".into())],
+                Some("group the chain in brackets — `(a + … + m) + (n + … + z)` is as deep as its longest group — or split it with `const` definitions".into()),
             ),
             UnknownName {
                 at,

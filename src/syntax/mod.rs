@@ -425,8 +425,10 @@ fn expr(p: Pair<Rule>) -> Result<Expr, Error> {
             })
         })
         .parse(p.into_inner())?;
+    // Brackets are at most MAX_DEPTH deep here (`check_nesting`), so a deeper tree is a chain
+    // of operators, which is named as such.
     if depth(&e) > MAX_DEPTH {
-        return Err(Error::TooDeep {
+        return Err(Error::TooLongChain {
             at: e.span,
             limit: MAX_DEPTH,
         });
@@ -520,6 +522,11 @@ mod tests {
         let src = format!("const a = {}1{}", "(".repeat(200), ")".repeat(200));
         assert!(matches!(parse(&src), Err(Error::TooDeep { .. })));
         let src = format!("const a = 1{}", "^1".repeat(300));
-        assert!(matches!(parse(&src), Err(Error::TooDeep { .. })));
+        assert!(matches!(parse(&src), Err(Error::TooLongChain { .. })));
+        // A flat sum of 129 terms is a chain, not brackets: named as such (it was "nested").
+        let src = format!("const a = 1{}", " + 1".repeat(128));
+        assert!(matches!(parse(&src), Err(Error::TooLongChain { .. })));
+        let src = format!("const a = 1{}", " + 1".repeat(127));
+        assert!(parse(&src).is_ok());
     }
 }
