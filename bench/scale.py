@@ -60,8 +60,9 @@ with tempfile.TemporaryDirectory() as out:
     for label, spec, n in cases:
         est, plan, points = estimate(spec)
         walls, rss = [], 0
-        # The dwell example's stored tables fit the default budget (auto keeps them in 2-D):
-        # the implicit abstraction is asked for, and the estimate is its own.
+        # `auto` takes the implicit abstraction for all of them (3-D, or stored tables past
+        # 1 GiB); were it to keep the stored tables, the implicit one is asked for, with its
+        # own estimate.
         force = ["--abstraction", "implicit"] if plan == "stored" else []
         if force:
             est = None

@@ -128,6 +128,10 @@ pub fn with_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> 
 
 pub use crate::diag::line_col;
 
+/// Stored tables estimated above this many bytes are left for the implicit abstraction by
+/// `auto` where it applies, even when they fit the budget (see [`plan`]).
+pub const LARGE_STORED: u128 = 1 << 30;
+
 /// Which abstraction `swc synth` builds (`--abstraction`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Graph {
@@ -153,11 +157,13 @@ pub struct Plan {
 /// implicit one cannot be used when it was asked for.
 ///
 /// `auto` takes the implicit abstraction where it applies and either the stored tables would
-/// not fit the budget or the lattice has 3 or more axes (where the stored build is the slower
-/// one: heater3 at η = 0.025, 0.08 s against 0.21 s). In 2-D the stored tables are faster when
-/// they fit (boost: 41 against 52 ms; boost at η/3: 0.36 against 0.51 s) and the implicit
-/// abstraction needs ~3× to 11× less memory (boost at η/3: 18 against 197 MiB;
-/// `bench/scale.py`).
+/// not fit the budget, or would need more than [`LARGE_STORED`], or the lattice has 3 or more
+/// axes (where the stored build is the slower one: heater3 at η = 0.025, 0.08 s against
+/// 0.21 s). In 2-D the stored tables are faster when they fit (boost: 41 against 52 ms; boost
+/// at η/3: 0.36 against 0.51 s) and the implicit abstraction needs ~3× to 11× less memory
+/// (boost at η/3: 18 against 197 MiB; `bench/scale.py`); past a GiB the memory weighs more
+/// than the time (the paper's second example at η/10: 36 s and 4.4 GiB stored against 41 s
+/// and 954 MiB implicit, measured side by side on a loaded machine).
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = why_not_implicit(c);
     let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
@@ -169,7 +175,10 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
         (Graph::Implicit, Some(why)) => return Err(why.clone()),
         (Graph::Implicit, None) => true,
         (Graph::Auto, w) => {
-            w.is_none() && (c.system.dimension() >= 3 || c.memory_estimate > budget)
+            w.is_none()
+                && (c.system.dimension() >= 3
+                    || c.memory_estimate > budget
+                    || c.memory_estimate > LARGE_STORED)
         }
     };
     let estimate = if implicit {

@@ -358,3 +358,37 @@ fn past_two_to_the_32_states() {
         "swc::lattice::too_many_states"
     );
 }
+
+/// `auto` in 2-D: the stored tables where they are small (the paper's examples), the implicit
+/// abstraction where the stored ones would pass 1 GiB even within the budget (the second
+/// example at η/10: 9.7 GiB stored, 965 MiB implicit), and the stored ones where the implicit
+/// abstraction does not apply, whatever their size.
+#[test]
+fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
+    let budget = 64u128 << 30;
+    let plan = |text: &str| {
+        let c = driver::check(text).unwrap();
+        let p = driver::plan(&c, driver::Graph::Auto, budget).unwrap();
+        (p.implicit, c.memory_estimate)
+    };
+    let dwell = common::spec("dwell.sw");
+    assert!(!plan(&dwell).0);
+    assert!(!plan(&common::spec("boost.sw")).0);
+    let fine = dwell.replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(1000*sqrt(2))",
+    );
+    let (implicit, stored) = plan(&fine);
+    assert!(stored > driver::LARGE_STORED && stored < budget, "{stored}");
+    assert!(implicit);
+    // A target: the implicit abstraction does not apply, the stored tables stay.
+    let reach = common::spec("boost.sw")
+        .replace(
+            "precision eta = ",
+            "reach [1.4, 1.5] x [5.74, 5.76]\nprecision eta = ",
+        )
+        .replace("4000*sqrt(2)", "40000*sqrt(2)");
+    let (implicit, stored) = plan(&reach);
+    assert!(stored > driver::LARGE_STORED, "{stored}");
+    assert!(!implicit);
+}
