@@ -209,6 +209,20 @@ pub struct Synthesis {
     pub stage_seconds: Vec<(&'static str, f64)>,
 }
 
+/// [`plan`], with its refusals as diagnostics: the stored tables asked for past 2³² − 1
+/// symbolic states, the implicit abstraction asked for where it does not apply.
+pub fn plan_or_refuse(c: &Certified, graph: Graph, budget: u128) -> Result<Plan, Vec<Error>> {
+    if graph == Graph::Stored && c.symbolic_states > certify::MAX_SYMBOLIC_STATES {
+        return Err(too_many_states(c));
+    }
+    plan(c, graph, budget).map_err(|why| {
+        vec![Error::ImplicitInapplicable {
+            at: c.system.precision.span,
+            why,
+        }]
+    })
+}
+
 /// Stages 1–5: check, refuse what will not fit in `max_memory` bytes, abstract, solve.
 /// `on_stage` is told when each stage starts (for progress display).
 pub fn synthesize(
@@ -247,15 +261,7 @@ pub fn synthesize_with(
     let t = Instant::now();
     let certified = check(src)?;
     stage_seconds.push(("check", t.elapsed().as_secs_f64()));
-    if graph == Graph::Stored && certified.symbolic_states > certify::MAX_SYMBOLIC_STATES {
-        return Err(too_many_states(&certified));
-    }
-    let plan = plan(&certified, graph, max_memory).map_err(|why| {
-        vec![Error::ImplicitInapplicable {
-            at: certified.system.precision.span,
-            why,
-        }]
-    })?;
+    let plan = plan_or_refuse(&certified, graph, max_memory)?;
     // (The u32 limit on symbolic states is `check`'s: `certify::MAX_SYMBOLIC_STATES`.)
     let estimate = plan.estimate.saturating_add(artifacts(&certified));
     // Beyond what the machine has, refused whatever the budget (checked first: it names the

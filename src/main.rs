@@ -56,6 +56,13 @@ enum Command {
         /// Print only the certificate, as a spec snippet (for `lyapunov … auto`: what was found).
         #[arg(long)]
         print_certificate: bool,
+        /// Report for this abstraction (as `swc synth --abstraction`): its estimate, and whether
+        /// it applies.
+        #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
+        abstraction: GraphArg,
+        /// The memory budget `auto` chooses under (as `swc synth --max-memory`).
+        #[arg(long, value_parser = driver::parse_bytes)]
+        max_memory: Option<u128>,
     },
     /// Build the abstraction, solve the game and write the controller.
     Synth {
@@ -176,6 +183,16 @@ enum GraphArg {
     Stored,
     /// Computed on demand: memory per lattice point, not per transition.
     Implicit,
+}
+
+impl GraphArg {
+    fn graph(self) -> driver::Graph {
+        match self {
+            GraphArg::Auto => driver::Graph::Auto,
+            GraphArg::Stored => driver::Graph::Stored,
+            GraphArg::Implicit => driver::Graph::Implicit,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -326,17 +343,24 @@ fn run(cli: Cli) -> ExitCode {
         Command::Check {
             json,
             print_certificate,
+            abstraction,
+            max_memory,
             ..
         } => match driver::check(&src.text) {
             Ok(c) => {
+                let budget = max_memory.unwrap_or_else(driver::default_memory_budget);
+                let plan = match driver::plan_or_refuse(&c, abstraction.graph(), budget) {
+                    Ok(p) => p,
+                    Err(errors) => return fail(&src, &errors, json),
+                };
                 let text = if print_certificate {
                     report::certificate_snippet(&c)
                 } else if json {
-                    let mut v = report::json(&c);
+                    let mut v = report::json_with(&c, &plan);
                     v["ok"] = true.into();
                     format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
                 } else {
-                    report::text(&c)
+                    report::text_with(&c, &plan)
                 };
                 let _ = out.write_all(text.as_bytes());
                 ExitCode::SUCCESS
@@ -353,11 +377,7 @@ fn run(cli: Cli) -> ExitCode {
             abstraction,
             ..
         } => {
-            let graph = match abstraction {
-                GraphArg::Auto => driver::Graph::Auto,
-                GraphArg::Stored => driver::Graph::Stored,
-                GraphArg::Implicit => driver::Graph::Implicit,
-            };
+            let graph = abstraction.graph();
             let leaves = match tree_leaves {
                 LeavesArg::One => swc::tree::Leaves::One,
                 LeavesArg::Sets => swc::tree::Leaves::Sets,

@@ -199,6 +199,34 @@ fn the_cli_chooses_and_refuses() {
         "{stderr}"
     );
     assert!(!dir.join("r.bin").exists());
+    // `swc check --abstraction` reports the plan synth would take, and refuses as synth does.
+    let boost = format!("{root}/specs/boost.sw");
+    for (graph, kind) in [
+        ("auto", "stored"),
+        ("stored", "stored"),
+        ("implicit", "implicit"),
+    ] {
+        let (code, stdout, e) = common::swc(&["check", &boost, "--abstraction", graph]);
+        assert_eq!(code, 0, "{e}");
+        assert!(
+            stdout.contains(&format!("; {kind} abstraction)")),
+            "{graph}: {stdout}"
+        );
+    }
+    let (code, stdout, _) = common::swc(&["check", &heater, "--json", "--abstraction", "stored"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("\"abstraction\": \"stored\""), "{stdout}");
+    let (code, _, stderr) = common::swc(&[
+        "check",
+        &format!("{root}/specs/boost_regulate.sw"),
+        "--abstraction",
+        "implicit",
+    ]);
+    assert_eq!(code, 1);
+    assert!(
+        stderr.contains("swc::lattice::implicit_inapplicable"),
+        "{stderr}"
+    );
     let mut files = Vec::new();
     for threads in ["1", "2"] {
         let name = out(&format!("h{threads}.bin"));

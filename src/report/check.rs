@@ -9,7 +9,6 @@ use crate::numfmt::{bytes, count, num};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-/// The text report of `swc check`.
 /// What `swc synth` will build with its defaults (`--abstraction auto`, the default budget).
 fn plan(c: &Certified) -> crate::driver::Plan {
     crate::driver::plan(
@@ -20,7 +19,13 @@ fn plan(c: &Certified) -> crate::driver::Plan {
     .expect("auto always has a plan")
 }
 
+/// The text report of `swc check`, for what `swc synth` builds by default.
 pub fn text(c: &Certified) -> String {
+    text_with(c, &plan(c))
+}
+
+/// [`text`] for the abstraction and estimate of `plan` (`swc check --abstraction`).
+pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
     let s = &c.system;
     let mut o = String::new();
     let names: Vec<&str> = s.states.iter().map(|v| v.name.as_str()).collect();
@@ -328,7 +333,6 @@ pub fn text(c: &Certified) -> String {
             let _ = writeln!(o, "  symbolic states   {}", count(c.symbolic_states));
         }
     }
-    let plan = plan(c);
     let _ = writeln!(
         o,
         "  memory estimate   {} ({} bytes; {} abstraction)",
@@ -476,9 +480,13 @@ fn superscript(n: usize) -> String {
 
 /// The JSON report of `swc check --json` (docs/check-json.md).
 pub fn json(c: &Certified) -> Value {
+    json_with(c, &plan(c))
+}
+
+/// [`json`] for the abstraction and estimate of `plan`.
+pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
     let s = &c.system;
     let g = guarantees(c);
-    let plan = plan(c);
     let search = c.found.as_ref().map(|f| {
         json!({
             "solves": f.solves,

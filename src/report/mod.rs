@@ -8,7 +8,7 @@ mod info;
 mod synth;
 
 pub use crate::numfmt::{bytes, ceil_sig, count, floor_sig, num};
-pub use check::{certificate_snippet, json, text};
+pub use check::{certificate_snippet, json, json_with, text, text_with};
 pub use info::info_text;
 pub use synth::{mode_set, synth_json, synth_text};
 
