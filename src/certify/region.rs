@@ -39,7 +39,10 @@ pub struct RegionOptions {
 impl Default for RegionOptions {
     fn default() -> Self {
         RegionOptions {
-            max_boxes: 100_000,
+            // Fuzzing builds (cargo fuzz sets `--cfg fuzzing`) give up 50 times sooner: the
+            // same code to the same refusal, where an instrumented build spent 13 s per input
+            // on 100 000 boxes (fuzz/README.md).
+            max_boxes: if cfg!(fuzzing) { 2_000 } else { 100_000 },
             tolerance: 0.01,
         }
     }
