@@ -98,7 +98,7 @@ fn why_not_implicit(c: &Certified) -> Option<String> {
     use crate::abstraction::implicit::{Implicit, Inapplicable};
     if !crate::synthesis::implicit_game(c) {
         return Some(
-            "it solves safety games only: no target, at most 8 modes, a dwell time under 255 periods"
+            "it solves games of at most 8 modes: safety with a dwell time under 255 periods, or a target without dwell time (under 2³² points)"
                 .to_string(),
         );
     }
@@ -163,7 +163,10 @@ pub struct Plan {
 /// at η/3: 0.36 against 0.51 s) and the implicit abstraction needs ~3× to 11× less memory
 /// (boost at η/3: 18 against 197 MiB; `bench/scale.py`); past a GiB the memory weighs more
 /// than the time (the paper's second example at η/10: 36 s and 4.4 GiB stored against 41 s
-/// and 954 MiB implicit, measured side by side on a loaded machine).
+/// and 954 MiB implicit, measured side by side on a loaded machine). The target games are
+/// slower on the implicit abstraction in 3-D too (a sequential backward search that enumerates
+/// predecessors: heater3 with a target, 0.77 s and 19 MB against 0.58 s and 99 MB), so there
+/// only the memory rules choose it.
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = why_not_implicit(c);
     let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
@@ -176,7 +179,7 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
         (Graph::Implicit, None) => true,
         (Graph::Auto, w) => {
             w.is_none()
-                && (c.system.dimension() >= 3
+                && ((c.system.dimension() >= 3 && c.reach.is_none())
                     || c.memory_estimate > budget
                     || c.memory_estimate > LARGE_STORED)
         }
@@ -187,6 +190,7 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
             c.modes.len(),
             c.dwell_steps.map(|n| n as u128),
             c.lattice.most_successors(),
+            c.system.problem,
         )
     } else {
         c.memory_estimate

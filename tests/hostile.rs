@@ -607,11 +607,14 @@ fn more_than_the_machine_has_is_refused_whatever_the_budget() {
     .unwrap();
     let out = temp("eta1e-4.bin");
     let t = std::time::Instant::now();
+    // (The stored tables: `auto` would take the implicit abstraction, 1 GiB.)
     let (code, _, err) = swc(&[
         "synth",
         spec.to_str().unwrap(),
         "--max-memory",
         "1T",
+        "--abstraction",
+        "stored",
         "-o",
         out.to_str().unwrap(),
     ]);
@@ -680,8 +683,8 @@ fn verify_and_simulate_in_high_dimension_are_quick() {
 }
 
 /// A limit below the estimate that the machine would allow (issue 14, 1st section: allocation
-/// failure aborted the process): under `ulimit -v` of 2 GB, a 2.8 GiB run with `--max-memory 1T`
-/// ends in `swc::lattice::memory_refused`, exit 1, before any work and with nothing written.
+/// failure aborted the process): under `ulimit -v` of 2 GB, a 2.8 GiB run on the stored tables
+/// with `--max-memory 1T` ends in `swc::lattice::memory_refused`, exit 1, before any work and with nothing written.
 /// (A refusal midway, inside a parallel stage, is `memory`'s unit test.)
 #[test]
 fn a_limit_below_the_estimate_is_a_clear_error() {
@@ -697,7 +700,7 @@ fn a_limit_below_the_estimate_is_a_clear_error() {
     let out = temp("eta4e-4.bin");
     let run = std::process::Command::new("sh")
         .arg("-c")
-        .arg("ulimit -v 2000000 && exec \"$0\" synth \"$1\" --max-memory 1T -o \"$2\"")
+        .arg("ulimit -v 2000000 && exec \"$0\" synth \"$1\" --max-memory 1T --abstraction stored -o \"$2\"")
         .arg(env!("CARGO_BIN_EXE_swc"))
         .arg(&spec)
         .arg(&out)

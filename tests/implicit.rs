@@ -91,6 +91,10 @@ fn same_controllers(text: &str, what: &str) -> bool {
             // did not win.
             let (phase, done, total) = meter.read();
             match (g, c.dwell_steps) {
+                (Graph::Implicit, _) if c.reach.is_some() => {
+                    assert_eq!((phase, done), ("target game: points", total), "{what}");
+                    assert_eq!(total as usize, s.controller.points(), "{what}");
+                }
                 (Graph::Implicit, Some(_)) => {
                     assert_eq!((phase, done), ("controller: states", total), "{what}");
                     assert_eq!(total as usize, s.controller.states(), "{what}");
@@ -144,7 +148,15 @@ fn example_and_accepted_specs_have_identical_controllers() {
             compared.push(f.file_name().unwrap().to_string_lossy().into_owned());
         }
     }
-    for name in ["boost.sw", "boost_coarse.sw", "heater3.sw"] {
+    for name in [
+        "boost.sw",
+        "boost_coarse.sw",
+        "heater3.sw",
+        "boost_regulate.sw",
+        "reach_avoid.sw",
+        "reach_avoid_choice.sw",
+        "reach_stay.sw",
+    ] {
         assert!(
             compared.iter().any(|c| c == name),
             "{name} not compared: {compared:?}"
@@ -155,14 +167,28 @@ fn example_and_accepted_specs_have_identical_controllers() {
 #[test]
 fn random_affine_specs_have_identical_controllers() {
     let mut rng = Rng(0x5eed_0011);
-    let mut compared = 0;
+    let (mut compared, mut targets) = (0, 0);
     for k in 0..16 {
         let text = random_spec(&mut rng, 2 + k % 2);
         if affine(&text) && same_controllers(&text, &format!("random spec {k}:\n{text}")) {
             compared += 1;
         }
+        // The same system with each target objective (a box around the origin).
+        let n = 2 + k % 2;
+        let objective = ["reach", "stay", "recur"][k % 3];
+        let target = format!("{objective} {}\n", vec!["[-0.4, 0.4]"; n].join(" x "));
+        let text = text.replace("safe ", &format!("{target}safe "));
+        if affine(&text)
+            && same_controllers(&text, &format!("random spec {k}, {objective}:\n{text}"))
+        {
+            targets += 1;
+        }
     }
     assert!(compared >= 12, "only {compared} random specs were compared");
+    assert!(
+        targets >= 10,
+        "only {targets} random target specs were compared"
+    );
 }
 
 /// `auto` picks the implicit abstraction in 3-D and the stored tables for a 2-D spec that fits;
@@ -185,9 +211,10 @@ fn the_cli_chooses_and_refuses() {
     ]);
     assert_eq!(code, 0);
     assert!(stdout.contains("for the graph"), "{stdout}");
+    // A target with a dwell time is not covered.
     let (code, _, stderr) = common::swc(&[
         "synth",
-        &format!("{root}/specs/boost_regulate.sw"),
+        &format!("{root}/specs/patrol.sw"),
         "-o",
         &out("r.bin"),
         "--abstraction",
@@ -195,7 +222,8 @@ fn the_cli_chooses_and_refuses() {
     ]);
     assert_eq!(code, 1, "{stderr}");
     assert!(
-        stderr.contains("swc::lattice::implicit_inapplicable") && stderr.contains("no target"),
+        stderr.contains("swc::lattice::implicit_inapplicable")
+            && stderr.contains("a target without dwell time"),
         "{stderr}"
     );
     assert!(!dir.join("r.bin").exists());
@@ -218,7 +246,7 @@ fn the_cli_chooses_and_refuses() {
     assert!(stdout.contains("\"abstraction\": \"stored\""), "{stdout}");
     let (code, _, stderr) = common::swc(&[
         "check",
-        &format!("{root}/specs/boost_regulate.sw"),
+        &format!("{root}/specs/patrol.sw"),
         "--abstraction",
         "implicit",
     ]);
@@ -389,8 +417,9 @@ fn past_two_to_the_32_states() {
 
 /// `auto` in 2-D: the stored tables where they are small (the paper's examples), the implicit
 /// abstraction where the stored ones would pass 1 GiB even within the budget (the second
-/// example at η/10: 9.7 GiB stored, 965 MiB implicit), and the stored ones where the implicit
-/// abstraction does not apply, whatever their size.
+/// example at η/10: 9.7 GiB stored, 965 MiB implicit), also for a target, and the stored ones
+/// where the implicit abstraction does not apply (a target with a dwell time), whatever their
+/// size.
 #[test]
 fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let budget = 64u128 << 30;
@@ -409,7 +438,7 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let (implicit, stored) = plan(&fine);
     assert!(stored > driver::LARGE_STORED && stored < budget, "{stored}");
     assert!(implicit);
-    // A target: the implicit abstraction does not apply, the stored tables stay.
+    // A target without dwell time is covered too; with one, the stored tables stay.
     let reach = common::spec("boost.sw")
         .replace(
             "precision eta = ",
@@ -418,5 +447,9 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
         .replace("4000*sqrt(2)", "40000*sqrt(2)");
     let (implicit, stored) = plan(&reach);
     assert!(stored > driver::LARGE_STORED, "{stored}");
+    assert!(implicit);
+    let patrol = common::spec("patrol.sw").replace("100*sqrt(2)", "1000*sqrt(2)");
+    let (implicit, stored) = plan(&patrol);
+    assert!(stored > driver::LARGE_STORED && stored < budget, "{stored}");
     assert!(!implicit);
 }

@@ -1175,16 +1175,31 @@ pub fn implicit_memory_estimate(
     modes: usize,
     dwell_steps: Option<u128>,
     most_successors: u128,
+    problem: crate::model::Problem,
 ) -> u128 {
+    use crate::model::Problem;
     const BASE: u128 = 7 << 20;
     let m = modes as u128;
     let mul = |a: u128, b: u128| a.saturating_mul(b);
     let states = mul(points, dwell_steps.map_or(1, |n| mul(m, n)));
     let mask = mul(states, modes.div_ceil(8) as u128);
     let bits = points.div_ceil(8);
-    let game = match dwell_steps {
-        None => mask.saturating_add(mul(bits, 4)),
-        Some(_) => {
+    let safety = mask.saturating_add(mul(bits, 4));
+    // The target games (Thm 4.1): per point the safe and target flags, a counter per mode, the
+    // steps, a queue entry and the masks, beside the two bit sets; reach-and-stay and
+    // recurrence also keep their invariant's masks (computed first, by the safety game), and
+    // recurrence its current Z (a flag per point).
+    let target = mul(points, 2 + m + 8)
+        .saturating_add(mask)
+        .saturating_add(mul(bits, 2));
+    let game = match (problem, dwell_steps) {
+        (Problem::ReachAvoid, None) => target,
+        (Problem::ReachStay, None) => safety.max(target.saturating_add(mask)),
+        (Problem::Recurrence, None) => {
+            safety.max(target.saturating_add(mask).saturating_add(points))
+        }
+        (_, None) => safety,
+        (_, Some(_)) => {
             let k = mul(points, m);
             let events = mul(points, 4)
                 .saturating_add(mul(2, k))
@@ -1193,7 +1208,14 @@ pub fn implicit_memory_estimate(
             events.max(masks).saturating_add(bits)
         }
     };
-    let write = mask.saturating_add(mul(states, m).div_ceil(8));
+    // The masks and the encoded file, and with a target the steps and their encoding.
+    let steps = match problem {
+        Problem::Safety => 0,
+        _ => mul(states, 8),
+    };
+    let write = mask
+        .saturating_add(mul(states, m).div_ceil(8))
+        .saturating_add(steps);
     // What the allocator keeps around the large buffers: measured below 1/64 of the points for
     // Thm 4.1 and near 1/40 of the symbolic states with a dwell time.
     let slack = match dwell_steps {

@@ -7,7 +7,7 @@
 //! points). Should a row ever have more than 255, the counter saturates, which can only make the
 //! safety game kill an action early — smaller winning sets, never unsound ones.
 
-use crate::abstraction::{Abstraction, Csr, Posts};
+use crate::abstraction::{Abstraction, Csr, Posts, Transitions};
 use crate::vocab::Semantics;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -201,6 +201,112 @@ impl Arena for PlainArena<'_> {
     }
     fn for_each_state(&self, mut f: impl FnMut(usize, Range<usize>, Option<usize>)) {
         for q in 0..self.a.points() {
+            f(q, q * self.m..(q + 1) * self.m, None);
+        }
+    }
+    fn successor_counts(&self) -> Vec<u8> {
+        self.per_row(None, Semantics::Adversarial)
+    }
+    fn initial_counts(&self, safe: &[bool], semantics: Semantics) -> Vec<u8> {
+        self.per_row(Some(safe), semantics)
+    }
+}
+
+/// Thm 4.1 states over any [`Transitions`] (the implicit abstraction: no tables), laid out as
+/// [`PlainArena`]'s: states are lattice points q, slot q·m + p applies mode p. The target games
+/// (`attractor`) query it from one thread, through one buffer per kind of list; the counts are
+/// computed in parallel with a buffer per thread.
+pub struct TransitionsArena<'a, T: Transitions> {
+    t: &'a T,
+    m: usize,
+    post: std::cell::RefCell<T::Buf>,
+    pre: std::cell::RefCell<T::Buf>,
+}
+
+impl<'a, T: Transitions> TransitionsArena<'a, T> {
+    pub fn new(t: &'a T) -> Self {
+        TransitionsArena {
+            t,
+            m: t.modes(),
+            post: Default::default(),
+            pre: Default::default(),
+        }
+    }
+
+    /// Slot q·m + p holds [`row_value`] of (q, p), in parallel over fixed chunks of points.
+    fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
+        // (The closures take the transitions, not `self`: its query buffers are one thread's.)
+        let (t, m) = (self.t, self.m);
+        let mut out = crate::memory::zeroed::<u8>(t.points() * m);
+        out.par_chunks_mut(CHUNK * m).enumerate().for_each_init(
+            T::Buf::default,
+            |buf, (c, slots)| {
+                for (k, row) in slots.chunks_exact_mut(m).enumerate() {
+                    let q = c * CHUNK + k;
+                    for (p, x) in row.iter_mut().enumerate() {
+                        *x = row_value(q, t.post(q as u32, p, buf), safe, semantics);
+                    }
+                }
+            },
+        );
+        out
+    }
+
+    /// The transitions (q, p, q') from the points q with `safe[q]`, in parallel (an exact
+    /// integer sum: the same for any split).
+    pub fn transitions_from(&self, safe: &[bool]) -> u64 {
+        let (t, m) = (self.t, self.m);
+        (0..t.points())
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map_init(T::Buf::default, |buf, q| {
+                if !safe[q] {
+                    return 0;
+                }
+                (0..m)
+                    .map(|p| t.post(q as u32, p, buf).len() as u64)
+                    .sum::<u64>()
+            })
+            .sum()
+    }
+}
+
+impl<T: Transitions> Arena for TransitionsArena<'_, T> {
+    fn states(&self) -> usize {
+        self.t.points()
+    }
+    fn modes(&self) -> usize {
+        self.m
+    }
+    fn point(&self, s: usize) -> usize {
+        s
+    }
+    fn slots(&self, s: usize) -> Range<usize> {
+        s * self.m..(s + 1) * self.m
+    }
+    fn owner(&self, slot: usize) -> usize {
+        slot / self.m
+    }
+    fn action(&self, slot: usize) -> usize {
+        slot % self.m
+    }
+    fn successors(&self, slot: usize, mut f: impl FnMut(usize)) {
+        let mut buf = self.post.borrow_mut();
+        for &t in self.t.post((slot / self.m) as u32, slot % self.m, &mut buf) {
+            f(t as usize);
+        }
+    }
+    fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, Range<usize>)) {
+        let mut buf = self.pre.borrow_mut();
+        for p in 0..self.m {
+            for &q in self.t.pre(t as u32, p, &mut buf) {
+                let q = q as usize;
+                f(q * self.m + p, q, q * self.m..(q + 1) * self.m);
+            }
+        }
+    }
+    fn for_each_state(&self, mut f: impl FnMut(usize, Range<usize>, Option<usize>)) {
+        for q in 0..self.t.points() {
             f(q, q * self.m..(q + 1) * self.m, None);
         }
     }

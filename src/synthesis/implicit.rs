@@ -64,6 +64,18 @@ impl Bits {
     pub fn bytes(&self) -> usize {
         8 * self.0.len()
     }
+
+    /// The points in both sets.
+    pub fn and(&self, other: &Bits) -> Bits {
+        Bits(self.0.iter().zip(&other.0).map(|(a, b)| a & b).collect())
+    }
+
+    /// One flag per point, for the games on `bool` sets (`synthesis::target_game`).
+    pub fn flags(&self, points: usize) -> Vec<bool> {
+        let mut out = crate::memory::with_capacity(points);
+        out.extend((0..points).map(|q| self.get(q)));
+        out
+    }
 }
 
 /// The points of the lattice `shape`, `lo` in the union of `inside` minus the union of `outside`

@@ -123,13 +123,17 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     controller(c, semantics, spec_hash, allowed, steps)
 }
 
-/// Whether [`solve_implicit`] solves this system's game: a safety game (no target) with at most
-/// 8 modes, under Thm 4.1 or with a dwell time of fewer than 255 periods (the threshold solver).
+/// Whether [`solve_implicit`] solves this system's game, with at most 8 modes: the safety game
+/// under Thm 4.1 or with a dwell time of fewer than 255 periods (the threshold solver); the
+/// target games (reach-avoid, reach-and-stay, recurrence) under Thm 4.1, with at most 2³² − 1
+/// points (their backward search numbers states in 32 bits).
 /// (The implicit abstraction itself needs affine modes: `abstraction::implicit::Implicit::new`.)
 pub fn implicit_game(c: &Certified) -> bool {
-    c.reach.is_none()
-        && c.dwell_steps.is_none_or(|n| (1..255).contains(&n))
-        && (1..=8).contains(&c.modes.len())
+    (1..=8).contains(&c.modes.len())
+        && match c.dwell_steps {
+            None => c.reach.is_none() || c.lattice_points <= u32::MAX as u128,
+            Some(n) => c.reach.is_none() && (1..255).contains(&n),
+        }
 }
 
 /// [`solve`] on the implicit abstraction (for systems where [`implicit_game`] holds): the same
@@ -144,9 +148,12 @@ pub fn solve_implicit(
 ) -> (Controller, u64) {
     assert!(
         implicit_game(c),
-        "solve_implicit: a safety game, m ≤ 8, N < 255"
+        "solve_implicit: m ≤ 8; safety with N < 255, or a target without dwell time"
     );
     let safe = implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
+    if let Some(reach) = &c.reach {
+        return target_implicit(c, imp, &safe, reach, semantics, spec_hash, meter);
+    }
     let (masks, transitions) = match c.dwell_steps {
         None => {
             let solved = implicit::safety(imp, &safe, semantics, meter);
@@ -156,6 +163,48 @@ pub fn solve_implicit(
     };
     (
         controller(c, semantics, spec_hash, masks, None),
+        transitions,
+    )
+}
+
+/// [`solve_implicit`] of a target game under Thm 4.1: [`target_game`] on the implicit
+/// transitions (`arena::TransitionsArena`), the invariant of reach-and-stay and recurrence by the
+/// bit safety game, so the controller is [`solve`]'s; per point a counter per mode, the steps
+/// and a queue entry, nothing per transition.
+fn target_implicit(
+    c: &Certified,
+    imp: &crate::abstraction::implicit::Implicit,
+    safe: &implicit::Bits,
+    reach: &[IndexBox],
+    semantics: Semantics,
+    spec_hash: u64,
+    meter: &crate::progress::Meter,
+) -> (Controller, u64) {
+    let points = imp.points();
+    let target = safe.and(&implicit::points_in(&imp.shape, &imp.lo, reach, &[]));
+    let problem = c.system.problem;
+    // As in `solve`: reach-and-stay needs the safety controller of the target, recurrence the
+    // one of safe ∖ avoid (where its iteration starts).
+    let invariant = match problem {
+        Problem::ReachStay => Some(implicit::safety(imp, &target, semantics, meter).masks),
+        Problem::Recurrence => Some(implicit::safety(imp, safe, semantics, meter).masks),
+        _ => None,
+    };
+    let (safe, target) = (safe.flags(points), target.flags(points));
+    meter.start("target game: points", points as u64);
+    let arena = arena::TransitionsArena::new(imp);
+    let (masks, steps) = target_game(
+        &arena,
+        &safe,
+        &target,
+        problem,
+        invariant.as_deref(),
+        semantics,
+    );
+    meter.add(points as u64);
+    let transitions = arena.transitions_from(&safe);
+    (
+        controller(c, semantics, spec_hash, masks, Some(steps)),
         transitions,
     )
 }
