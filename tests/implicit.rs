@@ -92,8 +92,10 @@ fn same_controllers(text: &str, what: &str) -> bool {
             let (phase, done, total) = meter.read();
             match (g, c.dwell_steps) {
                 (Graph::Implicit, _) if c.reach.is_some() => {
-                    assert_eq!((phase, done), ("target game: points", total), "{what}");
-                    assert_eq!(total as usize, s.controller.points(), "{what}");
+                    // Every winning state was reached (recurrence: in each round).
+                    assert_eq!((phase, total), ("target game: states reached", 0), "{what}");
+                    let won = s.controller.winning_states() as u64;
+                    assert!(done >= won, "{what}: {done} reached, {won} winning");
                 }
                 (Graph::Implicit, Some(_)) => {
                     assert_eq!((phase, done), ("controller: states", total), "{what}");

@@ -215,12 +215,14 @@ impl Arena for PlainArena<'_> {
 /// Thm 4.1 states over any [`Transitions`] (the implicit abstraction: no tables), laid out as
 /// [`PlainArena`]'s: states are lattice points q, slot q·m + p applies mode p. The target games
 /// (`attractor`) query it from one thread, through one buffer per kind of list; the counts are
-/// computed in parallel with a buffer per thread.
+/// computed in parallel with a buffer per thread. A meter, if given, counts the states whose
+/// predecessors were asked for (the states the backward searches reached, over all rounds).
 pub struct TransitionsArena<'a, T: Transitions> {
     t: &'a T,
     m: usize,
     post: std::cell::RefCell<T::Buf>,
     pre: std::cell::RefCell<T::Buf>,
+    meter: Option<&'a crate::progress::Meter>,
 }
 
 impl<'a, T: Transitions> TransitionsArena<'a, T> {
@@ -230,6 +232,15 @@ impl<'a, T: Transitions> TransitionsArena<'a, T> {
             m: t.modes(),
             post: Default::default(),
             pre: Default::default(),
+            meter: None,
+        }
+    }
+
+    /// [`TransitionsArena::new`], counting on `meter`.
+    pub fn metered(t: &'a T, meter: &'a crate::progress::Meter) -> Self {
+        TransitionsArena {
+            meter: Some(meter),
+            ..Self::new(t)
         }
     }
 
@@ -297,6 +308,9 @@ impl<T: Transitions> Arena for TransitionsArena<'_, T> {
         }
     }
     fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, Range<usize>)) {
+        if let Some(meter) = self.meter {
+            meter.add(1);
+        }
         let mut buf = self.pre.borrow_mut();
         for p in 0..self.m {
             for &q in self.t.pre(t as u32, p, &mut buf) {

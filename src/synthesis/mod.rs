@@ -191,8 +191,9 @@ fn target_implicit(
         _ => None,
     };
     let (safe, target) = (safe.flags(points), target.flags(points));
-    meter.start("target game: points", points as u64);
-    let arena = arena::TransitionsArena::new(imp);
+    // The number of states the searches will reach is not known before: counts, no bar.
+    meter.start("target game: states reached", 0);
+    let arena = arena::TransitionsArena::metered(imp, meter);
     let (masks, steps) = target_game(
         &arena,
         &safe,
@@ -201,7 +202,6 @@ fn target_implicit(
         invariant.as_deref(),
         semantics,
     );
-    meter.add(points as u64);
     let transitions = arena.transitions_from(&safe);
     (
         controller(c, semantics, spec_hash, masks, Some(steps)),
