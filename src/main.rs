@@ -235,7 +235,7 @@ fn main() -> ExitCode {
             swc::emit::remove_pending();
             let _ = writeln!(
                 std::io::stderr(),
-                "error[swc::memory_refused]: the system refused {} of memory; nothing was written\n  help: free memory or raise this process's limit (ulimit -v, a container's)",
+                "error[swc::lattice::memory_refused]: the system refused {} of memory; nothing was written\n  help: free memory or raise this process's limit (ulimit -v, a container's)",
                 swc::numfmt::bytes(e.bytes)
             );
             ExitCode::from(1)
