@@ -495,21 +495,24 @@ fn the_memory_guard_counts_the_artifacts() {
     assert!(swc(&["info", tree]).0 == 0);
 }
 
+/// A writer that keeps what it is given and the largest single write (for the streaming tests).
+struct Largest(Vec<u8>, usize);
+
+impl std::io::Write for Largest {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.1 = self.1.max(b.len());
+        self.0.extend_from_slice(b);
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 /// JSON and CSV are written state by state: no write is larger than one state's text, and the
 /// bytes are those of the whole-document functions.
 #[test]
 fn json_and_csv_are_streamed() {
-    struct Largest(Vec<u8>, usize);
-    impl std::io::Write for Largest {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.1 = self.1.max(b.len());
-            self.0.extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
     let text = common::spec("dwell.sw").replace(
         "precision eta = 1/(100*sqrt(2))",
         "precision eta = 1/(10*sqrt(2))",
@@ -540,17 +543,6 @@ fn json_and_csv_are_streamed() {
 /// the document it parses to (what serde_json wrote when the whole document was one value).
 #[test]
 fn tree_json_is_streamed() {
-    struct Largest(Vec<u8>, usize);
-    impl std::io::Write for Largest {
-        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-            self.1 = self.1.max(b.len());
-            self.0.extend_from_slice(b);
-            Ok(b.len())
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
     for (spec, leaves) in [
         ("boost.sw", swc::tree::Leaves::One),
         ("dwell.sw", swc::tree::Leaves::Sets),
