@@ -50,10 +50,23 @@ pub fn lazy_zeroed<T: Copy + Default>(n: usize) -> Vec<T> {
     vec![T::default(); n]
 }
 
+/// Requests up to this size are not tried by [`available`]. glibc's malloc serves a request
+/// above its mmap threshold (128 KiB at first) from a fresh mapping, and returning one of at most
+/// 32 MiB raises the threshold to its size: afterwards every buffer up to that size comes from
+/// the heap, where freed memory stays resident. A probe of the paper's dwell example (17 MB)
+/// thus lifted its peak RSS from 15.5 to 16.8 MiB (measured with `MALLOC_MMAP_THRESHOLD_` fixed
+/// and not). A refusal of a smaller request is still caught, by the buffers' own fallible
+/// allocation, and such work is short.
+const PROBED_FROM: u128 = 32 << 20;
+
 /// Whether `bytes` bytes can be had at all right now: a request of that size, made and returned
 /// untouched (so it costs no page). The driver asks it for the whole estimate before the long
-/// work, so that a limit below the estimate is reported at once, not midway.
+/// work, so that a limit below the estimate is reported at once, not midway. Estimates of at
+/// most [`PROBED_FROM`] bytes are not tried (they answer `Ok`).
 pub fn available(bytes: u128) -> Result<(), Exhausted> {
+    if bytes <= PROBED_FROM {
+        return Ok(());
+    }
     let mut v: Vec<u8> = Vec::new();
     match usize::try_from(bytes) {
         Ok(b) if v.try_reserve_exact(b).is_ok() => Ok(()),

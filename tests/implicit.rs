@@ -7,7 +7,7 @@
 mod common;
 
 use common::Rng;
-use swc::abstraction::{self, implicit::Implicit, implicit::Scratch};
+use swc::abstraction::{self, Transitions, implicit::Implicit, implicit::Scratch};
 use swc::driver::{self, Graph};
 use swc::syntax::ast::Semantics;
 
@@ -43,6 +43,20 @@ fn same_graph(text: &str, what: &str) -> usize {
                 preds.row(q),
                 "{what}: predecessors of {q} under mode {p}"
             );
+            // A game's hint (`pre_where`) drops exactly the points it does not keep.
+            if q % 5 == 0 {
+                let keep = |x: usize| (x * 7 + p) % 3 != 0;
+                let mut kept = Vec::<u32>::new();
+                imp.pre_where(q as u64, p, &mut s, keep, &mut kept);
+                assert!(
+                    kept.iter().copied().eq(preds
+                        .row(q)
+                        .iter()
+                        .copied()
+                        .filter(|&x| keep(x as usize))),
+                    "{what}: kept predecessors of {q} under mode {p}"
+                );
+            }
             // The 64-bit numbering (past 2³² points) lists the same points.
             if q % 7 == 0 {
                 wide.clear();
@@ -61,6 +75,19 @@ fn same_graph(text: &str, what: &str) -> usize {
                 );
             }
         }
+        // Runs of consecutive rows (`each_post`, the dwell game's sweeps) are the same rows.
+        let mut buf = Default::default();
+        let mut next = 0;
+        Transitions::each_post(&imp, p, 0..a.points(), &mut buf, |q, row| {
+            assert_eq!(q, next, "{what}: rows in order");
+            assert_eq!(
+                row,
+                a.post(q as u32, p),
+                "{what}: row {q} of mode {p} in a run"
+            );
+            next += 1;
+        });
+        assert_eq!(next, a.points());
     }
     a.transitions()
 }

@@ -38,6 +38,11 @@ struct Backward {
     qt: Vec<f64>,
     /// (η + slack)²: the enumeration radius, squared.
     radius2: f64,
+    /// 1 / R_jj, for the interval centres (a product's extra rounding is within the widening
+    /// of the interval ends).
+    inv_diag: Vec<f64>,
+    /// (η + slack) / |R_{n−1,n−1}|: the last axis's half-width, the same for every target.
+    half_last: f64,
 }
 
 /// The lattice abstraction of an affine system, computed on demand.
@@ -137,10 +142,13 @@ impl Implicit {
                 return Err(Inapplicable::IllConditioned(p));
             }
             let radius = c.eta + slack;
+            let radius2 = radius * radius * (1.0 + 4.0 * U);
             backward.push(Backward {
                 r: (0..n * n).map(|e| r[(e / n, e % n)]).collect(),
                 qt: (0..n * n).map(|e| q[(e % n, e / n)]).collect(),
-                radius2: radius * radius * (1.0 + 4.0 * U),
+                radius2,
+                inv_diag: (0..n).map(|j| 1.0 / r[(j, j)]).collect(),
+                half_last: radius2.sqrt() / r[(n - 1, n - 1)].abs(),
             });
             forward.push(Geometry::new(&phi, &psi, None, c.eta, h, &lo, &shape));
         }
@@ -206,11 +214,40 @@ impl Implicit {
     /// Appends the predecessors of point `t` under mode `p` (every q with t among the successors
     /// of (q, p)), increasing.
     pub fn pre<I: Flat>(&self, t: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
+        self.pre_where(t, p, s, |_| true, out)
+    }
+
+    /// [`Implicit::pre`] restricted to the q with `keep(q)`: in 2-D `keep` is asked before the
+    /// forward confirmation, which a game can thus skip for the points it no longer cares about
+    /// (a mode already removed); elsewhere the list is filtered.
+    pub fn pre_where<I: Flat>(
+        &self,
+        t: u64,
+        p: usize,
+        s: &mut Scratch,
+        keep: impl Fn(usize) -> bool,
+        out: &mut Vec<I>,
+    ) {
         let n = self.shape.len();
         if n == 2 && t <= u32::MAX as u64 && self.shape[0] <= u32::MAX as u64 {
-            self.pre_2d(t as u32, p, out);
+            self.pre_2d(t as u32, p, keep, out);
             return;
         }
+        let from = out.len();
+        self.pre_nd(t, p, s, out);
+        let mut kept = from;
+        for i in from..out.len() {
+            if keep(out[i].get()) {
+                out[kept] = out[i];
+                kept += 1;
+            }
+        }
+        out.truncate(kept);
+    }
+
+    /// The general enumeration (any n).
+    fn pre_nd<I: Flat>(&self, t: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
+        let n = self.shape.len();
         s.fit(n);
         self.digits(t, &mut s.digit);
         let g = &self.forward[p];
@@ -235,10 +272,11 @@ impl Implicit {
         self.level(n - 1, p, s, out);
     }
 
-    /// [`Implicit::pre`] for n = 2, unrolled: the same two levels of the enumeration and the
-    /// same forward confirmation (post from the first partial sums, the distance, then
-    /// [`Geometry::emits`]), without the scratch vectors.
-    fn pre_2d<I: Flat>(&self, t: u32, p: usize, out: &mut Vec<I>) {
+    /// [`Implicit::pre`] for n = 2, unrolled: the same two levels of the enumeration (the
+    /// centres by the reciprocals of R's diagonal, the last half-width precomputed), then per
+    /// candidate `keep`, the same distance as the forward test and its candidate box
+    /// ([`Geometry::lists_2d`], the checks of [`Geometry::successors_2d`]).
+    fn pre_2d<I: Flat>(&self, t: u32, p: usize, keep: impl Fn(usize) -> bool, out: &mut Vec<I>) {
         let g = &self.forward[p];
         let b = &self.backward[p];
         let s0 = self.shape[0] as u32;
@@ -247,9 +285,10 @@ impl Implicit {
         let (w0, w1) = (xt0 - g.psi[0], xt1 - g.psi[1]);
         let z0 = b.qt[0] * w0 + b.qt[1] * w1;
         let z1 = b.qt[2] * w0 + b.qt[3] * w1;
-        let (r00, r01, r11) = (b.r[0], b.r[1], b.r[3]);
+        let (r01, r11) = (b.r[1], b.r[3]);
+        let (inv_r00, inv_r11) = (b.inv_diag[0], b.inv_diag[1]);
+        let inv_abs_r00 = inv_r00.abs();
         let eta2 = g.eta * g.eta;
-        let target = [d0 as i64, d1 as i64];
         let range = |centre: f64, half: f64, axis: usize| -> Option<(i64, i64)> {
             let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
             let (a, z) = (centre - half - tiny, centre + half + tiny);
@@ -260,7 +299,7 @@ impl Implicit {
             let last = super::floor(z).min(self.lo[axis] + self.shape[axis] as i64 - 1);
             (first <= last).then_some((first, last))
         };
-        let Some((first1, last1)) = range(z1 / r11, b.radius2.sqrt() / r11.abs(), 1) else {
+        let Some((first1, last1)) = range(z1 * inv_r11, b.half_last, 1) else {
             return;
         };
         for k1 in first1..=last1 {
@@ -269,21 +308,30 @@ impl Implicit {
             if rest < 0.0 {
                 continue;
             }
-            let Some((first0, last0)) =
-                range((z0 - r01 * k1 as f64) / r00, rest.sqrt() / r00.abs(), 0)
-            else {
+            let Some((first0, last0)) = range(
+                (z0 - r01 * k1 as f64) * inv_r00,
+                rest.sqrt() * inv_abs_r00,
+                0,
+            ) else {
                 continue;
             };
             let e1 = (k1 - self.lo[1]) as usize;
             let x1 = g.coords[1][e1];
             let (q0, q1) = (g.phi[1] * x1, g.phi[3] * x1);
-            let base = e1 as u64 * self.shape[0];
-            for k0 in first0..=last0 {
-                let e0 = (k0 - self.lo[0]) as usize;
-                let post = [g.first[0][e0] + q0, g.first[1][e0] + q1];
-                let (a, c) = (post[0] - xt0, post[1] - xt1);
-                if a * a + c * c <= eta2 && g.emits(&post, &target) {
-                    out.push(I::from_u64(base + e0 as u64));
+            let base = e1 * self.shape[0] as usize;
+            let (from0, to0) = (
+                (first0 - self.lo[0]) as usize,
+                (last0 - self.lo[0]) as usize,
+            );
+            let firsts = g.first[0][from0..=to0].iter().zip(&g.first[1][from0..=to0]);
+            for (e0, (&f0, &f1)) in (from0..).zip(firsts) {
+                if !keep(base + e0) {
+                    continue;
+                }
+                let (y0, y1) = (f0 + q0, f1 + q1);
+                let (a, c) = (y0 - xt0, y1 - xt1);
+                if a * a + c * c <= eta2 && g.lists_2d(y0, y1, d0 as i64, d1 as i64) {
+                    out.push(I::from_u64((base + e0) as u64));
                 }
             }
         }
@@ -375,7 +423,8 @@ impl Implicit {
 }
 
 impl Transitions for Implicit {
-    type Buf = (Scratch, Vec<u32>);
+    /// The scratch vectors, the list handed out, and the row ends of [`Transitions::each_post`].
+    type Buf = (Scratch, Vec<u32>, Vec<u32>);
 
     fn points(&self) -> usize {
         Implicit::points(self)
@@ -394,6 +443,42 @@ impl Transitions for Implicit {
     fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
         buf.1.clear();
         Implicit::pre(self, t as u64, p, &mut buf.0, &mut buf.1);
+        &buf.1
+    }
+
+    fn each_post(
+        &self,
+        p: usize,
+        range: std::ops::Range<usize>,
+        buf: &mut Self::Buf,
+        mut f: impl FnMut(usize, &[u32]),
+    ) {
+        // Runs of at most LIST transitions' worth of points, as the sweep of the safety game.
+        let piece = (crate::certify::SWEEP_LIST as u128 / self.most_successors).max(1) as usize;
+        let ends = &mut buf.2;
+        let mut start = range.start;
+        while start < range.end {
+            let end = range.end.min(start + piece);
+            ends.resize(end - start, 0);
+            let list = self.rows::<u32>(p, start..end, ends);
+            let mut from = 0usize;
+            for (i, &e) in ends.iter().enumerate() {
+                f(start + i, &list[from..e as usize]);
+                from = e as usize;
+            }
+            start = end;
+        }
+    }
+
+    fn pre_hint<'a>(
+        &'a self,
+        t: u32,
+        p: usize,
+        buf: &'a mut Self::Buf,
+        keep: impl Fn(usize) -> bool,
+    ) -> &'a [u32] {
+        buf.1.clear();
+        Implicit::pre_where(self, t as u64, p, &mut buf.0, keep, &mut buf.1);
         &buf.1
     }
 }

@@ -271,6 +271,34 @@ pub trait Transitions: Sync {
     /// The predecessors of point `t` under mode `p` (the points whose successors contain t),
     /// increasing; for stored tables, those the predecessor tables were built with.
     fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32];
+    /// Calls `f(q, successors of q under p)` for every q in `range`, in increasing q. Stored
+    /// tables look each row up; the implicit abstraction computes a run of consecutive rows by
+    /// the stored build's row routine (no division per point, the first partial sums
+    /// tabulated), which is cheaper than a [`Transitions::post`] per point.
+    fn each_post(
+        &self,
+        p: usize,
+        range: std::ops::Range<usize>,
+        buf: &mut Self::Buf,
+        mut f: impl FnMut(usize, &[u32]),
+    ) {
+        for q in range {
+            f(q, self.post(q as u32, p, buf));
+        }
+    }
+    /// [`Transitions::pre`], where the points q with `!keep(q)` may be left out: a hint, so the
+    /// caller still tests what it needs of each q. The implicit abstraction then skips their
+    /// forward confirmation; stored tables hand out their whole list.
+    fn pre_hint<'a>(
+        &'a self,
+        t: u32,
+        p: usize,
+        buf: &'a mut Self::Buf,
+        keep: impl Fn(usize) -> bool,
+    ) -> &'a [u32] {
+        let _ = keep;
+        self.pre(t, p, buf)
+    }
 }
 
 /// Stored successor tables with their predecessor tables.
@@ -573,6 +601,29 @@ impl<'a> Geometry<'a> {
                 k1 += 1;
             }
         }
+    }
+
+    /// Whether [`Geometry::successors_2d`] of the post (y0, y1) lists the domain point with
+    /// indices `lo + (k0, k1)`, given that its distance test passes: the same finiteness checks
+    /// and candidate box, computed by the same operations.
+    #[inline]
+    pub(crate) fn lists_2d(&self, y0: f64, y1: f64, k0: i64, k1: i64) -> bool {
+        let (h, eta) = (self.h, self.eta);
+        let inv_h = 1.0 / h;
+        let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
+        let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
+        // The clipping to the domain of successors_2d never removes a point of the domain, and
+        // for an integer m (exact in f64 below 2⁵³) and |a| < MAX_INDEX, where `ceil` and
+        // `floor` are exact, ⌈a⌉ ≤ m ⇔ a ≤ m and m ≤ ⌊b⌋ ⇔ m ≤ b: no rounding to integers.
+        let (m0, m1) = ((self.lo[0] + k0) as f64, (self.lo[1] + k1) as f64);
+        a0.abs() < MAX_INDEX
+            && b0.abs() < MAX_INDEX
+            && a1.abs() < MAX_INDEX
+            && b1.abs() < MAX_INDEX
+            && a0 <= m0
+            && m0 <= b0
+            && a1 <= m1
+            && m1 <= b1
     }
 
     /// Φ x + ψ at the lattice point with indices `lo + digit`, into `post`: the coordinates and

@@ -59,24 +59,38 @@ pub fn safety<G: Transitions>(
         .map_init(G::Buf::default, |buf, (b, block)| {
             let mut lost = Vec::new();
             let mut transitions = 0u64;
-            // (p, q) of the block's first row, then advanced row by row: no division per row.
-            let r0 = b * BLOCK;
-            let (mut p, mut q) = (r0 / points, r0 % points);
-            for (j, x) in block.iter_mut().enumerate() {
-                let successors = if safe(q) {
-                    g.post(q as u32, p, buf).len()
-                } else {
-                    0
-                };
-                transitions += successors as u64;
-                if successors == 0 {
-                    *x = lose;
-                    lost.push((r0 + j) as u32);
+            // The block's rows mode by mode, and each mode's rows as runs of safe and unsafe
+            // points: a run of safe points is handed to `each_post` whole.
+            let (r0, r1) = (b * BLOCK, b * BLOCK + block.len());
+            let mut r = r0;
+            while r < r1 {
+                let (p, q) = (r / points, r % points);
+                let end = r1.min((p + 1) * points);
+                let qend = q + (end - r);
+                let mut qa = q;
+                while qa < qend {
+                    let mut qb = qa + 1;
+                    let is_safe = safe(qa);
+                    while qb < qend && safe(qb) == is_safe {
+                        qb += 1;
+                    }
+                    if is_safe {
+                        g.each_post(p, qa..qb, buf, |q, s| {
+                            transitions += s.len() as u64;
+                            if s.is_empty() {
+                                block[p * points + q - r0] = lose;
+                                lost.push((p * points + q) as u32);
+                            }
+                        });
+                    } else {
+                        for q in qa..qb {
+                            block[p * points + q - r0] = lose;
+                            lost.push((p * points + q) as u32);
+                        }
+                    }
+                    qa = qb;
                 }
-                q += 1;
-                if q == points && p + 1 < m {
-                    (p, q) = (p + 1, 0);
-                }
+                r = end;
             }
             meter.add(block.len() as u64);
             (lost, transitions)
@@ -167,7 +181,8 @@ pub fn safety<G: Transitions>(
         told[r] = new;
         let (p, q) = by_points.divmod(r);
         // Rows (p, q0) with q ∈ post_p(q0) read k(p, q) through max (adversarial) or min.
-        for &q0 in g.pre(q as u32, p, &mut pre_buf) {
+        let live = |q0: usize| k[p * points + q0] != lose;
+        for &q0 in g.pre_hint(q as u32, p, &mut pre_buf, live) {
             let r0 = p * points + q0 as usize;
             let cur = k[r0];
             if cur == lose {
@@ -207,7 +222,11 @@ pub fn safety<G: Transitions>(
         // exactly the rows at N − 1 (a stay fails iff a successor is at N, and then the row is
         // N − 1 or lost), up to pending events, which recompute them anyway.
         for p2 in (0..m).filter(|&p2| p2 != p) {
-            for &q0 in g.pre(q as u32, p2, &mut pre_buf) {
+            let wanted = |q0: usize| {
+                let cur = k[p2 * points + q0];
+                cur != lose && !(adversarial && n >= 2 && cur != lose - 1)
+            };
+            for &q0 in g.pre_hint(q as u32, p2, &mut pre_buf, wanted) {
                 let r0 = p2 * points + q0 as usize;
                 let cur = k[r0];
                 if cur == lose || (adversarial && n >= 2 && cur != lose - 1) {
@@ -255,41 +274,57 @@ fn masks<G: Transitions>(
             masks.par_chunks_mut(BLOCK).enumerate().for_each_init(
                 G::Buf::default,
                 |buf, (b, block)| {
-                    for (j, mask) in block.iter_mut().enumerate() {
-                        let q = b * BLOCK + j;
-                        if (i as u8) < row[q] {
-                            continue; // not winning
+                    let q0 = b * BLOCK;
+                    let winning = |q: usize| (i as u8) >= row[q];
+                    if i < n - 1 {
+                        for (j, mask) in block.iter_mut().enumerate() {
+                            if winning(q0 + j) {
+                                *mask = 1 << p;
+                            }
                         }
-                        if i < n - 1 {
-                            *mask = 1 << p;
+                        meter.add(block.len() as u64);
+                        return;
+                    }
+                    // Runs of winning states, whose successor lists are computed run by run.
+                    let mut j = 0;
+                    while j < block.len() {
+                        if !winning(q0 + j) {
+                            j += 1;
                             continue;
                         }
-                        let s = g.post(q as u32, p, buf);
-                        let all_or_any = |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
-                            Semantics::Adversarial => {
-                                !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
-                            }
-                            Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
-                        };
-                        let mut bits = 0u8;
-                        for p2 in 0..m {
-                            let row2 = &k[p2 * points..(p2 + 1) * points];
-                            let ok = if p2 == p && n >= 2 {
-                                // Staying is allowed iff no successor is lost, and a winning
-                                // row's k is N − 1 exactly when one is (k = max(0, v − 1) of
-                                // the max, or under choice the min, v of its successors): no
-                                // scan needed.
-                                row[q] <= lose - 2
-                            } else if p2 == p {
-                                all_or_any(row2, &|v| v < lose)
-                            } else {
-                                all_or_any(row2, &|v| v == 0)
-                            };
-                            if ok {
-                                bits |= 1 << p2;
-                            }
+                        let mut e = j + 1;
+                        while e < block.len() && winning(q0 + e) {
+                            e += 1;
                         }
-                        *mask = bits;
+                        g.each_post(p, q0 + j..q0 + e, buf, |q, s| {
+                            let all_or_any =
+                                |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
+                                    Semantics::Adversarial => {
+                                        !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
+                                    }
+                                    Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
+                                };
+                            let mut bits = 0u8;
+                            for p2 in 0..m {
+                                let row2 = &k[p2 * points..(p2 + 1) * points];
+                                let ok = if p2 == p && n >= 2 {
+                                    // Staying is allowed iff no successor is lost, and a winning
+                                    // row's k is N − 1 exactly when one is (k = max(0, v − 1) of
+                                    // the max, or under choice the min, v of its successors): no
+                                    // scan needed.
+                                    row[q] <= lose - 2
+                                } else if p2 == p {
+                                    all_or_any(row2, &|v| v < lose)
+                                } else {
+                                    all_or_any(row2, &|v| v == 0)
+                                };
+                                if ok {
+                                    bits |= 1 << p2;
+                                }
+                            }
+                            block[q - q0] = bits;
+                        });
+                        j = e;
                     }
                     meter.add(block.len() as u64);
                 },

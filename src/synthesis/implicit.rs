@@ -246,7 +246,9 @@ fn safety_in<I: Flat>(
         for p in 0..m {
             let bit = 1u8 << p;
             pre.clear();
-            imp.pre(t.get() as u64, p, s, pre);
+            // Only the predecessors that still have bit p can change.
+            let live = |q: usize| mask[q].load(Ordering::Relaxed) & bit != 0;
+            imp.pre_where(t.get() as u64, p, s, live, pre);
             for &q in pre.iter() {
                 let cell = &mask[q.get()];
                 let g = cell.load(Ordering::Relaxed);
