@@ -52,6 +52,8 @@ pub struct Implicit {
     pub most_successors: u128,
     pub lo: Vec<i64>,
     h: f64,
+    /// Division by the first axis's length (2-D points, which fit u32 there).
+    by_s0: Option<super::FastDiv>,
     forward: Vec<Geometry<'static>>,
     backward: Vec<Backward>,
 }
@@ -152,11 +154,13 @@ impl Implicit {
             });
             forward.push(Geometry::new(&phi, &psi, None, c.eta, h, &lo, &shape));
         }
+        let by_s0 = (shape[0] < 1 << 32).then(|| super::FastDiv::new(shape[0] as usize));
         Ok(Implicit {
             shape,
             most_successors,
             lo,
             h,
+            by_s0,
             forward,
             backward,
         })
@@ -182,11 +186,10 @@ impl Implicit {
     pub fn post<I: Flat>(&self, q: u64, p: usize, s: &mut Scratch, out: &mut Vec<I>) {
         let n = self.shape.len();
         let g = &self.forward[p];
-        if n == 2 && q <= u32::MAX as u64 && self.shape[0] <= u32::MAX as u64 {
+        if let (2, Some(by_s0), true) = (n, self.by_s0, q <= u32::MAX as u64) {
             // The stored build's 2-D path for one point: the post from the tabulated first
-            // partial sums, then the unrolled candidates (32-bit division for the digits).
-            let s0 = self.shape[0] as u32;
-            let (d0, d1) = ((q as u32 % s0) as usize, (q as u32 / s0) as usize);
+            // partial sums, then the unrolled candidates (the digits by a multiply and shift).
+            let (d1, d0) = by_s0.divmod(q as usize);
             let x1 = g.coords[1][d1];
             let y0 = g.first[0][d0] + g.phi[1] * x1;
             let y1 = g.first[1][d0] + g.phi[3] * x1;
@@ -229,8 +232,8 @@ impl Implicit {
         out: &mut Vec<I>,
     ) {
         let n = self.shape.len();
-        if n == 2 && t <= u32::MAX as u64 && self.shape[0] <= u32::MAX as u64 {
-            self.pre_2d(t as u32, p, keep, out);
+        if let (2, Some(by_s0), true) = (n, self.by_s0, t <= u32::MAX as u64) {
+            self.pre_2d(t as u32, by_s0, p, keep, out);
             return;
         }
         let from = out.len();
@@ -276,11 +279,17 @@ impl Implicit {
     /// centres by the reciprocals of R's diagonal, the last half-width precomputed), then per
     /// candidate `keep`, the same distance as the forward test and its candidate box
     /// ([`Geometry::lists_2d`], the checks of [`Geometry::successors_2d`]).
-    fn pre_2d<I: Flat>(&self, t: u32, p: usize, keep: impl Fn(usize) -> bool, out: &mut Vec<I>) {
+    fn pre_2d<I: Flat>(
+        &self,
+        t: u32,
+        by_s0: super::FastDiv,
+        p: usize,
+        keep: impl Fn(usize) -> bool,
+        out: &mut Vec<I>,
+    ) {
         let g = &self.forward[p];
         let b = &self.backward[p];
-        let s0 = self.shape[0] as u32;
-        let (d0, d1) = ((t % s0) as usize, (t / s0) as usize);
+        let (d1, d0) = by_s0.divmod(t as usize);
         let (xt0, xt1) = (g.coords[0][d0], g.coords[1][d1]);
         let (w0, w1) = (xt0 - g.psi[0], xt1 - g.psi[1]);
         let z0 = b.qt[0] * w0 + b.qt[1] * w1;

@@ -258,6 +258,34 @@ impl Abstraction {
     }
 }
 
+/// Division by a fixed divisor d < 2³² for dividends < 2³², by a multiply and a shift: the
+/// hot loops decompose state indices, and a hardware division costs tens of cycles.
+/// With M = ⌊2⁶⁴/d⌋ + 1, M·d = 2⁶⁴ + e with 0 < e ≤ d, so x·M/2⁶⁴ = x/d + x·e/(d·2⁶⁴), and the
+/// excess is below 2³²·d/(d·2⁶⁴) = 2⁻³² < 1/d for x, d < 2³²: it cannot carry x/d past the next
+/// integer (the fractional part of x/d is at most (d−1)/d). A test checks values near multiples.
+#[derive(Clone, Copy, Debug)]
+pub struct FastDiv {
+    d: u64,
+    m: u128,
+}
+
+impl FastDiv {
+    pub fn new(d: usize) -> FastDiv {
+        assert!(d > 0 && (d as u64) < (1 << 32), "divisor out of range");
+        FastDiv {
+            d: d as u64,
+            m: (u64::MAX / d as u64) as u128 + 1,
+        }
+    }
+
+    /// (x / d, x % d) for x < 2³².
+    #[inline]
+    pub fn divmod(self, x: usize) -> (usize, usize) {
+        let q = ((x as u128 * self.m) >> 64) as u64;
+        (q as usize, (x as u64 - q * self.d) as usize)
+    }
+}
+
 /// The transitions a game reads, stored ([`Stored`]) or computed on demand
 /// ([`implicit::Implicit`]): one interface, so that a solver written once runs on both.
 pub trait Transitions: Sync {
@@ -435,6 +463,8 @@ pub(crate) struct Geometry<'a> {
     taylor: Option<&'a crate::taylor::TaylorFlow>,
     eta: f64,
     h: f64,
+    /// 1 / h, computed once (the same value every candidate box was computed with before).
+    inv_h: f64,
     lo: Vec<i64>,
     shape: Vec<u64>,
     /// `coords[i][k]` = (lo_i + k)·h, the coordinate of index k on axis i.
@@ -476,6 +506,7 @@ impl<'a> Geometry<'a> {
             taylor,
             eta,
             h,
+            inv_h: 1.0 / h,
             lo: lo.to_vec(),
             shape: shape.to_vec(),
             coords,
@@ -569,8 +600,8 @@ impl<'a> Geometry<'a> {
     /// order). Shared by [`Geometry::rows_2d`] and the implicit abstraction's 2-D path.
     #[inline(always)]
     pub(crate) fn successors_2d<I: Flat>(&self, y0: f64, y1: f64, succ: &mut Vec<I>) {
-        let (h, eta) = (self.h, self.eta);
-        let (inv_h, eta2) = (1.0 / h, eta * eta);
+        let eta = self.eta;
+        let (inv_h, eta2) = (self.inv_h, eta * eta);
         let (lo0, lo1) = (self.lo[0], self.lo[1]);
         let (s0, s1) = (self.shape[0] as i64, self.shape[1] as i64);
         let (xs0, xs1) = (&self.coords[0], &self.coords[1]);
@@ -608,8 +639,7 @@ impl<'a> Geometry<'a> {
     /// and candidate box, computed by the same operations.
     #[inline]
     pub(crate) fn lists_2d(&self, y0: f64, y1: f64, k0: i64, k1: i64) -> bool {
-        let (h, eta) = (self.h, self.eta);
-        let inv_h = 1.0 / h;
+        let (eta, inv_h) = (self.eta, self.inv_h);
         let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
         let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
         // The clipping to the domain of successors_2d never removes a point of the domain, and
@@ -648,7 +678,7 @@ impl<'a> Geometry<'a> {
     pub(crate) fn emits(&self, post: &[f64], k: &[i64]) -> bool {
         let n = self.shape.len();
         let (eta, h) = (self.eta, self.h);
-        let inv_h = 1.0 / h;
+        let inv_h = self.inv_h;
         let mut d2 = 0.0;
         for i in 0..n {
             let a = (post[i] - eta) * inv_h - 1e-9;
@@ -680,7 +710,7 @@ impl<'a> Geometry<'a> {
     ) {
         let n = self.shape.len();
         let (eta, h) = (self.eta, self.h);
-        let inv_h = 1.0 / h;
+        let inv_h = self.inv_h;
         // Candidate indices per axis, relative to lo and clipped to the domain. The bounds are
         // widened by 1e-9 of a cell so that rounding can only add a candidate, never lose one;
         // the distance test below decides.

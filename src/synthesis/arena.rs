@@ -104,33 +104,7 @@ fn mode_values(post: &Posts, safe: Option<&[bool]>, semantics: Semantics) -> Vec
 
 const CHUNK: usize = 16384;
 
-/// Division by a fixed divisor d < 2³² for dividends < 2³², by a multiply and a shift: the
-/// hot loops decompose state indices, and a hardware division costs tens of cycles.
-/// With M = ⌊2⁶⁴/d⌋ + 1, M·d = 2⁶⁴ + e with 0 < e ≤ d, so x·M/2⁶⁴ = x/d + x·e/(d·2⁶⁴), and the
-/// excess is below 2³²·d/(d·2⁶⁴) = 2⁻³² < 1/d for x, d < 2³²: it cannot carry x/d past the next
-/// integer (the fractional part of x/d is at most (d−1)/d). A test checks values near multiples.
-#[derive(Clone, Copy, Debug)]
-pub struct FastDiv {
-    d: u64,
-    m: u128,
-}
-
-impl FastDiv {
-    pub fn new(d: usize) -> FastDiv {
-        assert!(d > 0 && (d as u64) < (1 << 32), "divisor out of range");
-        FastDiv {
-            d: d as u64,
-            m: (u64::MAX / d as u64) as u128 + 1,
-        }
-    }
-
-    /// (x / d, x % d) for x < 2³².
-    #[inline]
-    pub fn divmod(self, x: usize) -> (usize, usize) {
-        let q = ((x as u128 * self.m) >> 64) as u64;
-        (q as usize, (x as u64 - q * self.d) as usize)
-    }
-}
+pub use crate::abstraction::FastDiv;
 
 /// Thm 4.1 abstractions: states are lattice points q, slot q·m + p applies mode p.
 pub struct PlainArena<'a> {
