@@ -98,7 +98,7 @@ fn why_not_implicit(c: &Certified) -> Option<String> {
     use crate::abstraction::implicit::{Implicit, Inapplicable};
     if !crate::synthesis::implicit_game(c) {
         return Some(
-            "it solves games of at most 8 modes: safety with a dwell time under 255 periods, or a target without dwell time (under 2³² points)"
+            "it solves games of at most 8 modes, with a dwell time under 255 periods, and a target within 2³² − 1 symbolic states"
                 .to_string(),
         );
     }
@@ -166,7 +166,9 @@ pub struct Plan {
 /// and 954 MiB implicit, measured side by side on a loaded machine). The target games are
 /// slower on the implicit abstraction in 3-D too (a sequential backward search that enumerates
 /// predecessors: heater3 with a target, 0.77 s and 19 MB against 0.58 s and 99 MB), so there
-/// only the memory rules choose it.
+/// only the memory rules choose it; and a target game *with a dwell time* keeps a counter per
+/// action slot of the product either way, so the implicit path saves little there (the patrol
+/// spec at η/4: 1.35 GB against 1.89 GB, 39 s against 21 s): it is taken only past the budget.
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = why_not_implicit(c);
     let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
@@ -178,10 +180,11 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
         (Graph::Implicit, Some(why)) => return Err(why.clone()),
         (Graph::Implicit, None) => true,
         (Graph::Auto, w) => {
+            let dwell_target = c.reach.is_some() && c.dwell_steps.is_some();
             w.is_none()
                 && ((c.system.dimension() >= 3 && c.reach.is_none())
                     || c.memory_estimate > budget
-                    || c.memory_estimate > LARGE_STORED)
+                    || (c.memory_estimate > LARGE_STORED && !dwell_target))
         }
     };
     let estimate = if implicit {

@@ -87,8 +87,9 @@ enum Command {
         /// What a leaf of the decision trees holds (ctrl.tree.json, .tree.dot, .tree.c).
         #[arg(long, value_enum, default_value_t = LeavesArg::One)]
         tree_leaves: LeavesArg,
-        /// The abstraction: computed on demand (implicit: affine modes, safety without dwell
-        /// time), stored tables, or chosen by the system (auto). Same controller either way.
+        /// The abstraction: computed on demand (implicit: affine modes, at most 8, a dwell time
+        /// under 255 periods), stored tables, or chosen by the system (auto). Same controller
+        /// either way.
         #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
         abstraction: GraphArg,
     },

@@ -185,6 +185,9 @@ fn example_and_accepted_specs_have_identical_controllers() {
         "reach_avoid.sw",
         "reach_avoid_choice.sw",
         "reach_stay.sw",
+        // Targets with a dwell time.
+        "patrol.sw",
+        "recurrence.sw",
     ] {
         assert!(
             compared.iter().any(|c| c == name),
@@ -240,10 +243,17 @@ fn the_cli_chooses_and_refuses() {
     ]);
     assert_eq!(code, 0);
     assert!(stdout.contains("for the graph"), "{stdout}");
-    // A target with a dwell time is not covered.
+    // A dwell time of 255 periods or more is not covered (the threshold game's counters are
+    // bytes).
+    let long = dir.join("patrol_long.sw");
+    std::fs::write(
+        &long,
+        common::spec("patrol.sw").replace("dwell 2\n", "dwell 128\n"),
+    )
+    .unwrap();
     let (code, _, stderr) = common::swc(&[
         "synth",
-        &format!("{root}/specs/patrol.sw"),
+        &long.display().to_string(),
         "-o",
         &out("r.bin"),
         "--abstraction",
@@ -251,8 +261,7 @@ fn the_cli_chooses_and_refuses() {
     ]);
     assert_eq!(code, 1, "{stderr}");
     assert!(
-        stderr.contains("swc::lattice::implicit_inapplicable")
-            && stderr.contains("a target without dwell time"),
+        stderr.contains("swc::lattice::implicit_inapplicable") && stderr.contains("255 periods"),
         "{stderr}"
     );
     assert!(!dir.join("r.bin").exists());
@@ -275,7 +284,7 @@ fn the_cli_chooses_and_refuses() {
     assert!(stdout.contains("\"abstraction\": \"stored\""), "{stdout}");
     let (code, _, stderr) = common::swc(&[
         "check",
-        &format!("{root}/specs/patrol.sw"),
+        &long.display().to_string(),
         "--abstraction",
         "implicit",
     ]);
@@ -467,7 +476,8 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let (implicit, stored) = plan(&fine);
     assert!(stored > driver::LARGE_STORED && stored < budget, "{stored}");
     assert!(implicit);
-    // A target without dwell time is covered too; with one, the stored tables stay.
+    // A target is covered too; with a dwell time only past the budget (the product's counters
+    // are the bulk either way).
     let reach = common::spec("boost.sw")
         .replace(
             "precision eta = ",
@@ -481,4 +491,7 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let (implicit, stored) = plan(&patrol);
     assert!(stored > driver::LARGE_STORED && stored < budget, "{stored}");
     assert!(!implicit);
+    let c = driver::check(&patrol).unwrap();
+    let tight = driver::plan(&c, driver::Graph::Auto, stored - 1).unwrap();
+    assert!(tight.implicit && tight.estimate < stored, "{tight:?}");
 }

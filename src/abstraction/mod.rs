@@ -329,7 +329,53 @@ pub trait Transitions: Sync {
     }
 }
 
+/// A reference to transitions is transitions (so that an arena can own its `Transitions`,
+/// stored tables by value, the implicit abstraction by reference).
+impl<T: Transitions> Transitions for &T {
+    type Buf = T::Buf;
+
+    fn points(&self) -> usize {
+        (**self).points()
+    }
+
+    fn modes(&self) -> usize {
+        (**self).modes()
+    }
+
+    #[inline]
+    fn post<'a>(&'a self, q: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
+        (**self).post(q, p, buf)
+    }
+
+    #[inline]
+    fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut Self::Buf) -> &'a [u32] {
+        (**self).pre(t, p, buf)
+    }
+
+    fn each_post(
+        &self,
+        p: usize,
+        range: std::ops::Range<usize>,
+        buf: &mut Self::Buf,
+        f: impl FnMut(usize, &[u32]),
+    ) {
+        (**self).each_post(p, range, buf, f)
+    }
+
+    #[inline]
+    fn pre_hint<'a>(
+        &'a self,
+        t: u32,
+        p: usize,
+        buf: &'a mut Self::Buf,
+        keep: impl Fn(usize) -> bool,
+    ) -> &'a [u32] {
+        (**self).pre_hint(t, p, buf, keep)
+    }
+}
+
 /// Stored successor tables with their predecessor tables.
+#[derive(Clone, Copy)]
 pub struct Stored<'a> {
     pub abstraction: &'a Abstraction,
     pub preds: &'a [Csr],

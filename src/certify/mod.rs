@@ -1199,13 +1199,30 @@ pub fn implicit_memory_estimate(
             safety.max(target.saturating_add(mask).saturating_add(points))
         }
         (_, None) => safety,
-        (_, Some(_)) => {
+        (problem, Some(n)) => {
+            // The threshold game (safety, and the invariants of reach-and-stay and recurrence).
             let k = mul(points, m);
             let events = mul(points, 4)
                 .saturating_add(mul(2, k))
                 .saturating_add(points);
             let masks = k.saturating_add(mask);
-            events.max(masks).saturating_add(bits)
+            let threshold = events.max(masks).saturating_add(bits);
+            // The target games on the dwell-time product (`synthesis::arena::DwellArena`): a
+            // counter per action slot (m (N − 1) + m² per point, at most m (N + m)), a queue
+            // entry and the steps per state, a flag per state for recurrence, beside the
+            // invariant's masks and the safe and target flags.
+            let product = mul(k, n.saturating_add(m))
+                .saturating_add(mul(states, 4 + 4))
+                .saturating_add(mul(points, 2))
+                .saturating_add(mul(bits, 2));
+            match problem {
+                Problem::Safety => threshold,
+                Problem::ReachAvoid => product.saturating_add(mask),
+                Problem::ReachStay => threshold.max(product.saturating_add(mul(mask, 2))),
+                Problem::Recurrence => {
+                    threshold.max(product.saturating_add(mul(mask, 2)).saturating_add(states))
+                }
+            }
         }
     };
     // The masks and the encoded file, and with a target the steps and their encoding.

@@ -7,7 +7,7 @@
 //! points). Should a row ever have more than 255, the counter saturates, which can only make the
 //! safety game kill an action early — smaller winning sets, never unsound ones.
 
-use crate::abstraction::{Abstraction, Csr, Posts, Transitions};
+use crate::abstraction::{Abstraction, Csr, Transitions};
 use crate::vocab::Semantics;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -88,18 +88,6 @@ fn row_value(q: usize, row: &[u32], safe: Option<&[bool]>, semantics: Semantics)
         Semantics::Adversarial => (!row.is_empty() && inside == row.len()) as u8,
         Semantics::Choice => inside.min(255) as u8,
     }
-}
-
-/// [`row_value`] for every point of one mode, in parallel over fixed chunks.
-fn mode_values(post: &Posts, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
-    let mut v = crate::memory::zeroed::<u8>(post.rows());
-    v.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
-        for (k, x) in out.iter_mut().enumerate() {
-            let q = c * CHUNK + k;
-            *x = row_value(q, post.row(q), safe, semantics);
-        }
-    });
-    v
 }
 
 const CHUNK: usize = 16384;
@@ -316,9 +304,15 @@ impl<T: Transitions> Arena for TransitionsArena<'_, T> {
 ///
 /// Slots: region A (i < N−1, one forced slot each) at (p·(N−1) + i)·P + q; region B (i = N−1,
 /// m slots each) at m·(N−1)·P + (p·P + q)·m + p'.
-pub struct DwellArena<'a> {
-    a: &'a Abstraction,
-    preds: &'a [Csr],
+///
+/// Generic over the base graph's [`Transitions`] (stored tables, or the implicit abstraction by
+/// reference); like [`TransitionsArena`] it answers queries from one thread through one buffer
+/// per kind of list, and computes its counts in parallel with a buffer per thread.
+pub struct DwellArena<'a, T: Transitions> {
+    t: T,
+    post: std::cell::RefCell<T::Buf>,
+    pre: std::cell::RefCell<T::Buf>,
+    meter: Option<&'a crate::progress::Meter>,
     m: usize,
     n: usize,
     points: usize,
@@ -329,12 +323,36 @@ pub struct DwellArena<'a> {
     by_m: FastDiv,
 }
 
-impl<'a> DwellArena<'a> {
+impl<'a> DwellArena<'a, crate::abstraction::Stored<'a>> {
+    /// The product over stored tables.
     pub fn new(a: &'a Abstraction, preds: &'a [Csr], dwell_steps: usize) -> Self {
-        let (m, points) = (a.modes(), a.points());
+        DwellArena::over(
+            crate::abstraction::Stored {
+                abstraction: a,
+                preds,
+            },
+            dwell_steps,
+        )
+    }
+}
+
+impl<'a, T: Transitions> DwellArena<'a, T> {
+    /// [`DwellArena::over`], counting on `meter` the states whose predecessors were asked for.
+    pub fn metered(t: T, dwell_steps: usize, meter: &'a crate::progress::Meter) -> Self {
         DwellArena {
-            a,
-            preds,
+            meter: Some(meter),
+            ..Self::over(t, dwell_steps)
+        }
+    }
+
+    /// The product over any base graph.
+    pub fn over(t: T, dwell_steps: usize) -> Self {
+        let (m, points) = (t.modes(), t.points());
+        DwellArena {
+            t,
+            post: Default::default(),
+            pre: Default::default(),
+            meter: None,
             m,
             n: dwell_steps,
             points,
@@ -380,8 +398,18 @@ impl<'a> DwellArena<'a> {
 
     fn per_row(&self, safe: Option<&[bool]>, semantics: Semantics) -> Vec<u8> {
         let mut out = crate::memory::zeroed::<u8>(self.region_a + self.m * self.m * self.points);
-        for (p, post) in self.a.posts.iter().enumerate() {
-            let v = mode_values(post, safe, semantics);
+        let t = &self.t;
+        for p in 0..self.m {
+            // [`row_value`] of every (q, p), in parallel over fixed chunks of points.
+            let mut v = crate::memory::zeroed::<u8>(self.points);
+            v.par_chunks_mut(CHUNK)
+                .enumerate()
+                .for_each_init(T::Buf::default, |buf, (c, out)| {
+                    let q0 = c * CHUNK;
+                    t.each_post(p, q0..q0 + out.len(), buf, |q, s| {
+                        out[q - q0] = row_value(q, s, safe, semantics);
+                    });
+                });
             for i in 0..self.n - 1 {
                 let start = self.forced_slot(0, p, i);
                 out[start..start + self.points].copy_from_slice(&v);
@@ -396,7 +424,7 @@ impl<'a> DwellArena<'a> {
     }
 }
 
-impl Arena for DwellArena<'_> {
+impl<T: Transitions> Arena for DwellArena<'_, T> {
     fn states(&self) -> usize {
         self.points * self.m * self.n
     }
@@ -430,16 +458,21 @@ impl Arena for DwellArena<'_> {
         } else {
             0
         };
-        for &t in self.a.posts[p].row(q) {
+        let mut buf = self.post.borrow_mut();
+        for &t in self.t.post(q as u32, p, &mut buf) {
             f(self.state(t as usize, next, i2));
         }
     }
     fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, Range<usize>)) {
+        if let Some(meter) = self.meter {
+            meter.add(1);
+        }
         let (q2, a, i2) = self.decompose(t);
         let last = self.n - 1;
+        let mut buf = self.pre.borrow_mut();
         if i2 >= 1 {
             // From (q, a, i2 − 1), forced to stay in a.
-            for &q in self.preds[a].row(q2) {
+            for &q in self.t.pre(q2 as u32, a, &mut buf) {
                 let q = q as usize;
                 let sl = self.forced_slot(q, a, i2 - 1);
                 f(sl, self.state(q, a, i2 - 1), sl..sl + 1);
@@ -447,7 +480,7 @@ impl Arena for DwellArena<'_> {
         }
         if i2 == last {
             // From (q, a, N−1), choosing to stay in a.
-            for &q in self.preds[a].row(q2) {
+            for &q in self.t.pre(q2 as u32, a, &mut buf) {
                 let q = q as usize;
                 let base = self.switch_slot(q, a, 0);
                 f(base + a, self.state(q, a, last), base..base + self.m);
@@ -456,7 +489,7 @@ impl Arena for DwellArena<'_> {
         if i2 == 0 {
             // From (q, p, N−1) with p ≠ a, switching to a.
             for p in (0..self.m).filter(|&p| p != a) {
-                for &q in self.preds[p].row(q2) {
+                for &q in self.t.pre(q2 as u32, p, &mut buf) {
                     let q = q as usize;
                     let base = self.switch_slot(q, p, 0);
                     f(base + a, self.state(q, p, last), base..base + self.m);
@@ -492,18 +525,21 @@ impl Arena for DwellArena<'_> {
             return pack_by_states(self, good);
         }
         let mut out = crate::memory::zeroed::<u8>(self.states());
-        out.par_chunks_mut(self.points)
+        // (The closure takes the layout, not `self`: its query buffers are one thread's.)
+        let (m, n, points) = (self.m, self.n, self.points);
+        let (forced, switch) = (self.forced_slot(0, 0, 0), self.switch_slot(0, 0, 0));
+        out.par_chunks_mut(points)
             .enumerate()
             .for_each(|(plane, masks)| {
-                let (p, i) = (plane / self.n, plane % self.n);
-                if i < self.n - 1 {
-                    let slots = &good[self.forced_slot(0, p, i)..][..self.points];
+                let (p, i) = (plane / n, plane % n);
+                if i < n - 1 {
+                    let slots = &good[forced + (p * (n - 1) + i) * points..][..points];
                     for (mask, &g) in masks.iter_mut().zip(slots) {
                         *mask = ((g > 0) as u8) << p;
                     }
                 } else {
-                    let slots = &good[self.switch_slot(0, p, 0)..][..self.points * self.m];
-                    for (mask, s) in masks.iter_mut().zip(slots.chunks_exact(self.m)) {
+                    let slots = &good[switch + p * points * m..][..points * m];
+                    for (mask, s) in masks.iter_mut().zip(slots.chunks_exact(m)) {
                         *mask = s
                             .iter()
                             .enumerate()

@@ -125,14 +125,16 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
 
 /// Whether [`solve_implicit`] solves this system's game, with at most 8 modes: the safety game
 /// under Thm 4.1 or with a dwell time of fewer than 255 periods (the threshold solver); the
-/// target games (reach-avoid, reach-and-stay, recurrence) under Thm 4.1, with at most 2³² − 1
-/// points (their backward search numbers states in 32 bits).
+/// target games (reach-avoid, reach-and-stay, recurrence) with at most 2³² − 1 symbolic states
+/// (their backward search numbers states in 32 bits), with a dwell time also under 255 periods
+/// (the invariants of reach-and-stay and recurrence come from the threshold solver).
 /// (The implicit abstraction itself needs affine modes: `abstraction::implicit::Implicit::new`.)
 pub fn implicit_game(c: &Certified) -> bool {
+    let narrow = c.symbolic_states <= u32::MAX as u128;
     (1..=8).contains(&c.modes.len())
         && match c.dwell_steps {
-            None => c.reach.is_none() || c.lattice_points <= u32::MAX as u128,
-            Some(n) => c.reach.is_none() && (1..255).contains(&n),
+            None => c.reach.is_none() || narrow,
+            Some(n) => (1..255).contains(&n) && (c.reach.is_none() || narrow),
         }
 }
 
@@ -148,7 +150,7 @@ pub fn solve_implicit(
 ) -> (Controller, u64) {
     assert!(
         implicit_game(c),
-        "solve_implicit: m ≤ 8; safety with N < 255, or a target without dwell time"
+        "solve_implicit: m ≤ 8, N < 255; a target within 2³² − 1 states"
     );
     let safe = implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
     if let Some(reach) = &c.reach {
@@ -167,10 +169,11 @@ pub fn solve_implicit(
     )
 }
 
-/// [`solve_implicit`] of a target game under Thm 4.1: [`target_game`] on the implicit
-/// transitions (`arena::TransitionsArena`), the invariant of reach-and-stay and recurrence by the
-/// bit safety game, so the controller is [`solve`]'s; per point a counter per mode, the steps
-/// and a queue entry, nothing per transition.
+/// [`solve_implicit`] of a target game: [`target_game`] on the implicit transitions
+/// (`arena::TransitionsArena` under Thm 4.1, `arena::DwellArena` over them with a dwell time),
+/// the invariant of reach-and-stay and recurrence by the bit safety game or the threshold game,
+/// so the controller is [`solve`]'s; per state a counter per action, the steps and a queue
+/// entry, nothing per transition.
 fn target_implicit(
     c: &Certified,
     imp: &crate::abstraction::implicit::Implicit,
@@ -185,24 +188,38 @@ fn target_implicit(
     let problem = c.system.problem;
     // As in `solve`: reach-and-stay needs the safety controller of the target, recurrence the
     // one of safe ∖ avoid (where its iteration starts).
+    let dwell = c.dwell_steps.map(|n| n as usize);
+    let invariant_of = |set: &implicit::Bits| match dwell {
+        None => implicit::safety(imp, set, semantics, meter).masks,
+        Some(n) => dwell::safety(imp, &|q| set.get(q), n, semantics, meter).0,
+    };
     let invariant = match problem {
-        Problem::ReachStay => Some(implicit::safety(imp, &target, semantics, meter).masks),
-        Problem::Recurrence => Some(implicit::safety(imp, safe, semantics, meter).masks),
+        Problem::ReachStay => Some(invariant_of(&target)),
+        Problem::Recurrence => Some(invariant_of(safe)),
         _ => None,
     };
     let (safe, target) = (safe.flags(points), target.flags(points));
     // The number of states the searches will reach is not known before: counts, no bar.
     meter.start("target game: states reached", 0);
-    let arena = arena::TransitionsArena::metered(imp, meter);
-    let (masks, steps) = target_game(
-        &arena,
-        &safe,
-        &target,
-        problem,
-        invariant.as_deref(),
-        semantics,
-    );
-    let transitions = arena.transitions_from(&safe);
+    let (masks, steps) = match dwell {
+        None => target_game(
+            &arena::TransitionsArena::metered(imp, meter),
+            &safe,
+            &target,
+            problem,
+            invariant.as_deref(),
+            semantics,
+        ),
+        Some(n) => target_game(
+            &DwellArena::metered(imp, n, meter),
+            &safe,
+            &target,
+            problem,
+            invariant.as_deref(),
+            semantics,
+        ),
+    };
+    let transitions = arena::TransitionsArena::new(imp).transitions_from(&safe);
     (
         controller(c, semantics, spec_hash, masks, Some(steps)),
         transitions,
