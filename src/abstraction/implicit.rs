@@ -45,6 +45,23 @@ struct Backward {
     half_last: f64,
 }
 
+/// One mode's constants of the 2-D enumeration ([`Implicit::pre_2d`]), unpacked from
+/// [`Backward`] and the forward geometry (the same values).
+#[derive(Clone, Copy)]
+struct Pre2 {
+    qt: [f64; 4],
+    r01: f64,
+    r11: f64,
+    inv_r00: f64,
+    inv_r11: f64,
+    half_last: f64,
+    radius2: f64,
+    psi: [f64; 2],
+    phi1: f64,
+    phi3: f64,
+    eta2: f64,
+}
+
 /// The lattice abstraction of an affine system, computed on demand.
 pub struct Implicit {
     pub shape: Vec<u64>,
@@ -56,6 +73,11 @@ pub struct Implicit {
     by_s0: Option<super::FastDiv>,
     forward: Vec<Geometry<'static>>,
     backward: Vec<Backward>,
+    /// Per mode in 2-D (else empty).
+    pre2: Vec<Pre2>,
+    /// The lowest and highest index of each of the first two axes.
+    lo2: [i64; 2],
+    hi2: [i64; 2],
 }
 
 /// Buffers one thread reuses across calls (no allocation per query).
@@ -155,12 +177,43 @@ impl Implicit {
             forward.push(Geometry::new(&phi, &psi, None, c.eta, h, &lo, &shape));
         }
         let by_s0 = (shape[0] < 1 << 32).then(|| super::FastDiv::new(shape[0] as usize));
+        let pre2 = if n == 2 {
+            (0..forward.len())
+                .map(|p| {
+                    let (g, b): (&Geometry, &Backward) = (&forward[p], &backward[p]);
+                    Pre2 {
+                        qt: [b.qt[0], b.qt[1], b.qt[2], b.qt[3]],
+                        r01: b.r[1],
+                        r11: b.r[3],
+                        inv_r00: b.inv_diag[0],
+                        inv_r11: b.inv_diag[1],
+                        half_last: b.half_last,
+                        radius2: b.radius2,
+                        psi: [g.psi[0], g.psi[1]],
+                        phi1: g.phi[1],
+                        phi3: g.phi[3],
+                        eta2: g.eta * g.eta,
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let axis = |i: usize| {
+            shape
+                .get(i)
+                .map_or((0, 0), |&s| (lo[i], lo[i] + s as i64 - 1))
+        };
+        let (lo2, hi2) = ([axis(0).0, axis(1).0], [axis(0).1, axis(1).1]);
         Ok(Implicit {
             shape,
             most_successors,
             lo,
             h,
             by_s0,
+            pre2,
+            lo2,
+            hi2,
             forward,
             backward,
         })
@@ -278,7 +331,7 @@ impl Implicit {
     /// [`Implicit::pre`] for n = 2, unrolled: the same two levels of the enumeration (the
     /// centres by the reciprocals of R's diagonal, the last half-width precomputed), then per
     /// candidate `keep`, the same distance as the forward test and its candidate box
-    /// ([`Geometry::lists_2d`], the checks of [`Geometry::successors_2d`]).
+    /// ([`Geometry::lists_2d_at`], the checks of [`Geometry::successors_2d`]).
     fn pre_2d<I: Flat>(
         &self,
         t: u32,
@@ -288,58 +341,57 @@ impl Implicit {
         out: &mut Vec<I>,
     ) {
         let g = &self.forward[p];
-        let b = &self.backward[p];
+        let c = &self.pre2[p];
+        let (lo, hi) = (self.lo2, self.hi2);
         let (d1, d0) = by_s0.divmod(t as usize);
-        let (xt0, xt1) = (g.coords[0][d0], g.coords[1][d1]);
-        let (w0, w1) = (xt0 - g.psi[0], xt1 - g.psi[1]);
-        let z0 = b.qt[0] * w0 + b.qt[1] * w1;
-        let z1 = b.qt[2] * w0 + b.qt[3] * w1;
-        let (r01, r11) = (b.r[1], b.r[3]);
-        let (inv_r00, inv_r11) = (b.inv_diag[0], b.inv_diag[1]);
-        let inv_abs_r00 = inv_r00.abs();
-        let eta2 = g.eta * g.eta;
+        let (coords0, coords1) = (&g.coords[0], &g.coords[1]);
+        let (xt0, xt1) = (coords0[d0], coords1[d1]);
+        let (w0, w1) = (xt0 - c.psi[0], xt1 - c.psi[1]);
+        let z0 = c.qt[0] * w0 + c.qt[1] * w1;
+        let z1 = c.qt[2] * w0 + c.qt[3] * w1;
+        // The target's absolute indices, for the forward test's candidate box.
+        let (m0, m1) = ((lo[0] + d0 as i64) as f64, (lo[1] + d1 as i64) as f64);
         let range = |centre: f64, half: f64, axis: usize| -> Option<(i64, i64)> {
             let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
             let (a, z) = (centre - half - tiny, centre + half + tiny);
             if !(a.abs() < super::MAX_INDEX && z.abs() < super::MAX_INDEX) {
                 return None;
             }
-            let first = super::ceil(a).max(self.lo[axis]);
-            let last = super::floor(z).min(self.lo[axis] + self.shape[axis] as i64 - 1);
+            let first = super::ceil(a).max(lo[axis]);
+            let last = super::floor(z).min(hi[axis]);
             (first <= last).then_some((first, last))
         };
-        let Some((first1, last1)) = range(z1 * inv_r11, b.half_last, 1) else {
+        let Some((first1, last1)) = range(z1 * c.inv_r11, c.half_last, 1) else {
             return;
         };
+        let (first0_all, first1_all) = (&g.first[0], &g.first[1]);
+        let s0 = (hi[0] - lo[0] + 1) as usize;
         for k1 in first1..=last1 {
-            let res = r11 * k1 as f64 - z1;
-            let rest = b.radius2 - res * res;
+            let res = c.r11 * k1 as f64 - z1;
+            let rest = c.radius2 - res * res;
             if rest < 0.0 {
                 continue;
             }
             let Some((first0, last0)) = range(
-                (z0 - r01 * k1 as f64) * inv_r00,
-                rest.sqrt() * inv_abs_r00,
+                (z0 - c.r01 * k1 as f64) * c.inv_r00,
+                rest.sqrt() * c.inv_r00.abs(),
                 0,
             ) else {
                 continue;
             };
-            let e1 = (k1 - self.lo[1]) as usize;
-            let x1 = g.coords[1][e1];
-            let (q0, q1) = (g.phi[1] * x1, g.phi[3] * x1);
-            let base = e1 * self.shape[0] as usize;
-            let (from0, to0) = (
-                (first0 - self.lo[0]) as usize,
-                (last0 - self.lo[0]) as usize,
-            );
-            let firsts = g.first[0][from0..=to0].iter().zip(&g.first[1][from0..=to0]);
+            let e1 = (k1 - lo[1]) as usize;
+            let x1 = coords1[e1];
+            let (q0, q1) = (c.phi1 * x1, c.phi3 * x1);
+            let base = e1 * s0;
+            let (from0, to0) = ((first0 - lo[0]) as usize, (last0 - lo[0]) as usize);
+            let firsts = first0_all[from0..=to0].iter().zip(&first1_all[from0..=to0]);
             for (e0, (&f0, &f1)) in (from0..).zip(firsts) {
                 if !keep(base + e0) {
                     continue;
                 }
                 let (y0, y1) = (f0 + q0, f1 + q1);
-                let (a, c) = (y0 - xt0, y1 - xt1);
-                if a * a + c * c <= eta2 && g.lists_2d(y0, y1, d0 as i64, d1 as i64) {
+                let (a, b) = (y0 - xt0, y1 - xt1);
+                if a * a + b * b <= c.eta2 && g.lists_2d_at(y0, y1, m0, m1) {
                     out.push(I::from_u64((base + e0) as u64));
                 }
             }

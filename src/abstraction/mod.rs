@@ -681,17 +681,17 @@ impl<'a> Geometry<'a> {
     }
 
     /// Whether [`Geometry::successors_2d`] of the post (y0, y1) lists the domain point with
-    /// indices `lo + (k0, k1)`, given that its distance test passes: the same finiteness checks
+    /// indices `lo + k`, given that its distance test passes: the same finiteness checks
     /// and candidate box, computed by the same operations.
+    /// (`m0`, `m1`: the point's absolute indices lo + k, as floats.)
     #[inline]
-    pub(crate) fn lists_2d(&self, y0: f64, y1: f64, k0: i64, k1: i64) -> bool {
+    pub(crate) fn lists_2d_at(&self, y0: f64, y1: f64, m0: f64, m1: f64) -> bool {
         let (eta, inv_h) = (self.eta, self.inv_h);
         let (a0, b0) = ((y0 - eta) * inv_h - 1e-9, (y0 + eta) * inv_h + 1e-9);
         let (a1, b1) = ((y1 - eta) * inv_h - 1e-9, (y1 + eta) * inv_h + 1e-9);
         // The clipping to the domain of successors_2d never removes a point of the domain, and
         // for an integer m (exact in f64 below 2⁵³) and |a| < MAX_INDEX, where `ceil` and
         // `floor` are exact, ⌈a⌉ ≤ m ⇔ a ≤ m and m ≤ ⌊b⌋ ⇔ m ≤ b: no rounding to integers.
-        let (m0, m1) = ((self.lo[0] + k0) as f64, (self.lo[1] + k1) as f64);
         a0.abs() < MAX_INDEX
             && b0.abs() < MAX_INDEX
             && a1.abs() < MAX_INDEX
