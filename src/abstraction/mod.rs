@@ -401,6 +401,19 @@ impl Transitions for Stored<'_> {
     fn pre<'a>(&'a self, t: u32, p: usize, _: &'a mut ()) -> &'a [u32] {
         self.preds[p].row(t as usize)
     }
+
+    fn each_post(
+        &self,
+        p: usize,
+        range: std::ops::Range<usize>,
+        _: &mut (),
+        mut f: impl FnMut(usize, &[u32]),
+    ) {
+        let posts = &self.abstraction.posts[p];
+        for q in range {
+            f(q, posts.row(q));
+        }
+    }
 }
 
 /// Builds the abstraction of a certified system.

@@ -294,6 +294,16 @@ impl<T: Transitions> Arena for TransitionsArena<'_, T> {
     }
 }
 
+/// Runs `f` with the query buffer in `cell`; a buffer of no size (stored tables) is made afresh
+/// instead, so that their queries pay no borrow.
+fn with_buf<B: Default, R>(cell: &std::cell::RefCell<B>, f: impl FnOnce(&mut B) -> R) -> R {
+    if std::mem::size_of::<B>() == 0 {
+        f(&mut B::default())
+    } else {
+        f(&mut cell.borrow_mut())
+    }
+}
+
 /// The dwell-time product of Sec. 4.2: states (q, p, i) at index (p·N + i)·P + q, p the current
 /// mode (the one that flows during the next period), i the periods since the last switch.
 ///
@@ -342,6 +352,48 @@ impl<'a, T: Transitions> DwellArena<'a, T> {
         DwellArena {
             meter: Some(meter),
             ..Self::over(t, dwell_steps)
+        }
+    }
+
+    /// [`Arena::predecessors`] of state (q2, a, i2), with one query buffer: the list of mode a
+    /// serves both the forced and the staying predecessors.
+    fn predecessors_with(
+        &self,
+        q2: usize,
+        a: usize,
+        i2: usize,
+        last: usize,
+        buf: &mut T::Buf,
+        f: &mut impl FnMut(usize, usize, Range<usize>),
+    ) {
+        if i2 >= 1 || i2 == last {
+            let preds = self.t.pre(q2 as u32, a, buf);
+            if i2 >= 1 {
+                // From (q, a, i2 − 1), forced to stay in a.
+                for &q in preds {
+                    let q = q as usize;
+                    let sl = self.forced_slot(q, a, i2 - 1);
+                    f(sl, self.state(q, a, i2 - 1), sl..sl + 1);
+                }
+            }
+            if i2 == last {
+                // From (q, a, N−1), choosing to stay in a.
+                for &q in preds {
+                    let q = q as usize;
+                    let base = self.switch_slot(q, a, 0);
+                    f(base + a, self.state(q, a, last), base..base + self.m);
+                }
+            }
+        }
+        if i2 == 0 {
+            // From (q, p, N−1) with p ≠ a, switching to a.
+            for p in (0..self.m).filter(|&p| p != a) {
+                for &q in self.t.pre(q2 as u32, p, buf) {
+                    let q = q as usize;
+                    let base = self.switch_slot(q, p, 0);
+                    f(base + a, self.state(q, p, last), base..base + self.m);
+                }
+            }
         }
     }
 
@@ -458,10 +510,11 @@ impl<T: Transitions> Arena for DwellArena<'_, T> {
         } else {
             0
         };
-        let mut buf = self.post.borrow_mut();
-        for &t in self.t.post(q as u32, p, &mut buf) {
-            f(self.state(t as usize, next, i2));
-        }
+        with_buf(&self.post, |buf| {
+            for &t in self.t.post(q as u32, p, buf) {
+                f(self.state(t as usize, next, i2));
+            }
+        })
     }
     fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, Range<usize>)) {
         if let Some(meter) = self.meter {
@@ -469,33 +522,9 @@ impl<T: Transitions> Arena for DwellArena<'_, T> {
         }
         let (q2, a, i2) = self.decompose(t);
         let last = self.n - 1;
-        let mut buf = self.pre.borrow_mut();
-        if i2 >= 1 {
-            // From (q, a, i2 − 1), forced to stay in a.
-            for &q in self.t.pre(q2 as u32, a, &mut buf) {
-                let q = q as usize;
-                let sl = self.forced_slot(q, a, i2 - 1);
-                f(sl, self.state(q, a, i2 - 1), sl..sl + 1);
-            }
-        }
-        if i2 == last {
-            // From (q, a, N−1), choosing to stay in a.
-            for &q in self.t.pre(q2 as u32, a, &mut buf) {
-                let q = q as usize;
-                let base = self.switch_slot(q, a, 0);
-                f(base + a, self.state(q, a, last), base..base + self.m);
-            }
-        }
-        if i2 == 0 {
-            // From (q, p, N−1) with p ≠ a, switching to a.
-            for p in (0..self.m).filter(|&p| p != a) {
-                for &q in self.t.pre(q2 as u32, p, &mut buf) {
-                    let q = q as usize;
-                    let base = self.switch_slot(q, p, 0);
-                    f(base + a, self.state(q, p, last), base..base + self.m);
-                }
-            }
-        }
+        with_buf(&self.pre, |buf| {
+            self.predecessors_with(q2, a, i2, last, buf, &mut f)
+        })
     }
     fn for_each_state(&self, mut f: impl FnMut(usize, Range<usize>, Option<usize>)) {
         for p in 0..self.m {
