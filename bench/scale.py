@@ -5,16 +5,19 @@ RSS (GNU time's %M; Debian package `time`), and the memory estimate `swc check -
 for the plan synth takes, with its ratio to the peak RSS. Stored against implicit runs are
 interleaved (A B A B …) so the shared machine's drift hits both alike, and their ctrl.bin bytes
 are compared.
-Usage: python3 bench/scale.py [RUNS] [--big] [--wide]  (default 5; --big adds heater3 at
+Usage: python3 bench/scale.py [RUNS] [--big] [--wide] [--against=SWC]  (default 5; --big adds heater3 at
 η = 0.0025, 1.12·10⁹ points, and the paper's second example at η/10, 7.7·10⁸ symbolic states,
 one run each of one to two minutes and 1–1.7 GB; --wide adds heater3 at η = 0.0015, 5.2·10⁹
-points past 2³², one run of several minutes and about 7.5 GB)."""
+points past 2³², one run of several minutes and about 7.5 GB; --against=SWC adds another swc
+binary, e.g. one built from an older commit, to the interleaved comparison of the paper's
+examples, run with its default abstraction)."""
 import json, os, statistics, subprocess, sys, tempfile, time
 
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 runs = int(args[0]) if args else 5
 big = "--big" in sys.argv
+against = next((a.split("=", 1)[1] for a in sys.argv if a.startswith("--against=")), None)
 wide = "--wide" in sys.argv
 subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=root, check=True)
 swc = os.path.join(root, "target", "release", "swc")
@@ -71,16 +74,24 @@ with tempfile.TemporaryDirectory() as out:
             walls.append(w)
             rss = max(rss, r)
         report(f"{label} ({points:.3g} points, {'implicit' if force else plan})", walls, rss, est)
-    # Stored against implicit, interleaved, on the paper's first example and heater3.
-    for name in ["boost", "heater3"]:
+    # Stored against implicit (and the other binary), interleaved, on the paper's examples and
+    # heater3.
+    for name in ["boost", "dwell", "heater3"]:
         spec = os.path.join(root, "specs", f"{name}.sw")
-        res = {g: ([], 0) for g in ("stored", "implicit")}
+        kinds = ("stored", "implicit") + (("against",) if against else ())
+        res = {g: ([], 0) for g in kinds}
         for _ in range(runs):
             for g in res:
-                w, r = timed([swc, "synth", spec, "-o", f"{out}/{name}_{g}.bin", "--abstraction", g])
+                cmd = [swc, "synth", spec, "-o", f"{out}/{name}_{g}.bin", "--abstraction", g]
+                if g == "against":
+                    cmd = [against, "synth", spec, "-o", f"{out}/{name}_{g}.bin"]
+                w, r = timed(cmd)
                 res[g][0].append(w)
                 res[g] = (res[g][0], max(res[g][1], r))
         for g, (walls, rss) in res.items():
-            report(f"{name} --abstraction {g}", walls, rss)
+            report(f"{name} --abstraction {g}" if g != "against" else f"{name} {against}", walls, rss)
         same = open(f"{out}/{name}_stored.bin", "rb").read() == open(f"{out}/{name}_implicit.bin", "rb").read()
         print(f"{name}: ctrl.bin {'identical' if same else 'DIFFERENT'} for both abstractions", flush=True)
+        if against:
+            same = open(f"{out}/{name}_stored.bin", "rb").read() == open(f"{out}/{name}_against.bin", "rb").read()
+            print(f"{name}: ctrl.bin {'identical' if same else 'DIFFERENT'} for {against}", flush=True)
