@@ -1,7 +1,8 @@
 //! The implicit abstraction (issue 11) against the stored tables: identical successor and
 //! predecessor lists, point by point and mode by mode, on every affine spec of `specs/` and
 //! `tests/cases/ok` and on random affine 2-D and 3-D specs; identical controllers (ctrl.bin
-//! bytes) from its bit game and the dwell-time threshold game, under both semantics; the same bytes for 1 and 2 threads; the
+//! bytes) from its bit game, the dwell-time threshold game and the target games (with and
+//! without a dwell time), under both semantics; the same bytes for 1 and 2 threads; the
 //! choice of `--abstraction`.
 
 mod common;
@@ -199,7 +200,7 @@ fn example_and_accepted_specs_have_identical_controllers() {
 #[test]
 fn random_affine_specs_have_identical_controllers() {
     let mut rng = Rng(0x5eed_0011);
-    let (mut compared, mut targets) = (0, 0);
+    let (mut compared, mut targets, mut dwell_targets) = (0, 0, 0);
     for k in 0..16 {
         let text = random_spec(&mut rng, 2 + k % 2);
         if affine(&text) && same_controllers(&text, &format!("random spec {k}:\n{text}")) {
@@ -215,11 +216,31 @@ fn random_affine_specs_have_identical_controllers() {
         {
             targets += 1;
         }
+        // And with a dwell time of two periods (the target games on the dwell-time product).
+        let tau = text
+            .lines()
+            .find_map(|l| l.strip_prefix("sampling "))
+            .expect("a sampling period")
+            .trim()
+            .to_string();
+        let text = format!("{text}dwell 2*{tau}\n");
+        if affine(&text)
+            && same_controllers(
+                &text,
+                &format!("random spec {k}, {objective}, dwell:\n{text}"),
+            )
+        {
+            dwell_targets += 1;
+        }
     }
     assert!(compared >= 12, "only {compared} random specs were compared");
     assert!(
         targets >= 10,
         "only {targets} random target specs were compared"
+    );
+    assert!(
+        dwell_targets >= 12,
+        "only {dwell_targets} random target specs with a dwell time were compared"
     );
 }
 
