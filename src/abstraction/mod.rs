@@ -375,7 +375,6 @@ impl<T: Transitions> Transitions for &T {
 }
 
 /// Stored successor tables with their predecessor tables.
-#[derive(Clone, Copy)]
 pub struct Stored<'a> {
     pub abstraction: &'a Abstraction,
     pub preds: &'a [Csr],

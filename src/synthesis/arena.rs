@@ -294,16 +294,6 @@ impl<T: Transitions> Arena for TransitionsArena<'_, T> {
     }
 }
 
-/// Runs `f` with the query buffer in `cell`; a buffer of no size (stored tables) is made afresh
-/// instead, so that their queries pay no borrow.
-fn with_buf<B: Default, R>(cell: &std::cell::RefCell<B>, f: impl FnOnce(&mut B) -> R) -> R {
-    if std::mem::size_of::<B>() == 0 {
-        f(&mut B::default())
-    } else {
-        f(&mut cell.borrow_mut())
-    }
-}
-
 /// The dwell-time product of Sec. 4.2: states (q, p, i) at index (p·N + i)·P + q, p the current
 /// mode (the one that flows during the next period), i the periods since the last switch.
 ///
@@ -510,11 +500,9 @@ impl<T: Transitions> Arena for DwellArena<'_, T> {
         } else {
             0
         };
-        with_buf(&self.post, |buf| {
-            for &t in self.t.post(q as u32, p, buf) {
-                f(self.state(t as usize, next, i2));
-            }
-        })
+        for &t in self.t.post(q as u32, p, &mut self.post.borrow_mut()) {
+            f(self.state(t as usize, next, i2));
+        }
     }
     fn predecessors(&self, t: usize, mut f: impl FnMut(usize, usize, Range<usize>)) {
         if let Some(meter) = self.meter {
@@ -522,9 +510,7 @@ impl<T: Transitions> Arena for DwellArena<'_, T> {
         }
         let (q2, a, i2) = self.decompose(t);
         let last = self.n - 1;
-        with_buf(&self.pre, |buf| {
-            self.predecessors_with(q2, a, i2, last, buf, &mut f)
-        })
+        self.predecessors_with(q2, a, i2, last, &mut self.pre.borrow_mut(), &mut f)
     }
     fn for_each_state(&self, mut f: impl FnMut(usize, Range<usize>, Option<usize>)) {
         for p in 0..self.m {
