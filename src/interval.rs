@@ -51,6 +51,10 @@ pub const UNIT_ROUNDOFF: f64 = f64::EPSILON / 2.0;
 const TINY: f64 = 1.0e-270; // > 2⁻⁸⁹⁶
 /// Above this magnitude TwoSum's intermediate values could overflow.
 const HUGE: f64 = 1.0e306; // < 2¹⁰¹⁷
+/// Factors with magnitudes in [SPLIT_MIN, SPLIT_MAX] have an error-free product by Dekker's
+/// algorithm ([`two_prod_err`]).
+const SPLIT_MIN: f64 = f64::from_bits((1023 - 450) << 52); // 2⁻⁴⁵⁰
+const SPLIT_MAX: f64 = f64::from_bits((1023 + 450) << 52); // 2⁴⁵⁰
 
 /// A closed interval [lo, hi] of reals (see the module header for its invariants).
 #[derive(Clone, Copy, PartialEq)]
@@ -77,6 +81,36 @@ impl fmt::Display for Interval {
 fn two_sum_err(a: f64, b: f64, s: f64) -> f64 {
     let bb = s - a;
     (a - (s - bb)) + (b - bb)
+}
+
+/// The rounding error of `p = fl(a·b)` (finite, |p| ≥ TINY): a·b = p + err exactly.
+///
+/// A fused multiply-add computes it exactly. The baseline x86-64 target has no FMA instruction,
+/// and there libm's software `fma` was most of the cost of an interval product (8 calls each),
+/// so factors with magnitudes in [2⁻⁴⁵⁰, 2⁴⁵⁰] use Dekker's TwoProduct instead: Veltkamp's split
+/// a = ah + al into halves of at most 26 bits (exact, and 134 217 729·a cannot overflow), then
+/// four exact partial products summed in Dekker's order, each sum exact under round-to-nearest
+/// when no intermediate underflows — guaranteed because the factors' exponents sum to at least
+/// −900 ≥ −1022 + 52 (Dekker 1971; Boldo, "Pitfalls of a full floating-point proof", 2006). Both
+/// paths give the same value; `tests::dekker_product_error_is_the_fma_one` compares them.
+#[inline]
+fn two_prod_err(a: f64, b: f64, p: f64) -> f64 {
+    let in_range = |x: f64| (SPLIT_MIN..=SPLIT_MAX).contains(&x.abs());
+    if !cfg!(target_feature = "fma") && in_range(a) && in_range(b) {
+        let (ah, al) = veltkamp_split(a);
+        let (bh, bl) = veltkamp_split(b);
+        ((ah * bh - p) + ah * bl + al * bh) + al * bl
+    } else {
+        a.mul_add(b, -p)
+    }
+}
+
+/// a = h + l exactly, h with at most 26 significant bits and |l| ≤ ulp(a)·2²⁶.
+#[inline]
+fn veltkamp_split(a: f64) -> (f64, f64) {
+    let c = 134_217_729.0 * a; // 2²⁷ + 1
+    let h = c - (c - a);
+    (h, a - h)
 }
 
 /// Where the exact value of an operation lies relative to its rounded result `r`.
@@ -151,8 +185,8 @@ fn mul_side(a: f64, b: f64, p: f64) -> Side {
         Side::Exact
     } else if p.abs() >= TINY {
         // The error of a product is representable when its exponent is far from underflow,
-        // and the fused multiply-add then computes it exactly.
-        side_of(a.mul_add(b, -p))
+        // and then computed exactly.
+        side_of(two_prod_err(a, b, p))
     } else if p == 0.0 {
         // Underflow to zero: the sign of the exact product tells the side.
         if (a > 0.0) == (b > 0.0) {
@@ -178,6 +212,17 @@ fn mul_end(a: f64, b: f64, lower: bool) -> f64 {
     } else {
         up(p, side, finite)
     }
+}
+
+/// Both ends of a product, as [`mul_end`] gives them, from one rounded product and its side.
+fn mul_ends(a: f64, b: f64) -> (f64, f64) {
+    if a == 0.0 || b == 0.0 {
+        return (0.0, 0.0);
+    }
+    let p = a * b;
+    let finite = a.is_finite() && b.is_finite();
+    let side = mul_side(a, b, p);
+    (down(p, side, finite), up(p, side, finite))
 }
 
 /// An end of a quotient a / b, b ≠ 0 (the caller's case analysis never divides ∞ by ∞).
@@ -511,7 +556,7 @@ impl Interval {
                 continue;
             }
             if p.is_finite() && p.abs() >= TINY && p.abs() < HUGE {
-                let e = x.mul_add(y, -p);
+                let e = two_prod_err(x, y, p);
                 grow(&mut partials, p);
                 grow(&mut partials, e);
             } else {
@@ -587,15 +632,14 @@ impl Mul for Interval {
     type Output = Interval;
     fn mul(self, b: Interval) -> Interval {
         let (a0, a1, b0, b1) = (self.lo, self.hi, b.lo, b.hi);
-        let lo = mul_end(a0, b0, true)
-            .min(mul_end(a0, b1, true))
-            .min(mul_end(a1, b0, true))
-            .min(mul_end(a1, b1, true));
-        let hi = mul_end(a0, b0, false)
-            .max(mul_end(a0, b1, false))
-            .max(mul_end(a1, b0, false))
-            .max(mul_end(a1, b1, false));
-        Interval { lo, hi }
+        let (l00, h00) = mul_ends(a0, b0);
+        let (l01, h01) = mul_ends(a0, b1);
+        let (l10, h10) = mul_ends(a1, b0);
+        let (l11, h11) = mul_ends(a1, b1);
+        Interval {
+            lo: l00.min(l01).min(l10).min(l11),
+            hi: h00.max(h01).max(h10).max(h11),
+        }
     }
 }
 
@@ -982,6 +1026,58 @@ mod tests {
         assert_eq!(next_down(f64::MIN), f64::NEG_INFINITY);
         assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
         assert_eq!(next_up(-1.0), -1.0 + f64::EPSILON / 2.0);
+    }
+
+    /// Dekker's product error against the fused multiply-add's, bit for bit, on factors across
+    /// the whole split range (random exponents and significands, with the extreme significands
+    /// and the range's ends among them).
+    #[test]
+    fn dekker_product_error_is_the_fma_one() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            // splitmix64
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        // A factor from two random words: significand, exponent in [−450, 449] (or 2⁴⁵⁰), sign.
+        let factor = |r: u64, e: u64| -> f64 {
+            let mantissa = match r % 8 {
+                0 => 0,
+                1 => (1 << 52) - 1,
+                2 => ((1 << 26) - 1) << 26,
+                _ => r >> 12,
+            };
+            let exponent = match r % 16 {
+                3 => -450,
+                4 => 449,
+                _ => (e % 900) as i64 - 450,
+            };
+            if r % 64 == 5 {
+                return SPLIT_MAX;
+            }
+            let sign = if (r >> 11) & 1 == 1 { 1u64 << 63 } else { 0 };
+            f64::from_bits(sign | (((exponent + 1023) as u64) << 52) | mantissa)
+        };
+        let mut compared = 0;
+        for _ in 0..200_000 {
+            let (a, b) = (factor(next(), next()), factor(next(), next()));
+            assert!(
+                (SPLIT_MIN..=SPLIT_MAX).contains(&a.abs())
+                    && (SPLIT_MIN..=SPLIT_MAX).contains(&b.abs())
+            );
+            let p = a * b;
+            if p.is_finite() && p.abs() >= TINY {
+                let (h, l) = veltkamp_split(a);
+                assert_eq!(h + l, a);
+                let e = two_prod_err(a, b, p);
+                assert_eq!(e.to_bits(), a.mul_add(b, -p).to_bits(), "{a:e} · {b:e}");
+                compared += 1;
+            }
+        }
+        assert!(compared > 150_000, "{compared}");
     }
 
     #[test]
