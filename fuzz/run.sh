@@ -11,6 +11,8 @@
 #                        either way; ASan adds only its checks of the dependencies' unsafe code,
 #                        and makes `check` ~3× slower (480 against 1 400 executions/s). Debug
 #                        assertions and overflow checks stay on. Built in its own target folder.
+#   FUZZ_CODEGEN_UNITS=N build with N codegen units (default 1, cargo-fuzz's): 16 builds in about
+#                        half the time, and the code runs somewhat slower (CI's smoke run)
 #
 # The timeout is 120 s per input: instrumented, `check` runs ~25× slower than natively (a spec
 # certified in 0.7 s took over 20 s). A crash leaves its input in fuzz/artifacts/TARGET/ and
@@ -26,6 +28,7 @@ jobs=${FUZZ_JOBS:-1}
 sanitizer=${FUZZ_SANITIZER:-address}
 build=(-s "$sanitizer")
 [ "$sanitizer" = address ] || build+=(--target-dir "fuzz/target-$sanitizer")
+[ -z "${FUZZ_CODEGEN_UNITS:-}" ] || build+=(--codegen-units "$FUZZ_CODEGEN_UNITS")
 [ -d fuzz/corpus/tree_json ] || bash fuzz/seed.sh
 status=0
 for t in $targets; do
