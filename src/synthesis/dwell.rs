@@ -22,14 +22,47 @@
 //! updates need no recomputation: the max over post_p(q0) has just become at least k(p, q'), so
 //! the row becomes max(k, k(p, q') − 1); only a successor that is lost (stay may fail) or that
 //! leaves 0 (a switch may be lost) makes a row recompute its whole equation. The state is m·P
-//! bytes instead of m·N·P, and the result equals the explicit product game (tests).
+//! bytes instead of m·N·P, and the result equals the explicit product game (tests). The events
+//! are processed in rounds whose rows are shared between the threads; the fixed point, hence
+//! the controller, does not depend on their order.
 
 use crate::abstraction::Transitions;
 use crate::vocab::Semantics;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 
 /// Rows per parallel work item of the initialisation (fixed: independent of the thread count).
 const BLOCK: usize = 1 << 16;
+/// Rounds of at least this many events are split over the threads.
+const PARALLEL_ROUND: usize = 1024;
+/// Events of a round per parallel work item (a multiple of 64: a scan takes whole words).
+const ROUND_BLOCK: usize = 256;
+
+/// One bit per row, set and cleared atomically.
+struct Flags(Vec<AtomicU64>);
+
+impl Flags {
+    fn new(rows: usize) -> Flags {
+        Flags(
+            crate::memory::zeroed::<u64>(rows.div_ceil(64))
+                .into_iter()
+                .map(AtomicU64::new)
+                .collect(),
+        )
+    }
+
+    /// Sets bit i; whether it was clear.
+    fn set(&self, i: usize) -> bool {
+        let b = 1u64 << (i & 63);
+        self.0[i >> 6].fetch_or(b, Ordering::Relaxed) & b == 0
+    }
+
+    /// Clears bit i; whether it was set.
+    fn take(&self, i: usize) -> bool {
+        let b = 1u64 << (i & 63);
+        self.0[i >> 6].fetch_and(!b, Ordering::Relaxed) & b != 0
+    }
+}
 
 /// The allowed-mode masks (one byte per product state, m ≤ 8, index (p·N + i)·P + q) of the
 /// most permissive safety controller on the dwell-time product, on stored or implicit
@@ -40,6 +73,33 @@ pub fn safety<G: Transitions>(
     n: usize,
     semantics: Semantics,
     meter: &crate::progress::Meter,
+) -> (Vec<u8>, u64) {
+    let rounds = Rounds {
+        parallel: PARALLEL_ROUND,
+        // Two lists of 4 bytes per row listed: rows/4 bytes, twice the pending bits.
+        listed: (g.points() * g.modes() / 32).max(PARALLEL_ROUND),
+    };
+    safety_with(g, safe, n, semantics, meter, rounds)
+}
+
+/// How the event rounds of [`safety`] are run (tests split every round, and list few rows).
+#[derive(Clone, Copy)]
+pub(crate) struct Rounds {
+    /// Rounds of at least this many events are split over the threads.
+    pub parallel: usize,
+    /// Rows listed per round at most (4 bytes each); past it the next round scans the pending
+    /// bits (1/8 byte per row).
+    pub listed: usize,
+}
+
+/// [`safety`] with the rounds run as `rounds` says.
+pub(crate) fn safety_with<G: Transitions>(
+    g: &G,
+    safe: &(dyn Fn(usize) -> bool + Sync),
+    n: usize,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+    rounds: Rounds,
 ) -> (Vec<u8>, u64) {
     let (m, points) = (g.modes(), g.points());
     assert!(
@@ -98,7 +158,7 @@ pub fn safety<G: Transitions>(
         .collect();
     let transitions = seeds.iter().map(|(_, t)| t).sum();
     // The full right-hand side of the fixed-point equation of row (p, q).
-    let threshold = |k: &[u8], p: usize, q: usize, buf: &mut G::Buf| -> u8 {
+    let threshold = |k: &[AtomicU8], p: usize, q: usize, buf: &mut G::Buf| -> u8 {
         let s = g.post(q as u32, p, buf);
         if s.is_empty() {
             return lose;
@@ -106,7 +166,7 @@ pub fn safety<G: Transitions>(
         let row = &k[p * points..(p + 1) * points];
         let (mut max, mut min) = (0u8, lose);
         for &t in s {
-            let v = row[t as usize];
+            let v = row[t as usize].load(Ordering::Relaxed);
             max = max.max(v);
             min = min.min(v);
         }
@@ -118,8 +178,12 @@ pub fn safety<G: Transitions>(
             (0..m).filter(|&p2| p2 != p).any(|p2| {
                 let row2 = &k[p2 * points..(p2 + 1) * points];
                 match semantics {
-                    Semantics::Adversarial => s.iter().all(|&t| row2[t as usize] == 0),
-                    Semantics::Choice => s.iter().any(|&t| row2[t as usize] == 0),
+                    Semantics::Adversarial => s
+                        .iter()
+                        .all(|&t| row2[t as usize].load(Ordering::Relaxed) == 0),
+                    Semantics::Choice => s
+                        .iter()
+                        .any(|&t| row2[t as usize].load(Ordering::Relaxed) == 0),
                 }
             })
         };
@@ -129,126 +193,200 @@ pub fn safety<G: Transitions>(
             lose
         }
     };
-    // Chaotic iteration by events. `told[r]` is the value of k[r] the rows reading it have seen;
-    // r is on the worklist exactly while told[r] ≠ k[r]. Invariant: every row either equals its
-    // right-hand side or reads a row with a pending event that will recompute it. Each update
-    // sets a row to at most its right-hand side, so from the top the iteration stays above the
-    // greatest fixed point and ends on it (k only grows, ≤ N: at most N events per row).
-    let mut told = crate::memory::zeroed::<u8>(m * points);
-    let mut work: Vec<u32> = crate::memory::with_capacity(seeds.iter().map(|(l, _)| l.len()).sum());
-    for (s, _) in &seeds {
-        work.extend_from_slice(s);
-    }
-    drop(seeds);
+    // Chaotic iteration by events, in rounds. A row is *pending* from the raise that changes its
+    // k until a round processes it (its bit in `pending`); the raise that sets the bit lists the
+    // row for the next round (past `limit` listed rows, the next round scans the bits instead).
+    // Processing row r = (p, q) updates the rows that read k(p, q) — those of pred_p(q) — and,
+    // the first time after k(p, q) left 0 (its bit in `left_zero`, set by that raise), the rows
+    // of pred_{p'}(q) for p' ≠ p. A round's rows are processed in parallel when there are many:
+    // rows are atomic bytes, raised by `fetch_max`, and a right-hand side read while other rows
+    // grow is evaluated at values between the last round's and the current ones. Every value
+    // assigned is at most the right-hand side at the current values (F is monotone, k only
+    // grows), so k stays below the least fixed point above 0 (the greatest winning set); every
+    // raise is processed in a later round, so at the end k = F(k); hence the end is that fixed
+    // point for any order and thread count (docs/theory.md, "Dwell time").
+    let k: Vec<AtomicU8> = k.into_iter().map(AtomicU8::new).collect();
+    let rows = m * points;
+    let pending = Flags::new(rows);
+    let left_zero = Flags::new(rows);
     let adversarial = semantics == Semantics::Adversarial;
     let by_points = super::arena::FastDiv::new(points);
     // Adversarial with N ≥ 2: watched[q'] iff some row at N − 1 has q' among its successors
     // (set when the row gets there, never cleared). Only such rows care whether q' is at 0 in
     // another mode (below), so most events skip the other modes' predecessor lists entirely.
     let watch = adversarial && n >= 2;
-    let mut watched = crate::memory::zeroed::<bool>(if watch { points } else { 0 });
-    let raise = |k: &mut [u8],
-                 work: &mut Vec<u32>,
-                 watched: &mut [bool],
-                 told: &[u8],
-                 r0: usize,
-                 cur: u8,
-                 cand: u8,
-                 buf: &mut G::Buf| {
-        if told[r0] == cur {
-            work.push(r0 as u32);
+    let watched: Vec<AtomicBool> = crate::memory::zeroed::<bool>(if watch { points } else { 0 })
+        .into_iter()
+        .map(AtomicBool::new)
+        .collect();
+    // Two lists of the rows of a round (the current one, and the next one being filled), with
+    // the count of rows the next one was handed (past its length, the next round scans).
+    let limit = rounds.listed.min(rows).max(1);
+    let lists: [Vec<AtomicU32>; 2] = [(); 2].map(|()| {
+        crate::memory::zeroed::<u32>(limit)
+            .into_iter()
+            .map(AtomicU32::new)
+            .collect()
+    });
+    let listed = AtomicUsize::new(0);
+    let load = |r: usize| k[r].load(Ordering::Relaxed);
+    // Raises row r0 to `cand` (if that is higher): lists it when this makes it pending.
+    let raise = |r0: usize, cand: u8, buf: &mut G::Buf, out: &[AtomicU32]| {
+        let prev = k[r0].fetch_max(cand, Ordering::Relaxed);
+        if prev >= cand {
+            return;
         }
-        k[r0] = cand;
+        if prev == 0 {
+            left_zero.set(r0);
+        }
+        if pending.set(r0) {
+            let i = listed.fetch_add(1, Ordering::Relaxed);
+            if i < limit {
+                out[i].store(r0 as u32, Ordering::Relaxed);
+            }
+        }
         if watch && cand == lose - 1 {
             let (p0, q0) = by_points.divmod(r0);
             for &t in g.post(q0 as u32, p0, buf) {
-                watched[t as usize] = true;
+                watched[t as usize].store(true, Ordering::Relaxed);
             }
         }
     };
-    // One buffer for the predecessor list being walked, one for the successor lists read
-    // meanwhile.
-    let (mut pre_buf, mut buf) = (G::Buf::default(), G::Buf::default());
-    meter.start("threshold events", 0);
-    let mut events = 0u64;
-    while let Some(r) = work.pop() {
-        events += 1;
-        if events % 65536 == 0 {
-            meter.add(65536);
-        }
-        let r = r as usize;
-        let (old, new) = (told[r], k[r]);
-        told[r] = new;
+    // Processes pending row r (its bit already cleared), listing the rows it raises in `out`
+    // (the next round's list).
+    // `pre_buf` holds the predecessor list being walked, `buf` the successor lists read meanwhile.
+    let process = |r: usize, pre_buf: &mut G::Buf, buf: &mut G::Buf, out: &[AtomicU32]| {
+        let new = load(r);
         let (p, q) = by_points.divmod(r);
         // Rows (p, q0) with q ∈ post_p(q0) read k(p, q) through max (adversarial) or min.
-        let live = |q0: usize| k[p * points + q0] != lose;
-        for &q0 in g.pre_hint(q as u32, p, &mut pre_buf, live) {
+        let live = |q0: usize| load(p * points + q0) != lose;
+        for &q0 in g.pre_hint(q as u32, p, pre_buf, live) {
             let r0 = p * points + q0 as usize;
-            let cur = k[r0];
+            let cur = load(r0);
             if cur == lose {
                 continue;
             }
             // Adversarial, q not lost: stay and switch are unchanged by this event, and the max
             // over post_p(q0) is now at least `new`, so the right-hand side is max(cur, new − 1)
             // (new ≥ 1: it grew). Adversarial with N ≥ 2, q lost and the row already at N − 1:
-            // its stay had failed before, and its switch options are unchanged, so is its
-            // right-hand side. Otherwise (q lost: stay may fail; or choice: the min may move)
-            // the whole right-hand side is recomputed.
+            // its stay had failed before (N − 1 is only ever the value of a failed stay and a
+            // possible switch), and its switch options are unchanged, so is its right-hand side.
+            // Otherwise (q lost: stay may fail; or choice: the min may move) the whole
+            // right-hand side is recomputed.
             let cand = if adversarial && new < lose {
                 new - 1
             } else if watch && cur == lose - 1 {
                 continue;
             } else {
-                threshold(&k, p, q0 as usize, &mut buf)
+                threshold(&k, p, q0 as usize, buf)
             };
             if cand > cur {
-                raise(
-                    &mut k,
-                    &mut work,
-                    &mut watched,
-                    &told,
-                    r0,
-                    cur,
-                    cand,
-                    &mut buf,
-                );
+                raise(r0, cand, buf, out);
             }
         }
-        if old != 0 || (watch && !watched[q]) {
-            continue;
+        // Only once, after k(p, q) left 0 (a pending row is above 0, so it cannot leave it
+        // again while this runs).
+        if !left_zero.take(r) || (watch && !watched[q].load(Ordering::Relaxed)) {
+            return;
         }
         // q left k = 0 in mode p: rows (p2, q0) of other modes lose the option to switch to p
         // there. It matters only to rows whose stay fails; adversarial with N ≥ 2 those are
         // exactly the rows at N − 1 (a stay fails iff a successor is at N, and then the row is
-        // N − 1 or lost), up to pending events, which recompute them anyway.
+        // N − 1 or lost), up to pending events, which recompute them anyway. A row that reaches
+        // N − 1 in the round that raised k(p, q) marks q watched before this round; one that
+        // reaches it later read k(p, q) > 0.
         for p2 in (0..m).filter(|&p2| p2 != p) {
             let wanted = |q0: usize| {
-                let cur = k[p2 * points + q0];
+                let cur = load(p2 * points + q0);
                 cur != lose && !(adversarial && n >= 2 && cur != lose - 1)
             };
-            for &q0 in g.pre_hint(q as u32, p2, &mut pre_buf, wanted) {
+            for &q0 in g.pre_hint(q as u32, p2, pre_buf, wanted) {
                 let r0 = p2 * points + q0 as usize;
-                let cur = k[r0];
+                let cur = load(r0);
                 if cur == lose || (adversarial && n >= 2 && cur != lose - 1) {
                     continue;
                 }
-                let cand = threshold(&k, p2, q0 as usize, &mut buf);
+                let cand = threshold(&k, p2, q0 as usize, buf);
                 if cand > cur {
-                    raise(
-                        &mut k,
-                        &mut work,
-                        &mut watched,
-                        &told,
-                        r0,
-                        cur,
-                        cand,
-                        &mut buf,
-                    );
+                    raise(r0, cand, buf, out);
                 }
             }
         }
+    };
+    // The first round: the lost rows of the sweep, pending.
+    for (s, _) in &seeds {
+        for &r in s {
+            pending.set(r as usize);
+            let i = listed.fetch_add(1, Ordering::Relaxed);
+            if i < limit {
+                lists[0][i].store(r, Ordering::Relaxed);
+            }
+        }
     }
-    drop((told, watched, work));
+    drop(seeds);
+    // The rows of a round that scans the bits (allocated at the first such round).
+    let mut spare: Option<Flags> = None;
+    meter.start("threshold events", 0);
+    let mut round = 0usize;
+    loop {
+        let handed = listed.swap(0, Ordering::Relaxed);
+        if handed == 0 {
+            break;
+        }
+        let (list, out) = (&lists[round % 2], &lists[(round + 1) % 2]);
+        round += 1;
+        let init = || (G::Buf::default(), G::Buf::default());
+        if handed > limit {
+            // The round's rows are the pending bits, moved to `current` (raises during the
+            // round set them again); each word is cleared as it is read, for the next scan.
+            let current = spare.get_or_insert_with(|| Flags::new(rows));
+            current
+                .0
+                .par_iter()
+                .zip(&pending.0)
+                .for_each(|(c, p)| c.store(p.swap(0, Ordering::Relaxed), Ordering::Relaxed));
+            current
+                .0
+                .par_chunks(ROUND_BLOCK / 64)
+                .enumerate()
+                .for_each_init(init, |(pre_buf, buf), (c, words)| {
+                    for (w, word) in words.iter().enumerate() {
+                        let mut x = word.swap(0, Ordering::Relaxed);
+                        while x != 0 {
+                            let r = (c * (ROUND_BLOCK / 64) + w) * 64 + x.trailing_zeros() as usize;
+                            x &= x - 1;
+                            process(r, pre_buf, buf, out);
+                        }
+                    }
+                });
+        } else {
+            let list = &list[..handed];
+            for r in list {
+                pending.take(r.load(Ordering::Relaxed) as usize);
+            }
+            if handed < rounds.parallel {
+                let (mut pre_buf, mut buf) = init();
+                for r in list {
+                    process(
+                        r.load(Ordering::Relaxed) as usize,
+                        &mut pre_buf,
+                        &mut buf,
+                        out,
+                    );
+                }
+            } else {
+                list.par_chunks(ROUND_BLOCK)
+                    .for_each_init(init, |(pre_buf, buf), rs| {
+                        for r in rs {
+                            process(r.load(Ordering::Relaxed) as usize, pre_buf, buf, out);
+                        }
+                    });
+            }
+        }
+        meter.add(handed as u64);
+    }
+    drop((pending, spare, left_zero, watched, lists));
+    let k: Vec<u8> = k.into_iter().map(AtomicU8::into_inner).collect();
     meter.start("controller: states", (m * n * points) as u64);
     (masks(g, &k, n, semantics, meter), transitions)
 }

@@ -360,6 +360,35 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
             )
             .0;
             assert_eq!(thresholds, product, "N={n} {sem:?}");
+            // Every round split over two threads, in work items of 256 events, with its rows
+            // listed or (past 64 of them) scanned from the pending bits: the same masks.
+            for listed in [usize::MAX, 64] {
+                let split = rayon::ThreadPoolBuilder::new()
+                    .num_threads(2)
+                    .build()
+                    .unwrap()
+                    .install(|| {
+                        dwell::safety_with(
+                            &crate::abstraction::Stored {
+                                abstraction: &a,
+                                preds: &preds,
+                            },
+                            &|q| safe[q],
+                            n,
+                            sem,
+                            &Default::default(),
+                            dwell::Rounds {
+                                parallel: 1,
+                                listed,
+                            },
+                        )
+                        .0
+                    });
+                assert_eq!(
+                    split, product,
+                    "N={n} {sem:?}, rounds in parallel, {listed} listed"
+                );
+            }
             let winning = product.iter().filter(|&&m| m != 0).count();
             assert!(winning > 0, "N={n} {sem:?}: nothing winning");
             product
