@@ -156,19 +156,18 @@ pub struct Plan {
 /// The abstraction `choice` selects for `c` under the memory budget `budget`, or why the
 /// implicit one cannot be used when it was asked for.
 ///
-/// `auto` takes the implicit abstraction where it applies and either the stored tables would
-/// not fit the budget, or would need more than [`LARGE_STORED`], or the lattice has 3 or more
-/// axes (where the stored build is the slower one: heater3 at η = 0.025, 0.08 s against
-/// 0.21 s). In 2-D the stored tables are faster when they fit (boost: 41 against 52 ms; boost
-/// at η/3: 0.36 against 0.51 s) and the implicit abstraction needs ~3× to 11× less memory
-/// (boost at η/3: 18 against 197 MiB; `bench/scale.py`); past a GiB the memory weighs more
-/// than the time (the paper's second example at η/10: 36 s and 4.4 GiB stored against 41 s
-/// and 954 MiB implicit, measured side by side on a loaded machine). The target games are
-/// slower on the implicit abstraction in 3-D too (a sequential backward search that enumerates
-/// predecessors: heater3 with a target, 0.77 s and 19 MB against 0.58 s and 99 MB), so there
-/// only the memory rules choose it; and a target game *with a dwell time* keeps a counter per
-/// action slot of the product either way, so the implicit path saves little there (the patrol
-/// spec at η/4: 1.35 GB against 1.89 GB, 39 s against 21 s): it is taken only past the budget.
+/// `auto` takes the implicit abstraction where it applies for the safety games (with or without
+/// a dwell time), in any dimension: since the dwell game's events run in parallel rounds it is
+/// no slower than the stored tables in 2-D either, and needs 3× to 10× less memory (same binary,
+/// interleaved medians: boost 48 against 56 ms and 8.4 against 28 MiB; boost at η/3 0.40 against
+/// 0.42 s; the paper's dwell example 154 against 153 ms and 17 against 55 MiB, at η/3 1.39
+/// against 1.59 s; heater3 0.08 against 0.21 s). The target games are slower on the implicit
+/// abstraction (a sequential backward search that enumerates predecessors: heater3 with a
+/// target, 0.77 s and 19 MB against 0.58 s and 99 MB), so there it is taken only where the
+/// stored tables would not fit the budget or would need more than [`LARGE_STORED`]; and a
+/// target game *with a dwell time* keeps a counter per action slot of the product either way,
+/// so the implicit path saves little there (the patrol spec at η/4: 1.35 GB against 1.89 GB,
+/// 39 s against 21 s): it is taken only past the budget.
 pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> {
     let why_not = why_not_implicit(c);
     let wide = c.symbolic_states > certify::MAX_SYMBOLIC_STATES;
@@ -182,7 +181,7 @@ pub fn plan(c: &Certified, choice: Graph, budget: u128) -> Result<Plan, String> 
         (Graph::Auto, w) => {
             let dwell_target = c.reach.is_some() && c.dwell_steps.is_some();
             w.is_none()
-                && ((c.system.dimension() >= 3 && c.reach.is_none())
+                && (c.reach.is_none()
                     || c.memory_estimate > budget
                     || (c.memory_estimate > LARGE_STORED && !dwell_target))
         }

@@ -256,11 +256,20 @@ fn the_cli_chooses_and_refuses() {
     let (code, stdout, _) = common::swc(&["synth", &heater, "-o", &out("h.bin"), "--json"]);
     assert_eq!(code, 0);
     assert!(stdout.contains("\"abstraction\": \"implicit\""), "{stdout}");
+    // A 2-D safety game is implicit too; a small target game keeps the stored tables.
     let (code, stdout, _) = common::swc(&[
         "synth",
         &format!("{root}/specs/boost_coarse.sw"),
         "-o",
         &out("b.bin"),
+    ]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("implicit abstraction"), "{stdout}");
+    let (code, stdout, _) = common::swc(&[
+        "synth",
+        &format!("{root}/specs/boost_regulate.sw"),
+        "-o",
+        &out("regulate.bin"),
     ]);
     assert_eq!(code, 0);
     assert!(stdout.contains("for the graph"), "{stdout}");
@@ -289,7 +298,7 @@ fn the_cli_chooses_and_refuses() {
     // `swc check --abstraction` reports the plan synth would take, and refuses as synth does.
     let boost = format!("{root}/specs/boost.sw");
     for (graph, kind) in [
-        ("auto", "stored"),
+        ("auto", "implicit"),
         ("stored", "stored"),
         ("implicit", "implicit"),
     ] {
@@ -474,11 +483,10 @@ fn past_two_to_the_32_states() {
     );
 }
 
-/// `auto` in 2-D: the stored tables where they are small (the paper's examples), the implicit
-/// abstraction where the stored ones would pass 1 GiB even within the budget (the second
-/// example at η/10: 9.7 GiB stored, 965 MiB implicit), also for a target, and the stored ones
-/// where the implicit abstraction does not apply (a target with a dwell time), whatever their
-/// size.
+/// `auto` in 2-D: the implicit abstraction for the safety games (the paper's examples, with and
+/// without a dwell time); for a target the stored tables where they are small, the implicit
+/// abstraction where the stored ones would pass 1 GiB even within the budget, and with a dwell
+/// time (the product's counters are the bulk either way) only past the budget.
 #[test]
 fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let budget = 64u128 << 30;
@@ -488,8 +496,15 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
         (p.implicit, c.memory_estimate)
     };
     let dwell = common::spec("dwell.sw");
-    assert!(!plan(&dwell).0);
-    assert!(!plan(&common::spec("boost.sw")).0);
+    assert!(plan(&dwell).0);
+    assert!(plan(&common::spec("boost.sw")).0);
+    let small_target = common::spec("boost.sw").replace(
+        "precision eta = ",
+        "reach [1.4, 1.5] x [5.74, 5.76]\nprecision eta = ",
+    );
+    let (implicit, stored) = plan(&small_target);
+    assert!(stored < driver::LARGE_STORED, "{stored}");
+    assert!(!implicit);
     let fine = dwell.replace(
         "precision eta = 1/(100*sqrt(2))",
         "precision eta = 1/(1000*sqrt(2))",

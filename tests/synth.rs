@@ -165,28 +165,46 @@ fn run(args: &[&str], threads: &str) -> (i32, String, String) {
 fn cli_output_is_identical_for_any_thread_count() {
     let dir = common::temp_dir("threads");
     let mut files = Vec::new();
-    for threads in ["1", "2"] {
-        let path = dir.join(format!("t{threads}.bin"));
-        let (code, out, err) = run(
-            &[
-                "synth",
-                "specs/boost.sw",
-                "-o",
-                path.to_str().unwrap(),
-                "--json",
-            ],
-            threads,
-        );
-        assert_eq!(code, 0, "{err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(v["winning_states"], 259_763);
-        assert_eq!(v["transitions"], 1_163_237);
-        assert_eq!(v["symbolic_states"], 642_001);
-        assert_eq!(v["semantics"], "adversarial");
-        assert!(v["stage_seconds"]["abstract"].as_f64().is_some());
-        files.push(std::fs::read(&path).unwrap());
+    // Both abstractions (`auto` takes the implicit one here), each on 1 and 2 threads.
+    for graph in ["auto", "stored"] {
+        for threads in ["1", "2"] {
+            let path = dir.join(format!("t{threads}.bin"));
+            let (code, out, err) = run(
+                &[
+                    "synth",
+                    "specs/boost.sw",
+                    "-o",
+                    path.to_str().unwrap(),
+                    "--json",
+                    "--abstraction",
+                    graph,
+                ],
+                threads,
+            );
+            assert_eq!(code, 0, "{err}");
+            let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+            assert_eq!(v["winning_states"], 259_763);
+            // Every point of boost's domain is safe: the implicit count (of the transitions
+            // leaving safe points) is the whole graph's.
+            assert_eq!(v["transitions"], 1_163_237);
+            assert_eq!(v["symbolic_states"], 642_001);
+            assert_eq!(v["semantics"], "adversarial");
+            assert_eq!(
+                v["abstraction"],
+                if graph == "auto" {
+                    "implicit"
+                } else {
+                    "stored"
+                }
+            );
+            assert_eq!(
+                v["stage_seconds"]["abstract"].as_f64().is_some(),
+                graph == "stored"
+            );
+            files.push(std::fs::read(&path).unwrap());
+        }
     }
-    assert_eq!(files[0], files[1]);
+    assert!(files.iter().all(|f| *f == files[0]));
     // `swc info` reads it back.
     let (code, out, _) = run(&["info", dir.join("t1.bin").to_str().unwrap()], "2");
     assert_eq!(code, 0);
