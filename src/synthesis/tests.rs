@@ -344,21 +344,16 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
     let preds: Vec<Csr> = a.posts.iter().map(|p| p.transpose(a.points())).collect();
     let safe = safe_points(&a, &c.safe, &c.avoid);
     let arena = DwellArena::new(&a, &preds, n);
+    let stored = crate::abstraction::Stored {
+        abstraction: &a,
+        preds: &preds,
+    };
+    let is_safe = |q: usize| safe[q];
     [Semantics::Adversarial, Semantics::Choice]
         .into_iter()
         .map(|sem| {
             let product = arena.pack(&safety(&arena, &safe, sem));
-            let thresholds = dwell::safety(
-                &crate::abstraction::Stored {
-                    abstraction: &a,
-                    preds: &preds,
-                },
-                &|q| safe[q],
-                n,
-                sem,
-                &Default::default(),
-            )
-            .0;
+            let thresholds = dwell::safety(&stored, &is_safe, n, sem, &Default::default()).0;
             assert_eq!(thresholds, product, "N={n} {sem:?}");
             // Every round split over two threads, in work items of 256 events, with its rows
             // listed or (past 64 of them) scanned from the pending bits: the same masks.
@@ -369,11 +364,8 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
                     .unwrap()
                     .install(|| {
                         dwell::safety_with(
-                            &crate::abstraction::Stored {
-                                abstraction: &a,
-                                preds: &preds,
-                            },
-                            &|q| safe[q],
+                            &stored,
+                            &is_safe,
                             n,
                             sem,
                             &Default::default(),
