@@ -9,6 +9,8 @@
 
 use crate::vocab::Semantics;
 
+pub use crate::modeset::ModeSets;
+
 pub use crate::model::Problem;
 
 /// Steps-to-target of a state that cannot reach the target.
@@ -34,9 +36,9 @@ pub struct Controller {
     pub dwell_steps: Option<u32>,
     pub semantics: Semantics,
     pub problem: Problem,
-    /// Per symbolic state, `mask_bytes()` bytes: bit p (byte p / 8, bit p % 8) set iff mode p is
-    /// allowed. All zero: the state is not winning.
-    pub allowed: Vec<u8>,
+    /// Per symbolic state the set of allowed modes, bit-packed as ctrl.bin stores it (m bits per
+    /// state). An empty set: the state is not winning.
+    pub allowed: ModeSets,
     /// Every problem but safety: per symbolic state the steps to its goal ([`UNREACHABLE`] if
     /// losing; [`Problem::goal`] says what the goal is, where the steps are 0).
     pub steps: Option<Vec<u32>>,
@@ -51,7 +53,7 @@ impl Controller {
         self.shape.len()
     }
 
-    /// Bytes of one allowed-mode set.
+    /// Bytes of one allowed-mode set in its unpacked layout ([`ModeSets::set_bytes`]).
     pub fn mask_bytes(&self) -> usize {
         self.modes().div_ceil(8)
     }
@@ -69,31 +71,24 @@ impl Controller {
         }
     }
 
-    /// The allowed-mode set of symbolic state `s`.
-    pub fn mask(&self, s: usize) -> &[u8] {
-        let b = self.mask_bytes();
-        &self.allowed[s * b..(s + 1) * b]
+    /// The allowed-mode set of symbolic state `s`: `mask_bytes()` bytes, bit p (byte p / 8,
+    /// bit p % 8) set iff mode p is allowed.
+    pub fn mask(&self, s: usize) -> Vec<u8> {
+        self.allowed.set_bytes(s)
     }
 
+    #[inline]
     pub fn is_allowed(&self, s: usize, p: usize) -> bool {
-        self.mask(s)[p / 8] & (1 << (p % 8)) != 0
+        self.allowed.contains(s, p)
     }
 
+    #[inline]
     pub fn is_winning(&self, s: usize) -> bool {
-        self.mask(s).iter().any(|&b| b != 0)
+        self.allowed.any(s)
     }
 
     pub fn winning_states(&self) -> usize {
-        match self.mask_bytes() {
-            1 => {
-                use rayon::prelude::*;
-                self.allowed
-                    .par_chunks(1 << 18)
-                    .map(|b| b.iter().filter(|&&m| m != 0).count())
-                    .sum()
-            }
-            _ => (0..self.states()).filter(|&s| self.is_winning(s)).count(),
-        }
+        self.allowed.non_empty()
     }
 
     /// The flat lattice index of the point with lattice indices `k`, if it is in the domain.

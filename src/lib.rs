@@ -34,6 +34,7 @@ pub mod interval;
 pub mod lattice;
 pub mod memory;
 pub mod model;
+pub mod modeset;
 pub mod numfmt;
 pub mod ode;
 pub mod progress;

@@ -227,14 +227,6 @@ pub fn coordinates(ctl: &Controller, s: usize, c: &mut [i64]) {
     }
 }
 
-/// The allowed-mode set of state `s` as a 64-bit mask (modes ≤ 64).
-fn mask64(ctl: &Controller, s: usize) -> u64 {
-    ctl.mask(s)
-        .iter()
-        .enumerate()
-        .fold(0u64, |acc, (i, &b)| acc | (b as u64) << (8 * i))
-}
-
 /// Builds the trees of a safety controller, and checks them against it state by state.
 pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
     if ctl.problem != Problem::Safety {
@@ -249,11 +241,7 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
         (1u64 << ctl.modes()) - 1
     };
     // Labels: 0 is "any will do" (a losing state, for the decision tree).
-    let mut decision = if ctl.mask_bytes() == 1 {
-        grow(ctl, ctl.modes(), all, |s| ctl.allowed[s] as u64)
-    } else {
-        grow(ctl, ctl.modes(), all, |s| mask64(ctl, s))
-    };
+    let mut decision = grow(ctl, ctl.modes(), all, |s| ctl.allowed.word(s));
     prune(&mut decision);
     if leaves == Leaves::One {
         for node in &mut decision.nodes {
@@ -262,21 +250,12 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
             }
         }
     }
-    let mut winning = if ctl.mask_bytes() == 1 {
-        grow(
-            ctl,
-            2,
-            0b11,
-            |s| if ctl.allowed[s] != 0 { 0b10 } else { 0b01 },
-        )
-    } else {
-        grow(
-            ctl,
-            2,
-            0b11,
-            |s| if ctl.is_winning(s) { 0b10 } else { 0b01 },
-        )
-    };
+    let mut winning = grow(
+        ctl,
+        2,
+        0b11,
+        |s| if ctl.is_winning(s) { 0b10 } else { 0b01 },
+    );
     prune(&mut winning);
     let trees = Trees {
         leaves,
@@ -530,7 +509,7 @@ impl Trees {
             }
             if winning {
                 let set = self.decision.eval(&c);
-                let allowed = mask64(ctl, s);
+                let allowed = ctl.allowed.word(s);
                 if set == 0 || set & !allowed != 0 {
                     return Err(format!(
                         "state {s} at {c:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}"
@@ -547,15 +526,14 @@ impl Trees {
     /// The controller the trees define on `ctl`'s lattice (whose masks are replaced): at a
     /// state the winning tree calls winning, the decision leaf's modes; elsewhere none.
     pub fn controller(&self, mut ctl: Controller) -> Controller {
-        let b = ctl.mask_bytes();
         let mut c = vec![0i64; axes(&ctl)];
-        let mut allowed = crate::memory::zeroed::<u8>(ctl.states() * b);
+        let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), ctl.states());
         for s in 0..ctl.states() {
             coordinates(&ctl, s, &mut c);
             if self.winning.eval(&c) == 0b10 {
                 let set = self.decision.eval(&c);
-                for (i, byte) in allowed[s * b..(s + 1) * b].iter_mut().enumerate() {
-                    *byte = (set >> (8 * i)) as u8;
+                for p in (0..ctl.modes()).filter(|&p| set >> p & 1 != 0) {
+                    allowed.insert(s, p);
                 }
             }
         }

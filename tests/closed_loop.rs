@@ -88,9 +88,8 @@ fn a_wrong_controller_is_caught() {
     for (text, expect_left_safe) in [(spec("boost_coarse.sw"), false), (narrow, true)] {
         let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
         let mut wrong = s.controller.clone();
-        for m in wrong.allowed.iter_mut() {
-            *m = 0b11;
-        }
+        let states = wrong.states();
+        wrong.allowed = swc::controller::ModeSets::from_sets(vec![0b11; states], 2);
         let x0 = [1.5, 5.75];
         let t = simulate(&s.certified, &wrong, &x0, Some(1), 1000, Policy::Lazy).unwrap();
         match t.violation {

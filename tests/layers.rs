@@ -14,6 +14,7 @@ const RANKS: &[(&str, u32)] = &[
     ("progress", 0),
     ("vocab", 0),
     ("diag", 1),
+    ("modeset", 1),
     ("syntax", 2),
     ("model", 3),
     ("taylor", 4),

@@ -282,7 +282,7 @@ fn three_modes_with_dwell() {
         dwell_steps: Some(n as u32),
         semantics: Semantics::Adversarial,
         problem: Problem::Safety,
-        allowed,
+        allowed: swc::controller::ModeSets::from_sets(allowed, modes),
         steps: None,
     };
     let dir = temp_dir("three");

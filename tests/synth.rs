@@ -25,8 +25,8 @@ fn golden(s: &driver::Synthesis) -> String {
 }
 
 fn subset(adv: &Controller, cho: &Controller) {
-    assert_eq!(adv.allowed.len(), cho.allowed.len());
-    for (a, c) in adv.allowed.iter().zip(&cho.allowed) {
+    assert_eq!(adv.allowed.states(), cho.allowed.states());
+    for (a, c) in adv.allowed.packed().iter().zip(cho.allowed.packed()) {
         assert_eq!(a & !c, 0, "an adversarial move that choice does not allow");
     }
     assert!(adv.winning_states() <= cho.winning_states());

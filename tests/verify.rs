@@ -49,7 +49,9 @@ fn corrupted_controllers_are_rejected() {
         //    its modes leads out — or it is unsafe.
         let losing = (0..ctl.states()).find(|&q| !ctl.is_winning(q)).unwrap();
         let mut bad = ctl.clone();
-        bad.allowed[losing] = (1u8 << ctl.modes()) - 1;
+        for p in 0..ctl.modes() {
+            bad.allowed.insert(losing, p);
+        }
         assert!(
             verify::verify(&s.certified, &bad).is_err(),
             "losing state {losing} passed"
@@ -64,7 +66,7 @@ fn corrupted_controllers_are_rejected() {
             for p in 0..ctl.modes() {
                 if !ctl.is_allowed(st, p) {
                     let mut bad = ctl.clone();
-                    bad.allowed[st] |= 1 << p;
+                    bad.allowed.insert(st, p);
                     if verify::verify(&s.certified, &bad).is_err() {
                         caught += 1;
                     }
@@ -106,12 +108,11 @@ fn corrupted_goals_are_rejected() {
         assert!(e.is_err(), "{name}: a false goal state passed");
         // 2. At the goal, a mode the game did not keep there: caught whenever it can lead out
         //    of the goal (reach-and-stay) or of the winning set (recurrence).
-        let b = ctl.mask_bytes();
         let mut caught = 0;
         for st in (0..ctl.states()).filter(|&st| steps[st] == 0) {
             for p in (0..ctl.modes()).filter(|&p| !ctl.is_allowed(st, p)) {
                 let mut bad = ctl.clone();
-                bad.allowed[st * b + p / 8] |= 1 << (p % 8);
+                bad.allowed.insert(st, p);
                 if let Err(f) = verify::verify(&s.certified, &bad) {
                     assert!(
                         f.what.contains("is allowed, but") || f.what.contains("before the dwell"),
@@ -148,7 +149,8 @@ fn verify_cli() {
     // Corrupt: declare a losing state winning with every mode, and re-seal the file.
     let mut ctl = swc::emit::bin::read(&path).unwrap();
     let losing = (0..ctl.states()).find(|&s| !ctl.is_winning(s)).unwrap();
-    ctl.allowed[losing] = 0b11;
+    ctl.allowed.insert(losing, 0);
+    ctl.allowed.insert(losing, 1);
     swc::emit::bin::write(&ctl, &path).unwrap();
     let (code, _, err) = run(&["verify", "specs/boost_coarse.sw", p]);
     assert_eq!(code, 1);

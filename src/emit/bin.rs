@@ -19,12 +19,11 @@
 //!
 //! `allowed` is bit-packed, m bits per state with no per-state padding: the bit of (state s,
 //! mode p) is bit b = s·m + p of the stream, i.e. bit b % 8 (least significant first) of byte
-//! b / 8; the padding bits of the last byte are zero. In memory ([`Controller::allowed`]) a set
-//! takes ⌈m/8⌉ whole bytes; [`encode`] packs, [`decode`] unpacks (one byte per 4 states for
-//! 2 modes, against one per state in memory).
+//! b / 8; the padding bits of the last byte are zero. In memory ([`Controller::allowed`], a
+//! [`ModeSets`]) the sets are this very stream: [`encode`] copies it, [`decode`] keeps it.
 //!
-//! The loader never panics and never allocates more than the input justifies (the unpacked
-//! sets take at most 8 times their packed bytes, for m = 1): it checks the magic, the version,
+//! The loader never panics and never allocates more than the input justifies (the sets are kept
+//! packed, a copy of their bytes): it checks the magic, the version,
 //! the declared payload length and the checksum before parsing, and every count against the
 //! bytes left before allocating. Errors are [`FormatError`] variants holding facts; all their
 //! wording is in its `Display` impl.
@@ -34,7 +33,7 @@ use std::fs;
 use std::io;
 use std::path::Path;
 
-use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::controller::{Controller, ModeSets, Problem, UNREACHABLE};
 use crate::vocab::Semantics;
 
 /// The first 8 bytes of every ctrl.bin.
@@ -252,8 +251,13 @@ const fn crc_table() -> [u32; 256] {
 /// CRC-32 (IEEE 802.3, as zlib and PNG): initial value and final xor `0xFFFFFFFF`.
 /// Eight bytes per step (slicing-by-8); a controller file is megabytes.
 fn crc32(data: &[u8]) -> u32 {
+    !crc32_update(!0u32, data)
+}
+
+/// The CRC register after `data`, from register `c` (the initial value and the final xor are the
+/// caller's): the checksum of a file written in pieces.
+fn crc32_update(mut c: u32, data: &[u8]) -> u32 {
     let t = &CRC_SLICES;
-    let mut c = !0u32;
     let mut chunks = data.chunks_exact(8);
     for w in &mut chunks {
         let lo = c ^ u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
@@ -270,7 +274,22 @@ fn crc32(data: &[u8]) -> u32 {
     for &b in chunks.remainder() {
         c = CRC_TABLE[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
     }
-    !c
+    c
+}
+
+/// A writer that checksums what passes through it.
+struct Checksummed<'a> {
+    out: &'a mut dyn io::Write,
+    crc: u32,
+    written: u64,
+}
+
+impl Checksummed<'_> {
+    fn put(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.crc = crc32_update(self.crc, bytes);
+        self.written += bytes.len() as u64;
+        self.out.write_all(bytes)
+    }
 }
 
 // ---- writing --------------------------------------------------------------------------------
@@ -330,14 +349,27 @@ fn put_str(out: &mut Vec<u8>, s: &str) {
     out.extend_from_slice(s.as_bytes());
 }
 
-/// The ctrl.bin bytes of `c`.
+/// The ctrl.bin bytes of `c` ([`encode_to`] into memory).
+///
+/// # Panics
+///
+/// As [`encode_to`].
+pub fn encode(c: &Controller) -> Vec<u8> {
+    let mut out = Vec::new();
+    encode_to(c, &mut out).expect("writing to memory does not fail");
+    out
+}
+
+/// Streams the ctrl.bin bytes of `c` to `out`: the header and the names from a small buffer, then
+/// the allowed sets as they are in memory (already packed) and the steps in blocks, the checksum
+/// computed on the way — the file is never held whole.
 ///
 /// # Panics
 ///
 /// If `c` breaks an invariant the loader checks (sizes that disagree, no state variable or no
-/// mode, `dwell_steps == Some(0)`, a non-positive parameter, bits set above the last mode, …):
+/// mode, `dwell_steps == Some(0)`, a non-positive parameter, sets of another size, …):
 /// that is a bug in whatever built `c`, and writing the file would only defer the error.
-pub fn encode(c: &Controller) -> Vec<u8> {
+pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
     let n = c.dimension();
     let m = c.modes();
     assert!(
@@ -368,20 +400,15 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         );
     }
     let states = c.states();
-    let mask_bytes = c.mask_bytes();
     let packed_len = states
         .checked_mul(m)
         .expect("ctrl.bin: states × modes overflows")
         .div_ceil(8);
-    assert_eq!(
-        c.allowed.len(),
-        states * mask_bytes,
+    assert!(
+        c.allowed.modes() == m && c.allowed.states() == states,
         "ctrl.bin: allowed has the wrong length"
     );
-    assert!(
-        high_bits_clear(&c.allowed, m),
-        "ctrl.bin: allowed bits set above the last mode"
-    );
+    debug_assert_eq!(c.allowed.packed().len(), packed_len);
     if let Some(steps) = &c.steps {
         assert_eq!(steps.len(), states, "ctrl.bin: steps has the wrong length");
     }
@@ -393,26 +420,16 @@ pub fn encode(c: &Controller) -> Vec<u8> {
         .map(|s| 4 + s.len())
         .sum();
     let width = steps_width(c);
-    let steps_len = c.steps.as_ref().map_or(0, |s| 1 + width * s.len());
-    // The header first, with the payload length patched in at the end: one buffer, the
-    // (megabytes of) allowed sets packed straight into it.
-    let mut p = crate::memory::with_capacity(
-        MIN_LEN
-            + 8
-            + 4
-            + c.system.len()
-            + 4 * 3
-            + 3
-            + 8 * 4
-            + 16 * n
-            + names
-            + 12
-            + packed_len
-            + steps_len,
-    );
+    let version = version_for(c.problem);
+    let steps_len = c
+        .steps
+        .as_ref()
+        .map_or(0, |s| (version >= 2) as usize + width * s.len());
+    // Everything before the allowed sets, in one small buffer.
+    let mut p = Vec::with_capacity(HEADER + 8 + 4 + c.system.len() + 64 + 16 * n + names);
     p.extend_from_slice(&MAGIC);
-    put_u32(&mut p, version_for(c.problem));
-    put_u64(&mut p, 0);
+    put_u32(&mut p, version);
+    put_u64(&mut p, 0); // the payload length, patched below
     put_u64(&mut p, c.spec_hash);
     put_str(&mut p, &c.system);
     put_u32(&mut p, n as u32);
@@ -446,31 +463,44 @@ pub fn encode(c: &Controller) -> Vec<u8> {
     }
     put_u64(&mut p, states as u64);
     put_u32(&mut p, m as u32);
-    let start = p.len();
-    pack_allowed(&mut p, &c.allowed, m);
-    debug_assert_eq!(p.len() - start, packed_len);
+    let payload = (p.len() - HEADER + packed_len + steps_len) as u64;
+    p[12..20].copy_from_slice(&payload.to_le_bytes());
+    let mut w = Checksummed {
+        out,
+        crc: !0u32,
+        written: 0,
+    };
+    w.put(&p)?;
+    w.put(c.allowed.packed())?;
     if let Some(steps) = &c.steps {
-        if version_for(c.problem) >= 2 {
-            p.push(width as u8);
+        if version >= 2 {
+            w.put(&[width as u8])?;
         }
         let losing = losing_value(width);
-        for &s in steps {
-            let v = if s == UNREACHABLE { losing } else { s };
-            p.extend_from_slice(&v.to_le_bytes()[..width]);
+        let mut block = Vec::with_capacity(width << 14);
+        for chunk in steps.chunks(1 << 14) {
+            block.clear();
+            for &s in chunk {
+                let v = if s == UNREACHABLE { losing } else { s };
+                block.extend_from_slice(&v.to_le_bytes()[..width]);
+            }
+            w.put(&block)?;
         }
     }
-    let payload = (p.len() - HEADER) as u64;
-    p[12..20].copy_from_slice(&payload.to_le_bytes());
-    let crc = crc32(&p);
-    put_u32(&mut p, crc);
-    p
+    assert_eq!(
+        w.written,
+        HEADER as u64 + payload,
+        "ctrl.bin: payload length"
+    );
+    let crc = !w.crc;
+    w.out.write_all(&crc.to_le_bytes())
 }
 
 /// Writes `c` to `path` with [`super::write_atomic`]: a crash leaves either the old file or the
 /// new one under `path`, never a partial one; links are followed, devices and FIFOs written
 /// through, temporary files created exclusively under unpredictable names.
 pub fn write(c: &Controller, path: &Path) -> io::Result<()> {
-    super::write_atomic(path, &encode(c))
+    super::write_atomic_with(path, &mut |w| encode_to(c, w))
 }
 
 // ---- reading --------------------------------------------------------------------------------
@@ -515,8 +545,8 @@ fn le_u64(b: &[u8]) -> u64 {
     u64::from_le_bytes(a)
 }
 
-/// Parses and validates ctrl.bin bytes. Never panics; allocates at most a small multiple of the
-/// input's size (the unpacked allowed sets: up to 8 times their packed bytes).
+/// Parses and validates ctrl.bin bytes. Never panics; allocates at most about the input's size
+/// (the allowed sets are copied as they are, packed; the steps widen to 4 bytes each).
 pub fn decode(bytes: &[u8]) -> Result<Controller, FormatError> {
     let len = bytes.len();
     if len < MAGIC.len() {
@@ -647,179 +677,6 @@ fn lattice_axis_ok(lo: i64, shape: u64, spacing: f64) -> bool {
     (lo as f64 * spacing).is_finite() && (hi as f64 * spacing).is_finite()
 }
 
-/// No mask has a bit set for a mode ≥ m (only the last byte of a mask can).
-fn high_bits_clear(allowed: &[u8], m: usize) -> bool {
-    let mask_bytes = m.div_ceil(8);
-    if m % 8 == 0 || mask_bytes == 0 {
-        return true;
-    }
-    let high = !((1u8 << (m % 8)) - 1);
-    if mask_bytes == 1 {
-        // One byte per state: or them all (vectorised), then test once.
-        return allowed.iter().fold(0u8, |acc, &b| acc | b) & high == 0;
-    }
-    allowed
-        .chunks_exact(mask_bytes)
-        .all(|mask| mask[mask_bytes - 1] & high == 0)
-}
-
-// ---- bit packing of the allowed-mode sets ---------------------------------------------------
-
-/// Appends the bit-packed form of `allowed` (⌈m/8⌉ bytes per state, no bit set above m) to
-/// `out`: m bits per state, the bit of (s, p) at stream bit s·m + p, least significant first;
-/// the padding bits of the last byte zero. ⌈states·m/8⌉ bytes.
-fn pack_allowed(out: &mut Vec<u8>, allowed: &[u8], m: usize) {
-    match m {
-        1 => pack_small::<1>(out, allowed),
-        2 => pack_small::<2>(out, allowed),
-        4 => pack_small::<4>(out, allowed),
-        // Whole bytes per state: the packed stream is the in-memory layout.
-        _ if m % 8 == 0 => out.extend_from_slice(allowed),
-        _ => pack_generic(out, allowed, m),
-    }
-}
-
-/// m ∈ {1, 2, 4}: exactly 8 / M states per byte, one mask byte each. Megabytes for a dwell-time
-/// controller: packed in parallel over fixed blocks (the bytes do not depend on the split).
-fn pack_small<const M: usize>(out: &mut Vec<u8>, allowed: &[u8]) {
-    use rayon::prelude::*;
-    /// Packed bytes per parallel task.
-    const BLOCK: usize = 1 << 16;
-    let per = 8 / M;
-    let start = out.len();
-    out.resize(start + allowed.len().div_ceil(per), 0);
-    // ⌈⌈len/per⌉/BLOCK⌉ = ⌈len/(per·BLOCK)⌉: both sides have the same number of blocks.
-    out[start..]
-        .par_chunks_mut(BLOCK)
-        .zip(allowed.par_chunks(BLOCK * per))
-        .for_each(|(bytes, masks)| {
-            let mut groups = masks.chunks_exact(per);
-            for (byte, states) in bytes.iter_mut().zip(&mut groups) {
-                *byte = pack_group::<M>(states);
-            }
-            // The last byte of the stream may hold fewer than 8 / M states.
-            let rest = groups.remainder();
-            if !rest.is_empty() {
-                let mut b = 0u8;
-                for (k, &mask) in rest.iter().enumerate() {
-                    b |= mask << (k * M);
-                }
-                bytes[bytes.len() - 1] = b;
-            }
-        });
-}
-
-/// 8 / M mask bytes (each < 2^M) into one byte, the first in the low bits: shifts and masks on
-/// one machine word, which the compiler vectorises.
-#[inline]
-fn pack_group<const M: usize>(states: &[u8]) -> u8 {
-    match M {
-        1 => {
-            let x = u64::from_le_bytes(states.try_into().expect("8 states"));
-            // Bit 8k of x to bit 56 + k: the multiplier has bits 7i (i = 1..8), and 8k + 7i lands
-            // in the top byte exactly when i = 8 − k; all products 8k + 7i are distinct, so
-            // nothing carries (the classic byte-gather multiplication).
-            (((x & 0x0101_0101_0101_0101).wrapping_mul(0x0102_0408_1020_4080)) >> 56) as u8
-        }
-        2 => {
-            let x = u32::from_le_bytes(states.try_into().expect("4 states"));
-            ((x & 0x3) | ((x >> 6) & 0xC) | ((x >> 12) & 0x30) | ((x >> 18) & 0xC0)) as u8
-        }
-        _ => {
-            let mut b = 0u8;
-            for (k, &mask) in states.iter().enumerate() {
-                b |= mask << (k * M);
-            }
-            b
-        }
-    }
-}
-
-/// Any m: a bit accumulator fed one mask byte (8 bits, or the rest of m in a set's last byte)
-/// at a time.
-fn pack_generic(out: &mut Vec<u8>, allowed: &[u8], m: usize) {
-    let mask_bytes = m.div_ceil(8);
-    let last = (m - 8 * (mask_bytes - 1)) as u32; // bits in a set's last byte, 1 ..= 8
-    out.reserve((allowed.len() / mask_bytes * m).div_ceil(8));
-    let mut acc: u32 = 0; // fewer than 8 pending bits between pushes
-    let mut pending: u32 = 0;
-    for set in allowed.chunks_exact(mask_bytes) {
-        let (tail, full) = set.split_last().expect("mask_bytes ≥ 1");
-        for &byte in full {
-            acc |= (byte as u32) << pending;
-            out.push(acc as u8);
-            acc >>= 8;
-        }
-        acc |= (*tail as u32) << pending;
-        pending += last;
-        if pending >= 8 {
-            out.push(acc as u8);
-            acc >>= 8;
-            pending -= 8;
-        }
-    }
-    if pending > 0 {
-        out.push(acc as u8);
-    }
-}
-
-/// The in-memory sets (⌈m/8⌉ bytes per state) of `states` states from their packed form,
-/// whose length the caller has checked to be ⌈states·m/8⌉. Rejects set padding bits.
-fn unpack_allowed(packed: &[u8], m: usize, states: usize) -> Result<Vec<u8>, FormatError> {
-    let used = (states as u64 * m as u64 % 8) as u32; // bits used in the last byte; 0 = all
-    if used != 0 && packed.last().is_some_and(|&last| last >> used != 0) {
-        return Err(FormatError::Invalid { field: "allowed" });
-    }
-    Ok(match m {
-        1 => unpack_small::<1>(packed, states),
-        2 => unpack_small::<2>(packed, states),
-        4 => unpack_small::<4>(packed, states),
-        _ if m % 8 == 0 => packed.to_vec(),
-        _ => unpack_generic(packed, m, states),
-    })
-}
-
-/// m ∈ {1, 2, 4}: 8 / M states per byte.
-fn unpack_small<const M: usize>(packed: &[u8], states: usize) -> Vec<u8> {
-    let per = 8 / M;
-    let low = ((1u16 << M) - 1) as u8;
-    let mut out = crate::memory::with_capacity(packed.len() * per);
-    for &byte in packed {
-        for k in 0..per {
-            out.push((byte >> (k * M)) & low);
-        }
-    }
-    // The last byte's padding decoded to empty sets past the last state.
-    out.truncate(states);
-    out
-}
-
-/// Any m: a bit accumulator refilled one packed byte at a time.
-fn unpack_generic(packed: &[u8], m: usize, states: usize) -> Vec<u8> {
-    let mask_bytes = m.div_ceil(8);
-    let last = (m - 8 * (mask_bytes - 1)) as u32;
-    let last_low = ((1u32 << last) - 1) as u8;
-    let mut out = crate::memory::with_capacity(states * mask_bytes);
-    let mut bytes = packed.iter();
-    let mut acc: u32 = 0;
-    let mut pending: u32 = 0; // fewer than 8 between sets
-    for _ in 0..states {
-        for _ in 1..mask_bytes {
-            acc |= (*bytes.next().unwrap_or(&0) as u32) << pending;
-            out.push(acc as u8);
-            acc >>= 8;
-        }
-        if pending < last {
-            acc |= (*bytes.next().unwrap_or(&0) as u32) << pending;
-            pending += 8;
-        }
-        out.push(acc as u8 & last_low);
-        acc >>= last;
-        pending -= last;
-    }
-    out
-}
-
 fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
     let mut r = Reader { rest: bytes };
     let spec_hash = r.u64("spec_hash")?;
@@ -920,13 +777,10 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
         .ok_or(FormatError::Invalid { field: "states" })?
         .div_ceil(8);
     let packed = r.take("allowed", allowed_len)?;
-    // The packed bytes are in memory, so states ≤ 8·len / m fits in usize, and states·⌈m/8⌉ ≤
-    // 8·len does unless the input is over an eighth of the address space.
-    let unpacked_len = (m as u64).div_ceil(8) * states;
-    if usize::try_from(unpacked_len).is_err() {
-        return Err(FormatError::Invalid { field: "states" });
-    }
-    let allowed = unpack_allowed(packed, m as usize, states as usize)?;
+    // The packed bytes are in memory, so states ≤ 8·len / m fits in usize. They are kept as
+    // they are: the controller holds its sets packed.
+    let allowed = ModeSets::from_packed(packed.to_vec(), m as usize, states as usize)
+        .ok_or(FormatError::Invalid { field: "allowed" })?;
     let steps = if has_steps {
         let width = if version >= 2 {
             match r.u8("steps_width")? {
@@ -984,30 +838,6 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
 
 #[cfg(test)]
 mod tests {
-    /// The word-at-a-time packing for m ∈ {1, 2, 4} against the bit accumulator, on random
-    /// sets and on every length up to three bytes' worth (the partial last byte).
-    #[test]
-    fn fast_packing_equals_the_generic_one() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        for m in [1usize, 2, 4] {
-            for len in (0..=25).chain([1000, 70_001, 300_007]) {
-                let allowed: Vec<u8> = (0..len)
-                    .map(|_| {
-                        seed ^= seed << 13;
-                        seed ^= seed >> 7;
-                        seed ^= seed << 17;
-                        (seed >> 32) as u8 & ((1u16 << m) - 1) as u8
-                    })
-                    .collect();
-                let (mut fast, mut generic) = (vec![0xAA], vec![0xAA]);
-                super::pack_allowed(&mut fast, &allowed, m);
-                super::pack_generic(&mut generic, &allowed, m);
-                assert_eq!(fast, generic, "m={m} len={len}");
-                assert_eq!(fast.len(), 1 + (len * m).div_ceil(8));
-            }
-        }
-    }
-
     use super::*;
     use crate::controller::UNREACHABLE;
 
@@ -1031,7 +861,7 @@ mod tests {
             dwell_steps: None,
             semantics: Semantics::Adversarial,
             problem: Problem::Safety,
-            allowed: vec![0b01, 0b11, 0b10, 0b00, 0b11],
+            allowed: ModeSets::from_sets(vec![0b01, 0b11, 0b10, 0b00, 0b11], 2),
             steps: None,
         }
     }
@@ -1054,7 +884,7 @@ mod tests {
             dwell_steps: Some(3),
             semantics: Semantics::Choice,
             problem: Problem::ReachAvoid,
-            allowed: (0..states).map(|s| (s % 8) as u8).collect(),
+            allowed: ModeSets::from_sets((0..states).map(|s| (s % 8) as u8).collect(), 3),
             steps: Some(
                 (0..states as u32)
                     .map(|s| if s % 8 == 0 { UNREACHABLE } else { s })
@@ -1080,7 +910,7 @@ mod tests {
             dwell_steps: Some(2),
             semantics: Semantics::Adversarial,
             problem: Problem::ReachAvoid,
-            allowed: (0..states).map(|s| ((s * 5 + 1) % 4) as u8).collect(),
+            allowed: ModeSets::from_sets((0..states).map(|s| ((s * 5 + 1) % 4) as u8).collect(), 2),
             steps: Some((0..states as u32).map(|s| s / 3).collect()),
         }
     }
@@ -1107,7 +937,7 @@ mod tests {
             dwell_steps: None,
             semantics: Semantics::Adversarial,
             problem: Problem::Safety,
-            allowed,
+            allowed: ModeSets::from_sets(allowed, 9),
             steps: None,
         }
     }
@@ -1128,12 +958,13 @@ mod tests {
 
     /// The packed `allowed` of `c`, bit by bit from the definition: bit s·m + p of the stream
     /// (byte b / 8, bit b % 8) iff mode p is allowed in state s.
-    fn reference_pack(c: &Controller) -> Vec<u8> {
-        let m = c.modes();
-        let mut out = vec![0u8; (c.states() * m).div_ceil(8)];
-        for s in 0..c.states() {
+    fn reference_pack(sets: &[u8], m: usize) -> Vec<u8> {
+        let mb = m.div_ceil(8);
+        let states = sets.len() / mb;
+        let mut out = vec![0u8; (states * m).div_ceil(8)];
+        for s in 0..states {
             for p in 0..m {
-                if c.is_allowed(s, p) {
+                if sets[s * mb + p / 8] >> (p % 8) & 1 != 0 {
                     let b = s * m + p;
                     out[b / 8] |= 1 << (b % 8);
                 }
@@ -1251,7 +1082,10 @@ mod tests {
             assert_eq!(le_u32(&buf[o.m..]) as usize, c.modes());
             assert_eq!(le_u64(&buf[o.states..]) as usize, c.states());
             assert_eq!(le_u32(&buf[o.bits..]) as usize, c.modes());
-            assert_eq!(&buf[o.allowed..o.allowed_end], &reference_pack(&c)[..]);
+            assert_eq!(
+                &buf[o.allowed..o.allowed_end],
+                &reference_pack(&c.allowed.to_sets(), c.modes())[..]
+            );
             assert_eq!(le_u32(&buf[buf.len() - 4..]), crc32(&buf[..buf.len() - 4]));
         }
         assert_eq!(nine().mask_bytes(), 2);
@@ -1749,7 +1583,7 @@ mod tests {
             dwell_steps: None,
             semantics: Semantics::Choice,
             problem: Problem::Safety,
-            allowed,
+            allowed: ModeSets::from_sets(allowed, m),
             steps: None,
         }
     }
@@ -1763,10 +1597,11 @@ mod tests {
         for m in 1..=10 {
             for &states in &counts {
                 for percent in [0, 10, 50, 90, 100] {
-                    let c = lattice(states, m, random_allowed(&mut rng, states, m, percent));
+                    let sets = random_allowed(&mut rng, states, m, percent);
+                    let c = lattice(states, m, sets.clone());
                     let buf = encode(&c);
                     let o = offsets(&c);
-                    let reference = reference_pack(&c);
+                    let reference = reference_pack(&sets, m);
                     assert_eq!(reference.len(), (states * m).div_ceil(8));
                     assert_eq!(
                         &buf[o.allowed..o.allowed_end],
@@ -1775,11 +1610,7 @@ mod tests {
                     );
                     assert_eq!(o.end + TRAILER, buf.len());
                     assert_eq!(decode(&buf), Ok(c.clone()), "m {m}, {states} states");
-                    // The generic bit writer and reader agree with the special cases.
-                    let mut generic = Vec::new();
-                    pack_generic(&mut generic, &c.allowed, m);
-                    assert_eq!(generic, reference, "m {m}, {states} states");
-                    assert_eq!(unpack_generic(&reference, m, states), c.allowed);
+                    assert_eq!(decode(&buf).unwrap().allowed.to_sets(), sets);
                     // Any set padding bit is rejected.
                     let used = states * m % 8;
                     if used != 0 {
@@ -1812,24 +1643,18 @@ mod tests {
         // The generic paths for wider sets, byte-aligned or not.
         for m in [15usize, 16, 17, 24, 31] {
             for &states in &counts {
-                let c = lattice(states, m, random_allowed(&mut rng, states, m, 50));
+                let sets = random_allowed(&mut rng, states, m, 50);
+                let c = lattice(states, m, sets.clone());
                 let buf = encode(&c);
                 assert_eq!(decode(&buf), Ok(c.clone()), "m {m}, {states} states");
-                let reference = reference_pack(&c);
-                let mut generic = Vec::new();
-                pack_generic(&mut generic, &c.allowed, m);
-                assert_eq!(generic, reference, "m {m}, {states} states");
-                assert_eq!(unpack_generic(&reference, m, states), c.allowed);
+                let o = offsets(&c);
+                assert_eq!(
+                    &buf[o.allowed..o.allowed_end],
+                    &reference_pack(&sets, m)[..]
+                );
+                assert_eq!(decode(&buf).unwrap().allowed.to_sets(), sets);
             }
         }
-    }
-
-    #[test]
-    #[should_panic(expected = "allowed bits set above the last mode")]
-    fn encode_rejects_bits_above_m() {
-        let mut c = plain();
-        c.allowed[2] |= 0b100;
-        encode(&c);
     }
 
     #[test]

@@ -277,8 +277,7 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
     }
     let (na, nb) = (ctl.shape[a] as usize, ctl.shape[b] as usize);
     let planes = ctl.states() / ctl.points();
-    let mb = ctl.mask_bytes();
-    let mut allowed = Vec::with_capacity(planes * na * nb * mb);
+    let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), planes * na * nb);
     let mut steps = ctl
         .steps
         .as_ref()
@@ -287,7 +286,10 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
         for kb in 0..nb {
             for ka in 0..na {
                 let s = plane * ctl.points() + base + ka * strides[a] + kb * strides[b];
-                allowed.extend_from_slice(ctl.mask(s));
+                let t = (plane * nb + kb) * na + ka;
+                for p in (0..ctl.modes()).filter(|&p| ctl.is_allowed(s, p)) {
+                    allowed.insert(t, p);
+                }
                 if let (Some(out), Some(all)) = (steps.as_mut(), ctl.steps.as_ref()) {
                     out.push(all[s]);
                 }
@@ -410,7 +412,8 @@ pub fn controller_map(
     }
     if ctl.modes() == 0
         || ctl.shape.contains(&0)
-        || ctl.allowed.len() != ctl.states() * ctl.mask_bytes()
+        || ctl.allowed.states() != ctl.states()
+        || ctl.allowed.modes() != ctl.modes()
         || ctl.state_names.len() != 2
         || ctl.dwell_steps == Some(0)
         || ctl.spacing.is_nan()
@@ -519,11 +522,13 @@ fn panels(ctl: &Controller) -> Vec<Panel> {
     }
     // The allowed sets that occur anywhere, ordered: fewer modes first, then by mode order, the
     // empty set (uncontrollable) last.
-    let mut seen: HashMap<&[u8], ()> = HashMap::new();
+    let mut seen: std::collections::HashSet<Vec<u8>> = Default::default();
     for &(_, base) in &planes {
         for q in 0..pts {
-            seen.entry(&ctl.allowed[(base + q) * b..(base + q + 1) * b])
-                .or_insert(());
+            let set = ctl.mask(base + q);
+            if !seen.contains(&set) {
+                seen.insert(set);
+            }
         }
     }
     let members = |m: &[u8]| -> Vec<usize> {
@@ -531,7 +536,7 @@ fn panels(ctl: &Controller) -> Vec<Panel> {
             .filter(|&p| m[p / 8] & (1 << (p % 8)) != 0)
             .collect()
     };
-    let mut sets: Vec<Vec<u8>> = seen.into_keys().map(|m| m.to_vec()).collect();
+    let mut sets: Vec<Vec<u8>> = seen.into_iter().collect();
     let empty = vec![0u8; b];
     if !sets.contains(&empty) {
         sets.push(empty);
@@ -553,7 +558,7 @@ fn finish_panels(
     let pts = ctl.points();
     let modes = ctl.modes();
     let b = ctl.mask_bytes();
-    let mask = |s: usize| &ctl.allowed[s * b..(s + 1) * b];
+    let mask = |s: usize| ctl.mask(s);
     let members = |m: &[u8]| -> Vec<usize> {
         (0..modes)
             .filter(|&p| m[p / 8] & (1 << (p % 8)) != 0)
@@ -607,14 +612,8 @@ fn finish_panels(
         let cells: Vec<u16> = (0..pts)
             .map(|q| {
                 let m = mask(base + q);
-                index.get(m).copied().unwrap_or_else(|| {
-                    // Bits beyond the last mode (only a malformed table has them) are ignored.
-                    let mut clean = m.to_vec();
-                    for p in modes..8 * b {
-                        clean[p / 8] &= !(1 << (p % 8));
-                    }
-                    index.get(clean.as_slice()).copied().unwrap_or(0)
-                })
+                // Every set is one of `sets` (the sets that occur, or all of them for ≤ 2 modes).
+                index.get(m.as_slice()).copied().unwrap_or(0)
             })
             .collect();
         let mut used = vec![complete_legend; classes.len()];

@@ -372,7 +372,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         dwell_steps: dwell,
         semantics,
         problem: Problem::Safety,
-        allowed: Vec::new(),
+        allowed: Default::default(),
         steps: None,
     };
     let axes = crate::tree::axes(&ctl);

@@ -27,9 +27,10 @@
 //! the controller, does not depend on their order.
 
 use crate::abstraction::Transitions;
+use crate::controller::ModeSets;
 use crate::vocab::Semantics;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU8, AtomicU32, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 
 /// Rows per parallel work item of the initialisation (fixed: independent of the thread count).
 const BLOCK: usize = 1 << 16;
@@ -57,6 +58,12 @@ impl Flags {
         self.0[i >> 6].fetch_or(b, Ordering::Relaxed) & b == 0
     }
 
+    /// Whether bit i is set.
+    #[inline]
+    fn get(&self, i: usize) -> bool {
+        self.0[i >> 6].load(Ordering::Relaxed) >> (i & 63) & 1 != 0
+    }
+
     /// Clears bit i; whether it was set.
     fn take(&self, i: usize) -> bool {
         let b = 1u64 << (i & 63);
@@ -64,20 +71,21 @@ impl Flags {
     }
 }
 
-/// The allowed-mode masks (one byte per product state, m ≤ 8, index (p·N + i)·P + q) of the
-/// most permissive safety controller on the dwell-time product, on stored or implicit
-/// transitions. Also returns the transitions leaving safe points (counted on the way).
+/// The allowed-mode sets (m ≤ 8, state index (p·N + i)·P + q) of the most permissive safety
+/// controller on the dwell-time product, on stored or implicit transitions, packed. Also returns
+/// the transitions leaving safe points (counted on the way).
 pub fn safety<G: Transitions>(
     g: &G,
     safe: &(dyn Fn(usize) -> bool + Sync),
     n: usize,
     semantics: Semantics,
     meter: &crate::progress::Meter,
-) -> (Vec<u8>, u64) {
+) -> (ModeSets, u64) {
     let rounds = Rounds {
         parallel: PARALLEL_ROUND,
         // Two lists of 4 bytes per row listed: rows/4 bytes, twice the pending bits.
         listed: (g.points() * g.modes() / 32).max(PARALLEL_ROUND),
+        sets_block: BLOCK,
     };
     safety_with(g, safe, n, semantics, meter, rounds)
 }
@@ -90,6 +98,8 @@ pub(crate) struct Rounds {
     /// Rows listed per round at most (4 bytes each); past it the next round scans the pending
     /// bits (1/8 byte per row).
     pub listed: usize,
+    /// States per parallel block of the sets (a multiple of 8).
+    pub sets_block: usize,
 }
 
 /// [`safety`] with the rounds run as `rounds` says.
@@ -100,7 +110,7 @@ pub(crate) fn safety_with<G: Transitions>(
     semantics: Semantics,
     meter: &crate::progress::Meter,
     rounds: Rounds,
-) -> (Vec<u8>, u64) {
+) -> (ModeSets, u64) {
     let (m, points) = (g.modes(), g.points());
     assert!(
         m <= 8 && (1..255).contains(&n),
@@ -110,14 +120,18 @@ pub(crate) fn safety_with<G: Transitions>(
     // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
     // other row starts at 0 (everything winning: the top of the lattice) and only grows.
     let mut k = crate::memory::zeroed::<u8>(m * points);
+    let rows = m * points;
+    // A row is *pending* from the raise that changes its k until a round processes it (below).
+    let pending = Flags::new(rows);
     meter.start("sweep: rows", (m * points) as u64);
-    // In parallel over fixed blocks of rows, each listing its lost rows (the first events) in
-    // index order.
-    let seeds: Vec<(Vec<u32>, u64)> = k
+    // In parallel over fixed blocks of rows, each marking its lost rows (the first events)
+    // pending and counting them: no list of them (a third of the rows or more are unsafe, and
+    // 4 bytes each were the largest buffer of the sweep).
+    let seeds: Vec<(u64, u64)> = k
         .par_chunks_mut(BLOCK)
         .enumerate()
         .map_init(G::Buf::default, |buf, (b, block)| {
-            let mut lost = Vec::new();
+            let mut lost = 0u64;
             let mut transitions = 0u64;
             // The block's rows mode by mode, and each mode's rows as runs of safe and unsafe
             // points: a run of safe points is handed to `each_post` whole.
@@ -139,14 +153,16 @@ pub(crate) fn safety_with<G: Transitions>(
                             transitions += s.len() as u64;
                             if s.is_empty() {
                                 block[p * points + q - r0] = lose;
-                                lost.push((p * points + q) as u32);
+                                pending.set(p * points + q);
+                                lost += 1;
                             }
                         });
                     } else {
                         for q in qa..qb {
                             block[p * points + q - r0] = lose;
-                            lost.push((p * points + q) as u32);
+                            pending.set(p * points + q);
                         }
+                        lost += (qb - qa) as u64;
                     }
                     qa = qb;
                 }
@@ -193,7 +209,7 @@ pub(crate) fn safety_with<G: Transitions>(
             lose
         }
     };
-    // Chaotic iteration by events, in rounds. A row is *pending* from the raise that changes its
+    // Chaotic iteration by events, in rounds. A row is pending from the raise that changes its
     // k until a round processes it (its bit in `pending`); the raise that sets the bit lists the
     // row for the next round (past `limit` listed rows, the next round scans the bits instead).
     // Processing row r = (p, q) updates the rows that read k(p, q) — those of pred_p(q) — and,
@@ -206,8 +222,6 @@ pub(crate) fn safety_with<G: Transitions>(
     // raise is processed in a later round, so at the end k = F(k); hence the end is that fixed
     // point for any order and thread count (docs/theory.md, "Dwell time").
     let k: Vec<AtomicU8> = k.into_iter().map(AtomicU8::new).collect();
-    let rows = m * points;
-    let pending = Flags::new(rows);
     let left_zero = Flags::new(rows);
     let adversarial = semantics == Semantics::Adversarial;
     let by_points = super::arena::FastDiv::new(points);
@@ -215,10 +229,8 @@ pub(crate) fn safety_with<G: Transitions>(
     // (set when the row gets there, never cleared). Only such rows care whether q' is at 0 in
     // another mode (below), so most events skip the other modes' predecessor lists entirely.
     let watch = adversarial && n >= 2;
-    let watched: Vec<AtomicBool> = crate::memory::zeroed::<bool>(if watch { points } else { 0 })
-        .into_iter()
-        .map(AtomicBool::new)
-        .collect();
+    // A bit per point (a byte each was the largest buffer of the rounds after k).
+    let watched = Flags::new(if watch { points } else { 0 });
     // Two lists of the rows of a round (the current one, and the next one being filled), with
     // the count of rows the next one was handed (past its length, the next round scans).
     let limit = rounds.listed.min(rows).max(1);
@@ -248,7 +260,10 @@ pub(crate) fn safety_with<G: Transitions>(
         if watch && cand == lose - 1 {
             let (p0, q0) = by_points.divmod(r0);
             for &t in g.post(q0 as u32, p0, buf) {
-                watched[t as usize].store(true, Ordering::Relaxed);
+                // Most successors are watched already: a load, not a read-modify-write.
+                if !watched.get(t as usize) {
+                    watched.set(t as usize);
+                }
             }
         }
     };
@@ -286,7 +301,7 @@ pub(crate) fn safety_with<G: Transitions>(
         }
         // Only once, after k(p, q) left 0 (a pending row is above 0, so it cannot leave it
         // again while this runs).
-        if !left_zero.take(r) || (watch && !watched[q].load(Ordering::Relaxed)) {
+        if !left_zero.take(r) || (watch && !watched.get(q)) {
             return;
         }
         // q left k = 0 in mode p: rows (p2, q0) of other modes lose the option to switch to p
@@ -313,15 +328,21 @@ pub(crate) fn safety_with<G: Transitions>(
             }
         }
     };
-    // The first round: the lost rows of the sweep, pending.
-    for (s, _) in &seeds {
-        for &r in s {
-            pending.set(r as usize);
-            let i = listed.fetch_add(1, Ordering::Relaxed);
-            if i < limit {
-                lists[0][i].store(r, Ordering::Relaxed);
+    // The first round: the lost rows of the sweep, already pending; listed in index order if
+    // they fit (else the round scans the bits).
+    let lost: u64 = seeds.iter().map(|(l, _)| l).sum();
+    listed.store(lost as usize, Ordering::Relaxed);
+    if lost as usize <= limit {
+        let mut i = 0;
+        for (w, word) in pending.0.iter().enumerate() {
+            let mut x = word.load(Ordering::Relaxed);
+            while x != 0 {
+                lists[0][i].store((w * 64) as u32 + x.trailing_zeros(), Ordering::Relaxed);
+                i += 1;
+                x &= x - 1;
             }
         }
+        debug_assert_eq!(i as u64, lost);
     }
     drop(seeds);
     // The rows of a round that scans the bits (allocated at the first such round).
@@ -388,85 +409,118 @@ pub(crate) fn safety_with<G: Transitions>(
     drop((pending, spare, left_zero, watched, lists));
     let k: Vec<u8> = k.into_iter().map(AtomicU8::into_inner).collect();
     meter.start("controller: states", (m * n * points) as u64);
-    (masks(g, &k, n, semantics, meter), transitions)
+    (
+        masks(g, &k, n, semantics, meter, rounds.sets_block),
+        transitions,
+    )
 }
 
-/// The allowed modes of every product state from the thresholds.
+/// The allowed modes of every product state from the thresholds, packed as the controller holds
+/// them (m bits per state): fixed blocks of `block` states in parallel, each computed into one
+/// byte per state and packed into its own bytes of the stream (a block is a multiple of 8 states,
+/// so it starts on a byte for any m). The planes (p, i < N − 1) are read off k; the planes at
+/// i = N − 1 do nearly all the work, and the blocks let both threads share them.
 fn masks<G: Transitions>(
     g: &G,
     k: &[u8],
     n: usize,
     semantics: Semantics,
     meter: &crate::progress::Meter,
-) -> Vec<u8> {
+    block: usize,
+) -> ModeSets {
+    assert!(block > 0 && block % 8 == 0, "sets block: a multiple of 8");
     let (m, points) = (g.modes(), g.points());
     let lose = n as u8;
-    let mut out = crate::memory::zeroed::<u8>(m * n * points);
-    // Planes (p, i) in parallel, and each in fixed blocks: the planes at i = N − 1 do nearly all
-    // the work, and blocks let both threads share them.
-    out.par_chunks_mut(points)
+    let states = m * n * points;
+    let mut out = ModeSets::empty(m, states);
+    out.packed_mut()
+        .par_chunks_mut(block * m / 8)
         .enumerate()
-        .for_each(|(plane, masks)| {
-            let (p, i) = (plane / n, plane % n);
-            let row = &k[p * points..(p + 1) * points];
-            masks.par_chunks_mut(BLOCK).enumerate().for_each_init(
-                G::Buf::default,
-                |buf, (b, block)| {
-                    let q0 = b * BLOCK;
-                    let winning = |q: usize| (i as u8) >= row[q];
-                    if i < n - 1 {
-                        for (j, mask) in block.iter_mut().enumerate() {
-                            if winning(q0 + j) {
-                                *mask = 1 << p;
-                            }
-                        }
-                        meter.add(block.len() as u64);
-                        return;
-                    }
-                    // Runs of winning states, whose successor lists are computed run by run.
-                    let mut j = 0;
-                    while j < block.len() {
-                        if !winning(q0 + j) {
-                            j += 1;
-                            continue;
-                        }
-                        let mut e = j + 1;
-                        while e < block.len() && winning(q0 + e) {
-                            e += 1;
-                        }
-                        g.each_post(p, q0 + j..q0 + e, buf, |q, s| {
-                            let all_or_any =
-                                |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
-                                    Semantics::Adversarial => {
-                                        !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
-                                    }
-                                    Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
-                                };
-                            let mut bits = 0u8;
-                            for p2 in 0..m {
-                                let row2 = &k[p2 * points..(p2 + 1) * points];
-                                let ok = if p2 == p && n >= 2 {
-                                    // Staying is allowed iff no successor is lost, and a winning
-                                    // row's k is N − 1 exactly when one is (k = max(0, v − 1) of
-                                    // the max, or under choice the min, v of its successors): no
-                                    // scan needed.
-                                    row[q] <= lose - 2
-                                } else if p2 == p {
-                                    all_or_any(row2, &|v| v < lose)
-                                } else {
-                                    all_or_any(row2, &|v| v == 0)
-                                };
-                                if ok {
-                                    bits |= 1 << p2;
-                                }
-                            }
-                            block[q - q0] = bits;
-                        });
-                        j = e;
-                    }
-                    meter.add(block.len() as u64);
-                },
-            );
-        });
+        .for_each_init(
+            || (G::Buf::default(), vec![0u8; block]),
+            |(buf, sets), (b, bytes)| {
+                let (s0, s1) = (b * block, states.min((b + 1) * block));
+                let sets = &mut sets[..s1 - s0];
+                sets.fill(0);
+                // The block's states plane by plane.
+                let mut s = s0;
+                while s < s1 {
+                    let (plane, q0) = (s / points, s % points);
+                    let end = s1.min((plane + 1) * points);
+                    let (p, i) = (plane / n, plane % n);
+                    let row = &k[p * points..(p + 1) * points];
+                    let block = &mut sets[s - s0..end - s0];
+                    plane_masks(g, k, row, (p, i), q0, block, n, lose, semantics, buf);
+                    s = end;
+                }
+                crate::modeset::pack_block(sets, m, bytes);
+                meter.add((s1 - s0) as u64);
+            },
+        );
     out
+}
+
+/// The sets (one byte each) of the states (q, p, i), q = q0 .. q0 + block.len(), of one plane.
+#[allow(clippy::too_many_arguments)]
+fn plane_masks<G: Transitions>(
+    g: &G,
+    k: &[u8],
+    row: &[u8],
+    (p, i): (usize, usize),
+    q0: usize,
+    block: &mut [u8],
+    n: usize,
+    lose: u8,
+    semantics: Semantics,
+    buf: &mut G::Buf,
+) {
+    let (m, points) = (g.modes(), g.points());
+    let winning = |q: usize| (i as u8) >= row[q];
+    if i < n - 1 {
+        for (j, mask) in block.iter_mut().enumerate() {
+            if winning(q0 + j) {
+                *mask = 1 << p;
+            }
+        }
+        return;
+    }
+    // Runs of winning states, whose successor lists are computed run by run.
+    let mut j = 0;
+    while j < block.len() {
+        if !winning(q0 + j) {
+            j += 1;
+            continue;
+        }
+        let mut e = j + 1;
+        while e < block.len() && winning(q0 + e) {
+            e += 1;
+        }
+        g.each_post(p, q0 + j..q0 + e, buf, |q, s| {
+            let all_or_any = |row2: &[u8], pred: &dyn Fn(u8) -> bool| match semantics {
+                Semantics::Adversarial => {
+                    !s.is_empty() && s.iter().all(|&t| pred(row2[t as usize]))
+                }
+                Semantics::Choice => s.iter().any(|&t| pred(row2[t as usize])),
+            };
+            let mut bits = 0u8;
+            for p2 in 0..m {
+                let row2 = &k[p2 * points..(p2 + 1) * points];
+                let ok = if p2 == p && n >= 2 {
+                    // Staying is allowed iff no successor is lost, and a winning row's k is
+                    // N − 1 exactly when one is (k = max(0, v − 1) of the max, or under choice
+                    // the min, v of its successors): no scan needed.
+                    row[q] <= lose - 2
+                } else if p2 == p {
+                    all_or_any(row2, &|v| v < lose)
+                } else {
+                    all_or_any(row2, &|v| v == 0)
+                };
+                if ok {
+                    bits |= 1 << p2;
+                }
+            }
+            block[q - q0] = bits;
+        });
+        j = e;
+    }
 }

@@ -22,7 +22,7 @@ pub mod plain;
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::certify::Certified;
-use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::controller::{Controller, ModeSets, Problem, UNREACHABLE};
 use crate::lattice::IndexBox;
 use crate::vocab::Semantics;
 use arena::{Arena, DwellArena, PlainArena};
@@ -120,6 +120,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
             (masks, Some(steps))
         }
     };
+    let allowed = ModeSets::from_sets(allowed, a.modes());
     controller(c, semantics, spec_hash, allowed, steps)
 }
 
@@ -159,7 +160,10 @@ pub fn solve_implicit(
     let (masks, transitions) = match c.dwell_steps {
         None => {
             let solved = implicit::safety(imp, &safe, semantics, meter);
-            (solved.masks, solved.transitions)
+            (
+                ModeSets::from_sets(solved.masks, imp.modes()),
+                solved.transitions,
+            )
         }
         Some(n) => dwell::safety(imp, &|q| safe.get(q), n as usize, semantics, meter),
     };
@@ -191,7 +195,9 @@ fn target_implicit(
     let dwell = c.dwell_steps.map(|n| n as usize);
     let invariant_of = |set: &implicit::Bits| match dwell {
         None => implicit::safety(imp, set, semantics, meter).masks,
-        Some(n) => dwell::safety(imp, &|q| set.get(q), n, semantics, meter).0,
+        Some(n) => dwell::safety(imp, &|q| set.get(q), n, semantics, meter)
+            .0
+            .unpacked(),
     };
     let invariant = match problem {
         Problem::ReachStay => Some(invariant_of(&target)),
@@ -221,7 +227,13 @@ fn target_implicit(
     };
     let transitions = arena::TransitionsArena::new(imp).transitions_from(&safe);
     (
-        controller(c, semantics, spec_hash, masks, Some(steps)),
+        controller(
+            c,
+            semantics,
+            spec_hash,
+            ModeSets::from_sets(masks, imp.modes()),
+            Some(steps),
+        ),
         transitions,
     )
 }
@@ -231,7 +243,7 @@ fn controller(
     c: &Certified,
     semantics: Semantics,
     spec_hash: u64,
-    allowed: Vec<u8>,
+    allowed: ModeSets,
     steps: Option<Vec<u32>>,
 ) -> Controller {
     let s = &c.system;
@@ -277,7 +289,9 @@ fn safety_masks(
                 abstraction: a,
                 preds,
             };
-            dwell::safety(&stored, &|q| safe[q], n, semantics, &Default::default()).0
+            dwell::safety(&stored, &|q| safe[q], n, semantics, &Default::default())
+                .0
+                .unpacked()
         }
         Some(n) => {
             let arena = DwellArena::new(a, preds, n);
@@ -560,12 +574,15 @@ fn attractor<A: Arena>(
 
 /// How many winning states allow each set of modes: (mask, count), by mask.
 pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
-    if c.mask_bytes() == 1 {
-        // Up to 8 modes: one counter per possible mask, in parallel over fixed blocks (integer
-        // sums: the same for any split). Within a block, four interleaved histograms, so that
-        // runs of equal masks do not serialize on one counter.
-        let counts = c
+    let m = c.modes();
+    if matches!(m, 1 | 2 | 4 | 8) {
+        // Whole sets per packed byte: one counter per byte value, in parallel over fixed blocks
+        // (integer sums: the same for any split), then each byte value's sets counted. Within a
+        // block, four interleaved histograms, so that runs of equal bytes do not serialize on
+        // one counter. Padding bits are zero: empty sets, not counted.
+        let bytes = c
             .allowed
+            .packed()
             .par_chunks(1 << 18)
             .map(|block| {
                 let mut h = [[0usize; 256]; 4];
@@ -594,18 +611,24 @@ pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
                     a
                 },
             );
+        let mut counts = [0usize; 256];
+        for (v, &n) in bytes.iter().enumerate() {
+            for k in 0..8 / m {
+                counts[(v >> (k * m)) & ((1 << m) - 1)] += n;
+            }
+        }
         return (1..256)
             .filter(|&m| counts[m] > 0)
             .map(|m| (vec![m as u8], counts[m]))
             .collect();
     }
-    let mut map: std::collections::BTreeMap<&[u8], usize> = Default::default();
+    let mut map: std::collections::BTreeMap<Vec<u8>, usize> = Default::default();
     for s in 0..c.states() {
         if c.is_winning(s) {
             *map.entry(c.mask(s)).or_default() += 1;
         }
     }
-    map.into_iter().map(|(k, v)| (k.to_vec(), v)).collect()
+    map.into_iter().collect()
 }
 
 #[cfg(test)]

@@ -234,7 +234,7 @@ fn safety_worklist_equals_naive_sweeps() {
                 None => naive_safety(&PlainArena::new(&a, &preds), &safe, sem),
                 Some(n) => naive_safety(&DwellArena::new(&a, &preds, n as usize), &safe, sem),
             };
-            assert_eq!(ctl.allowed, naive, "{sem:?}");
+            assert_eq!(ctl.allowed.to_sets(), naive, "{sem:?}");
             assert!(ctl.winning_states() > 0, "{sem:?}: no winning state");
         }
     }
@@ -307,7 +307,7 @@ fn adversarial_wins_no_more_than_choice() {
         let a = abstraction::build(&c);
         let adv = solve(&c, &a, Semantics::Adversarial, 0);
         let cho = solve(&c, &a, Semantics::Choice, 0);
-        for (x, y) in adv.allowed.iter().zip(&cho.allowed) {
+        for (x, y) in adv.allowed.packed().iter().zip(cho.allowed.packed()) {
             assert_eq!(x & !y, 0);
         }
         assert!(adv.winning_states() <= cho.winning_states());
@@ -354,7 +354,7 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
         .map(|sem| {
             let product = arena.pack(&safety(&arena, &safe, sem));
             let thresholds = dwell::safety(&stored, &is_safe, n, sem, &Default::default()).0;
-            assert_eq!(thresholds, product, "N={n} {sem:?}");
+            assert_eq!(thresholds.to_sets(), product, "N={n} {sem:?}");
             // Every round split over two threads, in work items of 256 events, with its rows
             // listed or (past 64 of them) scanned from the pending bits: the same masks.
             for listed in [usize::MAX, 64] {
@@ -372,12 +372,16 @@ fn thresholds_equal_product(c: &Certified) -> Vec<Vec<u8>> {
                             dwell::Rounds {
                                 parallel: 1,
                                 listed,
+                                // Sets in blocks of 8 or 24 states: planes straddle blocks,
+                                // and blocks end inside a packed byte's neighbours.
+                                sets_block: if listed == 64 { 24 } else { 8 },
                             },
                         )
                         .0
                     });
                 assert_eq!(
-                    split, product,
+                    split.to_sets(),
+                    product,
                     "N={n} {sem:?}, rounds in parallel, {listed} listed"
                 );
             }
@@ -816,7 +820,11 @@ fn solve_reach_stay_and_recurrence_equal_the_generic_games() {
                         target_game(&arena, &safe, &target, problem, inv, sem)
                     }
                 };
-                assert_eq!(ctl.allowed, masks, "{keyword} dwell={dwell} {sem:?}");
+                assert_eq!(
+                    ctl.allowed.to_sets(),
+                    masks,
+                    "{keyword} dwell={dwell} {sem:?}"
+                );
                 assert_eq!(ctl.steps.as_ref(), Some(&steps));
             }
         }
