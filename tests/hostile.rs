@@ -675,7 +675,7 @@ fn verify_and_simulate_in_high_dimension_are_quick() {
 }
 
 /// A limit below the estimate that the machine would allow (issue 14, 1st section: allocation
-/// failure aborted the process): under `ulimit -v` of 2 GB, a 2.8 GiB run on the stored tables
+/// failure aborted the process): under `ulimit -v` of 2 GB, a 2.7 GiB run on the stored tables
 /// with `--max-memory 1T` ends in `swc::lattice::memory_refused`, exit 1, before any work and with nothing written.
 /// (A refusal midway, inside a parallel stage, is `memory`'s unit test.)
 #[test]
@@ -701,7 +701,7 @@ fn a_limit_below_the_estimate_is_a_clear_error() {
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{err}");
     assert!(err.contains("swc::lattice::memory_refused"), "{err}");
-    assert!(err.contains("estimated at 2.8 GiB"), "{err}");
+    assert!(err.contains("estimated at 2.7 GiB"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
 }

@@ -1111,7 +1111,8 @@ fn sets_on_lattice(system: &System, lattice: &Lattice) -> Result<LatticeSets, Ve
 ///   slots), per symbolic state 4 bytes of worklist at worst; with a target 4 bytes of steps
 ///   and 1 of counter, for reach-and-stay also the target's safety controller (its allowed
 ///   sets), for recurrence the steps of two rounds and a membership byte (10 bytes in all);
-/// - the output: the allowed-mode sets, twice (the controller and the encoded file); the other
+/// - the output: the allowed-mode sets (packed in place into the controller's, and the file
+///   streamed from them); the other
 ///   artifacts `swc synth` is asked for add `emit::memory_estimate` (`driver::synthesize_with`).
 pub fn memory_estimate(
     points: u128,
@@ -1141,7 +1142,7 @@ pub fn memory_estimate(
             Problem::ReachStay => mul(5 + modes.div_ceil(8) as u128, symbolic_states),
             Problem::Recurrence => mul(10, symbolic_states),
         });
-    let output = mul(mul(2, symbolic_states), modes.div_ceil(8) as u128);
+    let output = mul(symbolic_states, modes.div_ceil(8) as u128);
     graphs.saturating_add(game).saturating_add(output)
 }
 
@@ -1154,13 +1155,15 @@ pub const SWEEP_LIST: usize = 1 << 14;
 /// the binary, its libraries, the thread stacks in use), plus a slack for what the allocator
 /// keeps around the large buffers:
 /// - Thm 4.1, the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist
-///   levels, each a list of at most points/64 states (4 bytes) plus, past it, a bit per point:
-///   points · (mask + 1/8 + 2·(1/16 + 1/8));
-/// - with N: the thresholds k and the values `told` (m bytes per point each), `watched` (a byte
-///   per point), the safe bits, and the event stack (taken as one 4-byte entry per point: it
-///   holds each raised row once per raise, and most rows are never raised); then the masks,
-///   m·N bytes per point, computed while k and the safe bits are alive;
-/// - writing ctrl.bin: the masks and the encoded file, which packs m bits per state;
+///   levels, each a list of at most points/64 states (4 bytes): points · (mask + 1/8 + 1/8).
+///   A level past the list spills into a bit per point, which is *not* counted: two spilled
+///   levels at once would add 2 bits per point (docs/theory.md, "Sizes");
+/// - with N, the rounds of the threshold game: the thresholds k (m bytes per point), three bits
+///   per row (pending, left_zero, and the rows of a scanned round), two lists of rows/32 4-byte
+///   entries, a watched bit per point and the safe bits; then the sets, computed straight into
+///   their packed form (m bits per state) while k and the safe bits are alive;
+/// - writing ctrl.bin: the controller's sets (the game's masks packed in place, or the threshold
+///   game's packed sets) and the steps; the file is streamed from them;
 /// - the sweep's lists: each thread holds the successors of at most
 ///   [`SWEEP_LIST`] transitions, or of one post where a post may have more
 ///   (`most_successors`, from `Lattice::most_successors`): in a 150-D lattice of 2¹² points
@@ -1184,7 +1187,8 @@ pub fn implicit_memory_estimate(
     let states = mul(points, dwell_steps.map_or(1, |n| mul(m, n)));
     let mask = mul(states, modes.div_ceil(8) as u128);
     let bits = points.div_ceil(8);
-    let safety = mask.saturating_add(mul(bits, 4));
+    // Thm 4.1: the masks, the safe bits, two worklist levels of up to points/64 listed states.
+    let safety = mask.saturating_add(mul(bits, 2));
     // The target games (Thm 4.1): per point the safe and target flags, a counter per mode, the
     // steps, a queue entry and the masks, beside the two bit sets; reach-and-stay and
     // recurrence also keep their invariant's masks (computed first, by the safety game), and
@@ -1200,12 +1204,16 @@ pub fn implicit_memory_estimate(
         }
         (_, None) => safety,
         (problem, Some(n)) => {
-            // The threshold game (safety, and the invariants of reach-and-stay and recurrence).
+            // The threshold game (safety, and the invariants of reach-and-stay and recurrence):
+            // k, three bits per row (pending, left_zero, and the rows of a scanned round), two
+            // lists of rows/32 entries of 4 bytes, a watched bit per point; then k and the
+            // packed sets. The safe bits throughout.
             let k = mul(points, m);
-            let events = mul(points, 4)
-                .saturating_add(mul(2, k))
-                .saturating_add(points);
-            let masks = k.saturating_add(mask);
+            let events = k
+                .saturating_add(mul(3, k.div_ceil(8)))
+                .saturating_add(k.div_ceil(4))
+                .saturating_add(bits);
+            let masks = k.saturating_add(mul(states, m).div_ceil(8));
             let threshold = events.max(masks).saturating_add(bits);
             // The target games on the dwell-time product (`synthesis::arena::DwellArena`): a
             // counter per action slot (m (N − 1) + m² per point, at most m (N + m)), a queue
@@ -1225,14 +1233,18 @@ pub fn implicit_memory_estimate(
             }
         }
     };
-    // The masks and the encoded file, and with a target the steps and their encoding.
+    // The masks, packed in place into the controller's sets, and with a target the steps; the
+    // file is streamed from them.
     let steps = match problem {
         Problem::Safety => 0,
-        _ => mul(states, 8),
+        _ => mul(states, 4),
     };
-    let write = mask
-        .saturating_add(mul(states, m).div_ceil(8))
-        .saturating_add(steps);
+    // (The threshold game computes the packed sets directly.)
+    let sets = match (problem, dwell_steps) {
+        (Problem::Safety, Some(_)) => mul(states, m).div_ceil(8),
+        _ => mask,
+    };
+    let write = sets.saturating_add(steps);
     // What the allocator keeps around the large buffers: measured below 1/64 of the points for
     // Thm 4.1 and near 1/40 of the symbolic states with a dwell time.
     let slack = match dwell_steps {
