@@ -98,7 +98,7 @@ fn why_not_implicit(c: &Certified) -> Option<String> {
     use crate::abstraction::implicit::{Implicit, Inapplicable};
     if !crate::synthesis::implicit_game(c) {
         return Some(
-            "it solves games of at most 8 modes, with a dwell time under 255 periods, and a target within 2³² − 1 symbolic states"
+            "it solves games of at most 8 modes, with a dwell time under 255 periods and at most 2³² lattice points × modes, and a target within 2³² − 1 symbolic states"
                 .to_string(),
         );
     }

@@ -118,7 +118,9 @@ impl ModeSets {
     /// Whether mode p is in the set of state s.
     #[inline]
     pub fn contains(&self, s: usize, p: usize) -> bool {
-        debug_assert!(s < self.states && p < self.modes);
+        // (A mode past m would read the next state's bits.)
+        assert!(p < self.modes, "mode sets: mode {p} of {}", self.modes);
+        debug_assert!(s < self.states);
         let b = s * self.modes + p;
         self.bits[b / 8] >> (b % 8) & 1 != 0
     }
@@ -223,7 +225,11 @@ impl ModeSets {
                     .map(|c| c.iter().map(|&b| table[b as usize] as usize).sum::<usize>())
                     .sum()
             }
-            _ => (0..self.states).filter(|&s| self.any(s)).count(),
+            _ => (0..self.states)
+                .into_par_iter()
+                .with_min_len(1 << 16)
+                .filter(|&s| self.any(s))
+                .count(),
         }
     }
 }

@@ -370,6 +370,18 @@ pub fn encode(c: &Controller) -> Vec<u8> {
 /// mode, `dwell_steps == Some(0)`, a non-positive parameter, sets of another size, …):
 /// that is a bug in whatever built `c`, and writing the file would only defer the error.
 pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
+    stream(c, &head(c), out)
+}
+
+/// The bytes before the allowed sets (header and payload length included) and how the steps are
+/// stored: every invariant of `c` asserted, before anything is written.
+struct Head {
+    bytes: Vec<u8>,
+    version: u32,
+    width: usize,
+}
+
+fn head(c: &Controller) -> Head {
     let n = c.dimension();
     let m = c.modes();
     assert!(
@@ -465,12 +477,23 @@ pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
     put_u32(&mut p, m as u32);
     let payload = (p.len() - HEADER + packed_len + steps_len) as u64;
     p[12..20].copy_from_slice(&payload.to_le_bytes());
+    Head {
+        bytes: p,
+        version,
+        width,
+    }
+}
+
+/// Writes `head`, the sets and the steps of `c`, and the CRC-32 of all of it.
+fn stream(c: &Controller, head: &Head, out: &mut dyn io::Write) -> io::Result<()> {
+    let (version, width) = (head.version, head.width);
+    let payload = le_u64(&head.bytes[12..20]);
     let mut w = Checksummed {
         out,
         crc: !0u32,
         written: 0,
     };
-    w.put(&p)?;
+    w.put(&head.bytes)?;
     w.put(c.allowed.packed())?;
     if let Some(steps) = &c.steps {
         if version >= 2 {
@@ -500,7 +523,9 @@ pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
 /// new one under `path`, never a partial one; links are followed, devices and FIFOs written
 /// through, temporary files created exclusively under unpredictable names.
 pub fn write(c: &Controller, path: &Path) -> io::Result<()> {
-    super::write_atomic_with(path, &mut |w| encode_to(c, w))
+    // The invariants are asserted first: a broken controller leaves no temporary file behind.
+    let head = head(c);
+    super::write_atomic_with(path, &mut |w| stream(c, &head, w))
 }
 
 // ---- reading --------------------------------------------------------------------------------
@@ -779,7 +804,9 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
     let packed = r.take("allowed", allowed_len)?;
     // The packed bytes are in memory, so states ≤ 8·len / m fits in usize. They are kept as
     // they are: the controller holds its sets packed.
-    let allowed = ModeSets::from_packed(packed.to_vec(), m as usize, states as usize)
+    let mut bytes = crate::memory::with_capacity(packed.len());
+    bytes.extend_from_slice(packed);
+    let allowed = ModeSets::from_packed(bytes, m as usize, states as usize)
         .ok_or(FormatError::Invalid { field: "allowed" })?;
     let steps = if has_steps {
         let width = if version >= 2 {

@@ -116,6 +116,11 @@ pub(crate) fn safety_with<G: Transitions>(
         m <= 8 && (1..255).contains(&n),
         "threshold solver: m ≤ 8, N < 255"
     );
+    // Rows (and points) are numbered in 32 bits: the lists, the raises, `post`'s argument.
+    assert!(
+        (m * points) as u128 <= 1 << 32,
+        "threshold solver: at most 2³² rows"
+    );
     let lose = n as u8;
     // k(p, q) at p·P + q. Rows of unsafe points, and rows with no successor, lose outright; every
     // other row starts at 0 (everything winning: the top of the lattice) and only grows.

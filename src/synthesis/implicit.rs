@@ -163,17 +163,20 @@ pub fn safety(
     meter: &crate::progress::Meter,
 ) -> Solved {
     if imp.points() <= u32::MAX as usize {
-        safety_in::<u32>(imp, safe, semantics, meter)
+        safety_in::<u32>(imp, safe, semantics, meter, None)
     } else {
-        safety_in::<u64>(imp, safe, semantics, meter)
+        safety_in::<u64>(imp, safe, semantics, meter, None)
     }
 }
 
+/// [`safety`] in numbering `I`, with at most `limit` states listed per level (default
+/// points/64; tests make every level spill).
 fn safety_in<I: Flat>(
     imp: &Implicit,
     safe: &Bits,
     semantics: Semantics,
     meter: &crate::progress::Meter,
+    limit: Option<usize>,
 ) -> Solved {
     let m = imp.modes();
     assert!((1..=8).contains(&m), "implicit::safety: 1 to 8 modes");
@@ -181,12 +184,24 @@ fn safety_in<I: Flat>(
     let points = imp.points();
     let mut mask = crate::memory::zeroed::<u8>(points);
     let piece = (LIST as u128 / imp.most_successors).max(1) as usize;
+    // A level is a list of at most `limit` states plus, past that, a bit per point (so that
+    // a level never needs more than points/16 + points/8 bytes). The first level, the points
+    // the sweep finds lost, too: where the sweep loses most safe points, a list of them all
+    // would take 4 to 8 bytes per point.
+    let limit = limit.unwrap_or((points / 64).max(PARALLEL_LEVEL));
+    let (listed, spill) = (AtomicUsize::new(0), OnceLock::new());
     meter.start("sweep: points", points as u64);
     let swept: Vec<(Vec<I>, u64)> = mask
         .par_chunks_mut(CHUNK)
         .enumerate()
         .map_init(Vec::new, |ends, (c, out)| {
-            let mut lost = Vec::new();
+            let mut lost = Sink {
+                part: Vec::new(),
+                listed: &listed,
+                limit,
+                spill: &spill,
+                points,
+            };
             let mut transitions = 0u64;
             let start = c * CHUNK;
             // Runs of consecutive safe points, each swept mode by mode with the stored
@@ -225,7 +240,7 @@ fn safety_in<I: Flat>(
                 i = j;
             }
             meter.add(out.len() as u64);
-            (lost, transitions)
+            (lost.part, transitions)
         })
         .collect();
     let transitions = swept.iter().map(|(_, t)| t).sum();
@@ -277,14 +292,11 @@ fn safety_in<I: Flat>(
             }
         }
     };
-    // A level is a list of at most `limit` states plus, past that, a bit per point (so that
-    // a level never needs more than points/16 + points/8 bytes: the memory estimate's bound).
-    let limit = (points / 64).max(PARALLEL_LEVEL);
     meter.start("worklist: states lost", 0);
-    meter.add(frontier.len() as u64);
+    meter.add(listed.load(Ordering::Relaxed) as u64);
     let mut level = Level {
         list: frontier,
-        bits: None,
+        bits: spill.into_inner(),
     };
     let (mut s, mut pre, mut row) = (Scratch::default(), Vec::new(), Vec::new());
     while !level.is_empty() {
@@ -371,9 +383,18 @@ mod tests {
             let safe = points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
             for sem in [Semantics::Adversarial, Semantics::Choice] {
                 let meter = Default::default();
-                let narrow = safety_in::<u32>(&imp, &safe, sem, &meter);
-                let wide = safety_in::<u64>(&imp, &safe, sem, &meter);
+                let narrow = safety_in::<u32>(&imp, &safe, sem, &meter, None);
+                let wide = safety_in::<u64>(&imp, &safe, sem, &meter, None);
                 assert!(narrow.masks == wide.masks, "{name} {sem:?}");
+                // Levels spilled into bits past 0 or 5 listed states, the sweep's first level
+                // included: the same masks.
+                for limit in [0, 5] {
+                    let spilled = safety_in::<u32>(&imp, &safe, sem, &meter, Some(limit));
+                    assert!(
+                        narrow.masks == spilled.masks,
+                        "{name} {sem:?} limit {limit}"
+                    );
+                }
                 assert_eq!(narrow.transitions, wide.transitions);
                 assert!(
                     narrow.masks.iter().any(|&x| x != 0),

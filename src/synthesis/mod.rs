@@ -87,7 +87,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
     let dwell = c.dwell_steps.map(|n| n as usize);
     let problem = c.system.problem;
     let (allowed, steps) = match &c.reach {
-        None => (safety_masks(a, &preds, &safe, dwell, semantics), None),
+        None => (safety_sets(a, &preds, &safe, dwell, semantics), None),
         Some(reach) => {
             let inside = points_in(a, reach, &[]);
             let target: Vec<bool> = safe.iter().zip(&inside).map(|(a, b)| *a && *b).collect();
@@ -117,10 +117,9 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
                     semantics,
                 ),
             };
-            (masks, Some(steps))
+            (ModeSets::from_sets(masks, a.modes()), Some(steps))
         }
     };
-    let allowed = ModeSets::from_sets(allowed, a.modes());
     controller(c, semantics, spec_hash, allowed, steps)
 }
 
@@ -128,14 +127,19 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
 /// under Thm 4.1 or with a dwell time of fewer than 255 periods (the threshold solver); the
 /// target games (reach-avoid, reach-and-stay, recurrence) with at most 2³² − 1 symbolic states
 /// (their backward search numbers states in 32 bits), with a dwell time also under 255 periods
-/// (the invariants of reach-and-stay and recurrence come from the threshold solver).
+/// (the invariants of reach-and-stay and recurrence come from the threshold solver) and at most
+/// 2³² (point, mode) rows (the threshold solver numbers its rows, and the points, in 32 bits).
 /// (The implicit abstraction itself needs affine modes: `abstraction::implicit::Implicit::new`.)
 pub fn implicit_game(c: &Certified) -> bool {
     let narrow = c.symbolic_states <= u32::MAX as u128;
     (1..=8).contains(&c.modes.len())
         && match c.dwell_steps {
             None => c.reach.is_none() || narrow,
-            Some(n) => (1..255).contains(&n) && (c.reach.is_none() || narrow),
+            Some(n) => {
+                (1..255).contains(&n)
+                    && c.lattice_points * c.modes.len() as u128 <= 1 << 32
+                    && (c.reach.is_none() || narrow)
+            }
         }
 }
 
@@ -263,6 +267,27 @@ fn controller(
         problem: s.problem,
         allowed,
         steps,
+    }
+}
+
+/// The allowed-mode sets of the safety controller, packed: [`safety_masks`], or the threshold
+/// game's sets as it computes them (not unpacked and packed again).
+fn safety_sets(
+    a: &Abstraction,
+    preds: &[Csr],
+    safe: &[bool],
+    dwell: Option<usize>,
+    semantics: Semantics,
+) -> ModeSets {
+    match dwell {
+        Some(n) if a.modes() <= 8 && n < 255 => {
+            let stored = crate::abstraction::Stored {
+                abstraction: a,
+                preds,
+            };
+            dwell::safety(&stored, &|q| safe[q], n, semantics, &Default::default()).0
+        }
+        _ => ModeSets::from_sets(safety_masks(a, preds, safe, dwell, semantics), a.modes()),
     }
 }
 
@@ -617,6 +642,33 @@ pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
                 counts[(v >> (k * m)) & ((1 << m) - 1)] += n;
             }
         }
+        return (1..256)
+            .filter(|&m| counts[m] > 0)
+            .map(|m| (vec![m as u8], counts[m]))
+            .collect();
+    }
+    if m < 8 {
+        // The other m ≤ 8 (3, 5, 6, 7 modes): the same histogram over each state's set, read
+        // as a word, in parallel over fixed blocks of states.
+        let counts = (0..c.states())
+            .into_par_iter()
+            .with_min_len(1 << 16)
+            .fold(
+                || vec![0usize; 256],
+                |mut h, s| {
+                    h[c.allowed.word(s) as usize] += 1;
+                    h
+                },
+            )
+            .reduce(
+                || vec![0usize; 256],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                    a
+                },
+            );
         return (1..256)
             .filter(|&m| counts[m] > 0)
             .map(|m| (vec![m as u8], counts[m]))

@@ -876,3 +876,25 @@ fn recurrence_from_a_too_small_safety_set_restarts_from_safe() {
         "the definition"
     );
 }
+
+/// The threshold solver numbers its rows (point, mode) in 32 bits: a dwell-time spec past 2³²
+/// rows is not handed to it (it would wrap row numbers and solve another game). `driver::check`
+/// already refuses dwell-time specs past 2³² − 1 symbolic states (more than the rows); this is
+/// the solver's own guard, on the certified system before that refusal. The paper's dwell
+/// example at η/40 has 1.5·10⁹ points × 2 modes (under 2³²), at η/50 2.4·10⁹ × 2 (over).
+#[test]
+fn the_threshold_solver_is_not_given_more_than_2_32_rows() {
+    let at = |k: u32| {
+        let text = spec("dwell.sw").replace(
+            "eta = 1/(100*sqrt(2))",
+            &format!("eta = 1/({}*sqrt(2))", 100 * k),
+        );
+        assert!(text.contains(&format!("{}*sqrt(2)", 100 * k)));
+        crate::certify::check(driver::lower(&text).unwrap()).unwrap()
+    };
+    let (under, over) = (at(40), at(50));
+    assert!(under.lattice_points * 2 <= 1 << 32);
+    assert!(over.lattice_points * 2 > 1 << 32);
+    assert!(implicit_game(&under));
+    assert!(!implicit_game(&over));
+}
