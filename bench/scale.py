@@ -7,8 +7,8 @@ interleaved (A B A B …) so the shared machine's drift hits both alike, and the
 are compared.
 Usage: python3 bench/scale.py [RUNS] [--big] [--wide] [--against=SWC]  (default 5; --big adds heater3 at
 η = 0.0025, 1.12·10⁹ points, and the paper's second example at η/10, 7.7·10⁸ symbolic states,
-one run each of one to two minutes and 1–1.7 GB; --wide adds heater3 at η = 0.0015, 5.2·10⁹
-points past 2³², one run of several minutes and about 7.5 GB; --against=SWC adds another swc
+one run each of 15 s to about a minute and 0.4–1.3 GB; --wide adds heater3 at η = 0.0015,
+5.2·10⁹ points past 2³², one run of several minutes and about 5.7 GB; --against=SWC adds another swc
 binary, e.g. one built from an older commit, to the interleaved comparison of the paper's
 examples, run with its default abstraction)."""
 import json, os, statistics, subprocess, sys, tempfile, time

@@ -157,12 +157,11 @@ pub struct Plan {
 /// implicit one cannot be used when it was asked for.
 ///
 /// `auto` takes the implicit abstraction where it applies for the safety games (with or without
-/// a dwell time), in any dimension. It needs 3× to 10× less memory, and is as fast or faster
-/// except for the paper's dwell example, where it costs ~12 % more wall for a third of the memory
-/// (same binary, interleaved medians: boost 64 against 66 ms over 31 runs and 8.3 against
-/// 28 MiB; boost at η/3 0.40 against 0.42 s; the paper's dwell example 163 against 145 ms over
-/// 61 runs and 17 against 55 MiB, at η/3 1.62 against 1.60 s over 11 runs and 94 against
-/// 406 MiB; heater3 0.09 against 0.28 s). The target games are slower on the implicit
+/// a dwell time), in any dimension. It needs 3× to 10× less memory, and is about as fast in 2-D
+/// and faster in 3-D (same binary, interleaved medians of 41 runs, 2026-12-22: boost 43 against
+/// 46 ms and 8.1 against 28 MiB; the paper's dwell example 121 against 114 ms and 10.8 against
+/// 46 MiB; heater3 0.08 against 0.23 s; f3eb563, before the implicit abstraction, took 46 and
+/// 147 ms). The target games are slower on the implicit
 /// abstraction (a sequential backward search that enumerates predecessors: heater3 with a
 /// target, 0.77 s and 19 MB against 0.58 s and 99 MB), so there it is taken only where the
 /// stored tables would not fit the budget or would need more than [`LARGE_STORED`]; and a
