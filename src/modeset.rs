@@ -342,7 +342,7 @@ fn pack_generic(block: &mut [u8], m: usize) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// xorshift64.
@@ -356,8 +356,9 @@ mod tests {
         }
     }
 
-    /// The definition, bit by bit: bit s·m + p of the stream is mode p of set s.
-    fn reference_pack(sets: &[u8], m: usize) -> Vec<u8> {
+    /// The definition, bit by bit: bit s·m + p of the stream (byte b / 8, bit b % 8) is mode p
+    /// of set s (`sets`: ⌈m/8⌉ bytes per set). Also the reference of ctrl.bin's tests.
+    pub(crate) fn reference_pack(sets: &[u8], m: usize) -> Vec<u8> {
         let mb = m.div_ceil(8);
         let states = sets.len() / mb;
         let mut out = vec![0u8; (states * m).div_ceil(8)];

@@ -983,22 +983,7 @@ mod tests {
         v
     }
 
-    /// The packed `allowed` of `c`, bit by bit from the definition: bit s·m + p of the stream
-    /// (byte b / 8, bit b % 8) iff mode p is allowed in state s.
-    fn reference_pack(sets: &[u8], m: usize) -> Vec<u8> {
-        let mb = m.div_ceil(8);
-        let states = sets.len() / mb;
-        let mut out = vec![0u8; (states * m).div_ceil(8)];
-        for s in 0..states {
-            for p in 0..m {
-                if sets[s * mb + p / 8] >> (p % 8) & 1 != 0 {
-                    let b = s * m + p;
-                    out[b / 8] |= 1 << (b % 8);
-                }
-            }
-        }
-        out
-    }
+    use crate::modeset::tests::reference_pack;
 
     /// Rewrites the payload length and the CRC after an edit, so that decoding gets past the
     /// checksum and the structural checks are what fire.
