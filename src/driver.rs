@@ -112,6 +112,12 @@ fn why_not_implicit(c: &Certified) -> Option<String> {
             "mode {}'s flow is too ill-conditioned for its predecessor enumeration",
             c.system.modes[p].name
         )),
+        Err(Inapplicable::Costly { mode, candidates }) => Some(format!(
+            "mode {}'s flow is nearly singular along a direction that is not an axis: its predecessor enumeration may try {} candidates per lattice point, more than {} per successor",
+            c.system.modes[mode].name,
+            crate::numfmt::num(candidates),
+            crate::abstraction::implicit::MOST_CANDIDATES_PER_SUCCESSOR
+        )),
     }
 }
 

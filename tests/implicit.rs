@@ -531,3 +531,236 @@ fn auto_leaves_large_stored_tables_for_the_implicit_abstraction() {
     let tight = driver::plan(&c, driver::Graph::Auto, stored - 1).unwrap();
     assert!(tight.implicit && tight.estimate < stored, "{tight:?}");
 }
+
+/// A random affine spec of issue 26's property test, in `n` dimensions with `modes` modes: each
+/// A = Q diag(−λ) Qᵀ + K with Q a rotation (or the identity: axis-aligned), K skew and λ mixed
+/// per mode from slow (λτs ∈ [0.3, 2]), stiff near the review's defect (λτs ∈ [30, 45], where
+/// e^{−λτs} is below the old enumeration's 2⁻⁵⁰ cut) and very stiff (λτs up to 10³, where
+/// e^{−λτs} underflows); so Φ = e^{Aτs} is near-singular, anisotropic and rotated. The symmetric
+/// part of A is −Q diag(λ) Qᵀ, so M = I is a common certificate. Each mode has its own
+/// equilibrium x*, in or outside the domain (b = −A x*). The domain's sides differ per axis.
+/// Returns the spec without an objective line and the sampling period.
+fn random_stiff_spec(rng: &mut Rng, n: usize, modes: usize) -> (String, f64) {
+    let r = |rng: &mut Rng, lo: f64, hi: f64| lo + rng.next() * (hi - lo);
+    let tau = r(rng, 0.2, 1.0);
+    let mut text = format!(
+        "system stiff\nstate {}\n",
+        (0..n)
+            .map(|i| format!("x{i}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let matrix = |m: &nalgebra::DMatrix<f64>| {
+        let rows: Vec<String> = (0..m.nrows())
+            .map(|i| {
+                let row: Vec<String> = (0..m.ncols()).map(|j| format!("{:e}", m[(i, j)])).collect();
+                format!("[{}]", row.join(", "))
+            })
+            .collect();
+        format!("[{}]", rows.join(", "))
+    };
+    for p in 0..modes {
+        let lambda: Vec<f64> = (0..n)
+            .map(|_| {
+                let lt = match (rng.next() * 10.0) as u32 {
+                    0..=3 => r(rng, 0.3, 2.0),
+                    4..=8 => r(rng, 30.0, 45.0),
+                    _ => r(rng, 45.0, 1000.0),
+                };
+                lt / tau
+            })
+            .collect();
+        // A rotation: a product of Givens rotations with random angles, or none.
+        let mut q = nalgebra::DMatrix::<f64>::identity(n, n);
+        if rng.next() < 0.6 {
+            for i in 0..n {
+                for j in i + 1..n {
+                    let (c, s) = {
+                        let t = r(rng, -std::f64::consts::PI, std::f64::consts::PI);
+                        (t.cos(), t.sin())
+                    };
+                    let mut g = nalgebra::DMatrix::<f64>::identity(n, n);
+                    g[(i, i)] = c;
+                    g[(j, j)] = c;
+                    g[(i, j)] = -s;
+                    g[(j, i)] = s;
+                    q = q * g;
+                }
+            }
+        }
+        let mut a = &q
+            * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(lambda))
+            * q.transpose();
+        a.neg_mut();
+        if rng.next() < 0.5 {
+            for i in 0..n {
+                for j in 0..i {
+                    let k = r(rng, -1.0, 1.0) / tau;
+                    a[(i, j)] += k;
+                    a[(j, i)] -= k;
+                }
+            }
+        }
+        let x_star = nalgebra::DVector::from_fn(n, |_, _| r(rng, -2.5, 2.5));
+        let b = -(&a * x_star);
+        let b: Vec<String> = b.iter().map(|v| format!("{v:e}")).collect();
+        text += &format!(
+            "mode m{p} {{ A = {}; b = [{}] }}\n",
+            matrix(&a),
+            b.join(", ")
+        );
+    }
+    let extent: Vec<f64> = (0..n)
+        .map(|_| [1.0, 0.5, 1.5][(rng.next() * 3.0) as usize])
+        .collect();
+    let boxes = |scale: f64| {
+        extent
+            .iter()
+            .map(|e| format!("[{}, {}]", -e * scale, e * scale))
+            .collect::<Vec<_>>()
+            .join(" x ")
+    };
+    let eta = [0.0, 0.0, 0.05, 0.12, 0.2][n] * r(rng, 0.8, 1.2);
+    text += &format!(
+        "lyapunov common quadratic {{ M = {} }}\nsampling {tau}\nprecision eta = {eta}\n\
+         domain {}\nsafe {}\n",
+        matrix(&nalgebra::DMatrix::identity(n, n)),
+        boxes(1.0),
+        boxes(0.9)
+    );
+    if rng.next() < 0.3 {
+        text += &format!("avoid {}\n", boxes(0.15));
+    }
+    (text, tau)
+}
+
+/// Issue 26: the implicit abstraction gives the stored one's controller byte for byte on random
+/// stiff, near-singular, anisotropic and rotated affine systems, 2-D to 4-D, 1 to 3 modes, every
+/// objective (safety, reach, stay, recur), both semantics (`same_controllers`), with and
+/// without a dwell time. Where the implicit abstraction is refused (an underflowed Φ, a costly
+/// enumeration), `auto` takes the stored tables, so nothing is compared; the test requires most
+/// systems to be compared, and stiff ones among them. `SWC_STIFF_CASES` sets the number of
+/// systems (CI: 24; the documented long run in docs/theory.md: 2000) and `SWC_STIFF_SEED` the
+/// seed. Against the code before the fix it fails on the first stiff 2-D system (checked).
+#[test]
+fn random_stiff_specs_have_identical_controllers() {
+    let cases: usize = std::env::var("SWC_STIFF_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(24);
+    let seed: u64 = std::env::var("SWC_STIFF_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0x2026_1223);
+    let mut rng = Rng(seed);
+    let (mut systems, mut compared, mut runs) = (0, 0, 0);
+    for k in 0..cases {
+        let n = 2 + k % 3;
+        let modes = 1 + (k / 3) % 3;
+        let (text, tau) = random_stiff_spec(&mut rng, n, modes);
+        if !affine(&text) {
+            continue;
+        }
+        systems += 1;
+        // Every successor and predecessor list, where the implicit abstraction applies.
+        if Implicit::new(&driver::check(&text).unwrap()).is_ok() {
+            same_graph(&text, &format!("stiff spec {k}:\n{text}"));
+        }
+        let centre: Vec<f64> = (0..n).map(|_| rng.next() - 0.5).collect();
+        let target = centre
+            .iter()
+            .map(|c| format!("[{}, {}]", c - 0.3, c + 0.3))
+            .collect::<Vec<_>>()
+            .join(" x ");
+        let mut any = false;
+        for objective in ["", "reach", "stay", "recur"] {
+            let text = if objective.is_empty() {
+                text.clone()
+            } else {
+                text.replace("safe ", &format!("{objective} {target}\nsafe "))
+            };
+            for dwell in [false, true] {
+                let text = if dwell {
+                    format!("{text}dwell {}\n", 2.0 * tau)
+                } else {
+                    text.clone()
+                };
+                if same_controllers(&text, &format!("stiff spec {k}:\n{text}")) {
+                    runs += 1;
+                    any = true;
+                }
+            }
+        }
+        compared += any as usize;
+    }
+    assert!(
+        systems * 4 >= cases * 3,
+        "only {systems} of {cases} random stiff systems were accepted by check"
+    );
+    assert!(
+        compared * 4 >= systems * 3,
+        "only {compared} of {systems} random stiff systems went through the implicit abstraction"
+    );
+    eprintln!("{compared} of {systems} systems compared, {runs} specs × 2 semantics");
+}
+
+/// Issue 26's reproducer: one mode whose x₂ drifts out of the domain, so nothing is winning, and
+/// whose x₁ is so stiff (e^{−40}) that the old enumeration dropped every predecessor and called
+/// 319 states winning. Both abstractions now find none; so does a mode at e^{−35}, which the
+/// old code got right.
+#[test]
+fn a_stiff_mode_keeps_its_predecessors() {
+    for a11 in ["-40", "-35", "-400"] {
+        let text = format!(
+            "system implicit_singular\nstate x1, x2\nmode 1 {{ A = [[{a11}, 0], [0, -0.5]]; b = [0, 1.5] }}\n\
+             lyapunov common quadratic {{ M = [[1, 0], [0, 1]] }}\nsampling 1\nprecision eta = 0.05\n\
+             domain [-1, 1] x [-1, 1]\n"
+        );
+        if a11 != "-400" {
+            same_graph(&text, a11);
+        }
+        for g in [Graph::Stored, Graph::Implicit] {
+            let s = driver::synthesize_with(
+                &text,
+                None,
+                u128::MAX,
+                g,
+                &|_| 0,
+                &mut |_| {},
+                &Default::default(),
+            );
+            match s {
+                Ok(s) => assert_eq!(s.controller.winning_states(), 0, "{a11} {g:?}"),
+                // e^{−400} underflows: Φ is singular and the implicit abstraction refused.
+                Err(e) => assert!(a11 == "-400" && g == Graph::Implicit, "{a11} {g:?}: {e:?}"),
+            }
+        }
+    }
+}
+
+/// A nearly singular Φ whose flat direction is the diagonal: the predecessors of a point lie on
+/// a long oblique needle, whose bounding box is the whole lattice. The enumeration would be
+/// complete but cost a lattice per point, so the implicit abstraction is refused by name, and
+/// `auto` takes the stored tables.
+#[test]
+fn an_oblique_needle_is_left_to_the_stored_tables() {
+    // A = −Q diag(40, 0.5) Qᵀ with Q the rotation by 45°.
+    let text = "system needle\nstate x1, x2\n\
+        mode 1 { A = [[-20.25, -19.75], [-19.75, -20.25]]; b = [0.1, 0.3] }\n\
+        lyapunov common quadratic { M = [[1, 0], [0, 1]] }\nsampling 1\nprecision eta = 0.002\n\
+        domain [-1, 1] x [-1, 1]\n";
+    let c = driver::check(text).unwrap();
+    match Implicit::new(&c) {
+        Err(swc::abstraction::implicit::Inapplicable::Costly {
+            mode: 0,
+            candidates,
+        }) => {
+            assert!(candidates > 1e5, "{candidates}")
+        }
+        Err(e) => panic!("{e:?}"),
+        Ok(_) => panic!("the needle was not refused"),
+    }
+    assert!(!driver::plan(&c, Graph::Auto, u128::MAX).unwrap().implicit);
+    let why = driver::plan(&c, Graph::Implicit, u128::MAX).unwrap_err();
+    assert!(why.contains("nearly singular"), "{why}");
+}

@@ -28,7 +28,17 @@ pub enum Inapplicable {
     /// Mode p's rounding-error bound is not small against η (an ill-conditioned Φ_p, or lattice
     /// indices so large that floats lose the cell): the enumeration could not be trusted cheaply.
     IllConditioned(usize),
+    /// Mode p's enumeration may try this many candidates per target, more than
+    /// [`MOST_CANDIDATES_PER_SUCCESSOR`] times the successors of a post: the lattice ellipsoid
+    /// of its predecessors is long and oblique (a nearly singular Φ_p whose flat direction is
+    /// not an axis), so its bounding box holds far more points than it. The enumeration would be
+    /// complete but slow; the stored tables are exact at a cost proportional to the transitions.
+    Costly { mode: usize, candidates: f64 },
 }
+
+/// How many candidates per successor of a post one target's enumeration may be bounded by
+/// before the implicit abstraction is left for the stored tables ([`Inapplicable::Costly`]).
+pub const MOST_CANDIDATES_PER_SUCCESSOR: f64 = 4096.0;
 
 /// One mode's predecessor geometry.
 struct Backward {
@@ -118,6 +128,68 @@ impl Scratch {
 
 const U: f64 = f64::EPSILON / 2.0;
 
+/// The lattice indices of one axis that one level of the enumeration must try: every index of
+/// the axis in a real interval, the interval first clipped to the axis (issue 26). There is no
+/// third case: an interval that reaches past the float range of exact indices (a near-singular
+/// Φ_p makes the half-width (η + slack)/|R_jj| huge) is clipped, never dropped, and a NaN end
+/// counts as unbounded, so the candidates are a superset of the predecessors by construction;
+/// the forward confirmation decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Candidates {
+    /// No index of the axis lies in the interval.
+    None,
+    /// The indices first..=last (first ≤ last), all of them on the axis.
+    Some(i64, i64),
+}
+
+impl Candidates {
+    /// The indices lo..=hi of the axis that lie in [a, z] (or might: ends are rounded
+    /// outward to the axis's indices by exact ⌈ ⌉ and ⌊ ⌋ after clipping).
+    #[inline]
+    fn within(a: f64, z: f64, lo: i64, hi: i64) -> Candidates {
+        // Clipped to the axis widened by one cell, so that ⌈a⌉ and ⌊z⌋ are exact (|·| < 2⁵⁰:
+        // the lattice's indices are, `lattice::MAX_INDEX`). `f64::max`/`min` return the other
+        // operand for a NaN, which thus becomes the axis's end: every index is a candidate.
+        let (below, above) = (lo as f64 - 1.0, hi as f64 + 1.0);
+        let a = a.max(below).min(above);
+        let z = z.min(above).max(below);
+        debug_assert!(a.abs() <= 2.0 * super::MAX_INDEX && z.abs() <= 2.0 * super::MAX_INDEX);
+        let first = super::ceil(a).max(lo);
+        let last = super::floor(z).min(hi);
+        if first <= last {
+            Candidates::Some(first, last)
+        } else {
+            Candidates::None
+        }
+    }
+}
+
+/// A bound on the candidates one target's enumeration tries, and (times n) on the nodes it
+/// visits: every prefix k_{j..n} visited lies in the projection of the ellipsoid
+/// ‖R k − z‖ ≤ radius onto those axes, whose extent along axis i is radius·‖row i of R⁻¹‖₂
+/// (the ellipsoid's bounding box, the same for every z), and on the lattice. So per target at
+/// most ∏ᵢ min(sᵢ, 2·radius·‖(R⁻¹)ᵢ‖ + 3) candidates (+3: the outward widening and both ends).
+/// Only a cost estimate: R⁻¹ is computed in floats, and a bound that is not finite counts as
+/// the whole axis.
+fn candidates_bound(r: &nalgebra::DMatrix<f64>, radius: f64, shape: &[u64]) -> f64 {
+    let n = shape.len();
+    let inverse = r
+        .clone()
+        .solve_upper_triangular(&nalgebra::DMatrix::identity(n, n));
+    (0..n)
+        .map(|i| {
+            let axis = shape[i] as f64;
+            let row = inverse.as_ref().map_or(f64::INFINITY, |m| m.row(i).norm());
+            let extent = 2.0 * radius * row + 3.0;
+            if extent.is_finite() {
+                extent.min(axis)
+            } else {
+                axis
+            }
+        })
+        .product()
+}
+
 impl Implicit {
     /// The implicit abstraction of `c`, or why it has none.
     pub fn new(c: &Certified) -> Result<Implicit, Inapplicable> {
@@ -167,6 +239,13 @@ impl Implicit {
             }
             let radius = c.eta + slack;
             let radius2 = radius * radius * (1.0 + 4.0 * U);
+            let candidates = candidates_bound(&r, radius, &shape);
+            if !(candidates <= MOST_CANDIDATES_PER_SUCCESSOR * (most_successors.max(1) as f64)) {
+                return Err(Inapplicable::Costly {
+                    mode: p,
+                    candidates,
+                });
+            }
             backward.push(Backward {
                 r: (0..n * n).map(|e| r[(e / n, e % n)]).collect(),
                 qt: (0..n * n).map(|e| q[(e % n, e / n)]).collect(),
@@ -351,17 +430,16 @@ impl Implicit {
         let z1 = c.qt[2] * w0 + c.qt[3] * w1;
         // The target's absolute indices, for the forward test's candidate box.
         let (m0, m1) = ((lo[0] + d0 as i64) as f64, (lo[1] + d1 as i64) as f64);
-        let range = |centre: f64, half: f64, axis: usize| -> Option<(i64, i64)> {
+        let range = |centre: f64, half: f64, axis: usize| {
             let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
-            let (a, z) = (centre - half - tiny, centre + half + tiny);
-            if !(a.abs() < super::MAX_INDEX && z.abs() < super::MAX_INDEX) {
-                return None;
-            }
-            let first = super::ceil(a).max(lo[axis]);
-            let last = super::floor(z).min(hi[axis]);
-            (first <= last).then_some((first, last))
+            Candidates::within(
+                centre - half - tiny,
+                centre + half + tiny,
+                lo[axis],
+                hi[axis],
+            )
         };
-        let Some((first1, last1)) = range(z1 * c.inv_r11, c.half_last, 1) else {
+        let Candidates::Some(first1, last1) = range(z1 * c.inv_r11, c.half_last, 1) else {
             return;
         };
         let (first0_all, first1_all) = (&g.first[0], &g.first[1]);
@@ -372,7 +450,7 @@ impl Implicit {
             if rest < 0.0 {
                 continue;
             }
-            let Some((first0, last0)) = range(
+            let Candidates::Some(first0, last0) = range(
                 (z0 - c.r01 * k1 as f64) * c.inv_r00,
                 rest.sqrt() * c.inv_r00.abs(),
                 0,
@@ -417,16 +495,14 @@ impl Implicit {
         // Widened by a millionth of a cell (and the division's rounding) so that ⌈⌉ and ⌊⌋
         // can only add a candidate.
         let tiny = 1e-6 + 8.0 * U * (centre.abs() + half);
-        let (a, z) = (centre - half - tiny, centre + half + tiny);
-        if !(a.abs() < super::MAX_INDEX && z.abs() < super::MAX_INDEX) {
+        let axis = (self.lo[j], self.lo[j] + self.shape[j] as i64 - 1);
+        let Candidates::Some(first, last) =
+            Candidates::within(centre - half - tiny, centre + half + tiny, axis.0, axis.1)
+        else {
             return;
-        }
-        let first = super::ceil(a).max(self.lo[j]);
-        let last = super::floor(z).min(self.lo[j] + self.shape[j] as i64 - 1);
+        };
         if j == 0 {
-            if first <= last {
-                self.confirm_line(p, first, last, s, out);
-            }
+            self.confirm_line(p, first, last, s, out);
             return;
         }
         for kj in first..=last {
@@ -541,5 +617,33 @@ impl Transitions for Implicit {
         buf.1.clear();
         Implicit::pre_where(self, t as u64, p, &mut buf.0, keep, &mut buf.1);
         &buf.1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Candidates;
+
+    #[test]
+    fn candidates_are_clipped_never_dropped() {
+        let within = Candidates::within;
+        assert_eq!(within(2.5, 7.2, 0, 10), Candidates::Some(3, 7));
+        assert_eq!(within(-3.0, 3.0, -3, 3), Candidates::Some(-3, 3));
+        assert_eq!(within(3.1, 3.9, 0, 10), Candidates::None);
+        // Far past the exact float indices (the stiff mode of issue 26): the whole axis.
+        assert_eq!(within(-1e18, 1e18, -20, 20), Candidates::Some(-20, 20));
+        assert_eq!(
+            within(f64::NEG_INFINITY, f64::INFINITY, 0, 4),
+            Candidates::Some(0, 4)
+        );
+        assert_eq!(within(-1e18, 2.0, -20, 20), Candidates::Some(-20, 2));
+        // Wholly beyond one end: none.
+        assert_eq!(within(1e17, 1e18, -20, 20), Candidates::None);
+        assert_eq!(within(f64::INFINITY, f64::INFINITY, 0, 4), Candidates::None);
+        assert_eq!(within(-1e18, -1e17, -20, 20), Candidates::None);
+        // A NaN end is unbounded on its side.
+        assert_eq!(within(f64::NAN, 2.0, 0, 4), Candidates::Some(0, 2));
+        assert_eq!(within(1.0, f64::NAN, 0, 4), Candidates::Some(1, 4));
+        assert_eq!(within(f64::NAN, f64::NAN, 0, 4), Candidates::Some(0, 4));
     }
 }
