@@ -328,6 +328,17 @@ pub enum Error {
         bytes: u128,
         estimate: u128,
     },
+    /// The synthesized controller failed `synth`'s own consistency check against the
+    /// abstraction it was solved on (`synthesis::audit`): a defect of swc, nothing is written.
+    Inconsistent {
+        at: Span,
+        /// The abstraction the game ran on ("implicit" or "stored").
+        abstraction: &'static str,
+        indices: Vec<i64>,
+        mode: String,
+        counter: Option<usize>,
+        what: String,
+    },
     /// The estimate exceeds the machine's RAM and swap, whatever `--max-memory` allows.
     MemoryMachine {
         at: Span,
@@ -1075,6 +1086,32 @@ impl Error {
                 ),
                 vec![(*at, "this precision sets the lattice".into())],
                 Some("choose a larger η (or ε) or a smaller domain — memory grows like (1/η)ⁿ — or raise the budget with --max-memory".into()),
+            ),
+            Inconsistent {
+                at,
+                abstraction,
+                indices,
+                mode,
+                counter,
+                what,
+            } => d(
+                "swc::synth::inconsistent",
+                format!(
+                    "the controller failed synth's consistency check, so it was not written: at the lattice point {indices:?}{}, {what}",
+                    match counter {
+                        Some(i) => format!(" in mode {mode} after {i} periods"),
+                        None => String::new(),
+                    }
+                ),
+                vec![(*at, format!("the {abstraction} abstraction of this lattice"))],
+                Some(format!(
+                    "this is a defect of swc, not of the spec: please report it with the spec; {}",
+                    if *abstraction == "implicit" {
+                        "--abstraction stored may avoid it"
+                    } else {
+                        "a slightly different η may avoid it"
+                    }
+                )),
             ),
             ImplicitInapplicable { at, why } => d(
                 "swc::lattice::implicit_inapplicable",

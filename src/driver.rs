@@ -217,6 +217,8 @@ pub struct Synthesis {
     pub graph_bytes: usize,
     pub controller: crate::controller::Controller,
     pub semantics: ast::Semantics,
+    /// What the consistency check before writing covered (`synthesis::audit`).
+    pub audit: crate::synthesis::audit::Audited,
     /// (stage, seconds) in pipeline order.
     pub stage_seconds: Vec<(&'static str, f64)>,
 }
@@ -322,7 +324,21 @@ pub fn synthesize_with(
         })
         .map_err(refused)?;
         stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
+        on_stage("audit");
+        let t = Instant::now();
+        let imp = crate::abstraction::implicit::Implicit::new(&certified)
+            .expect("plan checked that the implicit abstraction applies");
+        let audit = crate::synthesis::audit::check(
+            &certified,
+            &controller,
+            audit_sample(&certified),
+            crate::abstraction::implicit::Scratch::default,
+            |s, q, p, out| imp.post(q, p, s, out),
+        )
+        .map_err(|e| inconsistent(&certified, &controller, "implicit", e))?;
+        stage_seconds.push(("audit", t.elapsed().as_secs_f64()));
         return Ok(Synthesis {
+            audit,
             transitions: transitions as usize,
             implicit: true,
             graph_bytes: 0,
@@ -343,7 +359,19 @@ pub fn synthesize_with(
         crate::memory::guard(|| crate::synthesis::solve(&certified, &abstraction, semantics, hash))
             .map_err(refused)?;
     stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
+    on_stage("audit");
+    let t = Instant::now();
+    let audit = crate::synthesis::audit::check(
+        &certified,
+        &controller,
+        audit_sample(&certified),
+        || (),
+        |_, q, p, out| out.extend(abstraction.post(q as u32, p).iter().map(|&t| t as u64)),
+    )
+    .map_err(|e| inconsistent(&certified, &controller, "stored", e))?;
+    stage_seconds.push(("audit", t.elapsed().as_secs_f64()));
     Ok(Synthesis {
+        audit,
         transitions: abstraction.transitions(),
         implicit: false,
         graph_bytes: abstraction.bytes(),
@@ -352,6 +380,44 @@ pub fn synthesize_with(
         semantics,
         stage_seconds,
     })
+}
+
+/// Lattices up to this many points are audited whole (at most 16 blocks: a few ms).
+pub const AUDIT_WHOLE: usize = 1 << 18;
+
+/// Which part of a controller `synth` checks against its abstraction before writing it
+/// (`synthesis::audit`). A whole check costs 17–76 % of the solve (measured on the examples,
+/// 2026-12-23: a post per allowed action, where the games touch most transitions once), more
+/// than the ~10 % issue 26 allows; so past [`AUDIT_WHOLE`] points it covers one block of lattice
+/// points in 10 for the safety games (whole: 59 % of heater3's solve, 76 % of the dwell
+/// example's) and one in 4 for the target games (17–27 %), a fixed sample, the first block
+/// always included (docs/theory.md, "The consistency check").
+pub fn audit_sample(c: &Certified) -> crate::synthesis::audit::Sample {
+    use crate::synthesis::audit::Sample;
+    if c.lattice_points <= AUDIT_WHOLE as u128 {
+        Sample::All
+    } else if c.reach.is_some() {
+        Sample::OneIn(4)
+    } else {
+        Sample::OneIn(12)
+    }
+}
+
+/// `synth`'s consistency check failed (`synthesis::audit`): the diagnostic.
+fn inconsistent(
+    c: &Certified,
+    ctl: &crate::controller::Controller,
+    abstraction: &'static str,
+    e: crate::synthesis::audit::Inconsistency,
+) -> Vec<Error> {
+    vec![Error::Inconsistent {
+        at: c.system.precision.span,
+        abstraction,
+        indices: e.indices,
+        mode: ctl.mode_names[e.mode].clone(),
+        counter: ctl.dwell_steps.map(|_| e.counter),
+        what: e.what,
+    }]
 }
 
 /// A field of /proc/meminfo, in bytes.

@@ -584,7 +584,7 @@ fn random_stiff_spec(rng: &mut Rng, n: usize, modes: usize) -> (String, f64) {
                     g[(j, j)] = c;
                     g[(i, j)] = -s;
                     g[(j, i)] = s;
-                    q = q * g;
+                    q *= g;
                 }
             }
         }
@@ -763,4 +763,88 @@ fn an_oblique_needle_is_left_to_the_stored_tables() {
     assert!(!driver::plan(&c, Graph::Auto, u128::MAX).unwrap().implicit);
     let why = driver::plan(&c, Graph::Implicit, u128::MAX).unwrap_err();
     assert!(why.contains("nearly singular"), "{why}");
+}
+
+/// `synth`'s consistency check (issue 26, `synthesis::audit`): it passes every controller the
+/// games produce, counts the same allowed (state, mode) pairs as `swc verify` (an independent
+/// walk), and catches a controller made wrong in each of three ways.
+#[test]
+fn the_consistency_check_passes_good_controllers_and_catches_wrong_ones() {
+    use swc::synthesis::audit::{self, Sample};
+    let reach = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/reach_avoid.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for (what, text) in [
+        ("boost_coarse", common::spec("boost_coarse.sw")),
+        ("dwell_coarse", common::dwell_coarse()),
+        ("reach_avoid", reach),
+    ] {
+        let s = driver::synthesize_with(
+            &text,
+            None,
+            u128::MAX,
+            Graph::Stored,
+            &|_| 0,
+            &mut |_| {},
+            &Default::default(),
+        )
+        .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+        let (c, ctl) = (&s.certified, &s.controller);
+        let a = abstraction::build(c);
+        let audit = |ctl: &swc::controller::Controller| {
+            audit::check(
+                c,
+                ctl,
+                Sample::All,
+                || (),
+                |_, q, p, out| out.extend(a.post(q as u32, p).iter().map(|&t| t as u64)),
+            )
+        };
+        let ok = audit(ctl).unwrap_or_else(|e| panic!("{what}: {e:?}"));
+        let verified = swc::verify::verify(c, ctl).unwrap_or_else(|e| panic!("{what}: {e:?}"));
+        assert_eq!(ok.actions as usize, verified.actions_checked, "{what}");
+        assert_eq!(ok.states as usize, ctl.states(), "{what}");
+        assert_eq!(s.audit, ok, "{what}: synth audited the whole small lattice");
+        // A successor of an allowed action made losing.
+        let m = ctl.modes();
+        let (q, p) = (0..ctl.points())
+            .flat_map(|q| (0..m).map(move |p| (q, p)))
+            .find(|&(q, p)| {
+                ctl.dwell_steps.is_none()
+                    && ctl.steps.as_ref().is_none_or(|st| st[q] > 0)
+                    && ctl.is_allowed(q, p)
+            })
+            .unwrap_or((usize::MAX, 0));
+        if q != usize::MAX {
+            // (All of them: under `choice` one winning successor is enough.)
+            let mut sets = ctl.allowed.to_sets();
+            let mut bad = ctl.clone();
+            for &t in a.post(q as u32, p) {
+                sets[t as usize] = 0;
+                if let Some(st) = bad.steps.as_mut() {
+                    st[t as usize] = swc::controller::UNREACHABLE;
+                }
+            }
+            bad.allowed = swc::modeset::ModeSets::from_sets(sets, m);
+            let e = audit(&bad).expect_err(what);
+            assert!(e.what.contains("of its successors is"), "{what}: {e:?}");
+        }
+        // A mode allowed at a losing state (with a dwell time: in the first plane).
+        let losing = (0..ctl.points()).find(|&q| !ctl.is_winning(q)).unwrap();
+        let mut bad = ctl.clone();
+        bad.allowed.insert(losing, 0);
+        assert!(audit(&bad).is_err(), "{what}");
+        // Reach-avoid: a winning state off the target claims 0 steps.
+        if let Some(st) = ctl.steps.as_ref() {
+            let q = (0..ctl.points())
+                .find(|&q| st[q] > 0 && st[q] != u32::MAX)
+                .unwrap();
+            let mut bad = ctl.clone();
+            bad.steps.as_mut().unwrap()[q] = 0;
+            let e = audit(&bad).expect_err(what);
+            assert!(e.what.contains("0 steps"), "{e:?}");
+        }
+    }
 }

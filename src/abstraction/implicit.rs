@@ -10,9 +10,11 @@
 //!   ‖R k − Qᵀ(x_t − ψ_p)‖ ≤ η, and the points are enumerated axis by axis from the last
 //!   (Fincke–Pohst): given k_{j+1..n}, the admissible k_j form one interval. The enumeration runs
 //!   with a radius η + `slack`, larger than every rounding error of the float computations
-//!   involved (bounded per mode in [`Implicit::new`], which refuses the mode otherwise), so it
-//!   finds a superset of the predecessors; each candidate is then confirmed by the forward test
-//!   itself ([`Geometry::emits`]). Every backward edge is therefore exactly a forward edge, and
+//!   involved (bounded per mode in [`Implicit::new`], which refuses the mode otherwise), and
+//!   each level's interval is clipped to the lattice, never dropped ([`Candidates`]: a stiff
+//!   mode's half-width (η + slack)/|R_jj| can pass 10¹⁷ cells, issue 26), so it finds a superset
+//!   of the predecessors; each candidate is then confirmed by the forward test itself
+//!   ([`Geometry::emits`]). Every backward edge is therefore exactly a forward edge, and
 //!   every forward edge is found (docs/theory.md, "The implicit abstraction").
 //!
 //! Predecessors and successors come out in increasing flat order, as the stored tables hold them.
@@ -240,7 +242,9 @@ impl Implicit {
             let radius = c.eta + slack;
             let radius2 = radius * radius * (1.0 + 4.0 * U);
             let candidates = candidates_bound(&r, radius, &shape);
-            if !(candidates <= MOST_CANDIDATES_PER_SUCCESSOR * (most_successors.max(1) as f64)) {
+            // (A NaN bound is refused too: `candidates_bound` never gives one.)
+            let affordable = MOST_CANDIDATES_PER_SUCCESSOR * (most_successors.max(1) as f64);
+            if candidates.is_nan() || candidates > affordable {
                 return Err(Inapplicable::Costly {
                     mode: p,
                     candidates,

@@ -107,6 +107,20 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
             (Some(max), _) => writeln!(o, "  steps to target   at most {max}"),
         };
     }
+    let a = &s.audit;
+    let _ = match a.sample {
+        crate::synthesis::audit::Sample::All => writeln!(
+            o,
+            "  checked           every winning state's {} allowed modes against the abstraction",
+            count(a.actions as u128)
+        ),
+        crate::synthesis::audit::Sample::OneIn(k) => writeln!(
+            o,
+            "  checked           a fixed sample against the abstraction: 1 block of lattice points in {k}, {} states, {} allowed modes",
+            count(a.states as u128),
+            count(a.actions as u128)
+        ),
+    };
     let stages: Vec<String> = s
         .stage_seconds
         .iter()
@@ -150,5 +164,10 @@ pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
         stages.insert((*name).into(), (*t).into());
     }
     v["stage_seconds"] = stages.into();
+    v["audit"] = json!({
+        "fraction": s.audit.sample.fraction(),
+        "states": s.audit.states,
+        "allowed_modes": s.audit.actions,
+    });
     v
 }

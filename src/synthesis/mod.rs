@@ -16,6 +16,7 @@
 //! Semantics (DESIGN.md): `adversarial` — every successor must be winning; `choice` — one must.
 
 pub mod arena;
+pub mod audit;
 pub mod dwell;
 pub mod implicit;
 pub mod plain;
