@@ -398,6 +398,27 @@ fn run(cli: Cli) -> ExitCode {
                 SemanticsArg::Choice => swc::syntax::ast::Semantics::Choice,
             });
             let budget = max_memory.unwrap_or_else(driver::default_memory_budget);
+            // Every file the outputs will write (companions included), none of them the spec or
+            // another output, each in a directory that takes it: refused before the work.
+            let (modes, dwell) = match driver::check(&src.text) {
+                Ok(c) => (
+                    c.system.modes.iter().map(|m| m.name.clone()).collect(),
+                    c.dwell_steps,
+                ),
+                Err(_) => (Vec::new(), None),
+            };
+            let files: Vec<(PathBuf, PathBuf)> = outputs
+                .iter()
+                .flat_map(|(o, f)| {
+                    swc::emit::outputs::files_of(o, *f, &modes, dwell)
+                        .into_iter()
+                        .map(move |file| (file, o.clone()))
+                })
+                .collect();
+            if let Err(e) = swc::emit::outputs::check(&[&path], &files) {
+                err_line!("error: {e}");
+                return ExitCode::from(1);
+            }
             // What can be refused from the check alone is refused before the long work.
             if let Some((path, _)) = outputs.iter().find(|(_, f)| *f == swc::emit::Format::Dot) {
                 if let Ok(c) = driver::check(&src.text) {
@@ -454,16 +475,20 @@ fn run(cli: Cli) -> ExitCode {
             };
             progress.stage("write");
             let t = std::time::Instant::now();
-            let written = swc::emit::write_artifacts(&s, &outputs, leaves);
+            // All outputs land together or none does (an error or Ctrl-C midway leaves the
+            // previous files as they were).
+            let written =
+                swc::emit::all_or_none(|| swc::emit::write_artifacts(&s, &outputs, leaves));
             progress.finish();
             if let Err(e) = written {
                 err_line!("error: {e}");
                 return ExitCode::from(1);
             }
             s.stage_seconds.push(("write", t.elapsed().as_secs_f64()));
-            let shown = output
+            // The files written, as they are named (`-o x.c` writes x.h and x.c).
+            let shown = files
                 .iter()
-                .map(|o| o.display().to_string())
+                .map(|(f, _)| f.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ");
             let text = if json {
@@ -486,6 +511,13 @@ fn run(cli: Cli) -> ExitCode {
             dense,
             ..
         } => {
+            if let Some(o) = &output {
+                let file = (o.clone(), o.clone());
+                if let Err(e) = swc::emit::outputs::check(&[&path, &controller], &[file]) {
+                    err_line!("error: {e}");
+                    return ExitCode::from(1);
+                }
+            }
             let (c, ctl) = match checked_with_controller(&controller) {
                 Ok(pair) => pair,
                 Err(code) => return code,
@@ -890,6 +922,15 @@ fn plot(
     at: &[String],
     colour: bool,
 ) -> ExitCode {
+    let inputs: Vec<&std::path::Path> = [Some(controller), trajectory, spec]
+        .into_iter()
+        .flatten()
+        .collect();
+    let file = (output.to_path_buf(), output.to_path_buf());
+    if let Err(e) = swc::emit::outputs::check(&inputs, &[file]) {
+        err_line!("error: {e}");
+        return ExitCode::from(1);
+    }
     let ctl = match load(controller) {
         Ok(c) => c,
         Err(code) => return code,

@@ -132,6 +132,54 @@ impl ModeSets {
         self.bits[b / 8] |= 1 << (b % 8);
     }
 
+    /// Makes `set` (bit p for mode p, m ≤ 64, no bit at or above m) the set of every state in
+    /// `from..to`. Bytes are written whole where m divides 8 (1, 2, 4 or 8 modes), state by
+    /// state elsewhere: a fill costs what the range's bits cost.
+    pub fn fill(&mut self, from: usize, to: usize, set: u64) {
+        let m = self.modes;
+        assert!(
+            from <= to && to <= self.states,
+            "mode sets: fill out of range"
+        );
+        assert!(
+            m <= 64 && (m == 64 || set >> m == 0),
+            "mode sets: a set above m"
+        );
+        let mut s = from;
+        if 8 % m == 0 {
+            let per_byte = 8 / m;
+            // State by state up to a byte boundary, whole bytes, then the tail.
+            while s < to && s % per_byte != 0 {
+                self.put(s, set);
+                s += 1;
+            }
+            let whole = (to - s) / per_byte;
+            let byte = (0..per_byte).fold(0u8, |b, k| b | (set as u8) << (k * m));
+            let first = s * m / 8;
+            self.bits[first..first + whole].fill(byte);
+            s += whole * per_byte;
+        }
+        while s < to {
+            self.put(s, set);
+            s += 1;
+        }
+    }
+
+    /// Writes the m bits of state s (m ≤ 64).
+    fn put(&mut self, s: usize, set: u64) {
+        let m = self.modes;
+        let start = s * m;
+        for p in 0..m {
+            let b = start + p;
+            let bit = 1u8 << (b % 8);
+            if set >> p & 1 != 0 {
+                self.bits[b / 8] |= bit;
+            } else {
+                self.bits[b / 8] &= !bit;
+            }
+        }
+    }
+
     /// The set of state s as a word, bit p for mode p. Needs m ≤ 64.
     #[inline]
     pub fn word(&self, s: usize) -> u64 {
@@ -470,5 +518,40 @@ pub(crate) mod tests {
     #[should_panic(expected = "bits set above the last mode")]
     fn from_sets_rejects_bits_above_m() {
         ModeSets::from_sets(vec![0b01, 0b100], 2);
+    }
+
+    /// `fill` against state-by-state inserts, for every m from 1 to 10 and 64, ranges that start
+    /// and end inside bytes and span whole ones, over earlier contents.
+    #[test]
+    fn fill_sets_exactly_the_range() {
+        for m in (1..=10).chain([16, 64]) {
+            let states = 77;
+            let full = if m == 64 { u64::MAX } else { (1u64 << m) - 1 };
+            let mut sets = ModeSets::empty(m, states);
+            let mut model = vec![0u64; states];
+            let mut x = 0x9e37_79b9u64;
+            for _ in 0..40 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                let (a, b) = ((x % 78) as usize, ((x >> 20) % 78) as usize);
+                let (from, to) = (a.min(b), a.max(b));
+                let set = (x >> 30) & full;
+                sets.fill(from, to, set);
+                model[from..to].fill(set);
+                for s in 0..states {
+                    assert_eq!(
+                        sets.word(s),
+                        model[s],
+                        "m {m}, state {s}, fill {from}..{to}"
+                    );
+                }
+            }
+            // The padding bits of the last byte stay clear.
+            let used = states * m;
+            if used % 8 != 0 {
+                assert_eq!(sets.packed()[used / 8] >> (used % 8), 0, "m {m}");
+            }
+        }
     }
 }

@@ -211,6 +211,100 @@ pub fn axes(ctl: &Controller) -> usize {
     ctl.dimension() + if ctl.dwell_steps.is_some() { 2 } else { 0 }
 }
 
+/// Paints every leaf of `tree` whose `paint(label)` is a set: the states of the leaf's box get
+/// that set. Leaves are reached by an explicit stack with each node's box (the tree is
+/// well-formed: every node has one parent, so each is visited once); an empty box is not
+/// descended.
+fn paint(
+    ctl: &Controller,
+    tree: &Tree,
+    allowed: &mut crate::controller::ModeSets,
+    paint: impl Fn(u64) -> Option<u64>,
+) {
+    let n = ctl.dimension();
+    let axes = axes(ctl);
+    let mut lo: Vec<i64> = ctl.lo.clone();
+    let mut hi: Vec<i64> = (0..n)
+        .map(|j| ctl.lo[j] + ctl.shape[j] as i64 - 1)
+        .collect();
+    if let Some(d) = ctl.dwell_steps {
+        lo.extend([0, 0]);
+        hi.extend([ctl.modes() as i64 - 1, d as i64 - 1]);
+    }
+    let mut stack = vec![(0usize, lo, hi)];
+    while let Some((node, lo, hi)) = stack.pop() {
+        if (0..axes).any(|a| lo[a] > hi[a]) {
+            continue;
+        }
+        match tree.nodes[node] {
+            Node::Leaf(label) => {
+                if let Some(set) = paint(label) {
+                    paint_box(ctl, allowed, &lo, &hi, set);
+                }
+            }
+            Node::Split {
+                axis,
+                le,
+                low,
+                high,
+            } => {
+                let (mut low_hi, mut high_lo) = (hi.clone(), lo.clone());
+                low_hi[axis] = hi[axis].min(le);
+                high_lo[axis] = lo[axis].max(le.saturating_add(1));
+                stack.push((high as usize, high_lo, hi));
+                stack.push((low as usize, lo, low_hi));
+            }
+        }
+    }
+}
+
+/// Gives every state of the box [lo, hi] (coordinates as [`coordinates`] numbers them, within
+/// the lattice) the set `set`: one fill per row along the first axis.
+fn paint_box(
+    ctl: &Controller,
+    allowed: &mut crate::controller::ModeSets,
+    lo: &[i64],
+    hi: &[i64],
+    set: u64,
+) {
+    let n = ctl.dimension();
+    let points = ctl.points();
+    let planes: Vec<usize> = match ctl.dwell_steps {
+        None => vec![0],
+        Some(d) => (lo[n]..=hi[n])
+            .flat_map(|p| {
+                (lo[n + 1]..=hi[n + 1]).map(move |i| (p as usize) * d as usize + i as usize)
+            })
+            .collect(),
+    };
+    let rel = |j: usize, k: i64| (k - ctl.lo[j]) as usize;
+    let mut k: Vec<i64> = lo[..n].to_vec();
+    loop {
+        // The row k[1..] of axis 0 from lo[0] to hi[0].
+        let (mut base, mut stride) = (0usize, ctl.shape[0] as usize);
+        for j in 1..n {
+            base += rel(j, k[j]) * stride;
+            stride *= ctl.shape[j] as usize;
+        }
+        for &plane in &planes {
+            let start = plane * points + base;
+            allowed.fill(start + rel(0, lo[0]), start + rel(0, hi[0]) + 1, set);
+        }
+        let mut j = 1;
+        while j < n {
+            if k[j] < hi[j] {
+                k[j] += 1;
+                break;
+            }
+            k[j] = lo[j];
+            j += 1;
+        }
+        if j >= n {
+            return;
+        }
+    }
+}
+
 /// The coordinates of symbolic state `s` into `c` (length [`axes`]).
 pub fn coordinates(ctl: &Controller, s: usize, c: &mut [i64]) {
     let points = ctl.points();
@@ -525,7 +619,24 @@ impl Trees {
 
     /// The controller the trees define on `ctl`'s lattice (whose masks are replaced): at a
     /// state the winning tree calls winning, the decision leaf's modes; elsewhere none.
+    ///
+    /// Computed by painting, not by a walk per state (issue 27: a 531-byte file declaring
+    /// 65 536 × 65 535 points took 241 s by walks, a 100-deep chain hours): each leaf of the
+    /// decision tree is a box of states, painted with its set row by row, then each losing
+    /// leaf of the winning tree is painted empty. The cost is the trees' nodes plus the rows of
+    /// their boxes plus the table's bytes, whatever the depth.
     pub fn controller(&self, mut ctl: Controller) -> Controller {
+        let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), ctl.states());
+        paint(&ctl, &self.decision, &mut allowed, Some);
+        paint(&ctl, &self.winning, &mut allowed, |w| {
+            (w != 0b10).then_some(0)
+        });
+        ctl.allowed = allowed;
+        ctl
+    }
+
+    /// [`Trees::controller`] by a walk of both trees per state: the definition, for tests.
+    pub fn controller_by_walks(&self, mut ctl: Controller) -> Controller {
         let mut c = vec![0i64; axes(&ctl)];
         let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), ctl.states());
         for s in 0..ctl.states() {
@@ -539,5 +650,116 @@ impl Trees {
         }
         ctl.allowed = allowed;
         ctl
+    }
+}
+
+#[cfg(test)]
+mod paint_tests {
+    use super::*;
+
+    /// A random well-formed tree over `axes` axes with coordinates in `lo..=hi`, its nodes in
+    /// pre-order (children after their parent, one parent each).
+    fn random_tree(
+        x: &mut u64,
+        depth: usize,
+        lo: &[i64],
+        hi: &[i64],
+        leaf: &dyn Fn(u64) -> u64,
+        out: &mut Vec<Node>,
+    ) {
+        let mut next = || {
+            *x ^= *x << 13;
+            *x ^= *x >> 7;
+            *x ^= *x << 17;
+            *x
+        };
+        let at = out.len();
+        if depth == 0 || next() % 4 == 0 {
+            out.push(Node::Leaf(leaf(next())));
+            return;
+        }
+        let axis = (next() % lo.len() as u64) as usize;
+        // Sometimes outside the range: an empty side.
+        let span = (hi[axis] - lo[axis] + 3) as u64;
+        let le = lo[axis] - 2 + (next() % span) as i64;
+        out.push(Node::Split {
+            axis,
+            le,
+            low: 0,
+            high: 0,
+        });
+        let low = out.len() as u32;
+        random_tree(x, depth - 1, lo, hi, leaf, out);
+        let high = out.len() as u32;
+        random_tree(x, depth - 1, lo, hi, leaf, out);
+        out[at] = Node::Split {
+            axis,
+            le,
+            low,
+            high,
+        };
+    }
+
+    /// Painting gives the controller that a walk per state gives, on random trees over 1-D to
+    /// 3-D lattices with and without a dwell time, for 1, 3 and 4 modes.
+    #[test]
+    fn painting_equals_walking() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        for case in 0..60 {
+            let n = 1 + case % 3;
+            let m = [1, 3, 4][case % 3];
+            let dwell = (case % 2 == 1).then_some(1 + (case as u32 / 2) % 3);
+            let ctl = Controller {
+                spec_hash: 0,
+                system: "t".into(),
+                state_names: (0..n).map(|i| format!("x{i}")).collect(),
+                mode_names: (0..m).map(|i| format!("{i}")).collect(),
+                spacing: 0.1,
+                eta: 0.1,
+                epsilon: 1.0,
+                tau_s: 1.0,
+                lo: (0..n).map(|i| i as i64 * 3 - 4).collect(),
+                shape: (0..n).map(|i| [5u64, 7, 3][i]).collect(),
+                dwell_steps: dwell,
+                semantics: crate::vocab::Semantics::Adversarial,
+                problem: Problem::Safety,
+                allowed: Default::default(),
+                steps: None,
+            };
+            let axes = axes(&ctl);
+            let mut lo: Vec<i64> = ctl.lo.clone();
+            let mut hi: Vec<i64> = (0..n)
+                .map(|j| ctl.lo[j] + ctl.shape[j] as i64 - 1)
+                .collect();
+            if let Some(d) = dwell {
+                lo.extend([0, 0]);
+                hi.extend([m as i64 - 1, d as i64 - 1]);
+            }
+            assert_eq!(lo.len(), axes);
+            let full = (1u64 << m) - 1;
+            let mut decision = Vec::new();
+            random_tree(&mut x, 6, &lo, &hi, &|r| 1 + r % full, &mut decision);
+            let mut winning = Vec::new();
+            random_tree(
+                &mut x,
+                6,
+                &lo,
+                &hi,
+                &|r| [0b01, 0b10][(r % 2) as usize],
+                &mut winning,
+            );
+            let trees = Trees {
+                leaves: Leaves::Sets,
+                decision: Tree { nodes: decision },
+                winning: Tree { nodes: winning },
+            };
+            trees.decision.well_formed(axes).unwrap();
+            trees.winning.well_formed(axes).unwrap();
+            assert_eq!(
+                trees.controller(ctl.clone()),
+                trees.controller_by_walks(ctl),
+                "case {case}"
+            );
+        }
     }
 }

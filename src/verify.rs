@@ -170,10 +170,14 @@ pub fn header_mismatch(c: &Certified, ctl: &Controller) -> Option<String> {
         );
     }
     if ctl.dwell_steps.map(u64::from) != c.dwell_steps {
+        let periods = |n: Option<u64>| match n {
+            None => "none".to_string(),
+            Some(n) => format!("{n} periods"),
+        };
         return differ(
             "the dwell time N",
-            format!("{:?}", ctl.dwell_steps),
-            format!("{:?}", c.dwell_steps),
+            periods(ctl.dwell_steps.map(u64::from)),
+            periods(c.dwell_steps),
         );
     }
     if ctl.problem != problem || ctl.steps.is_some() != (problem != Problem::Safety) {

@@ -377,7 +377,9 @@ fn simulate_says_when_the_requested_mode_is_not_allowed() {
 
 /// Ctrl-C while the artifacts are written (issue 14, 2nd section): the process exits with 130
 /// and leaves no temporary file; the final name holds nothing or the complete file, never a
-/// part. Interrupts at 12 moments spread over a whole run, measured first.
+/// part. Interrupts at 12 moments spread over a whole run, measured first. And (issue 27) the
+/// outputs of one command land together: over the previous run's files, either all are still
+/// the old ones or all are new.
 #[test]
 fn an_interrupt_leaves_no_temporary_file() {
     use std::process::{Command, Stdio};
@@ -409,6 +411,9 @@ fn an_interrupt_leaves_no_temporary_file() {
     for k in 1..=12u32 {
         let out = dir.join(format!("k{k}"));
         std::fs::create_dir_all(&out).unwrap();
+        for f in ["ctrl.csv", "ctrl.json"] {
+            std::fs::write(out.join(f), b"old").unwrap();
+        }
         let mut child = run(&out);
         std::thread::sleep(total * k / 12 - Duration::from_millis(5).min(total * k / 12));
         let _ = Command::new("kill")
@@ -419,6 +424,7 @@ fn an_interrupt_leaves_no_temporary_file() {
             assert_eq!(status.code(), Some(130), "interrupt {k}: {status:?}");
             interrupted += 1;
         }
+        let mut old = 0;
         for entry in std::fs::read_dir(&out).unwrap() {
             let name = entry.unwrap().file_name().into_string().unwrap();
             assert!(!name.ends_with(".tmp"), "interrupt {k}: left {name}");
@@ -427,8 +433,16 @@ fn an_interrupt_leaves_no_temporary_file() {
                 .position(|f| *f == name)
                 .unwrap();
             let len = std::fs::metadata(out.join(&name)).unwrap().len();
-            assert_eq!(len, sizes[i], "interrupt {k}: {name} is partial");
+            if len == 3 {
+                old += 1;
+            } else {
+                assert_eq!(len, sizes[i], "interrupt {k}: {name} is partial");
+            }
         }
+        assert!(
+            old == 0 || old == 2,
+            "interrupt {k}: one old file beside a new one"
+        );
     }
     assert!(
         interrupted >= 6,
@@ -745,4 +759,185 @@ fn the_150_variable_spec_is_checked_and_built_at_its_real_size() {
         std::fs::read(implicit).unwrap(),
         std::fs::read(stored).unwrap()
     );
+}
+
+/// Issue 27, data loss: an output that is an input (by any name, through a link, or as a
+/// companion file), two outputs that are one file, and an output whose directory is missing
+/// are refused before the work, exit 1, with the inputs untouched and nothing written; a file
+/// replaced keeps its permissions; the summary names the files written; several outputs land
+/// together or not at all.
+#[test]
+fn outputs_never_overwrite_inputs_and_land_together() {
+    let dir = common::temp_dir("outputs27");
+    let spec = dir.join("s.sw");
+    let text = common::spec("boost_coarse.sw");
+    std::fs::write(&spec, &text).unwrap();
+    let p = |n: &str| dir.join(n).display().to_string();
+    let s = spec.display().to_string();
+    let refused = |args: &[&str], what: &str| {
+        let (code, _, err) = common::swc(args);
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(err.contains(what), "{args:?}: {err}");
+        assert_eq!(std::fs::read_to_string(&spec).unwrap(), text, "{args:?}");
+    };
+    for format in ["json", "bin", "csv", "scots", "tree.json"] {
+        refused(
+            &["synth", &s, "-o", &s, "--format", format],
+            "it is the input",
+        );
+    }
+    std::os::unix::fs::symlink(&spec, dir.join("link.bin")).unwrap();
+    refused(&["synth", &s, "-o", &p("link.bin")], "it is the input");
+    refused(
+        &["synth", &s, "-o", &p("./s.sw"), "--format", "csv"],
+        "it is the input",
+    );
+    // A spec named like the header of a C output.
+    let header = dir.join("spec.h");
+    std::fs::write(&header, &text).unwrap();
+    let (code, _, err) = common::swc(&["synth", &p("spec.h"), "-o", &p("spec.c")]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("written for"), "{err}");
+    assert_eq!(std::fs::read_to_string(&header).unwrap(), text);
+    assert!(!dir.join("spec.c").exists());
+    // simulate -o onto its spec or its controller; plot -o onto its controller.
+    let (code, _, err) = common::swc(&["synth", &s, "-o", &p("c.bin")]);
+    assert_eq!(code, 0, "{err}");
+    let ctrl = std::fs::read(dir.join("c.bin")).unwrap();
+    for target in [s.clone(), p("c.bin")] {
+        let (code, _, err) = common::swc(&[
+            "simulate",
+            &s,
+            &p("c.bin"),
+            "--from",
+            "1.3,5.6",
+            "--steps",
+            "2",
+            "-o",
+            &target,
+        ]);
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains("it is the input"), "{err}");
+    }
+    let (code, _, err) = common::swc(&["plot", &p("c.bin"), "-o", &p("c.bin")]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(std::fs::read(dir.join("c.bin")).unwrap(), ctrl);
+    assert_eq!(std::fs::read_to_string(&spec).unwrap(), text);
+    // Two outputs that are one file.
+    refused(
+        &["synth", &s, "-o", &p("a.json"), "-o", &p("./a.json")],
+        "same file",
+    );
+    // A missing directory, also after an output that could be written: nothing is written.
+    refused(
+        &["synth", &s, "-o", "/nonexistent/d/x.bin"],
+        "/nonexistent/d",
+    );
+    refused(
+        &[
+            "synth",
+            &s,
+            "-o",
+            &p("first.bin"),
+            "-o",
+            "/nonexistent/x.json",
+        ],
+        "/nonexistent",
+    );
+    assert!(!dir.join("first.bin").exists());
+    // A file replaced keeps its mode.
+    use std::os::unix::fs::PermissionsExt;
+    let kept = dir.join("kept.bin");
+    std::fs::write(&kept, b"old").unwrap();
+    std::fs::set_permissions(&kept, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let (code, _, err) = common::swc(&["synth", &s, "-o", &p("kept.bin")]);
+    assert_eq!(code, 0, "{err}");
+    let mode = std::fs::metadata(&kept).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o600);
+    // The summary names what was written.
+    let (code, out, err) = common::swc(&["synth", &s, "--format", "c", "-o", &p("named.json")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("named.h") && out.contains("named.c"), "{out}");
+    assert!(
+        !out.contains("named.json") && !dir.join("named.json").exists(),
+        "{out}"
+    );
+    // No temporary file is left anywhere.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 27: several outputs of one command land together (`emit::all_or_none`, which `synth`
+/// writes its outputs in): when the batch's body fails no target changes and no temporary file
+/// is left; inside it no target changes; when it succeeds every target is in place.
+#[test]
+fn a_failed_batch_leaves_the_previous_files() {
+    let dir = common::temp_dir("batch27");
+    let a = dir.join("a.txt");
+    let b = dir.join("b.txt");
+    std::fs::write(&a, b"old a").unwrap();
+    let r: Result<(), String> = swc::emit::all_or_none(|| {
+        swc::emit::write_atomic(&a, b"new a").map_err(|e| e.to_string())?;
+        swc::emit::write_atomic(&b, b"new b").map_err(|e| e.to_string())?;
+        Err("the third output failed".into())
+    });
+    assert!(r.is_err());
+    assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+    assert!(!b.exists());
+    let r: Result<(), String> = swc::emit::all_or_none(|| {
+        swc::emit::write_atomic(&a, b"new a").map_err(|e| e.to_string())?;
+        // Not yet in place inside the batch.
+        assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+        swc::emit::write_atomic(&b, b"new b").map_err(|e| e.to_string())
+    });
+    assert!(r.is_ok());
+    assert_eq!(std::fs::read(&a).unwrap(), b"new a");
+    assert_eq!(std::fs::read(&b).unwrap(), b"new b");
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Issue 27: a CRC-valid controller (ctrl.bin and tree file) with a subnormal spacing,
+/// 5·10⁻³²⁴, is drawn or refused with a message, never a panic (it was "capacity overflow" in
+/// the tick layout, exit 101; the tick function itself is tested at the float limits in
+/// `emit::plot`).
+#[test]
+fn a_subnormal_spacing_is_no_panic_in_plot() {
+    let dir = common::temp_dir("subnormal27");
+    let spec = dir.join("s.sw");
+    std::fs::write(&spec, common::spec("boost_coarse.sw")).unwrap();
+    let p = |n: &str| dir.join(n).display().to_string();
+    let (code, _, err) = common::swc(&[
+        "synth",
+        &p("s.sw"),
+        "-o",
+        &p("c.bin"),
+        "-o",
+        &p("c.tree.json"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut ctl = swc::emit::bin::decode(&std::fs::read(dir.join("c.bin")).unwrap()).unwrap();
+    ctl.spacing = 5e-324;
+    std::fs::write(dir.join("tiny.bin"), swc::emit::bin::encode(&ctl)).unwrap();
+    let mut tree: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("c.tree.json")).unwrap()).unwrap();
+    tree["spacing"] = 5e-324.into();
+    std::fs::write(dir.join("tiny.tree.json"), tree.to_string()).unwrap();
+    for file in ["tiny.bin", "tiny.tree.json"] {
+        let (code, _, err) = common::swc(&["plot", &p(file), "-o", &p("tiny.png")]);
+        assert!(code == 0 || code == 1, "{file}: exit {code}: {err}");
+        assert!(!err.contains("panicked"), "{file}: {err}");
+        let (code, _, err) = common::swc(&["info", &p(file)]);
+        assert!(code == 0 || code == 1, "{file}: exit {code}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

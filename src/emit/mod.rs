@@ -3,6 +3,7 @@
 pub mod bin;
 pub mod c;
 pub mod dot;
+pub mod outputs;
 pub mod plot;
 pub mod scots;
 pub mod table;
@@ -73,12 +74,28 @@ pub fn write_atomic_with(
         }
     };
     let result = (|| {
+        // A file replaced keeps its permissions, and its owner where the process may set it
+        // (root may; others get ENOTSUP or EPERM, which leaves the owner as the process's).
+        if let Ok(old) = std::fs::metadata(&target) {
+            f.set_permissions(old.permissions())?;
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::MetadataExt;
+                let _ = std::os::unix::fs::fchown(&f, Some(old.uid()), Some(old.gid()));
+            }
+        }
         let mut w = std::io::BufWriter::with_capacity(1 << 16, &mut f);
         write(&mut w)?;
         w.flush()?;
         drop(w);
         f.sync_all()?;
         drop(f);
+        // Inside a batch the rename waits for the batch's commit (the temporary file stays
+        // pending until then).
+        if let Some(staged) = staging().as_mut() {
+            staged.push((tmp.clone(), target.clone()));
+            return Ok(());
+        }
         // Held across the rename, so that an interrupt's `remove_pending` runs before it (and
         // removes the temporary file) or after it (and finds it gone from the list).
         let mut list = pending();
@@ -88,7 +105,9 @@ pub fn write_atomic_with(
     })();
     match result {
         Ok(()) => {
-            sync_parent(&target);
+            if staging().is_none() {
+                sync_parent(&target);
+            }
             Ok(())
         }
         Err(e) => {
@@ -106,6 +125,61 @@ static PENDING: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::ne
 
 fn pending() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
     PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The (temporary file, target) pairs written inside the [`all_or_none`] running now, renamed
+/// when it ends well (`None`: no batch, each write renames its own file).
+static STAGING: std::sync::Mutex<Option<Vec<(std::path::PathBuf, std::path::PathBuf)>>> =
+    std::sync::Mutex::new(None);
+
+fn staging() -> std::sync::MutexGuard<'static, Option<Vec<(std::path::PathBuf, std::path::PathBuf)>>>
+{
+    STAGING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Runs `write`, whose [`write_atomic`]s all land together or not at all (issue 27): each
+/// writes its temporary file as usual, and only when `write` returns `Ok` are they renamed to
+/// their targets, one after the other while the pending list is held, so that an interrupt
+/// (the CLI's Ctrl-C handler, [`remove_pending`]) either removes every temporary file before
+/// the first rename or comes after the last. On an error every temporary file is removed and
+/// no target is touched. (A device or FIFO target is written through at once; it has no
+/// temporary file.) Not reentrant: batches run one at a time.
+pub fn all_or_none<T>(write: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+    *staging() = Some(Vec::new());
+    let result = write();
+    let staged = staging().take().unwrap_or_default();
+    let discard = |staged: &[(std::path::PathBuf, std::path::PathBuf)]| {
+        let mut list = pending();
+        for (tmp, _) in staged {
+            let _ = std::fs::remove_file(tmp);
+            list.retain(|p| p != tmp);
+        }
+    };
+    let value = match result {
+        Ok(v) => v,
+        Err(e) => {
+            discard(&staged);
+            return Err(e);
+        }
+    };
+    let mut list = pending();
+    for (k, (tmp, target)) in staged.iter().enumerate() {
+        if let Err(e) = std::fs::rename(tmp, target) {
+            // The ones before are in place already (a rename cannot be undone as one step);
+            // the rest are removed.
+            for (tmp, _) in &staged[k..] {
+                let _ = std::fs::remove_file(tmp);
+            }
+            list.retain(|p| !staged.iter().any(|(t, _)| t == p));
+            return Err(format!("cannot write `{}`: {e}", target.display()));
+        }
+        list.retain(|p| p != tmp);
+    }
+    drop(list);
+    for (_, target) in &staged {
+        sync_parent(target);
+    }
+    Ok(value)
 }
 
 /// Removes every temporary file a [`write_atomic`] in progress has created (for a signal

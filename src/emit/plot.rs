@@ -916,9 +916,17 @@ fn ticks(lo: f64, hi: f64, want: usize) -> (Vec<f64>, usize) {
         .find(|(s, _)| *s >= raw * 0.8)
         .unwrap_or((10.0 * mag, 0));
     let decimals = ((-step.log10()).ceil().max(0.0) as usize + extra).min(12);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    let v = (first..=last).map(|k| k as f64 * step).collect();
+    let (first, last) = ((lo / step).ceil(), (hi / step).floor());
+    // A span near the float limits (a subnormal spacing of a CRC-valid but absurd file, issue
+    // 27) can give a step of 0 or ∞, or more ticks than fit: then the ends alone.
+    if !(step > 0.0 && step.is_finite() && first.is_finite() && last.is_finite())
+        || last - first > 10.0 * want as f64
+    {
+        return (vec![lo, hi], 3);
+    }
+    let v = (first as i64..=last as i64)
+        .map(|k| k as f64 * step)
+        .collect();
     (v, decimals)
 }
 
@@ -1487,6 +1495,20 @@ mod tests {
             }
         }
         assert_eq!(back, raster);
+    }
+
+    #[test]
+    fn ticks_near_the_float_limits_are_the_ends() {
+        for (lo, hi) in [
+            (0.0, 5e-324),
+            (5e-324, 1e-323),
+            (0.0, 1e-320),
+            (-1e308, 1e308),
+            (1e300, 1.0000001e300),
+        ] {
+            let (t, _) = super::ticks(lo, hi, 5);
+            assert!(!t.is_empty() && t.len() <= 51, "{lo} {hi}: {t:?}");
+        }
     }
 
     #[test]
