@@ -941,3 +941,41 @@ fn a_subnormal_spacing_is_no_panic_in_plot() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 27: a term whose derivative folds to 0 but which is undefined somewhere in the region
+/// is not folded away by the constant-Jacobian rule: the mode stays nonlinear and the region
+/// check refuses it, pointing at the term; a total term (`0*x`, `0*exp(x)`) still folds.
+#[test]
+fn the_constant_jacobian_rule_does_not_hide_undefined_terms() {
+    let dir = common::temp_dir("fold27");
+    let spec = dir.join("c.sw");
+    for (rhs, accepted) in [
+        ("-x + 0*sqrt(x)", false),
+        ("-x + 0*x^0.5", false),
+        ("-x + 0*tan(10*x)", false),
+        ("-x + 0*(1/(x - 0.3))", false),
+        ("-x + 0*(1/x)", false),
+        ("-x + 0*sqrt(x - 5)", false),
+        ("-x + 0*x", true),
+        ("-x + 0*exp(x)", true),
+    ] {
+        std::fs::write(
+            &spec,
+            format!(
+                "system t\nstate x\nmode 1 {{ der x = {rhs} }}\n\
+                 lyapunov common quadratic {{ M = [[1]] }}\nsampling 0.1\n\
+                 precision eta = 0.01\ndomain [-1, 1]\n"
+            ),
+        )
+        .unwrap();
+        let (code, out, err) = common::swc(&["check", &spec.display().to_string()]);
+        if accepted {
+            assert_eq!(code, 0, "{rhs}: {err}");
+            assert!(out.contains("1 affine mode"), "{rhs}: {out}");
+        } else {
+            assert_eq!(code, 1, "{rhs}: {out}");
+            assert!(err.contains("swc::mode::undefined_in_region"), "{rhs}: {err}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

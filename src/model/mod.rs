@@ -139,11 +139,23 @@ impl BoxSet {
     }
 }
 
+/// Where a right-hand side must be defined for its constant Jacobian to be folded into `A x + b`:
+/// every coordinate within ±10¹⁵⁰, far beyond any domain a spec can give a lattice for.
+const FOLD_REACH: f64 = 1e150;
+
 /// `A x + b` for right-hand sides whose Jacobian is constant (a mode is affine exactly then):
 /// A the Jacobian, b = f(0), both only when their enclosures are single floats (exact), and f
-/// defined at 0. Otherwise `None`, and the mode stays nonlinear.
+/// defined everywhere within ±[`FOLD_REACH`] — proven by one interval evaluation over that
+/// box, so that a term whose derivative folds to 0 but which is undefined somewhere (`0*sqrt(x)`,
+/// `0*(1/(x - 0.3))`, `0*tan(10*x)`, issue 27) is not folded away; such a mode stays nonlinear,
+/// and the region check reports where it is undefined. Otherwise `None`, and the mode stays
+/// nonlinear.
 fn constant_jacobian(rhs: &[Expr]) -> Option<(DMatrix<f64>, DVector<f64>)> {
     let n = rhs.len();
+    let everywhere = vec![crate::interval::Interval::new(-FOLD_REACH, FOLD_REACH)?; n];
+    if rhs.iter().any(|f| f.eval_box(&everywhere).is_err()) {
+        return None;
+    }
     let jac = diff::Jacobian::of(rhs);
     let a = jac.constant()?;
     let zero = vec![crate::interval::Interval::ZERO; n];
