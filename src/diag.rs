@@ -174,6 +174,9 @@ pub enum Error {
         lambda_min: f64,
         resolution: Option<f64>,
     },
+    /// M has an entry so large (or so small) that its eigenvalues and the products xᵀMx
+    /// overflow or underflow in f64: a scale, not a property of V, so it is refused by name.
+    CertificateOutOfRange { at: Span, largest: f64 },
     /// A mode for which V does not decrease: κ_p ≤ 0 (eq. 2.2 fails).
     NotDecreasing {
         at: Span,
@@ -240,6 +243,10 @@ pub enum Error {
         at: Span,
         factor_epsilon: f64,
         flow_error: f64,
+        /// The largest |coordinate| of the domain, and its widest side: e grows with the
+        /// coordinates' magnitude (rounding), which a domain far from 0 makes large.
+        offset: f64,
+        width: f64,
     },
     /// ‖[A b]‖·τs so large that the flow over one period cannot be computed (or is meaningless
     /// in floating point).
@@ -702,6 +709,15 @@ impl Error {
                 vec![(*at, format!("its smallest eigenvalue is within ±{} of 0 (what f64 can resolve for entries this large): its sign cannot be proven", g(*r)))],
                 Some("V must be a norm with a provable α (eq. 2.1): rescale the state variables (or M) so that M's eigenvalues lie within about 10¹² of each other, or check that M is not singular".into()),
             ),
+            CertificateOutOfRange { at, largest } => d(
+                "swc::certificate::out_of_range",
+                format!(
+                    "M's largest entry is {}: its eigenvalues cannot be computed in double precision at this scale",
+                    g(*largest)
+                ),
+                vec![(*at, format!("max |M_ij| = {}, outside [10⁻¹⁵⁰, 10¹⁵⁰]", g(*largest)))],
+                Some("V = √((x−y)ᵀM(x−y)) and the theorems' conditions are unchanged when every M is divided by the same constant: divide M (every M[p]) by about its largest entry".into()),
+            ),
             NotDecreasing {
                 at,
                 certificate,
@@ -896,6 +912,8 @@ impl Error {
                 at,
                 factor_epsilon,
                 flow_error,
+                offset,
+                width,
             } => d(
                 "swc::value::not_positive",
                 format!(
@@ -904,7 +922,15 @@ impl Error {
                     g(*flow_error)
                 ),
                 vec![(*at, "this ε".into())],
-                Some(if *factor_epsilon > 0.0 && *factor_epsilon < *flow_error * 1e-3 {
+                Some(if *flow_error > *factor_epsilon && *offset > 1e3 * width.max(f64::MIN_POSITIVE) {
+                    format!(
+                        "e = {} is floating-point rounding at coordinates up to {}, where the domain is only {} wide: shift the state variables so that the domain lies near 0 (for example x − {} instead of x)",
+                        g(*flow_error),
+                        g(*offset),
+                        g(*width),
+                        g(*offset)
+                    )
+                } else if *factor_epsilon > 0.0 && *factor_epsilon < *flow_error * 1e-3 {
                     "the theorem's factor f is tiny (κ is small against 1/τs, e.g. a small claimed `kappa`, or μ close to its bound): raise κ, the dwell time or ε".into()
                 } else {
                     "ε is below the flow's numerical error: choose a larger ε".into()

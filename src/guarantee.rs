@@ -77,13 +77,14 @@ impl Guarantees {
 }
 
 pub fn guarantees(c: &Certified) -> Guarantees {
-    use crate::interval::{next_down, next_up};
+    use crate::interval::{add_down, add_up};
     let eps = c.epsilon;
-    // Outward rounding of the printed sets: inflated boxes rounded out, deflated ones in.
+    // Directed rounding of the sets: inflated boxes rounded out, deflated ones in (exact when
+    // the f64 sum is, so [−1, 1] deflated by 0.5 is [−0.5, 0.5], not one ulp inside it).
     let inflate = |(lo, hi): &(Vec<f64>, Vec<f64>), r: f64| {
         (
-            lo.iter().map(|x| next_down(x - r)).collect::<Vec<_>>(),
-            hi.iter().map(|x| next_up(x + r)).collect::<Vec<_>>(),
+            lo.iter().map(|x| add_down(*x, -r)).collect::<Vec<_>>(),
+            hi.iter().map(|x| add_up(*x, r)).collect::<Vec<_>>(),
         )
     };
     let deflate = |r: f64| -> Vec<Option<(Vec<f64>, Vec<f64>)>> {
@@ -91,8 +92,8 @@ pub fn guarantees(c: &Certified) -> Guarantees {
             .avoid
             .iter()
             .map(|b| {
-                let lo: Vec<f64> = b.lo.iter().map(|x| next_up(x + r)).collect();
-                let hi: Vec<f64> = b.hi.iter().map(|x| next_down(x - r)).collect();
+                let lo: Vec<f64> = b.lo.iter().map(|x| add_up(*x, r)).collect();
+                let hi: Vec<f64> = b.hi.iter().map(|x| add_down(*x, -r)).collect();
                 lo.iter().zip(&hi).all(|(l, h)| l <= h).then_some((lo, hi))
             })
             .collect()
@@ -121,9 +122,9 @@ pub fn guarantees(c: &Certified) -> Guarantees {
         stays_in: safe_boxes
             .iter()
             .zip(&deltas)
-            .map(|(b, d)| inflate(b, next_up(eps + d)))
+            .map(|(b, d)| inflate(b, add_up(eps, *d)))
             .collect(),
-        avoids: deflate(next_up(eps + excursion)),
+        avoids: deflate(add_up(eps, excursion)),
     };
     Guarantees {
         stays_in,

@@ -169,12 +169,14 @@ fn add_side(a: f64, b: f64, s: f64) -> Side {
     }
 }
 
-fn add_down(a: f64, b: f64) -> f64 {
+/// a + b rounded down: exact when the f64 sum is (error-free transformation), else one step.
+pub fn add_down(a: f64, b: f64) -> f64 {
     let s = a + b;
     down(s, add_side(a, b, s), a.is_finite() && b.is_finite())
 }
 
-fn add_up(a: f64, b: f64) -> f64 {
+/// a + b rounded up: exact when the f64 sum is, else one step.
+pub fn add_up(a: f64, b: f64) -> f64 {
     let s = a + b;
     up(s, add_side(a, b, s), a.is_finite() && b.is_finite())
 }

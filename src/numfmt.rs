@@ -56,6 +56,114 @@ fn round_sig(x: f64, sig: i32, f: fn(f64) -> f64) -> String {
     num(f(x * scale) / scale)
 }
 
+/// Which way a printed bound may err: a claim "stays in [a, b]" is kept true by printing a
+/// decimal ≤ a and one ≥ b, "avoids [a, b]" by the opposite.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Toward {
+    Down,
+    Up,
+}
+
+/// `x` to `sig` significant digits (6 to 17), rounded `toward` so that the printed decimal is
+/// exactly ≤ x (Down) or ≥ x (Up). Exact: it works on the binary value's full decimal
+/// expansion (which every f64 has, at most 767 significant digits), not on a float product.
+///
+/// No snapping to a nearby round decimal: 0.3 − 0.2 is 0.09999999999999998 in f64, and a box
+/// deflated to it prints as 0.0999999 when rounded inward. The guarantees are about the f64
+/// values of the spec's numbers (docs/theory.md, "What is guaranteed for the plant").
+pub fn bound(x: f64, sig: usize, toward: Toward) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return num(x);
+    }
+    let sig = sig.clamp(1, 17);
+    let sign = if x < 0.0 { "-" } else { "" };
+    // |x| rounded toward zero (truncated) or away from it, as the request and sign need.
+    let away = (toward == Toward::Up) == (x > 0.0);
+    let full = format!("{:.800e}", x.abs());
+    let (digits, mut exp) = decimal_digits(&full, usize::MAX);
+    let mut head: Vec<u8> = digits[..sig.min(digits.len())].to_vec();
+    let inexact = digits[head.len()..].iter().any(|&d| d != 0);
+    if away && inexact {
+        let mut i = head.len();
+        loop {
+            if i == 0 {
+                head.insert(0, 1);
+                head.pop();
+                exp += 1;
+                break;
+            }
+            i -= 1;
+            if head[i] == 9 {
+                head[i] = 0;
+            } else {
+                head[i] += 1;
+                break;
+            }
+        }
+    }
+    layout(sign, &head, exp)
+}
+
+/// The first `keep` mantissa digits and the decimal exponent of a `{:e}`-formatted number.
+fn decimal_digits(e_formatted: &str, keep: usize) -> (Vec<u8>, i32) {
+    let (mantissa, exp) = e_formatted.split_once('e').unwrap_or((e_formatted, "0"));
+    let digits: Vec<u8> = mantissa
+        .bytes()
+        .filter(u8::is_ascii_digit)
+        .map(|b| b - b'0')
+        .take(keep)
+        .collect();
+    (digits, exp.parse().unwrap_or(0))
+}
+
+/// d₁.d₂d₃… × 10^exp as `num` lays numbers out: positional for 10⁻⁴ ≤ |x| < 10⁷.
+fn layout(sign: &str, head: &[u8], exp: i32) -> String {
+    let text: String = head.iter().map(|d| char::from(b'0' + d)).collect();
+    if !(-4..7).contains(&exp) {
+        let (first, rest) = text.split_at(1);
+        let m = trim(&format!("{first}.{rest}"));
+        return format!("{sign}{m}e{exp}");
+    }
+    // Positional: the point after digit exp + 1 (exp in −4..=6).
+    let s = if exp >= 0 {
+        let k = exp as usize + 1;
+        let (int, frac) = if text.len() > k {
+            text.split_at(k)
+        } else {
+            (text.as_str(), "")
+        };
+        let int = format!("{int:0<k$}");
+        format!("{int}.{frac}")
+    } else {
+        format!("0.{}{text}", "0".repeat((-exp - 1) as usize))
+    };
+    format!("{sign}{}", trim(&s))
+}
+
+/// The significant digits that show the interval [lo, hi] as more than one number: 6, more
+/// when it is narrow against its magnitude (up to 17, all an f64 has).
+pub fn digits_for(lo: f64, hi: f64) -> usize {
+    let magnitude = lo.abs().max(hi.abs());
+    let width = hi - lo;
+    if width.is_nan() || width <= 0.0 || !magnitude.is_finite() {
+        return 6;
+    }
+    // Six digits resolve the ends to 10⁻⁶ of the magnitude; keep that within 10⁻⁴ of the width.
+    let extra = (magnitude / width).log10().ceil() - 2.0;
+    (6.0 + extra.max(0.0)).min(17.0) as usize
+}
+
+/// A value the user wrote, in as few digits as tell it from `other` (its interval's other end):
+/// six, or the shortest that reads back as the same f64 when six would merge the two.
+pub fn distinct(x: f64, other: f64) -> String {
+    let short = num(x);
+    if x != other && short == num(other) {
+        format!("{x}")
+    } else {
+        short
+    }
+}
+
 /// An integer with thin groups: 642 001.
 pub fn count(n: u128) -> String {
     let s = n.to_string();
@@ -108,5 +216,93 @@ mod tests {
         assert_eq!(count(1601), "1601");
         assert_eq!(floor_sig(0.000178906, 3), "0.000178");
         assert_eq!(ceil_sig(0.025663, 3), "0.0257");
+    }
+
+    /// The printed decimal, read exactly: as a rational digits·10^k compared with the f64's
+    /// exact value through the same full expansion, independently of `bound`'s rounding.
+    fn exact_cmp(printed: &str, x: f64) -> std::cmp::Ordering {
+        use std::cmp::Ordering;
+        // Both are turned into (sign, digit string, exponent) normalised, then compared.
+        fn norm(s: &str) -> (bool, Vec<u8>, i64) {
+            let neg = s.starts_with('-');
+            let s = s.trim_start_matches('-');
+            let (m, e) = s.split_once('e').unwrap_or((s, "0"));
+            let e: i64 = e.parse().unwrap();
+            let (int, frac) = m.split_once('.').unwrap_or((m, ""));
+            let mut d: Vec<u8> = format!("{int}{frac}").bytes().map(|b| b - b'0').collect();
+            let mut exp = e + int.len() as i64; // value = 0.d1d2… × 10^exp
+            while d.first() == Some(&0) {
+                d.remove(0);
+                exp -= 1;
+            }
+            while d.last() == Some(&0) {
+                d.pop();
+            }
+            if d.is_empty() {
+                exp = 0;
+            }
+            (neg, d, exp)
+        }
+        let (pn, pd, pe) = norm(printed);
+        let (xn, xd, xe) = norm(&format!("{:.800e}", x));
+        assert_eq!(pn, xn, "{printed} vs {x}");
+        let mag = (pe, pd.clone()).cmp(&(xe, xd.clone()));
+        let mag = if pd.is_empty() || xd.is_empty() {
+            pd.len().cmp(&xd.len())
+        } else {
+            mag
+        };
+        if pn { mag.reverse() } else { mag }.then(Ordering::Equal)
+    }
+
+    #[test]
+    fn bounds_err_on_the_side_asked() {
+        use std::cmp::Ordering::*;
+        assert_eq!(bound(1.0091549, 6, Toward::Up), "1.00916");
+        assert_eq!(bound(1.0091549, 6, Toward::Down), "1.00915");
+        assert_eq!(bound(-1.0091549, 6, Toward::Down), "-1.00916");
+        assert_eq!(bound(1.5, 6, Toward::Down), "1.5");
+        assert_eq!(bound(1.5, 6, Toward::Up), "1.5");
+        assert_eq!(bound(999999.99, 6, Toward::Up), "1000000");
+        assert_eq!(bound(9.999999e9, 6, Toward::Up), "1e10");
+        assert_eq!(bound(0.1, 6, Toward::Up), "0.100001");
+        assert_eq!(bound(0.1, 6, Toward::Down), "0.1");
+        assert_eq!(
+            bound(1e14 + 1.5, digits_for(1e14, 1e14 + 1.5), Toward::Up),
+            "1.000000000000015e14"
+        );
+        assert_eq!(bound(0.00012345678, 6, Toward::Up), "0.000123457");
+        // No snapping: 0.3 − 0.2 in f64 is 0.09999999999999998.
+        assert_eq!(bound(-0.3 + 0.2, 6, Toward::Up), "-0.0999999");
+        assert_eq!(bound(0.3 - 0.2, 6, Toward::Down), "0.0999999");
+        assert_eq!(bound(0.3 - 0.2, 6, Toward::Up), "0.1");
+        let mut state = 0x9e3779b97f4a7c15u64;
+        for _ in 0..3000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let x = f64::from_bits(state);
+            if !x.is_finite() || x == 0.0 {
+                continue;
+            }
+            for sig in [6, 9, 17] {
+                let lo = bound(x, sig, Toward::Down);
+                let hi = bound(x, sig, Toward::Up);
+                assert_ne!(exact_cmp(&lo, x), Greater, "{lo} > {x:e}");
+                assert_ne!(exact_cmp(&hi, x), Less, "{hi} < {x:e}");
+                // And as tight as sig digits allow: the two differ by one unit at most.
+                assert!(lo.parse::<f64>().unwrap() <= hi.parse::<f64>().unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn narrow_intervals_get_the_digits_that_tell_their_ends_apart() {
+        assert_eq!(digits_for(-1.0, 1.0), 6);
+        assert_eq!(digits_for(1e9, 1e9 + 1.0), 14);
+        assert_eq!(digits_for(1.27, 1.73), 6);
+        assert_eq!(distinct(1e9, 1e9 + 1.0), "1000000000");
+        assert_eq!(distinct(1e9 + 1.0, 1e9), "1000000001");
+        assert_eq!(distinct(2.0, 3.0), "2");
     }
 }

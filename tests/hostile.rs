@@ -974,7 +974,10 @@ fn the_constant_jacobian_rule_does_not_hide_undefined_terms() {
             assert!(out.contains("1 affine mode"), "{rhs}: {out}");
         } else {
             assert_eq!(code, 1, "{rhs}: {out}");
-            assert!(err.contains("swc::mode::undefined_in_region"), "{rhs}: {err}");
+            assert!(
+                err.contains("swc::mode::undefined_in_region"),
+                "{rhs}: {err}"
+            );
         }
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -235,19 +235,6 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     }
     let m_of = |p: usize| &certs[if common { 0 } else { p }].m;
 
-    // (2.2): κ_p > 0 for every affine mode.
-    let mut affine_kappas = vec![f64::NAN; system.modes.len()];
-    for (p, ab) in affine.iter().enumerate() {
-        if let Some((a, _)) = ab {
-            match decreasing(a, m_of(p), &system, p, cert_span) {
-                Ok(k) => affine_kappas[p] = k,
-                Err(e) => errors.push(e),
-            }
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
     let tau_s = system.sampling.value;
     // The matrix exponential (nalgebra's, and the enclosure's scaling) is meaningless, and
     // nalgebra's does not return, far beyond the double range of its scaling: refuse first.
@@ -269,7 +256,21 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         })
         .collect();
     if !scale_errors.is_empty() {
-        return Err(scale_errors);
+        errors.extend(scale_errors);
+        return Err(errors);
+    }
+    // (2.2): κ_p > 0 for every affine mode.
+    let mut affine_kappas = vec![f64::NAN; system.modes.len()];
+    for (p, ab) in affine.iter().enumerate() {
+        if let Some((a, _)) = ab {
+            match decreasing(a, m_of(p), &system, p, cert_span) {
+                Ok(k) => affine_kappas[p] = k,
+                Err(e) => errors.push(e),
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
     }
     let flows: Vec<Option<AffineFlow>> = affine
         .iter()
@@ -748,6 +749,14 @@ fn round_matrix(m: &DMatrix<f64>, digits: i32) -> DMatrix<f64> {
 fn positive_definite(m: &Matrix) -> Result<MatrixCertificate, Error> {
     let n = m.value.nrows();
     let scale = m.value.abs().max();
+    // Beyond this the eigen-decomposition and xᵀMx overflow (or underflow) in f64 and λmin
+    // comes back NaN; an all-zero M is left to the positive-definiteness check below.
+    if scale > 0.0 && !(1e-150..=1e150).contains(&scale) {
+        return Err(Error::CertificateOutOfRange {
+            at: m.span,
+            largest: scale,
+        });
+    }
     for i in 0..n {
         for j in i + 1..n {
             let (a, b) = (m.value[(i, j)], m.value[(j, i)]);
@@ -980,10 +989,15 @@ fn precision(
         (Some(eps), None) => {
             let eta = max_eta(eps.value);
             if !(eta > 0.0 && admissible(eta, eps.value)) {
+                let d = &system.domain;
                 return Err(vec![Error::EtaNotPositive {
                     at: eps.span,
                     factor_epsilon: (Interval::point(factor) * eps.value).lo(),
                     flow_error: e,
+                    offset: d.lo.iter().chain(&d.hi).fold(0.0, |a, v| a.max(v.abs())),
+                    width: (0..d.lo.len())
+                        .map(|i| d.hi[i] - d.lo[i])
+                        .fold(0.0, f64::max),
                 }]);
             }
             Ok((eta, eps.value))

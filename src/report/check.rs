@@ -1,11 +1,13 @@
 //! The `swc check` report: a text page a control engineer reads at a glance, and the same facts
 //! as JSON for machines (keys documented in docs/check-json.md).
 
-use super::{box_text, interval_box, matrix, problem_kind, target_promise, vector};
+use super::{
+    box_text, interval_box, inward_box, matrix, outward_box, problem_kind, target_promise, vector,
+};
 use crate::certify::{Certified, Theorem};
 use crate::guarantee::guarantees;
 use crate::lattice::IndexBox;
-use crate::numfmt::{bytes, count, num};
+use crate::numfmt::{Toward, bound, bytes, count, distinct, num};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
@@ -296,7 +298,11 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         .map(|i| {
             [
                 names[i].to_string(),
-                format!("[{}, {}]", num(s.domain.lo[i]), num(s.domain.hi[i])),
+                format!(
+                    "[{}, {}]",
+                    distinct(s.domain.lo[i], s.domain.hi[i]),
+                    distinct(s.domain.hi[i], s.domain.lo[i])
+                ),
                 format!("indices {}..{}", c.lattice.lo[i], c.lattice.hi[i]),
                 format!("{} points", count(shape[i] as u128)),
             ]
@@ -375,7 +381,7 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
     sets(&mut o, &g.stays_in, &g.avoids, "2ε");
     if let Some(r) = &g.reaches {
         for (lo, hi) in r {
-            let line = target_promise(s.problem).replace("{}", &interval_box(lo, hi));
+            let line = target_promise(s.problem).replace("{}", &outward_box(lo, hi));
             let _ = writeln!(o, "    {line}");
         }
     }
@@ -384,7 +390,7 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         let _ = writeln!(
             o,
             "  guaranteed at every time (the plant moves at most δ = {} within a period):",
-            num(b.excursion)
+            bound(b.excursion, 6, Toward::Up)
         );
         sets(&mut o, &b.stays_in, &b.avoids, "2(ε + δ)");
     } else {
@@ -405,12 +411,12 @@ fn sets(
     thin: &str,
 ) {
     for (lo, hi) in stays_in {
-        let _ = writeln!(o, "    stays in  {}", interval_box(lo, hi));
+        let _ = writeln!(o, "    stays in  {}", outward_box(lo, hi));
     }
     for a in avoids {
         match a {
             Some((lo, hi)) => {
-                let _ = writeln!(o, "    avoids    {}", interval_box(lo, hi));
+                let _ = writeln!(o, "    avoids    {}", inward_box(lo, hi));
             }
             None => {
                 let _ = writeln!(

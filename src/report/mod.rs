@@ -7,6 +7,7 @@ mod check;
 mod info;
 mod synth;
 
+use crate::numfmt::{Toward, bound, digits_for, distinct};
 pub use crate::numfmt::{bytes, ceil_sig, count, floor_sig, num};
 pub use check::{certificate_snippet, json, json_with, text, text_with};
 pub use info::info_text;
@@ -29,7 +30,29 @@ pub(crate) fn matrix(m: &nalgebra::DMatrix<f64>) -> String {
 pub(crate) fn interval_box(lo: &[f64], hi: &[f64]) -> String {
     lo.iter()
         .zip(hi)
-        .map(|(l, h)| format!("[{}, {}]", num(*l), num(*h)))
+        .map(|(l, h)| format!("[{}, {}]", distinct(*l, *h), distinct(*h, *l)))
+        .collect::<Vec<_>>()
+        .join(" × ")
+}
+
+/// A box the plant is promised to stay in (or reach), printed so the promise stays true:
+/// each lower end rounded down, each upper end up, with the digits a narrow side needs.
+pub(crate) fn outward_box(lo: &[f64], hi: &[f64]) -> String {
+    rounded_box(lo, hi, Toward::Down, Toward::Up)
+}
+
+/// A box the plant is promised to avoid, printed inside the proven one.
+pub(crate) fn inward_box(lo: &[f64], hi: &[f64]) -> String {
+    rounded_box(lo, hi, Toward::Up, Toward::Down)
+}
+
+fn rounded_box(lo: &[f64], hi: &[f64], low: Toward, high: Toward) -> String {
+    lo.iter()
+        .zip(hi)
+        .map(|(l, h)| {
+            let sig = digits_for(*l, *h);
+            format!("[{}, {}]", bound(*l, sig, low), bound(*h, sig, high))
+        })
         .collect::<Vec<_>>()
         .join(" × ")
 }
