@@ -1258,14 +1258,11 @@ pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: u
     let mut out = String::new();
     for e in errors.iter().take(MAX_RENDERED) {
         let diag = e.describe();
-        // A label on a very long line is shown as a position, not a snippet (miette lays a line
-        // out whole, and panics past 65 535 columns).
-        if let Some(&(span, _)) = diag
-            .labels
-            .iter()
-            .find(|(span, _)| line_length(source, span.start) > MAX_SNIPPET_LINE)
-        {
-            out.push_str(&plain(&diag, name, source, span));
+        // A snippet with a very long line is shown as positions instead (miette lays a line
+        // out whole, and panics past 65 535 columns): the snippet holds every line from the
+        // first label's to the last one's, and one line of context on each side.
+        if let Some((span, longest)) = long_line_in_snippet(&diag, source) {
+            out.push_str(&plain(&diag, name, source, span, longest));
             continue;
         }
         let bound = Bound {
@@ -1297,6 +1294,39 @@ pub const MAX_RENDERED: usize = 50;
 /// Longer lines are not shown as a snippet.
 const MAX_SNIPPET_LINE: usize = 400;
 
+/// The first label's span, and the longest line's length, when the snippet miette would draw for `diag` has a line longer than
+/// [`MAX_SNIPPET_LINE`]: the lines from the first label to the last, with one line of context
+/// on each side.
+fn long_line_in_snippet(diag: &Diagnostic, source: &str) -> Option<(Span, usize)> {
+    let first = diag.labels.first()?.0;
+    let b = source.as_bytes();
+    let clamp = |o: u32| (o as usize).min(b.len());
+    let lo = diag.labels.iter().map(|(s, _)| clamp(s.start)).min()?;
+    let hi = diag.labels.iter().map(|(s, _)| clamp(s.end)).max()?;
+    // Back to the start of the line before `lo`, on to the end of the line after `hi`.
+    let mut start = b[..lo].iter().rposition(|&c| c == b'\n').unwrap_or(0);
+    start = b[..start]
+        .iter()
+        .rposition(|&c| c == b'\n')
+        .map_or(0, |p| p + 1);
+    let mut end = b[hi..]
+        .iter()
+        .position(|&c| c == b'\n')
+        .map_or(b.len(), |p| hi + p);
+    if end < b.len() {
+        end = b[end + 1..]
+            .iter()
+            .position(|&c| c == b'\n')
+            .map_or(b.len(), |p| end + 1 + p);
+    }
+    let longest = b[start..end]
+        .split(|&c| c == b'\n')
+        .map(<[u8]>::len)
+        .max()
+        .unwrap_or(0);
+    (longest > MAX_SNIPPET_LINE).then_some((first, longest))
+}
+
 /// The length in bytes of the line containing byte `offset`.
 fn line_length(source: &str, offset: u32) -> usize {
     let b = source.as_bytes();
@@ -1313,13 +1343,17 @@ fn line_length(source: &str, offset: u32) -> usize {
 }
 
 /// A diagnostic without a source snippet: code, message, position, labels, help.
-fn plain(diag: &Diagnostic, name: &str, source: &str, at: Span) -> String {
+fn plain(diag: &Diagnostic, name: &str, source: &str, at: Span, longest: usize) -> String {
     let (line, column) = line_col(source, at.start);
+    let own = line_length(source, at.start);
+    let why = if own == longest {
+        format!("a line of {own} bytes, not shown")
+    } else {
+        format!("its snippet would show a line of {longest} bytes: not shown")
+    };
     let mut o = format!(
-        "{}\n\n  × {}\n  at {name}:{line}:{column} (a line of {} bytes, not shown)\n",
-        diag.code,
-        diag.message,
-        line_length(source, at.start)
+        "{}\n\n  × {}\n  at {name}:{line}:{column} ({why})\n",
+        diag.code, diag.message
     );
     for (span, label) in &diag.labels {
         let (l, c) = line_col(source, span.start);

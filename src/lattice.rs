@@ -194,7 +194,21 @@ pub fn index_at_or_below(x: f64, h: f64) -> Option<i64> {
 /// sum of nonnegative terms in any order is at least its part minus a relative n·u, so every
 /// point within `radius` (the caller's exact test, in its own order) is visited. Each axis
 /// ranges one index beyond ⌊(c − radius)/h⌋ … ⌈(c + radius)/h⌉.
-pub fn for_each_candidate(center: &[f64], h: f64, radius: f64, mut f: impl FnMut(&[i64])) {
+pub fn for_each_candidate(center: &[f64], h: f64, radius: f64, f: impl FnMut(&[i64])) {
+    for_each_candidate_in(center, h, radius, None, f)
+}
+
+/// [`for_each_candidate`] restricted to the index box `within` = (lowest index, points) per
+/// axis: the same candidates that lie in the box, in the same order, at a cost bounded by the
+/// lattice's real neighbours (a one-point 28-D lattice visits one candidate, not the ~10⁹ of
+/// the ball around it that lie outside).
+pub fn for_each_candidate_in(
+    center: &[f64],
+    h: f64,
+    radius: f64,
+    within: Option<(&[i64], &[u64])>,
+    mut f: impl FnMut(&[i64]),
+) {
     let n = center.len();
     if n == 0
         || radius.is_nan()
@@ -205,7 +219,7 @@ pub fn for_each_candidate(center: &[f64], h: f64, radius: f64, mut f: impl FnMut
     {
         return;
     }
-    let ranges: Vec<(i64, i64)> = center
+    let mut ranges: Vec<(i64, i64)> = center
         .iter()
         .map(|c| {
             (
@@ -214,6 +228,15 @@ pub fn for_each_candidate(center: &[f64], h: f64, radius: f64, mut f: impl FnMut
             )
         })
         .collect();
+    if let Some((lo, shape)) = within {
+        for (j, r) in ranges.iter_mut().enumerate() {
+            let last = lo[j].saturating_add(shape[j].min(i64::MAX as u64) as i64 - 1);
+            *r = (r.0.max(lo[j]), r.1.min(last));
+            if r.0 > r.1 {
+                return;
+            }
+        }
+    }
     let mut walk = Walk {
         center,
         h,
@@ -383,6 +406,57 @@ mod tests {
             }
         }
     }
+
+    /// Restricted to an index box, the walk visits exactly the unrestricted candidates that lie
+    /// in it, in the same order; and a one-point 28-D box costs one visit (issue 27: verify
+    /// scanned the ~10⁹ candidates of the ball around it, 36 s).
+    #[test]
+    fn candidates_within_a_box_are_those_of_the_ball_in_it() {
+        let mut seed = 777u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in 1..=5usize {
+            for _ in 0..40 {
+                let h = 0.1 + next();
+                let radius = h * (n as f64).sqrt() / 2.0 * (0.5 + 2.0 * next());
+                let center: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 4.0).collect();
+                let lo: Vec<i64> = (0..n).map(|_| (next() * 8.0) as i64 - 6).collect();
+                let shape: Vec<u64> = (0..n).map(|_| 1 + (next() * 6.0) as u64).collect();
+                let inside =
+                    |k: &[i64]| (0..n).all(|j| k[j] >= lo[j] && k[j] < lo[j] + shape[j] as i64);
+                let mut all = Vec::new();
+                for_each_candidate(&center, h, radius, |k| {
+                    if inside(k) {
+                        all.push(k.to_vec())
+                    }
+                });
+                let mut clipped = Vec::new();
+                for_each_candidate_in(&center, h, radius, Some((&lo, &shape)), |k| {
+                    clipped.push(k.to_vec())
+                });
+                assert_eq!(
+                    clipped, all,
+                    "n={n} center {center:?} lo {lo:?} shape {shape:?}"
+                );
+            }
+        }
+        let n = 28;
+        let (h, eta) = (2.0 * 0.05 / (n as f64).sqrt(), 0.05);
+        let mut visits = 0;
+        for_each_candidate_in(
+            &vec![0.0; n],
+            h,
+            eta,
+            Some((&vec![0; n], &vec![1; n])),
+            |_| visits += 1,
+        );
+        assert_eq!(visits, 1);
+    }
+
     use crate::diag::Span;
 
     fn boxed(lo: &[f64], hi: &[f64]) -> BoxSet {

@@ -474,7 +474,8 @@ fn closed_loop(
             .collect();
         // The candidates within η of the post, pruned per axis (in 16-D a box scan is 4¹⁶), in
         // the box's odometer order, so the nearest is the one the box scan found.
-        crate::lattice::for_each_candidate(&post, h, c.eta, |cand| {
+        let within = Some((ctl.lo.as_slice(), ctl.shape.as_slice()));
+        crate::lattice::for_each_candidate_in(&post, h, c.eta, within, |cand| {
             if (0..n).any(|j| cand[j] < ranges[j].0 || cand[j] > ranges[j].1) {
                 return;
             }

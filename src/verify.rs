@@ -282,9 +282,11 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                     report.actions_checked += 1;
                     let post = c.modes[flow_mode].post(x.as_slice());
                     // The lattice points within η + tol of the post (pruned per axis: as many
-                    // candidates as the ball holds, not a box around it).
+                    // candidates as the ball holds, not a box around it; only those of the
+                    // lattice, the others are not states).
                     let (mut any, mut all, mut any_inside) = (false, true, false);
-                    crate::lattice::for_each_candidate(&post, h, c.eta + tol, |cand| {
+                    let within = Some((ctl.lo.as_slice(), ctl.shape.as_slice()));
+                    crate::lattice::for_each_candidate_in(&post, h, c.eta + tol, within, |cand| {
                         let d = (0..n)
                             .map(|j| (post[j] - cand[j] as f64 * h).powi(2))
                             .sum::<f64>()

@@ -662,10 +662,17 @@ fn high_dimensional_in(n: usize, domain: &dyn Fn(usize) -> String) -> String {
 
 /// `verify` in 8-D and `simulate` in 16-D finish in moments (issue 14, 1st section: their
 /// box scans of ~9ⁿ cells did not finish in a minute); the successors are walked within the
-/// η-ball (`lattice::for_each_candidate`).
+/// η-ball (`lattice::for_each_candidate`), and only its points in the lattice (issue 27: a
+/// one-point 28-D lattice took 36 s to verify and 11.7 s per simulated step, walking the
+/// ~10⁹ points of the ball outside it).
 #[test]
 fn verify_and_simulate_in_high_dimension_are_quick() {
-    for (n, d, what) in [(8, 0.3, "verify"), (16, 0.1, "simulate")] {
+    for (n, d, what) in [
+        (8, 0.3, "verify"),
+        (16, 0.1, "simulate"),
+        (28, 0.001, "verify"),
+        (28, 0.001, "simulate"),
+    ] {
         let spec = temp(&format!("hd{n}.sw"));
         std::fs::write(&spec, high_dimensional(n, d)).unwrap();
         let (spec, bin) = (spec.to_str().unwrap(), temp(&format!("hd{n}.bin")));
@@ -981,4 +988,39 @@ fn the_constant_jacobian_rule_does_not_hide_undefined_terms() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A snippet that would show a very long line (between or beside the labels, not only under
+/// one) is given as positions (issue 27: a 28 KB `der` line between a mode and its metric was
+/// printed whole, once per diagnostic).
+#[test]
+fn a_long_line_inside_a_snippet_is_not_printed() {
+    // 12 groups of 50 terms: under the nesting limit, 10 KB on one line.
+    let terms: Vec<String> = (0..12)
+        .map(|g| {
+            let t: Vec<String> = (0..50)
+                .map(|k| format!("0*sin(x + {})", g * 50 + k))
+                .collect();
+            format!("({})", t.join(" + "))
+        })
+        .collect();
+    let spec = temp("long_between.sw");
+    std::fs::write(
+        &spec,
+        format!(
+            "system s\nstate x\nmode up {{\n  der x = 1 + x*x\n}}\nmode two {{\n  der x = -x + ({})\n}}\n\
+             lyapunov common quadratic {{ M = [[1]] }}\nsampling 0.1\nprecision epsilon = 0.5\n\
+             domain [-1, 1]\n",
+            terms.join(" + ")
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = swc(&["check", spec.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.len() < 4000, "{} bytes: {}", err.len(), &err[..2000]);
+    assert!(
+        err.contains("swc::certificate::not_contracting_region")
+            && err.contains("its snippet would show a line of"),
+        "{err}"
+    );
 }

@@ -280,7 +280,15 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
     // Nonlinear modes: κ_p and e depend on the region R, which depends on ε. With ε given
     // (or no nonlinear mode) one pass; with only η given, ε is guessed, R built for it, and
     // the guess accepted once the ε the theorem then needs is at most the guess (R covers it).
-    let mut epsilon_guess = system.precision.epsilon.map_or(0.0, |e| e.value);
+    // The first guess with η given is η itself: ε = (η + e)/f ≥ η (f = (1 − e^{−κτs})·α/γ < 1
+    // in eq. 4.1, and eq. 4.3 multiplies it by a factor ≤ 1), so nothing smaller
+    // can settle, and a guess of 0 left R no room for the integrator's error (e ≤ ε + margin
+    // failed at e = 2·10⁻⁶ for η = 0.022, reported as unproven).
+    let mut epsilon_guess = system
+        .precision
+        .epsilon
+        .or(system.precision.eta)
+        .map_or(0.0, |e| e.value);
     let mut attempt = 0;
     let derived = loop {
         let d = derive(

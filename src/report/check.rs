@@ -376,7 +376,12 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
     let _ = writeln!(
         o,
         "  guaranteed for the plant at every sampling instant t = k·τs (within ε = {} of the\n  symbolic state):",
-        num(c.epsilon)
+        // The user's ε as written; a derived one rounded up (the promise must stay true).
+        if s.precision.epsilon.is_some() {
+            num(c.epsilon)
+        } else {
+            bound(c.epsilon, 6, Toward::Up)
+        }
     );
     sets(&mut o, &g.stays_in, &g.avoids, "2ε");
     if let Some(r) = &g.reaches {
