@@ -62,7 +62,12 @@ pub enum Error {
     /// Brackets nested deeper than the parser allows.
     TooDeep { at: Span, limit: usize },
     /// An expression tree deeper than the limit without deep brackets: a long operator chain.
-    TooLongChain { at: Span, limit: usize },
+    /// `calls`: the function calls on its deepest path (nested calls, not a chain, when many).
+    TooLongChain {
+        at: Span,
+        limit: usize,
+        calls: usize,
+    },
 
     // ---- names and values -------------------------------------------------------------
     /// A name that is neither a constant, a state variable nor a built-in.
@@ -455,9 +460,17 @@ impl Error {
                 "swc::syntax::too_deep",
                 format!("brackets or operators nested more than {limit} deep"),
                 vec![(*at, "nesting exceeds the limit here".into())],
-                Some("split the expression with `const` definitions".into()),
+                Some("write the expression less deeply: a constant part can move into a `const` definition; a part that uses the state cannot (swc has no intermediate variables), so expand or simplify it".into()),
             ),
-            TooLongChain { at, limit } => d(
+            // Deep by nesting (sqrt(1 + sqrt(1 + …))) rather than by a chain of operators: the
+            // chain's advice (brackets) would only add levels.
+            TooLongChain { at, limit, calls } if *calls >= *limit / 8 => d(
+                "swc::syntax::too_deep",
+                format!("this expression is more than {limit} levels deep: {calls} nested function calls, each one level, and the operators inside them"),
+                vec![(*at, "this expression".into())],
+                Some("nest fewer calls: swc accepts at most 128 levels, and a function of the state cannot be split into `const` definitions (they hold constants only); simplify or expand the nested part".into()),
+            ),
+            TooLongChain { at, limit, .. } => d(
                 "swc::syntax::too_deep",
                 format!("this expression is more than {limit} operations deep: each operator of a chain like `a + b + c + …` is one level"),
                 vec![(*at, "this expression".into())],

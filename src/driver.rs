@@ -237,6 +237,31 @@ pub fn plan_or_refuse(c: &Certified, graph: Graph, budget: u128) -> Result<Plan,
     })
 }
 
+/// Refuses an `estimate` of bytes beyond the machine (whatever the budget; checked first: it
+/// names the machine, not the flag, as the limit) or beyond `max_memory`. `synth` before the
+/// work, and `check --max-memory`, which says so instead of accepting silently.
+pub fn within_budget(c: &Certified, estimate: u128, max_memory: u128) -> Result<(), Vec<Error>> {
+    if let Some(machine) = machine_memory() {
+        if estimate > machine && max_memory > machine {
+            return Err(vec![Error::MemoryMachine {
+                at: c.system.precision.span,
+                estimate,
+                machine,
+                states: c.symbolic_states,
+            }]);
+        }
+    }
+    if estimate > max_memory {
+        return Err(vec![Error::MemoryBudget {
+            at: c.system.precision.span,
+            estimate,
+            budget: max_memory,
+            states: c.symbolic_states,
+        }]);
+    }
+    Ok(())
+}
+
 /// Stages 1–5: check, refuse what will not fit in `max_memory` bytes, abstract, solve.
 /// `on_stage` is told when each stage starts (for progress display).
 pub fn synthesize(
@@ -278,26 +303,7 @@ pub fn synthesize_with(
     let plan = plan_or_refuse(&certified, graph, max_memory)?;
     // (The u32 limit on symbolic states is `check`'s: `certify::MAX_SYMBOLIC_STATES`.)
     let estimate = plan.estimate.saturating_add(artifacts(&certified));
-    // Beyond what the machine has, refused whatever the budget (checked first: it names the
-    // machine, not the flag, as the limit).
-    if let Some(machine) = machine_memory() {
-        if estimate > machine && max_memory > machine {
-            return Err(vec![Error::MemoryMachine {
-                at: certified.system.precision.span,
-                estimate,
-                machine,
-                states: certified.symbolic_states,
-            }]);
-        }
-    }
-    if estimate > max_memory {
-        return Err(vec![Error::MemoryBudget {
-            at: certified.system.precision.span,
-            estimate,
-            budget: max_memory,
-            states: certified.symbolic_states,
-        }]);
-    }
+    within_budget(&certified, estimate, max_memory)?;
     // The whole estimate asked for once, untouched, before the long work (a limit below it is
     // reported now, not midway); then every large buffer is allocated fallibly, and a refusal
     // abandons the work with this error (`memory::guard`).

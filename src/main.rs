@@ -49,6 +49,7 @@ enum Colour {
 enum Command {
     /// Check the theorem conditions, derive η/ε and report what will be built.
     Check {
+        /// The spec file (`.sw`, docs/language.md).
         spec: PathBuf,
         /// Print the report as JSON (docs/check-json.md).
         #[arg(long)]
@@ -60,12 +61,14 @@ enum Command {
         /// it applies.
         #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
         abstraction: GraphArg,
-        /// The memory budget `auto` chooses under (as `swc synth --max-memory`).
+        /// The memory budget `auto` chooses under (as `swc synth --max-memory`); a spec whose
+        /// abstraction and controller would not fit in it is refused, as synth refuses it.
         #[arg(long, value_parser = driver::parse_bytes)]
         max_memory: Option<u128>,
     },
     /// Build the abstraction, solve the game and write the controller.
     Synth {
+        /// The spec file (`.sw`, docs/language.md).
         spec: PathBuf,
         /// Output files (repeat `-o` for several); the format follows each extension: bin, json,
         /// csv, c (writes .c and .h), scots, dot, png, svg; decision trees: tree.json, tree.dot,
@@ -96,7 +99,9 @@ enum Command {
     /// Run the closed loop on the real dynamics with the tracking refinement, checking every
     /// guarantee at every sampling instant.
     Simulate {
+        /// The spec file (`.sw`, docs/language.md).
         spec: PathBuf,
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
         controller: PathBuf,
         /// Initial state, comma-separated (e.g. `--from 1.5,5.75`).
         #[arg(
@@ -124,7 +129,9 @@ enum Command {
     },
     /// Draw a controller map (PNG or SVG by extension), optionally with a trajectory.
     Plot {
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
         controller: PathBuf,
+        /// The picture to write: PNG or SVG, by its extension.
         #[arg(short, long)]
         output: PathBuf,
         /// A trajectory written by `swc simulate -o traj.csv`.
@@ -142,13 +149,23 @@ enum Command {
         at: Vec<String>,
     },
     /// Check a controller file against its spec, independently of the synthesis code.
-    Verify { spec: PathBuf, controller: PathBuf },
+    Verify {
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+    },
     /// Print the header and counts of a controller file.
-    Info { controller: PathBuf },
+    Info {
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+    },
     /// Print a stage's output, for debugging swc itself.
     Debug {
+        /// The stage whose output to print.
         #[arg(value_enum)]
         stage: Stage,
+        /// The spec file (`.sw`, docs/language.md).
         spec: PathBuf,
     },
 }
@@ -354,6 +371,13 @@ fn run(cli: Cli) -> ExitCode {
                     Ok(p) => p,
                     Err(errors) => return fail(&src, &errors, json),
                 };
+                // A budget asked for is checked as synth checks it (without the artifacts,
+                // which check does not know): not accepted silently.
+                if max_memory.is_some() {
+                    if let Err(errors) = driver::within_budget(&c, plan.estimate, budget) {
+                        return fail(&src, &errors, json);
+                    }
+                }
                 let text = if print_certificate {
                     report::certificate_snippet(&c)
                 } else if json {

@@ -1024,3 +1024,61 @@ fn a_long_line_inside_a_snippet_is_not_printed() {
         "{err}"
     );
 }
+
+/// `check --max-memory` refuses what synth would refuse, instead of accepting silently; a
+/// controller with no winning state says why that may be, per objective; every positional
+/// argument and option has help text (issue 27, messages).
+#[test]
+fn budgets_empty_controllers_and_help_say_something() {
+    let boost = format!("{}/specs/boost.sw", env!("CARGO_MANIFEST_DIR"));
+    let (code, _, err) = swc(&["check", &boost, "--max-memory", "1"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("swc::lattice::memory_budget"), "{err}");
+    let (code, _, err) = swc(&["check", &boost, "--max-memory", "1G"]);
+    assert_eq!(code, 0, "{err}");
+
+    let base = "system t\nstate x, y\nmode 1 { A = [[-1, 0], [0, -1]]; b = [0.5, 0] }\n\
+                mode 2 { A = [[-1, 0], [0, -1]]; b = [-0.5, 0] }\n\
+                lyapunov common quadratic { M = [[1, 0], [0, 1]] }\nsampling 0.5\n\
+                precision epsilon = 0.5\ndomain [-2, 2] x [-2, 2]\n";
+    for (objective, says) in [
+        ("stay", "no state reaches the target and stays in it"),
+        ("recur", "no state visits the target again and again"),
+    ] {
+        let spec = temp(&format!("empty_{objective}.sw"));
+        std::fs::write(&spec, format!("{base}{objective} [1.5, 2] x [1.5, 2]\n")).unwrap();
+        let bin = temp(&format!("empty_{objective}.bin"));
+        let (code, out, err) = swc(&["synth", spec.to_str().unwrap(), "-o", bin.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            out.contains("winning states    0 ") && out.contains(says),
+            "{out}"
+        );
+    }
+
+    for command in [
+        "check", "synth", "simulate", "plot", "verify", "info", "debug",
+    ] {
+        let (code, out, _) = swc(&[command, "--help"]);
+        assert_eq!(code, 0);
+        // An argument or option line has its help after two spaces (short layout) or on the
+        // next, deeper-indented line (long layout); clap prints the bare name otherwise.
+        let lines: Vec<&str> = out.lines().collect();
+        let indent = |l: &str| l.len() - l.trim_start().len();
+        for (i, line) in lines.iter().enumerate() {
+            let t = line.trim();
+            // ("- value: …" lines list an option's possible values.)
+            if !(t.starts_with('-') || t.starts_with('<')) || t.starts_with("- ") {
+                continue;
+            }
+            let same_line = t.contains("  ");
+            let next_line = lines
+                .get(i + 1)
+                .is_some_and(|n| !n.trim().is_empty() && indent(n) > indent(line));
+            assert!(
+                same_line || next_line,
+                "`swc {command} --help`: `{line}` has no help"
+            );
+        }
+    }
+}

@@ -86,6 +86,9 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
         100.0 * winning as f64 / states.max(1) as f64
     );
     breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    if winning == 0 {
+        let _ = writeln!(o, "  note              {}", nothing_winning(c.problem));
+    }
     if let Some(steps) = &c.steps {
         let max = steps
             .iter()
@@ -139,6 +142,25 @@ fn seconds(t: f64) -> String {
 }
 
 /// The JSON summary of `swc synth --json`: the keys of `check --json` and the synthesis ones.
+/// Why a controller with no winning state may be so, and what to change: the objective decides.
+pub fn nothing_winning(problem: crate::controller::Problem) -> &'static str {
+    use crate::controller::Problem::*;
+    match problem {
+        Safety => {
+            "no state can be kept in safe ∖ avoid: from every lattice point every mode leaves it (or the dwell time forbids the switch that would stay); widen the safe set, shorten the sampling period or the dwell time, or try `semantics choice`"
+        }
+        ReachAvoid => {
+            "no state reaches the target within safe ∖ avoid; widen the target (by more than 2η per axis it holds lattice points) or the safe set, or check that some mode's flow leads towards it"
+        }
+        ReachStay => {
+            "no state reaches the target and stays in it: no part of the target can be kept by the modes (its invariant part is empty); widen the target, or ask for `recur` (visit it again and again) or `reach` instead"
+        }
+        Recurrence => {
+            "no state visits the target again and again: from no target state do the modes come back to it within safe ∖ avoid; widen the target or the safe set, or ask for `reach` instead"
+        }
+    }
+}
+
 pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
     let c = &s.controller;
     let mut v = check::json(&s.certified);
@@ -148,6 +170,9 @@ pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
     v["graph_bytes"] = (s.graph_bytes as u64).into();
     v["abstraction"] = if s.implicit { "implicit" } else { "stored" }.into();
     v["winning_states"] = (c.winning_states() as u64).into();
+    if c.winning_states() == 0 {
+        v["note"] = nothing_winning(c.problem).into();
+    }
     v["allowed_modes"] = crate::synthesis::breakdown(c)
         .into_iter()
         .map(|(mask, k)| {

@@ -427,22 +427,30 @@ fn expr(p: Pair<Rule>) -> Result<Expr, Error> {
         .parse(p.into_inner())?;
     // Brackets are at most MAX_DEPTH deep here (`check_nesting`), so a deeper tree is a chain
     // of operators, which is named as such.
-    if depth(&e) > MAX_DEPTH {
+    let (levels, calls) = deepest(&e);
+    if levels > MAX_DEPTH {
         return Err(Error::TooLongChain {
             at: e.span,
             limit: MAX_DEPTH,
+            calls,
         });
     }
     Ok(e)
 }
 
-fn depth(e: &Expr) -> usize {
-    1 + match &e.kind {
-        ExprKind::Number(_) | ExprKind::Name(_) => 0,
-        ExprKind::Neg(a) => depth(a),
-        ExprKind::Binary(_, a, b) => depth(a).max(depth(b)),
-        ExprKind::Call(_, args) => args.iter().map(depth).max().unwrap_or(0),
-    }
+/// The depth of the expression tree, and the function calls on its deepest path (which say
+/// whether it is deep by a chain of operators or by nested calls: the advice differs).
+fn deepest(e: &Expr) -> (usize, usize) {
+    let (d, c) = match &e.kind {
+        ExprKind::Number(_) | ExprKind::Name(_) => (0, 0),
+        ExprKind::Neg(a) => deepest(a),
+        ExprKind::Binary(_, a, b) => deepest(a).max(deepest(b)),
+        ExprKind::Call(_, args) => {
+            let (d, c) = args.iter().map(deepest).max().unwrap_or((0, 0));
+            (d, c + 1)
+        }
+    };
+    (d + 1, c)
 }
 
 fn primary(p: Pair<Rule>) -> Result<Expr, Error> {
@@ -528,5 +536,11 @@ mod tests {
         assert!(matches!(parse(&src), Err(Error::TooLongChain { .. })));
         let src = format!("const a = 1{}", " + 1".repeat(127));
         assert!(parse(&src).is_ok());
+        // 70 nested `sqrt(1 + …)`: 70 brackets, 140 levels, deep by its calls, named so.
+        let src = format!("const a = {}1{}", "sqrt(1 + ".repeat(70), ")".repeat(70));
+        assert!(matches!(
+            parse(&src),
+            Err(Error::TooLongChain { calls: 70, .. })
+        ));
     }
 }
