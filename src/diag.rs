@@ -61,6 +61,12 @@ pub enum Error {
     },
     /// Brackets nested deeper than the parser allows.
     TooDeep { at: Span, limit: usize },
+    /// A system, state variable or mode name longer than the limit.
+    NameTooLong {
+        at: Span,
+        bytes: usize,
+        limit: usize,
+    },
     /// An expression tree deeper than the limit without deep brackets: a long operator chain.
     /// `calls`: the function calls on its deepest path (nested calls, not a chain, when many).
     TooLongChain {
@@ -352,6 +358,14 @@ pub enum Error {
         what: String,
     },
     /// The estimate exceeds the machine's RAM and swap, whatever `--max-memory` allows.
+    /// Beyond what the process's own limits leave it (ulimit -v, a cgroup), whatever the budget.
+    MemoryLimit {
+        at: Span,
+        estimate: u128,
+        room: u128,
+        which: &'static str,
+        states: u128,
+    },
     MemoryMachine {
         at: Span,
         estimate: u128,
@@ -456,6 +470,12 @@ impl Error {
                     Some("docs/language.md lists every statement with an example".into()),
                 )
             }
+            NameTooLong { at, bytes, limit } => d(
+                "swc::name::too_long",
+                format!("this name is {bytes} bytes long, more than the {limit} a name may have"),
+                vec![(*at, "this name".into())],
+                Some(format!("names go into every artifact (C strings, CSV headers, file names): use a name of at most {limit} characters")),
+            ),
             TooDeep { at, limit } => d(
                 "swc::syntax::too_deep",
                 format!("brackets or operators nested more than {limit} deep"),
@@ -1074,6 +1094,23 @@ impl Error {
                 vec![(*at, format!("every lattice point here (spacing {}) is outside `safe` or inside `avoid`", g(*spacing)))],
                 Some("move the target into the safe set and out of the avoid boxes (or shrink the avoid boxes)".into()),
             ),
+            MemoryLimit {
+                at,
+                estimate,
+                room,
+                which,
+                states,
+            } => d(
+                "swc::lattice::memory_limit",
+                format!(
+                    "the controller and the requested outputs would need about {} ({} symbolic states), more than {which} leaves this process ({})",
+                    crate::numfmt::bytes(*estimate),
+                    crate::numfmt::count(*states),
+                    crate::numfmt::bytes(*room)
+                ),
+                vec![(*at, "this precision sets the lattice".into())],
+                Some("choose a larger η (or ε) or a smaller domain, or run where the limit is higher; --max-memory cannot raise it".into()),
+            ),
             MemoryMachine {
                 at,
                 estimate,
@@ -1299,6 +1336,25 @@ pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: u
         ));
     }
     out
+}
+
+/// Text from a file, fit to quote in a message: control characters escaped (an ESC sequence
+/// or a NUL is never sent to the terminal) and at most 80 characters, the rest counted.
+pub fn excerpt(s: &str) -> String {
+    const SHOWN: usize = 80;
+    let mut o = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i == SHOWN {
+            o.push_str(&format!("… ({} bytes in all)", s.len()));
+            break;
+        }
+        if c.is_control() {
+            o.extend(c.escape_default());
+        } else {
+            o.push(c);
+        }
+    }
+    o
 }
 
 /// At most this many diagnostics are rendered; the rest are counted.

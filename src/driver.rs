@@ -251,6 +251,19 @@ pub fn within_budget(c: &Certified, estimate: u128, max_memory: u128) -> Result<
             }]);
         }
     }
+    // The process's own limits too (ulimit -v, a cgroup), whatever the budget: the allocator
+    // or the kernel would end the work midway.
+    if let Some((room, which)) = crate::memory::process_limit() {
+        if estimate > room && max_memory > room {
+            return Err(vec![Error::MemoryLimit {
+                at: c.system.precision.span,
+                estimate,
+                room,
+                which,
+                states: c.symbolic_states,
+            }]);
+        }
+    }
     if estimate > max_memory {
         return Err(vec![Error::MemoryBudget {
             at: c.system.precision.span,
@@ -437,9 +450,15 @@ fn meminfo(field: &str) -> Option<u128> {
     })
 }
 
-/// The default memory budget: half of the machine's RAM (4 GiB if it cannot be read).
+/// The default memory budget: half of the machine's RAM (4 GiB if it cannot be read), and at
+/// most 80 % of what the process's own limits leave it (`memory::process_limit`: ulimit -v, a
+/// cgroup), so that what the guards accept the allocator gives.
 pub fn default_memory_budget() -> u128 {
-    meminfo("MemTotal").map_or(4 << 30, |b| b / 2)
+    let ram = meminfo("MemTotal").map_or(4 << 30, |b| b / 2);
+    match crate::memory::process_limit() {
+        Some((room, _)) => ram.min(room / 5 * 4),
+        None => ram,
+    }
 }
 
 /// What the machine can hold at all: RAM and swap (`None` if it cannot be read). A budget

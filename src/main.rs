@@ -443,6 +443,14 @@ fn run(cli: Cli) -> ExitCode {
                 err_line!("error: {e}");
                 return ExitCode::from(1);
             }
+            for (o, f) in &outputs {
+                if matches!(f, swc::emit::Format::C | swc::emit::Format::TreeC) {
+                    if let Err(e) = swc::emit::outputs::c_include_ok(o) {
+                        err_line!("error: {e}");
+                        return ExitCode::from(1);
+                    }
+                }
+            }
             // What can be refused from the check alone is refused before the long work.
             if let Some((path, _)) = outputs.iter().find(|(_, f)| *f == swc::emit::Format::Dot) {
                 if let Ok(c) = driver::check(&src.text) {
@@ -1066,6 +1074,23 @@ fn plot(
                     return ExitCode::from(1);
                 }
             };
+            // What parsing will hold, against the budget (issue 27: a 999 MiB CSV aborted the
+            // process allocating 5 GiB): every line becomes a sample with two state vectors.
+            let lines = text.bytes().filter(|&b| b == b'\n').count() as u128 + 1;
+            let per_sample = std::mem::size_of::<swc::simulate::Sample>() as u128
+                + 2 * (8 * ctl.dimension() as u128 + 16);
+            let need = lines * per_sample + text.len() as u128;
+            let budget = driver::default_memory_budget();
+            if need > budget {
+                err_line!(
+                    "error: `{}` holds {} lines, about {} once read, more than the memory budget of {}: plot a shorter run (`swc simulate --steps`)",
+                    t.display(),
+                    report::count(lines),
+                    report::bytes(need),
+                    report::bytes(budget)
+                );
+                return ExitCode::from(1);
+            }
             match swc::simulate::parse_csv(&text, &ctl.state_names, &ctl.mode_names) {
                 Ok(s) => Some(s),
                 Err(e) => {
@@ -1097,18 +1122,28 @@ fn plot(
 
 /// Reads a controller file: ctrl.bin, or a tree file (the controller its trees define).
 fn load(path: &std::path::Path) -> Result<swc::controller::Controller, ExitCode> {
-    if swc::emit::is_tree_file(path) {
-        return swc::emit::read_tree_file(path)
+    let ctl = if swc::emit::is_tree_file(path) {
+        swc::emit::read_tree_file(path)
             .map(|l| l.controller)
             .map_err(|e| {
                 err_line!("error: {e}");
                 ExitCode::from(1)
-            });
+            })?
+    } else {
+        swc::emit::bin::read(path).map_err(|e| {
+            err_line!("error: cannot use `{}`: {e}", path.display());
+            ExitCode::from(1)
+        })?
+    };
+    // Its names are printed (headers, mismatches, maps): never a control character.
+    if let Some(why) = swc::emit::unprintable_name(&ctl) {
+        err_line!(
+            "error: `{}` is not a valid swc controller: {why}",
+            path.display()
+        );
+        return Err(ExitCode::from(1));
     }
-    swc::emit::bin::read(path).map_err(|e| {
-        err_line!("error: cannot use `{}`: {e}", path.display());
-        ExitCode::from(1)
-    })
+    Ok(ctl)
 }
 
 /// Reads a controller file and checks that it was synthesized from this spec (by hash).

@@ -102,6 +102,80 @@ pub fn zeroed<T: Copy + Default>(n: usize) -> Vec<T> {
     filled(n, T::default())
 }
 
+/// What this process may still allocate under its own limits, beside the machine's RAM: the
+/// address-space limit (`ulimit -v`, RLIMIT_AS) less what is mapped already, and the cgroup's
+/// memory limit (v2 `memory.max`, v1 `memory.limit_in_bytes`) less its usage; the smaller, and
+/// which limit it is. `None` when neither is set (or on a system without /proc). A budget above
+/// it would be refused by the allocator midway, or the process killed by the cgroup.
+pub fn process_limit() -> Option<(u128, &'static str)> {
+    let address_space = limits_field("Max address space").and_then(|limit| {
+        let mapped = status_field("VmSize").unwrap_or(0);
+        Some((
+            limit.checked_sub(mapped)?,
+            "the address-space limit (ulimit -v)",
+        ))
+    });
+    let cgroup = cgroup_headroom().map(|b| (b, "the cgroup's memory limit"));
+    match (address_space, cgroup) {
+        (Some(a), Some(c)) => Some(if a.0 <= c.0 { a } else { c }),
+        (a, c) => a.or(c),
+    }
+}
+
+/// The soft limit of a row of /proc/self/limits, in bytes (`None` if unlimited).
+fn limits_field(row: &str) -> Option<u128> {
+    let text = std::fs::read_to_string("/proc/self/limits").ok()?;
+    let line = text.lines().find(|l| l.starts_with(row))?;
+    line[row.len()..].split_whitespace().next()?.parse().ok()
+}
+
+/// A `kB` field of /proc/self/status, in bytes.
+fn status_field(field: &str) -> Option<u128> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with(field))?;
+    let kb: u128 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The cgroup memory limit less the usage, for this process's cgroup and its ancestors (the
+/// smallest), v2 or v1; `None` when no limit is set.
+fn cgroup_headroom() -> Option<u128> {
+    let groups = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let read = |p: &std::path::Path| -> Option<u128> {
+        std::fs::read_to_string(p).ok()?.trim().parse::<u128>().ok()
+    };
+    let mut best: Option<u128> = None;
+    for line in groups.lines() {
+        let mut parts = line.splitn(3, ':');
+        let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
+        let (root, limit_file, usage_file) = match controllers {
+            "" => ("/sys/fs/cgroup", "memory.max", "memory.current"),
+            c if c.split(',').any(|c| c == "memory") => (
+                "/sys/fs/cgroup/memory",
+                "memory.limit_in_bytes",
+                "memory.usage_in_bytes",
+            ),
+            _ => continue,
+        };
+        // The process's own group, then each ancestor up to the mount's root.
+        let mut dir = std::path::PathBuf::from(root).join(path.trim_start_matches('/'));
+        loop {
+            if let Some(limit) = read(&dir.join(limit_file)) {
+                // v1 writes "no limit" as a number near 2^63.
+                if limit < 1 << 60 {
+                    let used = read(&dir.join(usage_file)).unwrap_or(0);
+                    let room = limit.saturating_sub(used);
+                    best = Some(best.map_or(room, |b| b.min(room)));
+                }
+            }
+            if dir.as_os_str().len() <= root.len() || !dir.pop() {
+                break;
+            }
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -574,7 +574,8 @@ pub fn parse_csv(
         || cols[1..=n] != state_names.iter().map(String::as_str).collect::<Vec<_>>()[..]
     {
         return Err(format!(
-            "the trajectory's header `{header}` does not match this controller's states ({})",
+            "the trajectory's header `{}` does not match this controller's states ({})",
+            crate::diag::excerpt(header),
             state_names.join(", ")
         ));
     }
@@ -590,7 +591,13 @@ pub fn parse_csv(
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("line {}: `{s}` is not a finite number", k + 2))
+                .ok_or_else(|| {
+                    format!(
+                        "line {}: `{}` is not a finite number",
+                        k + 2,
+                        crate::diag::excerpt(s)
+                    )
+                })
         };
         let x = (1..=n).map(|i| num(f[i])).collect::<Result<Vec<_>, _>>()?;
         let q = if is_sample {
@@ -603,7 +610,13 @@ pub fn parse_csv(
         let mode = mode_names
             .iter()
             .position(|m| m == f[2 * n + 1])
-            .ok_or_else(|| format!("line {}: unknown mode `{}`", k + 2, f[2 * n + 1]))?;
+            .ok_or_else(|| {
+                format!(
+                    "line {}: unknown mode `{}`",
+                    k + 2,
+                    crate::diag::excerpt(f[2 * n + 1])
+                )
+            })?;
         out.push(Sample {
             k,
             x,

@@ -697,7 +697,7 @@ fn verify_and_simulate_in_high_dimension_are_quick() {
 
 /// A limit below the estimate that the machine would allow (issue 14, 1st section: allocation
 /// failure aborted the process): under `ulimit -v` of 2 GB, a 2.7 GiB run on the stored tables
-/// with `--max-memory 1T` ends in `swc::lattice::memory_refused`, exit 1, before any work and with nothing written.
+/// with `--max-memory 1T` ends in `swc::lattice::memory_limit`, exit 1, before any work and with nothing written.
 /// (A refusal midway, inside a parallel stage, is `memory`'s unit test.)
 #[test]
 fn a_limit_below_the_estimate_is_a_clear_error() {
@@ -721,8 +721,13 @@ fn a_limit_below_the_estimate_is_a_clear_error() {
         .expect("running sh");
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{err}");
-    assert!(err.contains("swc::lattice::memory_refused"), "{err}");
-    assert!(err.contains("estimated at 2.7 GiB"), "{err}");
+    // The limit is read from /proc (issue 27) and named; the allocator's refusal of the
+    // estimate (`swc::lattice::memory_refused`) is the fallback where it cannot be read.
+    assert!(
+        err.contains("swc::lattice::memory_limit") && err.contains("ulimit -v"),
+        "{err}"
+    );
+    assert!(err.contains("about 2.7 GiB"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
 }
@@ -1081,4 +1086,166 @@ fn budgets_empty_controllers_and_help_say_something() {
             );
         }
     }
+}
+
+/// Under `ulimit -v`, what the guards accept the allocator gives (issue 27: `simulate --steps
+/// 100000000` aborted at 5.4 GB under an 8 GB limit, `plot` of a large trajectory CSV aborted
+/// allocating 5 GiB): the limit is in the budget, and the rest is refused by name.
+#[test]
+fn the_address_space_limit_is_in_the_budget() {
+    let under_limit = |kb: u64, args: &[&str]| {
+        let run = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("ulimit -v {kb} && exec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_swc"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("running sh");
+        (
+            run.status.code(),
+            String::from_utf8_lossy(&run.stderr).into_owned(),
+        )
+    };
+    let bin = temp("limit.bin");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let b = bin.to_str().unwrap();
+    let (code, err) = under_limit(
+        2_000_000,
+        &[
+            "simulate",
+            "specs/boost_coarse.sw",
+            b,
+            "--from",
+            "1.4,5.7",
+            "--steps",
+            "100000000",
+        ],
+    );
+    // (Exit 2: the arguments ask for more than the budget, refused before the run.)
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("more than the budget") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    // A 300 MB trajectory (5 million lines) is more than a 1 GB address space can parse.
+    let csv = temp("long.csv");
+    {
+        use std::io::Write as _;
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&csv).unwrap());
+        writeln!(f, "t,i_l,v,q_i_l,q_v,mode,counter,distance,sample").unwrap();
+        for k in 0..5_000_000u32 {
+            writeln!(f, "{k},1.4,5.7,1.4,5.7,1,0,0.000000000001,1").unwrap();
+        }
+    }
+    let png = temp("long.png");
+    let (code, err) = under_limit(
+        1_000_000,
+        &[
+            "plot",
+            b,
+            "-o",
+            png.to_str().unwrap(),
+            "--trajectory",
+            csv.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("more than the memory budget"), "{err}");
+    assert!(!png.exists());
+    let _ = std::fs::remove_file(&csv);
+}
+
+/// Names and text from files reach the terminal escaped and short (issue 27): a controller file
+/// whose names carry ESC sequences, NUL or newlines is refused; a trajectory's 200 KB header is
+/// quoted in 80 characters; a C output whose header name `#include "…"` cannot hold, and a
+/// name longer than 255 bytes, are refused before the work.
+#[test]
+fn names_and_text_from_files_are_escaped_and_short() {
+    let good = temp("names.bin");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        good.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ctl = swc::emit::bin::read(&good).unwrap();
+    type Edit = fn(&mut swc::controller::Controller);
+    let edits: [(&str, Edit); 4] = [
+        ("U+001B", |c| {
+            c.mode_names[0] = "\u{1b}[2J\u{1b}[31mon".into()
+        }),
+        ("U+0000", |c| c.state_names[0] = "i\0l".into()),
+        ("U+000A", |c| c.system = "boost\nerror: fake".into()),
+        ("bytes long", |c| c.mode_names[1] = "m".repeat(300)),
+    ];
+    for (says, edit) in edits {
+        let mut bad = ctl.clone();
+        edit(&mut bad);
+        let path = temp("names_bad.bin");
+        swc::emit::bin::write(&bad, &path).unwrap();
+        let p = path.to_str().unwrap();
+        for args in [
+            vec!["info", p],
+            vec!["verify", "specs/boost_coarse.sw", p],
+            vec!["plot", p, "-o", "/tmp/never-written.png"],
+        ] {
+            let (code, out, err) = swc(&args);
+            assert_eq!(code, 1, "{args:?}: {err}");
+            assert!(err.contains(says), "{args:?}: {err}");
+            assert!(
+                !format!("{out}{err}").contains(['\u{1b}', '\0']),
+                "{args:?} printed a raw control character"
+            );
+        }
+    }
+    let csv = temp("header.csv");
+    std::fs::write(&csv, format!("t,{}\u{1b}[31m\n0,1\n", "x".repeat(200_000))).unwrap();
+    let png = temp("header.png");
+    let (code, _, err) = swc(&[
+        "plot",
+        good.to_str().unwrap(),
+        "-o",
+        png.to_str().unwrap(),
+        "--trajectory",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.len() < 1000 && err.contains("bytes in all"), "{err}");
+
+    for name in ["a\"b.c", "a\\b.c", "a\nb.c", "it's.c"] {
+        let out = temp(name);
+        let (code, _, err) = swc(&[
+            "synth",
+            "specs/boost_coarse.sw",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 1, "{name:?}: {err}");
+        assert!(err.contains("#include"), "{err}");
+        assert!(!out.with_extension("h").exists() && !out.exists());
+    }
+    let spec = temp("long_name.sw");
+    std::fs::write(
+        &spec,
+        format!(
+            "system s\nstate {}\nmode 1 {{ A = [[-1]] }}\nlyapunov common quadratic {{ M = [[1]] }}\n\
+             sampling 0.1\nprecision epsilon = 0.5\ndomain [-1, 1]\n",
+            "x".repeat(4096)
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = swc(&["check", spec.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("swc::name::too_long") && err.len() < 4000,
+        "{err}"
+    );
 }

@@ -526,16 +526,49 @@ pub struct Loaded {
 /// Reads a controller file of either kind, told apart by its first bytes (ctrl.bin's magic,
 /// or JSON's `{`); reads no more than a ctrl.bin header declares or [`tree::LIMIT`].
 pub fn read_controller(path: &std::path::Path) -> Result<Loaded, String> {
-    if is_tree_file(path) {
-        return read_tree_file(path);
+    let loaded = if is_tree_file(path) {
+        read_tree_file(path)?
+    } else {
+        let bytes = bin::read_declared(path)
+            .map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+        let controller = bin::decode(&bytes)
+            .map_err(|e| format!("`{}` is not a valid swc controller: {e}", path.display()))?;
+        Loaded {
+            controller,
+            trees: None,
+            bytes: bytes.len(),
+        }
+    };
+    if let Some(why) = unprintable_name(&loaded.controller) {
+        return Err(format!(
+            "`{}` is not a valid swc controller: {why}",
+            path.display()
+        ));
     }
-    let bytes =
-        bin::read_declared(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    let controller = bin::decode(&bytes)
-        .map_err(|e| format!("`{}` is not a valid swc controller: {e}", path.display()))?;
-    Ok(Loaded {
-        controller,
-        trees: None,
-        bytes: bytes.len(),
-    })
+    Ok(loaded)
+}
+
+/// A name that swc never writes and a terminal must not be sent: with a control character
+/// (ESC sequences, NUL, newlines), or longer than any spec can declare. Every name of a file
+/// swc wrote is an identifier of the spec (docs/language.md), so such a file was edited.
+pub fn unprintable_name(c: &crate::controller::Controller) -> Option<String> {
+    let names = std::iter::once(("system name", &c.system))
+        .chain(c.state_names.iter().map(|n| ("state name", n)))
+        .chain(c.mode_names.iter().map(|n| ("mode name", n)));
+    for (what, name) in names {
+        if let Some(ch) = name.chars().find(|ch| ch.is_control()) {
+            return Some(format!(
+                "a {what} contains the control character U+{:04X}",
+                ch as u32
+            ));
+        }
+        if name.len() > crate::syntax::MAX_NAME_BYTES {
+            return Some(format!(
+                "a {what} is {} bytes long, more than a spec can declare ({})",
+                name.len(),
+                crate::syntax::MAX_NAME_BYTES
+            ));
+        }
+    }
+    None
 }

@@ -25,6 +25,35 @@ pub fn files_of(path: &Path, format: Format, modes: &[String], dwell: Option<u64
     }
 }
 
+/// The C output's header name must be writable as `#include "name"` in the `.c` file: C leaves
+/// `"`, `'`, `\`, `//` and `/*` in it undefined (C99 6.4.7), and a control character cannot be
+/// in a source line. Refused before the work, with the name (it was silently changed to `_`
+/// in the `#include`, so the `.c` named a header that did not exist).
+pub fn c_include_ok(path: &Path) -> Result<(), String> {
+    let header = path.with_extension("h");
+    let name = header
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let bad = name
+        .chars()
+        .find(|c| matches!(c, '"' | '\'' | '\\') || c.is_control());
+    let comment = name.contains("//") || name.contains("/*");
+    if bad.is_some() || comment || name.contains('\u{fffd}') {
+        let what = match bad {
+            Some(c) if c.is_control() => format!("the control character U+{:04X}", c as u32),
+            Some(c) => format!("`{c}`"),
+            None if comment => "a comment delimiter".into(),
+            None => "bytes that are not UTF-8".into(),
+        };
+        return Err(format!(
+            "the C output's header name {:?} has {what}, which `#include \"…\"` cannot hold; name the output with letters, digits, `_`, `-` and `.`",
+            name
+        ));
+    }
+    Ok(())
+}
+
 /// What a path names, for telling two paths of the same file apart from two files.
 #[derive(Clone, Debug, PartialEq, Eq)]
 enum Identity {

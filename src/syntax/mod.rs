@@ -22,6 +22,10 @@ struct SwcParser;
 pub const MAX_SOURCE: usize = 1 << 20;
 /// Deepest accepted nesting of brackets, and of operators in one expression tree.
 pub const MAX_DEPTH: usize = 128;
+/// Longest name of a system, state variable or mode, in bytes: the names go into every artifact
+/// (C strings, whose portable limit is 4095 characters, CSV headers, file names of SCOTS's
+/// per-mode files), and no engineer writes a longer one.
+pub const MAX_NAME_BYTES: usize = 255;
 
 /// Parses a spec. Never panics; every failure is an [`Error`] with a span.
 pub fn parse(src: &str) -> Result<Spec, Error> {
@@ -219,6 +223,19 @@ fn ident(p: Pair<Rule>) -> Ident {
     }
 }
 
+/// A declared name (system, state variable, mode): at most [`MAX_NAME_BYTES`].
+fn declared(p: Pair<Rule>) -> Result<Ident, Error> {
+    let id = ident(p);
+    if id.name.len() > MAX_NAME_BYTES {
+        return Err(Error::NameTooLong {
+            at: id.span,
+            bytes: id.name.len(),
+            limit: MAX_NAME_BYTES,
+        });
+    }
+    Ok(id)
+}
+
 /// The pair's children, without the keyword tokens.
 fn children(p: Pair<'_, Rule>) -> impl Iterator<Item = Pair<'_, Rule>> {
     p.into_inner()
@@ -235,7 +252,7 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
         .unwrap_or(span);
     let rule = p.as_rule();
     let kind = match rule {
-        Rule::system_decl => StatementKind::System(ident(children(p).next().unwrap())),
+        Rule::system_decl => StatementKind::System(declared(children(p).next().unwrap())?),
         Rule::const_decl => {
             let mut c = children(p);
             let name = ident(c.next().unwrap());
@@ -245,7 +262,7 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             let (mut ids, mut labels) = (Vec::new(), Vec::new());
             for var in children(p) {
                 let mut parts = var.into_inner();
-                ids.push(ident(parts.next().unwrap()));
+                ids.push(declared(parts.next().unwrap())?);
                 labels.push(parts.next().map(|l| {
                     l.into_inner()
                         .next()
@@ -256,7 +273,7 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
         }
         Rule::mode_decl => {
             let mut c = children(p);
-            let name = ident(c.next().unwrap());
+            let name = declared(c.next().unwrap())?;
             let body = c.next().unwrap();
             let mut items = Vec::new();
             for it in body.into_inner() {
