@@ -553,11 +553,12 @@ mod tests {
         assert!(matches!(parse(&src), Err(Error::TooLongChain { .. })));
         let src = format!("const a = 1{}", " + 1".repeat(127));
         assert!(parse(&src).is_ok());
-        // 70 nested `sqrt(1 + …)`: 70 brackets, 140 levels, deep by its calls, named so.
+        // 70 nested `sqrt(1 + …)`: 70 brackets, 140 levels, deep by its calls, named so (the
+        // innermost part past the limit is reported: 64 calls, 128 levels and one more).
         let src = format!("const a = {}1{}", "sqrt(1 + ".repeat(70), ")".repeat(70));
         assert!(matches!(
             parse(&src),
-            Err(Error::TooLongChain { calls: 70, .. })
+            Err(Error::TooLongChain { calls: 64, .. })
         ));
     }
 }
