@@ -239,7 +239,13 @@ fn main() -> ExitCode {
     // ever complete files (written by rename). Exit status 130, as a shell reports SIGINT.
     let _ = ctrlc::set_handler(|| {
         swc::emit::remove_pending();
-        let _ = writeln!(std::io::stderr(), "swc: interrupted");
+        // On a terminal the progress line may be showing: clear it first (carriage return,
+        // erase line), so the message stands on a line of its own.
+        let mut err = std::io::stderr();
+        if err.is_terminal() {
+            let _ = write!(err, "\r\x1b[2K");
+        }
+        let _ = writeln!(err, "swc: interrupted");
         std::process::exit(130);
     });
     let cli = Cli::parse();
