@@ -23,7 +23,7 @@ cd "$(dirname "$0")/.."
 runs=${1:-10000000}
 secs=${2:-100000}
 shift $(( $# < 2 ? $# : 2 ))
-targets=${*:-lower check ctrl_bin scots trajectory_csv tree_json}
+targets=${*:-lower check ctrl_bin scots trajectory_csv tree_json tree_sizes output_paths}
 jobs=${FUZZ_JOBS:-1}
 sanitizer=${FUZZ_SANITIZER:-address}
 build=(-s "$sanitizer")

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 cargo build --quiet
 swc=target/debug/swc
 c=fuzz/corpus
-mkdir -p $c/check $c/lower $c/ctrl_bin $c/scots $c/trajectory_csv $c/tree_json
+mkdir -p $c/check $c/lower $c/ctrl_bin $c/scots $c/trajectory_csv $c/tree_json $c/tree_sizes $c/output_paths
 for f in specs/*.sw $(find tests/cases -name '*.sw'); do
   cp "$f" "$c/check/$(echo "$f" | tr '/' '_')"
   cp "$f" "$c/lower/$(echo "$f" | tr '/' '_')"

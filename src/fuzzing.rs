@@ -16,6 +16,8 @@ pub const TARGETS: &[(&str, Body)] = &[
     ("scots", scots),
     ("trajectory_csv", trajectory_csv),
     ("tree_json", tree_json),
+    ("tree_sizes", tree_sizes),
+    ("output_paths", output_paths),
 ];
 
 /// Spec bytes → decode → parse → lower (the syntax and model stages, without certification),
@@ -113,4 +115,240 @@ pub fn tree_json(data: &[u8]) {
         assert_eq!(ctl2, ctl);
         let _ = report::info_text(&ctl, Some(&trees), "fuzz.tree.json", data.len());
     }
+}
+
+/// Bytes → a well-formed tree file whose declared sizes (lattice shape and corner, modes, dwell,
+/// node counts) and trees come from the input: the loader's cost must be that of the tree,
+/// bounded by its budget, whatever the lattice declares (issue 27: a 531-byte file declaring
+/// 65 536 × 65 535 points took 241 s). Then as [`tree_json`]: what it accepts reads back.
+pub fn tree_sizes(data: &[u8]) {
+    tree_json(&tree_sizes_file(data));
+}
+
+/// The tree file [`tree_sizes`] builds from its input.
+pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
+    use serde_json::json;
+    let mut bytes = data.iter().copied();
+    let mut next = move || bytes.next().unwrap_or(0);
+    let wide =
+        |k: usize, next: &mut dyn FnMut() -> u8| (0..k).fold(0u64, |a, _| (a << 8) | next() as u64);
+    let n = 1 + next() as usize % 3;
+    let m = 1 + next() as usize % 4;
+    // Mostly lattices the budget holds, sometimes ones it cannot (up to 2^24 per axis).
+    let shape: Vec<u64> = (0..n)
+        .map(|_| {
+            if next() % 4 == 0 {
+                1 + wide(3, &mut next)
+            } else {
+                1 + next() as u64 % 64
+            }
+        })
+        .collect();
+    let lo: Vec<i64> = (0..n)
+        .map(|_| wide(4, &mut next) as u32 as i32 as i64)
+        .collect();
+    let dwell = match next() % 3 {
+        0 => serde_json::Value::Null,
+        k => json!(k as u64 + next() as u64 % 4),
+    };
+    let tree = |leaf: &dyn Fn(u8) -> serde_json::Value, next: &mut dyn FnMut() -> u8| {
+        let count = 1 + next() as usize % 24;
+        let nodes: Vec<serde_json::Value> = (0..count)
+            .enumerate()
+            .map(|(i, _)| {
+                // A split's children come after it (else the loader refuses: sometimes so).
+                let child = |b: u8| {
+                    if b % 8 == 0 || i + 1 >= count {
+                        b as usize % (count + 1)
+                    } else {
+                        i + 1 + b as usize % (count - i - 1)
+                    }
+                };
+                if i + 1 < count && next() % 2 == 0 {
+                    let axis = next() as usize % (n + 1);
+                    let spread = if next() % 4 == 0 { 1 << 23 } else { 64 };
+                    let le = lo.get(axis.min(n - 1)).copied().unwrap_or(0)
+                        + (wide(3, next) as i64 % (2 * spread) - spread);
+                    json!({
+                        "axis": axis,
+                        "le": le,
+                        "le_value": le as f64 * 0.025,
+                        "low": child(next()),
+                        "high": child(next()),
+                        "name": "x",
+                    })
+                } else {
+                    leaf(next())
+                }
+            })
+            .collect();
+        // The counts the file states: true ones, as swc writes them (the loader checks them).
+        let leaves = nodes.iter().filter(|v| v.get("axis").is_none()).count();
+        let mut depth = vec![0usize; count];
+        for i in (0..count).rev() {
+            depth[i] = 1 + ["low", "high"]
+                .iter()
+                .filter_map(|k| nodes[i].get(*k)?.as_u64())
+                .map(|c| c as usize)
+                .filter(|&c| c > i && c < count)
+                .map(|c| depth[c])
+                .max()
+                .unwrap_or(0);
+        }
+        let depth = depth[0] - 1;
+        (
+            json!({"depth": depth, "leaves": leaves, "nodes": count, "tree": nodes}),
+            count,
+        )
+    };
+    let names: Vec<String> = (0..m).map(|p| format!("{}", p + 1)).collect();
+    let mode_leaf = |b: u8| {
+        // Modes of the system, rarely none or one it does not have.
+        let top = if b >= 0xf0 { 4 } else { m };
+        let b = if b & 0x0f == 0 && b < 0xe0 { 1 } else { b };
+        let modes: Vec<String> = (0..top)
+            .filter(|p| b & (1 << p) != 0)
+            .map(|p| format!("{}", p + 1))
+            .collect();
+        json!({ "modes": modes })
+    };
+    let winning_leaf = |b: u8| json!({ "winning": b % 2 == 0 });
+    let (decision, d_nodes) = tree(&mode_leaf, &mut next);
+    let (winning, w_nodes) = tree(&winning_leaf, &mut next);
+    let file = json!({
+        "axes": (0..n).map(|i| format!("x{i}")).collect::<Vec<_>>(),
+        "decision": decision,
+        "dwell": dwell,
+        "epsilon": 2.5,
+        "eta": 0.0176,
+        "format": "swc-tree",
+        "leaves": if next() % 2 == 0 { "one" } else { "all" },
+        "lo": lo,
+        "mode_names": names,
+        "nodes": d_nodes + w_nodes,
+        "problem": "safety",
+        "semantics": "adversarial",
+        "shape": shape,
+        "spacing": 0.025,
+        "spec_hash": "e8445bcbdb37efb1",
+        "state_names": (0..n).map(|i| format!("x{i}")).collect::<Vec<_>>(),
+        "system": "fuzz",
+        "tau_s": 0.5,
+        "version": 1,
+        "winning": winning,
+    });
+    file.to_string().into_bytes()
+}
+
+/// Bytes → a scratch folder of files, links and subfolders, and a command's inputs and outputs
+/// among them (with the companions each output's format writes): what `emit::outputs::check`
+/// accepts never writes onto an input or twice onto one file, checked independently by
+/// canonical paths, and what it refuses it says why.
+pub fn output_paths(data: &[u8]) {
+    let _ = output_paths_verdict(data);
+}
+
+/// [`output_paths`], returning whether `check` accepted the outputs (`None`: no scratch folder).
+pub fn output_paths_verdict(data: &[u8]) -> Option<bool> {
+    use std::path::PathBuf;
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "swc-fuzz-paths-{}-{}",
+        std::process::id(),
+        SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    if std::fs::create_dir_all(dir.join("sub")).is_err() {
+        return None;
+    }
+    // Names from a small alphabet, so that collisions (and `x.c` beside `x.h`) are common.
+    const NAMES: [&str; 12] = [
+        "s.sw",
+        "s.h",
+        "s.c",
+        "c.bin",
+        "c.json",
+        "sub/s.sw",
+        "sub/../s.sw",
+        "./s.h",
+        "link",
+        "sub/link",
+        "d_mode1_i0",
+        "d",
+    ];
+    let mut bytes = data.iter().copied();
+    let mut next = move || bytes.next();
+    // The scratch folder's contents: some names exist as files, some as links to others.
+    for name in NAMES {
+        let path = dir.join(name);
+        match next().map(|b| b % 4) {
+            Some(0) => {
+                let _ = std::fs::write(&path, b"x");
+            }
+            #[cfg(unix)]
+            Some(1) => {
+                let target = NAMES[next().unwrap_or(0) as usize % NAMES.len()];
+                let _ = std::os::unix::fs::symlink(dir.join(target), &path);
+            }
+            _ => {}
+        }
+    }
+    let pick = |b: Option<u8>| dir.join(NAMES[b.unwrap_or(0) as usize % NAMES.len()]);
+    let inputs: Vec<PathBuf> = (0..1 + next().unwrap_or(0) % 2)
+        .map(|_| pick(next()))
+        .collect();
+    let formats = [
+        emit::Format::Bin,
+        emit::Format::Json,
+        emit::Format::C,
+        emit::Format::Scots,
+        emit::Format::TreeC,
+    ];
+    let modes = ["1".to_string(), "2".to_string()];
+    let dwell = next().and_then(|b| (b % 2 == 0).then_some(1 + b as u64 % 3));
+    let mut files: Vec<(PathBuf, PathBuf)> = Vec::new();
+    for _ in 0..1 + next().unwrap_or(0) % 3 {
+        let out = pick(next());
+        let format = formats[next().unwrap_or(0) as usize % formats.len()];
+        for f in emit::outputs::files_of(&out, format, &modes, dwell) {
+            files.push((f, out.clone()));
+        }
+    }
+    let input_refs: Vec<&std::path::Path> = inputs.iter().map(PathBuf::as_path).collect();
+    let verdict = emit::outputs::check(&input_refs, &files);
+    // Independently: where each path lands, links followed (a file not there yet: its folder's
+    // real path and its name; a dangling link: where it points).
+    let landing = |p: &std::path::Path| -> Option<PathBuf> {
+        if let Ok(c) = std::fs::canonicalize(p) {
+            return Some(c);
+        }
+        let mut p = p.to_path_buf();
+        for _ in 0..8 {
+            match std::fs::read_link(&p) {
+                Ok(t) => p = p.parent()?.join(t),
+                Err(_) => break,
+            }
+        }
+        Some(
+            std::fs::canonicalize(p.parent()?)
+                .ok()?
+                .join(p.file_name()?),
+        )
+    };
+    let accepted = verdict.is_ok();
+    match verdict {
+        Ok(()) => {
+            let ins: Vec<PathBuf> = inputs.iter().filter_map(|p| landing(p)).collect();
+            let mut outs: Vec<PathBuf> = Vec::new();
+            for (f, _) in &files {
+                let l = landing(f).expect("an accepted output lands somewhere");
+                assert!(!ins.contains(&l), "{f:?} would overwrite an input ({l:?})");
+                assert!(!outs.contains(&l), "{f:?} written twice ({l:?})");
+                outs.push(l);
+            }
+        }
+        Err(why) => assert!(!why.is_empty()),
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Some(accepted)
 }

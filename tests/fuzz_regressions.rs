@@ -64,3 +64,44 @@ fn fuzz_targets_and_bodies_agree() {
     bodies.sort();
     assert_eq!(files, bodies);
 }
+
+/// The structured targets (`tree_sizes`, `output_paths`) over a few thousand random inputs on
+/// stable, so CI exercises their properties without nightly (the long runs: fuzz/README.md).
+#[test]
+fn the_structured_targets_hold_on_random_inputs() {
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut byte = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 24) as u8
+    };
+    // Both reach past the first refusal: some inputs are accepted, some refused.
+    let (mut loaded, mut refused) = (0, 0);
+    for k in 0..3000 {
+        let data: Vec<u8> = (0..(k % 200)).map(|_| byte()).collect();
+        swc::fuzzing::tree_sizes(&data);
+        let file = swc::fuzzing::tree_sizes_file(&data);
+        match swc::emit::tree::decode(&file, 1 << 24) {
+            Ok(_) => loaded += 1,
+            Err(_) => refused += 1,
+        }
+    }
+    assert!(
+        loaded > 0 && refused > 0,
+        "{loaded} loaded, {refused} refused"
+    );
+    let (mut accepted, mut rejected) = (0, 0);
+    for k in 0..600 {
+        let data: Vec<u8> = (0..(k % 60)).map(|_| byte()).collect();
+        match swc::fuzzing::output_paths_verdict(&data) {
+            Some(true) => accepted += 1,
+            Some(false) => rejected += 1,
+            None => {}
+        }
+    }
+    assert!(
+        accepted > 0 && rejected > 0,
+        "{accepted} accepted, {rejected} refused"
+    );
+}

@@ -1,0 +1,7 @@
+//! Bytes → a folder of files and links, and outputs among inputs → `emit::outputs::check` (`swc::fuzzing::output_paths`). The body
+//! is in the library, shared with the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| swc::fuzzing::output_paths(data));

@@ -1,0 +1,7 @@
+//! Bytes → a tree file with hostile declared sizes → the loader (`swc::fuzzing::tree_sizes`). The body
+//! is in the library, shared with the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| swc::fuzzing::tree_sizes(data));
