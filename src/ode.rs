@@ -69,6 +69,7 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
     let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; 7];
     let mut tmp = vec![0.0; n];
     let mut steps = 0usize;
+    let mut have_k0 = false;
     while done < t {
         steps += 1;
         if steps > 1_000_000 || h <= t * 1e-14 {
@@ -76,7 +77,13 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
         }
         let last = done + h >= t;
         let h_now = if last { t - done } else { h };
-        k[0] = f(&y);
+        // First same as last: the 7th stage is evaluated at the step's order-5 result (A's
+        // last row is B5), so after an accepted step f(y) is already k[6]; after a rejected
+        // one y, and so k[0], is unchanged. One evaluation of f saved per step in seven.
+        if !have_k0 {
+            k[0] = f(&y);
+            have_k0 = true;
+        }
         for s in 1..7 {
             for i in 0..n {
                 let mut acc = y[i];
@@ -88,14 +95,15 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
             k[s] = f(&tmp);
         }
         let mut err: f64 = 0.0;
-        let mut next = vec![0.0; n];
+        // The order-5 result is the 7th stage's argument (the same sum, in A's last row), so
+        // that k[6] is f at exactly this point.
+        let next = tmp.clone();
         for i in 0..n {
             let (mut a5, mut a4) = (0.0, 0.0);
             for s in 0..7 {
                 a5 += B5[s] * k[s][i];
                 a4 += B4[s] * k[s][i];
             }
-            next[i] = y[i] + h_now * a5;
             let scale = tol * (1.0 + y[i].abs().max(next[i].abs()));
             err = err.max((h_now * (a5 - a4)).abs() / scale);
         }
@@ -108,6 +116,7 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
         }
         if err <= 1.0 {
             y = next;
+            k.swap(0, 6);
             done = if last { t } else { done + h_now };
         }
         let factor = if err == 0.0 {
