@@ -188,6 +188,12 @@ pub enum Error {
     /// M has an entry so large (or so small) that its eigenvalues and the products xᵀMx
     /// overflow or underflow in f64: a scale, not a property of V, so it is refused by name.
     CertificateOutOfRange { at: Span, largest: f64 },
+    /// An affine mode with an entry of A or b past 10¹⁵⁰: the conditions' products overflow.
+    ModeOutOfRange {
+        at: Span,
+        mode: String,
+        largest: f64,
+    },
     /// A mode for which V does not decrease: κ_p ≤ 0 (eq. 2.2 fails).
     NotDecreasing {
         at: Span,
@@ -742,6 +748,15 @@ impl Error {
                 vec![(*at, format!("its smallest eigenvalue is within ±{} of 0 (what f64 can resolve for entries this large): its sign cannot be proven", g(*r)))],
                 Some("V must be a norm with a provable α (eq. 2.1): rescale the state variables (or M) so that M's eigenvalues lie within about 10¹² of each other, or check that M is not singular".into()),
             ),
+            ModeOutOfRange { at, mode, largest } => d(
+                "swc::mode::out_of_range",
+                format!(
+                    "mode `{mode}` has an entry of {} in A or b: the theorem's conditions cannot be evaluated in double precision at this scale",
+                    g(*largest)
+                ),
+                vec![(*at, format!("max |entry| = {}, above 10¹⁵⁰", g(*largest)))],
+                Some("rescale the time unit (one 10ᵏ times shorter divides A and b by 10ᵏ and multiplies the sampling period by 10ᵏ) or the state variables".into()),
+            ),
             CertificateOutOfRange { at, largest } => d(
                 "swc::certificate::out_of_range",
                 format!(
@@ -949,13 +964,25 @@ impl Error {
                 width,
             } => d(
                 "swc::value::not_positive",
-                format!(
-                    "the derived η = f·ε − e is not positive: f·ε = {} and e = {}",
-                    g(*factor_epsilon),
-                    g(*flow_error)
-                ),
+                if flow_error.is_finite() {
+                    format!(
+                        "the derived η = f·ε − e is not positive: f·ε = {} and e = {}",
+                        g(*factor_epsilon),
+                        g(*flow_error)
+                    )
+                } else {
+                    format!(
+                        "no η can be derived: the flow error e cannot be bounded at this scale (its bound overflows f64), against f·ε = {}",
+                        g(*factor_epsilon)
+                    )
+                },
                 vec![(*at, "this ε".into())],
-                Some(if *flow_error > *factor_epsilon && *offset > 1e3 * width.max(f64::MIN_POSITIVE) {
+                Some(if !flow_error.is_finite() {
+                    format!(
+                        "the flow error bound overflows: the domain's coordinates (up to {}) are beyond what the flow's f64 arithmetic can bound; rescale the state variables (other units) so that the domain's coordinates are moderate",
+                        g(*offset)
+                    )
+                } else if *flow_error > *factor_epsilon && *offset > 1e3 * width.max(f64::MIN_POSITIVE) {
                     format!(
                         "e = {} is floating-point rounding at coordinates up to {}, where the domain is only {} wide: shift the state variables so that the domain lies near 0 (for example x − {} instead of x)",
                         g(*flow_error),

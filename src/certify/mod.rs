@@ -243,6 +243,16 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         .enumerate()
         .filter_map(|(p, ab)| {
             let (a, b) = ab.as_ref()?;
+            // Entries past 10¹⁵⁰ overflow the products of (2.2)'s AᵀM + MA and of the flow's
+            // enclosure whatever τs is (κ came out NaN): a scale, refused by name.
+            let largest = a.iter().chain(b.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+            if largest > 1e150 {
+                return Some(Error::ModeOutOfRange {
+                    at: system.modes[p].span,
+                    mode: system.modes[p].name.clone(),
+                    largest,
+                });
+            }
             let norm = (0..a.nrows())
                 .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>() + b[i].abs())
                 .fold(0.0, f64::max)

@@ -1,7 +1,7 @@
-// ‖A‖·τs = 1e308: the flow-scale check comes before κ (whose LMI would be NaN).
+// ‖A‖·τs = 1e100: the flow-scale check comes before κ (whose LMI would be meaningless).
 system flow_scale_before_kappa
 state x1, x2
-mode 1 { A = [[-1e308, 0], [0, -1]]; b = [0, 0] }
+mode 1 { A = [[-1e100, 0], [0, -1]]; b = [0, 0] }
 lyapunov common quadratic { M = [[1, 0], [0, 1]] }
 sampling 1
 precision eta = 0.05
