@@ -1160,6 +1160,27 @@ fn the_address_space_limit_is_in_the_budget() {
     assert!(err.contains("more than the memory budget"), "{err}");
     assert!(!png.exists());
     let _ = std::fs::remove_file(&csv);
+    // A tree file padded with a 40 MB array: its parse (32 bytes per byte at most) is counted
+    // against what the limit leaves, not against half the RAM (info aborted at 4.6 GB).
+    let tree = temp("padded.tree.json");
+    let (code, _, err) = swc(&[
+        "synth",
+        "specs/boost_coarse.sw",
+        "-o",
+        tree.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&tree).unwrap();
+    let padding = "0,".repeat(20_000_000);
+    std::fs::write(
+        &tree,
+        text.replacen('{', &format!("{{\"pad\": [{padding}0],"), 1),
+    )
+    .unwrap();
+    let (code, err) = under_limit(1_000_000, &["info", tree.to_str().unwrap()]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("more than the budget"), "{err}");
+    let _ = std::fs::remove_file(&tree);
 }
 
 /// Names and text from files reach the terminal escaped and short (issue 27): a controller file
