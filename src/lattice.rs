@@ -348,17 +348,21 @@ impl Lattice {
 mod tests {
     use super::*;
 
-    /// The pruned walk visits every lattice point within the radius (exact test, natural order,
-    /// as the callers do), in odometer order, and far fewer candidates than the bounding box.
-    #[test]
-    fn candidates_cover_the_ball_in_odometer_order() {
-        let mut seed = 12345u64;
-        let mut next = || {
+    /// A seeded xorshift generator, uniform in [0, 1): the tests' random centres and radii.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        }
+    }
+
+    /// The pruned walk visits every lattice point within the radius (exact test, natural order,
+    /// as the callers do), in odometer order, and far fewer candidates than the bounding box.
+    #[test]
+    fn candidates_cover_the_ball_in_odometer_order() {
+        let mut next = uniform(12345);
         for n in 1..=6usize {
             for _ in 0..40 {
                 let h = 0.1 + next();
@@ -412,13 +416,7 @@ mod tests {
     /// scanned the ~10⁹ candidates of the ball around it, 36 s).
     #[test]
     fn candidates_within_a_box_are_those_of_the_ball_in_it() {
-        let mut seed = 777u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(777);
         for n in 1..=5usize {
             for _ in 0..40 {
                 let h = 0.1 + next();

@@ -2,6 +2,8 @@
 //! target's body (`swc::fuzzing`), on stable: none may panic, and none may hang (30 s each, in
 //! the unoptimised test build; the slowest takes 0.5 s in release).
 
+mod common;
+
 #[test]
 fn every_reported_input_runs_cleanly() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz");
@@ -69,13 +71,8 @@ fn fuzz_targets_and_bodies_agree() {
 /// stable, so CI exercises their properties without nightly (the long runs: fuzz/README.md).
 #[test]
 fn the_structured_targets_hold_on_random_inputs() {
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let mut byte = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 24) as u8
-    };
+    let mut rng = common::Rng(0x2545_f491_4f6c_dd1d);
+    let mut byte = || (rng.next() * 256.0) as u8;
     // Both reach past the first refusal: some inputs are accepted, some refused.
     let (mut loaded, mut refused) = (0, 0);
     for k in 0..3000 {
