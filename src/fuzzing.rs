@@ -104,11 +104,15 @@ pub fn trajectory_csv(data: &[u8]) {
 /// writes back to a file that reads to the same trees and controller (with the budget that
 /// file's own length needs: written pretty, it may be longer), and describes itself.
 pub fn tree_json(data: &[u8]) {
-    const BUDGET: u128 = 1 << 24;
-    if let Ok((ctl, trees)) = emit::tree::decode(data, BUDGET) {
+    loads_back(data, 1 << 24);
+}
+
+/// [`tree_json`]'s property with a budget of `budget` bytes.
+fn loads_back(data: &[u8], budget: u128) {
+    if let Ok((ctl, trees)) = emit::tree::decode(data, budget) {
         let mut again = Vec::new();
         emit::tree::write_json(&ctl, &trees, &mut again).expect("writing to memory");
-        let budget = BUDGET.max(again.len() as u128 * emit::tree::PARSED_PER_BYTE);
+        let budget = budget.max(again.len() as u128 * emit::tree::PARSED_PER_BYTE);
         let (ctl2, trees2) =
             emit::tree::decode(&again, budget).expect("a written tree file reads back");
         assert_eq!(trees2, trees);
@@ -121,8 +125,12 @@ pub fn tree_json(data: &[u8]) {
 /// node counts) and trees come from the input: the loader's cost must be that of the tree,
 /// bounded by its budget, whatever the lattice declares (issue 27: a 531-byte file declaring
 /// 65 536 × 65 535 points took 241 s). Then as [`tree_json`]: what it accepts reads back.
+///
+/// The budget is 64 KiB, not `tree_json`'s 16 MiB: a lattice it holds is painted, written and
+/// read back on every input (7 executions/s at 16 MiB, instrumented); the declared sizes beyond
+/// it are what the target is for, and they are refused before any work.
 pub fn tree_sizes(data: &[u8]) {
-    tree_json(&tree_sizes_file(data));
+    loads_back(&tree_sizes_file(data), 1 << 16);
 }
 
 /// The tree file [`tree_sizes`] builds from its input.

@@ -79,7 +79,7 @@ fn the_structured_targets_hold_on_random_inputs() {
         let data: Vec<u8> = (0..(k % 200)).map(|_| byte()).collect();
         swc::fuzzing::tree_sizes(&data);
         let file = swc::fuzzing::tree_sizes_file(&data);
-        match swc::emit::tree::decode(&file, 1 << 24) {
+        match swc::emit::tree::decode(&file, 1 << 16) {
             Ok(_) => loaded += 1,
             Err(_) => refused += 1,
         }
