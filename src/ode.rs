@@ -57,12 +57,32 @@ const B4: [f64; 7] = [
 ];
 
 /// x(t) from x(0) = `x` for ẋ = `f`(x), with the local error per step kept below
-/// `tol`·(1 + |x|) componentwise. `None` if the step size collapses or a value is not finite.
-pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) -> Option<Vec<f64>> {
+/// `tol`·(1 + |x|) componentwise. `f(y, out)` writes f(y) into `out`. `None` if the step size
+/// collapses or a value is not finite.
+pub fn integrate(
+    f: &mut dyn FnMut(&[f64], &mut [f64]),
+    x: &[f64],
+    t: f64,
+    tol: f64,
+) -> Option<Vec<f64>> {
+    integrate_estimated(f, x, t, tol).map(|(y, _)| y)
+}
+
+/// [`integrate`], with an estimate of the result's error: the sum over the accepted steps of
+/// the embedded estimate max_i |h·(b₅ − b₄)·k|_i, which bounds the order-4 solution's local
+/// error and so (with local extrapolation) overestimates the order-5 one's. It ignores how
+/// earlier errors grow along the flow (a factor e^{L·t}) and is an estimate, not a bound.
+pub fn integrate_estimated(
+    f: &mut dyn FnMut(&[f64], &mut [f64]),
+    x: &[f64],
+    t: f64,
+    tol: f64,
+) -> Option<(Vec<f64>, f64)> {
     let n = x.len();
+    let mut estimate = 0.0;
     let mut y = x.to_vec();
     if t <= 0.0 {
-        return Some(y);
+        return Some((y, 0.0));
     }
     let mut done = 0.0;
     let mut h = t / 16.0;
@@ -81,7 +101,7 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
         // last row is B5), so after an accepted step f(y) is already k[6]; after a rejected
         // one y, and so k[0], is unchanged. One evaluation of f saved per step in seven.
         if !have_k0 {
-            k[0] = f(&y);
+            f(&y, &mut k[0]);
             have_k0 = true;
         }
         for s in 1..7 {
@@ -92,22 +112,23 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
                 }
                 tmp[i] = acc;
             }
-            k[s] = f(&tmp);
+            f(&tmp, &mut k[s]);
         }
-        let mut err: f64 = 0.0;
+        let (mut err, mut local): (f64, f64) = (0.0, 0.0);
         // The order-5 result is the 7th stage's argument (the same sum, in A's last row), so
-        // that k[6] is f at exactly this point.
-        let next = tmp.clone();
+        // that k[6] is f at exactly this point; `tmp` holds it.
         for i in 0..n {
             let (mut a5, mut a4) = (0.0, 0.0);
             for s in 0..7 {
                 a5 += B5[s] * k[s][i];
                 a4 += B4[s] * k[s][i];
             }
-            let scale = tol * (1.0 + y[i].abs().max(next[i].abs()));
-            err = err.max((h_now * (a5 - a4)).abs() / scale);
+            let scale = tol * (1.0 + y[i].abs().max(tmp[i].abs()));
+            let e = (h_now * (a5 - a4)).abs();
+            local = local.max(e);
+            err = err.max(e / scale);
         }
-        if !err.is_finite() || next.iter().any(|v| !v.is_finite()) {
+        if !err.is_finite() || tmp.iter().any(|v| !v.is_finite()) {
             h /= 4.0;
             if !err.is_finite() && h <= t * 1e-14 {
                 return None;
@@ -115,7 +136,8 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
             continue;
         }
         if err <= 1.0 {
-            y = next;
+            std::mem::swap(&mut y, &mut tmp);
+            estimate += local;
             k.swap(0, 6);
             done = if last { t } else { done + h_now };
         }
@@ -126,7 +148,7 @@ pub fn integrate(f: &dyn Fn(&[f64]) -> Vec<f64>, x: &[f64], t: f64, tol: f64) ->
         };
         h = h_now * factor;
     }
-    Some(y)
+    Some((y, estimate))
 }
 
 #[cfg(test)]
@@ -136,15 +158,18 @@ mod tests {
     #[test]
     fn matches_closed_forms() {
         // Harmonic oscillator and logistic growth.
-        let osc = |x: &[f64]| vec![x[1], -x[0]];
-        let y = integrate(&osc, &[0.0, 1.0], 3.0, 1e-12).unwrap();
+        let mut osc = |x: &[f64], out: &mut [f64]| {
+            out[0] = x[1];
+            out[1] = -x[0];
+        };
+        let y = integrate(&mut osc, &[0.0, 1.0], 3.0, 1e-12).unwrap();
         assert!((y[0] - 3f64.sin()).abs() < 1e-10 && (y[1] - 3f64.cos()).abs() < 1e-10);
-        let logistic = |x: &[f64]| vec![x[0] * (1.0 - x[0])];
-        let y = integrate(&logistic, &[0.1], 2.0, 1e-12).unwrap();
+        let mut logistic = |x: &[f64], out: &mut [f64]| out[0] = x[0] * (1.0 - x[0]);
+        let y = integrate(&mut logistic, &[0.1], 2.0, 1e-12).unwrap();
         let exact = 1.0 / (1.0 + 9.0 * (-2f64).exp());
         assert!((y[0] - exact).abs() < 1e-10, "{} vs {exact}", y[0]);
         // A blow-up in finite time is reported, not returned as a number.
-        let blow = |x: &[f64]| vec![x[0] * x[0]];
-        assert!(integrate(&blow, &[1.0], 2.0, 1e-10).is_none());
+        let mut blow = |x: &[f64], out: &mut [f64]| out[0] = x[0] * x[0];
+        assert!(integrate(&mut blow, &[1.0], 2.0, 1e-10).is_none());
     }
 }

@@ -218,7 +218,9 @@ pub fn plant_flow(c: &Certified, p: usize, x: &[f64], t: f64) -> Vec<f64> {
             .iter()
             .copied()
             .collect(),
-        None => crate::ode::integrate(&|y| m.field(y), x, t, 1e-12)
+        None => m
+            .integrate(x, t, 1e-12)
+            .map(|(y, _)| y)
             .unwrap_or_else(|| vec![f64::NAN; x.len()]),
     }
 }

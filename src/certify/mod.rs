@@ -88,14 +88,37 @@ impl ModeCertificate {
         }
     }
 
-    /// The vector field at x (for the plant's integrators).
-    pub fn field(&self, x: &[f64]) -> Vec<f64> {
+    /// The vector field at x into `out` (for the plant's integrators), with `scratch` for a
+    /// nonlinear mode's program (keep it between calls).
+    pub fn field_into(&self, x: &[f64], out: &mut [f64], scratch: &mut Vec<f64>) {
         match &self.dynamics {
-            ModeDynamics::Affine { a, b, .. } => (0..x.len())
-                .map(|i| (0..x.len()).fold(b[i], |acc, j| acc + a[(i, j)] * x[j]))
-                .collect(),
-            ModeDynamics::Nonlinear(n) => n.rhs.iter().map(|f| f.eval(x)).collect(),
+            ModeDynamics::Affine { a, b, .. } => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = (0..x.len()).fold(b[i], |acc, j| acc + a[(i, j)] * x[j]);
+                }
+            }
+            ModeDynamics::Nonlinear(n) => n.program.eval_into(x, out, scratch),
         }
+    }
+
+    /// The vector field at x, allocating (tests and one-off calls).
+    pub fn field(&self, x: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; x.len()];
+        self.field_into(x, &mut out, &mut Vec::new());
+        out
+    }
+
+    /// The state after time `t` from `x` by the adaptive reference integrator ([`crate::ode`],
+    /// local error `tol` relative), independent of the abstraction's posts, with the
+    /// integrator's estimate of its error ([`crate::ode::integrate_estimated`]).
+    pub fn integrate(&self, x: &[f64], t: f64, tol: f64) -> Option<(Vec<f64>, f64)> {
+        let mut scratch = Vec::new();
+        crate::ode::integrate_estimated(
+            &mut |y, out| self.field_into(y, out, &mut scratch),
+            x,
+            t,
+            tol,
+        )
     }
 }
 
@@ -593,6 +616,7 @@ fn derive(
                         let speed = speeds(rhs, &r.region);
                         ModeDynamics::Nonlinear(Box::new(nonlinear::NonlinearCertificate {
                             rhs: rhs.to_vec(),
+                            program: crate::model::program::Program::new(rhs),
                             flow,
                             proof,
                             speed,

@@ -32,6 +32,9 @@ pub const TARGET: f64 = 1e-4;
 #[derive(Clone, Debug)]
 pub struct NonlinearCertificate {
     pub rhs: Vec<Expr>,
+    /// f compiled for evaluation at points: what the reference integrator of `verify` and
+    /// `simulate` calls (the same values as `rhs`, bit for bit).
+    pub program: crate::model::program::Program,
     pub flow: TaylorFlow,
     /// The contraction proof on R.
     pub proof: region::RegionProof,

@@ -41,7 +41,7 @@ impl Func {
         })
     }
 
-    fn apply(self, args: &[f64]) -> f64 {
+    pub(crate) fn apply(self, args: &[f64]) -> f64 {
         let a = args[0];
         match self {
             Func::Sqrt => a.sqrt(),

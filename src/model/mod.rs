@@ -9,6 +9,7 @@
 
 pub mod diff;
 pub mod expr;
+pub mod program;
 
 use crate::diag::{Error, Span, plural};
 use crate::syntax::ast::{self, Semantics, StatementKind};
