@@ -115,7 +115,8 @@ pub fn process_limit() -> Option<(u128, &'static str)> {
             "the address-space limit (ulimit -v)",
         ))
     });
-    let cgroup = cgroup_headroom().map(|b| (b, "the cgroup's memory limit"));
+    let cgroup =
+        cgroup_headroom(std::path::Path::new("/")).map(|b| (b, "the cgroup's memory limit"));
     match (address_space, cgroup) {
         (Some(a), Some(c)) => Some(if a.0 <= c.0 { a } else { c }),
         (a, c) => a.or(c),
@@ -138,9 +139,10 @@ fn status_field(field: &str) -> Option<u128> {
 }
 
 /// The cgroup memory limit less the usage, for this process's cgroup and its ancestors (the
-/// smallest), v2 or v1; `None` when no limit is set.
-fn cgroup_headroom() -> Option<u128> {
-    let groups = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+/// smallest), v2 or v1; `None` when no limit is set. `fs` is the file system's root (`/`; a
+/// test points it at a fake tree of /proc/self/cgroup and /sys/fs/cgroup).
+fn cgroup_headroom(fs: &std::path::Path) -> Option<u128> {
+    let groups = std::fs::read_to_string(fs.join("proc/self/cgroup")).ok()?;
     let read = |p: &std::path::Path| -> Option<u128> {
         std::fs::read_to_string(p).ok()?.trim().parse::<u128>().ok()
     };
@@ -148,15 +150,17 @@ fn cgroup_headroom() -> Option<u128> {
     for line in groups.lines() {
         let mut parts = line.splitn(3, ':');
         let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
-        let (root, limit_file, usage_file) = match controllers {
-            "" => ("/sys/fs/cgroup", "memory.max", "memory.current"),
+        let (mount, limit_file, usage_file) = match controllers {
+            "" => ("sys/fs/cgroup", "memory.max", "memory.current"),
             c if c.split(',').any(|c| c == "memory") => (
-                "/sys/fs/cgroup/memory",
+                "sys/fs/cgroup/memory",
                 "memory.limit_in_bytes",
                 "memory.usage_in_bytes",
             ),
             _ => continue,
         };
+        let root = fs.join(mount);
+        let root = root.as_os_str();
         // The process's own group, then each ancestor up to the mount's root.
         let mut dir = std::path::PathBuf::from(root).join(path.trim_start_matches('/'));
         loop {
@@ -178,6 +182,84 @@ fn cgroup_headroom() -> Option<u128> {
 
 #[cfg(test)]
 mod tests {
+    /// A fake file system root holding `files` (relative path, contents).
+    fn fake_root(name: &str, files: &[(&str, &str)]) -> std::path::PathBuf {
+        let root = std::env::temp_dir().join(format!("swc-cgroup-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        for (path, text) in files {
+            let p = root.join(path);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, text).unwrap();
+        }
+        root
+    }
+
+    #[test]
+    fn the_cgroup_headroom_is_the_tightest_limit_less_usage() {
+        const GIB: u128 = 1 << 30;
+        // v2: the process's group is unlimited ("max"), its parent allows 4 GiB of which
+        // 1 GiB is used, the grandparent 8 GiB: 3 GiB of room.
+        let v2 = fake_root(
+            "v2",
+            &[
+                ("proc/self/cgroup", "0::/a/b/c\n"),
+                ("sys/fs/cgroup/a/b/c/memory.max", "max\n"),
+                ("sys/fs/cgroup/a/b/c/memory.current", "12345\n"),
+                ("sys/fs/cgroup/a/b/memory.max", &format!("{}\n", 4 * GIB)),
+                ("sys/fs/cgroup/a/b/memory.current", &format!("{}\n", GIB)),
+                ("sys/fs/cgroup/a/memory.max", &format!("{}\n", 8 * GIB)),
+                ("sys/fs/cgroup/a/memory.current", "0\n"),
+            ],
+        );
+        assert_eq!(super::cgroup_headroom(&v2), Some(3 * GIB));
+        // v1: the memory controller's line among others; v1's "no limit" (near 2^63) is none.
+        let v1 = fake_root(
+            "v1",
+            &[
+                (
+                    "proc/self/cgroup",
+                    "12:cpu,cpuacct:/x\n4:memory:/docker/id\n1:name=systemd:/x\n",
+                ),
+                (
+                    "sys/fs/cgroup/memory/docker/id/memory.limit_in_bytes",
+                    &format!("{}\n", 2 * GIB),
+                ),
+                (
+                    "sys/fs/cgroup/memory/docker/id/memory.usage_in_bytes",
+                    &format!("{}\n", GIB / 2),
+                ),
+                (
+                    "sys/fs/cgroup/memory/docker/memory.limit_in_bytes",
+                    "9223372036854771712\n",
+                ),
+            ],
+        );
+        assert_eq!(super::cgroup_headroom(&v1), Some(3 * GIB / 2));
+        // Usage past the limit leaves no room (not an underflow).
+        let full = fake_root(
+            "full",
+            &[
+                ("proc/self/cgroup", "0::/g\n"),
+                ("sys/fs/cgroup/g/memory.max", "1000\n"),
+                ("sys/fs/cgroup/g/memory.current", "5000\n"),
+            ],
+        );
+        assert_eq!(super::cgroup_headroom(&full), Some(0));
+        // No limit anywhere, or no /proc at all: none.
+        let none = fake_root(
+            "none",
+            &[
+                ("proc/self/cgroup", "0::/\n"),
+                ("sys/fs/cgroup/memory.current", "5000\n"),
+            ],
+        );
+        assert_eq!(super::cgroup_headroom(&none), None);
+        assert_eq!(super::cgroup_headroom(&none.join("nowhere")), None);
+        for root in [v2, v1, full, none] {
+            let _ = std::fs::remove_dir_all(root);
+        }
+    }
+
     #[test]
     fn filled_and_zeroed_have_the_values() {
         assert_eq!(super::zeroed::<u32>(5), vec![0; 5]);
