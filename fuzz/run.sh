@@ -13,6 +13,9 @@
 #                        assertions and overflow checks stay on. Built in its own target folder.
 #   FUZZ_CODEGEN_UNITS=N build with N codegen units (default 1, cargo-fuzz's): 16 builds in about
 #                        half the time, and the code runs somewhat slower (CI's smoke run)
+#   TMPDIR=DIR           where `output_paths` makes its scratch folders; default /dev/shm when it
+#                        is writable: on this machine's disk-backed /tmp the target ran ~210
+#                        executions/s per job, on tmpfs ~4 400
 #
 # The timeout is 120 s per input: instrumented, `check` runs ~25× slower than natively (a spec
 # certified in 0.7 s took over 20 s). A crash leaves its input in fuzz/artifacts/TARGET/ and
@@ -30,6 +33,7 @@ build=(-s "$sanitizer")
 [ "$sanitizer" = address ] || build+=(--target-dir "fuzz/target-$sanitizer")
 [ -z "${FUZZ_CODEGEN_UNITS:-}" ] || build+=(--codegen-units "$FUZZ_CODEGEN_UNITS")
 [ -d fuzz/corpus/tree_json ] || bash fuzz/seed.sh
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 status=0
 for t in $targets; do
   mkdir -p "fuzz/corpus/$t"
