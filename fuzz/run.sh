@@ -20,7 +20,7 @@
 # The timeout is 120 s per input: instrumented, `check` runs ~25× slower than natively (a spec
 # certified in 0.7 s took over 20 s). A crash leaves its input in fuzz/artifacts/TARGET/ and
 # stops that target with exit 1; copy it to tests/fuzz/TARGET/ (a regression test,
-# tests/fuzz_regressions.rs, with a line in tests/fuzz/README.md) before fixing it.
+# tests/it/fuzz_regressions.rs, with a line in tests/fuzz/README.md) before fixing it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-10000000}

@@ -1,5 +1,5 @@
 //! The bodies of the fuzz targets (`fuzz/`, libFuzzer through cargo-fuzz, nightly) and of their
-//! regression tests (`tests/fuzz_regressions.rs`, on stable): one function per target, given the
+//! regression tests (`tests/it/fuzz_regressions.rs`, on stable): one function per target, given the
 //! raw input bytes, that drives the code a user's file reaches and asserts what must hold.
 //! Nothing may panic; a panic is a defect, and its input becomes a file under `tests/fuzz/`.
 

@@ -1207,7 +1207,7 @@ mod tests {
     fn pi_is_enclosed_and_radius_covers() {
         assert!(PI.lo() < PI.hi() && PI.hi() == next_up(PI.lo()));
         // fl(π) = 3.141592653589793115997… < π (checked against π's digits in
-        // tests/nonlinear_foundations.rs).
+        // tests/it/nonlinear_foundations.rs).
         assert_eq!(PI.lo(), std::f64::consts::PI);
         let x = Interval::new(0.1, 0.7).unwrap();
         let (m, r) = (x.mid(), x.rad());

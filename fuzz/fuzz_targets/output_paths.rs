@@ -1,5 +1,5 @@
 //! Bytes → a folder of files and links, and outputs among inputs → `emit::outputs::check` (`swc::fuzzing::output_paths`). The body
-//! is in the library, shared with the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
+//! is in the library, shared with the regression tests (`tests/it/fuzz_regressions.rs`). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

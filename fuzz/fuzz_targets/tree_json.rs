@@ -1,5 +1,5 @@
 //! Tree-file bytes → the loader (`swc::fuzzing::tree_json`). The body is in the library, shared with
-//! the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
+//! the regression tests (`tests/it/fuzz_regressions.rs`). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

@@ -1,5 +1,5 @@
 //! Bytes → a tree file with hostile declared sizes → the loader (`swc::fuzzing::tree_sizes`). The body
-//! is in the library, shared with the regression tests (`tests/fuzz_regressions.rs`). Nothing may panic.
+//! is in the library, shared with the regression tests (`tests/it/fuzz_regressions.rs`). Nothing may panic.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

@@ -1,6 +1,6 @@
 //! Golden tests: every `specs/*.sw` and every `tests/cases/**/*.sw` is a case. Its output —
 //! the `swc check` report, or the rendered diagnostics without colour at width 80 — is a
-//! snapshot under `tests/snapshots/`, reviewed like code. A new spec file gets a new snapshot
+//! snapshot under `tests/it/snapshots/`, reviewed like code. A new spec file gets a new snapshot
 //! (`cargo insta review`); in CI a missing or changed snapshot fails.
 
 use std::path::Path;
@@ -51,7 +51,7 @@ fn without_time(report: &str) -> String {
 /// certificates with the `sdp` feature, the "not available" diagnostic without it.
 #[test]
 fn specs() {
-    insta::glob!("../specs", "*.sw", |path| {
+    insta::glob!("../../specs", "*.sw", |path| {
         if uses_search(path) {
             let name = if cfg!(feature = "sdp") {
                 "specs_sdp"
@@ -71,7 +71,7 @@ fn uses_search(path: &Path) -> bool {
 
 #[test]
 fn cases() {
-    insta::glob!("cases", "**/*.sw", |path| {
+    insta::glob!("../cases", "**/*.sw", |path| {
         if uses_search(path) {
             let name = if cfg!(feature = "sdp") {
                 "cases_sdp"

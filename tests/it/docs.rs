@@ -6,7 +6,7 @@
 //! printed, without a trailing one the last is the last. Commands that need the `sdp` feature run
 //! only in that build.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

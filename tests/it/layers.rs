@@ -71,7 +71,7 @@ fn no_module_uses_a_later_one() {
         }
         let own = *rank
             .get(module)
-            .unwrap_or_else(|| panic!("module `{module}` has no rank in tests/layers.rs"));
+            .unwrap_or_else(|| panic!("module `{module}` has no rank in tests/it/layers.rs"));
         let text = std::fs::read_to_string(path).unwrap();
         for (no, line) in text.lines().enumerate() {
             let code = line.trim_start();

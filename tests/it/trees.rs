@@ -2,7 +2,7 @@
 //! for every spec in `specs/` and `tests/cases/ok` under both semantics, checked here by an
 //! evaluation independent of `Trees::check`.
 
-mod common;
+use crate::common;
 
 use swc::controller::{Controller, Problem};
 use swc::syntax::ast::Semantics;

@@ -4,7 +4,7 @@
 //! at every sampling instant. The plant is integrated by classical Runge–Kutta (RK4, 400 steps
 //! per period), independently of the matrix exponential the abstraction and the loop use.
 
-mod common;
+use crate::common;
 
 use swc::driver;
 use swc::simulate::{Policy, simulate_plant};

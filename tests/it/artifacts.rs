@@ -1,7 +1,7 @@
 //! Artifact formats of `swc synth -o …`: several at once, by extension; JSON and CSV list exactly
 //! the winning states; DOT lists every transition and refuses large models.
 
-mod common;
+use crate::common;
 
 use common::swc as run;
 

@@ -3,7 +3,7 @@
 //! the tracking refinement keeps every guarantee for 1000 periods (‖x − q‖ ≤ ε, the safe set
 //! inflated by ε, the avoid set deflated by ε, the dwell time).
 
-mod common;
+use crate::common;
 
 use swc::driver;
 use swc::simulate::{Policy, simulate};

@@ -3,7 +3,7 @@
 //! every (mode, counter) file of the dwell example at a coarse precision), SCOTS's one-input
 //! form, and malformed files rejected without panicking.
 
-mod common;
+use crate::common;
 
 use swc::controller::Controller;
 use swc::driver;

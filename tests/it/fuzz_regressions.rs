@@ -2,7 +2,7 @@
 //! target's body (`swc::fuzzing`), on stable: none may panic, and none may hang (30 s each, in
 //! the unoptimised test build; the slowest takes 0.5 s in release).
 
-mod common;
+use crate::common;
 
 #[test]
 fn every_reported_input_runs_cleanly() {

@@ -4,7 +4,7 @@
 //! nonlinear examples, with the plant integrated independently, keeps every guarantee; and the
 //! CLI (verify, simulate, the C output).
 
-mod common;
+use crate::common;
 
 use common::{Rng, spec, swc};
 use swc::driver;
@@ -231,7 +231,7 @@ fn cli_verify_simulate_and_the_c_output() {
         dir.join("p.bin").to_str().unwrap().to_string(),
         dir.join("p.c"),
     );
-    // Every artifact, C included (tests/c_code.rs compiles and runs it).
+    // Every artifact, C included (tests/it/c_code.rs compiles and runs it).
     let (code, out, err) = swc(&["synth", &sw, "-o", &bin, "-o", c.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let csrc = std::fs::read_to_string(&c).unwrap();

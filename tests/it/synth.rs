@@ -2,7 +2,7 @@
 //! states and the allowed-mode breakdown) under both semantics, adversarial ⊆ choice, the
 //! controller file round trip, and identical output for any thread count.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use swc::controller::Controller;

@@ -1,7 +1,7 @@
 //! `swc verify`: accepts every controller `swc synth` writes for the examples (both semantics,
 //! safety and reach-avoid, with and without dwell time) and rejects hand-corrupted ones.
 
-mod common;
+use crate::common;
 
 use swc::syntax::ast::Semantics;
 use swc::{driver, verify};

@@ -1,7 +1,7 @@
 //! Controller maps (`swc::emit::plot`): PNG and SVG of the paper's examples at coarse
 //! precision, with a closed-loop trajectory; what is refused.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
@@ -194,7 +194,7 @@ fn refused() {
 
 /// The paper's Figs. 2 (right), 3 and 4 (left), the boost and dwell examples at full precision
 /// (and at coarse precision), written to the temp dir to look at, with render times:
-/// `cargo test --release --test plot -- --ignored --nocapture`.
+/// `cargo test --release --test it plot:: -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn full_precision_pictures() {

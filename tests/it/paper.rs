@@ -1,7 +1,7 @@
 //! The numbers of the paper's Section 5 (and of issue #2's acceptance list), asserted on the
 //! JSON report of `swc check`, through the real binary: exit codes, stdout/stderr, JSON keys.
 
-mod common;
+use crate::common;
 
 use serde_json::Value;
 

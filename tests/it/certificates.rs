@@ -3,7 +3,7 @@
 //! certificate reproducing the check when pasted back into the spec.
 #![cfg(feature = "sdp")]
 
-mod common;
+use crate::common;
 
 use swc::{driver, report};
 

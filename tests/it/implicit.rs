@@ -5,7 +5,7 @@
 //! without a dwell time), under both semantics; the same bytes for 1 and 2 threads; the
 //! choice of `--abstraction`.
 
-mod common;
+use crate::common;
 
 use common::Rng;
 use swc::abstraction::{self, Transitions, implicit::Implicit, implicit::Scratch};

@@ -12,7 +12,7 @@
 //! Both examples (`specs/boost_regulate.sw`, `specs/patrol.sw`) and a wrong controller that
 //! must be caught.
 
-mod common;
+use crate::common;
 
 use swc::controller::{Controller, Problem, UNREACHABLE};
 use swc::driver;

@@ -7,7 +7,7 @@
 //! bad measurements (out of the domain, not finite, far from the model, a state never set up)
 //! return their error codes without disturbing the loop.
 
-mod common;
+use crate::common;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! huge files, a diagnostic past column 65 535, tens of thousands of errors. Each must end in a
 //! clear error, quickly, without a panic.
 
-mod common;
+use crate::common;
 
 use common::swc;
 
