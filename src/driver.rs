@@ -215,7 +215,7 @@ pub struct Synthesis {
     pub implicit: bool,
     /// Bytes of the abstraction's successor tables (0 for the implicit abstraction).
     pub graph_bytes: usize,
-    pub controller: crate::controller::Controller,
+    pub controller: crate::closed_loop::controller::Controller,
     pub semantics: ast::Semantics,
     /// What the consistency check before writing covered (`synthesis::audit`).
     pub audit: crate::synthesis::audit::Audited,
@@ -330,7 +330,7 @@ pub fn synthesize_with(
     };
     crate::memory::available(estimate).map_err(refused)?;
     let semantics = semantics.unwrap_or(certified.system.semantics);
-    let hash = crate::controller::spec_hash(src);
+    let hash = crate::closed_loop::controller::spec_hash(src);
     if plan.implicit {
         // Abstraction and game are one pass: the transitions are computed where the game
         // needs them.
@@ -425,7 +425,7 @@ pub fn audit_sample(c: &Certified) -> crate::synthesis::audit::Sample {
 /// `synth`'s consistency check failed (`synthesis::audit`): the diagnostic.
 fn inconsistent(
     c: &Certified,
-    ctl: &crate::controller::Controller,
+    ctl: &crate::closed_loop::controller::Controller,
     abstraction: &'static str,
     e: crate::synthesis::audit::Inconsistency,
 ) -> Vec<Error> {

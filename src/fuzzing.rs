@@ -96,7 +96,7 @@ pub fn trajectory_csv(data: &[u8]) {
     if let Ok(text) = std::str::from_utf8(data) {
         let states = ["i_l".to_string(), "v".to_string()];
         let modes = ["1".to_string(), "2".to_string()];
-        let _ = crate::simulate::parse_csv(text, &states, &modes);
+        let _ = crate::closed_loop::simulate::parse_csv(text, &states, &modes);
     }
 }
 

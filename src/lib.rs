@@ -11,38 +11,32 @@
 //!   compressed rows);
 //! - [`synthesis`]: `solve(&Certified, &Abstraction, Semantics) -> Controller` — safety and
 //!   reach-avoid, with the dwell-time product derived from the base graph;
-//! - [`emit`]: artifacts, so far ctrl.bin ([`controller`] is what they hold);
-//! - [`report`]: what `swc check` prints; [`diag`]: every error and its wording;
+//! - [`emit`]: every artifact (ctrl.bin, JSON, CSV, C, SCOTS, DOT, trees, plots);
+//! - [`report`]: what the commands print; [`diag`]: every error and its wording;
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
-//! Shared vocabulary: [`lattice`] (the integer lattice and boxes on it), [`flow`] (exact affine
-//! flows and their error bound), [`taylor`] (the Taylor integrator of nonlinear modes and the
-//! pieces of its error bound), [`ode`] (an adaptive reference integrator for the plant), [`interval`] (outward-rounded interval arithmetic); [`memory`]
-//! (large buffers that fault each page once).
+//! Below the stages, [`numerics`]: interval arithmetic, the affine flow, the Taylor integrator
+//! of nonlinear modes and its error analysis, the adaptive reference integrator. Beside them,
+//! [`closed_loop`]: the controller as data (what synthesis produces and emit writes), its
+//! allowed-mode sets and trees, its guarantees, the simulation and `verify`. Shared below
+//! everything: [`lattice`] (the integer lattice and boxes on it), [`memory`] (budgets and large
+//! buffers), [`numfmt`] (numbers for people), [`progress`], [`vocab`]. ARCHITECTURE.md has the
+//! map; `tests/it/layers.rs` checks that every import runs down it.
 
 pub mod abstraction;
 pub mod certify;
-pub mod controller;
+pub mod closed_loop;
 pub mod diag;
 pub mod driver;
 pub mod emit;
-pub mod excursion;
-pub mod flow;
 pub mod fuzzing;
-pub mod guarantee;
-pub mod interval;
 pub mod lattice;
 pub mod memory;
 pub mod model;
-pub mod modeset;
+pub mod numerics;
 pub mod numfmt;
-pub mod ode;
 pub mod progress;
 pub mod report;
-pub mod simulate;
 pub mod syntax;
 pub mod synthesis;
-pub mod taylor;
-pub mod tree;
-pub mod verify;
 pub mod vocab;

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use swc::controller::Problem;
+use swc::closed_loop::controller::Problem;
 use swc::{diag, driver, report};
 
 // Text to stdout or stderr, ignoring write errors: a closed pipe (`swc info x.bin | head -c 10`)
@@ -353,7 +353,7 @@ fn run(cli: Cli) -> ExitCode {
         let c = driver::check(&src.text).map_err(|errors| fail(&src, &errors, false))?;
         let ctl = controller_for(controller, &src)?;
         // Every header field must be the spec's (verify and simulate use the spec's values).
-        if let Some(why) = swc::verify::header_mismatch(&c, &ctl) {
+        if let Some(why) = swc::closed_loop::verify::header_mismatch(&c, &ctl) {
             err_line!(
                 "error: `{}` is not this spec's controller: {why}; run `swc synth` again",
                 controller.display()
@@ -410,8 +410,8 @@ fn run(cli: Cli) -> ExitCode {
         } => {
             let graph = abstraction.graph();
             let leaves = match tree_leaves {
-                LeavesArg::One => swc::tree::Leaves::One,
-                LeavesArg::Sets => swc::tree::Leaves::Sets,
+                LeavesArg::One => swc::closed_loop::tree::Leaves::One,
+                LeavesArg::Sets => swc::closed_loop::tree::Leaves::Sets,
             };
             let mut outputs = Vec::new();
             for o in &output {
@@ -485,7 +485,10 @@ fn run(cli: Cli) -> ExitCode {
                         return ExitCode::from(1);
                     }
                     if wants_tree && c.system.problem != swc::model::Problem::Safety {
-                        err_line!("error: {}", swc::tree::TreeError::Target(c.system.problem));
+                        err_line!(
+                            "error: {}",
+                            swc::closed_loop::tree::TreeError::Target(c.system.problem)
+                        );
                         return ExitCode::from(1);
                     }
                 }
@@ -574,8 +577,8 @@ fn run(cli: Cli) -> ExitCode {
                 },
             };
             let policy = match policy {
-                PolicyArg::Lazy => swc::simulate::Policy::Lazy,
-                PolicyArg::First => swc::simulate::Policy::First,
+                PolicyArg::Lazy => swc::closed_loop::simulate::Policy::Lazy,
+                PolicyArg::First => swc::closed_loop::simulate::Policy::First,
             };
             // The trajectory is held in memory (and its CSV text with -o): refuse, before
             // running, what would not fit in half the RAM. Per point: n coordinates, the
@@ -594,12 +597,12 @@ fn run(cli: Cli) -> ExitCode {
                 );
                 return ExitCode::from(2);
             }
-            let t = match swc::simulate::simulate_dense(
+            let t = match swc::closed_loop::simulate::simulate_dense(
                 &c, &ctl, &from, mode0, steps, policy, dense,
             ) {
                 Ok(t) => t,
                 Err(e) => {
-                    use swc::simulate::StartError::*;
+                    use swc::closed_loop::simulate::StartError::*;
                     err_line!(
                         "error: cannot start from {from:?}: {}",
                         match e {
@@ -622,7 +625,7 @@ fn run(cli: Cli) -> ExitCode {
                     );
                     if matches!(e, NotWinning | OutsideDomain) {
                         if let Some((x, p)) =
-                            swc::simulate::nearest_winning_start(&ctl, &from, mode0)
+                            swc::closed_loop::simulate::nearest_winning_start(&ctl, &from, mode0)
                         {
                             let at = x.iter().map(|v| v.to_string()).collect::<Vec<_>>();
                             err_line!(
@@ -640,7 +643,12 @@ fn run(cli: Cli) -> ExitCode {
                 }
             };
             if let Some(path) = &output {
-                let csv = swc::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
+                let csv = swc::closed_loop::simulate::csv(
+                    &t,
+                    &ctl.state_names,
+                    &ctl.mode_names,
+                    ctl.tau_s,
+                );
                 if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {
                     err_line!("error: cannot write `{}`: {e}", path.display());
                     return ExitCode::from(1);
@@ -721,7 +729,11 @@ fn run(cli: Cli) -> ExitCode {
                             out,
                             "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
                             t.dense.len(),
-                            report::num(swc::guarantee::guarantees(&c).between.excursion)
+                            report::num(
+                                swc::closed_loop::guarantee::guarantees(&c)
+                                    .between
+                                    .excursion
+                            )
                         );
                     }
                     ExitCode::SUCCESS
@@ -737,7 +749,7 @@ fn run(cli: Cli) -> ExitCode {
                 Ok(pair) => pair,
                 Err(code) => return code,
             };
-            match swc::verify::verify(&c, &ctl) {
+            match swc::closed_loop::verify::verify(&c, &ctl) {
                 Ok(v) => {
                     let _ = writeln!(
                         out,
@@ -1037,7 +1049,7 @@ fn plot(
                     return ExitCode::from(1);
                 }
             };
-            if swc::controller::spec_hash(&src.text) != ctl.spec_hash {
+            if swc::closed_loop::controller::spec_hash(&src.text) != ctl.spec_hash {
                 err_line!(
                     "error: `{}` was synthesized from another spec than `{}`; run `swc synth` again",
                     controller.display(),
@@ -1083,7 +1095,7 @@ fn plot(
             // What parsing will hold, against the budget (issue 27: a 999 MiB CSV aborted the
             // process allocating 5 GiB): every line becomes a sample with two state vectors.
             let lines = text.bytes().filter(|&b| b == b'\n').count() as u128 + 1;
-            let per_sample = std::mem::size_of::<swc::simulate::Sample>() as u128
+            let per_sample = std::mem::size_of::<swc::closed_loop::simulate::Sample>() as u128
                 + 2 * (8 * ctl.dimension() as u128 + 16);
             let need = lines * per_sample + text.len() as u128;
             let budget = driver::default_memory_budget();
@@ -1097,7 +1109,7 @@ fn plot(
                 );
                 return ExitCode::from(1);
             }
-            match swc::simulate::parse_csv(&text, &ctl.state_names, &ctl.mode_names) {
+            match swc::closed_loop::simulate::parse_csv(&text, &ctl.state_names, &ctl.mode_names) {
                 Ok(s) => Some(s),
                 Err(e) => {
                     err_line!("error: `{}`: {e}", t.display());
@@ -1127,7 +1139,7 @@ fn plot(
 }
 
 /// Reads a controller file: ctrl.bin, or a tree file (the controller its trees define).
-fn load(path: &std::path::Path) -> Result<swc::controller::Controller, ExitCode> {
+fn load(path: &std::path::Path) -> Result<swc::closed_loop::controller::Controller, ExitCode> {
     let ctl = if swc::emit::is_tree_file(path) {
         swc::emit::read_tree_file(path)
             .map(|l| l.controller)
@@ -1156,9 +1168,9 @@ fn load(path: &std::path::Path) -> Result<swc::controller::Controller, ExitCode>
 fn controller_for(
     path: &std::path::Path,
     src: &driver::Source,
-) -> Result<swc::controller::Controller, ExitCode> {
+) -> Result<swc::closed_loop::controller::Controller, ExitCode> {
     let ctl = load(path)?;
-    let hash = swc::controller::spec_hash(&src.text);
+    let hash = swc::closed_loop::controller::spec_hash(&src.text);
     if ctl.spec_hash != hash {
         err_line!(
             "error: `{}` was synthesized from another spec (hash {:016x}, `{}` has {hash:016x}); run `swc synth` again",

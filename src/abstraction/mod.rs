@@ -518,7 +518,7 @@ pub(crate) struct Geometry<'a> {
     phi: Vec<f64>,
     psi: Vec<f64>,
     /// A nonlinear mode's integrator (then `phi`, `psi` are empty).
-    taylor: Option<&'a crate::taylor::TaylorFlow>,
+    taylor: Option<&'a crate::numerics::taylor::TaylorFlow>,
     eta: f64,
     h: f64,
     /// 1 / h, computed once (the same value every candidate box was computed with before).
@@ -537,7 +537,7 @@ impl<'a> Geometry<'a> {
     pub(crate) fn new(
         phi: &[f64],
         psi: &[f64],
-        taylor: Option<&'a crate::taylor::TaylorFlow>,
+        taylor: Option<&'a crate::numerics::taylor::TaylorFlow>,
         eta: f64,
         h: f64,
         lo: &[i64],
@@ -579,7 +579,7 @@ impl<'a> Geometry<'a> {
         if n == 2 && self.taylor.is_none() {
             return self.rows_2d(range, ends);
         }
-        let mut ws = crate::taylor::Workspace::default();
+        let mut ws = crate::numerics::taylor::Workspace::default();
         let mut succ = Vec::with_capacity(range.len() * 2);
         let mut x = vec![0.0; n];
         let mut post = vec![0.0; n];

@@ -17,10 +17,10 @@ pub mod region;
 pub mod search;
 
 use crate::diag::{Error, Span};
-use crate::flow::{self, AffineFlow};
-use crate::interval::{Interval, UNIT_ROUNDOFF};
 use crate::lattice::{self, IndexBox, Lattice};
 use crate::model::{Certificate, Dynamics, Matrix, System};
+use crate::numerics::flow::{self, AffineFlow};
+use crate::numerics::interval::{Interval, UNIT_ROUNDOFF};
 use nalgebra::DMatrix;
 
 /// Which theorem establishes the ε-approximate bisimulation.
@@ -108,12 +108,12 @@ impl ModeCertificate {
         out
     }
 
-    /// The state after time `t` from `x` by the adaptive reference integrator ([`crate::ode`],
+    /// The state after time `t` from `x` by the adaptive reference integrator ([`crate::numerics::ode`],
     /// local error `tol` relative), independent of the abstraction's posts, with the
-    /// integrator's estimate of its error ([`crate::ode::integrate_estimated`]).
+    /// integrator's estimate of its error ([`crate::numerics::ode::integrate_estimated`]).
     pub fn integrate(&self, x: &[f64], t: f64, tol: f64) -> Option<(Vec<f64>, f64)> {
         let mut scratch = Vec::new();
-        crate::ode::integrate_estimated(
+        crate::numerics::ode::integrate_estimated(
             &mut |y, out| self.field_into(y, out, &mut scratch),
             x,
             t,
@@ -819,7 +819,8 @@ fn positive_definite(m: &Matrix) -> Result<MatrixCertificate, Error> {
     // Below this, a float estimate of λmin says nothing about its sign: the eigenvalues of the
     // rounded matrix are only known to within about n·u·‖M‖ (Weyl), so a smaller |λmin| is
     // reported as "could not be proven", with the conditioning as the reason.
-    let resolution = 4.0 * sym.nrows() as f64 * crate::interval::UNIT_ROUNDOFF * sym.norm();
+    let resolution =
+        4.0 * sym.nrows() as f64 * crate::numerics::interval::UNIT_ROUNDOFF * sym.norm();
     let spectrum = quadratic::spectrum(&sym).map_err(|lambda_min| Error::NotPositiveDefinite {
         at: m.span,
         lambda_min,
@@ -999,7 +1000,7 @@ fn precision(
             if admissible(eta, eps) || eta <= 0.0 {
                 break;
             }
-            eta = crate::interval::next_down(eta);
+            eta = crate::numerics::interval::next_down(eta);
         }
         eta
     };
@@ -1010,7 +1011,7 @@ fn precision(
             if admissible(eta, eps) || !eps.is_finite() {
                 break;
             }
-            eps = crate::interval::next_up(eps);
+            eps = crate::numerics::interval::next_up(eps);
         }
         eps
     };

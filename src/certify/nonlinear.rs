@@ -8,17 +8,17 @@
 //!   ε-inflated domain leaves R within a period (docs/theory.md, "Nonlinear modes").
 //! - **κ_p**: [`super::region::prove_contraction`] on R with the mode's matrix M_p.
 //! - **e**: S steps of the degree-K Taylor method; per step the Lagrange remainder and the
-//!   rounding of the f64 step are bounded over R (on a grid of sub-boxes, [`crate::taylor`]),
+//!   rounding of the f64 step are bounded over R (on a grid of sub-boxes, [`crate::numerics::taylor`]),
 //!   and the errors of the steps add up in the M_p-norm, in which exact trajectories in R do not
 //!   move apart. S is the smallest power of two that makes e small against η.
 
 use super::region::{self, RegionFailure, RegionOptions};
 use crate::diag::{Error, Span};
-use crate::interval::{Interval, UNIT_ROUNDOFF};
 use crate::model::expr::{DomainKind, Expr, span_at};
 use crate::model::{Dynamics, System};
+use crate::numerics::interval::{Interval, UNIT_ROUNDOFF};
+use crate::numerics::taylor::TaylorFlow;
 use crate::syntax::ast;
-use crate::taylor::TaylorFlow;
 use nalgebra::DMatrix;
 
 /// The degree of the Taylor polynomial of every step.
@@ -307,7 +307,7 @@ pub fn flow(
     let mut best: Option<(TaylorFlow, f64, f64, f64)> = None;
     let mut steps = 1;
     while steps <= MAX_STEPS {
-        let fl = TaylorFlow::new(rhs, tau, ORDER, steps);
+        let fl = TaylorFlow::new(crate::model::tape::compile(rhs), tau, ORDER, steps);
         let (mut tail, mut rho) = (vec![0.0f64; rhs.len()], vec![0.0f64; rhs.len()]);
         for cell in &grid {
             let t = fl.remainder(cell);

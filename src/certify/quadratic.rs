@@ -13,7 +13,7 @@
 //! A guess that cannot be proven is moved to the safe side by a margin growing geometrically
 //! (×4 from about one rounding error of the inputs) until the proof succeeds.
 
-use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF as U};
+use crate::numerics::interval::{IMatrix, Interval, UNIT_ROUNDOFF as U};
 use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Proven eigenvalue bounds of a symmetric positive definite matrix: every eigenvalue lies in

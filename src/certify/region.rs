@@ -19,9 +19,9 @@
 //! the region must also account for.
 
 use super::quadratic::{pencil_estimate, prove_below};
-use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF};
 use crate::model::diff::{Jacobian, JacobianError};
 use crate::model::expr::{EvalError, Expr};
+use crate::numerics::interval::{IMatrix, Interval, UNIT_ROUNDOFF};
 use nalgebra::DMatrix;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

@@ -33,7 +33,7 @@ use std::fs;
 use std::io;
 use std::path::Path;
 
-use crate::controller::{Controller, ModeSets, Problem, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, ModeSets, Problem, UNREACHABLE};
 use crate::vocab::Semantics;
 
 /// The first 8 bytes of every ctrl.bin.
@@ -866,7 +866,7 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::UNREACHABLE;
+    use crate::closed_loop::controller::UNREACHABLE;
 
     fn names(prefix: &str, k: usize) -> Vec<String> {
         (0..k).map(|i| format!("{prefix}{i}")).collect()
@@ -983,7 +983,7 @@ mod tests {
         v
     }
 
-    use crate::modeset::tests::reference_pack;
+    use crate::closed_loop::modeset::tests::reference_pack;
 
     /// Rewrites the payload length and the CRC after an edit, so that decoding gets past the
     /// checksum and the structural checks are what fire.

@@ -1,7 +1,7 @@
 //! A self-contained C99 controller: [`emit`] writes a header and a source file that embed the
 //! synthesized controller as a bit-packed table, the lattice and every mode's one-period flow
-//! Φ_p, ψ_p, and implement the closed loop of [`crate::simulate`] (the tracking refinement with
-//! [`Policy::Lazy`](crate::simulate::Policy::Lazy)) on the embedded side, decision for decision.
+//! Φ_p, ψ_p, and implement the closed loop of [`crate::closed_loop::simulate`] (the tracking refinement with
+//! [`Policy::Lazy`](crate::closed_loop::simulate::Policy::Lazy)) on the embedded side, decision for decision.
 //!
 //! # What the C code holds
 //!
@@ -13,7 +13,7 @@
 //! - the lattice (lowest and highest index per axis, spacing h, η, ε) and Φ_p, ψ_p, printed with
 //!   Rust's shortest round-trip formatting, so the C doubles are bit-identical to the Rust ones.
 //! - for a nonlinear mode, instead of Φ_p, ψ_p (zeros there), its Taylor tape
-//!   ([`crate::taylor::Tape::instructions`]) with the degree, steps and step size, and
+//!   ([`crate::numerics::taylor::Tape::instructions`]) with the degree, steps and step size, and
 //!   `swc_taylor_step`, which runs the recurrences of `Tape::coefficients` and the Horner sum of
 //!   `TaylorFlow::step` operation for operation (each product its own statement, libm's exp, log,
 //!   sin, cos, tan, tanh, pow, sqrt as in Rust), so the posts are the same bits.
@@ -26,7 +26,7 @@
 //! to the winning successor of the previous (q, p) nearest the measurement x; (2) choose the
 //! mode lazily at the (new) symbolic state; (3) remember it and return it. Step (1) repeats
 //! `simulate`'s arithmetic operation by operation: post = Φq + ψ summed as
-//! [`AffineFlow::apply`](crate::flow::AffineFlow::apply) does (ψ_i, then + Φ_ij·q_j in j order),
+//! [`AffineFlow::apply`](crate::numerics::flow::AffineFlow::apply) does (ψ_i, then + Φ_ij·q_j in j order),
 //! the candidate box `ceil((y − η)/h − 1e-9) ..= floor((y + η)/h + 1e-9)` (clipped to the
 //! lattice, which only drops candidates `simulate` rejects), the odometer order (first axis
 //! fastest), squared distances summed from the first axis, `≤ η²`, and the strict `<` that keeps
@@ -52,8 +52,8 @@
 use std::fmt::Write as _;
 
 use crate::certify::Certified;
-use crate::controller::{Controller, Problem, UNREACHABLE};
-use crate::tree::Trees;
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
+use crate::closed_loop::tree::Trees;
 
 /// The header (`.h`) and the source (`.c`) of a C99 controller for `ctl`, whose dynamics and
 /// lattice come from `c`. The source includes the header as `#include "header_name"`
@@ -62,7 +62,7 @@ pub fn emit(c: &Certified, ctl: &Controller, header_name: &str) -> (String, Stri
     emit_with(c, ctl, None, header_name)
 }
 
-/// [`emit`], with the decision trees of `ctl` (`crate::tree`) in place of the table when given:
+/// [`emit`], with the decision trees of `ctl` (`crate::closed_loop::tree`) in place of the table when given:
 /// the same interface and the same closed loop, with `swc_allowed` and `swc_winning` answered
 /// by walking the trees (the controller [`Trees::controller`] defines).
 pub fn emit_with(
@@ -507,10 +507,10 @@ impl Gen<'_> {
     /// The two trees as node arrays: a node tests `c[axis] <= value` (children `low`, `high`),
     /// or is a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning).
     fn tree_tables(&self, w: &mut String, t: &Trees) {
-        let axes = crate::tree::axes(self.ctl);
+        let axes = crate::closed_loop::tree::axes(self.ctl);
         let _ = writeln!(
             w,
-            "/* The decision trees (swc's src/tree.rs, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
+            "/* The decision trees (swc's src/closed_loop/tree.rs, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
             if self.dwell.is_some() {
                 ", then its mode p and its counter i"
             } else {
@@ -523,8 +523,8 @@ impl Gen<'_> {
         let (decision, winning) = (t.decision.renumbered(), t.winning.renumbered());
         let narrow = [&decision, &winning].iter().all(|tree| {
             tree.nodes.iter().all(|n| match *n {
-                crate::tree::Node::Split { le, .. } => i32::try_from(le).is_ok(),
-                crate::tree::Node::Leaf(set) => set <= i32::MAX as u64,
+                crate::closed_loop::tree::Node::Split { le, .. } => i32::try_from(le).is_ok(),
+                crate::closed_loop::tree::Node::Leaf(set) => set <= i32::MAX as u64,
             })
         });
         let value = if narrow { "int32_t" } else { "int64_t" };
@@ -539,10 +539,10 @@ impl Gen<'_> {
             let _ = writeln!(w, "static const struct swc_node {name}[{count}] = {{");
             for node in &tree.nodes {
                 let _ = match *node {
-                    crate::tree::Node::Split { axis, le, low, .. } => {
+                    crate::closed_loop::tree::Node::Split { axis, le, low, .. } => {
                         writeln!(w, "    {{{}, {low}, {axis}}},", int(le))
                     }
-                    crate::tree::Node::Leaf(set) => {
+                    crate::closed_loop::tree::Node::Leaf(set) => {
                         writeln!(w, "    {{{}, 0, -1}},", int(set as i64))
                     }
                 };
@@ -610,7 +610,7 @@ const HEADER_INTRO: &str = r#" *
  * points within eta of Phi_p q + psi_p); (2) it chooses the mode at the symbolic state: the
  * current one if the controller allows it there, else the allowed mode of smallest index;
  * (3) it remembers it and returns it. These are exactly the decisions of swc's closed loop
- * (src/simulate.rs, Policy::Lazy) fed the same measurements. With a dwell time the returned mode
+ * (src/closed_loop/simulate.rs, Policy::Lazy) fed the same measurements. With a dwell time the returned mode
  * is the one of the symbolic state (a switch takes effect one period after it is chosen), so a
  * mode is always kept for at least SWC_DWELL periods. A reach-avoid controller moves only to
  * successors closer to the target and returns SWC_REACHED once the symbolic state is in it.
@@ -720,16 +720,16 @@ int swc_init_mode(struct swc_state *s, const double x0[SWC_DIM], int mode);
 int swc_step(struct swc_state *s, const double x[SWC_DIM], int *mode_out);
 "#;
 
-/// The tapes of the nonlinear modes ([`crate::taylor::Tape`]), their step counts and the
+/// The tapes of the nonlinear modes ([`crate::numerics::taylor::Tape`]), their step counts and the
 /// integrator that runs them, operation for operation as `Tape::coefficients` and
 /// `TaylorFlow::step` do for `f64` (so the posts, and the decisions, are the same bits).
 fn taylor_tables(w: &mut String, c: &Certified, names: &[String]) {
-    let flows: Vec<Option<&crate::taylor::TaylorFlow>> = c
+    let flows: Vec<Option<&crate::numerics::taylor::TaylorFlow>> = c
         .modes
         .iter()
         .map(|m| m.nonlinear().map(|nl| &nl.flow))
         .collect();
-    let max = |f: &dyn Fn(&crate::taylor::TaylorFlow) -> usize| {
+    let max = |f: &dyn Fn(&crate::numerics::taylor::TaylorFlow) -> usize| {
         flows
             .iter()
             .flatten()
@@ -763,7 +763,7 @@ fn taylor_tables(w: &mut String, c: &Certified, names: &[String]) {
         }
         let _ = writeln!(w, "}};");
     }
-    let list = |f: &dyn Fn(usize, &crate::taylor::TaylorFlow) -> String, none: &str| {
+    let list = |f: &dyn Fn(usize, &crate::numerics::taylor::TaylorFlow) -> String, none: &str| {
         flows
             .iter()
             .enumerate()
@@ -832,7 +832,7 @@ const FLOW_ENTRY_TAYLOR: &str = "static void swc_flow(int p, const double x[SWC_
 
 const TAYLOR_OPS: &str = r#"
 /* Nonlinear modes: each right-hand side as a tape of operations on slots (the state in slots
-   0..SWC_DIM-1), evaluated in Taylor-mode arithmetic as swc does (src/taylor.rs). */
+   0..SWC_DIM-1), evaluated in Taylor-mode arithmetic as swc does (src/numerics/taylor.rs). */
 enum {
     SWC_OP_CONST, SWC_OP_NEG, SWC_OP_ADD, SWC_OP_SUB, SWC_OP_MUL, SWC_OP_SCALE, SWC_OP_DIV,
     SWC_OP_DIVCONST, SWC_OP_EXP, SWC_OP_LOG, SWC_OP_SINCOS, SWC_OP_TAN, SWC_OP_TANH, SWC_OP_SQRT,

@@ -4,7 +4,7 @@
 //! [`MAX_POINTS`] lattice points: a picture of more is not readable.
 
 use crate::abstraction::Abstraction;
-use crate::controller::Controller;
+use crate::closed_loop::controller::Controller;
 use std::fmt::Write;
 
 /// The largest lattice drawn.

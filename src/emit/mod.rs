@@ -344,7 +344,7 @@ pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u12
         states.saturating_mul(11)
     };
     let nodes = states.saturating_mul(4);
-    let node = std::mem::size_of::<crate::tree::Node>() as u128;
+    let node = std::mem::size_of::<crate::closed_loop::tree::Node>() as u128;
     let names: u128 = c
         .system
         .states
@@ -382,15 +382,15 @@ pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u12
 pub fn write_artifacts(
     s: &crate::driver::Synthesis,
     outputs: &[(std::path::PathBuf, Format)],
-    leaves: crate::tree::Leaves,
+    leaves: crate::closed_loop::tree::Leaves,
 ) -> Result<Vec<std::path::PathBuf>, String> {
     let ctl = &s.controller;
     let mut written = Vec::new();
     // The trees, built once for every tree artifact.
-    let mut trees: Option<crate::tree::Trees> = None;
+    let mut trees: Option<crate::closed_loop::tree::Trees> = None;
     for (path, format) in outputs {
         if matches!(format, Format::TreeJson | Format::TreeDot | Format::TreeC) && trees.is_none() {
-            trees = Some(crate::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
+            trees = Some(crate::closed_loop::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
         }
         let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
         match format {
@@ -518,8 +518,8 @@ pub fn read_tree_file(path: &std::path::Path) -> Result<Loaded, String> {
 /// A controller file read back: ctrl.bin, or a tree file (`ctrl.tree.json`) with the
 /// controller its trees define. `bytes` is the file's length.
 pub struct Loaded {
-    pub controller: crate::controller::Controller,
-    pub trees: Option<crate::tree::Trees>,
+    pub controller: crate::closed_loop::controller::Controller,
+    pub trees: Option<crate::closed_loop::tree::Trees>,
     pub bytes: usize,
 }
 
@@ -551,7 +551,7 @@ pub fn read_controller(path: &std::path::Path) -> Result<Loaded, String> {
 /// A name that swc never writes and a terminal must not be sent: with a control character
 /// (ESC sequences, NUL, newlines), or longer than any spec can declare. Every name of a file
 /// swc wrote is an identifier of the spec (docs/language.md), so such a file was edited.
-pub fn unprintable_name(c: &crate::controller::Controller) -> Option<String> {
+pub fn unprintable_name(c: &crate::closed_loop::controller::Controller) -> Option<String> {
     let names = std::iter::once(("system name", &c.system))
         .chain(c.state_names.iter().map(|n| ("state name", n)))
         .chain(c.mode_names.iter().map(|n| ("mode name", n)));

@@ -68,8 +68,8 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::controller::{Controller, Problem};
-use crate::simulate::Sample;
+use crate::closed_loop::controller::{Controller, Problem};
+use crate::closed_loop::simulate::Sample;
 
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 const FONT: &str = "sans-serif";
@@ -209,7 +209,7 @@ impl BoxKind {
         }
     }
 
-    fn label(self, problem: crate::controller::Problem) -> String {
+    fn label(self, problem: crate::closed_loop::controller::Problem) -> String {
         match self {
             BoxKind::Safe => "safe box".into(),
             BoxKind::Avoid => "avoid box".into(),
@@ -277,7 +277,8 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
     }
     let (na, nb) = (ctl.shape[a] as usize, ctl.shape[b] as usize);
     let planes = ctl.states() / ctl.points();
-    let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), planes * na * nb);
+    let mut allowed =
+        crate::closed_loop::controller::ModeSets::empty(ctl.modes(), planes * na * nb);
     let mut steps = ctl
         .steps
         .as_ref()

@@ -108,7 +108,7 @@
 
 use std::fmt::Write as _;
 
-use crate::controller::Controller;
+use crate::closed_loop::controller::Controller;
 
 /// The first line of every SCOTS v0.2 file.
 pub const VERSION_LINE: &str = "#SCOTS:v0.2";

@@ -3,7 +3,7 @@
 //! target (reach-avoid). The JSON has a header with the lattice and the guarantees.
 
 use crate::certify::Certified;
-use crate::controller::{Controller, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, UNREACHABLE};
 use serde_json::json;
 use std::fmt::Write;
 
@@ -113,7 +113,7 @@ pub fn write_json(
     ctl: &Controller,
     w: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
-    let g = crate::guarantee::guarantees(c);
+    let g = crate::closed_loop::guarantee::guarantees(c);
     let winning_states = ctl.winning_states();
     const PLACEHOLDER: &str = "\u{1}states\u{1}";
     let doc = json!({

@@ -1,4 +1,4 @@
-//! Decision-tree artifacts (`crate::tree`): `ctrl.tree.json` (what `swc info`, `verify`,
+//! Decision-tree artifacts (`crate::closed_loop::tree`): `ctrl.tree.json` (what `swc info`, `verify`,
 //! `simulate` and `plot` read back) and `ctrl.tree.dot`. docs/formats.md describes the JSON.
 //!
 //! The JSON holds the controller's header (the lattice, the modes, the semantics) and both
@@ -7,8 +7,8 @@
 //! form trees over the declared axes and modes, and the lattice must fit in memory before the
 //! controller it defines is built.
 
-use crate::controller::{Controller, Problem};
-use crate::tree::{Leaves, Node, Tree, Trees};
+use crate::closed_loop::controller::{Controller, Problem};
+use crate::closed_loop::tree::{Leaves, Node, Tree, Trees};
 use crate::vocab::Semantics;
 use serde_json::{Value, json};
 use std::io::Write;
@@ -375,7 +375,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         allowed: Default::default(),
         steps: None,
     };
-    let axes = crate::tree::axes(&ctl);
+    let axes = crate::closed_loop::tree::axes(&ctl);
     let mode_index = |name: &str| ctl.mode_names.iter().position(|x| x == name);
     let decision = read_tree(field("decision")?, "decision", axes, &|leaf| {
         let modes = leaf

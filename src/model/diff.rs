@@ -21,7 +21,7 @@
 //! wired into `certify::check` yet.
 
 use super::expr::{DomainKind, EvalError, Expr, Func, Path};
-use crate::interval::{IMatrix, Interval};
+use crate::numerics::interval::{IMatrix, Interval};
 use crate::syntax::ast::BinOp;
 use nalgebra::DMatrix;
 

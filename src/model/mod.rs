@@ -10,6 +10,7 @@
 pub mod diff;
 pub mod expr;
 pub mod program;
+pub mod tape;
 
 use crate::diag::{Error, Span, plural};
 use crate::syntax::ast::{self, Semantics, StatementKind};
@@ -153,13 +154,13 @@ const FOLD_REACH: f64 = 1e150;
 /// nonlinear.
 fn constant_jacobian(rhs: &[Expr]) -> Option<(DMatrix<f64>, DVector<f64>)> {
     let n = rhs.len();
-    let everywhere = vec![crate::interval::Interval::new(-FOLD_REACH, FOLD_REACH)?; n];
+    let everywhere = vec![crate::numerics::interval::Interval::new(-FOLD_REACH, FOLD_REACH)?; n];
     if rhs.iter().any(|f| f.eval_box(&everywhere).is_err()) {
         return None;
     }
     let jac = diff::Jacobian::of(rhs);
     let a = jac.constant()?;
-    let zero = vec![crate::interval::Interval::ZERO; n];
+    let zero = vec![crate::numerics::interval::Interval::ZERO; n];
     let mut am = DMatrix::zeros(n, n);
     let mut b = DVector::zeros(n);
     for i in 0..n {

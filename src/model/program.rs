@@ -1,5 +1,5 @@
 //! A right-hand side f compiled to a flat instruction list, for evaluating f at points many
-//! times: the reference integrator of `swc verify` and `swc simulate` ([`crate::ode`]) calls f
+//! times: the reference integrator of `swc verify` and `swc simulate` ([`crate::numerics::ode`]) calls f
 //! about 150 times per post, and walking the expression tree ([`Expr::eval`]) cost two thirds of
 //! `verify` on a 1 000-term sum (issue 27).
 //!
@@ -8,7 +8,7 @@
 //! call on the same operands, so the values are bit-identical to the tree's (a property test
 //! below compares them on random expressions). There is deliberately no common-subexpression
 //! elimination or reassociation: the reference stays the spec's expression as written, and it
-//! shares no code with the abstraction's Taylor tape ([`crate::taylor::Tape`]), which it checks.
+//! shares no code with the abstraction's Taylor tape ([`crate::numerics::taylor::Tape`]), which it checks.
 
 use super::expr::{Expr, Func};
 use crate::syntax::ast::BinOp;

@@ -5,7 +5,7 @@ use super::{
     box_text, interval_box, inward_box, matrix, outward_box, problem_kind, target_promise, vector,
 };
 use crate::certify::{Certified, Theorem};
-use crate::guarantee::guarantees;
+use crate::closed_loop::guarantee::guarantees;
 use crate::lattice::IndexBox;
 use crate::numfmt::{Toward, bound, bytes, count, distinct, num};
 use serde_json::{Value, json};

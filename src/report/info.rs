@@ -8,8 +8,8 @@ use std::fmt::Write;
 /// With `trees`, a tree file (`ctrl.tree.json`): its trees' sizes, and the counts of the
 /// controller they define.
 pub fn info_text(
-    c: &crate::controller::Controller,
-    trees: Option<&crate::tree::Trees>,
+    c: &crate::closed_loop::controller::Controller,
+    trees: Option<&crate::closed_loop::tree::Trees>,
     path: &str,
     file_bytes: usize,
 ) -> String {
@@ -36,8 +36,8 @@ pub fn info_text(
                 t.decision.depth(),
                 count(t.decision.leaves() as u128),
                 match t.leaves {
-                    crate::tree::Leaves::One => "one mode each",
-                    crate::tree::Leaves::Sets => "sets of modes",
+                    crate::closed_loop::tree::Leaves::One => "one mode each",
+                    crate::closed_loop::tree::Leaves::Sets => "sets of modes",
                 }
             );
             let _ = writeln!(
@@ -101,7 +101,7 @@ pub fn info_text(
     breakdown_lines(&mut o, &breakdown, &c.mode_names);
     if let Some(max) = c.steps.as_ref().and_then(|st| {
         st.iter()
-            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .filter(|&&k| k != crate::closed_loop::controller::UNREACHABLE)
             .max()
     }) {
         let _ = writeln!(

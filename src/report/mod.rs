@@ -78,7 +78,7 @@ pub fn target_promise(problem: crate::model::Problem) -> &'static str {
 }
 
 /// "[a, b] × [c, d]" for an interval box.
-pub(crate) fn box_text(b: &[crate::interval::Interval]) -> String {
+pub(crate) fn box_text(b: &[crate::numerics::interval::Interval]) -> String {
     b.iter()
         .map(|i| format!("[{}, {}]", num(i.lo()), num(i.hi())))
         .collect::<Vec<_>>()

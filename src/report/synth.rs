@@ -92,17 +92,17 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
     if let Some(steps) = &c.steps {
         let max = steps
             .iter()
-            .filter(|&&k| k != crate::controller::UNREACHABLE)
+            .filter(|&&k| k != crate::closed_loop::controller::UNREACHABLE)
             .max()
             .copied();
         let _ = match (max, c.problem) {
             (None, _) => Ok(()),
-            (Some(max), crate::controller::Problem::ReachStay) => writeln!(
+            (Some(max), crate::closed_loop::controller::Problem::ReachStay) => writeln!(
                 o,
                 "  steps to stay     at most {max} (into the target's invariant part, {} states)",
                 count(steps.iter().filter(|&&k| k == 0).count() as u128)
             ),
-            (Some(max), crate::controller::Problem::Recurrence) => writeln!(
+            (Some(max), crate::closed_loop::controller::Problem::Recurrence) => writeln!(
                 o,
                 "  steps to visit    at most {max} (between visits at most {})",
                 max + 1
@@ -143,8 +143,8 @@ fn seconds(t: f64) -> String {
 
 /// The JSON summary of `swc synth --json`: the keys of `check --json` and the synthesis ones.
 /// Why a controller with no winning state may be so, and what to change: the objective decides.
-pub fn nothing_winning(problem: crate::controller::Problem) -> &'static str {
-    use crate::controller::Problem::*;
+pub fn nothing_winning(problem: crate::closed_loop::controller::Problem) -> &'static str {
+    use crate::closed_loop::controller::Problem::*;
     match problem {
         Safety => {
             "no state can be kept in safe ∖ avoid: from every lattice point every mode leaves it (or the dwell time forbids the switch that would stay); widen the safe set, shorten the sampling period or the dwell time, or try `semantics choice`"

@@ -11,7 +11,7 @@
 //! - every allowed mode has a successor, and keeps its promise: all successors (`adversarial`)
 //!   or one (`choice`) winning, with fewer steps away from the goal, still in the goal at the
 //!   goal of reach-and-stay; with a dwell time, no switch before it, and the successors taken
-//!   in the product of Sec. 4.2 as [`crate::verify`] takes them.
+//!   in the product of Sec. 4.2 as [`crate::closed_loop::verify`] takes them.
 //!
 //! So a predecessor the enumeration missed (issue 26's stiff mode), or any other disagreement
 //! between the backward games and the forward lists, stops `synth` before a controller that
@@ -22,7 +22,7 @@
 //! lattice point (then mode and counter), whatever the threads.
 
 use crate::certify::Certified;
-use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 use crate::vocab::Semantics;
 use rayon::prelude::*;
 

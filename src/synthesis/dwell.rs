@@ -27,7 +27,7 @@
 //! the controller, does not depend on their order.
 
 use crate::abstraction::Transitions;
-use crate::controller::ModeSets;
+use crate::closed_loop::controller::ModeSets;
 use crate::vocab::Semantics;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, AtomicU32, AtomicU64, AtomicUsize, Ordering};
@@ -458,7 +458,7 @@ fn masks<G: Transitions>(
                     plane_masks(g, k, row, (p, i), q0, block, n, lose, semantics, buf);
                     s = end;
                 }
-                crate::modeset::pack_block(sets, m, bytes);
+                crate::closed_loop::modeset::pack_block(sets, m, bytes);
                 meter.add((s1 - s0) as u64);
             },
         );

@@ -23,7 +23,7 @@ pub mod plain;
 
 use crate::abstraction::{Abstraction, Csr};
 use crate::certify::Certified;
-use crate::controller::{Controller, ModeSets, Problem, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, ModeSets, Problem, UNREACHABLE};
 use crate::lattice::IndexBox;
 use crate::vocab::Semantics;
 use arena::{Arena, DwellArena, PlainArena};

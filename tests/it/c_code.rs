@@ -13,9 +13,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use swc::controller::{Controller, Problem};
+use swc::closed_loop::controller::{Controller, Problem};
+use swc::closed_loop::simulate::{Policy, StartError, simulate};
 use swc::driver;
-use swc::simulate::{Policy, StartError, simulate};
 
 const SWC_OK: i64 = 0;
 const SWC_ERR_STATE: i64 = -2;
@@ -218,14 +218,14 @@ fn compare_with(
     name: &str,
     text: &str,
     semantics: Option<swc::syntax::ast::Semantics>,
-    trees: Option<swc::tree::Leaves>,
+    trees: Option<swc::closed_loop::tree::Leaves>,
     runs: usize,
     steps: usize,
     seed: u64,
 ) -> usize {
     let s = driver::synthesize(text, semantics, u128::MAX, &mut |_| {}).unwrap();
     let c = &s.certified;
-    let trees = trees.map(|l| swc::tree::build(&s.controller, l).unwrap());
+    let trees = trees.map(|l| swc::closed_loop::tree::build(&s.controller, l).unwrap());
     let from_trees = trees.as_ref().map(|t| t.controller(s.controller.clone()));
     let ctl = from_trees.as_ref().unwrap_or(&s.controller);
     let (h, src) = swc::emit::c::emit_with(c, &s.controller, trees.as_ref(), "ctrl.h");
@@ -488,8 +488,8 @@ fn c_tree_controller_decides_as_the_rust_closed_loop() {
         eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
         return;
     }
+    use swc::closed_loop::tree::Leaves::{One, Sets};
     use swc::syntax::ast::Semantics::{Adversarial, Choice};
-    use swc::tree::Leaves::{One, Sets};
     let dwell = common::dwell_coarse();
     let boost = spec("boost.sw");
     let mut total = 0;

@@ -5,8 +5,8 @@
 
 use crate::common;
 
+use swc::closed_loop::simulate::{Policy, simulate};
 use swc::driver;
-use swc::simulate::{Policy, simulate};
 use swc::syntax::ast::Semantics;
 
 use common::Rng;
@@ -76,7 +76,7 @@ fn coarse_boost_closed_loop() {
 /// smaller than the domain, the plant leaves the guaranteed safe set (`LeftSafe`).
 #[test]
 fn a_wrong_controller_is_caught() {
-    use swc::simulate::Violation;
+    use swc::closed_loop::simulate::Violation;
     let spec = |name: &str| {
         std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
     };
@@ -89,7 +89,7 @@ fn a_wrong_controller_is_caught() {
         let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
         let mut wrong = s.controller.clone();
         let states = wrong.states();
-        wrong.allowed = swc::controller::ModeSets::from_sets(vec![0b11; states], 2);
+        wrong.allowed = swc::closed_loop::controller::ModeSets::from_sets(vec![0b11; states], 2);
         let x0 = [1.5, 5.75];
         let t = simulate(&s.certified, &wrong, &x0, Some(1), 1000, Policy::Lazy).unwrap();
         match t.violation {
@@ -145,7 +145,7 @@ fn dense_output_follows_the_flow() {
     ))
     .unwrap();
     let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
-    let t = swc::simulate::simulate_dense(
+    let t = swc::closed_loop::simulate::simulate_dense(
         &s.certified,
         &s.controller,
         &[1.5, 5.75],
@@ -162,20 +162,24 @@ fn dense_output_follows_the_flow() {
         let (_, last, mode) = &t.dense[4 * k + 3];
         assert_eq!(*mode, w[0].mode);
         let (a, b, _) = s.certified.modes[*mode].affine().unwrap();
-        let sub = swc::flow::affine_flow(a, b, s.certified.tau_s / 5.0);
+        let sub = swc::numerics::flow::affine_flow(a, b, s.certified.tau_s / 5.0);
         let next = sub.apply(last);
         for i in 0..2 {
             assert!((next[i] - w[1].x[i]).abs() < 1e-12, "period {k}");
         }
     }
-    let csv = swc::simulate::csv(
+    let csv = swc::closed_loop::simulate::csv(
         &t,
         &s.controller.state_names,
         &s.controller.mode_names,
         s.controller.tau_s,
     );
-    let back = swc::simulate::parse_csv(&csv, &s.controller.state_names, &s.controller.mode_names)
-        .unwrap();
+    let back = swc::closed_loop::simulate::parse_csv(
+        &csv,
+        &s.controller.state_names,
+        &s.controller.mode_names,
+    )
+    .unwrap();
     assert_eq!(back.len(), t.samples.len() + t.dense.len());
 }
 
@@ -192,13 +196,15 @@ fn guarantees_hold_at_samples_and_the_excursion_bound_between() {
     .unwrap();
     let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
     let (c, ctl) = (&s.certified, &s.controller);
-    let g = swc::guarantee::guarantees(c);
+    let g = swc::closed_loop::guarantee::guarantees(c);
     let avoided = g.avoids[0].clone().expect("the avoid box is wider than 2ε");
     let inside =
         |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..2).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);
     let delta = g.between.excursion;
     assert!(delta.is_finite() && delta > 0.0);
-    let t = swc::simulate::simulate_dense(c, ctl, &[1.0, 0.0], None, 20, Policy::Lazy, 20).unwrap();
+    let t =
+        swc::closed_loop::simulate::simulate_dense(c, ctl, &[1.0, 0.0], None, 20, Policy::Lazy, 20)
+            .unwrap();
     assert_eq!(t.violation, None);
     assert!(t.samples.iter().all(|smp| !inside(&smp.x, &avoided)));
     let crossing = t

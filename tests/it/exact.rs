@@ -12,7 +12,7 @@ use num_traits::{One, Signed, Zero};
 use proptest::prelude::*;
 use swc::certify::{Certified, quadratic};
 use swc::diag::Error;
-use swc::interval::Interval;
+use swc::numerics::interval::Interval;
 
 type Q = BigRational;
 
@@ -159,7 +159,7 @@ fn encloses(i: Interval, exact: &Q) -> bool {
 
 /// At most one ulp wide when finite (the exact value is known to be on one side).
 fn tight(i: Interval) -> bool {
-    !i.is_finite() || i.hi() <= swc::interval::next_up(i.lo())
+    !i.is_finite() || i.hi() <= swc::numerics::interval::next_up(i.lo())
 }
 
 proptest! {

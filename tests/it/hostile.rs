@@ -228,7 +228,7 @@ fn verify_compares_every_header_field_with_the_spec() {
     let (code, _, err) = swc(&["synth", spec, "-o", good.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let ctl = swc::emit::bin::read(&good).unwrap();
-    type Edit = fn(&mut swc::controller::Controller);
+    type Edit = fn(&mut swc::closed_loop::controller::Controller);
     let edits: [(&str, Edit); 8] = [
         ("spacing", |c| c.spacing /= 2.0),
         ("τs", |c| c.tau_s *= 2.0),
@@ -270,7 +270,7 @@ fn verify_compares_every_header_field_with_the_spec() {
     let (code, _, err) = swc(&["synth", sp.to_str().unwrap(), "-o", bin.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let mut c = swc::emit::bin::read(&bin).unwrap();
-    c.spec_hash = swc::controller::spec_hash(&reach);
+    c.spec_hash = swc::closed_loop::controller::spec_hash(&reach);
     swc::emit::bin::write(&c, &bin).unwrap();
     let (code, _, err) = swc(&[
         "verify",
@@ -558,15 +558,15 @@ fn json_and_csv_are_streamed() {
 #[test]
 fn tree_json_is_streamed() {
     for (spec, leaves) in [
-        ("boost.sw", swc::tree::Leaves::One),
-        ("dwell.sw", swc::tree::Leaves::Sets),
+        ("boost.sw", swc::closed_loop::tree::Leaves::One),
+        ("dwell.sw", swc::closed_loop::tree::Leaves::Sets),
     ] {
         let text = common::spec(spec).replace(
             "precision eta = 1/(100*sqrt(2))",
             "precision eta = 1/(10*sqrt(2))",
         );
         let s = swc::driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
-        let trees = swc::tree::build(&s.controller, leaves).unwrap();
+        let trees = swc::closed_loop::tree::build(&s.controller, leaves).unwrap();
         let mut w = Largest(Vec::new(), 0);
         swc::emit::tree::write_json(&s.controller, &trees, &mut w).unwrap();
         let streamed = String::from_utf8(w.0).unwrap();
@@ -1198,7 +1198,7 @@ fn names_and_text_from_files_are_escaped_and_short() {
     ]);
     assert_eq!(code, 0, "{err}");
     let ctl = swc::emit::bin::read(&good).unwrap();
-    type Edit = fn(&mut swc::controller::Controller);
+    type Edit = fn(&mut swc::closed_loop::controller::Controller);
     let edits: [(&str, Edit); 4] = [
         ("U+001B", |c| {
             c.mode_names[0] = "\u{1b}[2J\u{1b}[31mon".into()

@@ -793,7 +793,7 @@ fn the_consistency_check_passes_good_controllers_and_catches_wrong_ones() {
         .unwrap_or_else(|e| panic!("{what}: {e:?}"));
         let (c, ctl) = (&s.certified, &s.controller);
         let a = abstraction::build(c);
-        let audit = |ctl: &swc::controller::Controller| {
+        let audit = |ctl: &swc::closed_loop::controller::Controller| {
             audit::check(
                 c,
                 ctl,
@@ -803,7 +803,8 @@ fn the_consistency_check_passes_good_controllers_and_catches_wrong_ones() {
             )
         };
         let ok = audit(ctl).unwrap_or_else(|e| panic!("{what}: {e:?}"));
-        let verified = swc::verify::verify(c, ctl).unwrap_or_else(|e| panic!("{what}: {e:?}"));
+        let verified =
+            swc::closed_loop::verify::verify(c, ctl).unwrap_or_else(|e| panic!("{what}: {e:?}"));
         assert_eq!(ok.actions as usize, verified.actions_checked, "{what}");
         assert_eq!(ok.states as usize, ctl.states(), "{what}");
         assert_eq!(s.audit, ok, "{what}: synth audited the whole small lattice");
@@ -824,10 +825,10 @@ fn the_consistency_check_passes_good_controllers_and_catches_wrong_ones() {
             for &t in a.post(q as u32, p) {
                 sets[t as usize] = 0;
                 if let Some(st) = bad.steps.as_mut() {
-                    st[t as usize] = swc::controller::UNREACHABLE;
+                    st[t as usize] = swc::closed_loop::controller::UNREACHABLE;
                 }
             }
-            bad.allowed = swc::modeset::ModeSets::from_sets(sets, m);
+            bad.allowed = swc::closed_loop::modeset::ModeSets::from_sets(sets, m);
             let e = audit(&bad).expect_err(what);
             assert!(e.what.contains("of its successors is"), "{what}: {e:?}");
         }

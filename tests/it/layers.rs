@@ -6,35 +6,72 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// (module, rank): leaves first.
+/// (module, rank): leaves first. A module is a top-level file or folder of `src/`, or for the
+/// two rooms that hold several ([`ROOMS`]) one file of the room, as `room::file`.
 const RANKS: &[(&str, u32)] = &[
-    ("interval", 0),
+    ("numerics::interval", 0),
+    ("numerics::ode", 0),
     ("memory", 0),
     ("numfmt", 0),
     ("progress", 0),
     ("vocab", 0),
     ("diag", 1),
-    ("modeset", 1),
+    ("closed_loop::modeset", 1),
+    ("numerics::flow", 1),
+    ("numerics::taylor", 1),
     ("syntax", 2),
     ("model", 3),
-    ("taylor", 4),
-    ("flow", 4),
     ("lattice", 4),
-    ("ode", 5),
     ("certify", 6),
-    ("excursion", 7),
-    ("guarantee", 8),
+    ("closed_loop::excursion", 7),
+    ("closed_loop::guarantee", 8),
     ("abstraction", 9),
-    ("controller", 10),
+    ("closed_loop::controller", 10),
     ("synthesis", 11),
-    ("tree", 11),
+    ("closed_loop::tree", 11),
     ("driver", 12),
-    ("verify", 13),
-    ("simulate", 13),
+    ("closed_loop::verify", 13),
+    ("closed_loop::simulate", 13),
     ("emit", 14),
     ("report", 15),
     ("fuzzing", 16),
 ];
+
+/// The folders whose files are ranked one by one: the numerics below the pipeline and the
+/// controller's life beside it (a file of a room may use a lower-ranked file of the same room).
+/// Where the coming rooms go (ARCHITECTURE.md, "Where new things go"): `numerics::tube` (the
+/// validated reach tube) beside `numerics::taylor`, disturbances in `closed_loop` and `certify`,
+/// the uncertified abstraction in `abstraction`, the MPI layer beside `synthesis`, the Python
+/// bindings outside `src/` (a crate of their own over this library).
+const ROOMS: &[&str] = &["numerics", "closed_loop"];
+
+/// The modules that `code` (one line, after `crate::`) refers to: `a` for a top-level module,
+/// `room::file` inside a room, every name of a `room::{a, b::c}` group.
+fn used_modules(rest: &str) -> Vec<String> {
+    let word = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let first = word(rest);
+    if !ROOMS.contains(&first.as_str()) {
+        return vec![first];
+    }
+    let inner = &rest[first.len()..];
+    let Some(inner) = inner.strip_prefix("::") else {
+        return vec![first]; // the room itself (its mod.rs)
+    };
+    if let Some(group) = inner.strip_prefix('{') {
+        let group = &group[..group.find('}').unwrap_or(group.len())];
+        return group
+            .split(',')
+            .map(|g| word(g.trim()))
+            .filter(|w| !w.is_empty())
+            .map(|w| format!("{first}::{w}"))
+            .collect();
+    }
+    vec![format!("{first}::{}", word(inner))]
+}
 
 fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -65,10 +102,24 @@ fn no_module_uses_a_later_one() {
             .as_os_str()
             .to_str()
             .unwrap();
-        let module = first.trim_end_matches(".rs");
-        if matches!(module, "lib" | "main") || rel.file_name().unwrap() == "tests.rs" {
+        let mut module = first.trim_end_matches(".rs").to_string();
+        if matches!(module.as_str(), "lib" | "main") || rel.file_name().unwrap() == "tests.rs" {
             continue;
         }
+        if ROOMS.contains(&module.as_str()) {
+            let file = rel
+                .components()
+                .nth(1)
+                .unwrap()
+                .as_os_str()
+                .to_str()
+                .unwrap();
+            if file == "mod.rs" {
+                continue; // a room's mod.rs declares its files and says what they hold
+            }
+            module = format!("{module}::{}", file.trim_end_matches(".rs"));
+        }
+        let module = module.as_str();
         let own = *rank
             .get(module)
             .unwrap_or_else(|| panic!("module `{module}` has no rank in tests/it/layers.rs"));
@@ -81,11 +132,10 @@ fn no_module_uses_a_later_one() {
             if code.starts_with("//") {
                 continue;
             }
-            for (at, _) in code.match_indices("crate::") {
-                let used: String = code[at + 7..]
-                    .chars()
-                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect();
+            for used in code
+                .match_indices("crate::")
+                .flat_map(|(at, _)| used_modules(&code[at + 7..]))
+            {
                 if used == module || used.is_empty() {
                     continue;
                 }

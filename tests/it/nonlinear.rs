@@ -7,8 +7,8 @@
 use crate::common;
 
 use common::{Rng, spec, swc};
+use swc::closed_loop::simulate::{Policy, simulate_plant};
 use swc::driver;
-use swc::simulate::{Policy, simulate_plant};
 use swc::syntax::ast::Semantics;
 
 fn case(name: &str) -> String {
@@ -160,7 +160,8 @@ fn every_post_is_within_e_of_an_independent_integration() {
     // The bound is not vacuous: a degree-2, single-step integrator misses it somewhere.
     let m = &c.modes[0];
     let nl = m.nonlinear().unwrap();
-    let crude = swc::taylor::TaylorFlow::new(&nl.rhs, c.tau_s, 2, 1);
+    let crude =
+        swc::numerics::taylor::TaylorFlow::new(swc::model::tape::compile(&nl.rhs), c.tau_s, 2, 1);
     let x = [0.5, 1.2];
     let d = crude
         .apply(&x)

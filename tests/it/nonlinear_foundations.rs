@@ -11,10 +11,10 @@ use region::{RegionFailure, RegionOptions};
 use std::collections::HashMap;
 use swc::certify::quadratic::decay_rate;
 use swc::certify::region;
-use swc::interval::{Interval, PI};
 use swc::model::diff::Jacobian;
 use swc::model::expr::{DomainKind, Expr, Func, Scope};
 use swc::model::{self, Dynamics};
+use swc::numerics::interval::{Interval, PI};
 use swc::syntax::{self, ast};
 
 // ---- 256-bit fixed point ------------------------------------------------------------------------

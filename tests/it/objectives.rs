@@ -14,9 +14,9 @@
 
 use crate::common;
 
-use swc::controller::{Controller, Problem, UNREACHABLE};
+use swc::closed_loop::controller::{Controller, Problem, UNREACHABLE};
+use swc::closed_loop::simulate::{Policy, Violation, simulate_plant};
 use swc::driver;
-use swc::simulate::{Policy, Violation, simulate_plant};
 use swc::syntax::ast::Semantics;
 
 use common::{Rng, rk4, spec, swc};

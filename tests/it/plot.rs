@@ -5,10 +5,10 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use swc::controller::Controller;
+use swc::closed_loop::controller::Controller;
+use swc::closed_loop::simulate::{Policy, Sample, simulate};
 use swc::driver::{Synthesis, synthesize};
 use swc::emit::plot::{Overlay, controller_map};
-use swc::simulate::{Policy, Sample, simulate};
 
 use common::spec;
 
@@ -260,7 +260,7 @@ fn full_precision_pictures() {
 /// Three modes and a dwell time: one color per allowed set that occurs, a lazy panel.
 #[test]
 fn three_modes_with_dwell() {
-    use swc::controller::Problem;
+    use swc::closed_loop::controller::Problem;
     use swc::syntax::ast::Semantics;
     let (nx, ny, modes, n) = (5usize, 4usize, 3usize, 2usize);
     let points = nx * ny;
@@ -282,7 +282,7 @@ fn three_modes_with_dwell() {
         dwell_steps: Some(n as u32),
         semantics: Semantics::Adversarial,
         problem: Problem::Safety,
-        allowed: swc::controller::ModeSets::from_sets(allowed, modes),
+        allowed: swc::closed_loop::controller::ModeSets::from_sets(allowed, modes),
         steps: None,
     };
     let dir = temp_dir("three");

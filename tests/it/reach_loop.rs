@@ -6,8 +6,8 @@
 
 use crate::common;
 
+use swc::closed_loop::simulate::{Policy, simulate_plant};
 use swc::driver;
-use swc::simulate::{Policy, simulate_plant};
 use swc::syntax::ast::Semantics;
 
 use common::{Rng, rk4};
@@ -123,7 +123,8 @@ fn the_issue_reproducer_reaches_the_target() {
     .unwrap();
     let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
     let (c, ctl) = (&s.certified, &s.controller);
-    let t = swc::simulate::simulate(c, ctl, &[-0.32, 0.74], None, 1000, Policy::Lazy).unwrap();
+    let t = swc::closed_loop::simulate::simulate(c, ctl, &[-0.32, 0.74], None, 1000, Policy::Lazy)
+        .unwrap();
     assert_eq!(t.violation, None);
     assert_eq!(t.bound, Some(2));
     assert_eq!(t.reached, Some(2), "{:?}", t.samples);
@@ -180,7 +181,7 @@ fn a_controller_without_progress_is_caught() {
             *k = 1;
         }
     }
-    let t = swc::simulate::simulate(
+    let t = swc::closed_loop::simulate::simulate(
         &s.certified,
         &wrong,
         &[-0.32, 0.74],
@@ -194,8 +195,8 @@ fn a_controller_without_progress_is_caught() {
         matches!(
             t.violation,
             Some(
-                swc::simulate::Violation::Stuck { .. }
-                    | swc::simulate::Violation::NotReached { .. }
+                swc::closed_loop::simulate::Violation::Stuck { .. }
+                    | swc::closed_loop::simulate::Violation::NotReached { .. }
             )
         ),
         "{:?}",

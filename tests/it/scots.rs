@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use swc::controller::Controller;
+use swc::closed_loop::controller::Controller;
 use swc::driver;
 use swc::emit::scots::{self, ParsedController};
 

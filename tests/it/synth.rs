@@ -5,7 +5,7 @@
 use crate::common;
 
 use std::path::Path;
-use swc::controller::Controller;
+use swc::closed_loop::controller::Controller;
 use swc::syntax::ast::Semantics;
 use swc::{driver, emit, report};
 
@@ -76,7 +76,7 @@ fn reach_avoid_case_under_both_semantics() {
     for s in 0..adv.controller.states() {
         assert_eq!(
             adv.controller.is_winning(s),
-            steps[s] != swc::controller::UNREACHABLE,
+            steps[s] != swc::closed_loop::controller::UNREACHABLE,
             "state {s}"
         );
     }
@@ -152,7 +152,7 @@ fn controller_file_round_trip() {
     assert_eq!(back, s.controller);
     assert_eq!(
         back.spec_hash,
-        swc::controller::spec_hash(&spec("boost_coarse.sw"))
+        swc::closed_loop::controller::spec_hash(&spec("boost_coarse.sw"))
     );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -4,9 +4,9 @@
 
 use crate::common;
 
-use swc::controller::{Controller, Problem};
+use swc::closed_loop::controller::{Controller, Problem};
+use swc::closed_loop::tree::{self, Leaves, Trees};
 use swc::syntax::ast::Semantics;
-use swc::tree::{self, Leaves, Trees};
 
 fn controller(text: &str, semantics: Semantics) -> Option<Controller> {
     let text = text.to_string();
@@ -40,12 +40,12 @@ fn specs() -> Vec<(String, String)> {
 
 /// The decision and winning leaves at state `s`, walked from the root here (not by
 /// `Tree::eval`), with the coordinates decoded here (not by `tree::coordinates`).
-fn leaf(t: &swc::tree::Tree, c: &[i64]) -> u64 {
+fn leaf(t: &swc::closed_loop::tree::Tree, c: &[i64]) -> u64 {
     let mut n = 0;
     loop {
         match &t.nodes[n] {
-            swc::tree::Node::Leaf(set) => return *set,
-            swc::tree::Node::Split {
+            swc::closed_loop::tree::Node::Leaf(set) => return *set,
+            swc::closed_loop::tree::Node::Split {
                 axis,
                 le,
                 low,

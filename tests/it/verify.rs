@@ -3,8 +3,9 @@
 
 use crate::common;
 
+use swc::closed_loop::verify;
+use swc::driver;
 use swc::syntax::ast::Semantics;
-use swc::{driver, verify};
 
 fn text(path: &str) -> String {
     std::fs::read_to_string(format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -84,7 +85,7 @@ fn corrupted_controllers_are_rejected() {
 /// are rejected (issue 12).
 #[test]
 fn corrupted_goals_are_rejected() {
-    use swc::controller::UNREACHABLE;
+    use swc::closed_loop::controller::UNREACHABLE;
     let patrol = text("specs/patrol.sw").replace(
         "precision eta = 1/(100*sqrt(2))",
         "precision eta = 1/(4*sqrt(2))",

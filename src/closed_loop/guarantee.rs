@@ -30,7 +30,7 @@ pub struct Guarantees {
 
 /// What holds at every time t ≥ 0 (not only at sampling instants): the sets above with ε
 /// replaced by ε + δ, δ a proven bound on the plant's excursion within one period from any
-/// state it can have at a sampling instant ([`crate::excursion`]).
+/// state it can have at a sampling instant ([`crate::closed_loop::excursion`]).
 pub struct Between {
     /// δ (∞ if it could not be bounded).
     pub excursion: f64,
@@ -77,7 +77,7 @@ impl Guarantees {
 }
 
 pub fn guarantees(c: &Certified) -> Guarantees {
-    use crate::interval::{add_down, add_up};
+    use crate::numerics::interval::{add_down, add_up};
     let eps = c.epsilon;
     // Directed rounding of the sets: inflated boxes rounded out, deflated ones in (exact when
     // the f64 sum is, so [−1, 1] deflated by 0.5 is [−0.5, 0.5], not one ulp inside it).
@@ -114,7 +114,7 @@ pub fn guarantees(c: &Certified) -> Guarantees {
     // Per safe box: the excursion from the states the plant can have there at an instant.
     let deltas: Vec<f64> = stays_in
         .iter()
-        .map(|(lo, hi)| crate::excursion::per_period(c, lo, hi))
+        .map(|(lo, hi)| crate::closed_loop::excursion::per_period(c, lo, hi))
         .collect();
     let excursion = deltas.iter().copied().fold(0.0, f64::max);
     let between = Between {

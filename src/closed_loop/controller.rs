@@ -9,7 +9,7 @@
 
 use crate::vocab::Semantics;
 
-pub use crate::modeset::ModeSets;
+pub use crate::closed_loop::modeset::ModeSets;
 
 pub use crate::model::Problem;
 

@@ -1011,6 +1011,46 @@ impl IMatrix {
     }
 }
 
+/// Why an expression has no value (or no bounded derivative) somewhere in a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DomainKind {
+    /// `sqrt` of an argument that may be < 0.
+    SqrtOfNegative,
+    /// `log` of an argument that may be ≤ 0.
+    LogOfNonPositive,
+    /// A divisor that may be 0.
+    DivisionByZero,
+    /// `tan` of an argument that may reach a pole π/2 + kπ.
+    TanPole,
+    /// A power outside its domain: a base that may be < 0 under a non-integer exponent, that
+    /// may be 0 under a negative one, or that may be ≤ 0 under an exponent that depends on the
+    /// state.
+    PowDomain,
+    /// Defined but with an unbounded derivative: `sqrt(u)`, or `u^p` with p < 1, where u may
+    /// be 0 (found when evaluating a Jacobian).
+    NotDifferentiable,
+    /// `abs`, `min` or `max` whose argument may change sign (or whose arguments may change
+    /// order) in the box: not smooth there (found by the Taylor bounds of the flow error).
+    Kink,
+}
+
+impl DomainKind {
+    /// What goes wrong, for diagnostics.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DomainKind::SqrtOfNegative => "`sqrt` of an argument that may be negative",
+            DomainKind::LogOfNonPositive => "`log` of an argument that may be ≤ 0",
+            DomainKind::DivisionByZero => "a division by a value that may be 0",
+            DomainKind::TanPole => "`tan` of an argument that may reach a pole",
+            DomainKind::PowDomain => "a power outside its domain",
+            DomainKind::NotDifferentiable => {
+                "a term whose derivative is unbounded (`sqrt` or a power below 1 of a value that may be 0)"
+            }
+            DomainKind::Kink => "`abs`, `min` or `max` that may switch branch (not smooth)",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,13 +11,13 @@
 //!
 //! and over a box X of starts ‖A_p x + b_p‖₂ ≤ ‖(max_{x∈X} |(A_p x + b_p)_i|)_i‖₂, each maximum
 //! taken at a vertex coordinate-wise. Applied on short pieces of the period, from the exactly
-//! enclosed flow at each piece's start ([`per_period`]). Every operation is rounded outward ([`crate::interval`]),
+//! enclosed flow at each piece's start ([`per_period`]). Every operation is rounded outward ([`crate::numerics::interval`]),
 //! and the eigenvalue bounds are certify's proven ones: the result is an upper bound, not an
 //! estimate. For a nonlinear mode the bound is τs·sup_R ‖f‖ (the speed bound that closes the
 //! region R, `certify::nonlinear`).
 
 use crate::certify::Certified;
-use crate::interval::Interval;
+use crate::numerics::interval::Interval;
 
 /// Sub-intervals of [0, τs] (see [`per_period`]).
 const PIECES: usize = 16;
@@ -34,7 +34,7 @@ fn norm_hi(v: &[Interval]) -> Option<f64> {
 /// box [lo, hi].
 ///
 /// [0, τs] is cut at t_k = k·τs/K (K = 16). At each t_k the flow is enclosed exactly
-/// ([`crate::flow::enclose_augmented_exp`]): D_k ≥ sup ‖x(t_k) − x‖ by interval evaluation of
+/// ([`crate::numerics::flow::enclose_augmented_exp`]): D_k ≥ sup ‖x(t_k) − x‖ by interval evaluation of
 /// (Φ(t_k) − I)x + ψ(t_k) over the box, and Y_k ⊇ {x(t_k)} likewise. Within [t_k, t_{k+1}] the
 /// plant moves at most (t_{k+1} − t_k)·√(λmax/λmin)·sup_{y∈Y_k} ‖A y + b‖ (the module's
 /// contraction argument from t_k). So δ ≤ max_k D_k + that, and the displacement of a vector
@@ -92,7 +92,7 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
             let (at, moved) = if k == 0 {
                 (start.clone(), 0.0)
             } else {
-                let e = crate::flow::enclose_augmented_exp(a, b, times[k]);
+                let e = crate::numerics::flow::enclose_augmented_exp(a, b, times[k]);
                 let image: Vec<Interval> = (0..n)
                     .map(|i| (0..n).fold(e.get(i, n), |v, j| v + e.get(i, j) * start[j]))
                     .collect();
@@ -146,7 +146,7 @@ mod tests {
             let mut seen: f64 = 0.0;
             for m in &c.modes {
                 let (a, b, _) = m.affine().unwrap();
-                let sub = crate::flow::affine_flow(a, b, c.tau_s / 50.0);
+                let sub = crate::numerics::flow::affine_flow(a, b, c.tau_s / 50.0);
                 for k in 0..=20 {
                     for l in 0..=20 {
                         let x0 = [

@@ -9,7 +9,7 @@
 //! of evaluating Φ̃q + ψ̃, bounds the error of every post ([`flow_error`]). Used by `certify`
 //! (to fold e into η) and by every later stage that computes posts.
 
-use crate::interval::{IMatrix, Interval, UNIT_ROUNDOFF, next_up};
+use crate::numerics::interval::{IMatrix, Interval, UNIT_ROUNDOFF, next_up};
 use nalgebra::{DMatrix, DVector};
 
 /// x ↦ Φ x + ψ: one sampling period of an affine mode.

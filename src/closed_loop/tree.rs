@@ -29,7 +29,7 @@
 //! `Leaves::Sets` the leaves keep their sets, and the lazy policy keeps the current mode
 //! wherever the leaf allows it.
 
-use crate::controller::{Controller, Problem};
+use crate::closed_loop::controller::{Controller, Problem};
 
 /// What a decision leaf holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -218,7 +218,7 @@ pub fn axes(ctl: &Controller) -> usize {
 fn paint(
     ctl: &Controller,
     tree: &Tree,
-    allowed: &mut crate::controller::ModeSets,
+    allowed: &mut crate::closed_loop::controller::ModeSets,
     paint: impl Fn(u64) -> Option<u64>,
 ) {
     let n = ctl.dimension();
@@ -262,7 +262,7 @@ fn paint(
 /// the lattice) the set `set`: one fill per row along the first axis.
 fn paint_box(
     ctl: &Controller,
-    allowed: &mut crate::controller::ModeSets,
+    allowed: &mut crate::closed_loop::controller::ModeSets,
     lo: &[i64],
     hi: &[i64],
     set: u64,
@@ -626,7 +626,8 @@ impl Trees {
     /// leaf of the winning tree is painted empty. The cost is the trees' nodes plus the rows of
     /// their boxes plus the table's bytes, whatever the depth.
     pub fn controller(&self, mut ctl: Controller) -> Controller {
-        let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), ctl.states());
+        let mut allowed =
+            crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
         paint(&ctl, &self.decision, &mut allowed, Some);
         paint(&ctl, &self.winning, &mut allowed, |w| {
             (w != 0b10).then_some(0)
@@ -638,7 +639,8 @@ impl Trees {
     /// [`Trees::controller`] by a walk of both trees per state: the definition, for tests.
     pub fn controller_by_walks(&self, mut ctl: Controller) -> Controller {
         let mut c = vec![0i64; axes(&ctl)];
-        let mut allowed = crate::controller::ModeSets::empty(ctl.modes(), ctl.states());
+        let mut allowed =
+            crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
         for s in 0..ctl.states() {
             coordinates(&ctl, s, &mut c);
             if self.winning.eval(&c) == 0b10 {

@@ -20,11 +20,11 @@
 //! At every sampling instant the loop checks what the theorems promise: ‖x − q‖ ≤ ε, x in the
 //! safe points' hull inflated by ε, x outside each avoid box deflated by ε, and (with dwell time)
 //! no switch before N periods in a mode; at the dense points between instants (if asked for),
-//! the same sets with ε + δ, δ the proven excursion bound ([`crate::excursion`]). A broken
+//! the same sets with ε + δ, δ the proven excursion bound ([`crate::closed_loop::excursion`]). A broken
 //! promise is a [`Violation`], never silent.
 
 use crate::certify::Certified;
-use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 
 /// How to pick among the allowed modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -207,13 +207,13 @@ impl Trajectory {
 pub type Plant<'a> = &'a dyn Fn(usize, &[f64]) -> Vec<f64>;
 
 /// The plant's state after time `t` in mode `p` from `x`: the exact affine flow (matrix
-/// exponential), or for a nonlinear mode the adaptive reference integrator ([`crate::ode`],
+/// exponential), or for a nonlinear mode the adaptive reference integrator ([`crate::numerics::ode`],
 /// local error 10⁻¹² relative), independent of the abstraction's Taylor posts. NaN if it fails.
 pub fn plant_flow(c: &Certified, p: usize, x: &[f64], t: f64) -> Vec<f64> {
     let m = &c.modes[p];
     match m.affine() {
         Some(_) if t == c.tau_s => m.post(x),
-        Some((a, b, _)) => crate::flow::affine_flow(a, b, t)
+        Some((a, b, _)) => crate::numerics::flow::affine_flow(a, b, t)
             .apply(x)
             .iter()
             .copied()
@@ -311,7 +311,7 @@ fn closed_loop(
             .ok_or(StartError::NotWinning)?,
     };
 
-    let guarantees = crate::guarantee::guarantees(c);
+    let guarantees = crate::closed_loop::guarantee::guarantees(c);
     let eps = c.epsilon * (1.0 + 1e-9);
     let inside =
         |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| (0..n).all(|i| lo[i] <= x[i] && x[i] <= hi[i]);

@@ -20,7 +20,7 @@
 //! - with dwell time, the product's successors (q', p', i') of Sec. 4.2.
 //!
 //! Nonlinear modes: every post from every lattice point is recomputed by an adaptive
-//! Dormand–Prince integrator ([`crate::ode`]) and must agree with the abstraction's Taylor post
+//! Dormand–Prince integrator ([`crate::numerics::ode`]) and must agree with the abstraction's Taylor post
 //! within e (plus 10⁻⁹ relative for the reference's own error); the successors are then found
 //! around the Taylor post, the one e is proven for.
 //!
@@ -33,7 +33,7 @@
 //! points out to η + 10⁻⁹·h, which the theorem's margin e does not cover.
 
 use crate::certify::Certified;
-use crate::controller::{Controller, Problem, UNREACHABLE};
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 use crate::vocab::Semantics;
 
 /// The first claim that does not hold.
@@ -64,7 +64,7 @@ pub struct Verified {
 }
 
 /// The slack allowed on top of e when a Taylor post is compared with the reference
-/// integration ([`crate::ode`]): 10⁻⁹·(1 + ‖x‖∞), room for the reference's own error.
+/// integration ([`crate::numerics::ode`]): 10⁻⁹·(1 + ‖x‖∞), room for the reference's own error.
 const REFERENCE_SLACK: f64 = 1e-9;
 /// The reference's first local tolerance (relative), and the tightest it is taken to.
 const REFERENCE_TOL: f64 = 1e-11;

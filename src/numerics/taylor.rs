@@ -20,9 +20,7 @@
 //! is exactly the one the abstraction runs. How the pieces make e is docs/theory.md,
 //! "Nonlinear modes".
 
-use crate::interval::{Interval, UNIT_ROUNDOFF, next_up};
-use crate::model::expr::{DomainKind, Expr, Func};
-use crate::syntax::ast::BinOp;
+use crate::numerics::interval::{DomainKind, Interval, UNIT_ROUNDOFF, next_up};
 use std::collections::HashMap;
 
 /// Why a Taylor evaluation has no value over a box.
@@ -173,7 +171,7 @@ impl Scalar for Interval {
 /// A value computed in `f64` from inputs in a box, seen two ways: `v` encloses the exact (real)
 /// result of the same operations for every input in the box, and `e` bounds |computed − exact|
 /// for every such input. Each operation adds its own rounding (u·|result|, plus 2⁻¹⁰⁷⁴ for an
-/// underflow; libm results [`crate::interval::LIBM_ULPS`] ulps) to the propagated error of its
+/// underflow; libm results [`crate::numerics::interval::LIBM_ULPS`] ulps) to the propagated error of its
 /// arguments (first-order terms and their product, bounded by the enclosures): a running error
 /// analysis evaluated over the whole box at once, every bound rounded up.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -232,7 +230,7 @@ impl Tracked {
         }
         let prop = Interval::point(slope) * self.e;
         // In the subnormal range an ulp is 2⁻¹⁰⁷⁴ absolute: LIBM_ULPS of them.
-        let floor = Interval::point(TINY) * crate::interval::LIBM_ULPS as f64;
+        let floor = Interval::point(TINY) * crate::numerics::interval::LIBM_ULPS as f64;
         Tracked {
             v,
             e: up(prop + Interval::point(range.mag()) * rel + floor),
@@ -241,7 +239,7 @@ impl Tracked {
 }
 
 /// libm's relative error: LIBM_ULPS ulps, an ulp being at most 2u relative.
-const LIBM_REL: f64 = 2.0 * crate::interval::LIBM_ULPS as f64 * UNIT_ROUNDOFF;
+const LIBM_REL: f64 = 2.0 * crate::numerics::interval::LIBM_ULPS as f64 * UNIT_ROUNDOFF;
 
 impl Scalar for Tracked {
     fn cst(c: f64) -> Self {
@@ -393,12 +391,104 @@ enum Key {
     Op(&'static str, usize, usize, u64),
 }
 
-struct Compiler {
+/// Builds a [`Tape`] one operation at a time (the model compiles a right-hand side through it,
+/// `model::tape`): each method returns the slot of its result, and an operation asked for twice
+/// on the same operands is emitted once (common sub-expressions shared). Slots 0..n are the
+/// state variables.
+pub struct TapeBuilder {
     tape: Tape,
     seen: HashMap<Key, usize>,
 }
 
-impl Compiler {
+impl TapeBuilder {
+    /// A builder for a right-hand side of `n` components over `n` state variables.
+    pub fn new(n: usize) -> TapeBuilder {
+        TapeBuilder {
+            tape: Tape {
+                n,
+                slots: n,
+                instrs: Vec::new(),
+                rhs: Vec::new(),
+            },
+            seen: HashMap::new(),
+        }
+    }
+
+    /// The tape with f_i in slot `rhs[i]`.
+    pub fn finish(mut self, rhs: Vec<usize>) -> Tape {
+        self.tape.rhs = rhs;
+        self.tape
+    }
+
+    /// The slot of state variable `i`.
+    pub fn state(&self, i: usize) -> usize {
+        i
+    }
+
+    pub fn neg(&mut self, a: usize) -> usize {
+        self.op("neg", a, 0, 0.0, Op::Neg(a))
+    }
+    pub fn add(&mut self, a: usize, b: usize) -> usize {
+        self.op("add", a, b, 0.0, Op::Add(a, b))
+    }
+    pub fn sub(&mut self, a: usize, b: usize) -> usize {
+        self.op("sub", a, b, 0.0, Op::Sub(a, b))
+    }
+    pub fn mul(&mut self, a: usize, b: usize) -> usize {
+        self.op("mul", a, b, 0.0, Op::Mul(a, b))
+    }
+    /// a·c for a constant c.
+    pub fn scale(&mut self, a: usize, c: f64) -> usize {
+        self.op("scale", a, 0, c, Op::Scale(a, c))
+    }
+    pub fn div(&mut self, a: usize, b: usize) -> usize {
+        self.op("div", a, b, 0.0, Op::Div(a, b))
+    }
+    /// a / c for a constant c.
+    pub fn div_const(&mut self, a: usize, c: f64) -> usize {
+        self.op("divc", a, 0, c, Op::DivConst(a, c))
+    }
+    /// a^c for a constant c that is not a small integer.
+    pub fn pow_real(&mut self, a: usize, c: f64) -> usize {
+        self.op("powr", a, 0, c, Op::PowReal(a, c))
+    }
+    /// a^b = exp(b·ln a) for an exponent that depends on the state (a > 0 is required).
+    pub fn pow(&mut self, a: usize, b: usize) -> usize {
+        let l = self.log(a);
+        let m = self.mul(b, l);
+        self.exp(m)
+    }
+    pub fn sqrt(&mut self, a: usize) -> usize {
+        self.op("sqrt", a, 0, 0.0, Op::Sqrt(a))
+    }
+    pub fn exp(&mut self, a: usize) -> usize {
+        self.op("exp", a, 0, 0.0, Op::Exp(a))
+    }
+    pub fn log(&mut self, a: usize) -> usize {
+        self.op("log", a, 0, 0.0, Op::Log(a))
+    }
+    pub fn sin(&mut self, a: usize) -> usize {
+        self.sin_cos(a, false)
+    }
+    pub fn cos(&mut self, a: usize) -> usize {
+        self.sin_cos(a, true)
+    }
+    pub fn tan(&mut self, a: usize) -> usize {
+        self.with_aux("tan", a, Op::Tan)
+    }
+    pub fn tanh(&mut self, a: usize) -> usize {
+        self.with_aux("tanh", a, Op::Tanh)
+    }
+    pub fn abs(&mut self, a: usize) -> usize {
+        self.op("abs", a, 0, 0.0, Op::Abs(a))
+    }
+    pub fn min(&mut self, a: usize, b: usize) -> usize {
+        self.op("min", a, b, 0.0, Op::Min(a, b))
+    }
+    pub fn max(&mut self, a: usize, b: usize) -> usize {
+        self.op("max", a, b, 0.0, Op::Max(a, b))
+    }
+
     fn emit(&mut self, key: Key, op: impl FnOnce(usize, &mut usize) -> Op) -> usize {
         if let Some(&s) = self.seen.get(&key) {
             return s;
@@ -415,7 +505,7 @@ impl Compiler {
         self.emit(Key::Op(name, a, b, c.to_bits()), |_, _| op)
     }
 
-    fn constant(&mut self, c: f64) -> usize {
+    pub fn constant(&mut self, c: f64) -> usize {
         self.emit(Key::Const(c.to_bits()), |_, _| Op::Const(c))
     }
 
@@ -444,7 +534,8 @@ impl Compiler {
         })
     }
 
-    fn power_int(&mut self, a: usize, k: u32) -> usize {
+    /// a^k for a small integer k, by squaring.
+    pub fn power_int(&mut self, a: usize, k: u32) -> usize {
         match k {
             0 => self.constant(1.0),
             1 => a,
@@ -458,94 +549,9 @@ impl Compiler {
             }
         }
     }
-
-    fn expr(&mut self, e: &Expr) -> usize {
-        match e {
-            Expr::Const(c) => self.constant(*c),
-            Expr::State(i) => *i,
-            Expr::Neg(a) => {
-                let a = self.expr(a);
-                self.op("neg", a, 0, 0.0, Op::Neg(a))
-            }
-            Expr::Binary(op, a, b) => {
-                if let (BinOp::Mul, Expr::Const(c), _) = (op, &**a, &**b) {
-                    let b = self.expr(b);
-                    return self.op("scale", b, 0, *c, Op::Scale(b, *c));
-                }
-                if let (BinOp::Mul | BinOp::Div | BinOp::Pow, _, Expr::Const(c)) = (op, &**a, &**b)
-                {
-                    let a = self.expr(a);
-                    return match op {
-                        BinOp::Mul => self.op("scale", a, 0, *c, Op::Scale(a, *c)),
-                        BinOp::Div => self.op("divc", a, 0, *c, Op::DivConst(a, *c)),
-                        _ if *c == c.trunc() && c.abs() <= 16.0 => {
-                            let pos = self.power_int(a, c.abs() as u32);
-                            if *c >= 0.0 {
-                                pos
-                            } else {
-                                let one = self.constant(1.0);
-                                self.op("div", one, pos, 0.0, Op::Div(one, pos))
-                            }
-                        }
-                        _ => self.op("powr", a, 0, *c, Op::PowReal(a, *c)),
-                    };
-                }
-                let (a, b) = (self.expr(a), self.expr(b));
-                match op {
-                    BinOp::Add => self.op("add", a, b, 0.0, Op::Add(a, b)),
-                    BinOp::Sub => self.op("sub", a, b, 0.0, Op::Sub(a, b)),
-                    BinOp::Mul => self.op("mul", a, b, 0.0, Op::Mul(a, b)),
-                    BinOp::Div => self.op("div", a, b, 0.0, Op::Div(a, b)),
-                    BinOp::Pow => {
-                        // a^b = exp(b·ln a) (a > 0 is required where b depends on the state).
-                        let l = self.op("log", a, 0, 0.0, Op::Log(a));
-                        let m = self.op("mul", b, l, 0.0, Op::Mul(b, l));
-                        self.op("exp", m, 0, 0.0, Op::Exp(m))
-                    }
-                }
-            }
-            Expr::Call(f, args) => {
-                let v: Vec<usize> = args.iter().map(|a| self.expr(a)).collect();
-                let a = v[0];
-                match f {
-                    Func::Sqrt => self.op("sqrt", a, 0, 0.0, Op::Sqrt(a)),
-                    Func::Exp => self.op("exp", a, 0, 0.0, Op::Exp(a)),
-                    Func::Log => self.op("log", a, 0, 0.0, Op::Log(a)),
-                    Func::Sin => self.sin_cos(a, false),
-                    Func::Cos => self.sin_cos(a, true),
-                    Func::Tan => self.with_aux("tan", a, Op::Tan),
-                    Func::Tanh => self.with_aux("tanh", a, Op::Tanh),
-                    Func::Abs => self.op("abs", a, 0, 0.0, Op::Abs(a)),
-                    Func::Min => v[1..]
-                        .iter()
-                        .fold(a, |m, &b| self.op("min", m, b, 0.0, Op::Min(m, b))),
-                    Func::Max => v[1..]
-                        .iter()
-                        .fold(a, |m, &b| self.op("max", m, b, 0.0, Op::Max(m, b))),
-                }
-            }
-        }
-    }
 }
 
 impl Tape {
-    /// Compiles ẋ_i = rhs[i].
-    pub fn new(rhs: &[Expr]) -> Tape {
-        let n = rhs.len();
-        let mut c = Compiler {
-            tape: Tape {
-                n,
-                slots: n,
-                instrs: Vec::new(),
-                rhs: Vec::new(),
-            },
-            seen: HashMap::new(),
-        };
-        let rhs: Vec<usize> = rhs.iter().map(|e| c.expr(e)).collect();
-        c.tape.rhs = rhs;
-        c.tape
-    }
-
     pub fn dimension(&self) -> usize {
         self.n
     }
@@ -821,9 +827,11 @@ pub struct TaylorFlow {
 }
 
 impl TaylorFlow {
-    pub fn new(rhs: &[Expr], tau: f64, order: usize, steps: usize) -> TaylorFlow {
+    /// The integrator of ẋ = f(x) for the compiled f (`model::tape::compile`): `steps` steps of
+    /// τ/steps, degree `order`.
+    pub fn new(tape: Tape, tau: f64, order: usize, steps: usize) -> TaylorFlow {
         TaylorFlow {
-            tape: Tape::new(rhs),
+            tape,
             order,
             steps,
             h: tau / steps as f64,
@@ -892,7 +900,8 @@ impl TaylorFlow {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::expr::lower_text;
+    use crate::model::expr::{Expr, lower_text};
+    use crate::model::tape::compile;
 
     fn rhs(eqs: &[&str]) -> Vec<Expr> {
         eqs.iter()
@@ -903,7 +912,7 @@ mod tests {
     #[test]
     fn taylor_coefficients_of_known_solutions() {
         // ẋ = x: x(t) = e^t, coefficients 1/k!.
-        let t = Tape::new(&rhs(&["x", "0"]));
+        let t = compile(&rhs(&["x", "0"]));
         let (mut c, mut ch) = (Vec::new(), Vec::new());
         t.coefficients(&[1.0, 0.0], 6, &mut c, &mut ch).unwrap();
         let mut f = 1.0;
@@ -914,8 +923,8 @@ mod tests {
             assert!((c[k] - 1.0 / f).abs() < 1e-15, "{k}: {}", c[k]);
         }
         // ẋ = y, ẏ = −x from (0, 1): sin and cos.
-        let t = Tape::new(&rhs(&["y", "-x"]));
-        let fl = TaylorFlow::new(&rhs(&["y", "-x"]), 1.0, 12, 8);
+        let t = compile(&rhs(&["y", "-x"]));
+        let fl = TaylorFlow::new(compile(&rhs(&["y", "-x"])), 1.0, 12, 8);
         let p = fl.apply(&[0.0, 1.0]);
         assert!((p[0] - 1f64.sin()).abs() < 1e-14 && (p[1] - 1f64.cos()).abs() < 1e-14);
         assert_eq!(t.len(), 1);
@@ -934,9 +943,9 @@ mod tests {
         ];
         for f in cases {
             let r = rhs(&[f, "x - y"]);
-            let fl = TaylorFlow::new(&r, 0.5, 8, 32);
+            let fl = TaylorFlow::new(compile(&r), 0.5, 8, 32);
             let p = fl.apply(&[0.3, -0.2]);
-            let tape = Tape::new(&r);
+            let tape = compile(&r);
             let mut x = [0.3, -0.2];
             let n = 20000;
             let h = 0.5 / n as f64;
@@ -981,7 +990,7 @@ mod tests {
         // The rounding bound of a step covers the difference between the f64 step and the same
         // step in a wider evaluation (an interval step at the point encloses the exact one).
         let r = rhs(&["-sin(x) - 0.5*y", "x - y*y*0.1"]);
-        let fl = TaylorFlow::new(&r, 0.5, 6, 4);
+        let fl = TaylorFlow::new(compile(&r), 0.5, 6, 4);
         let region = [
             Interval::new(-1.0, 1.0).unwrap(),
             Interval::new(-1.0, 1.0).unwrap(),
@@ -1003,7 +1012,7 @@ mod tests {
             }
         }
         // A kink inside the box is refused; outside it is not.
-        let k = TaylorFlow::new(&rhs(&["-abs(x)", "-y"]), 0.5, 4, 2);
+        let k = TaylorFlow::new(compile(&rhs(&["-abs(x)", "-y"])), 0.5, 4, 2);
         assert_eq!(k.remainder(&region).unwrap_err().kind, DomainKind::Kink);
         let off = [Interval::new(0.5, 1.0).unwrap(), region[1]];
         assert!(k.remainder(&off).is_ok() && k.rounding(&off).is_ok());

@@ -1,7 +1,7 @@
 //! An error-controlled reference integrator: the explicit Runge–Kutta pair of Dormand and Prince
 //! (order 5 with an embedded order-4 estimate), adaptive steps. It is what `swc simulate` moves a
 //! nonlinear plant with and what `swc verify` recomputes nonlinear posts with — deliberately a
-//! different method from the abstraction's Taylor integrator ([`crate::taylor`]), so that the two
+//! different method from the abstraction's Taylor integrator ([`crate::numerics::taylor`]), so that the two
 //! check each other. Its accuracy is an estimate (the local error control), not a proof; the
 //! proven bound is the abstraction's e.
 

@@ -1,0 +1,23 @@
+//! The controller's life beside the pipeline: what synthesis produces and everything that
+//! reads it — the controller as data, its allowed-mode sets, its decision trees, what it
+//! guarantees, the closed loop on the real dynamics, and the independent check.
+//!
+//! - [`modeset`]: the allowed-mode sets of the symbolic states, bit-packed;
+//! - [`controller`]: the synthesised controller (lattice, modes, winning set, steps);
+//! - [`tree`]: decision-tree controllers (axis-aligned trees exact on the controller);
+//! - [`excursion`]: a proven bound on the motion between sampling instants;
+//! - [`guarantee`]: what is guaranteed for the user's boxes, at the samples and between them;
+//! - [`simulate`]: the closed loop on the real dynamics (the refinement of the symbolic
+//!   controller, the plant by its exact or reference flow);
+//! - [`verify`]: `swc verify`, the check of a controller file against its spec, independent of
+//!   the abstraction and synthesis.
+//!
+//! Disturbances (issue 30) add their closed loop and robust guarantees here.
+
+pub mod controller;
+pub mod excursion;
+pub mod guarantee;
+pub mod modeset;
+pub mod simulate;
+pub mod tree;
+pub mod verify;
