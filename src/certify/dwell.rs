@@ -40,3 +40,49 @@ pub fn smallest_dwell(bound: f64, tau_s: f64) -> f64 {
     }
     k * tau_s
 }
+
+/// Thm 4.2's time condition: τd = N·τs and τd > ln μ / κ, checked with the dwell N·τs the
+/// abstraction enforces, rounded down, against ln μ / κ rounded up; without a dwell time μ must
+/// be 1 (Thm 4.1). The theorem, τd enclosed, N, and the bound ln μ / κ.
+pub(super) type TimeCondition = (Theorem, Option<Interval>, Option<u64>, f64);
+
+/// See [`TimeCondition`].
+pub(super) fn dwell_condition(
+    system: &System,
+    mu: f64,
+    kappa: f64,
+    cert_span: Span,
+) -> Result<TimeCondition, Vec<Error>> {
+    let tau_s = system.sampling.value;
+    let bound = dwell_bound(mu, kappa);
+    let smallest = smallest_dwell(bound, tau_s);
+    Ok(match system.dwell {
+        None if mu > 1.0 => {
+            return Err(vec![Error::DwellRequired {
+                at: cert_span,
+                mu,
+                bound,
+                smallest,
+            }]);
+        }
+        None => (Theorem::CommonLyapunov, None, None, bound),
+        Some(d) => {
+            let steps = dwell_multiple(d.value, tau_s, d.span)?;
+            let enforced = enforced_dwell(steps, tau_s);
+            if enforced.lo() <= bound {
+                return Err(vec![Error::DwellTooShort {
+                    at: d.span,
+                    tau_d: enforced.lo(),
+                    bound,
+                    smallest,
+                }]);
+            }
+            (
+                Theorem::MultipleLyapunovDwell,
+                Some(enforced),
+                Some(steps),
+                bound,
+            )
+        }
+    })
+}

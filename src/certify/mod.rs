@@ -617,73 +617,12 @@ fn derive(
         None => kappa_computed,
     };
 
-    // α = min α_p, ᾱ = max ᾱ_p; (3.1) holds with γ_p = ᾱ_p by the triangle inequality of the
-    // M_p-norm, so γ = ᾱ.
-    // √ rounded down for α, up for ᾱ: α² ≤ λmin and ᾱ² ≥ λmax exactly.
-    let alpha_lower = certs
-        .iter()
-        .map(|c| {
-            Interval::point(c.spectrum.min)
-                .sqrt()
-                .map_or(0.0, Interval::lo)
-        })
-        .fold(f64::INFINITY, f64::min);
-    let alpha_upper = certs
-        .iter()
-        .map(|c| {
-            Interval::point(c.spectrum.max)
-                .sqrt()
-                .map_or(f64::INFINITY, Interval::hi)
-        })
-        .fold(0.0, f64::max);
+    let (alpha_lower, alpha_upper) = class_k_slopes(certs);
+    // (3.1) holds with γ_p = ᾱ_p by the triangle inequality of the M_p-norm, so γ = ᾱ.
     let gamma = alpha_upper;
-
-    // (2.4): μ = max over pairs; a certificate whose matrices are all equal is a common one.
-    let all_equal = certs.windows(2).all(|w| w[0].m == w[1].m);
-    let mu = if common || all_equal {
-        1.0
-    } else {
-        let mut mu: f64 = 1.0;
-        for (i, ci) in certs.iter().enumerate() {
-            for (j, cj) in certs.iter().enumerate() {
-                if i != j {
-                    mu = mu.max(quadratic::reset_factor(&ci.m, &cj.m).unwrap_or(f64::INFINITY));
-                }
-            }
-        }
-        mu
-    };
-
-    // Time: τd = N τs, and τd > ln μ / κ (Thm 4.2), checked with the dwell N·τs that the
-    // abstraction enforces, rounded down, against ln μ / κ rounded up.
+    let mu = largest_reset_factor(certs, common);
     let tau_s = system.sampling.value;
-    let bound = dwell_bound(mu, kappa);
-    let smallest = smallest_dwell(bound, tau_s);
-    let (theorem, tau_d, dwell_steps) = match system.dwell {
-        None if mu > 1.0 => {
-            return Err(vec![Error::DwellRequired {
-                at: cert_span,
-                mu,
-                bound,
-                smallest,
-            }]);
-        }
-        None => (Theorem::CommonLyapunov, None, None),
-        Some(d) => {
-            let steps = dwell_multiple(d.value, tau_s, d.span)?;
-            let enforced = enforced_dwell(steps, tau_s);
-            if enforced.lo() <= bound {
-                return Err(vec![Error::DwellTooShort {
-                    at: d.span,
-                    tau_d: enforced.lo(),
-                    bound,
-                    smallest,
-                }]);
-            }
-            (Theorem::MultipleLyapunovDwell, Some(enforced), Some(steps))
-        }
-    };
-
+    let (theorem, tau_d, dwell_steps, bound) = dwell_condition(system, mu, kappa, cert_span)?;
     // Eq. (4.1) / (4.3): η + e ≤ f·ε, with f rounded down.
     let factor =
         theorem_factor_enclosure(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma).lo();
@@ -768,6 +707,47 @@ fn derive(
         epsilon,
         region,
     })
+}
+
+/// α = min α_p and ᾱ = max ᾱ_p of (2.1), from the proven eigenvalue bounds: √ rounded down for
+/// α, up for ᾱ, so α² ≤ λmin and ᾱ² ≥ λmax exactly.
+fn class_k_slopes(certs: &[MatrixCertificate]) -> (f64, f64) {
+    let alpha_lower = certs
+        .iter()
+        .map(|c| {
+            Interval::point(c.spectrum.min)
+                .sqrt()
+                .map_or(0.0, Interval::lo)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let alpha_upper = certs
+        .iter()
+        .map(|c| {
+            Interval::point(c.spectrum.max)
+                .sqrt()
+                .map_or(f64::INFINITY, Interval::hi)
+        })
+        .fold(0.0, f64::max);
+    (alpha_lower, alpha_upper)
+}
+
+/// (2.4): μ, the largest factor between two modes' certificates (1 for a common certificate,
+/// or when all matrices are equal).
+fn largest_reset_factor(certs: &[MatrixCertificate], common: bool) -> f64 {
+    let all_equal = certs.windows(2).all(|w| w[0].m == w[1].m);
+    if common || all_equal {
+        1.0
+    } else {
+        let mut mu: f64 = 1.0;
+        for (i, ci) in certs.iter().enumerate() {
+            for (j, cj) in certs.iter().enumerate() {
+                if i != j {
+                    mu = mu.max(quadratic::reset_factor(&ci.m, &cj.m).unwrap_or(f64::INFINITY));
+                }
+            }
+        }
+        mu
+    }
 }
 
 /// Per axis, sup over the box of |f_i| (rounded up; the region proof has shown f defined there).
