@@ -196,6 +196,8 @@ struct Lowering {
     poisoned: std::collections::HashSet<String>,
     /// Every name declared in `state`, wherever the declaration is.
     declared_states: std::collections::HashSet<String>,
+    /// The singular statements seen so far (`system`, `state`, `sampling`, …) and where.
+    seen: HashMap<&'static str, Span>,
 }
 
 impl Lowering {
@@ -369,24 +371,25 @@ impl Lowering {
         true
     }
 
-    fn run(mut self, spec: &ast::Spec) -> Result<System, Vec<Error>> {
-        // Singular statements: the first one counts; a second is an error.
-        let mut seen: HashMap<&'static str, Span> = HashMap::new();
-        let mut once = |this: &mut Self, key: &'static str, s: &ast::Statement| -> bool {
-            if let Some(first) = seen.get(key) {
-                this.errors.push(Error::Duplicate {
-                    at: s.keyword,
-                    first: *first,
-                    what: "statement",
-                    name: key.to_string(),
-                });
-                false
-            } else {
-                seen.insert(key, s.keyword);
-                true
-            }
-        };
+    /// Singular statements: the first one counts; a second is an error (and `false`).
+    fn once(&mut self, key: &'static str, s: &ast::Statement) -> bool {
+        if let Some(first) = self.seen.get(key) {
+            self.errors.push(Error::Duplicate {
+                at: s.keyword,
+                first: *first,
+                what: "statement",
+                name: key.to_string(),
+            });
+            false
+        } else {
+            self.seen.insert(key, s.keyword);
+            true
+        }
+    }
 
+    /// The spec in three passes (names and sizes first, then modes, then the rest), the sets
+    /// against the domain, and the `System` — or every independent error found.
+    fn run(mut self, spec: &ast::Spec) -> Result<System, Vec<Error>> {
         // Pass 1, in source order: the system name, the states (sizes depend on them) and the
         // constants (each may use the constants before it). State names are collected first
         // so that a state used in a constant is reported as such, wherever it is declared.
@@ -405,11 +408,11 @@ impl Lowering {
         }
         for s in &spec.statements {
             match &s.kind {
-                StatementKind::System(id) if once(&mut self, "system", s) => {
+                StatementKind::System(id) if self.once("system", s) => {
                     name = Some(id.name.clone());
                     header = id.span;
                 }
-                StatementKind::State(ids, labels) if once(&mut self, "state", s) => {
+                StatementKind::State(ids, labels) if self.once("state", s) => {
                     for (id, label) in ids.iter().zip(labels) {
                         if self.define(id, "state variable") {
                             self.states.insert(id.name.clone(), state_list.len());
@@ -453,6 +456,135 @@ impl Lowering {
         }
 
         // Pass 2: modes (their names are needed by the certificate).
+        let (modes, mode_index, mode_spans) = self.modes(spec, header);
+
+        // Pass 3: everything else.
+        let mut certificate = None;
+        let mut sampling = None;
+        let mut dwell = None;
+        let mut precision = None;
+        let mut domain = None;
+        let (mut safe, mut avoid, mut reach) = (None, Vec::new(), None);
+        let mut objective: Option<(Problem, Span)> = None;
+        let mut semantics = Semantics::default();
+        for s in &spec.statements {
+            match &s.kind {
+                StatementKind::Lyapunov(l) if self.once("lyapunov", s) => {
+                    certificate = self.certificate(l, s.span, &modes, &mode_index, &mode_spans);
+                }
+                StatementKind::Sampling(e) if self.once("sampling", s) => {
+                    sampling = self.positive(e, "the sampling period τs");
+                }
+                StatementKind::Dwell(e) if self.once("dwell", s) => {
+                    dwell = self.positive(e, "the dwell time τd");
+                }
+                StatementKind::Precision(items) if self.once("precision", s) => {
+                    precision = self.precision(items, s.span);
+                }
+                StatementKind::Domain(b) if self.once("domain", s) => {
+                    domain = self.box_set(b, "domain");
+                }
+                StatementKind::Safe(bs) if self.once("safe", s) => {
+                    safe = bs.iter().map(|b| self.box_set(b, "safe")).collect();
+                }
+                StatementKind::Avoid(bs) if self.once("avoid", s) => {
+                    avoid = bs.iter().filter_map(|b| self.box_set(b, "avoid")).collect();
+                }
+                StatementKind::Reach(bs) | StatementKind::Stay(bs) | StatementKind::Recur(bs) => {
+                    let (kind, key) = match s.kind {
+                        StatementKind::Reach(_) => (Problem::ReachAvoid, "reach"),
+                        StatementKind::Stay(_) => (Problem::ReachStay, "stay"),
+                        _ => (Problem::Recurrence, "recur"),
+                    };
+                    if !self.once(key, s) {
+                        continue;
+                    }
+                    // One objective per spec: a second target statement of another kind.
+                    if let Some((first, at)) = objective {
+                        self.errors.push(Error::TwoObjectives {
+                            at: s.keyword,
+                            first: at,
+                            kinds: (Problem::keyword(first), key),
+                        });
+                        continue;
+                    }
+                    objective = Some((kind, s.keyword));
+                    reach = bs.iter().map(|b| self.box_set(b, key)).collect();
+                }
+                StatementKind::Semantics(k) if self.once("semantics", s) => semantics = *k,
+                _ => {}
+            }
+        }
+        let missing = |this: &mut Self, what, example| {
+            this.errors.push(Error::Missing {
+                at: header,
+                what,
+                example,
+            })
+        };
+        if !self.seen.contains_key("lyapunov") {
+            missing(
+                &mut self,
+                "certificate (`lyapunov`)",
+                "lyapunov common quadratic { M = [[1, 0], [0, 1]] }",
+            );
+        }
+        if !self.seen.contains_key("sampling") {
+            missing(&mut self, "sampling period", "sampling 0.5");
+        }
+        if !self.seen.contains_key("precision") {
+            missing(&mut self, "precision", "precision epsilon = 0.1");
+        }
+        if !self.seen.contains_key("domain") {
+            missing(&mut self, "domain", "domain [0, 1] x [0, 1]");
+        }
+
+        // Sets against the domain.
+        if let Some(d) = &domain {
+            self.sets_in_domain(d, safe.as_deref(), reach.as_deref(), &avoid, objective);
+        }
+
+        // Uses of a constant whose definition failed were already explained by that failure.
+        let poisoned = std::mem::take(&mut self.poisoned);
+        self.errors
+            .retain(|e| !matches!(e, Error::UnknownName { name, .. } if poisoned.contains(name)));
+        if !self.errors.is_empty() {
+            return Err(self.errors);
+        }
+        match (certificate, sampling, precision, domain) {
+            (Some(certificate), Some(sampling), Some(precision), Some(domain)) => Ok(System {
+                name: name.unwrap_or_else(|| "unnamed".into()),
+                header,
+                states: state_list,
+                modes,
+                certificate,
+                sampling,
+                dwell,
+                precision,
+                domain,
+                safe,
+                avoid,
+                reach,
+                problem: objective.map_or(Problem::Safety, |(p, _)| p),
+                semantics,
+            }),
+            // Each missing part has produced an error above; this is only reached without one if
+            // a part failed silently, which would be a bug.
+            _ => Err(vec![Error::Missing {
+                at: header,
+                what: "complete specification",
+                example: "see docs/language.md",
+            }]),
+        }
+    }
+
+    /// Every mode, in source order, with its index by name and where each name was declared.
+    #[allow(clippy::type_complexity)]
+    fn modes(
+        &mut self,
+        spec: &ast::Spec,
+        header: Span,
+    ) -> (Vec<Mode>, HashMap<String, usize>, HashMap<String, Span>) {
         let mut modes: Vec<Mode> = Vec::new();
         let mut mode_index: HashMap<String, usize> = HashMap::new();
         let mut mode_spans: HashMap<String, Span> = HashMap::new();
@@ -492,189 +624,87 @@ impl Lowering {
                 example: "mode 1 { der x = -x + 1 }",
             });
         }
+        (modes, mode_index, mode_spans)
+    }
 
-        // Pass 3: everything else.
-        let mut certificate = None;
-        let mut sampling = None;
-        let mut dwell = None;
-        let mut precision = None;
-        let mut domain = None;
-        let (mut safe, mut avoid, mut reach) = (None, Vec::new(), None);
-        let mut objective: Option<(Problem, Span)> = None;
-        let mut semantics = Semantics::default();
-        for s in &spec.statements {
-            match &s.kind {
-                StatementKind::Lyapunov(l) if once(&mut self, "lyapunov", s) => {
-                    certificate = self.certificate(l, s.span, &modes, &mode_index, &mode_spans);
-                }
-                StatementKind::Sampling(e) if once(&mut self, "sampling", s) => {
-                    sampling = self.positive(e, "the sampling period τs");
-                }
-                StatementKind::Dwell(e) if once(&mut self, "dwell", s) => {
-                    dwell = self.positive(e, "the dwell time τd");
-                }
-                StatementKind::Precision(items) if once(&mut self, "precision", s) => {
-                    let mut p = Precision {
-                        epsilon: None,
-                        eta: None,
-                        span: s.span,
-                    };
-                    for it in items {
-                        let slot = if it.epsilon {
-                            &mut p.epsilon
-                        } else {
-                            &mut p.eta
-                        };
-                        if let Some(prev) = slot {
-                            let first = prev.span;
-                            self.errors.push(Error::Duplicate {
-                                at: it.span,
-                                first,
-                                what: "precision parameter",
-                                name: if it.epsilon { "epsilon" } else { "eta" }.into(),
-                            });
-                            continue;
-                        }
-                        let what = if it.epsilon {
-                            "the precision ε"
-                        } else {
-                            "the lattice parameter η"
-                        };
-                        let v = self.positive(&it.value, what);
-                        let slot = if it.epsilon {
-                            &mut p.epsilon
-                        } else {
-                            &mut p.eta
-                        };
-                        *slot = v.or(Some(Value {
-                            value: f64::NAN,
-                            span: it.value.span,
-                        }));
-                    }
-                    if p.epsilon.is_some_and(|v| v.value.is_nan())
-                        || p.eta.is_some_and(|v| v.value.is_nan())
-                    {
-                        continue; // already reported
-                    }
-                    precision = Some(p);
-                }
-                StatementKind::Domain(b) if once(&mut self, "domain", s) => {
-                    domain = self.box_set(b, "domain");
-                }
-                StatementKind::Safe(bs) if once(&mut self, "safe", s) => {
-                    safe = bs.iter().map(|b| self.box_set(b, "safe")).collect();
-                }
-                StatementKind::Avoid(bs) if once(&mut self, "avoid", s) => {
-                    avoid = bs.iter().filter_map(|b| self.box_set(b, "avoid")).collect();
-                }
-                StatementKind::Reach(bs) | StatementKind::Stay(bs) | StatementKind::Recur(bs) => {
-                    let (kind, key) = match s.kind {
-                        StatementKind::Reach(_) => (Problem::ReachAvoid, "reach"),
-                        StatementKind::Stay(_) => (Problem::ReachStay, "stay"),
-                        _ => (Problem::Recurrence, "recur"),
-                    };
-                    if !once(&mut self, key, s) {
-                        continue;
-                    }
-                    // One objective per spec: a second target statement of another kind.
-                    if let Some((first, at)) = objective {
-                        self.errors.push(Error::TwoObjectives {
-                            at: s.keyword,
-                            first: at,
-                            kinds: (Problem::keyword(first), key),
-                        });
-                        continue;
-                    }
-                    objective = Some((kind, s.keyword));
-                    reach = bs.iter().map(|b| self.box_set(b, key)).collect();
-                }
-                StatementKind::Semantics(k) if once(&mut self, "semantics", s) => semantics = *k,
-                _ => {}
-            }
-        }
-        let missing = |this: &mut Self, what, example| {
-            this.errors.push(Error::Missing {
-                at: header,
-                what,
-                example,
-            })
-        };
-        if !seen.contains_key("lyapunov") {
-            missing(
-                &mut self,
-                "certificate (`lyapunov`)",
-                "lyapunov common quadratic { M = [[1, 0], [0, 1]] }",
-            );
-        }
-        if !seen.contains_key("sampling") {
-            missing(&mut self, "sampling period", "sampling 0.5");
-        }
-        if !seen.contains_key("precision") {
-            missing(&mut self, "precision", "precision epsilon = 0.1");
-        }
-        if !seen.contains_key("domain") {
-            missing(&mut self, "domain", "domain [0, 1] x [0, 1]");
-        }
-
-        // Sets against the domain.
-        if let Some(d) = &domain {
-            let target = objective.map_or("reach", |(p, _)| p.keyword());
-            for (what, boxes) in [("safe", safe.as_deref()), (target, reach.as_deref())] {
-                for b in boxes.unwrap_or_default() {
-                    if !d.contains_box(b) {
-                        self.errors.push(Error::OutsideDomain {
-                            at: b.span,
-                            domain: d.span,
-                            what,
-                            disjoint: false,
-                        });
-                    }
-                }
-            }
-            for b in &avoid {
-                if !d.meets(b) {
+    /// Safe and target boxes must lie in the domain, avoid boxes meet it.
+    fn sets_in_domain(
+        &mut self,
+        d: &BoxSet,
+        safe: Option<&[BoxSet]>,
+        reach: Option<&[BoxSet]>,
+        avoid: &[BoxSet],
+        objective: Option<(Problem, Span)>,
+    ) {
+        let target = objective.map_or("reach", |(p, _)| p.keyword());
+        for (what, boxes) in [("safe", safe), (target, reach)] {
+            for b in boxes.unwrap_or_default() {
+                if !d.contains_box(b) {
                     self.errors.push(Error::OutsideDomain {
                         at: b.span,
                         domain: d.span,
-                        what: "avoid",
-                        disjoint: true,
+                        what,
+                        disjoint: false,
                     });
                 }
             }
         }
+        for b in avoid {
+            if !d.meets(b) {
+                self.errors.push(Error::OutsideDomain {
+                    at: b.span,
+                    domain: d.span,
+                    what: "avoid",
+                    disjoint: true,
+                });
+            }
+        }
+    }
 
-        // Uses of a constant whose definition failed were already explained by that failure.
-        let poisoned = std::mem::take(&mut self.poisoned);
-        self.errors
-            .retain(|e| !matches!(e, Error::UnknownName { name, .. } if poisoned.contains(name)));
-        if !self.errors.is_empty() {
-            return Err(self.errors);
+    /// `precision epsilon = …` and/or `eta = …`: each given at most once, each positive; `None`
+    /// after an error (already reported).
+    fn precision(&mut self, items: &[ast::PrecisionItem], span: Span) -> Option<Precision> {
+        let mut p = Precision {
+            epsilon: None,
+            eta: None,
+            span,
+        };
+        for it in items {
+            let slot = if it.epsilon {
+                &mut p.epsilon
+            } else {
+                &mut p.eta
+            };
+            if let Some(prev) = slot {
+                let first = prev.span;
+                self.errors.push(Error::Duplicate {
+                    at: it.span,
+                    first,
+                    what: "precision parameter",
+                    name: if it.epsilon { "epsilon" } else { "eta" }.into(),
+                });
+                continue;
+            }
+            let what = if it.epsilon {
+                "the precision ε"
+            } else {
+                "the lattice parameter η"
+            };
+            let v = self.positive(&it.value, what);
+            let slot = if it.epsilon {
+                &mut p.epsilon
+            } else {
+                &mut p.eta
+            };
+            *slot = v.or(Some(Value {
+                value: f64::NAN,
+                span: it.value.span,
+            }));
         }
-        match (certificate, sampling, precision, domain) {
-            (Some(certificate), Some(sampling), Some(precision), Some(domain)) => Ok(System {
-                name: name.unwrap_or_else(|| "unnamed".into()),
-                header,
-                states: state_list,
-                modes,
-                certificate,
-                sampling,
-                dwell,
-                precision,
-                domain,
-                safe,
-                avoid,
-                reach,
-                problem: objective.map_or(Problem::Safety, |(p, _)| p),
-                semantics,
-            }),
-            // Each missing part has produced an error above; this is only reached without one if
-            // a part failed silently, which would be a bug.
-            _ => Err(vec![Error::Missing {
-                at: header,
-                what: "complete specification",
-                example: "see docs/language.md",
-            }]),
+        if p.epsilon.is_some_and(|v| v.value.is_nan()) || p.eta.is_some_and(|v| v.value.is_nan()) {
+            return None; // already reported
         }
+        Some(p)
     }
 
     fn mode(&mut self, id: &ast::Ident, items: &[ast::ModeItem], span: Span) -> Option<Dynamics> {
