@@ -126,10 +126,10 @@ impl ModeCertificate {
 
     /// The state after time `t` from `x` by the adaptive reference integrator ([`crate::numerics::ode`],
     /// local error `tol` relative), independent of the abstraction's posts, with the
-    /// integrator's estimate of its error ([`crate::numerics::ode::integrate_estimated`]).
+    /// integrator's estimate of its error ([`crate::numerics::ode::integrate`]).
     pub fn integrate(&self, x: &[f64], t: f64, tol: f64) -> Option<(Vec<f64>, f64)> {
         let mut scratch = Vec::new();
-        crate::numerics::ode::integrate_estimated(
+        crate::numerics::ode::integrate(
             &mut |y, out| self.field_into(y, out, &mut scratch),
             x,
             t,

@@ -140,11 +140,6 @@ impl Program {
         pop(&mut values)
     }
 
-    /// The number of components of f.
-    pub fn outputs(&self) -> usize {
-        self.outputs.len()
-    }
-
     /// f(x) into `out`, with `slots` as scratch (resized as needed; keep it between calls to
     /// avoid allocating). `x` must hold every state variable the expressions read.
     pub fn eval_into(&self, x: &[f64], out: &mut [f64], slots: &mut Vec<f64>) {

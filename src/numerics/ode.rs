@@ -57,22 +57,13 @@ const B4: [f64; 7] = [
 ];
 
 /// x(t) from x(0) = `x` for ẋ = `f`(x), with the local error per step kept below
-/// `tol`·(1 + |x|) componentwise. `f(y, out)` writes f(y) into `out`. `None` if the step size
-/// collapses or a value is not finite.
+/// `tol`·(1 + |x|) componentwise (`f(y, out)` writes f(y) into `out`), and an estimate of the
+/// result's error: the sum over the accepted steps of the embedded estimate
+/// max_i |h·(b₅ − b₄)·k|_i, which bounds the order-4 solution's local error and so (with local
+/// extrapolation) overestimates the order-5 one's. It ignores how earlier errors grow along the
+/// flow (a factor e^{L·t}) and is an estimate, not a bound. `None` if the step size collapses or
+/// a value is not finite.
 pub fn integrate(
-    f: &mut dyn FnMut(&[f64], &mut [f64]),
-    x: &[f64],
-    t: f64,
-    tol: f64,
-) -> Option<Vec<f64>> {
-    integrate_estimated(f, x, t, tol).map(|(y, _)| y)
-}
-
-/// [`integrate`], with an estimate of the result's error: the sum over the accepted steps of
-/// the embedded estimate max_i |h·(b₅ − b₄)·k|_i, which bounds the order-4 solution's local
-/// error and so (with local extrapolation) overestimates the order-5 one's. It ignores how
-/// earlier errors grow along the flow (a factor e^{L·t}) and is an estimate, not a bound.
-pub fn integrate_estimated(
     f: &mut dyn FnMut(&[f64], &mut [f64]),
     x: &[f64],
     t: f64,
@@ -162,10 +153,10 @@ mod tests {
             out[0] = x[1];
             out[1] = -x[0];
         };
-        let y = integrate(&mut osc, &[0.0, 1.0], 3.0, 1e-12).unwrap();
+        let (y, _) = integrate(&mut osc, &[0.0, 1.0], 3.0, 1e-12).unwrap();
         assert!((y[0] - 3f64.sin()).abs() < 1e-10 && (y[1] - 3f64.cos()).abs() < 1e-10);
         let mut logistic = |x: &[f64], out: &mut [f64]| out[0] = x[0] * (1.0 - x[0]);
-        let y = integrate(&mut logistic, &[0.1], 2.0, 1e-12).unwrap();
+        let (y, _) = integrate(&mut logistic, &[0.1], 2.0, 1e-12).unwrap();
         let exact = 1.0 / (1.0 + 9.0 * (-2f64).exp());
         assert!((y[0] - exact).abs() < 1e-10, "{} vs {exact}", y[0]);
         // A blow-up in finite time is reported, not returned as a number.
