@@ -103,7 +103,9 @@ fn no_module_uses_a_later_one() {
             .to_str()
             .unwrap();
         let mut module = first.trim_end_matches(".rs").to_string();
-        if matches!(module.as_str(), "lib" | "main") || rel.file_name().unwrap() == "tests.rs" {
+        // The library's root declares the modules; the binary (`src/bin/swc/`) is above them all
+        // and reaches the library only through `swc::`.
+        if matches!(module.as_str(), "lib" | "bin") || rel.file_name().unwrap() == "tests.rs" {
             continue;
         }
         if ROOMS.contains(&module.as_str()) {
