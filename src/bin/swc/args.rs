@@ -1,0 +1,215 @@
+//! The command line's grammar (clap): the subcommands, their arguments and help texts.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use swc::driver;
+
+#[derive(Parser)]
+#[command(
+    name = "swc",
+    version,
+    about = "Compile switched-system specs into correct-by-construction controllers"
+)]
+pub struct Cli {
+    /// When to colour diagnostics.
+    #[arg(long, value_enum, default_value_t = Colour::Auto, global = true)]
+    pub color: Colour,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Colour {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Check the theorem conditions, derive η/ε and report what will be built.
+    Check {
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+        /// Print the report as JSON (docs/check-json.md).
+        #[arg(long)]
+        json: bool,
+        /// Print only the certificate, as a spec snippet (for `lyapunov … auto`: what was found).
+        #[arg(long)]
+        print_certificate: bool,
+        /// Report for this abstraction (as `swc synth --abstraction`): its estimate, and whether
+        /// it applies.
+        #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
+        abstraction: GraphArg,
+        /// The memory budget `auto` chooses under (as `swc synth --max-memory`); a spec whose
+        /// abstraction and controller would not fit in it is refused, as synth refuses it.
+        #[arg(long, value_parser = driver::parse_bytes)]
+        max_memory: Option<u128>,
+    },
+    /// Build the abstraction, solve the game and write the controller.
+    Synth {
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+        /// Output files (repeat `-o` for several); the format follows each extension: bin, json,
+        /// csv, c (writes .c and .h), scots, dot, png, svg; decision trees: tree.json, tree.dot,
+        /// tree.c (ctrl.tree.c and ctrl.tree.h: the C controller with the trees, not the table).
+        #[arg(short, long, required = true)]
+        output: Vec<PathBuf>,
+        /// The format of every output, whatever its extension.
+        #[arg(long)]
+        format: Option<String>,
+        /// Print the summary as JSON (the keys of `check --json` plus synthesis counts).
+        #[arg(long)]
+        json: bool,
+        /// Who resolves the abstraction's nondeterminism (overrides the spec's `semantics`).
+        #[arg(long, value_enum)]
+        semantics: Option<SemanticsArg>,
+        /// Refuse to build when the estimated memory exceeds this (e.g. 800M, 4G; default: half the RAM).
+        #[arg(long, value_parser = driver::parse_bytes)]
+        max_memory: Option<u128>,
+        /// What a leaf of the decision trees holds (ctrl.tree.json, .tree.dot, .tree.c).
+        #[arg(long, value_enum, default_value_t = LeavesArg::One)]
+        tree_leaves: LeavesArg,
+        /// The abstraction: computed on demand (implicit: affine modes, at most 8, a dwell time
+        /// under 255 periods), stored tables, or chosen by the system (auto). Same controller
+        /// either way.
+        #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
+        abstraction: GraphArg,
+    },
+    /// Run the closed loop on the real dynamics with the tracking refinement, checking every
+    /// guarantee at every sampling instant.
+    Simulate {
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+        /// Initial state, comma-separated (e.g. `--from 1.5,5.75`).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
+        from: Vec<f64>,
+        /// Initial mode (by name); default: the first whose initial state is winning.
+        #[arg(long)]
+        mode: Option<String>,
+        /// Number of sampling periods.
+        #[arg(long, default_value_t = 1000)]
+        steps: usize,
+        /// Which allowed mode to apply.
+        #[arg(long, value_enum, default_value_t = PolicyArg::Lazy)]
+        policy: PolicyArg,
+        /// Write the trajectory as CSV.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Dense output: points per period in the CSV (exact flow between samples; 1 = samples only).
+        #[arg(long, default_value_t = 1)]
+        dense: usize,
+    },
+    /// Draw a controller map (PNG or SVG by extension), optionally with a trajectory.
+    Plot {
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+        /// The picture to write: PNG or SVG, by its extension.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A trajectory written by `swc simulate -o traj.csv`.
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// The controller's spec: its safe, avoid and target boxes are outlined.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// The two state variables to draw (x, then y), e.g. `--axes t1,t2` (default: the first two).
+        #[arg(long, value_delimiter = ',')]
+        axes: Vec<String>,
+        /// Where the slice cuts the other state variables, e.g. `--at t3=21` (default: the middle
+        /// of the domain; the nearest lattice point is taken).
+        #[arg(long, value_delimiter = ',')]
+        at: Vec<String>,
+    },
+    /// Check a controller file against its spec, independently of the synthesis code.
+    Verify {
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+    },
+    /// Print the header and counts of a controller file.
+    Info {
+        /// The controller file `swc synth` wrote (ctrl.bin, or a tree.json).
+        controller: PathBuf,
+    },
+    /// Print a stage's output, for debugging swc itself.
+    Debug {
+        /// The stage whose output to print.
+        #[arg(value_enum)]
+        stage: Stage,
+        /// The spec file (`.sw`, docs/language.md).
+        spec: PathBuf,
+    },
+}
+
+impl Command {
+    /// The subcommand's name, for messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Command::Check { .. } => "check",
+            Command::Synth { .. } => "synth",
+            Command::Simulate { .. } => "simulate",
+            Command::Plot { .. } => "plot",
+            Command::Verify { .. } => "verify",
+            Command::Info { .. } => "info",
+            Command::Debug { .. } => "debug",
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PolicyArg {
+    /// Keep the current mode whenever it is allowed.
+    Lazy,
+    /// The allowed mode with the smallest index.
+    First,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum GraphArg {
+    /// The implicit abstraction where it applies, else the stored tables.
+    Auto,
+    /// Successor and predecessor tables in memory.
+    Stored,
+    /// Computed on demand: memory per lattice point, not per transition.
+    Implicit,
+}
+
+impl GraphArg {
+    pub fn graph(self) -> driver::Graph {
+        match self {
+            GraphArg::Auto => driver::Graph::Auto,
+            GraphArg::Stored => driver::Graph::Stored,
+            GraphArg::Implicit => driver::Graph::Implicit,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum LeavesArg {
+    /// One mode per leaf (determinized: the allowed mode of smallest index).
+    One,
+    /// Every mode allowed throughout the leaf (the lazy policy keeps the current one there).
+    Sets,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SemanticsArg {
+    Adversarial,
+    Choice,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Stage {
+    Ast,
+    Model,
+    Certified,
+}

@@ -1,0 +1,219 @@
+//! `swc simulate`: the closed loop on the real dynamics from a start, every guarantee checked at
+//! every sampling instant (and at dense points between them), the trajectory as CSV.
+
+use crate::args::PolicyArg;
+use crate::input::Input;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use swc::closed_loop::controller::Problem;
+use swc::{driver, report};
+
+/// The arguments of `swc simulate` after the spec.
+pub struct Args {
+    pub controller: PathBuf,
+    pub from: Vec<f64>,
+    pub mode: Option<String>,
+    pub steps: usize,
+    pub policy: PolicyArg,
+    pub output: Option<PathBuf>,
+    pub dense: usize,
+}
+
+/// `swc simulate SPEC CTRL --from X`.
+pub fn simulate(input: &Input, args: Args) -> ExitCode {
+    let Args {
+        controller,
+        from,
+        mode,
+        steps,
+        policy,
+        output,
+        dense,
+    } = args;
+    let path = input.path.as_path();
+    let mut out = std::io::stdout().lock();
+    if let Some(o) = &output {
+        let file = (o.clone(), o.clone());
+        if let Err(e) = swc::emit::outputs::check(&[path, &controller], &[file]) {
+            err_line!("error: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    let (c, ctl) = match input.checked_with_controller(&controller) {
+        Ok(pair) => pair,
+        Err(code) => return code,
+    };
+    let mode0 = match &mode {
+        None => None,
+        Some(m) => match ctl.mode_names.iter().position(|x| x == m) {
+            Some(p) => Some(p),
+            None => {
+                err_line!(
+                    "error: no mode `{m}`; the modes are {}",
+                    ctl.mode_names.join(", ")
+                );
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let policy = match policy {
+        PolicyArg::Lazy => swc::closed_loop::simulate::Policy::Lazy,
+        PolicyArg::First => swc::closed_loop::simulate::Policy::First,
+    };
+    // The trajectory is held in memory (and its CSV text with -o): refuse, before
+    // running, what would not fit in half the RAM. Per point: n coordinates, the
+    // symbolic state and bookkeeping (~16n + 64 bytes), twice that with the CSV.
+    let n = ctl.dimension() as u128;
+    let points = (steps as u128 + 1) * (dense.max(1) as u128);
+    let per_point = (16 * n + 64) * if output.is_some() { 3 } else { 1 };
+    let need = points.saturating_mul(per_point);
+    let budget = driver::default_memory_budget();
+    if need > budget {
+        err_line!(
+            "error: --steps {steps} with --dense {dense} would hold {} points ({} of trajectory), more than the budget of {}: simulate fewer periods (or fewer dense points), in several runs if needed",
+            report::count(points),
+            report::bytes(need),
+            report::bytes(budget)
+        );
+        return ExitCode::from(2);
+    }
+    let t = match swc::closed_loop::simulate::simulate_dense(
+        &c, &ctl, &from, mode0, steps, policy, dense,
+    ) {
+        Ok(t) => t,
+        Err(e) => {
+            use swc::closed_loop::simulate::StartError::*;
+            err_line!(
+                "error: cannot start from {from:?}: {}",
+                match e {
+                    Dimension { expected, found } =>
+                        format!("the spec has {expected} state variables, --from gives {found}"),
+                    OutsideDomain =>
+                        "its nearest lattice point is outside the controller's domain".into(),
+                    NotWinning => match mode0 {
+                        Some(p) => format!(
+                            "it is not in the controller's winning set in mode {}",
+                            ctl.mode_names[p]
+                        ),
+                        None => "it is not in the controller's winning set in any mode".into(),
+                    },
+                    NoSuchMode(p) => format!("no mode {p}"),
+                }
+            );
+            if matches!(e, NotWinning | OutsideDomain) {
+                if let Some((x, p)) =
+                    swc::closed_loop::simulate::nearest_winning_start(&ctl, &from, mode0)
+                {
+                    let at = x.iter().map(|v| v.to_string()).collect::<Vec<_>>();
+                    err_line!(
+                        "  the nearest winning start is [{}] in mode {}: --from {} --mode {}",
+                        at.join(", "),
+                        ctl.mode_names[p],
+                        at.join(","),
+                        ctl.mode_names[p]
+                    );
+                } else {
+                    err_line!("  no state of this controller is winning");
+                }
+            }
+            return ExitCode::from(1);
+        }
+    };
+    if let Some(path) = &output {
+        let csv = swc::closed_loop::simulate::csv(&t, &ctl.state_names, &ctl.mode_names, ctl.tau_s);
+        if let Err(e) = swc::emit::write_atomic(path, csv.as_bytes()) {
+            err_line!("error: cannot write `{}`: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    }
+    let max = t.samples.iter().map(|s| s.distance).fold(0.0, f64::max);
+    let switches = t
+        .samples
+        .windows(2)
+        .filter(|w| w[0].mode != w[1].mode)
+        .count();
+    let _ = writeln!(
+        out,
+        "swc simulate: {} periods of τs = {} from {from:?}",
+        t.samples.len().saturating_sub(1),
+        report::num(ctl.tau_s)
+    );
+    let _ = writeln!(
+        out,
+        "  max ‖x − q‖       {} (ε = {})",
+        report::num(max),
+        report::num(c.epsilon)
+    );
+    let _ = writeln!(out, "  switches          {switches}");
+    // `--mode` names the current mode at the start; the controller may not allow it.
+    if let (Some(p), Some(first)) = (mode0, t.samples.first()) {
+        if first.mode != p {
+            let _ = writeln!(
+                out,
+                "  note              mode `{}` (--mode) is not allowed at the start; the controller applied `{}` first",
+                ctl.mode_names[p], ctl.mode_names[first.mode]
+            );
+        }
+    }
+    match (ctl.problem, t.reached, t.bound) {
+        (Problem::ReachAvoid, Some(k), Some(b)) => {
+            let _ = writeln!(
+                out,
+                "  target reached    at period {k} (guaranteed by period {b}); the run stops there"
+            );
+        }
+        (Problem::ReachStay, Some(k), Some(b)) => {
+            let last = t.samples.len().saturating_sub(1);
+            let after = if t.violation.is_none() {
+                format!(" and not left in the {} periods after", last - k.min(last))
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                out,
+                "  target entered    at period {k} (guaranteed by period {b}){after}"
+            );
+        }
+        (Problem::Recurrence, Some(k), Some(b)) => {
+            let gap = t.largest_gap().map_or("one visit only".to_string(), |g| {
+                format!("at most {g} periods apart")
+            });
+            let _ = writeln!(
+                out,
+                "  target visited    {} times, first at period {k} (guaranteed by period {b}), {gap} (guaranteed at most {})",
+                t.visits.len(),
+                t.gap_bound.unwrap_or(0)
+            );
+        }
+        (_, None, Some(b)) if t.violation.is_none() => {
+            let _ = writeln!(
+                out,
+                "  target not yet reached in {steps} periods (guaranteed by period {b}: run at least that long)"
+            );
+        }
+        _ => {}
+    }
+    match t.violation {
+        None => {
+            let _ = writeln!(out, "  every guarantee held at every sampling instant");
+            if !t.dense.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
+                    t.dense.len(),
+                    report::num(
+                        swc::closed_loop::guarantee::guarantees(&c)
+                            .between
+                            .excursion
+                    )
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Some(v) => {
+            err_line!("error: a guarantee was broken: {v}");
+            ExitCode::from(1)
+        }
+    }
+}
