@@ -659,7 +659,14 @@ fn derive(
                 {
                     Ok((flow, e, remainder, rounding)) => {
                         post_error = post_error.max(e);
-                        let speed = speeds(rhs, &r.region);
+                        // sup over R, or over the mode's tubes where smaller: both bound |f_i|
+                        // along every trajectory from the ε-inflated domain.
+                        let mut speed = speeds(rhs, &r.region);
+                        if let Some(t) = &r.tube_speed[p] {
+                            for (s, &v) in speed.iter_mut().zip(t) {
+                                *s = s.min(v);
+                            }
+                        }
                         ModeDynamics::Nonlinear(Box::new(nonlinear::NonlinearCertificate {
                             rhs: rhs.to_vec(),
                             program: crate::model::program::Program::new(rhs),

@@ -1,11 +1,14 @@
 //! The conditions of the theorems for nonlinear modes (issue 10): the region R the plant can
 //! visit, the contraction rate κ_p proven on it, and the proven error e of the Taylor posts.
 //!
-//! - **R** is the domain inflated by ε (every plant state related to a lattice point of the
-//!   domain is within ε of it), then by the excursion r of one sampling period, then by a small
-//!   margin for the numerical solution. r is a fixed point found by iteration:
-//!   r_i ≥ τs·sup_R |f_{p,i}| (strictly) for every mode, so that no trajectory that starts in the
-//!   ε-inflated domain leaves R within a period (docs/theory.md, "Nonlinear modes").
+//! - **R** is a box that holds every trajectory of every nonlinear mode from the domain
+//!   inflated by ε (every plant state related to a lattice point of the domain is within ε of
+//!   it), over one sampling period, and a margin for the numerical solution. Two proofs give
+//!   such a box, and R is their intersection (either one alone where the other fails): the
+//!   hull of validated reach tubes from a grid of sub-boxes ([`crate::numerics::tube`]) plus
+//!   the margin, and the speed bound — the domain ⊕ ε ⊕ r ⊕ margin with r a fixed point of
+//!   r_i ≥ τs·sup_R |f_{p,i}| (strictly), found by iteration (docs/theory.md, "Nonlinear
+//!   modes" and "The reach tube").
 //! - **κ_p**: [`super::region::prove_contraction`] on R with the mode's matrix M_p.
 //! - **e**: S steps of the degree-K Taylor method; per step the Lagrange remainder and the
 //!   rounding of the f64 step are bounded over R (on a grid of sub-boxes, [`crate::numerics::taylor`]),
@@ -18,8 +21,10 @@ use crate::model::expr::{DomainKind, Expr, span_at};
 use crate::model::{Dynamics, System};
 use crate::numerics::interval::{Interval, UNIT_ROUNDOFF};
 use crate::numerics::taylor::TaylorFlow;
+use crate::numerics::tube::{self, TubeOptions};
 use crate::syntax::ast;
 use nalgebra::DMatrix;
+use rayon::prelude::*;
 
 /// The degree of the Taylor polynomial of every step.
 pub const ORDER: usize = 6;
@@ -38,7 +43,8 @@ pub struct NonlinearCertificate {
     pub flow: TaylorFlow,
     /// The contraction proof on R.
     pub proof: region::RegionProof,
-    /// Per axis, sup_R |f_i|: the speed bound that closes R, and the excursion between samples.
+    /// Per axis, a bound on |f_i| along every trajectory from the ε-inflated domain over one
+    /// period: sup_R |f_i|, or the tubes' bound where smaller. The excursion between samples.
     pub speed: Vec<f64>,
     /// The proven bound on |computed post − exact post| over the lattice points of the domain
     /// (before the abstraction's own rounding, which `certify` adds for every mode).
@@ -59,6 +65,60 @@ pub struct Region {
     pub epsilon: f64,
     /// The margin for the numerical solution, per axis (R = inner ⊕ r ⊕ margin).
     pub margin: Vec<f64>,
+    /// How far (Euclidean) a numerical trajectory may be from an exact one from the domain and
+    /// stay in R: the flow error e must not exceed it.
+    pub room: f64,
+    /// The hull of the reach tubes of the nonlinear modes from the ε-inflated domain, where
+    /// they were proven.
+    pub tube: Option<Vec<Interval>>,
+    /// Per mode (by index; `None` for affine modes or without tubes), sup |f_i| over the mode's
+    /// tubes.
+    pub tube_speed: Vec<Option<Vec<f64>>>,
+    /// The speed bound's box where R is its intersection with the tubes' (it contains R): κ is
+    /// proven on both and the better proof kept, so that the bisection's stopping rule cannot
+    /// make κ smaller than on the larger box.
+    pub speed_box: Option<Vec<Interval>>,
+}
+
+/// The ε-inflated domain is cut into at most this many start boxes for the reach tubes (fewer
+/// in fuzzing builds, where each input must be quick).
+const TUBE_CELLS: usize = if cfg!(fuzzing) { 16 } else { 1024 };
+
+/// The tubes' part of R's margin: ε/16 per axis on top of the speed bound's margin, room for a
+/// flow error e ≤ 0.1·η < ε/16 whenever η < 0.625·ε (docs/theory.md, "The reach tube").
+const TUBE_ROOM: f64 = 1.0 / 16.0;
+
+/// The hull of every nonlinear mode's tubes from the start boxes of `inner`, and per mode
+/// (indexed as `nl`) sup |f_i| over its tubes; `None` where some tube was not proven.
+fn tubes(
+    system: &System,
+    inner: &[Interval],
+    nl: &[(usize, &[Expr], &[ast::Expr])],
+) -> Option<(Vec<Interval>, Vec<Vec<f64>>)> {
+    let tau = system.sampling.value;
+    let starts = cells(inner, TUBE_CELLS);
+    let options = TubeOptions::default();
+    let mut hull = inner.to_vec();
+    let mut speeds = Vec::with_capacity(nl.len());
+    for (_, rhs, _) in nl {
+        let tape = crate::model::tape::compile(rhs);
+        // In parallel over the start boxes, combined in their order (min and max: the same
+        // result for any thread count).
+        let found: Vec<Option<tube::Tube>> = starts
+            .par_iter()
+            .map(|b| tube::enclose(&tape, b, tau, &options).ok())
+            .collect();
+        let mut speed = vec![0.0f64; inner.len()];
+        for t in found {
+            let t = t?;
+            for i in 0..inner.len() {
+                hull[i] = hull[i].hull(t.hull[i]);
+                speed[i] = speed[i].max(t.speed[i]);
+            }
+        }
+        speeds.push(speed);
+    }
+    Some((hull, speeds))
 }
 
 /// The nonlinear modes of the system: (mode index, right-hand sides, their source expressions).
@@ -85,21 +145,79 @@ fn grow(b: &[Interval], by: &[f64]) -> Vec<Interval> {
         .collect()
 }
 
-/// R for ε: the domain ⊕ ε ⊕ r ⊕ margin, r closed under one period of every nonlinear mode.
+/// R for ε: the intersection of the tubes' hull ⊕ margin and the speed bound's box (module
+/// doc); the speed bound's error where neither is proven.
 pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
+    let speed = speed_region(system, epsilon);
+    let inner = inner_domain(system, epsilon);
+    let nl = modes(system);
+    let Some((hull, per_mode)) = tubes(system, &inner, &nl) else {
+        return speed;
+    };
+    let base = margin_of(&inner);
+    let margin: Vec<f64> = base
+        .iter()
+        .map(|&m| (Interval::point(m) + Interval::point(epsilon) * TUBE_ROOM).hi())
+        .collect();
+    let room = margin.iter().copied().fold(f64::INFINITY, f64::min);
+    let around = grow(&hull, &margin);
+    let mut tube_speed = vec![None; system.modes.len()];
+    for ((p, _, _), sp) in nl.iter().zip(per_mode) {
+        tube_speed[*p] = Some(sp);
+    }
+    Ok(match speed {
+        Ok(r) => Region {
+            region: r
+                .region
+                .iter()
+                .zip(&around)
+                .map(|(a, b)| a.intersect(*b).unwrap_or(*b))
+                .collect(),
+            room: room.min(r.room),
+            tube: Some(hull),
+            tube_speed,
+            speed_box: Some(r.region.clone()),
+            ..r
+        },
+        Err(_) => Region {
+            region: around,
+            inner,
+            epsilon,
+            margin: base,
+            room,
+            tube: Some(hull),
+            tube_speed,
+            speed_box: None,
+        },
+    })
+}
+
+/// The domain ⊕ ε: where the plant states related to lattice points of the domain lie.
+fn inner_domain(system: &System, epsilon: f64) -> Vec<Interval> {
     let d = &system.domain;
-    let n = system.dimension();
-    let inner: Vec<Interval> = (0..n)
+    (0..system.dimension())
         .map(|i| {
             Interval::new(d.lo[i], d.hi[i]).unwrap_or(Interval::ENTIRE)
                 + Interval::symmetric(epsilon)
         })
-        .collect();
-    // The margin for the numerical solution, checked against e later.
-    let margin: Vec<f64> = inner
+        .collect()
+}
+
+/// The margin for the numerical solution: 10⁻⁶ of the width per axis.
+fn margin_of(inner: &[Interval]) -> Vec<f64> {
+    inner
         .iter()
         .map(|x| (x.width().max(1e-3) * 1e-6).max(1e-300))
-        .collect();
+        .collect()
+}
+
+/// The speed bound's R: the domain ⊕ ε ⊕ r ⊕ margin, r closed under one period of every
+/// nonlinear mode.
+fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
+    let n = system.dimension();
+    let inner = inner_domain(system, epsilon);
+    // The margin for the numerical solution, checked against e later.
+    let margin = margin_of(&inner);
     let tau = Interval::point(system.sampling.value);
     let nl = modes(system);
     let mut r = vec![0.0; n];
@@ -123,11 +241,18 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             }
         }
         if need.iter().zip(&r).all(|(a, b)| a <= b) {
+            let room = (Interval::point(epsilon)
+                + margin.iter().copied().fold(f64::INFINITY, f64::min))
+            .lo();
             return Ok(Region {
                 region: big,
                 inner,
                 epsilon,
                 margin,
+                room,
+                tube: None,
+                tube_speed: vec![None; system.modes.len()],
+                speed_box: None,
             });
         }
         let scale: f64 = inner.iter().map(|x| x.width()).fold(1.0, f64::max);
@@ -163,7 +288,18 @@ pub fn contraction(
     let mode = &system.modes[p];
     let options = RegionOptions::default();
     let at_row = |row: usize, path: &[usize]| span_at(&source[row], path).unwrap_or(mode.span);
-    region::prove_contraction(rhs, m, &r.region, &options).map_err(|f| match f {
+    let proof = region::prove_contraction(rhs, m, &r.region, &options);
+    // On the speed bound's box (which contains R) too, where R is smaller: the better κ.
+    let proof = match (proof, &r.speed_box) {
+        (Ok(a), Some(b)) if b != &r.region => {
+            match region::prove_contraction(rhs, m, b, &options) {
+                Ok(o) if o.kappa > a.kappa => Ok(o),
+                _ => Ok(a),
+            }
+        }
+        (p, _) => p,
+    };
+    proof.map_err(|f| match f {
         RegionFailure::NotContracting {
             region_box, point, ..
         } => Error::NotContractingRegion {
@@ -225,12 +361,13 @@ fn margin_at(rhs: &[Expr], m: &DMatrix<f64>, z: &[f64]) -> f64 {
     super::quadratic::pencil_estimate(&g, m).map_or(f64::NAN, |(_, top)| -top / 2.0)
 }
 
-/// The sub-boxes of R the step bounds are taken over: a grid of at most 64 cells.
-fn cells(r: &[Interval]) -> Vec<Vec<Interval>> {
+/// A box cut into a grid of at most `most` cells (the sub-boxes of R the step bounds are taken
+/// over, 64; the start boxes of the tubes).
+fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
     let n = r.len();
-    // The largest m with mⁿ ≤ 64 (integers: no rounding of 64^(1/n)).
+    // The largest m with mⁿ ≤ most (integers: no rounding of most^(1/n)).
     let mut per = 1usize;
-    while (per + 1).checked_pow(n as u32).is_some_and(|t| t <= 64) {
+    while (per + 1).checked_pow(n as u32).is_some_and(|t| t <= most) {
         per += 1;
     }
     let total = per.pow(n as u32);
@@ -297,13 +434,12 @@ pub fn flow(
         ));
     };
     let e0 = smax * (Interval::point(UNIT_ROUNDOFF) * norm(reach));
-    let grid = cells(&r.region);
+    let grid = cells(&r.region, 64);
     let target = TARGET * eta_scale;
     // The trajectory from a computed point y_k stays within e of the exact one from the
-    // lattice point q ∈ C, which stays in C ⊕ r; R = C ⊕ ε ⊕ r ⊕ margin, so e ≤ ε + margin
-    // keeps it in R (docs/theory.md, "S steps").
-    let margin = r.margin.iter().copied().fold(f64::INFINITY, f64::min);
-    let allowed = (Interval::point(r.epsilon) + margin).lo();
+    // lattice point q ∈ C, which stays in C ⊕ r (and in the tubes' hull); R holds both
+    // widened by `room`, so e ≤ room keeps it in R (docs/theory.md, "S steps").
+    let allowed = r.room;
     let mut best: Option<(TaylorFlow, f64, f64, f64)> = None;
     let mut steps = 1;
     while steps <= MAX_STEPS {

@@ -8,9 +8,11 @@
 //! - [`ode`]: the adaptive Dormand–Prince reference integrator (an estimate, not a proof) that
 //!   `verify` and `simulate` check the Taylor posts and move the plant with.
 //!
-//! The validated reach tube of issue 29 goes here too (`numerics::tube`).
+//! - [`tube`]: the validated enclosure of every trajectory from a box over one period (interval
+//!   Taylor steps on a Picard–Lindelöf a-priori enclosure), what the region R is built from.
 
 pub mod flow;
 pub mod interval;
 pub mod ode;
 pub mod taylor;
+pub mod tube;

@@ -92,9 +92,16 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         }
     }
     if let Some(r) = &c.region {
+        // Which proof bounds R: the reach tubes (intersected with the speed bound where that
+        // closes too), or the speed bound alone where a tube was not proven.
+        let how = if r.tube.is_some() {
+            "every trajectory of one period from the domain ⊕ ε, enclosed by validated reach tubes, ⊕ a margin"
+        } else {
+            "the domain ⊕ ε ⊕ one period of motion at the largest speed ⊕ a margin"
+        };
         let _ = writeln!(
             o,
-            "  region R = {}\n            (the domain ⊕ ε ⊕ one period of motion ⊕ a margin: every plant state that matters)",
+            "  region R = {}\n            ({how}: every plant state that matters)",
             box_text(&r.region)
         );
     }
@@ -514,6 +521,9 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
         json!({
             "lo": r.region.iter().map(|i| i.lo()).collect::<Vec<_>>(),
             "hi": r.region.iter().map(|i| i.hi()).collect::<Vec<_>>(),
+            "bound": if r.tube.is_some() { "tubes" } else { "speed" },
+            "tube_lo": r.tube.as_ref().map(|t| t.iter().map(|i| i.lo()).collect::<Vec<_>>()),
+            "tube_hi": r.tube.as_ref().map(|t| t.iter().map(|i| i.hi()).collect::<Vec<_>>()),
             "epsilon": r.epsilon,
             "modes": c.modes.iter().enumerate().filter_map(|(p, m)| m.nonlinear().map(|nl| json!({
                 "mode": s.modes[p].name,

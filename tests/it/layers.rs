@@ -19,6 +19,7 @@ const RANKS: &[(&str, u32)] = &[
     ("closed_loop::modeset", 1),
     ("numerics::flow", 1),
     ("numerics::taylor", 1),
+    ("numerics::tube", 2),
     ("syntax", 2),
     ("model", 3),
     ("lattice", 4),

@@ -305,3 +305,101 @@ fn nonlinear_reach_avoid_arrives_within_the_bound() {
         assert!(runs >= 50 && latest > 0, "{runs} {latest}");
     }
 }
+
+/// The region R (issue 29) against independent computations: every sampled trajectory of one
+/// period (RK4 on the expression trees) from the domain ⊕ ε — its corners and random starts —
+/// stays in the tubes' hull and in R, and the proven κ is at most the rate sampled on a dense
+/// grid of R (Jacobians by central differences, the generalized eigenvalue by nalgebra). Prints
+/// the tubes' width against the sampled trajectories' per axis (the tightness the closing note
+/// of issue 29 quotes: `cargo test --test it region_against -- --nocapture`).
+#[test]
+fn region_against_sampled_trajectories_and_rates() {
+    for name in ["pendulum.sw", "pendulum_scots.sw", "tanks.sw"] {
+        let c = driver::check(&spec(name)).unwrap();
+        let r = c.region.as_ref().unwrap();
+        let tube = r.tube.as_ref().expect("the tubes are proven on this spec");
+        let n = c.system.dimension();
+        let mut rng = Rng(0x5eed_0029);
+        let mut seen = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
+        for m in &c.modes {
+            let Some(nl) = m.nonlinear() else { continue };
+            let f = |x: &[f64]| nl.rhs.iter().map(|e| e.eval(x)).collect::<Vec<_>>();
+            for k in 0..300usize {
+                let x0: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let (lo, hi) = (r.inner[i].lo(), r.inner[i].hi());
+                        if k < 1 << n {
+                            if (k >> i) & 1 == 0 { lo } else { hi }
+                        } else {
+                            lo + (hi - lo) * rng.next()
+                        }
+                    })
+                    .collect();
+                let mut x = x0;
+                for _ in 0..50 {
+                    x = rk4(&f, &x, c.tau_s / 50.0, 4);
+                    for i in 0..n {
+                        assert!(
+                            tube[i].contains(x[i]) && r.region[i].contains(x[i]),
+                            "{name}: {x:?} outside the tubes {tube:?} or R {:?}",
+                            r.region
+                        );
+                        seen[i] = (seen[i].0.min(x[i]), seen[i].1.max(x[i]));
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            let sampled = seen[i].1 - seen[i].0;
+            eprintln!(
+                "{name} axis {i}: tubes [{:.4}, {:.4}] width {:.4}, sampled [{:.4}, {:.4}] width {:.4}: ratio {:.3}; R [{:.4}, {:.4}]",
+                tube[i].lo(),
+                tube[i].hi(),
+                tube[i].width(),
+                seen[i].0,
+                seen[i].1,
+                sampled,
+                tube[i].width() / sampled,
+                r.region[i].lo(),
+                r.region[i].hi()
+            );
+        }
+        // κ_p ≤ the rate −λmax(JᵀM + MJ, M)/2 at every point of a dense grid of R.
+        let per: usize = if n == 2 { 80 } else { 20 };
+        for (p, m) in c.modes.iter().enumerate() {
+            let Some(nl) = m.nonlinear() else { continue };
+            let mm = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }].m;
+            let l = mm.clone().cholesky().unwrap().l();
+            let li = l.clone().try_inverse().unwrap();
+            let mut lowest = f64::INFINITY;
+            for k in 0..per.pow(n as u32) {
+                let z: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let j = (k / per.pow(i as u32)) % per;
+                        r.region[i].lo() + r.region[i].width() * j as f64 / (per - 1) as f64
+                    })
+                    .collect();
+                let jac = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                    let d = 1e-6 * (1.0 + z[j].abs());
+                    let (mut a, mut b) = (z.clone(), z.clone());
+                    a[j] += d;
+                    b[j] -= d;
+                    (nl.rhs[i].eval(&a) - nl.rhs[i].eval(&b)) / (2.0 * d)
+                });
+                let s = jac.transpose() * mm + mm * &jac;
+                let w = &li * s * li.transpose();
+                let top = w.symmetric_eigen().eigenvalues.max();
+                lowest = lowest.min(-top / 2.0);
+            }
+            assert!(
+                nl.proof.kappa <= lowest + 1e-6,
+                "{name}, mode {p}: proven κ {} above the sampled rate {lowest}",
+                nl.proof.kappa
+            );
+            eprintln!(
+                "{name} mode {p}: κ {} ≤ sampled minimum {lowest}",
+                nl.proof.kappa
+            );
+        }
+    }
+}

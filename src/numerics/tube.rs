@@ -1,0 +1,279 @@
+//! A validated enclosure of one sampling period of a nonlinear mode (issue 29): every trajectory
+//! of ẋ = f(x) from a box of starts, over [0, τ], enclosed in boxes — proven, not sampled.
+//!
+//! One step of h from an enclosure X of x(t_k) (docs/theory.md, "The reach tube"):
+//!
+//! 1. *A-priori enclosure* (Picard–Lindelöf): a box E with X + [0, h]·f(E) in the interior of E.
+//!    Then no solution from X leaves E within [0, h], and every one lies in
+//!    E' = X + [0, h]·f(E) ⊆ E over the step. E starts at X + [0, h]·f(X), inflated by a tenth of
+//!    its width, and is grown from its image a few times; where that fails the period is redone
+//!    with steps of half the length.
+//! 2. *Taylor step*: x(t_k + h) ∈ Σ_{j≤K} x_[j](X)·h^j + x_[K+1](E')·h^{K+1}, the Lagrange remainder
+//!    over the a-priori enclosure, all Taylor coefficients enclosed by running the mode's tape
+//!    (`numerics::taylor`) in interval arithmetic; intersected with E'. Where f is not smooth
+//!    on the boxes (an `abs`, `min` or `max` that may switch) the step is the first-order one,
+//!    x(t_k + h) ∈ X + h·f(E').
+//!
+//! The tube is the hull of the E' of every step. Wrapping (the overestimate of an interval
+//! evaluation over a wide box, compounded from step to step) is controlled by the caller
+//! cutting the starts into small boxes: a tube is only as tight as its start box is small.
+//! What it does not do: a mean-value (Lohner) form of the step, which would keep wide start
+//! boxes tight too.
+
+use super::interval::{DomainKind, Interval};
+use super::taylor::Tape;
+
+/// How the tube is computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TubeOptions {
+    /// The degree K of the Taylor polynomial of a step.
+    pub order: usize,
+    /// Steps per period at first (a power of two); doubled while a step cannot be validated.
+    pub first_steps: usize,
+    /// The most steps per period (a power of two).
+    pub max_steps: usize,
+}
+
+impl Default for TubeOptions {
+    fn default() -> Self {
+        TubeOptions {
+            order: 4,
+            first_steps: 8,
+            max_steps: 1024,
+        }
+    }
+}
+
+/// Every trajectory from the start box over one period, enclosed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tube {
+    /// Holds x(t) for every start and every t ∈ [0, τ].
+    pub hull: Vec<Interval>,
+    /// Holds x(τ) for every start.
+    pub end: Vec<Interval>,
+    /// sup |f_i| over the tube, rounded up: a bound on the speed of every such trajectory.
+    pub speed: Vec<f64>,
+    /// The steps per period the enclosure took.
+    pub steps: usize,
+}
+
+/// Why no tube was proven.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TubeFailure {
+    /// f (or a Taylor coefficient) has no value somewhere in `at`, a box the enclosure of the
+    /// trajectories could not avoid even at the smallest step.
+    Undefined { kind: DomainKind, at: Vec<Interval> },
+    /// No a-priori enclosure even at the smallest step, or the enclosure grew without bound:
+    /// the trajectories may leave every bounded box within the period. `at` is the last
+    /// enclosure of x(t_k).
+    Unbounded { at: Vec<Interval> },
+}
+
+/// The largest width, relative to the start's, before the tube counts as unbounded.
+const GROWTH_LIMIT: f64 = 1e6;
+
+/// f over a box (the order-1 Taylor coefficients).
+fn field(
+    tape: &Tape,
+    x: &[Interval],
+    c: &mut Vec<Interval>,
+    ch: &mut Vec<bool>,
+) -> Result<Vec<Interval>, DomainKind> {
+    tape.coefficients(x, 1, c, ch).map_err(|f| f.kind)?;
+    Ok((0..x.len()).map(|i| c[i * 2 + 1]).collect())
+}
+
+fn plus_segment(x: &[Interval], seg: Interval, f: &[Interval]) -> Vec<Interval> {
+    x.iter().zip(f).map(|(&a, &b)| a + seg * b).collect()
+}
+
+fn strictly_inside(a: &[Interval], b: &[Interval]) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(a, b)| b.lo() < a.lo() && a.hi() < b.hi())
+}
+
+fn finite(x: &[Interval]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+/// The a-priori enclosure E' of a step and f over it.
+type Enclosure = (Vec<Interval>, Vec<Interval>);
+
+/// The a-priori enclosure E' of step 1 (module doc), with f over it; `Err(None)` when no E was
+/// found (the period is redone with smaller steps), `Err(Some((kind, box)))` when f has no value on a box
+/// tried.
+fn a_priori(
+    tape: &Tape,
+    x: &[Interval],
+    h: f64,
+    c: &mut Vec<Interval>,
+    ch: &mut Vec<bool>,
+) -> Result<Enclosure, Option<(DomainKind, Vec<Interval>)>> {
+    let seg = Interval::new(0.0, h).ok_or(None)?;
+    let fx = field(tape, x, c, ch).map_err(|k| Some((k, x.to_vec())))?;
+    let mut e = plus_segment(x, seg, &fx);
+    let mut undefined = None;
+    for _ in 0..6 {
+        if !finite(&e) {
+            break;
+        }
+        // Inflated: a tenth of the width, and a little absolutely (a component that does not
+        // move must still lie in the interior).
+        let trial: Vec<Interval> = e
+            .iter()
+            .map(|v| *v + Interval::symmetric(0.1 * v.width() + 1e-12 * (1.0 + v.mag())))
+            .collect();
+        let f = match field(tape, &trial, c, ch) {
+            Ok(f) => f,
+            Err(k) => {
+                undefined = Some((k, trial));
+                break;
+            }
+        };
+        let image = plus_segment(x, seg, &f);
+        if finite(&image) && strictly_inside(&image, &trial) {
+            // f over the smaller box, for the speed and the first-order step.
+            let f_in = field(tape, &image, c, ch).unwrap_or(f);
+            return Ok((image, f_in));
+        }
+        e = image;
+    }
+    Err(undefined)
+}
+
+/// One period in `steps` steps; `Err(Some(..))` is final, `Err(None)` asks for smaller steps.
+fn attempt(
+    tape: &Tape,
+    start: &[Interval],
+    tau: f64,
+    steps: usize,
+    order: usize,
+) -> Result<Tube, (bool, TubeFailure)> {
+    let n = start.len();
+    // τ/2^s is exact: the steps add up to τ.
+    let h = tau / steps as f64;
+    let hi = Interval::point(h);
+    let (mut c, mut ch) = (Vec::new(), Vec::new());
+    let mut x = start.to_vec();
+    let mut hull = start.to_vec();
+    let mut speed = vec![0.0f64; n];
+    let scale = start.iter().map(|v| v.width()).fold(1.0, f64::max);
+    for _ in 0..steps {
+        let (e, fe) = match a_priori(tape, &x, h, &mut c, &mut ch) {
+            Ok(v) => v,
+            Err(None) => return Err((true, TubeFailure::Unbounded { at: x })),
+            Err(Some((kind, at))) => return Err((true, TubeFailure::Undefined { kind, at })),
+        };
+        for i in 0..n {
+            hull[i] = hull[i].hull(e[i]);
+            speed[i] = speed[i].max(fe[i].mag());
+        }
+        // The Taylor step, or the first-order one where the coefficients have no enclosure.
+        let taylor = (|| -> Result<Vec<Interval>, DomainKind> {
+            tape.coefficients(&x, order, &mut c, &mut ch)
+                .map_err(|f| f.kind)?;
+            let w = order + 1;
+            let poly: Vec<Interval> = (0..n)
+                .map(|i| {
+                    (0..order)
+                        .rev()
+                        .fold(c[i * w + order], |acc, j| acc * hi + c[i * w + j])
+                })
+                .collect();
+            tape.coefficients(&e, order + 1, &mut c, &mut ch)
+                .map_err(|f| f.kind)?;
+            let hk = hi.powi(order as u32 + 1);
+            Ok((0..n)
+                .map(|i| poly[i] + c[i * (w + 1) + order + 1] * hk)
+                .collect())
+        })();
+        let next: Vec<Interval> = match taylor {
+            Ok(t) => t,
+            Err(_) => x.iter().zip(&fe).map(|(&a, &b)| a + hi * b).collect(),
+        };
+        x = next
+            .iter()
+            .zip(&e)
+            .map(|(a, b)| a.intersect(*b).unwrap_or(*b))
+            .collect();
+        if !finite(&x) || x.iter().any(|v| v.width() > GROWTH_LIMIT * scale) {
+            return Err((false, TubeFailure::Unbounded { at: x }));
+        }
+    }
+    Ok(Tube {
+        hull,
+        end: x,
+        speed: speed.iter().map(|&s| super::interval::next_up(s)).collect(),
+        steps,
+    })
+}
+
+/// The tube of ẋ = f(x) (f compiled to `tape`) from every start in `start` over [0, τ].
+pub fn enclose(
+    tape: &Tape,
+    start: &[Interval],
+    tau: f64,
+    options: &TubeOptions,
+) -> Result<Tube, TubeFailure> {
+    let mut steps = options.first_steps.max(1).next_power_of_two();
+    loop {
+        match attempt(tape, start, tau, steps, options.order) {
+            Ok(t) => return Ok(t),
+            Err((retry, why)) => {
+                if !retry || steps >= options.max_steps {
+                    return Err(why);
+                }
+                steps *= 2;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::taylor::TapeBuilder;
+
+    fn iv(a: f64, b: f64) -> Interval {
+        Interval::new(a, b).unwrap()
+    }
+
+    /// ẋ = −x: the exact tube from [a, b] over [0, τ] is [a·e^{−τ}, b] for 0 < a.
+    #[test]
+    fn decay_is_enclosed() {
+        let mut b = TapeBuilder::new(1);
+        let x = 0;
+        let f = b.neg(x);
+        let tape = b.finish(vec![f]);
+        let t = enclose(&tape, &[iv(1.0, 1.1)], 0.5, &TubeOptions::default()).unwrap();
+        let (lo, hi) = (1.0 * (-0.5f64).exp(), 1.1);
+        assert!(t.hull[0].lo() <= lo && t.hull[0].hi() >= hi);
+        assert!(t.end[0].lo() <= lo && t.end[0].hi() >= 1.1 * (-0.5f64).exp());
+        // The direct method's wrapping, measured: the end box's width grows as e^{+τ} where the
+        // exact one shrinks as e^{−τ} (0.165 against 0.061); the tube's lower end is off by
+        // about that and h·width per step (0.552 against 0.607). Bounded here so that a looser
+        // enclosure fails.
+        assert!(t.end[0].width() < 1.01 * 0.1 * 0.5f64.exp(), "{:?}", t.end);
+        assert!(t.hull[0].lo() > 0.55, "{:?}", t.hull);
+    }
+
+    /// ẋ = x²: from x₀ = 1 the solution 1/(1 − t) blows up at t = 1.
+    #[test]
+    fn blow_up_is_refused() {
+        let mut b = TapeBuilder::new(1);
+        let f = b.mul(0, 0);
+        let tape = b.finish(vec![f]);
+        assert!(matches!(
+            enclose(&tape, &[iv(1.0, 1.0)], 1.5, &TubeOptions::default()),
+            Err(TubeFailure::Unbounded { .. })
+        ));
+        // Before the blow-up it is enclosed: x(0.5) = 2.
+        let t = enclose(&tape, &[iv(1.0, 1.0)], 0.5, &TubeOptions::default()).unwrap();
+        assert!(
+            t.end[0].contains(2.0) && t.end[0].width() < 1e-3,
+            "{:?}",
+            t.end
+        );
+    }
+}
