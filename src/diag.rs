@@ -224,6 +224,11 @@ pub enum Error {
         region_box: Vec<(f64, f64)>,
         point: Vec<f64>,
         margin: f64,
+        /// The largest real part of J's eigenvalues at the point where it is ≥ 0 (float): no
+        /// metric contracts there.
+        unstable: Option<f64>,
+        /// Whether the point lies in the domain (else the plant reaches it within a period).
+        in_domain: bool,
     },
     /// The contraction proof on R did not finish within its box budget.
     RegionBudget {
@@ -284,6 +289,13 @@ pub enum Error {
     EpsilonInfinite { at: Span, eta: f64 },
     /// With η given, ε and the region R it needs did not settle (κ on a larger R is smaller).
     EpsilonUnsettled { at: Span, epsilon: f64 },
+    /// With η given, the rounds of settling ε grew R until a proof on it failed (the errors
+    /// that follow): per round the guess of ε, R's box, the κ proven on it and the ε it needs.
+    NoFixedPoint {
+        at: Span,
+        rounds: Vec<SettlingRound>,
+        failed_at: f64,
+    },
     /// τd ≤ ln μ / κ: Thm 4.2 does not apply.
     DwellTooShort {
         at: Span,
@@ -399,6 +411,10 @@ pub struct Diagnostic {
     pub labels: Vec<(Span, String)>,
     pub help: Option<String>,
 }
+
+/// One round of settling ε (`Error::NoFixedPoint`): the guess of ε, R's box built for it, the κ
+/// proven there and the ε it needs.
+pub type SettlingRound = (f64, Vec<(f64, f64)>, f64, f64);
 
 /// "1 entry", "2 entries".
 pub fn plural(n: usize, one: &str, many: &str) -> String {
@@ -843,6 +859,8 @@ impl Error {
                 region_box,
                 point,
                 margin,
+                unstable,
+                in_domain,
             } => d(
                 "swc::certificate::not_contracting_region",
                 format!(
@@ -854,7 +872,18 @@ impl Error {
                     (*at, format!("mode `{mode}` fails near x = ({}), in the box {}", point.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", "), boxes(region_box))),
                     (*certificate, "the metric M".into()),
                 ],
-                Some("J(z)ᵀM + MJ(z) ⪯ −2κM must hold with κ > 0 at every z of the region R the plant can visit: choose another M, or a smaller domain, ε or sampling period".into()),
+                Some(match unstable {
+                    Some(re) => format!(
+                        "the Jacobian at x has an eigenvalue with real part {} ≥ 0: no metric contracts there, so no other M helps; {}",
+                        g(*re),
+                        if *in_domain {
+                            "exclude x from the domain"
+                        } else {
+                            "x lies outside the domain, where the plant gets within a period from the domain ⊕ ε: a smaller domain, ε or sampling period keeps it away"
+                        }
+                    ),
+                    None => "J(z)ᵀM + MJ(z) ⪯ −2κM must hold with κ > 0 at every z of the region R the plant can visit: choose another M, or a smaller domain, ε or sampling period".into(),
+                }),
             ),
             RegionBudget {
                 at,
@@ -924,6 +953,34 @@ impl Error {
                 vec![(*at, "the derived ε would be ∞".into())],
                 Some("choose a smaller η (the lattice spacing), well below the size of the domain".into()),
             ),
+            NoFixedPoint {
+                at,
+                rounds,
+                failed_at,
+            } => {
+                let steps: Vec<String> = rounds
+                    .iter()
+                    .map(|(guess, r, kappa, needed)| {
+                        format!(
+                            "ε {} → R {} → κ {} → ε {}",
+                            g(*guess),
+                            boxes(r),
+                            g(*kappa),
+                            g(*needed)
+                        )
+                    })
+                    .collect();
+                d(
+                    "swc::precision::no_fixed_point",
+                    format!(
+                        "with this η, ε and the region R do not settle: {}; then ε {}, on a larger R, fails (below)",
+                        steps.join("; "),
+                        g(*failed_at)
+                    ),
+                    vec![(*at, "η given without ε".into())],
+                    Some("ε = (η + e)/f grows with R and R with ε: a shorter sampling period, a smaller domain or a smaller η (a finer lattice) lets them settle; or give ε and see which proof fails".into()),
+                )
+            }
             EpsilonUnsettled { at, epsilon } => d(
                 "swc::precision::epsilon_unsettled",
                 format!("with this η, ε and the region it needs do not settle (last ε = {})", g(*epsilon)),

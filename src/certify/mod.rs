@@ -504,7 +504,7 @@ fn settle_epsilon(
         .epsilon
         .or(system.precision.eta)
         .map_or(0.0, |e| e.value);
-    let mut attempt = 0;
+    let mut rounds: Vec<nonlinear::Settling> = Vec::new();
     loop {
         let d = derive(
             system,
@@ -517,14 +517,45 @@ fn settle_epsilon(
             flows,
             nonlinear_modes,
             epsilon_guess,
-        )?;
+        );
+        // A proof that fails on the R of a later round: the rounds so far say why R grew.
+        let mut d = match d {
+            Ok(d) => d,
+            Err(errors) if !rounds.is_empty() => {
+                let mut all = vec![Error::NoFixedPoint {
+                    at: system.precision.span,
+                    rounds: rounds
+                        .iter()
+                        .map(|r| {
+                            let b = r.region.iter().map(|i| (i.lo(), i.hi())).collect();
+                            (r.guess, b, r.kappa, r.needed)
+                        })
+                        .collect(),
+                    failed_at: epsilon_guess,
+                }];
+                all.extend(errors);
+                return Err(all);
+            }
+            Err(errors) => return Err(errors),
+        };
         let settled =
             d.region.is_none() || system.precision.epsilon.is_some() || d.epsilon <= epsilon_guess;
+        if let (Some(r), true) = (&mut d.region, system.precision.epsilon.is_none()) {
+            rounds.push(nonlinear::Settling {
+                guess: epsilon_guess,
+                region: r.region.clone(),
+                kappa: d.kappa,
+                needed: d.epsilon,
+            });
+            if settled {
+                r.settling = rounds;
+                return Ok(d);
+            }
+        }
         if settled {
             return Ok(d);
         }
-        attempt += 1;
-        if attempt >= 8 || !d.epsilon.is_finite() {
+        if rounds.len() >= 8 || !d.epsilon.is_finite() {
             return Err(vec![Error::EpsilonUnsettled {
                 at: system.precision.span,
                 epsilon: d.epsilon,

@@ -78,6 +78,19 @@ pub struct Region {
     /// proven on both and the better proof kept, so that the bisection's stopping rule cannot
     /// make κ smaller than on the larger box.
     pub speed_box: Option<Vec<Interval>>,
+    /// With η given: the rounds that settled ε (`certify::settle_epsilon`), the last one
+    /// accepted; empty with ε given.
+    pub settling: Vec<Settling>,
+}
+
+/// One round of settling ε (η given): R is built for a guess of ε, κ proven on it, and the ε
+/// the theorem then needs computed; accepted when it is at most the guess.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settling {
+    pub guess: f64,
+    pub region: Vec<Interval>,
+    pub kappa: f64,
+    pub needed: f64,
 }
 
 /// The ε-inflated domain is cut into at most this many start boxes for the reach tubes (fewer
@@ -177,6 +190,7 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             tube: Some(hull),
             tube_speed,
             speed_box: Some(r.region.clone()),
+            settling: Vec::new(),
             ..r
         },
         Err(_) => Region {
@@ -188,6 +202,7 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             tube: Some(hull),
             tube_speed,
             speed_box: None,
+            settling: Vec::new(),
         },
     })
 }
@@ -253,6 +268,7 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                 tube: None,
                 tube_speed: vec![None; system.modes.len()],
                 speed_box: None,
+                settling: Vec::new(),
             });
         }
         let scale: f64 = inner.iter().map(|x| x.width()).fold(1.0, f64::max);
@@ -307,6 +323,11 @@ pub fn contraction(
             certificate,
             mode: mode.name.clone(),
             region_box: bounds(&region_box),
+            unstable: unstable_at(rhs, &point),
+            in_domain: point
+                .iter()
+                .enumerate()
+                .all(|(i, &x)| system.domain.lo[i] <= x && x <= system.domain.hi[i]),
             point: point.clone(),
             margin: margin_at(rhs, m, &point),
         },
@@ -352,6 +373,19 @@ pub fn contraction(
             region: bounds(&r.region),
         },
     })
+}
+
+/// The largest real part of the eigenvalues of J at a point where it is ≥ 0 (float, for a
+/// diagnostic): there no metric contracts (JᵀM + MJ ⪯ −2κM with κ > 0 makes every eigenvalue's
+/// real part ≤ −κ).
+fn unstable_at(rhs: &[Expr], z: &[f64]) -> Option<f64> {
+    let j = crate::model::diff::Jacobian::of(rhs).eval(z);
+    let top = j
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    (top >= 0.0).then_some(top)
 }
 
 /// The float margin −λmax(JᵀM + MJ, M)/2 at a point, for a diagnostic.

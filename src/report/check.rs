@@ -104,6 +104,29 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
             "  region R = {}\n            ({how}: every plant state that matters)",
             box_text(&r.region)
         );
+        // η given: R was built for a guess of ε, until the ε it needs was within the guess.
+        if !r.settling.is_empty() {
+            let _ = writeln!(
+                o,
+                "            ε settled in {} (R built for a guess of ε; accepted once the ε it needs is at most the guess):",
+                crate::diag::plural(r.settling.len(), "round", "rounds")
+            );
+            for s in &r.settling {
+                let _ = writeln!(
+                    o,
+                    "              ε {} → R {} → κ {} → needs ε {}{}",
+                    num(s.guess),
+                    box_text(&s.region),
+                    num(s.kappa),
+                    num(s.needed),
+                    if s.needed <= s.guess {
+                        " ≤ the guess: settled"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
     }
 
     let common = c.matrices.len() == 1;
@@ -525,6 +548,13 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
             "tube_lo": r.tube.as_ref().map(|t| t.iter().map(|i| i.lo()).collect::<Vec<_>>()),
             "tube_hi": r.tube.as_ref().map(|t| t.iter().map(|i| i.hi()).collect::<Vec<_>>()),
             "epsilon": r.epsilon,
+            "settling": r.settling.iter().map(|s| json!({
+                "guess": s.guess,
+                "lo": s.region.iter().map(|i| i.lo()).collect::<Vec<_>>(),
+                "hi": s.region.iter().map(|i| i.hi()).collect::<Vec<_>>(),
+                "kappa": s.kappa,
+                "needed": s.needed,
+            })).collect::<Vec<_>>(),
             "modes": c.modes.iter().enumerate().filter_map(|(p, m)| m.nonlinear().map(|nl| json!({
                 "mode": s.modes[p].name,
                 "kappa": m.kappa,
