@@ -549,7 +549,50 @@ fn settle_epsilon(
             });
             if settled {
                 r.settling = rounds;
-                return Ok(d);
+                // Settled above the ε it needs (the guess was 1.25 times a need): rounds at
+                // the need itself, whose smaller R gives κ no smaller and so usually a smaller
+                // ε, each kept only if it settles too; at most 3, while ε shrinks by 1 % or more.
+                let mut best = d;
+                for _ in 0..3 {
+                    let need = best.epsilon;
+                    let Some(r) = &best.region else { break };
+                    if r.settling.len() < 2 || need >= r.settling.last().map_or(0.0, |s| s.guess) {
+                        break;
+                    }
+                    let Ok(mut tighter) = derive(
+                        system,
+                        certs,
+                        common,
+                        claim,
+                        cert_span,
+                        affine,
+                        affine_kappas,
+                        flows,
+                        nonlinear_modes,
+                        need,
+                    ) else {
+                        break;
+                    };
+                    if tighter.epsilon > need {
+                        break;
+                    }
+                    let shrank = tighter.epsilon < 0.99 * need;
+                    if let (Some(t), Some(r)) = (&mut tighter.region, &mut best.region) {
+                        let mut all = std::mem::take(&mut r.settling);
+                        all.push(nonlinear::Settling {
+                            guess: need,
+                            region: t.region.clone(),
+                            kappa: tighter.kappa,
+                            needed: tighter.epsilon,
+                        });
+                        t.settling = all;
+                    }
+                    best = tighter;
+                    if !shrank {
+                        break;
+                    }
+                }
+                return Ok(best);
             }
         }
         if settled {
@@ -690,14 +733,7 @@ fn derive(
                 {
                     Ok((flow, e, remainder, rounding)) => {
                         post_error = post_error.max(e);
-                        // sup over R, or over the mode's tubes where smaller: both bound |f_i|
-                        // along every trajectory from the ε-inflated domain.
-                        let mut speed = speeds(rhs, &r.region);
-                        if let Some(t) = &r.tube_speed[p] {
-                            for (s, &v) in speed.iter_mut().zip(t) {
-                                *s = s.min(v);
-                            }
-                        }
+                        let speed = speeds(rhs, &r.region);
                         ModeDynamics::Nonlinear(Box::new(nonlinear::NonlinearCertificate {
                             rhs: rhs.to_vec(),
                             program: crate::model::program::Program::new(rhs),

@@ -4,9 +4,9 @@
 //! - **R** is a box that holds every trajectory of every nonlinear mode from the domain
 //!   inflated by ε (every plant state related to a lattice point of the domain is within ε of
 //!   it), over one sampling period, and a margin for the numerical solution. Two proofs give
-//!   such a box, and R is their intersection (either one alone where the other fails): the
-//!   hull of validated reach tubes from a grid of sub-boxes ([`crate::numerics::tube`]) plus
-//!   the margin, and the speed bound — the domain ⊕ ε ⊕ r ⊕ margin with r a fixed point of
+//!   such a box, and R is their intersection (the speed bound's alone where a tube fails): the
+//!   hull of validated reach tubes from the boundary cells of a grid
+//!   ([`crate::numerics::tube`]) plus the margin, and the speed bound — the domain ⊕ ε ⊕ r ⊕ margin with r a fixed point of
 //!   r_i ≥ τs·sup_R |f_{p,i}| (strictly), found by iteration (docs/theory.md, "Nonlinear
 //!   modes" and "The reach tube").
 //! - **κ_p**: [`super::region::prove_contraction`] on R with the mode's matrix M_p.
@@ -43,8 +43,8 @@ pub struct NonlinearCertificate {
     pub flow: TaylorFlow,
     /// The contraction proof on R.
     pub proof: region::RegionProof,
-    /// Per axis, a bound on |f_i| along every trajectory from the ε-inflated domain over one
-    /// period: sup_R |f_i|, or the tubes' bound where smaller. The excursion between samples.
+    /// Per axis, sup_R |f_i|: a bound on |f_i| along every trajectory from the ε-inflated domain
+    /// over one period (R holds them), and so the excursion between samples.
     pub speed: Vec<f64>,
     /// The proven bound on |computed post − exact post| over the lattice points of the domain
     /// (before the abstraction's own rounding, which `certify` adds for every mode).
@@ -71,9 +71,6 @@ pub struct Region {
     /// The hull of the reach tubes of the nonlinear modes from the ε-inflated domain, where
     /// they were proven.
     pub tube: Option<Vec<Interval>>,
-    /// Per mode (by index; `None` for affine modes or without tubes), sup |f_i| over the mode's
-    /// tubes.
-    pub tube_speed: Vec<Option<Vec<f64>>>,
     /// The speed bound's box where R is its intersection with the tubes' (it contains R): κ is
     /// proven on both and the better proof kept, so that the bisection's stopping rule cannot
     /// make κ smaller than on the larger box.
@@ -93,45 +90,69 @@ pub struct Settling {
     pub needed: f64,
 }
 
-/// The ε-inflated domain is cut into at most this many start boxes for the reach tubes (fewer
-/// in fuzzing builds, where each input must be quick).
-const TUBE_CELLS: usize = if cfg!(fuzzing) { 16 } else { 1024 };
+/// The boundary of the ε-inflated domain is covered by at most this many start boxes for the
+/// reach tubes (fewer in fuzzing builds, where each input must be quick): the cells of the
+/// finest grid whose boundary layer has at most this many.
+const TUBE_CELLS: usize = if cfg!(fuzzing) { 16 } else { 256 };
 
 /// The tubes' part of R's margin: ε/16 per axis on top of the speed bound's margin, room for a
 /// flow error e ≤ 0.1·η < ε/16 whenever η < 0.625·ε (docs/theory.md, "The reach tube").
 const TUBE_ROOM: f64 = 1.0 / 16.0;
 
-/// The hull of every nonlinear mode's tubes from the start boxes of `inner`, and per mode
-/// (indexed as `nl`) sup |f_i| over its tubes; `None` where some tube was not proven.
+/// The hull of every nonlinear mode's tubes from the start boxes on the boundary of `inner`
+/// (docs/theory.md, "The reach tube": the flow maps the boundary of C_ε onto the boundary of its
+/// image, so the hull from the boundary is the hull from all of C_ε); `None` where some tube
+/// was not proven.
 fn tubes(
     system: &System,
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
-) -> Option<(Vec<Interval>, Vec<Vec<f64>>)> {
+) -> Option<Vec<Interval>> {
     let tau = system.sampling.value;
-    let starts = cells(inner, TUBE_CELLS);
+    let starts = boundary_cells(inner, TUBE_CELLS);
     let options = TubeOptions::default();
     let mut hull = inner.to_vec();
-    let mut speeds = Vec::with_capacity(nl.len());
     for (_, rhs, _) in nl {
         let tape = crate::model::tape::compile(rhs);
-        // In parallel over the start boxes, combined in their order (min and max: the same
-        // result for any thread count).
+        // In parallel over the start boxes, combined in their order (by hulls: the same result
+        // for any thread count).
         let found: Vec<Option<tube::Tube>> = starts
             .par_iter()
             .map(|b| tube::enclose(&tape, b, tau, &options).ok())
             .collect();
-        let mut speed = vec![0.0f64; inner.len()];
         for t in found {
             let t = t?;
             for i in 0..inner.len() {
                 hull[i] = hull[i].hull(t.hull[i]);
-                speed[i] = speed[i].max(t.speed[i]);
             }
         }
-        speeds.push(speed);
     }
-    Some((hull, speeds))
+    Some(hull)
+}
+
+/// The cells of a grid over `r` that touch its boundary, for the finest grid (the same number
+/// of cells per axis) with at most `most` of them.
+fn boundary_cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
+    let n = r.len() as u32;
+    // Cells in the boundary layer of an mⁿ grid: mⁿ − (m − 2)ⁿ (all of them for m ≤ 2).
+    let layer = |m: usize| -> Option<usize> {
+        let all = m.checked_pow(n)?;
+        Some(all - m.saturating_sub(2).pow(n))
+    };
+    // In 1-D the layer is the two end cells at every m: at most 4 096 cells per axis (and
+    // 2²⁴ in all) keeps the grid, which is enumerated, finite.
+    let mut per = 1usize;
+    while per < 4096
+        && (per + 1).checked_pow(n).is_some_and(|t| t <= 1 << 24)
+        && layer(per + 1).is_some_and(|c| c <= most)
+    {
+        per += 1;
+    }
+    grid(r, per)
+        .into_iter()
+        .filter(|(index, _)| index.iter().any(|&j| j == 0 || j + 1 == per))
+        .map(|(_, cell)| cell)
+        .collect()
 }
 
 /// The nonlinear modes of the system: (mode index, right-hand sides, their source expressions).
@@ -164,7 +185,7 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
     let speed = speed_region(system, epsilon);
     let inner = inner_domain(system, epsilon);
     let nl = modes(system);
-    let Some((hull, per_mode)) = tubes(system, &inner, &nl) else {
+    let Some(hull) = tubes(system, &inner, &nl) else {
         return speed;
     };
     let base = margin_of(&inner);
@@ -174,10 +195,6 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
         .collect();
     let room = margin.iter().copied().fold(f64::INFINITY, f64::min);
     let around = grow(&hull, &margin);
-    let mut tube_speed = vec![None; system.modes.len()];
-    for ((p, _, _), sp) in nl.iter().zip(per_mode) {
-        tube_speed[*p] = Some(sp);
-    }
     Ok(match speed {
         Ok(r) => Region {
             region: r
@@ -188,7 +205,6 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                 .collect(),
             room: room.min(r.room),
             tube: Some(hull),
-            tube_speed,
             speed_box: Some(r.region.clone()),
             settling: Vec::new(),
             ..r
@@ -200,7 +216,6 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             margin: base,
             room,
             tube: Some(hull),
-            tube_speed,
             speed_box: None,
             settling: Vec::new(),
         },
@@ -266,7 +281,6 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                 margin,
                 room,
                 tube: None,
-                tube_speed: vec![None; system.modes.len()],
                 speed_box: None,
                 settling: Vec::new(),
             });
@@ -395,8 +409,8 @@ fn margin_at(rhs: &[Expr], m: &DMatrix<f64>, z: &[f64]) -> f64 {
     super::quadratic::pencil_estimate(&g, m).map_or(f64::NAN, |(_, top)| -top / 2.0)
 }
 
-/// A box cut into a grid of at most `most` cells (the sub-boxes of R the step bounds are taken
-/// over, 64; the start boxes of the tubes).
+/// A box cut into a grid of at most `most` cells: the sub-boxes of R the step bounds are taken
+/// over.
 fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
     let n = r.len();
     // The largest m with mⁿ ≤ most (integers: no rounding of most^(1/n)).
@@ -404,13 +418,21 @@ fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
     while (per + 1).checked_pow(n as u32).is_some_and(|t| t <= most) {
         per += 1;
     }
+    grid(r, per).into_iter().map(|(_, cell)| cell).collect()
+}
+
+/// The `per`ⁿ cells of a grid over `r`, each with its index per axis.
+fn grid(r: &[Interval], per: usize) -> Vec<(Vec<usize>, Vec<Interval>)> {
+    let n = r.len();
     let total = per.pow(n as u32);
     (0..total)
         .map(|mut k| {
-            (0..n)
+            let mut index = Vec::with_capacity(n);
+            let cell = (0..n)
                 .map(|i| {
                     let j = k % per;
                     k /= per;
+                    index.push(j);
                     let (lo, w) = (r[i].lo(), r[i].width());
                     let a = if j == 0 {
                         lo
@@ -426,7 +448,8 @@ fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
                     // the same floats.
                     Interval::new(a.min(b), b.max(a)).unwrap_or(r[i])
                 })
-                .collect()
+                .collect();
+            (index, cell)
         })
         .collect()
 }
