@@ -215,6 +215,9 @@ pub enum Error {
         mode: String,
         what: &'static str,
         region: Vec<(f64, f64)>,
+        /// The start box (part of the domain ⊕ ε) whose reach tube gets to `region`, where the
+        /// tubes found it.
+        from: Option<Vec<(f64, f64)>>,
     },
     /// A nonlinear mode does not contract in the certificate's metric at a point of R.
     NotContractingRegion {
@@ -843,12 +846,29 @@ impl Error {
                 mode,
                 what,
                 region,
+                from: None,
             } => d(
                 "swc::mode::undefined_in_region",
                 format!("mode `{mode}`: {what} somewhere in the region the plant can visit"),
                 vec![(*at, format!("{what} on {}", boxes(region)))],
                 Some(format!(
                     "the right-hand side must be defined and smooth on R (the domain inflated by ε and by one sampling period of motion, here {}); shrink the domain, ε or the sampling period, or rewrite the term so that it is defined there",
+                    boxes(region)
+                )),
+            ),
+            UndefinedInRegion {
+                at,
+                mode,
+                what,
+                region,
+                from: Some(from),
+            } => d(
+                "swc::mode::undefined_in_region",
+                format!("mode `{mode}`: {what} somewhere in the region the plant can visit"),
+                vec![(*at, format!("{what} on {}, which the plant may reach within one sampling period from {}", boxes(region), boxes(from)))],
+                Some(format!(
+                    "the right-hand side must be defined wherever the plant can get within a period from the domain ⊕ ε; from {} (part of it) the enclosure of the trajectories reaches {}: shrink the domain there, ε or the sampling period, or rewrite the term so that it is defined there",
+                    boxes(from),
                     boxes(region)
                 )),
             ),

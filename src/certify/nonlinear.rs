@@ -107,27 +107,69 @@ fn tubes(
     system: &System,
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
-) -> Option<Vec<Interval>> {
+) -> Result<Vec<Interval>, TubeError> {
     let tau = system.sampling.value;
     let starts = boundary_cells(inner, TUBE_CELLS);
     let options = TubeOptions::default();
     let mut hull = inner.to_vec();
-    for (_, rhs, _) in nl {
+    for (k, (_, rhs, _)) in nl.iter().enumerate() {
         let tape = crate::model::tape::compile(rhs);
-        // In parallel over the start boxes, combined in their order (by hulls: the same result
-        // for any thread count).
-        let found: Vec<Option<tube::Tube>> = starts
+        // In parallel over the start boxes, combined in their order (by hulls, and the first
+        // failure in that order: the same result for any thread count).
+        let found: Vec<Result<tube::Tube, tube::TubeFailure>> = starts
             .par_iter()
-            .map(|b| tube::enclose(&tape, b, tau, &options).ok())
+            .map(|b| tube::enclose(&tape, b, tau, &options))
             .collect();
-        for t in found {
-            let t = t?;
+        for (t, start) in found.into_iter().zip(&starts) {
+            let t = t.map_err(|failure| TubeError {
+                mode: k,
+                start: start.clone(),
+                failure,
+            })?;
             for i in 0..inner.len() {
                 hull[i] = hull[i].hull(t.hull[i]);
             }
         }
     }
-    Some(hull)
+    Ok(hull)
+}
+
+/// A tube that was not proven: the nonlinear mode (index into [`modes`]), the start box and why.
+struct TubeError {
+    mode: usize,
+    start: Vec<Interval>,
+    failure: tube::TubeFailure,
+}
+
+/// Where the speed bound and the tubes both fail, and a tube because f has no value on a box the
+/// trajectories from a start box may reach: that, with the sub-expression and the start box
+/// (which part of the domain leads there), instead of the speed bound's larger box.
+fn undefined_from(
+    system: &System,
+    nl: &[(usize, &[Expr], &[ast::Expr])],
+    e: &TubeError,
+) -> Option<Error> {
+    let tube::TubeFailure::Undefined { kind, at } = &e.failure else {
+        return None;
+    };
+    let (p, rhs, source) = nl.get(e.mode)?;
+    let mode = &system.modes[*p];
+    // The sub-expression: the first right-hand side whose evaluation over the box fails (and
+    // its own account of what fails; the tape's may be a derivative's).
+    let found = rhs.iter().zip(source.iter()).find_map(|(f, src)| {
+        f.eval_box(at)
+            .err()
+            .map(|err| (span_at(src, &err.path).unwrap_or(src.span), err.kind))
+    });
+    let (span, what) = found.unwrap_or((mode.span, *kind));
+    Some(Error::UndefinedInRegion {
+        at: span,
+        mode: mode.name.clone(),
+        what: what.describe(),
+        region: bounds(at),
+        // Undefined on the start box itself: part of the domain ⊕ ε, not reached from it.
+        from: (at != &e.start).then(|| bounds(&e.start)),
+    })
 }
 
 /// The cells of a grid over `r` that touch its boundary, for the finest grid (the same number
@@ -185,8 +227,17 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
     let speed = speed_region(system, epsilon);
     let inner = inner_domain(system, epsilon);
     let nl = modes(system);
-    let Some(hull) = tubes(system, &inner, &nl) else {
-        return speed;
+    let hull = match tubes(system, &inner, &nl) {
+        Ok(h) => h,
+        Err(e) => {
+            // The speed bound's region where it closes; where both fail, the tube's own
+            // account of an undefined term (with the part of the domain it comes from).
+            return match (speed, undefined_from(system, &nl, &e)) {
+                (Ok(r), _) => Ok(r),
+                (Err(_), Some(u)) => Err(vec![u]),
+                (Err(errors), None) => Err(errors),
+            };
+        }
     };
     let base = margin_of(&inner);
     let margin: Vec<f64> = base
@@ -263,6 +314,7 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                         mode: system.modes[*p].name.clone(),
                         what: e.kind.describe(),
                         region: bounds(&big),
+                        from: None,
                     }]
                 })?;
                 // Strictly above τs·sup|f_i|.
@@ -352,6 +404,7 @@ pub fn contraction(
             mode: mode.name.clone(),
             what: undefined.error.kind.describe(),
             region: point.iter().map(|&x| (x, x)).collect(),
+            from: None,
         },
         RegionFailure::Budget {
             evaluated,
@@ -366,6 +419,7 @@ pub fn contraction(
                 mode: mode.name.clone(),
                 what: u.error.kind.describe(),
                 region: bounds(&region_box),
+                from: None,
             },
             None => Error::RegionBudget {
                 at: mode.span,
