@@ -114,11 +114,13 @@ fn tubes(
     let mut hull = inner.to_vec();
     for (k, (_, rhs, _)) in nl.iter().enumerate() {
         let tape = crate::model::tape::compile(rhs);
+        let jacobian = crate::model::diff::Jacobian::of(rhs);
+        let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
         // In parallel over the start boxes, combined in their order (by hulls, and the first
         // failure in that order: the same result for any thread count).
         let found: Vec<Result<tube::Tube, tube::TubeFailure>> = starts
             .par_iter()
-            .map(|b| tube::enclose(&tape, b, tau, &options))
+            .map(|b| tube::enclose(&tape, Some(&jf), b, tau, &options))
             .collect();
         for (t, start) in found.into_iter().zip(&starts) {
             let t = t.map_err(|failure| TubeError {

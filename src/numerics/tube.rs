@@ -14,13 +14,18 @@
 //!    on the boxes (an `abs`, `min` or `max` that may switch) the step is the first-order one,
 //!    x(t_k + h) ∈ X + h·f(E').
 //!
-//! The tube is the hull of the E' of every step. Wrapping (the overestimate of an interval
-//! evaluation over a wide box, compounded from step to step) is controlled by the caller
-//! cutting the starts into small boxes: a tube is only as tight as its start box is small.
-//! What it does not do: a mean-value (Lohner) form of the step, which would keep wide start
-//! boxes tight too.
+//! 3. *Against wrapping* (where the caller gives f's interval Jacobian): the step from the centre
+//!    z of X alone (a point, so tight), and every other start within e^{μh}·‖y − z‖∞ of it, μ
+//!    the logarithmic ∞-norm over the Jacobian's enclosure on E' (a one-sided Lipschitz bound:
+//!    both trajectories stay in the convex E'); intersected with the step of 2.
+//!
+//! The tube is the hull of the E' of every step. The direct step alone wraps: over a box its
+//! width grows like e^{‖|J|‖t} where the exact set's may shrink; 3 gives back the shrinking of a
+//! mode that contracts in the ∞-norm (a stiff one above all), and small start boxes keep the
+//! rest small. What it does not do: a full mean-value (Lohner, QR-rotated) form, which would
+//! also keep a mode tight that contracts only in another norm.
 
-use super::interval::{DomainKind, Interval};
+use super::interval::{DomainKind, IMatrix, Interval};
 use super::taylor::Tape;
 
 /// How the tube is computed.
@@ -142,9 +147,58 @@ fn a_priori(
     Err(undefined)
 }
 
-/// One period in `steps` steps; `Err(Some(..))` is final, `Err(None)` asks for smaller steps.
+/// The interval Jacobian of f over a box, where the caller has one (`None` where it has no
+/// enclosure there).
+pub type JacobianFn<'a> = &'a (dyn Fn(&[Interval]) -> Option<IMatrix> + Sync);
+
+/// μ∞ of every matrix of an interval matrix, rounded up: max_i (sup J_ii + Σ_{j≠i} sup |J_ij|),
+/// the logarithmic norm of the ∞-norm (`None` if not finite).
+fn log_norm_inf(j: &IMatrix) -> Option<f64> {
+    let mut mu = f64::NEG_INFINITY;
+    for i in 0..j.rows() {
+        let row = (0..j.cols())
+            .filter(|&k| k != i)
+            .fold(Interval::point(j.get(i, i).hi()), |acc, k| {
+                acc + Interval::point(j.get(i, k).mag())
+            });
+        mu = mu.max(row.hi());
+    }
+    mu.is_finite().then_some(mu)
+}
+
+/// The Taylor step from the box `x` (coefficients of degree ≤ K over `x`, the remainder over the
+/// a-priori enclosure `e`), or `Err` where the coefficients have no enclosure.
+fn taylor_step(
+    tape: &Tape,
+    x: &[Interval],
+    e: &[Interval],
+    h: Interval,
+    order: usize,
+    c: &mut Vec<Interval>,
+    ch: &mut Vec<bool>,
+) -> Result<Vec<Interval>, DomainKind> {
+    let n = x.len();
+    tape.coefficients(x, order, c, ch).map_err(|f| f.kind)?;
+    let w = order + 1;
+    let poly: Vec<Interval> = (0..n)
+        .map(|i| {
+            (0..order)
+                .rev()
+                .fold(c[i * w + order], |acc, j| acc * h + c[i * w + j])
+        })
+        .collect();
+    tape.coefficients(e, order + 1, c, ch).map_err(|f| f.kind)?;
+    let hk = h.powi(order as u32 + 1);
+    Ok((0..n)
+        .map(|i| poly[i] + c[i * (w + 1) + order + 1] * hk)
+        .collect())
+}
+
+/// One period in `steps` steps; `Err((true, ..))` asks for smaller steps, `Err((false, ..))`
+/// is final.
 fn attempt(
     tape: &Tape,
+    jacobian: Option<JacobianFn<'_>>,
     start: &[Interval],
     tau: f64,
     steps: usize,
@@ -170,28 +224,32 @@ fn attempt(
             speed[i] = speed[i].max(fe[i].mag());
         }
         // The Taylor step, or the first-order one where the coefficients have no enclosure.
-        let taylor = (|| -> Result<Vec<Interval>, DomainKind> {
-            tape.coefficients(&x, order, &mut c, &mut ch)
-                .map_err(|f| f.kind)?;
-            let w = order + 1;
-            let poly: Vec<Interval> = (0..n)
-                .map(|i| {
-                    (0..order)
-                        .rev()
-                        .fold(c[i * w + order], |acc, j| acc * hi + c[i * w + j])
-                })
-                .collect();
-            tape.coefficients(&e, order + 1, &mut c, &mut ch)
-                .map_err(|f| f.kind)?;
-            let hk = hi.powi(order as u32 + 1);
-            Ok((0..n)
-                .map(|i| poly[i] + c[i * (w + 1) + order + 1] * hk)
-                .collect())
-        })();
-        let next: Vec<Interval> = match taylor {
+        let mut next: Vec<Interval> = match taylor_step(tape, &x, &e, hi, order, &mut c, &mut ch) {
             Ok(t) => t,
             Err(_) => x.iter().zip(&fe).map(|(&a, &b)| a + hi * b).collect(),
         };
+        // Against wrapping: the step from the centre z of X (a point: tight), and every other
+        // start within e^{μh}·‖y − z‖∞ of it, μ the logarithmic norm over E' (module doc).
+        if let Some(mu) = jacobian.and_then(|j| j(&e)).as_ref().and_then(log_norm_inf) {
+            let z: Vec<Interval> = x.iter().map(|v| Interval::point(v.mid())).collect();
+            let spread = x
+                .iter()
+                .zip(&z)
+                .map(|(v, m)| {
+                    super::interval::add_up(v.hi(), -m.lo())
+                        .max(super::interval::add_up(m.lo(), -v.lo()))
+                })
+                .fold(0.0f64, f64::max);
+            let growth = (Interval::point(mu) * hi).exp().hi();
+            if let Ok(centre) = taylor_step(tape, &z, &e, hi, order, &mut c, &mut ch) {
+                let r = Interval::symmetric((Interval::point(spread) * growth).hi());
+                for i in 0..n {
+                    if let Some(v) = next[i].intersect(centre[i] + r) {
+                        next[i] = v;
+                    }
+                }
+            }
+        }
         x = next
             .iter()
             .zip(&e)
@@ -209,16 +267,19 @@ fn attempt(
     })
 }
 
-/// The tube of ẋ = f(x) (f compiled to `tape`) from every start in `start` over [0, τ].
+/// The tube of ẋ = f(x) (f compiled to `tape`) from every start in `start` over [0, τ];
+/// `jacobian`, where given, the interval Jacobian of f, for the logarithmic-norm bound that keeps
+/// the boxes from wrapping (module doc).
 pub fn enclose(
     tape: &Tape,
+    jacobian: Option<JacobianFn<'_>>,
     start: &[Interval],
     tau: f64,
     options: &TubeOptions,
 ) -> Result<Tube, TubeFailure> {
     let mut steps = options.first_steps.max(1).next_power_of_two();
     loop {
-        match attempt(tape, start, tau, steps, options.order) {
+        match attempt(tape, jacobian, start, tau, steps, options.order) {
             Ok(t) => return Ok(t),
             Err((retry, why)) => {
                 if !retry || steps >= options.max_steps {
@@ -246,7 +307,7 @@ mod tests {
         let x = 0;
         let f = b.neg(x);
         let tape = b.finish(vec![f]);
-        let t = enclose(&tape, &[iv(1.0, 1.1)], 0.5, &TubeOptions::default()).unwrap();
+        let t = enclose(&tape, None, &[iv(1.0, 1.1)], 0.5, &TubeOptions::default()).unwrap();
         let (lo, hi) = (1.0 * (-0.5f64).exp(), 1.1);
         assert!(t.hull[0].lo() <= lo && t.hull[0].hi() >= hi);
         assert!(t.end[0].lo() <= lo && t.end[0].hi() >= 1.1 * (-0.5f64).exp());
@@ -258,6 +319,31 @@ mod tests {
         assert!(t.hull[0].lo() > 0.55, "{:?}", t.hull);
     }
 
+    /// With the Jacobian the box shrinks as the exact one does (μ∞ = −1): the end box within a
+    /// few percent of e^{−τ}·0.1, where the direct method alone gave e^{+τ}·0.1.
+    #[test]
+    fn the_log_norm_bound_undoes_the_wrapping() {
+        let mut b = TapeBuilder::new(1);
+        let f = b.neg(0);
+        let tape = b.finish(vec![f]);
+        let j = |_: &[Interval]| Some(IMatrix::from_fn(1, 1, |_, _| Interval::point(-1.0)));
+        let t = enclose(
+            &tape,
+            Some(&j),
+            &[iv(1.0, 1.1)],
+            0.5,
+            &TubeOptions::default(),
+        )
+        .unwrap();
+        let exact = (1.0 * (-0.5f64).exp(), 1.1 * (-0.5f64).exp());
+        assert!(
+            t.end[0].lo() <= exact.0 && t.end[0].hi() >= exact.1,
+            "{:?}",
+            t.end
+        );
+        assert!(t.end[0].width() < 1.05 * (exact.1 - exact.0), "{:?}", t.end);
+    }
+
     /// ẋ = x²: from x₀ = 1 the solution 1/(1 − t) blows up at t = 1.
     #[test]
     fn blow_up_is_refused() {
@@ -265,11 +351,11 @@ mod tests {
         let f = b.mul(0, 0);
         let tape = b.finish(vec![f]);
         assert!(matches!(
-            enclose(&tape, &[iv(1.0, 1.0)], 1.5, &TubeOptions::default()),
+            enclose(&tape, None, &[iv(1.0, 1.0)], 1.5, &TubeOptions::default()),
             Err(TubeFailure::Unbounded { .. })
         ));
         // Before the blow-up it is enclosed: x(0.5) = 2.
-        let t = enclose(&tape, &[iv(1.0, 1.0)], 0.5, &TubeOptions::default()).unwrap();
+        let t = enclose(&tape, None, &[iv(1.0, 1.0)], 0.5, &TubeOptions::default()).unwrap();
         assert!(
             t.end[0].contains(2.0) && t.end[0].width() < 1e-3,
             "{:?}",
