@@ -110,7 +110,13 @@ fn tubes(
 ) -> Result<Vec<Interval>, TubeError> {
     let tau = system.sampling.value;
     let starts = boundary_cells(inner, TUBE_CELLS);
-    let options = TubeOptions::default();
+    // Fuzzing builds (`--cfg fuzzing`) give up on a tube 16 times sooner: the same code to the
+    // same refusal, quicker (an instrumented `check` ran ~140 inputs/s per job with the tubes,
+    // against ~1 200 before them; fuzz/README.md).
+    let options = TubeOptions {
+        max_steps: if cfg!(fuzzing) { 64 } else { 1024 },
+        ..TubeOptions::default()
+    };
     let mut hull = inner.to_vec();
     for (k, (_, rhs, _)) in nl.iter().enumerate() {
         let tape = crate::model::tape::compile(rhs);
@@ -373,10 +379,16 @@ pub fn contraction(
     let options = RegionOptions::default();
     let at_row = |row: usize, path: &[usize]| span_at(&source[row], path).unwrap_or(mode.span);
     let proof = region::prove_contraction(rhs, m, &r.region, &options);
-    // On the speed bound's box (which contains R) too, where R is smaller: the better κ.
+    // On the speed bound's box (which contains R) too, where R is smaller: the better κ. Its
+    // budget is 4 times the boxes R's proof took, at least 5 000 (a larger box that does not
+    // contract would otherwise spend the whole budget for nothing).
     let proof = match (proof, &r.speed_box) {
         (Ok(a), Some(b)) if b != &r.region => {
-            match region::prove_contraction(rhs, m, b, &options) {
+            let second = RegionOptions {
+                max_boxes: options.max_boxes.min((4 * a.evaluated).max(5_000)),
+                ..options
+            };
+            match region::prove_contraction(rhs, m, b, &second) {
                 Ok(o) if o.kappa > a.kappa => Ok(o),
                 _ => Ok(a),
             }

@@ -86,7 +86,8 @@ pub(super) fn settle_epsilon(
                 // the need itself, whose smaller R gives κ no smaller and so usually a smaller
                 // ε, each kept only if it settles too; at most 3, while ε shrinks by 1 % or more.
                 let mut best = d;
-                for _ in 0..3 {
+                // (One in fuzzing builds, where each input must be quick.)
+                for _ in 0..if cfg!(fuzzing) { 1 } else { 3 } {
                     let need = best.epsilon;
                     let Some(r) = &best.region else { break };
                     if r.settling.len() < 2 || need >= r.settling.last().map_or(0.0, |s| s.guess) {
