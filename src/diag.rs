@@ -287,6 +287,9 @@ pub enum Error {
         at: Span,
         sampling: Span,
         mode: String,
+        /// A sampling period for which the reach tubes of every nonlinear mode close (the
+        /// longest a bisection found), where one was found.
+        closes: Option<f64>,
     },
     /// η so large that the ε the theorem gives is not a finite number.
     EpsilonInfinite { at: Span, eta: f64 },
@@ -958,14 +961,28 @@ impl Error {
                 vec![(*at, format!("mode `{mode}`"))],
                 Some("the Taylor integrator's error bound holds where the right-hand side is smooth on the region R; shorten the sampling period, shrink the domain, or choose a larger η".into()),
             ),
-            RegionUnbounded { at, sampling, mode } => d(
+            RegionUnbounded {
+                at,
+                sampling,
+                mode,
+                closes,
+            } => d(
                 "swc::time::region_unbounded",
                 format!("no box around the domain holds one sampling period of motion of mode `{mode}`"),
                 vec![
-                    (*at, format!("the speed of mode `{mode}` grows with the box")),
+                    (*at, match closes {
+                        Some(_) => format!("the trajectories of mode `{mode}` may leave every bounded box within a period"),
+                        None => format!("the speed of mode `{mode}` grows with the box"),
+                    }),
                     (*sampling, "over this sampling period".into()),
                 ],
-                Some("nonlinear modes are certified on a region R that holds every trajectory of one period from the domain inflated by ε: shorten the sampling period or shrink the domain".into()),
+                Some(match closes {
+                    Some(t) => format!(
+                        "nonlinear modes are certified on a region R that holds every trajectory of one period from the domain inflated by ε: the reach tubes close at a sampling period of {} (the longest a bisection found): shorten it to that, or shrink the domain",
+                        crate::numfmt::bound(*t, 3, crate::numfmt::Toward::Down)
+                    ),
+                    None => "nonlinear modes are certified on a region R that holds every trajectory of one period from the domain inflated by ε: shorten the sampling period or shrink the domain".into(),
+                }),
             ),
             EpsilonInfinite { at, eta } => d(
                 "swc::precision::not_finite",

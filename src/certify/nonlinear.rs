@@ -108,7 +108,15 @@ fn tubes(
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
 ) -> Result<Vec<Interval>, TubeError> {
-    let tau = system.sampling.value;
+    tubes_over(system.sampling.value, inner, nl)
+}
+
+/// [`tubes`] over a period of `tau`.
+fn tubes_over(
+    tau: f64,
+    inner: &[Interval],
+    nl: &[(usize, &[Expr], &[ast::Expr])],
+) -> Result<Vec<Interval>, TubeError> {
     let starts = boundary_cells(inner, TUBE_CELLS);
     // Fuzzing builds (`--cfg fuzzing`) give up on a tube 16 times sooner: the same code to the
     // same refusal, quicker (an instrumented `check` ran ~140 inputs/s per job with the tubes,
@@ -180,6 +188,47 @@ fn undefined_from(
     })
 }
 
+/// Where neither the speed bound nor a tube closes a period: the speed bound's
+/// `region_unbounded` told with the mode whose tube failed and the longest sampling period for
+/// which every tube closes (bisection on a log scale, 12 halvings between τs/4096 and τs).
+fn unbounded_with_period(
+    system: &System,
+    inner: &[Interval],
+    nl: &[(usize, &[Expr], &[ast::Expr])],
+    e: &TubeError,
+    errors: Vec<Error>,
+) -> Vec<Error> {
+    if !matches!(e.failure, tube::TubeFailure::Unbounded { .. })
+        || !errors
+            .iter()
+            .all(|x| matches!(x, Error::RegionUnbounded { .. }))
+    {
+        return errors;
+    }
+    let tau = system.sampling.value;
+    let (mut good, mut bad) = (tau / 4096.0, tau);
+    if tubes_over(good, inner, nl).is_err() {
+        return errors;
+    }
+    for _ in 0..12 {
+        let mid = (good * bad).sqrt();
+        if tubes_over(mid, inner, nl).is_ok() {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    let Some((p, _, _)) = nl.get(e.mode) else {
+        return errors;
+    };
+    vec![Error::RegionUnbounded {
+        at: system.modes[*p].span,
+        sampling: system.sampling.span,
+        mode: system.modes[*p].name.clone(),
+        closes: Some(good),
+    }]
+}
+
 /// The cells of a grid over `r` that touch its boundary, for the finest grid (the same number
 /// of cells per axis) with at most `most` of them.
 fn boundary_cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
@@ -243,7 +292,7 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             return match (speed, undefined_from(system, &nl, &e)) {
                 (Ok(r), _) => Ok(r),
                 (Err(_), Some(u)) => Err(vec![u]),
-                (Err(errors), None) => Err(errors),
+                (Err(errors), None) => Err(unbounded_with_period(system, &inner, &nl, &e, errors)),
             };
         }
     };
@@ -360,6 +409,7 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             at: system.modes[*p].span,
             sampling: system.sampling.span,
             mode: system.modes[*p].name.clone(),
+            closes: None,
         })
         .collect())
 }
