@@ -525,8 +525,19 @@ fn derive(
     let mut kappas = affine_kappas.to_vec();
     let mut proofs = vec![None; system.modes.len()];
     if let Some(r) = &region {
-        for &(p, rhs, source) in nonlinear_modes {
-            match nonlinear::contraction(system, p, rhs, source, &cert_of(p).m, r, cert_span) {
+        // One proof per mode, in parallel (each is sequential, so the result is the same for
+        // any thread count), taken in the modes' order.
+        use rayon::prelude::*;
+        let found: Vec<_> = nonlinear_modes
+            .par_iter()
+            .map(|&(p, rhs, source)| {
+                let proof =
+                    nonlinear::contraction(system, p, rhs, source, &cert_of(p).m, r, cert_span);
+                (p, proof)
+            })
+            .collect();
+        for (p, proof) in found {
+            match proof {
                 Ok(proof) => {
                     kappas[p] = proof.kappa;
                     proofs[p] = Some(proof);

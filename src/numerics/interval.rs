@@ -634,6 +634,24 @@ impl Mul for Interval {
     type Output = Interval;
     fn mul(self, b: Interval) -> Interval {
         let (a0, a1, b0, b1) = (self.lo, self.hi, b.lo, b.hi);
+        // Fast paths with the same result as the four products below (each end is the floor
+        // or ceiling of an exact product, monotone in it): both non-negative, where the ends
+        // are a0·b0 and a1·b1; and a point factor, where two of the four products repeat.
+        if a0 >= 0.0 && b0 >= 0.0 {
+            return Interval {
+                lo: mul_end(a0, b0, true),
+                hi: mul_end(a1, b1, false),
+            };
+        }
+        if b0 == b1 || a0 == a1 {
+            let (x0, x1, y) = if b0 == b1 { (a0, a1, b0) } else { (b0, b1, a0) };
+            let (l0, h0) = mul_ends(x0, y);
+            let (l1, h1) = mul_ends(x1, y);
+            return Interval {
+                lo: l0.min(l1),
+                hi: h0.max(h1),
+            };
+        }
         let (l00, h00) = mul_ends(a0, b0);
         let (l01, h01) = mul_ends(a0, b1);
         let (l10, h10) = mul_ends(a1, b0);

@@ -166,31 +166,40 @@ fn log_norm_inf(j: &IMatrix) -> Option<f64> {
     mu.is_finite().then_some(mu)
 }
 
-/// The Taylor step from the box `x` (coefficients of degree ≤ K over `x`, the remainder over the
-/// a-priori enclosure `e`), or `Err` where the coefficients have no enclosure.
-fn taylor_step(
+/// The Taylor polynomial of degree K over the box `x`: Σ_{j≤K} x_[j](x)·h^j (`Err` where the
+/// coefficients have no enclosure).
+fn taylor_polynomial(
     tape: &Tape,
     x: &[Interval],
+    h: Interval,
+    order: usize,
+    c: &mut Vec<Interval>,
+    ch: &mut Vec<bool>,
+) -> Result<Vec<Interval>, DomainKind> {
+    tape.coefficients(x, order, c, ch).map_err(|f| f.kind)?;
+    let w = order + 1;
+    Ok((0..x.len())
+        .map(|i| {
+            (0..order)
+                .rev()
+                .fold(c[i * w + order], |acc, j| acc * h + c[i * w + j])
+        })
+        .collect())
+}
+
+/// The Lagrange remainder of a step over the a-priori enclosure `e`: x_[K+1](e)·h^{K+1}.
+fn remainder(
+    tape: &Tape,
     e: &[Interval],
     h: Interval,
     order: usize,
     c: &mut Vec<Interval>,
     ch: &mut Vec<bool>,
 ) -> Result<Vec<Interval>, DomainKind> {
-    let n = x.len();
-    tape.coefficients(x, order, c, ch).map_err(|f| f.kind)?;
-    let w = order + 1;
-    let poly: Vec<Interval> = (0..n)
-        .map(|i| {
-            (0..order)
-                .rev()
-                .fold(c[i * w + order], |acc, j| acc * h + c[i * w + j])
-        })
-        .collect();
     tape.coefficients(e, order + 1, c, ch).map_err(|f| f.kind)?;
     let hk = h.powi(order as u32 + 1);
-    Ok((0..n)
-        .map(|i| poly[i] + c[i * (w + 1) + order + 1] * hk)
+    Ok((0..e.len())
+        .map(|i| c[i * (order + 2) + order + 1] * hk)
         .collect())
 }
 
@@ -224,13 +233,23 @@ fn attempt(
             speed[i] = speed[i].max(fe[i].mag());
         }
         // The Taylor step, or the first-order one where the coefficients have no enclosure.
-        let mut next: Vec<Interval> = match taylor_step(tape, &x, &e, hi, order, &mut c, &mut ch) {
-            Ok(t) => t,
-            Err(_) => x.iter().zip(&fe).map(|(&a, &b)| a + hi * b).collect(),
+        let rem = remainder(tape, &e, hi, order, &mut c, &mut ch);
+        let step = |poly: Vec<Interval>, rem: &[Interval]| -> Vec<Interval> {
+            poly.iter().zip(rem).map(|(p, r)| *p + *r).collect()
+        };
+        let mut next: Vec<Interval> = match (
+            &rem,
+            taylor_polynomial(tape, &x, hi, order, &mut c, &mut ch),
+        ) {
+            (Ok(r), Ok(p)) => step(p, r),
+            _ => x.iter().zip(&fe).map(|(&a, &b)| a + hi * b).collect(),
         };
         // Against wrapping: the step from the centre z of X (a point: tight), and every other
         // start within e^{μh}·‖y − z‖∞ of it, μ the logarithmic norm over E' (module doc).
-        if let Some(mu) = jacobian.and_then(|j| j(&e)).as_ref().and_then(log_norm_inf) {
+        if let (Ok(rem), Some(mu)) = (
+            &rem,
+            jacobian.and_then(|j| j(&e)).as_ref().and_then(log_norm_inf),
+        ) {
             let z: Vec<Interval> = x.iter().map(|v| Interval::point(v.mid())).collect();
             let spread = x
                 .iter()
@@ -241,7 +260,8 @@ fn attempt(
                 })
                 .fold(0.0f64, f64::max);
             let growth = (Interval::point(mu) * hi).exp().hi();
-            if let Ok(centre) = taylor_step(tape, &z, &e, hi, order, &mut c, &mut ch) {
+            if let Ok(p) = taylor_polynomial(tape, &z, hi, order, &mut c, &mut ch) {
+                let centre = step(p, rem);
                 let r = Interval::symmetric((Interval::point(spread) * growth).hi());
                 for i in 0..n {
                     if let Some(v) = next[i].intersect(centre[i] + r) {
