@@ -37,9 +37,9 @@ pub(super) fn settle_epsilon(
         .epsilon
         .or(system.precision.eta)
         .map_or(0.0, |e| e.value);
-    let mut rounds: Vec<nonlinear::Settling> = Vec::new();
-    loop {
-        let d = derive(
+    // Everything of the spec fixed, ε the one argument.
+    let derive_at = |epsilon: f64| {
+        derive(
             system,
             certs,
             common,
@@ -49,8 +49,12 @@ pub(super) fn settle_epsilon(
             affine_kappas,
             flows,
             nonlinear_modes,
-            epsilon_guess,
-        );
+            epsilon,
+        )
+    };
+    let mut rounds: Vec<nonlinear::Settling> = Vec::new();
+    loop {
+        let d = derive_at(epsilon_guess);
         // A proof that fails on the R of a later round: the rounds so far say why R grew.
         let mut d = match d {
             Ok(d) => d,
@@ -93,18 +97,7 @@ pub(super) fn settle_epsilon(
                     if r.settling.len() < 2 || need >= r.settling.last().map_or(0.0, |s| s.guess) {
                         break;
                     }
-                    let Ok(mut tighter) = derive(
-                        system,
-                        certs,
-                        common,
-                        claim,
-                        cert_span,
-                        affine,
-                        affine_kappas,
-                        flows,
-                        nonlinear_modes,
-                        need,
-                    ) else {
+                    let Ok(mut tighter) = derive_at(need) else {
                         break;
                     };
                     if tighter.epsilon > need {
