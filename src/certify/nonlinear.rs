@@ -63,8 +63,6 @@ pub struct Region {
     pub inner: Vec<Interval>,
     /// ε the region was built for.
     pub epsilon: f64,
-    /// The margin for the numerical solution, per axis (R = inner ⊕ r ⊕ margin).
-    pub margin: Vec<f64>,
     /// How far (Euclidean) a numerical trajectory may be from an exact one from the domain and
     /// stay in R: the flow error e must not exceed it.
     pub room: f64,
@@ -321,7 +319,6 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
             region: around,
             inner,
             epsilon,
-            margin: base,
             room,
             tube: Some(hull),
             speed_box: None,
@@ -387,7 +384,6 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                 region: big,
                 inner,
                 epsilon,
-                margin,
                 room,
                 tube: None,
                 speed_box: None,
