@@ -243,11 +243,15 @@ pub enum Error {
         margin: f64,
         region: Vec<(f64, f64)>,
     },
-    /// `lyapunov … auto` with a nonlinear mode (the search works on affine modes).
-    AutoNonlinear {
+    /// `lyapunov … auto`: a nonlinear mode's Jacobian at a point of R has an eigenvalue with
+    /// real part ≥ 0 (float), so no metric contracts there.
+    NoContractingMetric {
         at: Span,
-        mode_at: Span,
+        certificate: Span,
         mode: String,
+        point: Vec<f64>,
+        abscissa: f64,
+        in_domain: bool,
     },
     /// The flow error of a nonlinear mode could not be proven small enough.
     FlowErrorUnproven {
@@ -933,14 +937,29 @@ impl Error {
                 )],
                 Some("the mode contracts only barely there, or the interval bounds are too coarse: choose an M with more margin, or shrink the domain, ε or the sampling period".into()),
             ),
-            AutoNonlinear { at, mode_at, mode } => d(
-                "swc::certificate::auto_nonlinear",
-                format!("`auto` cannot search a certificate for the nonlinear mode `{mode}`"),
+            NoContractingMetric {
+                at,
+                certificate,
+                mode,
+                point,
+                abscissa,
+                in_domain,
+            } => d(
+                "swc::certificate::no_contracting_metric",
+                format!(
+                    "no certificate exists for mode `{mode}`: its Jacobian at x = ({}) has an eigenvalue with real part {} ≥ 0, and no metric contracts there",
+                    point.iter().map(|x| g(*x)).collect::<Vec<_>>().join(", "),
+                    g(*abscissa)
+                ),
                 vec![
-                    (*at, "the search works on affine modes".into()),
-                    (*mode_at, format!("mode `{mode}` is nonlinear")),
+                    (*at, format!("mode `{mode}` is unstable near x")),
+                    (*certificate, "the search needs a contracting metric on all of the region R the plant visits".into()),
                 ],
-                Some("give M (for instance the matrix `auto` finds for the linearization at an equilibrium); swc proves it on the region the plant visits".into()),
+                Some(if *in_domain {
+                    "exclude x from the domain (incremental stability must hold on all of it)".into()
+                } else {
+                    "x lies outside the domain, where the plant gets within a period from the domain ⊕ ε: a smaller domain, ε or sampling period keeps it away".into()
+                }),
             ),
             FlowErrorUnproven {
                 at,

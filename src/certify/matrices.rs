@@ -4,16 +4,17 @@
 
 use super::*;
 
-/// `lyapunov … auto`: the SDP search (feature `sdp`), whose result is then checked like a
-/// user-given certificate.
+/// `lyapunov … auto`: the SDP search (feature `sdp`) over `sets`, the matrices of each mode in
+/// order (an affine mode's A alone; a nonlinear mode's Jacobian polytope on R, whose points
+/// `polytopes[p]` gives), whose result is then checked like a user-given certificate.
 #[cfg(feature = "sdp")]
 pub(super) fn find_certificate(
-    affine: &[(DMatrix<f64>, nalgebra::DVector<f64>)],
+    sets: &[Vec<DMatrix<f64>>],
+    polytopes: &[Option<&super::polytope::Polytope>],
     common: bool,
     at: Span,
     system: &System,
 ) -> Result<Found, Vec<Error>> {
-    let a = search::a_matrices(affine);
     let tau_s = system.sampling.value;
     // The dwell the product will enforce, N·τs (an ill-formed dwell is reported later).
     let dwell = system
@@ -22,9 +23,9 @@ pub(super) fn find_certificate(
         .map(|n| (tau_s, enforced_dwell(n, tau_s).lo()));
     let start = std::time::Instant::now();
     let result = if common {
-        search::common(&a, tau_s)
+        search::common_over(sets, tau_s)
     } else {
-        search::multiple(&a, dwell)
+        search::multiple_over(sets, dwell)
     };
     let result = result.map(|f| Found {
         seconds: start.elapsed().as_secs_f64(),
@@ -32,11 +33,32 @@ pub(super) fn find_certificate(
     });
     result.map_err(|f| {
         vec![match f {
-            search::Failure::Unstable { mode, abscissa } => Error::NotDecreasing {
-                at: system.modes[mode].span,
-                certificate: at,
-                mode: system.modes[mode].name.clone(),
-                kappa: -abscissa,
+            search::Failure::Unstable {
+                mode,
+                matrix,
+                abscissa,
+            } => match polytopes.get(mode).copied().flatten() {
+                // A Jacobian of the mode itself (a sample): no metric contracts there.
+                Some(p) => {
+                    let point = p.points[matrix].clone();
+                    Error::NoContractingMetric {
+                        at: system.modes[mode].span,
+                        certificate: at,
+                        mode: system.modes[mode].name.clone(),
+                        in_domain: point
+                            .iter()
+                            .enumerate()
+                            .all(|(i, &x)| system.domain.lo[i] <= x && x <= system.domain.hi[i]),
+                        point,
+                        abscissa,
+                    }
+                }
+                None => Error::NotDecreasing {
+                    at: system.modes[mode].span,
+                    certificate: at,
+                    mode: system.modes[mode].name.clone(),
+                    kappa: -abscissa,
+                },
             },
             search::Failure::NoCommon { dwell_bound } => Error::NoCommonCertificate {
                 at,
@@ -51,7 +73,8 @@ pub(super) fn find_certificate(
 
 #[cfg(not(feature = "sdp"))]
 pub(super) fn find_certificate(
-    _affine: &[(DMatrix<f64>, nalgebra::DVector<f64>)],
+    _sets: &[Vec<DMatrix<f64>>],
+    _polytopes: &[Option<&super::polytope::Polytope>],
     _common: bool,
     at: Span,
     _system: &System,
@@ -80,6 +103,23 @@ pub struct Found {
     pub common_chosen: bool,
     /// Wall time of the search, in seconds.
     pub seconds: f64,
+    /// With nonlinear modes: the Jacobian polytopes on R the LMIs were written for, and the
+    /// rounds of search and check ([`super::auto`]).
+    pub polytope: Option<PolytopeSearch>,
+}
+
+/// How `lyapunov … auto` searched with nonlinear modes (docs/theory.md, "Certificates for
+/// nonlinear modes").
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolytopeSearch {
+    /// Per nonlinear mode: its index, how its matrices were chosen, how many, on how many cells.
+    pub modes: Vec<(usize, super::polytope::Kind, usize, usize)>,
+    /// The region R the matrices were taken on, and the ε it was built for.
+    pub region: Vec<(f64, f64)>,
+    pub epsilon: f64,
+    /// The rounds run (each a search on an R, then the whole check) and the one kept (1-based).
+    pub rounds: usize,
+    pub kept: usize,
 }
 
 /// The objective of the certificate search (docs/theory.md, "Certificate search").

@@ -10,12 +10,14 @@
 #[cfg(feature = "sdp")]
 pub mod lmi;
 pub mod nonlinear;
+pub mod polytope;
 pub mod quadratic;
 /// The contraction certificate of nonlinear modes over a region.
 pub mod region;
 #[cfg(feature = "sdp")]
 pub mod search;
 
+mod auto;
 mod dwell;
 mod estimate;
 mod matrices;
@@ -246,25 +248,42 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         })
         .collect();
     let nonlinear_modes = nonlinear::modes(&system);
+    if let (Certificate::Auto { span, common }, false) =
+        (&system.certificate, nonlinear_modes.is_empty())
+    {
+        // The search needs R, and R's final ε needs M: rounds (auto.rs).
+        return auto::check(&system, &affine, &nonlinear_modes, *span, *common);
+    }
+    let matrices = certificate_matrices(&system, &affine)?;
+    check_with(&system, &affine, &nonlinear_modes, matrices)
+}
+
+/// The checks after the certificate's matrices are known (the user's, or the search's).
+fn check_with(
+    system: &System,
+    affine: &AffineData,
+    nonlinear_modes: &NonlinearModes<'_>,
+    matrices: Matrices,
+) -> Result<Certified, Vec<Error>> {
     let Matrices {
         matrices,
         common,
         claim,
         span: cert_span,
         found,
-    } = certificate_matrices(&system, &affine, &nonlinear_modes)?;
+    } = matrices;
     // (2.1): each M symmetric positive definite; α, ᾱ from its eigenvalues.
     let certs = positive_definite_all(&matrices)?;
     let m_of = |p: usize| &certs[if common { 0 } else { p }].m;
 
     let tau_s = system.sampling.value;
-    flows_in_range(&system, &affine, tau_s)?;
+    flows_in_range(system, affine, tau_s)?;
     // (2.2): κ_p > 0 for every affine mode.
     let mut errors = Vec::new();
     let mut affine_kappas = vec![f64::NAN; system.modes.len()];
     for (p, ab) in affine.iter().enumerate() {
         if let Some((a, _)) = ab {
-            match decreasing(a, m_of(p), &system, p, cert_span) {
+            match decreasing(a, m_of(p), system, p, cert_span) {
                 Ok(k) => affine_kappas[p] = k,
                 Err(e) => errors.push(e),
             }
@@ -279,15 +298,15 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         .collect();
 
     let derived = settle::settle_epsilon(
-        &system,
+        system,
         &certs,
         common,
         claim,
         cert_span,
-        &affine,
+        affine,
         &affine_kappas,
         &flows,
-        &nonlinear_modes,
+        nonlinear_modes,
     )?;
     let Derived {
         theorem,
@@ -317,7 +336,7 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
             spacing: 2.0 * eta / (system.dimension() as f64).sqrt(),
         }]
     })?;
-    let (safe, avoid, reach) = sets_on_lattice(&system, &lattice)?;
+    let (safe, avoid, reach) = sets_on_lattice(system, &lattice)?;
     let lattice_points = lattice.points();
     let symbolic_states = match dwell_steps {
         None => lattice_points,
@@ -362,52 +381,22 @@ pub fn check(system: System) -> Result<Certified, Vec<Error>> {
         memory_estimate,
         found,
         region,
-        system,
+        system: system.clone(),
     })
 }
 
-/// The certificate's matrices: the spec's, or found by the search (`lyapunov … auto`, affine
-/// modes only).
-fn certificate_matrices(
-    system: &System,
-    affine: &AffineData,
-    nonlinear_modes: &NonlinearModes<'_>,
-) -> Result<Matrices, Vec<Error>> {
-    if let (Certificate::Auto { span, .. }, Some((p, _, _))) =
-        (&system.certificate, nonlinear_modes.first())
-    {
-        return Err(vec![Error::AutoNonlinear {
-            at: *span,
-            mode_at: system.modes[*p].span,
-            mode: system.modes[*p].name.clone(),
-        }]);
-    }
+/// The certificate's matrices: the spec's, or found by the search (`lyapunov … auto` with
+/// affine modes only; with nonlinear ones, [`auto::check`]).
+fn certificate_matrices(system: &System, affine: &AffineData) -> Result<Matrices, Vec<Error>> {
     Ok(match &system.certificate {
         Certificate::Auto { span, common } => {
-            let affine: Vec<_> = affine.iter().flatten().cloned().collect();
-            let mut f = find_certificate(&affine, *common, *span, system)?;
-            // The solver's last digits are noise (and differ between BLAS builds): keep seven
-            // significant digits of the largest entry. The checker below decides whether the
-            // rounded matrices still certify, exactly as for a user's.
-            for m in f.matrices.iter_mut() {
-                *m = round_matrix(m, 7);
-            }
-            let matrices = f
-                .matrices
+            let sets: Vec<_> = affine
                 .iter()
-                .map(|m| Matrix {
-                    value: m.clone(),
-                    span: *span,
-                    entries: vec![*span; m.len()],
-                })
+                .flatten()
+                .map(|(a, _)| vec![a.clone()])
                 .collect();
-            Matrices {
-                matrices,
-                common: *common,
-                claim: None,
-                span: *span,
-                found: Some(f),
-            }
+            let found = find_certificate(&sets, &[], *common, *span, system)?;
+            found_matrices(found, *common, *span)
         }
         Certificate::Given {
             matrices,
@@ -422,6 +411,31 @@ fn certificate_matrices(
             found: None,
         },
     })
+}
+
+/// The search's matrices as the certificate, rounded: the solver's last digits are noise (and
+/// differ between BLAS builds), so seven significant digits of the largest entry are kept. The
+/// checker decides whether the rounded matrices still certify, exactly as for a user's.
+fn found_matrices(mut f: Found, common: bool, span: Span) -> Matrices {
+    for m in f.matrices.iter_mut() {
+        *m = round_matrix(m, 7);
+    }
+    let matrices = f
+        .matrices
+        .iter()
+        .map(|m| Matrix {
+            value: m.clone(),
+            span,
+            entries: vec![span; m.len()],
+        })
+        .collect();
+    Matrices {
+        matrices,
+        common,
+        claim: None,
+        span,
+        found: Some(f),
+    }
 }
 
 /// (2.1) for every matrix: each failure reported.

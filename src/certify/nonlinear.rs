@@ -525,7 +525,7 @@ fn margin_at(rhs: &[Expr], m: &DMatrix<f64>, z: &[f64]) -> f64 {
 
 /// A box cut into a grid of at most `most` cells: the sub-boxes of R the step bounds are taken
 /// over.
-fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
+pub(super) fn cells(r: &[Interval], most: usize) -> Vec<Vec<Interval>> {
     let n = r.len();
     // The largest m with mⁿ ≤ most (integers: no rounding of most^(1/n)).
     let mut per = 1usize;

@@ -29,8 +29,13 @@ pub use super::{Found, Objective};
 /// Why the search failed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Failure {
-    /// Mode p has an eigenvalue with nonnegative real part: no quadratic certificate at all.
-    Unstable { mode: usize, abscissa: f64 },
+    /// Matrix `matrix` of mode p's set (its A for an affine mode) has an eigenvalue with
+    /// nonnegative real part: no quadratic certificate for the whole set.
+    Unstable {
+        mode: usize,
+        matrix: usize,
+        abscissa: f64,
+    },
     /// No common certificate for any κ > 0; with multiple certificates, this dwell bound
     /// (ln μ/κ) would do, if they exist.
     NoCommon { dwell_bound: Option<f64> },
@@ -40,8 +45,10 @@ pub enum Failure {
     Solver(String),
 }
 
-struct Search<'a> {
-    a: &'a [DMatrix<f64>],
+struct Search {
+    /// Per mode, the matrices the decay LMI must hold for: an affine mode's A, or a nonlinear
+    /// mode's Jacobian polytope ([`super::polytope`]).
+    a: Vec<Vec<DMatrix<f64>>>,
     n: usize,
     basis: Vec<DMatrix<f64>>,
     solves: usize,
@@ -55,20 +62,36 @@ fn abscissa(a: &DMatrix<f64>) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-impl<'a> Search<'a> {
-    fn new(a: &'a [DMatrix<f64>]) -> Result<Search<'a>, Failure> {
-        for (p, ap) in a.iter().enumerate() {
-            let s = abscissa(ap);
-            if s >= 0.0 || s.is_nan() {
-                return Err(Failure::Unstable {
-                    mode: p,
-                    abscissa: s,
-                });
+impl Search {
+    fn new(a: &[Vec<DMatrix<f64>>]) -> Result<Search, Failure> {
+        // The most unstable matrix is the one reported (NaN first: its mode is broken).
+        let mut worst: Option<Failure> = None;
+        for (p, set) in a.iter().enumerate() {
+            for (i, ap) in set.iter().enumerate() {
+                let s = abscissa(ap);
+                let worse = match &worst {
+                    None => s >= 0.0 || s.is_nan(),
+                    Some(Failure::Unstable { abscissa, .. }) => {
+                        // NaN (s) replaces a number; nothing replaces a NaN.
+                        !abscissa.is_nan() && (s.is_nan() || s > *abscissa)
+                    }
+                    Some(_) => false,
+                };
+                if worse {
+                    worst = Some(Failure::Unstable {
+                        mode: p,
+                        matrix: i,
+                        abscissa: s,
+                    });
+                }
             }
         }
-        let n = a[0].nrows();
+        if let Some(f) = worst {
+            return Err(f);
+        }
+        let n = a.iter().flatten().next().map_or(0, |m| m.nrows());
         Ok(Search {
-            a,
+            a: a.to_vec(),
             n,
             basis: lmi::symmetric_basis(n),
             solves: 0,
@@ -78,6 +101,7 @@ impl<'a> Search<'a> {
     fn kappa_max(&self) -> f64 {
         self.a
             .iter()
+            .flatten()
             .map(|a| -abscissa(a))
             .fold(f64::INFINITY, f64::min)
     }
@@ -110,16 +134,18 @@ impl<'a> Search<'a> {
             upper.push((t, eye.clone()));
             lmi.psd(DMatrix::zeros(self.n, self.n), upper);
         }
-        for (p, a) in self.a.iter().enumerate() {
+        for (p, set) in self.a.iter().enumerate() {
             let j = if k == 1 { 0 } else { p };
-            lmi.psd(
-                DMatrix::zeros(self.n, self.n),
-                self.basis
-                    .iter()
-                    .enumerate()
-                    .map(|(i, e)| (j * b + i, -(a.transpose() * e + e * a + e * (2.0 * kappa))))
-                    .collect(),
-            );
+            for a in set {
+                lmi.psd(
+                    DMatrix::zeros(self.n, self.n),
+                    self.basis
+                        .iter()
+                        .enumerate()
+                        .map(|(i, e)| (j * b + i, -(a.transpose() * e + e * a + e * (2.0 * kappa))))
+                        .collect(),
+                );
+            }
         }
         if let Some(s) = s {
             for p in 0..k {
@@ -266,9 +292,26 @@ fn dwell_factor(ms: &[DMatrix<f64>], kappa: f64, tau_s: f64, tau_d: f64) -> Opti
     (c > 0.0).then(|| c * factor(ms, kappa, tau_s))
 }
 
+/// Each affine mode's A as a set of one.
+fn singletons(a: &[DMatrix<f64>]) -> Vec<Vec<DMatrix<f64>>> {
+    a.iter().map(|m| vec![m.clone()]).collect()
+}
+
 /// The best common certificate for the modes `a` (A matrices) at sampling period τs.
 pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
+    common_over(&singletons(a), tau_s)
+}
+
+/// [`common`] for modes given as sets of matrices (a nonlinear mode's Jacobian polytope): one
+/// M with AᵀM + MA ⪯ −2κM for every matrix of every set.
+pub fn common_over(a: &[Vec<DMatrix<f64>>], tau_s: f64) -> Result<Found, Failure> {
     let mut s = Search::new(a)?;
+    // One M for all: a matrix that two modes share (modes that differ by a constant input
+    // have the same Jacobians) is one LMI, not two.
+    let mut seen = std::collections::HashSet::new();
+    for set in s.a.iter_mut() {
+        set.retain(|m| seen.insert(m.iter().map(|x| (x + 0.0).to_bits()).collect::<Vec<_>>()));
+    }
     let hi = s.kappa_max();
     let best = s.maximise(hi, |s, kappa| {
         s.solve(kappa, None)
@@ -296,6 +339,7 @@ pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
         value,
         common_chosen: false,
         seconds: 0.0,
+        polytope: None,
     })
 }
 
@@ -303,7 +347,7 @@ pub fn common(a: &[DMatrix<f64>], tau_s: f64) -> Result<Found, Failure> {
 type Multiple = (Vec<DMatrix<f64>>, f64, f64, usize);
 
 /// (matrices, κ, μ², solves) minimising the dwell bound ln μ/κ.
-fn multiple_search(a: &[DMatrix<f64>]) -> Result<Multiple, Failure> {
+fn multiple_search(a: &[Vec<DMatrix<f64>>]) -> Result<Multiple, Failure> {
     let mut s = Search::new(a)?;
     let hi = s.kappa_max();
     let best = s.maximise(hi, |s, kappa| {
@@ -326,6 +370,12 @@ fn multiple_search(a: &[DMatrix<f64>]) -> Result<Multiple, Failure> {
 /// dwell bound ln μ/κ; with a dwell τd (`dwell` = (τs, τd)) they maximise the factor of eq. (4.3),
 /// and the better of them and the best common certificate is returned.
 pub fn multiple(a: &[DMatrix<f64>], dwell: Option<(f64, f64)>) -> Result<Found, Failure> {
+    multiple_over(&singletons(a), dwell)
+}
+
+/// [`multiple`] for modes given as sets of matrices: M_p with AᵀM_p + M_pA ⪯ −2κM_p for every
+/// matrix A of mode p's set.
+pub fn multiple_over(a: &[Vec<DMatrix<f64>>], dwell: Option<(f64, f64)>) -> Result<Found, Failure> {
     let mut probe = Search::new(a)?;
     let hi = probe.kappa_max();
     // Is there a common certificate at all (μ = 1, for some small κ)?
@@ -343,6 +393,7 @@ pub fn multiple(a: &[DMatrix<f64>], dwell: Option<(f64, f64)>) -> Result<Found, 
             value,
             common_chosen: false,
             seconds: 0.0,
+            polytope: None,
         });
     };
     let found = dwell_search(a, tau_s, tau_d);
@@ -350,7 +401,7 @@ pub fn multiple(a: &[DMatrix<f64>], dwell: Option<(f64, f64)>) -> Result<Found, 
     let common = if no_common {
         None
     } else {
-        let c = common(a, tau_s).ok();
+        let c = common_over(a, tau_s).ok();
         solves += c.as_ref().map_or(0, |c| c.solves);
         c
     };
@@ -370,11 +421,16 @@ pub fn multiple(a: &[DMatrix<f64>], dwell: Option<(f64, f64)>) -> Result<Found, 
     };
     best.no_common = no_common;
     best.solves = solves;
+    // The common certificate chosen: one M per mode all the same, as the multiple
+    // certificate's checks expect one matrix per mode.
+    if best.matrices.len() == 1 && a.len() > 1 {
+        best.matrices = vec![best.matrices[0].clone(); a.len()];
+    }
     Ok(best)
 }
 
 /// The factor of eq. (4.3) maximised over κ and μ² (with dwell τd = N·τs).
-fn dwell_search(a: &[DMatrix<f64>], tau_s: f64, tau_d: f64) -> Result<Found, Failure> {
+fn dwell_search(a: &[Vec<DMatrix<f64>>], tau_s: f64, tau_d: f64) -> Result<Found, Failure> {
     let mut s = Search::new(a)?;
     let hi = s.kappa_max();
     // For each κ, the best ln s in [0, 2κτd); s = 1 (one common matrix) tried first.
@@ -412,6 +468,7 @@ fn dwell_search(a: &[DMatrix<f64>], tau_s: f64, tau_d: f64) -> Result<Found, Fai
         value,
         common_chosen: false,
         seconds: 0.0,
+        polytope: None,
     })
 }
 

@@ -192,6 +192,41 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
             );
         }
         let _ = writeln!(o, "  search: {} SDPs in {:.2} s", f.solves, f.seconds);
+        if let Some(p) = &f.polytope {
+            use crate::certify::polytope::Kind;
+            let _ = writeln!(
+                o,
+                "  on the Jacobians of the nonlinear modes over R = {} (built for ε {}):",
+                p.region
+                    .iter()
+                    .map(|(a, b)| format!("[{}, {}]", num(*a), num(*b)))
+                    .collect::<Vec<_>>()
+                    .join(" × "),
+                num(p.epsilon)
+            );
+            for (mode, kind, matrices, cells) in &p.modes {
+                let _ = writeln!(
+                    o,
+                    "    mode {}: {matrices} {} on a grid of {cells} cells",
+                    s.modes[*mode].name,
+                    match kind {
+                        Kind::Vertices => "vertex matrices of the interval Jacobian",
+                        Kind::Samples => "Jacobians at the centres of the cells",
+                    }
+                );
+            }
+            let _ = writeln!(
+                o,
+                "  (each round searches on the interval Jacobians' vertices and on samples, checks both, keeps the smaller abstraction)"
+            );
+            if p.rounds > 1 {
+                let _ = writeln!(
+                    o,
+                    "  {} rounds of search and check, each on the R the previous one settled on; round {} kept (the smallest abstraction)",
+                    p.rounds, p.kept
+                );
+            }
+        }
     }
     let _ = writeln!(
         o,
@@ -538,6 +573,19 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
             "seconds": f.seconds,
             "kappa_target": f.kappa_target,
             "mu_target": f.mu_squared_target.sqrt(),
+            "polytope": f.polytope.as_ref().map(|p| json!({
+                "lo": p.region.iter().map(|r| r.0).collect::<Vec<_>>(),
+                "hi": p.region.iter().map(|r| r.1).collect::<Vec<_>>(),
+                "epsilon": p.epsilon,
+                "rounds": p.rounds,
+                "kept": p.kept,
+                "modes": p.modes.iter().map(|(m, kind, matrices, cells)| json!({
+                    "mode": s.modes[*m].name,
+                    "kind": kind.name(),
+                    "matrices": matrices,
+                    "cells": cells,
+                })).collect::<Vec<_>>(),
+            })),
         })
     });
     let region = c.region.as_ref().map(|r| {

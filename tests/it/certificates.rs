@@ -131,3 +131,79 @@ fn with_a_dwell_the_search_maximises_the_lattice_factor() {
     let errors = driver::check(&no_dwell).unwrap_err();
     assert_eq!(errors[0].describe().code, "swc::time::dwell_required");
 }
+
+/// Issue 29, item 3: the SCOTS-grid pendulum with `auto` is accepted with an ε/η no worse than
+/// with the hand M of specs/pendulum_scots.sw, on the same lattice, and the search ran on the
+/// modes' Jacobian polytopes over R (vertices, one LMI per matrix).
+#[test]
+fn nonlinear_pendulum_certificate_beats_the_hand_metric() {
+    let found = driver::check(&spec("pendulum_scots_auto.sw")).unwrap();
+    let hand = driver::check(&spec("pendulum_scots.sw")).unwrap();
+    assert_eq!(found.lattice_points, hand.lattice_points);
+    assert!(
+        1.0 / found.factor <= 1.0 / hand.factor,
+        "ε/η {} against {}",
+        1.0 / found.factor,
+        1.0 / hand.factor
+    );
+    assert!(found.epsilon <= hand.epsilon);
+    let p = found.found.as_ref().unwrap().polytope.as_ref().unwrap();
+    assert_eq!(p.modes.len(), 3);
+    assert!(
+        p.modes
+            .iter()
+            .all(|m| m.1 == swc::certify::polytope::Kind::Vertices && m.2 > 2)
+    );
+    assert!(p.kept >= 1 && p.kept <= p.rounds);
+    // The search's region holds the domain ⊕ the ε it was built for.
+    let domain = [(-1.0, 1.0), (-1.0, 1.0)];
+    for (r, d) in p.region.iter().zip(domain) {
+        assert!(r.0 <= d.0 - p.epsilon && r.1 >= d.1 + p.epsilon);
+    }
+}
+
+/// The round that is kept is the best: pasting the certificate back reproduces the check, and
+/// no round's ε is beaten by the user's own copy of the same M.
+#[test]
+fn nonlinear_certificate_pasted_back_checks_the_same() {
+    let (text, found) = pasted(&spec("pendulum_scots_auto.sw"));
+    let again = driver::check(&text).unwrap();
+    assert_eq!(again.epsilon, found.epsilon);
+    assert_eq!(again.kappa, found.kappa);
+    assert_eq!(again.lattice_points, found.lattice_points);
+}
+
+/// `multiple … auto` with a dwell where the common certificate wins: one matrix per mode (the
+/// search returned one for all, and the check indexed it per mode: a panic before).
+#[test]
+fn multiple_search_choosing_the_common_certificate_gives_one_matrix_per_mode() {
+    let text = spec("boost_auto.sw").replace(
+        "lyapunov common quadratic auto",
+        "lyapunov multiple quadratic auto\ndwell 5",
+    );
+    let found = driver::check(&text).unwrap();
+    let f = found.found.as_ref().unwrap();
+    assert!(f.common_chosen);
+    assert_eq!(found.matrices.len(), 2);
+    assert_eq!(found.matrices[0].m, found.matrices[1].m);
+    assert_eq!(found.mu, 1.0);
+}
+
+/// Nonlinear modes with multiple certificates and a dwell (specs/tanks.sw with `auto`):
+/// accepted, one matrix per mode, fewer lattice points than the hand matrices.
+#[test]
+fn nonlinear_multiple_certificates_with_a_dwell() {
+    let hand = spec("tanks.sw");
+    let start = hand.find("lyapunov multiple quadratic {").unwrap();
+    let end = start + hand[start..].find("\n}").unwrap() + 2;
+    let text = format!(
+        "{}lyapunov multiple quadratic auto{}",
+        &hand[..start],
+        &hand[end..]
+    );
+    let found = driver::check(&text).unwrap();
+    let hand = driver::check(&hand).unwrap();
+    assert_eq!(found.matrices.len(), 3);
+    assert!(found.lattice_points < hand.lattice_points);
+    assert_eq!(found.dwell_steps, hand.dwell_steps);
+}
