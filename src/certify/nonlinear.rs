@@ -93,6 +93,10 @@ pub struct Settling {
 /// finest grid whose boundary layer has at most this many.
 const TUBE_CELLS: usize = if cfg!(fuzzing) { 16 } else { 256 };
 
+/// The start boxes whose tubes are computed together (in parallel) before a failure among them
+/// ends the work; fixed, so that the first failure in order is the same for any thread count.
+const TUBE_CHUNK: usize = 16;
+
 /// The tubes' part of R's margin: ε/16 per axis on top of the speed bound's margin, room for a
 /// flow error e ≤ 0.1·η < ε/16 whenever η < 0.625·ε (docs/theory.md, "The reach tube").
 const TUBE_ROOM: f64 = 1.0 / 16.0;
@@ -106,42 +110,70 @@ fn tubes(
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
 ) -> Result<Vec<Interval>, TubeError> {
-    tubes_over(system.sampling.value, inner, nl)
+    tubes_over(system.sampling.value, inner, nl, TUBE_STEPS)
 }
+
+/// The most steps per period of a tube (fewer in fuzzing builds: the same code to the same
+/// refusal, quicker; an instrumented `check` ran ~140 inputs/s per job with the tubes, against
+/// ~1 200 before them, fuzz/README.md).
+const TUBE_STEPS: usize = if cfg!(fuzzing) { 64 } else { 1024 };
+
+/// The most steps per period of the tubes of the bisection for a period at which they close
+/// (`unbounded_with_period`): a tube that closes within them closes the same way with
+/// [`TUBE_STEPS`] (the step counts are tried from 8 up, doubling), so the period found is one at
+/// which R is built; one that fails costs 8 times less than with 1024.
+const BISECTION_STEPS: usize = if cfg!(fuzzing) { 16 } else { 128 };
 
 /// [`tubes`] over a period of `tau`.
 fn tubes_over(
     tau: f64,
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
+    max_steps: usize,
 ) -> Result<Vec<Interval>, TubeError> {
     let starts = boundary_cells(inner, TUBE_CELLS);
-    // Fuzzing builds (`--cfg fuzzing`) give up on a tube 16 times sooner: the same code to the
-    // same refusal, quicker (an instrumented `check` ran ~140 inputs/s per job with the tubes,
-    // against ~1 200 before them; fuzz/README.md).
+    let hull = tubes_over_starts(tau, &starts, nl, max_steps)?;
+    Ok(inner.iter().zip(hull).map(|(a, b)| a.hull(b)).collect())
+}
+
+/// The hull of the tubes over a period of `tau` from each of `starts` (and the starts), for
+/// every mode of `nl`.
+fn tubes_over_starts(
+    tau: f64,
+    starts: &[Vec<Interval>],
+    nl: &[(usize, &[Expr], &[ast::Expr])],
+    max_steps: usize,
+) -> Result<Vec<Interval>, TubeError> {
     let options = TubeOptions {
-        max_steps: if cfg!(fuzzing) { 64 } else { 1024 },
+        max_steps,
         ..TubeOptions::default()
     };
-    let mut hull = inner.to_vec();
+    let Some(mut hull) = starts.first().cloned() else {
+        return Ok(Vec::new());
+    };
     for (k, (_, rhs, _)) in nl.iter().enumerate() {
         let tape = crate::model::tape::compile(rhs);
         let jacobian = crate::model::diff::Jacobian::of(rhs);
         let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
         // In parallel over the start boxes, combined in their order (by hulls, and the first
-        // failure in that order: the same result for any thread count).
-        let found: Vec<Result<tube::Tube, tube::TubeFailure>> = starts
-            .par_iter()
-            .map(|b| tube::enclose(&tape, Some(&jf), b, tau, &options))
-            .collect();
-        for (t, start) in found.into_iter().zip(&starts) {
-            let t = t.map_err(|failure| TubeError {
-                mode: k,
-                start: start.clone(),
-                failure,
-            })?;
-            for i in 0..inner.len() {
-                hull[i] = hull[i].hull(t.hull[i]);
+        // failure in that order: the same result for any thread count). In chunks of a fixed
+        // size, so that a failure ends the work after its chunk: a tube that fails costs the
+        // most (every step count up to the limit is tried), and a region that fails used to
+        // compute all 256 of them (a fuzzed spec spent 17 s natively).
+        for chunk in starts.chunks(TUBE_CHUNK) {
+            let found: Vec<Result<tube::Tube, tube::TubeFailure>> = chunk
+                .par_iter()
+                .map(|b| tube::enclose(&tape, Some(&jf), b, tau, &options))
+                .collect();
+            for (t, start) in found.into_iter().zip(chunk) {
+                let t = t.map_err(|failure| TubeError {
+                    mode: k,
+                    start: start.clone(),
+                    failure,
+                })?;
+                for (h, t) in hull.iter_mut().zip(&t.hull) {
+                    *h = h.hull(*t);
+                }
             }
         }
     }
@@ -205,26 +237,47 @@ fn unbounded_with_period(
     }
     let tau = system.sampling.value;
     let (mut good, mut bad) = (tau / 4096.0, tau);
-    if tubes_over(good, inner, nl).is_err() {
-        return errors;
-    }
-    for _ in 0..12 {
-        let mid = (good * bad).sqrt();
-        if tubes_over(mid, inner, nl).is_ok() {
-            good = mid;
-        } else {
-            bad = mid;
-        }
-    }
     let Some((p, _, _)) = nl.get(e.mode) else {
         return errors;
     };
-    vec![Error::RegionUnbounded {
-        at: system.modes[*p].span,
-        sampling: system.sampling.span,
-        mode: system.modes[*p].name.clone(),
-        closes: Some(good),
-    }]
+    // Bisection (log scale) on the tube that failed alone, then every tube at the period found;
+    // where another fails there, on that one from there down (at most 4 times): a tube costs
+    // the most where it fails, and 13 rounds of all 256 took 17 s on a fuzzed spec.
+    let mut failing = (e.mode, e.start.clone());
+    for _ in 0..4 {
+        let (mode, start) = &failing;
+        let Some((_, rhs, _)) = nl.get(*mode) else {
+            return errors;
+        };
+        let one = [(0, *rhs, &[][..])];
+        if tubes_over_starts(good, &[start.clone()], &one, BISECTION_STEPS).is_err() {
+            return errors;
+        }
+        for _ in 0..12 {
+            let mid = (good * bad).sqrt();
+            if tubes_over_starts(mid, &[start.clone()], &one, BISECTION_STEPS).is_ok() {
+                good = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        match tubes_over(good, inner, nl, BISECTION_STEPS) {
+            Ok(_) => {
+                return vec![Error::RegionUnbounded {
+                    at: system.modes[*p].span,
+                    sampling: system.sampling.span,
+                    mode: system.modes[*p].name.clone(),
+                    closes: Some(good),
+                }];
+            }
+            Err(other) => {
+                bad = good;
+                good = tau / 4096.0;
+                failing = (other.mode, other.start);
+            }
+        }
+    }
+    errors
 }
 
 /// The cells of a grid over `r` that touch its boundary, for the finest grid (the same number
