@@ -250,12 +250,12 @@ fn unbounded_with_period(
             return errors;
         };
         let one = [(0, *rhs, &[][..])];
-        if tubes_over_starts(good, &[start.clone()], &one, BISECTION_STEPS).is_err() {
+        if tubes_over_starts(good, std::slice::from_ref(start), &one, BISECTION_STEPS).is_err() {
             return errors;
         }
         for _ in 0..12 {
             let mid = (good * bad).sqrt();
-            if tubes_over_starts(mid, &[start.clone()], &one, BISECTION_STEPS).is_ok() {
+            if tubes_over_starts(mid, std::slice::from_ref(start), &one, BISECTION_STEPS).is_ok() {
                 good = mid;
             } else {
                 bad = mid;
