@@ -333,6 +333,15 @@ pub enum Error {
     },
     /// `precision` gives neither ε nor η.
     NoPrecision { at: Span },
+    /// `epsilon auto` without η and without a nonlinear mode: nothing to search.
+    EpsilonAutoAffine { at: Span },
+    /// `epsilon auto`: no ε of the search was accepted; per ε tried, the code of the diagnostic
+    /// that refused it; the diagnostics that follow are those of ε = `shown`.
+    EpsilonSearchFailed {
+        at: Span,
+        tried: Vec<(f64, &'static str)>,
+        shown: f64,
+    },
 
     // ---- sets ---------------------------------------------------------------------------
     /// An interval whose lower bound exceeds its upper bound.
@@ -1196,6 +1205,35 @@ impl Error {
                 "`precision` needs ε or η".into(),
                 vec![(*at, "here".into())],
                 Some("write `precision epsilon = 0.026` or `precision eta = …`".into()),
+            ),
+            EpsilonAutoAffine { at } => d(
+                "swc::precision::epsilon_auto_affine",
+                "`epsilon auto` has nothing to search here: with affine modes only, η = f·ε − e grows with ε, so the lattice only shrinks as ε grows".into(),
+                vec![(*at, "ε left to the search".into())],
+                Some("give the precision the controller must keep: `precision epsilon = …` (or the lattice: `precision eta = …`); the search is for nonlinear modes, whose κ falls as ε grows".into()),
+            ),
+            EpsilonSearchFailed { at, tried, shown } => d(
+                "swc::precision::epsilon_search_failed",
+                format!(
+                    "no ε from {} down to {} was accepted",
+                    g(tried.first().map_or(f64::NAN, |t| t.0)),
+                    g(tried.last().map_or(f64::NAN, |t| t.0))
+                ),
+                vec![(
+                    *at,
+                    format!(
+                        "tried: {}",
+                        tried
+                            .iter()
+                            .map(|(e, code)| format!("ε {} ({})", g(*e), code.trim_start_matches("swc::")))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )],
+                Some(format!(
+                    "the diagnostics that follow are those of ε = {}; a shorter sampling period or a smaller domain, or a given ε, helps",
+                    g(*shown)
+                )),
             ),
             InvertedInterval { at, lo, hi } => d(
                 "swc::set::inverted",

@@ -19,6 +19,7 @@ pub mod search;
 
 mod auto;
 mod dwell;
+pub mod epsilon;
 mod estimate;
 mod matrices;
 mod precision;
@@ -201,6 +202,8 @@ pub struct Certified {
     pub found: Option<Found>,
     /// With nonlinear modes: the region R on which they are certified.
     pub region: Option<nonlinear::Region>,
+    /// With `precision epsilon auto` (no η): what the search for ε tried and kept.
+    pub epsilon_search: Option<epsilon::EpsilonSearch>,
 }
 
 /// The most symbolic states an abstraction may have where its indices are u32 (2³² − 1): the
@@ -297,17 +300,35 @@ fn check_with(
         .map(|ab| ab.as_ref().map(|(a, b)| flow::affine_flow(a, b, tau_s)))
         .collect();
 
-    let derived = settle::settle_epsilon(
-        system,
-        &certs,
-        common,
-        claim,
-        cert_span,
-        affine,
-        &affine_kappas,
-        &flows,
-        nonlinear_modes,
-    )?;
+    let settle_at = |s: &System| {
+        settle::settle_epsilon(
+            s,
+            &certs,
+            common,
+            claim,
+            cert_span,
+            affine,
+            &affine_kappas,
+            &flows,
+            nonlinear_modes,
+        )
+    };
+    let (derived, epsilon_search) = match system.precision.auto {
+        // `epsilon auto` without η: ε searched for the fewest lattice points.
+        Some(at) if system.precision.eta.is_none() && system.precision.epsilon.is_none() => {
+            if nonlinear_modes.is_empty() {
+                return Err(vec![Error::EpsilonAutoAffine { at }]);
+            }
+            let check_at = |e: f64| {
+                let mut s = system.clone();
+                s.precision.epsilon = Some(crate::model::Value { value: e, span: at });
+                settle_at(&s)
+            };
+            let (d, search) = epsilon::search(system, at, &check_at)?;
+            (d, Some(search))
+        }
+        _ => (settle_at(system)?, None),
+    };
     let Derived {
         theorem,
         modes,
@@ -381,6 +402,7 @@ fn check_with(
         memory_estimate,
         found,
         region,
+        epsilon_search,
         system: system.clone(),
     })
 }

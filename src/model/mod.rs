@@ -121,6 +121,9 @@ pub struct Matrix {
 pub struct Precision {
     pub epsilon: Option<Value>,
     pub eta: Option<Value>,
+    /// `epsilon auto`, where written: without η, ε is searched for the fewest lattice points
+    /// (`certify::epsilon`); with η, ε is the smallest the theorem allows, as without it.
+    pub auto: Option<Span>,
     pub span: Span,
 }
 
@@ -667,16 +670,35 @@ impl Lowering {
         let mut p = Precision {
             epsilon: None,
             eta: None,
+            auto: None,
             span,
         };
         for it in items {
+            let Some(value) = &it.value else {
+                // `epsilon auto`: once, and not beside `epsilon = …`.
+                if let Some(first) = p.epsilon.map(|v| v.span).or(p.auto) {
+                    self.errors.push(Error::Duplicate {
+                        at: it.span,
+                        first,
+                        what: "precision parameter",
+                        name: "epsilon".into(),
+                    });
+                } else {
+                    p.auto = Some(it.span);
+                }
+                continue;
+            };
             let slot = if it.epsilon {
                 &mut p.epsilon
             } else {
                 &mut p.eta
             };
-            if let Some(prev) = slot {
-                let first = prev.span;
+            let earlier = match (slot.as_ref(), it.epsilon) {
+                (Some(prev), _) => Some(prev.span),
+                (None, true) => p.auto,
+                (None, false) => None,
+            };
+            if let Some(first) = earlier {
                 self.errors.push(Error::Duplicate {
                     at: it.span,
                     first,
@@ -690,7 +712,7 @@ impl Lowering {
             } else {
                 "the lattice parameter η"
             };
-            let v = self.positive(&it.value, what);
+            let v = self.positive(value, what);
             let slot = if it.epsilon {
                 &mut p.epsilon
             } else {
@@ -698,7 +720,7 @@ impl Lowering {
             };
             *slot = v.or(Some(Value {
                 value: f64::NAN,
-                span: it.value.span,
+                span: value.span,
             }));
         }
         if p.epsilon.is_some_and(|v| v.value.is_nan()) || p.eta.is_some_and(|v| v.value.is_nan()) {

@@ -334,10 +334,47 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         num(c.epsilon),
         if c.epsilon_given {
             "given"
+        } else if c.epsilon_search.is_some() {
+            "searched: the fewest lattice points"
         } else {
             "best for this η"
         }
     );
+    if let Some(search) = &c.epsilon_search {
+        let _ = writeln!(
+            o,
+            "  ε searched (`epsilon auto`): {} values, each the whole check with that ε given:",
+            search.tried.len()
+        );
+        // By ε, from the largest (the order tried is in `--json`).
+        let mut tried: Vec<_> = search.tried.iter().collect();
+        tried.sort_by(|a, b| b.epsilon.total_cmp(&a.epsilon));
+        for t in tried {
+            let _ = writeln!(
+                o,
+                "    ε {:<10} {}{}",
+                num(t.epsilon),
+                match &t.outcome {
+                    Ok((eta, points)) if *points == u128::MAX =>
+                        format!("η {}, past the lattice's index range", num(*eta)),
+                    Ok((eta, points)) =>
+                        format!("η {}, {} lattice points", num(*eta), count(*points)),
+                    Err(code) => format!("refused ({code})"),
+                },
+                if t.epsilon == search.kept && t.outcome.is_ok() {
+                    "   ← kept"
+                } else {
+                    ""
+                }
+            );
+        }
+        if search.at_largest {
+            let _ = writeln!(
+                o,
+                "  (the largest ε tried, the domain's width: the lattice still shrank there; give ε to choose the precision)"
+            );
+        }
+    }
     if c.eta_given && c.epsilon_given {
         let _ = writeln!(
             o,
@@ -639,6 +676,18 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
         "dwell_bound": c.dwell_bound,
         "eta": c.eta,
         "epsilon": c.epsilon,
+        "epsilon_search": c.epsilon_search.as_ref().map(|e| json!({
+            "kept": e.kept,
+            "at_largest": e.at_largest,
+            "tried": e.tried.iter().map(|t| match &t.outcome {
+                Ok((eta, points)) => json!({
+                    "epsilon": t.epsilon,
+                    "eta": eta,
+                    "lattice_points": if *points == u128::MAX { None } else { Some(*points as u64) },
+                }),
+                Err(code) => json!({"epsilon": t.epsilon, "refused": code}),
+            }).collect::<Vec<_>>(),
+        })),
         "eta_given": c.eta_given,
         "epsilon_given": c.epsilon_given,
         "eps_over_eta": 1.0 / c.factor,

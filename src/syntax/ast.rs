@@ -83,7 +83,8 @@ pub enum CertItem {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrecisionItem {
     pub epsilon: bool,
-    pub value: Expr,
+    /// `None`: `epsilon auto` (ε searched for the fewest lattice points).
+    pub value: Option<Expr>,
     pub span: Span,
 }
 

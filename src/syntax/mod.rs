@@ -129,7 +129,7 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         box_expr | box_union => "a box `[lo, hi] x …`",
         matrix => "a matrix `[[…], …]`",
         vector => "a vector `[…]`",
-        precision_item => "`epsilon = …` or `eta = …`",
+        precision_item => "`epsilon = …`, `eta = …` or `epsilon auto`",
         cert_body => "`{`",
         mode_body => "a `der`, `A` or `b` line",
         EOI => "end of file",
@@ -333,9 +333,13 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
                 let it_span = span_of(&it);
                 let mut c = it.into_inner();
                 let epsilon = c.next().unwrap().as_rule() == Rule::kw_epsilon;
+                let value = c.next().unwrap();
                 items.push(PrecisionItem {
                     epsilon,
-                    value: expr(c.next().unwrap())?,
+                    value: match value.as_rule() {
+                        Rule::kw_auto => None,
+                        _ => Some(expr(value)?),
+                    },
                     span: it_span,
                 });
             }

@@ -403,3 +403,49 @@ fn region_against_sampled_trajectories_and_rates() {
         }
     }
 }
+
+/// `precision epsilon auto` (issue 29, item 6) against brute force: the whole check at 48
+/// log-spaced ε from the domain's width down (none of them the search's grid), each written into
+/// the spec as `precision epsilon = …`. The search's lattice is within 2 % of the fewest points
+/// any of them gives, no ε it reports as accepted beats the one it kept, and the kept ε written
+/// back into the spec gives the same η and lattice.
+#[test]
+fn epsilon_search_against_brute_force() {
+    let text = case("nonlinear_epsilon_auto.sw");
+    let found = driver::check(&text).unwrap();
+    let search = found.epsilon_search.as_ref().unwrap();
+    assert_eq!(found.epsilon, search.kept);
+    assert!(!search.at_largest);
+    for t in &search.tried {
+        if let Ok((_, points)) = t.outcome {
+            assert!(
+                points >= found.lattice_points,
+                "ε {} gives {points}",
+                t.epsilon
+            );
+        }
+    }
+    let at = |e: f64| {
+        driver::check(&text.replace(
+            "precision epsilon auto",
+            &format!("precision epsilon = {e:e}"),
+        ))
+        .ok()
+    };
+    let again = at(search.kept).unwrap();
+    assert_eq!(
+        (again.eta, again.lattice_points),
+        (found.eta, found.lattice_points)
+    );
+    let width = 3.0f64;
+    let fewest = (0..48)
+        .filter_map(|k| at(width * 2f64.powf(-(k as f64 + 0.37) / 4.0)))
+        .map(|c| c.lattice_points)
+        .min()
+        .unwrap();
+    assert!(
+        found.lattice_points as f64 <= 1.02 * fewest as f64,
+        "searched {} against {fewest}",
+        found.lattice_points
+    );
+}
