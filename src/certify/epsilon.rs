@@ -19,10 +19,11 @@ use crate::lattice::Lattice;
 use crate::model::System;
 use rayon::prelude::*;
 
-/// The grid's ε: L·2^{−k} for k = 0..GRID.
-const GRID: i32 = 13;
+/// The grid's ε: L·2^{−k} for k = 0..GRID (fewer in fuzzing builds, where each input must be
+/// quick: the same code, a coarser search).
+const GRID: i32 = if cfg!(fuzzing) { 4 } else { 13 };
 /// Golden-section steps around the grid's best.
-const REFINE: usize = 10;
+const REFINE: usize = if cfg!(fuzzing) { 1 } else { 10 };
 
 /// One ε the search checked.
 #[derive(Clone, Debug, PartialEq)]
