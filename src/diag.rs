@@ -232,6 +232,8 @@ pub enum Error {
         unstable: Option<f64>,
         /// Whether the point lies in the domain (else the plant reaches it within a period).
         in_domain: bool,
+        /// What would help, where it is known (boxed: the variant stays small).
+        hint: Box<ContractionHint>,
     },
     /// The contraction proof on R did not finish within its box budget.
     RegionBudget {
@@ -429,6 +431,17 @@ pub struct Diagnostic {
     /// (span, label); the first one is the primary location.
     pub labels: Vec<(Span, String)>,
     pub help: Option<String>,
+}
+
+/// The numbers `not_contracting_region` gives for what would help.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ContractionHint {
+    /// Where the float rate falls to 0 on the segment from the domain's centre to the point,
+    /// where it is positive at the centre: how far M contracts in that direction.
+    pub edge: Option<Vec<f64>>,
+    /// Outside the domain: a start box of the tubes (on the boundary of the domain ⊕ ε) whose
+    /// tube meets the failing box, where one does.
+    pub from: Option<Vec<(f64, f64)>>,
 }
 
 /// One round of settling ε (`Error::NoFixedPoint`): the guess of ε, R's box built for it, the κ
@@ -897,6 +910,7 @@ impl Error {
                 margin,
                 unstable,
                 in_domain,
+                hint,
             } => d(
                 "swc::certificate::not_contracting_region",
                 format!(
@@ -918,7 +932,28 @@ impl Error {
                             "x lies outside the domain, where the plant gets within a period from the domain ⊕ ε: a smaller domain, ε or sampling period keeps it away"
                         }
                     ),
-                    None => "J(z)ᵀM + MJ(z) ⪯ −2κM must hold with κ > 0 at every z of the region R the plant can visit: choose another M, or a smaller domain, ε or sampling period".into(),
+                    None => {
+                        let pt = |x: &[f64]| x.iter().map(|v| g(*v)).collect::<Vec<_>>().join(", ");
+                        let reach = match (in_domain, &hint.from) {
+                            (true, _) => "x lies in the domain".to_string(),
+                            (false, Some(b)) => format!(
+                                "x lies outside the domain; the tube of one period from {} reaches its box",
+                                boxes(b)
+                            ),
+                            (false, None) => "x lies outside the domain, in the region R the plant may reach within one period from the domain ⊕ ε".to_string(),
+                        };
+                        let extent = hint.edge.as_ref().map_or(String::new(), |e| {
+                            format!("; M contracts from the domain's centre up to about ({}) on the way to x", pt(e))
+                        });
+                        format!(
+                            "J(z)ᵀM + MJ(z) ⪯ −2κM must hold with κ > 0 at every z of R: {reach}{extent}. {}",
+                            if *in_domain {
+                                "Exclude x from the domain, or choose another M (`lyapunov … auto` searches one)"
+                            } else {
+                                "A smaller domain, ε or sampling period that keeps the plant short of that point helps, or another M (`lyapunov … auto` searches one)"
+                            }
+                        )
+                    }
                 }),
             ),
             RegionBudget {

@@ -497,19 +497,33 @@ pub fn contraction(
     proof.map_err(|f| match f {
         RegionFailure::NotContracting {
             region_box, point, ..
-        } => Error::NotContractingRegion {
-            at: mode.span,
-            certificate,
-            mode: mode.name.clone(),
-            region_box: bounds(&region_box),
-            unstable: unstable_at(rhs, &point),
-            in_domain: point
+        } => {
+            let in_domain = point
                 .iter()
                 .enumerate()
-                .all(|(i, &x)| system.domain.lo[i] <= x && x <= system.domain.hi[i]),
-            point: point.clone(),
-            margin: margin_at(rhs, m, &point),
-        },
+                .all(|(i, &x)| system.domain.lo[i] <= x && x <= system.domain.hi[i]);
+            let unstable = unstable_at(rhs, &point);
+            Error::NotContractingRegion {
+                at: mode.span,
+                certificate,
+                mode: mode.name.clone(),
+                region_box: bounds(&region_box),
+                hint: Box::new(crate::diag::ContractionHint {
+                    edge: unstable
+                        .is_none()
+                        .then(|| contracting_edge(system, rhs, m, &point))
+                        .flatten(),
+                    from: (!in_domain && unstable.is_none())
+                        .then(|| reached_from(rhs, &r.inner, system.sampling.value, &region_box))
+                        .flatten()
+                        .map(|b| bounds(&b)),
+                }),
+                unstable,
+                in_domain,
+                point: point.clone(),
+                margin: margin_at(rhs, m, &point),
+            }
+        }
         RegionFailure::Undefined {
             undefined, point, ..
         } => Error::UndefinedInRegion {
@@ -554,6 +568,66 @@ pub fn contraction(
             region: bounds(&r.region),
         },
     })
+}
+
+/// Where the float rate −λmax(JᵀM + MJ, M)/2 falls to 0 on the segment from the domain's centre
+/// to `x` (bisection; for a diagnostic), if it is positive at the centre.
+fn contracting_edge(
+    system: &System,
+    rhs: &[Expr],
+    m: &DMatrix<f64>,
+    x: &[f64],
+) -> Option<Vec<f64>> {
+    let d = &system.domain;
+    let c: Vec<f64> = (0..x.len())
+        .map(|i| d.lo[i] / 2.0 + d.hi[i] / 2.0)
+        .collect();
+    let at = |t: f64| -> Vec<f64> { c.iter().zip(x).map(|(a, b)| a + t * (b - a)).collect() };
+    // (A NaN rate at the centre is no start either.)
+    if margin_at(rhs, m, &c).is_nan() || margin_at(rhs, m, &c) <= 0.0 {
+        return None;
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..40 {
+        let mid = (lo + hi) / 2.0;
+        if margin_at(rhs, m, &at(mid)) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(at(lo))
+}
+
+/// The first start box of the tubes (the boundary cells of `inner`, the domain ⊕ ε) whose tube
+/// over one period meets the box `x`, where one does (for a diagnostic: which part of the
+/// domain leads there).
+fn reached_from(
+    rhs: &[Expr],
+    inner: &[Interval],
+    tau: f64,
+    x: &[Interval],
+) -> Option<Vec<Interval>> {
+    let starts = boundary_cells(inner, TUBE_CELLS);
+    let tape = crate::model::tape::compile(rhs);
+    let jacobian = crate::model::diff::Jacobian::of(rhs);
+    let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
+    let options = TubeOptions {
+        max_steps: TUBE_STEPS,
+        ..TubeOptions::default()
+    };
+    let holds: Vec<bool> = starts
+        .par_iter()
+        .map(|b| {
+            tube::enclose(&tape, Some(&jf), b, tau, &options)
+                .is_ok_and(|t| t.hull.iter().zip(x).all(|(a, b)| a.intersect(*b).is_some()))
+        })
+        .collect();
+    starts
+        .into_iter()
+        .zip(holds)
+        .find(|(_, h)| *h)
+        .map(|(b, _)| b)
 }
 
 /// The largest real part of the eigenvalues of J at a point where it is ≥ 0 (float, for a
