@@ -25,6 +25,7 @@ use crate::numerics::tube::{self, TubeOptions};
 use crate::syntax::ast;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
 /// The degree of the Taylor polynomial of every step.
 pub const ORDER: usize = 6;
@@ -93,10 +94,6 @@ pub struct Settling {
 /// finest grid whose boundary layer has at most this many.
 const TUBE_CELLS: usize = if cfg!(fuzzing) { 16 } else { 256 };
 
-/// The start boxes whose tubes are computed together (in parallel) before a failure among them
-/// ends the work; fixed, so that the first failure in order is the same for any thread count.
-const TUBE_CHUNK: usize = 16;
-
 /// The tubes' part of R's margin: ε/16 per axis on top of the speed bound's margin, room for a
 /// flow error e ≤ 0.1·η < ε/16 whenever η < 0.625·ε (docs/theory.md, "The reach tube").
 const TUBE_ROOM: f64 = 1.0 / 16.0;
@@ -156,24 +153,37 @@ fn tubes_over_starts(
         let jacobian = crate::model::diff::Jacobian::of(rhs);
         let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
         // In parallel over the start boxes, combined in their order (by hulls, and the first
-        // failure in that order: the same result for any thread count). In chunks of a fixed
-        // size, so that a failure ends the work after its chunk: a tube that fails costs the
-        // most (every step count up to the limit is tried), and a region that fails used to
-        // compute all 256 of them (a fuzzed spec spent 17 s natively).
-        for chunk in starts.chunks(TUBE_CHUNK) {
-            let found: Vec<Result<tube::Tube, tube::TubeFailure>> = chunk
-                .par_iter()
-                .map(|b| tube::enclose(&tape, Some(&jf), b, tau, &options))
-                .collect();
-            for (t, start) in found.into_iter().zip(chunk) {
-                let t = t.map_err(|failure| TubeError {
-                    mode: k,
-                    start: start.clone(),
-                    failure,
-                })?;
-                for (h, t) in hull.iter_mut().zip(&t.hull) {
-                    *h = h.hull(*t);
+        // failure in that order: the same result for any thread count). A failure ends the
+        // work: a tube that fails costs the most (every step count up to the limit is tried),
+        // and a region that failed used to compute all 256 of them (a fuzzed spec spent 17 s
+        // natively). Boxes after the first failure seen so far are skipped; every box before
+        // the first failure in order is still computed, so that failure is the one reported.
+        let first_failure = AtomicUsize::new(usize::MAX);
+        let found: Vec<Option<Result<tube::Tube, tube::TubeFailure>>> = starts
+            .par_iter()
+            .enumerate()
+            .map(|(i, b)| {
+                if i > first_failure.load(AtomicOrdering::Relaxed) {
+                    return None;
                 }
+                let t = tube::enclose(&tape, Some(&jf), b, tau, &options);
+                if t.is_err() {
+                    first_failure.fetch_min(i, AtomicOrdering::Relaxed);
+                }
+                Some(t)
+            })
+            .collect();
+        for (t, start) in found.into_iter().zip(starts) {
+            let Some(t) = t else {
+                unreachable!("a box is skipped only after an earlier failure, which returned")
+            };
+            let t = t.map_err(|failure| TubeError {
+                mode: k,
+                start: start.clone(),
+                failure,
+            })?;
+            for (h, t) in hull.iter_mut().zip(&t.hull) {
+                *h = h.hull(*t);
             }
         }
     }
