@@ -155,12 +155,15 @@ fn round(
         }
     }
     best.ok_or_else(|| {
-        // A Jacobian of the mode that is unstable says most; else the first candidate's.
+        // A Jacobian of the mode that is unstable says most; else the samples' failure (the
+        // last candidate): the vertices' matrices are not Jacobians of the mode, and an
+        // unstable vertex says nothing a user can act on.
         let unstable = failures.iter().position(|e| {
             e.iter()
                 .any(|e| matches!(e, Error::NoContractingMetric { .. }))
         });
-        failures.swap_remove(unstable.unwrap_or(0))
+        let last = failures.len() - 1;
+        failures.swap_remove(unstable.unwrap_or(last))
     })
 }
 

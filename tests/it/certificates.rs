@@ -207,3 +207,15 @@ fn nonlinear_multiple_certificates_with_a_dwell() {
     assert!(found.lattice_points < hand.lattice_points);
     assert_eq!(found.dwell_steps, hand.dwell_steps);
 }
+
+/// With the search the SCOTS-grid pendulum is accepted at a sampling period of 0.5 (the hand M
+/// of specs/pendulum_scots.sw stops at 0.45; the sampled-trajectory guide expected 0.5
+/// only with an exact tube), and its ε stays close to τs 0.3's.
+#[test]
+fn nonlinear_pendulum_with_the_search_at_half_a_second() {
+    let text = spec("pendulum_scots_auto.sw").replace("sampling 0.3", "sampling 0.5");
+    let found = driver::check(&text).unwrap();
+    assert!(found.epsilon < 0.06, "ε = {}", found.epsilon);
+    let hand = spec("pendulum_scots.sw").replace("sampling 0.3", "sampling 0.5");
+    assert!(driver::check(&hand).is_err());
+}
