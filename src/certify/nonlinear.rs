@@ -107,7 +107,7 @@ fn tubes(
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
 ) -> Result<Vec<Interval>, TubeError> {
-    tubes_over(system.sampling.value, inner, nl, TUBE_STEPS)
+    tubes_over(system.sampling.value, inner, nl, TUBE_STEPS, TUBE_SPLITS)
 }
 
 /// The most steps per period of a tube (fewer in fuzzing builds: the same code to the same
@@ -127,9 +127,10 @@ fn tubes_over(
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
     max_steps: usize,
+    splits: usize,
 ) -> Result<Vec<Interval>, TubeError> {
     let starts = boundary_cells(inner, TUBE_CELLS);
-    let hull = tubes_over_starts(tau, &starts, nl, max_steps)?;
+    let hull = tubes_over_starts(tau, &starts, nl, max_steps, splits)?;
     Ok(inner.iter().zip(hull).map(|(a, b)| a.hull(b)).collect())
 }
 
@@ -140,6 +141,7 @@ fn tubes_over_starts(
     starts: &[Vec<Interval>],
     nl: &[(usize, &[Expr], &[ast::Expr])],
     max_steps: usize,
+    splits: usize,
 ) -> Result<Vec<Interval>, TubeError> {
     let options = TubeOptions {
         max_steps,
@@ -159,36 +161,83 @@ fn tubes_over_starts(
         // natively). Boxes after the first failure seen so far are skipped; every box before
         // the first failure in order is still computed, so that failure is the one reported.
         let first_failure = AtomicUsize::new(usize::MAX);
-        let found: Vec<Option<Result<tube::Tube, tube::TubeFailure>>> = starts
+        let found: Vec<Option<SplitTube>> = starts
             .par_iter()
             .enumerate()
             .map(|(i, b)| {
                 if i > first_failure.load(AtomicOrdering::Relaxed) {
                     return None;
                 }
-                let t = tube::enclose(&tape, Some(&jf), b, tau, &options);
+                let t = enclose_split(&tape, &jf, b, tau, &options, splits);
                 if t.is_err() {
                     first_failure.fetch_min(i, AtomicOrdering::Relaxed);
                 }
                 Some(t)
             })
             .collect();
-        for (t, start) in found.into_iter().zip(starts) {
+        for t in found {
             let Some(t) = t else {
                 unreachable!("a box is skipped only after an earlier failure, which returned")
             };
-            let t = t.map_err(|failure| TubeError {
+            let t = t.map_err(|(failure, start)| TubeError {
                 mode: k,
-                start: start.clone(),
+                start,
                 failure,
             })?;
-            for (h, t) in hull.iter_mut().zip(&t.hull) {
+            for (h, t) in hull.iter_mut().zip(&t) {
                 *h = h.hull(*t);
             }
         }
     }
     Ok(hull)
 }
+
+/// The hull of the tube from `b`, or where that fails, of the tubes from its two halves along
+/// its widest axis, at most `splits` times deep (the adaptive part of the cover of issue 29,
+/// item 1): the direct method's wrapping grows with the start box, so a box too large for one
+/// enclosure may be small enough halved. The failure reported is the deepest one's, with its
+/// start box: the smallest that fails.
+fn enclose_split(
+    tape: &crate::numerics::taylor::Tape,
+    jf: tube::JacobianFn<'_>,
+    b: &[Interval],
+    tau: f64,
+    options: &TubeOptions,
+    splits: usize,
+) -> SplitTube {
+    match tube::enclose(tape, Some(jf), b, tau, options) {
+        Ok(t) => Ok(t.hull),
+        Err(e) => {
+            let e = (e, b.to_vec());
+            let Some(d) = (0..b.len())
+                .filter(|&i| b[i].width() > 0.0)
+                .max_by(|&i, &j| b[i].width().total_cmp(&b[j].width()))
+            else {
+                return Err(e);
+            };
+            if splits == 0 {
+                return Err(e);
+            }
+            let mid = b[d].mid();
+            let (mut lo, mut hi) = (b.to_vec(), b.to_vec());
+            let (Some(l), Some(h)) = (Interval::new(b[d].lo(), mid), Interval::new(mid, b[d].hi()))
+            else {
+                return Err(e);
+            };
+            (lo[d], hi[d]) = (l, h);
+            let a = enclose_split(tape, jf, &lo, tau, options, splits - 1)?;
+            let c = enclose_split(tape, jf, &hi, tau, options, splits - 1)?;
+            Ok(a.iter().zip(&c).map(|(x, y)| x.hull(*y)).collect())
+        }
+    }
+}
+
+/// The hull of a (split) tube, or the failure with the start box that failed.
+type SplitTube = Result<Vec<Interval>, (tube::TubeFailure, Vec<Interval>)>;
+
+/// How many times a start box whose tube fails is halved (`enclose_split`; once in fuzzing
+/// builds, where each input must be quick).
+const TUBE_SPLITS: usize = if cfg!(fuzzing) { 1 } else { 2 };
 
 /// A tube that was not proven: the nonlinear mode (index into [`modes`]), the start box and why.
 struct TubeError {
@@ -260,18 +309,21 @@ fn unbounded_with_period(
             return errors;
         };
         let one = [(0, *rhs, &[][..])];
-        if tubes_over_starts(good, std::slice::from_ref(start), &one, BISECTION_STEPS).is_err() {
+        if tubes_over_starts(good, std::slice::from_ref(start), &one, BISECTION_STEPS, 0).is_err() {
             return errors;
         }
         for _ in 0..12 {
             let mid = (good * bad).sqrt();
-            if tubes_over_starts(mid, std::slice::from_ref(start), &one, BISECTION_STEPS).is_ok() {
+            if tubes_over_starts(mid, std::slice::from_ref(start), &one, BISECTION_STEPS, 0).is_ok()
+            {
                 good = mid;
             } else {
                 bad = mid;
             }
         }
-        match tubes_over(good, inner, nl, BISECTION_STEPS) {
+        // Not split: the bisection asks where the tubes close as they are, and splitting would
+        // multiply the cost of every probe that fails.
+        match tubes_over(good, inner, nl, BISECTION_STEPS, 0) {
             Ok(_) => {
                 return vec![Error::RegionUnbounded {
                     at: system.modes[*p].span,
