@@ -321,3 +321,33 @@ fn controllers_are_identical_for_1_2_and_3_threads() {
         assert_eq!(bytes[0], bytes[2], "{name} {semantics:?}: 1 and 3 threads");
     }
 }
+
+/// `--threads N` (issue 35, item 3): the same controller for 1 and 3 threads on a nonlinear spec
+/// (whose tubes and κ proofs run in parallel too), each beside a different RAYON_NUM_THREADS,
+/// and 0 refused before any work.
+#[test]
+fn threads_option_gives_the_same_controller() {
+    let dir = common::temp_dir("threads_option");
+    let mut files = Vec::new();
+    for (threads, env) in [("1", "2"), ("3", "1")] {
+        let path = dir.join(format!("t{threads}.bin"));
+        let (code, _, err) = run(
+            &[
+                "synth",
+                "specs/pendulum.sw",
+                "-o",
+                path.to_str().unwrap(),
+                "--threads",
+                threads,
+            ],
+            env,
+        );
+        assert_eq!(code, 0, "{err}");
+        files.push(std::fs::read(&path).unwrap());
+    }
+    assert_eq!(files[0], files[1]);
+    let (code, _, err) = common::swc(&["--threads", "0", "check", "specs/boost.sw"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("0 is not in 1..=1024"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

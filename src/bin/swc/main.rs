@@ -51,6 +51,16 @@ fn main() -> ExitCode {
         std::process::exit(130);
     });
     let cli = Cli::parse();
+    // Before any parallel work creates the default pool.
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.into())
+            .build_global()
+        {
+            let _ = writeln!(std::io::stderr(), "error: cannot start {n} threads: {e}");
+            return ExitCode::from(1);
+        }
+    }
     // A large buffer the system refuses (swc::memory) abandons the work; what the driver has not
     // already reported as `swc::lattice::memory_refused` (loading or writing a huge controller)
     // ends here, with no temporary file left, instead of an abort.
