@@ -58,6 +58,8 @@ pub enum Error {
         at: Span,
         expected: Vec<String>,
         found: String,
+        /// A help for a mistake recognised at `at` (`**` for `^`), instead of the general one.
+        hint: Option<&'static str>,
     },
     /// Brackets nested deeper than the parser allows.
     TooDeep { at: Span, limit: usize },
@@ -507,6 +509,7 @@ impl Error {
                 at,
                 expected,
                 found,
+                hint,
             } => {
                 let list = match expected.len() {
                     0 => "a statement".to_string(),
@@ -521,7 +524,10 @@ impl Error {
                     "swc::syntax",
                     format!("syntax error: expected {list}, found {found}"),
                     vec![(*at, format!("expected {list}"))],
-                    Some("docs/language.md lists every statement with an example".into()),
+                    Some(
+                        hint.unwrap_or("docs/language.md lists every statement with an example")
+                            .into(),
+                    ),
                 )
             }
             NameTooLong { at, bytes, limit } => d(

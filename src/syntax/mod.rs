@@ -34,6 +34,7 @@ pub fn parse(src: &str) -> Result<Spec, Error> {
             at: Span::new(MAX_SOURCE, MAX_SOURCE),
             expected: vec!["a spec of at most 1 MiB".into()],
             found: format!("{} bytes", src.len()),
+            hint: None,
         });
     }
     check_nesting(src)?;
@@ -206,6 +207,15 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
     } else {
         format!("`{token}`")
     };
+    // `x**2`: the power operator of other languages.
+    if token == "*" && pos > 0 && src.as_bytes()[pos - 1] == b'*' {
+        return Error::Syntax {
+            at: Span::new(pos - 1, pos + 1),
+            expected,
+            found: "`**`".into(),
+            hint: Some("the power operator is `^`: write `x^2`, not `x**2`"),
+        };
+    }
     Error::Syntax {
         at: Span::new(
             pos,
@@ -213,6 +223,7 @@ fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
         ),
         expected,
         found,
+        hint: None,
     }
 }
 
