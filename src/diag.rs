@@ -479,6 +479,24 @@ fn g2(a: f64, b: f64) -> (String, String) {
 }
 
 impl Error {
+    /// The mode a diagnostic is about, where it names one as its subject.
+    pub fn mode_name(&self) -> Option<&str> {
+        use Error::*;
+        match self {
+            NotDecreasing { mode, .. }
+            | KappaOverclaimed { mode, .. }
+            | UndefinedInRegion { mode, .. }
+            | NotContractingRegion { mode, .. }
+            | RegionBudget { mode, .. }
+            | NoContractingMetric { mode, .. }
+            | FlowErrorUnproven { mode, .. }
+            | RegionUnbounded { mode, .. }
+            | ModeOutOfRange { mode, .. }
+            | FlowOutOfRange { mode, .. } => Some(mode),
+            _ => None,
+        }
+    }
+
     /// Where the error points first.
     pub fn span(&self) -> Span {
         self.describe()
@@ -1515,6 +1533,26 @@ impl miette::Diagnostic for Bound {
 
 /// Renders errors against their source: plain (no colour, fixed width; for golden files and
 /// pipes) or with colour for a terminal.
+/// What a diagnostic says with `mode`'s name taken out, and the spans of its labels but the
+/// first (which points at the mode): equal for two modes that fail the same way.
+fn shape(d: &Diagnostic, mode: &str) -> String {
+    let quoted = format!("`{mode}`");
+    let out = |t: &str| t.replace(&quoted, "`·`");
+    let mut key = format!(
+        "{}\u{0}{}\u{0}{}",
+        d.code,
+        out(&d.message),
+        out(d.help.as_deref().unwrap_or(""))
+    );
+    for (span, label) in d.labels.iter().skip(1) {
+        key.push_str(&format!("\u{0}{}:{}:{}", span.start, span.end, out(label)));
+    }
+    if let Some((_, first)) = d.labels.first() {
+        key.push_str(&format!("\u{0}{}", out(first)));
+    }
+    key
+}
+
 pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: usize) -> String {
     let theme = if colour {
         miette::GraphicalTheme::unicode()
@@ -1525,8 +1563,54 @@ pub fn render(errors: &[Error], name: &str, source: &str, colour: bool, width: u
         .with_width(width)
         .with_links(false);
     let mut out = String::new();
-    for e in errors.iter().take(MAX_RENDERED) {
-        let diag = e.describe();
+    // A failure that several modes share (the same code, message, help and other labels but
+    // for the mode's name) is shown once, naming the others (issue 35: three near-identical
+    // blocks for the pendulum's three modes).
+    let described: Vec<Diagnostic> = errors
+        .iter()
+        .take(MAX_RENDERED)
+        .map(Error::describe)
+        .collect();
+    let shapes: Vec<Option<String>> = errors
+        .iter()
+        .zip(&described)
+        .map(|(e, d)| e.mode_name().map(|m| shape(d, m)))
+        .collect();
+    let mut shown = vec![true; described.len()];
+    for (i, mut diag) in described.clone().into_iter().enumerate() {
+        if !shown[i] {
+            continue;
+        }
+        if let Some(key) = &shapes[i] {
+            let same: Vec<usize> = (i + 1..described.len())
+                .filter(|&j| shown[j] && shapes[j].as_ref() == Some(key))
+                .collect();
+            if !same.is_empty() {
+                let names: Vec<String> = same
+                    .iter()
+                    .map(|&j| {
+                        shown[j] = false;
+                        let (line, _) = line_col(source, described[j].labels[0].0.start);
+                        format!(
+                            "`{}` (line {line})",
+                            errors[j].mode_name().unwrap_or_default()
+                        )
+                    })
+                    .collect();
+                let also = format!(
+                    "the same holds for mode{} {}",
+                    if names.len() == 1 { "" } else { "s" },
+                    match names.len() {
+                        1 => names[0].clone(),
+                        k => format!("{} and {}", names[..k - 1].join(", "), names[k - 1]),
+                    }
+                );
+                diag.help = Some(match diag.help {
+                    Some(h) => format!("{h}\n{also}"),
+                    None => also,
+                });
+            }
+        }
         // A snippet with a very long line is shown as positions instead (miette lays a line
         // out whole, and panics past 65 535 columns): the snippet holds every line from the
         // first label's to the last one's, and one line of context on each side.

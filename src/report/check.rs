@@ -59,19 +59,29 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
             "\nmodes (affine: ẋ = A x + b; nonlinear: ẋ = f(x), proven on R)"
         );
     }
+    // The names' column as wide as the longest (at least 4), the lines under a mode indented
+    // to the text after it.
+    let w = s
+        .modes
+        .iter()
+        .map(|m| m.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(4);
+    let pad = " ".repeat(8 + w);
     for (p, m) in c.modes.iter().enumerate() {
         let name = &s.modes[p].name;
         match (m.affine(), m.nonlinear()) {
             (Some((a, b, _)), _) => {
-                let _ = writeln!(o, "  mode {name:<4} A = {}", matrix(a));
-                let _ = writeln!(o, "            b = {}", vector(b.iter().copied()));
-                let _ = writeln!(o, "            κ_{name} = {}", num(m.kappa));
+                let _ = writeln!(o, "  mode {name:<w$} A = {}", matrix(a));
+                let _ = writeln!(o, "{pad}b = {}", vector(b.iter().copied()));
+                let _ = writeln!(o, "{pad}κ_{name} = {}", num(m.kappa));
             }
             (None, Some(nl)) => {
-                let _ = writeln!(o, "  mode {name:<4} nonlinear");
+                let _ = writeln!(o, "  mode {name:<w$} nonlinear");
                 let _ = writeln!(
                     o,
-                    "            κ_{name} = {}   (proven on R: {}; smallest rate at a box centre {}; worst box {})",
+                    "{pad}κ_{name} = {}   (proven on R: {}; smallest rate at a box centre {}; worst box {})",
                     num(m.kappa),
                     crate::diag::plural(nl.proof.boxes, "box", "boxes"),
                     num(nl.proof.kappa_estimate),
@@ -79,7 +89,7 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
                 );
                 let _ = writeln!(
                     o,
-                    "            flow: Taylor degree {}, {} of {}; e ≤ {} (per step: remainder {}, rounding {})",
+                    "{pad}flow: Taylor degree {}, {} of {}; e ≤ {} (per step: remainder {}, rounding {})",
                     nl.flow.order,
                     crate::diag::plural(nl.flow.steps, "step", "steps"),
                     num(nl.flow.h),
