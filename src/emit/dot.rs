@@ -45,10 +45,24 @@ pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
     }
     let mut o = String::new();
     let _ = writeln!(o, "digraph \"{}\" {{", ctl.system.replace('"', "'"));
+    // The edges' mode is their color, said once in the graph's label: a label on every edge
+    // (hundreds of "1" and "2") lay on top of each other under neato.
+    let legend: Vec<String> = ctl
+        .mode_names
+        .iter()
+        .enumerate()
+        .map(|(p, m)| format!("mode {m} {}", EDGE_COLORS[p % EDGE_COLORS.len()]))
+        .collect();
+    let _ = writeln!(
+        o,
+        "  graph [outputorder=edgesfirst, fontsize=10, label=\"edges: {}\"];",
+        legend.join(", ").replace('"', "'")
+    );
     let _ = writeln!(
         o,
         "  node [shape=box, style=filled, fontsize=8, width=0.3, height=0.3];"
     );
+    let _ = writeln!(o, "  edge [arrowsize=0.5];");
     for q in 0..points as u32 {
         let k = a.indices(q);
         let coords: Vec<String> = k
@@ -65,8 +79,11 @@ pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
             (2, 0b11) => "gray55",
             _ => "lightblue",
         };
+        // neato reads pos in inches: columns 1.1 apart hold a label of fontsize 8 such as
+        // "(1.325, 5.775)", rows 0.9 apart leave the edges room; nodes are drawn over the edges (outputorder).
         let pos = if k.len() == 2 {
-            format!(", pos=\"{},{}!\"", k[0] - a.lo[0], k[1] - a.lo[1])
+            let (x, y) = ((k[0] - a.lo[0]) as f64 * 1.1, (k[1] - a.lo[1]) as f64 * 0.9);
+            format!(", pos=\"{x},{y}!\"")
         } else {
             String::new()
         };
@@ -80,11 +97,7 @@ pub fn dot(a: &Abstraction, ctl: &Controller) -> Result<String, String> {
         let color = EDGE_COLORS[p % EDGE_COLORS.len()];
         for q in 0..points {
             for &t in post.row(q) {
-                let _ = writeln!(
-                    o,
-                    "  q{q} -> q{t} [color={color}, label=\"{}\"];",
-                    ctl.mode_names[p]
-                );
+                let _ = writeln!(o, "  q{q} -> q{t} [color={color}];");
             }
         }
     }

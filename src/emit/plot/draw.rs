@@ -2,6 +2,13 @@
 //! outlines, boxes, the trajectory and the legend.
 
 use super::*;
+use plotters::element::DashedPathElement;
+
+/// A trajectory's segment in pixels, clipped, with the mode applied along it.
+type Segment = ((i32, i32), (i32, i32), usize);
+
+/// Runs with at most this many points get a dot at each (a longer one is a line).
+const MAX_DOTTED: usize = 400;
 
 pub(super) fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
@@ -205,8 +212,10 @@ pub(super) fn draw<DB: DrawingBackend>(
                     }
                 }
             }
+            // Dashed, so that it is not read as the spec's reach box (a solid outline in a
+            // green of its own).
             for [a, b] in segments {
-                root.draw(&PathElement::new(vec![a, b], style))
+                root.draw(&DashedPathElement::new(vec![a, b], 6, 4, style))
                     .map_err(err)?;
             }
         }
@@ -279,57 +288,95 @@ pub(super) fn draw<DB: DrawingBackend>(
                 (x0 + w as i32) as f64,
                 (y0 + hh as i32) as f64,
             );
-            // Thin segments in the mode's color, small dots at the samples, an arrowhead
-            // every tenth of the run (the direction), and a ring at the start.
-            let every = (t.len() / 10).max(1);
-            for (i, pair) in t.windows(2).enumerate() {
-                let (a, b) = (to_px(&pair[0].x), to_px(&pair[1].x));
-                if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
-                    continue;
-                }
-                let color = mode_color(pair[0].mode);
-                if let Some((a, b)) = clip(a, b, rect) {
-                    root.draw(&PathElement::new(
-                        vec![
-                            (a.0.round() as i32, a.1.round() as i32),
-                            (b.0.round() as i32, b.1.round() as i32),
-                        ],
-                        color.stroke_width(1),
+            // Thin segments in the mode's color over a white halo (legible on every class's
+            // color: red on salmon, green on lime), a little transparent so that a run that
+            // circles many times leaves the map visible under its bundle; small dots at the
+            // points of a short run; an arrowhead at every tenth of the run (the direction); a
+            // ring at the start.
+            let px: Vec<Option<(f64, f64)>> = t
+                .iter()
+                .map(|s| {
+                    let p = to_px(&s.x);
+                    (p.0.is_finite() && p.1.is_finite()).then_some(p)
+                })
+                .collect();
+            let segments: Vec<Segment> = (0..t.len().saturating_sub(1))
+                .filter_map(|i| {
+                    let (a, b) = (px[i]?, px[i + 1]?);
+                    let (a, b) = clip(a, b, rect)?;
+                    Some((
+                        (a.0.round() as i32, a.1.round() as i32),
+                        (b.0.round() as i32, b.1.round() as i32),
+                        t[i].mode,
                     ))
-                    .map_err(err)?;
-                    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-                    if i % every == every / 2 && len >= 4.0 {
-                        let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
-                        let tip = ((a.0 + b.0) / 2.0 + 3.0 * ux, (a.1 + b.1) / 2.0 + 3.0 * uy);
-                        let back = (tip.0 - 8.0 * ux, tip.1 - 8.0 * uy);
-                        let head = vec![
-                            (tip.0.round() as i32, tip.1.round() as i32),
-                            (
-                                (back.0 - 4.0 * uy).round() as i32,
-                                (back.1 + 4.0 * ux).round() as i32,
-                            ),
-                            (
-                                (back.0 + 4.0 * uy).round() as i32,
-                                (back.1 - 4.0 * ux).round() as i32,
-                            ),
-                        ];
-                        root.draw(&Polygon::new(head, color.filled()))
-                            .map_err(err)?;
-                    }
-                }
+                })
+                .collect();
+            for &(a, b, _) in &segments {
+                root.draw(&PathElement::new(
+                    vec![a, b],
+                    WHITE.mix(0.4).stroke_width(3),
+                ))
+                .map_err(err)?;
+            }
+            for &(a, b, mode) in &segments {
+                root.draw(&PathElement::new(
+                    vec![a, b],
+                    mode_color(mode).mix(0.85).stroke_width(1),
+                ))
+                .map_err(err)?;
             }
             let inside =
                 |(x, y): (f64, f64)| x >= rect.0 && x < rect.2 && y >= rect.1 && y < rect.3;
-            for s in t {
-                let p = to_px(&s.x);
-                if inside(p) {
-                    root.draw(&Circle::new(
-                        (p.0.round() as i32, p.1.round() as i32),
-                        1,
-                        mode_color(s.mode).filled(),
-                    ))
-                    .map_err(err)?;
+            if t.len() <= MAX_DOTTED {
+                for (s, p) in t.iter().zip(&px) {
+                    let Some(p) = *p else { continue };
+                    if inside(p) {
+                        root.draw(&Circle::new(
+                            (p.0.round() as i32, p.1.round() as i32),
+                            1,
+                            mode_color(s.mode).filled(),
+                        ))
+                        .map_err(err)?;
+                    }
                 }
+            }
+            // Arrowheads: at each tenth of the run, pointing to the first later point at least
+            // 6 px away (on a dense run consecutive points are a pixel apart, and a direction
+            // from them is noise).
+            for k in 1..10 {
+                let i = k * t.len() / 10;
+                let Some(Some(a)) = px.get(i).copied() else {
+                    continue;
+                };
+                let far = px[i..]
+                    .iter()
+                    .flatten()
+                    .find(|b| ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt() >= 6.0);
+                let Some(&b) = far else { continue };
+                if !inside(a) {
+                    continue;
+                }
+                let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+                let tip = (a.0 + 5.0 * ux, a.1 + 5.0 * uy);
+                let back = (tip.0 - 11.0 * ux, tip.1 - 11.0 * uy);
+                let head = vec![
+                    (tip.0.round() as i32, tip.1.round() as i32),
+                    (
+                        (back.0 - 5.0 * uy).round() as i32,
+                        (back.1 + 5.0 * ux).round() as i32,
+                    ),
+                    (
+                        (back.0 + 5.0 * uy).round() as i32,
+                        (back.1 - 5.0 * ux).round() as i32,
+                    ),
+                ];
+                root.draw(&Polygon::new(head.clone(), mode_color(t[i].mode).filled()))
+                    .map_err(err)?;
+                let mut outline = head.clone();
+                outline.push(head[0]);
+                root.draw(&PathElement::new(outline, WHITE.stroke_width(1)))
+                    .map_err(err)?;
             }
             if let Some(first) = t.first() {
                 let p = to_px(&first.x);
@@ -365,6 +412,24 @@ pub(super) fn draw<DB: DrawingBackend>(
                         c.stroke_width(2),
                     ))
                     .map_err(err)?;
+                }
+                Swatch::Dashed(c) => {
+                    let corners = [
+                        (ex, ey),
+                        (ex + s, ey),
+                        (ex + s, ey + s),
+                        (ex, ey + s),
+                        (ex, ey),
+                    ];
+                    for side in corners.windows(2) {
+                        root.draw(&DashedPathElement::new(
+                            vec![side[0], side[1]],
+                            4,
+                            3,
+                            c.stroke_width(2),
+                        ))
+                        .map_err(err)?;
+                    }
                 }
                 Swatch::Line(c) => {
                     root.draw(&PathElement::new(

@@ -10,11 +10,13 @@ pub(super) enum Swatch {
     Hatched(RGBColor),
     /// The trajectory's start marker.
     Start,
-    /// An outlined, unfilled square: the goal's outline.
+    /// An outlined, unfilled square: a spec's box.
     Outline(RGBColor),
+    /// A square outlined with dashes: the goal's outline.
+    Dashed(RGBColor),
 }
 
-/// The goal's outline.
+/// The goal's outline (dashed).
 pub(super) const GOAL: RGBColor = RGBColor(0, 150, 60);
 
 /// Per lattice point (flat index): whether some symbolic state there has 0 steps.
@@ -80,7 +82,7 @@ impl Figure {
                 .map(|c| (Swatch::Cell(c.color), c.label.clone()))
                 .collect();
             if goal_points(ctl).is_some() {
-                items.push((Swatch::Outline(GOAL), goal_label(ctl).to_string()));
+                items.push((Swatch::Dashed(GOAL), goal_label(ctl).to_string()));
             }
             for kind in [BoxKind::Safe, BoxKind::Avoid, BoxKind::Target] {
                 if overlay.boxes.iter().any(|(k, ..)| *k == kind) {

@@ -38,10 +38,13 @@
 //! from the white of "uncontrollable"), its target in dark green.
 //!
 //! **Trajectory.** Given samples of a closed loop (`simulate::Sample`), the plant's states x are
-//! drawn on every panel as a thin polyline with a small dot per sample, an arrowhead every tenth
-//! of the run (its direction) and a ring at the start; the segment from sample k to k + 1 and
-//! the dot of sample k have the color of the mode applied in that period (`Sample::mode`; mode 1
-//! red, mode 2 blue, as the paper's transition arrows). Parts outside the axes are clipped.
+//! drawn on every panel as a thin, slightly transparent polyline over a faint white halo, with
+//! a small dot per point on a run of at most 400, an arrowhead at every tenth of the run (its
+//! direction, towards the first point at least 6 px on) and a ring at the start; the segment
+//! from sample k to k + 1 and the dot of sample k have the color of the mode applied in that
+//! period (`Sample::mode`; mode 1 red, mode 2 blue, as the paper's transition arrows). Parts
+//! outside the axes are clipped. The goal's outline (states with 0 steps) is dashed, the spec's
+//! reach box solid.
 //!
 //! **Slices.** A controller with more than two state variables is drawn as the 2-D [`slice`] on
 //! two of them, the others fixed at lattice indices ([`view`]). The title names the system, the
