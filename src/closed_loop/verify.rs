@@ -19,10 +19,15 @@
 //!   within 1 + the largest steps of a winning state, for ever;
 //! - with dwell time, the product's successors (q', p', i') of Sec. 4.2.
 //!
-//! Nonlinear modes: every post from every lattice point is recomputed by an adaptive
-//! Dormand–Prince integrator ([`crate::numerics::ode`]) and must agree with the abstraction's Taylor post
+//! Nonlinear modes: every post the controller relies on (from a lattice point where a winning
+//! state allows an action whose flow is that mode) is recomputed by an adaptive Dormand–Prince
+//! integrator ([`crate::numerics::ode`]) and must agree with the abstraction's Taylor post
 //! within e (plus 10⁻⁹ relative for the reference's own error); the successors are then found
 //! around the Taylor post, the one e is proven for.
+//!
+//! The points are checked in parallel, each with all its states (every current mode and
+//! counter with dwell) and each mode's post computed once; the results are combined in point
+//! order, so the first failure reported is the same for any thread count.
 //!
 //! Floating point: a lattice point whose distance to the post is within 10⁻⁹ of a cell of η is
 //! *borderline* — the abstraction may have counted it either way, and either is sound (eq. 4.4
@@ -65,6 +70,8 @@ pub struct Verified {
 
 /// The slack allowed on top of e when a Taylor post is compared with the reference
 /// integration ([`crate::numerics::ode`]): 10⁻⁹·(1 + ‖x‖∞), room for the reference's own error.
+use rayon::prelude::*;
+
 const REFERENCE_SLACK: f64 = 1e-9;
 /// The reference's first local tolerance (relative), and the tightest it is taken to.
 const REFERENCE_TOL: f64 = 1e-11;
@@ -93,58 +100,34 @@ fn reference(
     }
 }
 
-/// Every nonlinear post from every lattice point of the domain, recomputed by the adaptive
-/// reference integrator and compared with the abstraction's Taylor post: they must agree within
-/// e + 10⁻⁹·(1 + ‖x‖∞). Returns (posts compared, largest difference) or the first failure.
-fn compare_posts(c: &Certified, ctl: &Controller) -> Result<(usize, f64), Failure> {
-    use rayon::prelude::*;
-    let h = ctl.spacing;
-    let nonlinear: Vec<usize> = (0..c.modes.len())
-        .filter(|&p| c.modes[p].affine().is_none())
-        .collect();
-    if nonlinear.is_empty() {
-        return Ok((0, 0.0));
+/// A nonlinear mode's Taylor post `taylor` from `x` against the adaptive reference integrator:
+/// they must agree within e + 10⁻⁹·(1 + ‖x‖∞). Returns the difference (∞-norm) or why not.
+fn compare_post(
+    c: &Certified,
+    ctl: &Controller,
+    p: usize,
+    x: &[f64],
+    taylor: &[f64],
+) -> Result<f64, String> {
+    let scale = 1.0 + x.iter().chain(taylor).fold(0.0f64, |a, v| a.max(v.abs()));
+    let d = match reference(&c.modes[p], x, c.tau_s, REFERENCE_SLACK * scale) {
+        Some(r) => r
+            .iter()
+            .zip(taylor)
+            .map(|(a, b)| (a - b).abs())
+            .fold(
+                0.0f64,
+                |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) },
+            ),
+        None => f64::INFINITY,
+    };
+    if d.is_nan() || d > c.flow_error + REFERENCE_SLACK * scale {
+        return Err(format!(
+            "the post of mode {} differs from an independent integration by {d:e}, more than e = {:e}",
+            ctl.mode_names[p], c.flow_error
+        ));
     }
-    let results: Vec<Result<f64, Failure>> = (0..ctl.points())
-        .into_par_iter()
-        .map(|q| {
-            let k = ctl.indices(q);
-            let x: Vec<f64> = k.iter().map(|&k| k as f64 * h).collect();
-            let mut worst: f64 = 0.0;
-            for &p in &nonlinear {
-                let m = &c.modes[p];
-                let taylor = m.post(&x);
-                let scale = 1.0 + x.iter().chain(&taylor).fold(0.0f64, |a, v| a.max(v.abs()));
-                let reference = reference(m, &x, c.tau_s, REFERENCE_SLACK * scale);
-                let d = match reference {
-                    Some(r) => r
-                        .iter()
-                        .zip(&taylor)
-                        .map(|(a, b)| (a - b).abs())
-                        .fold(0.0f64, |a, v| if v.is_nan() { f64::INFINITY } else { a.max(v) }),
-                    None => f64::INFINITY,
-                };
-                if d.is_nan() || d > c.flow_error + REFERENCE_SLACK * scale {
-                    return Err(failure(
-                        k.clone(),
-                        p,
-                        0,
-                        &format!(
-                            "the post of mode {} differs from an independent integration by {d:e}, more than e = {:e}",
-                            ctl.mode_names[p], c.flow_error
-                        ),
-                    ));
-                }
-                worst = worst.max(d);
-            }
-            Ok(worst)
-        })
-        .collect();
-    let mut worst: f64 = 0.0;
-    for r in results {
-        worst = worst.max(r?);
-    }
-    Ok((ctl.points() * nonlinear.len(), worst))
+    Ok(d)
 }
 
 /// The first field of the controller file that differs from what the spec gives, as "field:
@@ -239,18 +222,26 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
     let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
     let steps = ctl.steps.as_ref();
 
-    let (posts_compared, post_deviation) = compare_posts(c, ctl)?;
-    let mut report = Verified {
-        winning_states: 0,
-        actions_checked: 0,
-        borderline: 0,
-        steps_bound: steps.map(|_| 0),
-        posts_compared,
-        post_deviation,
-    };
-    for p in 0..(if dwell.is_some() { m } else { 1 }) {
-        for i in 0..layers {
-            for q in 0..points {
+    let nonlinear: Vec<bool> = c.modes.iter().map(|m| m.affine().is_none()).collect();
+    // One lattice point: every state there (each current mode and counter with dwell), every
+    // allowed action. The post of each mode that flows is computed once per point and, for a
+    // nonlinear mode, compared with the reference integration where some winning state uses it
+    // (the controller relies on no other post).
+    let check_point = |q: usize| -> Result<Verified, Failure> {
+        let mut report = Verified {
+            winning_states: 0,
+            actions_checked: 0,
+            borderline: 0,
+            steps_bound: steps.map(|_| 0),
+            posts_compared: 0,
+            post_deviation: 0.0,
+        };
+        // Most points of a large lattice hold no winning state: nothing is allocated for them
+        // (the indices and the point are made at the first winning state).
+        let mut point: Option<(Vec<i64>, Vec<f64>)> = None;
+        let mut posts: Vec<Option<Vec<f64>>> = Vec::new();
+        for p in 0..(if dwell.is_some() { m } else { 1 }) {
+            for i in 0..layers {
                 let s = state(q, p, i);
                 if !ctl.is_winning(s) {
                     if let Some(st) = steps {
@@ -266,29 +257,53 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                     continue;
                 }
                 report.winning_states += 1;
-                let k = indices(q);
-                if !in_safe(&k) {
-                    return Err(failure(k, p, i, "a winning state outside safe ∖ avoid"));
+                let (k, x) = point.get_or_insert_with(|| {
+                    let k = indices(q);
+                    let x = k.iter().map(|&k| k as f64 * h).collect();
+                    (k, x)
+                });
+                let (k, x) = (&*k, &*x);
+                if !in_safe(k) {
+                    return Err(failure(
+                        k.clone(),
+                        p,
+                        i,
+                        "a winning state outside safe ∖ avoid",
+                    ));
                 }
                 let my_steps = steps.map(|st| st[s]);
                 if my_steps == Some(UNREACHABLE) {
-                    return Err(failure(k, p, i, "a winning state without steps-to-target"));
+                    return Err(failure(
+                        k.clone(),
+                        p,
+                        i,
+                        "a winning state without steps-to-target",
+                    ));
                 }
                 if let (Some(b), Some(k)) = (report.steps_bound.as_mut(), my_steps) {
                     *b = (*b).max(k);
                 }
-                let target = in_target(&k);
+                let target = in_target(k);
                 let at_goal = my_steps == Some(0);
                 match ctl.problem {
                     Problem::ReachAvoid | Problem::Recurrence if at_goal != target => {
-                        return Err(failure(k, p, i, "steps-to-target 0 exactly on the target"));
+                        return Err(failure(
+                            k.clone(),
+                            p,
+                            i,
+                            "steps-to-target 0 exactly on the target",
+                        ));
                     }
                     Problem::ReachStay if at_goal && !target => {
-                        return Err(failure(k, p, i, "a state with 0 steps outside the target"));
+                        return Err(failure(
+                            k.clone(),
+                            p,
+                            i,
+                            "a state with 0 steps outside the target",
+                        ));
                     }
                     _ => {}
                 }
-                let x = nalgebra::DVector::from_iterator(n, k.iter().map(|&k| k as f64 * h));
                 for a in 0..m {
                     if !ctl.is_allowed(s, a) {
                         continue;
@@ -298,20 +313,40 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                         None => (a, 0, 0),
                         Some(d) => {
                             if i < d - 1 && a != p {
-                                return Err(failure(k, p, i, "a switch before the dwell time"));
+                                return Err(failure(
+                                    k.clone(),
+                                    p,
+                                    i,
+                                    "a switch before the dwell time",
+                                ));
                             }
                             let i2 = if a == p { (i + 1).min(d - 1) } else { 0 };
                             (p, a, i2)
                         }
                     };
                     report.actions_checked += 1;
-                    let post = c.modes[flow_mode].post(x.as_slice());
+                    if posts.is_empty() {
+                        posts.resize(m, None);
+                    }
+                    if posts[flow_mode].is_none() {
+                        let post = c.modes[flow_mode].post(x);
+                        if nonlinear[flow_mode] {
+                            let d = compare_post(c, ctl, flow_mode, x, &post)
+                                .map_err(|why| failure(k.clone(), flow_mode, 0, &why))?;
+                            report.posts_compared += 1;
+                            report.post_deviation = report.post_deviation.max(d);
+                        }
+                        posts[flow_mode] = Some(post);
+                    }
+                    let Some(post) = &posts[flow_mode] else {
+                        unreachable!("the post was computed above")
+                    };
                     // The lattice points within η + tol of the post (pruned per axis: as many
                     // candidates as the ball holds, not a box around it; only those of the
                     // lattice, the others are not states).
                     let (mut any, mut all, mut any_inside) = (false, true, false);
                     let within = Some((ctl.lo.as_slice(), ctl.shape.as_slice()));
-                    crate::lattice::for_each_candidate_in(&post, h, c.eta + tol, within, |cand| {
+                    crate::lattice::for_each_candidate_in(post, h, c.eta + tol, within, |cand| {
                         let d = (0..n)
                             .map(|j| (post[j] - cand[j] as f64 * h).powi(2))
                             .sum::<f64>()
@@ -348,7 +383,7 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                     };
                     if !ok {
                         return Err(failure(
-                            k,
+                            k.clone(),
                             p,
                             i,
                             &format!(
@@ -380,8 +415,35 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
                 }
             }
         }
-    }
-    Ok(report)
+        Ok(report)
+    };
+    let empty = || Verified {
+        winning_states: 0,
+        actions_checked: 0,
+        borderline: 0,
+        steps_bound: steps.map(|_| 0),
+        posts_compared: 0,
+        post_deviation: 0.0,
+    };
+    // Combined in the order of the points (rayon's reduce keeps it; the combination is
+    // associative): the first failure in that order is the one reported, for any thread count.
+    (0..points).into_par_iter().map(check_point).reduce(
+        || Ok(empty()),
+        |a, b| {
+            let (a, b) = (a?, b?);
+            Ok(Verified {
+                winning_states: a.winning_states + b.winning_states,
+                actions_checked: a.actions_checked + b.actions_checked,
+                borderline: a.borderline + b.borderline,
+                steps_bound: match (a.steps_bound, b.steps_bound) {
+                    (Some(x), Some(y)) => Some(x.max(y)),
+                    (x, _) => x,
+                },
+                posts_compared: a.posts_compared + b.posts_compared,
+                post_deviation: a.post_deviation.max(b.post_deviation),
+            })
+        },
+    )
 }
 
 fn failure(indices: Vec<i64>, mode: usize, counter: usize, what: &str) -> Failure {
