@@ -227,15 +227,16 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
     // allowed action. The post of each mode that flows is computed once per point and, for a
     // nonlinear mode, compared with the reference integration where some winning state uses it
     // (the controller relies on no other post).
+    let empty = || Verified {
+        winning_states: 0,
+        actions_checked: 0,
+        borderline: 0,
+        steps_bound: steps.map(|_| 0),
+        posts_compared: 0,
+        post_deviation: 0.0,
+    };
     let check_point = |q: usize| -> Result<Verified, Failure> {
-        let mut report = Verified {
-            winning_states: 0,
-            actions_checked: 0,
-            borderline: 0,
-            steps_bound: steps.map(|_| 0),
-            posts_compared: 0,
-            post_deviation: 0.0,
-        };
+        let mut report = empty();
         // Most points of a large lattice hold no winning state: nothing is allocated for them
         // (the indices and the point are made at the first winning state).
         let mut point: Option<(Vec<i64>, Vec<f64>)> = None;
@@ -416,14 +417,6 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
             }
         }
         Ok(report)
-    };
-    let empty = || Verified {
-        winning_states: 0,
-        actions_checked: 0,
-        borderline: 0,
-        steps_bound: steps.map(|_| 0),
-        posts_compared: 0,
-        post_deviation: 0.0,
     };
     // Combined in the order of the points (rayon's reduce keeps it; the combination is
     // associative): the first failure in that order is the one reported, for any thread count.
