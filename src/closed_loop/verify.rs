@@ -202,6 +202,16 @@ pub fn header_mismatch(c: &Certified, ctl: &Controller) -> Option<String> {
 /// [`header_mismatch`]).
 /// The semantics is the controller's own.
 pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
+    verify_with(c, ctl, &crate::progress::Meter::default())
+}
+
+/// [`verify`], counting the lattice points checked on `meter` (phase "points", for the CLI's
+/// progress bar on a terminal).
+pub fn verify_with(
+    c: &Certified,
+    ctl: &Controller,
+    meter: &crate::progress::Meter,
+) -> Result<Verified, Failure> {
     let semantics = ctl.semantics;
     let n = ctl.dimension();
     let h = ctl.spacing;
@@ -235,7 +245,12 @@ pub fn verify(c: &Certified, ctl: &Controller) -> Result<Verified, Failure> {
         posts_compared: 0,
         post_deviation: 0.0,
     };
+    meter.start("points", points as u64);
     let check_point = |q: usize| -> Result<Verified, Failure> {
+        // Counted in blocks (one atomic add per 1 024 points, not per point).
+        if q % 1024 == 1023 {
+            meter.add(1024);
+        }
         let mut report = empty();
         // Most points of a large lattice hold no winning state: nothing is allocated for them
         // (the indices and the point are made at the first winning state).

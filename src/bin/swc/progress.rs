@@ -1,4 +1,4 @@
-//! The progress display of `swc synth` on a terminal.
+//! The progress display of `swc synth` and `swc verify` on a terminal.
 
 use std::io::IsTerminal;
 

@@ -16,7 +16,12 @@ pub fn verify(input: &Input, controller: &Path) -> ExitCode {
         Ok(pair) => pair,
         Err(code) => return code,
     };
-    match swc::closed_loop::verify::verify(&c, &ctl) {
+    // A progress bar on a terminal, after a second (short runs print nothing).
+    let mut progress = crate::progress::Progress::new();
+    progress.stage("verify");
+    let result = swc::closed_loop::verify::verify_with(&c, &ctl, &progress.meter);
+    progress.finish();
+    match result {
         Ok(v) => {
             let _ = writeln!(
                 out,
