@@ -54,7 +54,12 @@ for t in $targets; do
       n=$(grep -m1 -o 'stat::number_of_executed_units: *[0-9]*' "${logs[$j]}" | grep -o '[0-9]*$')
       total=$(( total + n ))
     else
-      failed=1; echo "$t (job $((j + 1))): FAILED"; tail -40 "${logs[$j]}"
+      # Exit 72 is libFuzzer's for SIGINT (an interrupted run, not a crash): say so, with the
+      # count it reached (its last status line), which the tail below may not show.
+      failed=1; code=$(grep -ao 'exit status: [0-9]*' "${logs[$j]}" | tail -1)
+      n=$(grep -ao '^#[0-9]*' "${logs[$j]}" | tr -d '#' | sort -n | tail -1)
+      echo "$t (job $((j + 1))): FAILED (${code:-no exit status}; ${n:-0} executions reached)"
+      tail -40 "${logs[$j]}"
     fi
     rm -f "${logs[$j]}"
   done
