@@ -646,7 +646,8 @@ fn contracting_edge(
         .collect();
     let at = |t: f64| -> Vec<f64> { c.iter().zip(x).map(|(a, b)| a + t * (b - a)).collect() };
     // (A NaN rate at the centre is no start either.)
-    if margin_at(rhs, m, &c).is_nan() || margin_at(rhs, m, &c) <= 0.0 {
+    let at_centre = margin_at(rhs, m, &c);
+    if at_centre.is_nan() || at_centre <= 0.0 {
         return None;
     }
     let (mut lo, mut hi) = (0.0, 1.0);
