@@ -36,6 +36,19 @@ pub enum Problem {
 }
 
 impl Problem {
+    /// Every objective.
+    pub const ALL: [Problem; 4] = [
+        Problem::Safety,
+        Problem::ReachAvoid,
+        Problem::ReachStay,
+        Problem::Recurrence,
+    ];
+
+    /// The objective called `name` ([`Problem::name`]).
+    pub fn from_name(name: &str) -> Option<Problem> {
+        Problem::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Problem::Safety => "safety",

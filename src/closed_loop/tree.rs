@@ -1,7 +1,8 @@
-//! Decision-tree controllers: a safety controller's allowed-mode sets as an axis-aligned decision
-//! tree over the symbolic state's coordinates (the lattice indices k_j, and with a dwell time the
+//! Decision-tree controllers: a controller's allowed-mode sets as an axis-aligned decision tree
+//! over the symbolic state's coordinates (the lattice indices k_j, and with a dwell time the
 //! mode p and the counter i), built greedily top-down and pruned bottom-up; plus a second tree
-//! that tells the winning states from the losing ones, exactly.
+//! that tells the winning states from the losing ones, exactly, and for every objective with a
+//! target a third that gives each winning state its steps to the goal, exactly.
 //!
 //! **What is exact.** The *decision* tree is built from the winning states only: at a losing
 //! state its leaf is a don't-care. The closed loop never asks there (a winning state's chosen
@@ -12,24 +13,36 @@
 //! non-empty set of modes, each allowed there by the controller; [`Trees::check`] proves it
 //! state by state, and [`build`] refuses to return trees that fail it.
 //!
-//! **Construction.** A node is a box of coordinates. It becomes a leaf when some mode is allowed
-//! at every winning state in it (the leaf holds all such modes), or when it holds no winning
-//! state (a don't-care leaf, which allows every mode). Otherwise it is split at the threshold
-//! `c_axis ≤ t` that leaves the fewest states uncovered by the best single mode of each side
-//! (dtControl's MaxFreq), ties broken by the smaller weighted entropy of the modes' frequencies,
-//! then by the lower axis and threshold: deterministic, and integer counts throughout except
-//! for the tie-break, which is computed in the same order every time.
+//! **Targets** (reach-avoid, reach-and-stay, recurrence). The closed loop of such a controller
+//! moves only to successors with fewer steps to the goal (docs/theory.md, "Progress in the
+//! closed loop"), so it needs the steps of every winning state: the *steps* tree gives them, one
+//! value per leaf, equal to the table's at every winning state (a don't-care at losing ones,
+//! which the winning tree covers). The controller the three trees define then has the table's
+//! steps and, at every winning state, a subset of its allowed modes — each of which decreases
+//! the steps (all successors under `adversarial`, one under `choice`) — so every progress
+//! claim of the table holds for it, with the same bound; `swc verify` checks them again on the
+//! controller read from the tree file, against the spec, as it does for ctrl.bin.
+//!
+//! **Construction.** A node is a box of coordinates. It becomes a leaf when some label is
+//! acceptable at every labelled state in it (a decision leaf holds all such modes; a steps leaf
+//! the one value), or when it holds no labelled state (a don't-care leaf: every mode, or no
+//! steps). Otherwise it is split at the threshold `c_axis ≤ t` that leaves the fewest states
+//! uncovered by the best single label of each side (dtControl's MaxFreq), ties broken by the
+//! smaller weighted entropy of the labels' frequencies, then by the lower axis and threshold:
+//! deterministic, and integer counts throughout except for the tie-break, which is computed in
+//! the same order every time.
 //!
 //! **Pruning.** Bottom-up, a split whose two children are leaves with sets A and B that meet
 //! becomes one leaf A ∩ B (every mode of A ∩ B is allowed at every winning state of both; a
-//! don't-care leaf is the set of all modes, so it takes its sibling's set).
+//! don't-care leaf is the set of all modes, so it takes its sibling's set); two steps leaves
+//! merge when they hold the same value or one is a don't-care.
 //!
 //! **Determinization** (`Leaves::One`): each leaf keeps the mode of smallest index in its set —
 //! the same rule the table's lazy policy uses when the current mode is not allowed. With
 //! `Leaves::Sets` the leaves keep their sets, and the lazy policy keeps the current mode
 //! wherever the leaf allows it.
 
-use crate::closed_loop::controller::{Controller, Problem};
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 
 /// What a decision leaf holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,7 +64,8 @@ pub enum Node {
         high: u32,
     },
     /// A set of labels, bit l for label l: the modes (decision tree), or bit 1 for winning and
-    /// bit 0 for losing (winning tree).
+    /// bit 0 for losing (winning tree); in a steps tree, the steps ([`UNREACHABLE`]: a
+    /// don't-care).
     Leaf(u64),
 }
 
@@ -164,20 +178,23 @@ impl Tree {
     }
 }
 
-/// A controller as trees: the decision tree and the winning tree (module docs).
+/// A controller as trees: the decision tree, the winning tree and, with a target, the steps
+/// tree (module docs).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Trees {
     pub leaves: Leaves,
     pub decision: Tree,
     pub winning: Tree,
+    /// Every problem but safety: the steps to the goal of each winning state.
+    pub steps: Option<Tree>,
 }
 
 /// Why a controller has no tree.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum TreeError {
-    /// A controller with a target needs its steps to the goal in the closed loop, which a tree
-    /// of modes does not hold.
-    Target(Problem),
+    /// The steps tree's histograms (points per axis × distinct steps values, 8 bytes each)
+    /// would take more than [`HISTOGRAM_LIMIT`] bytes.
+    TooManySteps { values: usize, bytes: u128 },
     /// Leaf sets are 64-bit masks.
     TooManyModes(usize),
     /// The trees disagree with the controller (a bug in this module: never written out).
@@ -187,11 +204,11 @@ pub enum TreeError {
 impl std::fmt::Display for TreeError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            TreeError::Target(p) => write!(
+            TreeError::TooManySteps { values, bytes } => write!(
                 f,
-                "decision trees are built for safety controllers; this one is {} and its closed loop needs the steps to {} that only the table holds: write ctrl.bin, .c or .json instead",
-                p.name(),
-                p.goal()
+                "the steps tree of this controller would need {} of histograms for its {values} distinct steps values, more than the {} a tree may take: write ctrl.bin, .c or .json instead",
+                crate::numfmt::bytes(*bytes),
+                crate::numfmt::bytes(HISTOGRAM_LIMIT)
             ),
             TreeError::TooManyModes(m) => write!(
                 f,
@@ -205,21 +222,25 @@ impl std::fmt::Display for TreeError {
     }
 }
 
+/// The most memory the histograms of one tree's construction may take: per axis, one count per
+/// coordinate and label (8 bytes). Reached only by a steps tree with very many distinct values.
+pub const HISTOGRAM_LIMIT: u128 = 1 << 30;
+
 /// The coordinates of a symbolic state: the lattice indices k_j, then (with a dwell time) the
 /// mode p and the counter i. Axis names for people: the state variables, `mode`, `counter`.
 pub fn axes(ctl: &Controller) -> usize {
     ctl.dimension() + if ctl.dwell_steps.is_some() { 2 } else { 0 }
 }
 
-/// Paints every leaf of `tree` whose `paint(label)` is a set: the states of the leaf's box get
-/// that set. Leaves are reached by an explicit stack with each node's box (the tree is
-/// well-formed: every node has one parent, so each is visited once); an empty box is not
-/// descended.
+/// Paints every leaf of `tree` whose `paint(label)` is a value: `fill(from, to, value)` gives
+/// the states `from..to` of each row of the leaf's box that value. Leaves are reached by an
+/// explicit stack with each node's box (the tree is well-formed: every node has one parent, so
+/// each is visited once); an empty box is not descended.
 fn paint(
     ctl: &Controller,
     tree: &Tree,
-    allowed: &mut crate::closed_loop::controller::ModeSets,
     paint: impl Fn(u64) -> Option<u64>,
+    fill: &mut dyn FnMut(usize, usize, u64),
 ) {
     let n = ctl.dimension();
     let axes = axes(ctl);
@@ -238,8 +259,8 @@ fn paint(
         }
         match tree.nodes[node] {
             Node::Leaf(label) => {
-                if let Some(set) = paint(label) {
-                    paint_box(ctl, allowed, &lo, &hi, set);
+                if let Some(value) = paint(label) {
+                    paint_box(ctl, &lo, &hi, value, fill);
                 }
             }
             Node::Split {
@@ -259,13 +280,13 @@ fn paint(
 }
 
 /// Gives every state of the box [lo, hi] (coordinates as [`coordinates`] numbers them, within
-/// the lattice) the set `set`: one fill per row along the first axis.
+/// the lattice) the value `value`: one fill per row along the first axis.
 fn paint_box(
     ctl: &Controller,
-    allowed: &mut crate::closed_loop::controller::ModeSets,
     lo: &[i64],
     hi: &[i64],
-    set: u64,
+    value: u64,
+    fill: &mut dyn FnMut(usize, usize, u64),
 ) {
     let n = ctl.dimension();
     let points = ctl.points();
@@ -288,7 +309,7 @@ fn paint_box(
         }
         for &plane in &planes {
             let start = plane * points + base;
-            allowed.fill(start + rel(0, lo[0]), start + rel(0, hi[0]) + 1, set);
+            fill(start + rel(0, lo[0]), start + rel(0, hi[0]) + 1, value);
         }
         let mut j = 1;
         while j < n {
@@ -321,11 +342,8 @@ pub fn coordinates(ctl: &Controller, s: usize, c: &mut [i64]) {
     }
 }
 
-/// Builds the trees of a safety controller, and checks them against it state by state.
+/// Builds the trees of a controller, and checks them against it state by state.
 pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
-    if ctl.problem != Problem::Safety {
-        return Err(TreeError::Target(ctl.problem));
-    }
     if ctl.modes() > 64 {
         return Err(TreeError::TooManyModes(ctl.modes()));
     }
@@ -334,9 +352,40 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
     } else {
         (1u64 << ctl.modes()) - 1
     };
-    // Labels: 0 is "any will do" (a losing state, for the decision tree).
-    let mut decision = grow(ctl, ctl.modes(), all, |s| ctl.allowed.word(s));
-    prune(&mut decision);
+    // The steps tree's labels: the distinct steps values of the winning states, numbered in
+    // increasing order, and each state's number (u32::MAX where losing). Checked against the
+    // histograms' budget before the decision tree is grown.
+    let steps = match (&ctl.steps, ctl.problem) {
+        (Some(st), p) if p != Problem::Safety => {
+            let mut values: Vec<u32> = st.iter().copied().filter(|&k| k != UNREACHABLE).collect();
+            values.sort_unstable();
+            values.dedup();
+            let bytes = histogram_bytes(ctl, values.len());
+            if bytes > HISTOGRAM_LIMIT {
+                return Err(TreeError::TooManySteps {
+                    values: values.len(),
+                    bytes,
+                });
+            }
+            let ids: Vec<u32> = st
+                .iter()
+                .map(|&k| match values.binary_search(&k) {
+                    Ok(i) if k != UNREACHABLE => i as u32,
+                    _ => u32::MAX,
+                })
+                .collect();
+            Some((values, ids))
+        }
+        _ => None,
+    };
+    // Labels: none where any will do (a losing state, for the decision tree).
+    let mut decision = grow(
+        ctl,
+        ctl.modes(),
+        |s| Some(ctl.allowed.word(s)).filter(|&w| w != 0),
+        |set| set.unwrap_or(all),
+    );
+    prune(&mut decision, meet_sets);
     if leaves == Leaves::One {
         for node in &mut decision.nodes {
             if let Node::Leaf(set) = node {
@@ -347,31 +396,116 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
     let mut winning = grow(
         ctl,
         2,
-        0b11,
-        |s| if ctl.is_winning(s) { 0b10 } else { 0b01 },
+        |s| Some(if ctl.is_winning(s) { 0b10u64 } else { 0b01 }),
+        |set| set.unwrap_or(0b11),
     );
-    prune(&mut winning);
+    prune(&mut winning, meet_sets);
+    let steps = steps.map(|(values, ids)| {
+        let mut tree = grow(
+            ctl,
+            values.len(),
+            |s| (ids[s] != u32::MAX).then_some(One(ids[s])),
+            |id| id.map_or(UNREACHABLE as u64, |One(i)| values[i as usize] as u64),
+        );
+        prune(&mut tree, meet_steps);
+        tree
+    });
     let trees = Trees {
         leaves,
         decision,
         winning,
+        steps,
     };
     // The construction is exact by design; this makes it a fact for the trees returned.
     trees.check(ctl).map_err(TreeError::Inexact)?;
     Ok(trees)
 }
 
-/// A node waiting to be grown: its index and its box (per axis, offsets [lo, hi]).
+/// The bytes of [`grow`]'s histograms for `labels` labels: one count per coordinate of every
+/// axis, and one per coordinate and label.
+fn histogram_bytes(ctl: &Controller, labels: usize) -> u128 {
+    let n = ctl.dimension();
+    let coordinates: u128 = (0..axes(ctl))
+        .map(|j| match j {
+            _ if j < n => ctl.shape[j] as u128,
+            _ if j == n => ctl.modes() as u128,
+            _ => ctl.dwell_steps.unwrap_or(1) as u128,
+        })
+        .sum();
+    coordinates * (labels as u128 + 1) * 8
+}
+
+/// What [`grow`] reads of a labelled state: the labels acceptable there.
+trait LabelSet: Copy {
+    /// The labels both sets accept, if any.
+    fn meet(self, other: Self) -> Option<Self>;
+    /// Calls `f` with the number of every label in the set, in increasing order.
+    fn each(self, f: impl FnMut(usize));
+}
+
+/// A set of at most 64 labels, bit l for label l (modes; winning or losing).
+impl LabelSet for u64 {
+    fn meet(self, other: u64) -> Option<u64> {
+        Some(self & other).filter(|&m| m != 0)
+    }
+
+    fn each(self, mut f: impl FnMut(usize)) {
+        let mut bits = self;
+        while bits != 0 {
+            f(bits.trailing_zeros() as usize);
+            bits &= bits - 1;
+        }
+    }
+}
+
+/// Exactly one label, by its number (a state's steps, among the distinct values).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct One(u32);
+
+impl LabelSet for One {
+    fn meet(self, other: One) -> Option<One> {
+        (self == other).then_some(self)
+    }
+
+    fn each(self, mut f: impl FnMut(usize)) {
+        f(self.0 as usize)
+    }
+}
+
+/// Two sibling leaves of a mode-set (or winning) tree as one: their intersection, if not empty.
+fn meet_sets(a: u64, b: u64) -> Option<u64> {
+    a.meet(b)
+}
+
+/// Two sibling leaves of a steps tree as one: the same value, or one a don't-care.
+fn meet_steps(a: u64, b: u64) -> Option<u64> {
+    let dont_care = UNREACHABLE as u64;
+    match (a, b) {
+        _ if a == b => Some(a),
+        (x, y) if x == dont_care => Some(y),
+        (x, y) if y == dont_care => Some(x),
+        _ => None,
+    }
+}
+
+/// A node waiting to be grown: its index, its box (per axis, offsets [lo, hi]) and the labels
+/// its parent's box held (a superset of its own).
 struct Pending {
     index: usize,
     lo: Vec<usize>,
     hi: Vec<usize>,
+    labels: std::rc::Rc<Vec<usize>>,
 }
 
 /// Grows a tree top-down over the states' coordinates. `label(s)` is the set of labels
-/// acceptable at s (bit l for label l), 0 where any will do; a leaf's set is the intersection
-/// over its labelled states (`all` if it has none).
-fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64) -> Tree {
+/// acceptable at s, `None` where any will do; `leaf(set)` is the leaf that stands for the
+/// meet of a box's labelled states (`None` if it has none).
+fn grow<L: LabelSet>(
+    ctl: &Controller,
+    labels: usize,
+    label: impl Fn(usize) -> Option<L>,
+    leaf: impl Fn(Option<L>) -> u64,
+) -> Tree {
     let axes = axes(ctl);
     let n = ctl.dimension();
     let len: Vec<usize> = (0..axes)
@@ -381,7 +515,7 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
             _ => ctl.dwell_steps.unwrap_or(1) as usize,
         })
         .collect();
-    let mut nodes = vec![Node::Leaf(all)];
+    let mut nodes = vec![Node::Leaf(leaf(None))];
     if n == 0 || len.contains(&0) {
         return Tree { nodes };
     }
@@ -400,19 +534,29 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
         index: 0,
         lo: vec![0; axes],
         hi: len.iter().map(|l| l - 1).collect(),
+        labels: std::rc::Rc::new((0..labels).collect()),
     }];
-    // Per axis and offset: labelled states, and per label the states that accept it.
+    // Per axis and offset: labelled states, and per label the states that accept it. Only the
+    // entries of the labels the parent held are cleared for a node (the others are still 0):
+    // with thousands of steps values, clearing every label at every node would cost more than
+    // the counting.
     let mut count: Vec<Vec<u64>> = len.iter().map(|&l| vec![0; l]).collect();
     let mut accept: Vec<Vec<u64>> = len.iter().map(|&l| vec![0; l * labels]).collect();
     let mut run_accept = vec![0u64; labels];
     let mut c = vec![0usize; axes];
     let mut left = vec![0u64; labels];
+    let mut total = vec![0u64; labels];
     while let Some(node) = stack.pop() {
         for j in 0..axes {
             count[j][node.lo[j]..=node.hi[j]].fill(0);
-            accept[j][node.lo[j] * labels..(node.hi[j] + 1) * labels].fill(0);
+            for t in node.lo[j]..=node.hi[j] {
+                for &l in node.labels.iter() {
+                    accept[j][t * labels + l] = 0;
+                }
+            }
         }
-        let mut inter = all;
+        let mut inter: Option<L> = None;
+        let mut conflict = false;
         let mut labelled = 0u64;
         // Every run of the box along axis 0 (contiguous states), in odometer order of the
         // other axes; a run's counts go to the other axes' histograms once.
@@ -420,32 +564,33 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
         loop {
             let base: usize = (1..axes).map(|j| c[j] * stride[j]).sum();
             let mut run = 0u64;
-            run_accept.fill(0);
+            for &l in node.labels.iter() {
+                run_accept[l] = 0;
+            }
             for c0 in node.lo[0]..=node.hi[0] {
-                let set = label(base + c0);
-                if set != 0 {
+                if let Some(set) = label(base + c0) {
                     run += 1;
-                    inter &= set;
+                    if !conflict {
+                        match inter.map_or(Some(set), |i| i.meet(set)) {
+                            Some(m) => inter = Some(m),
+                            None => conflict = true,
+                        }
+                    }
                     count[0][c0] += 1;
                     let row = &mut accept[0][c0 * labels..(c0 + 1) * labels];
-                    let mut bits = set;
-                    while bits != 0 {
-                        let b = bits.trailing_zeros() as usize;
+                    set.each(|b| {
                         row[b] += 1;
                         run_accept[b] += 1;
-                        bits &= bits - 1;
-                    }
+                    });
                 }
             }
             if run > 0 {
                 labelled += run;
                 for j in 1..axes {
                     count[j][c[j]] += run;
-                    for (a, r) in accept[j][c[j] * labels..(c[j] + 1) * labels]
-                        .iter_mut()
-                        .zip(&run_accept)
-                    {
-                        *a += r;
+                    let row = &mut accept[j][c[j] * labels..(c[j] + 1) * labels];
+                    for &l in node.labels.iter() {
+                        row[l] += run_accept[l];
                     }
                 }
             }
@@ -462,36 +607,50 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
                 break;
             }
         }
-        if labelled == 0 || inter != 0 {
-            nodes[node.index] = Node::Leaf(if labelled == 0 { all } else { inter });
+        if labelled == 0 || !conflict {
+            nodes[node.index] = Node::Leaf(leaf(inter));
             continue;
         }
+        // The labels of this box (the only ones its histograms hold), and their totals.
+        for &l in node.labels.iter() {
+            total[l] = 0;
+        }
+        for t in node.lo[0]..=node.hi[0] {
+            for &l in node.labels.iter() {
+                total[l] += accept[0][t * labels + l];
+            }
+        }
+        let present: Vec<usize> = node
+            .labels
+            .iter()
+            .copied()
+            .filter(|&l| total[l] > 0)
+            .collect();
         // The best split: fewest uncovered states, then least weighted entropy.
-        let total = accept_total(&accept[0], node.lo[0], node.hi[0], labels);
         let mut best: Option<(u64, f64, usize, usize)> = None;
         for j in 0..axes {
-            left.fill(0);
+            for &l in &present {
+                left[l] = 0;
+            }
             let mut left_n = 0u64;
             for t in node.lo[j]..node.hi[j] {
                 left_n += count[j][t];
-                for (l, a) in left
-                    .iter_mut()
-                    .zip(&accept[j][t * labels..(t + 1) * labels])
-                {
-                    *l += a;
+                let row = &accept[j][t * labels..(t + 1) * labels];
+                for &l in &present {
+                    left[l] += row[l];
                 }
                 let right_n = labelled - left_n;
                 let (mut lmax, mut rmax) = (0u64, 0u64);
-                for (l, all) in left.iter().zip(&total) {
-                    lmax = lmax.max(*l);
-                    rmax = rmax.max(all - l);
+                for &l in &present {
+                    lmax = lmax.max(left[l]);
+                    rmax = rmax.max(total[l] - left[l]);
                 }
                 let uncovered = (left_n - lmax) + (right_n - rmax);
                 if best.is_some_and(|(u, ..)| uncovered > u) {
                     continue;
                 }
-                let h = weighted_entropy(left.iter().copied(), left_n)
-                    + weighted_entropy(left.iter().zip(&total).map(|(l, a)| a - l), right_n);
+                let h = weighted_entropy(present.iter().map(|&l| left[l]), left_n)
+                    + weighted_entropy(present.iter().map(|&l| total[l] - left[l]), right_n);
                 let better = match best {
                     None => true,
                     Some((u, e, _, _)) => uncovered < u || (uncovered == u && h < e),
@@ -502,13 +661,13 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
             }
         }
         let Some((_, _, axis, t)) = best else {
-            // Unreachable: a box of one state has a non-empty intersection (its own set).
-            nodes[node.index] = Node::Leaf(inter);
+            // Unreachable: a box of one state has no conflict (its own set).
+            nodes[node.index] = Node::Leaf(leaf(inter));
             continue;
         };
         let (low, high) = (nodes.len(), nodes.len() + 1);
-        nodes.push(Node::Leaf(all));
-        nodes.push(Node::Leaf(all));
+        nodes.push(Node::Leaf(leaf(None)));
+        nodes.push(Node::Leaf(leaf(None)));
         let le = if axis < n {
             ctl.lo[axis] + t as i64
         } else {
@@ -520,6 +679,7 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
             low: low as u32,
             high: high as u32,
         };
+        let present = std::rc::Rc::new(present);
         let mut hi = node.hi.clone();
         hi[axis] = t;
         let mut lo = node.lo.clone();
@@ -528,11 +688,13 @@ fn grow(ctl: &Controller, labels: usize, all: u64, label: impl Fn(usize) -> u64)
             index: high,
             lo,
             hi: node.hi,
+            labels: present.clone(),
         });
         stack.push(Pending {
             index: low,
             lo: node.lo,
             hi,
+            labels: present,
         });
     }
     Tree { nodes }
@@ -552,27 +714,16 @@ fn weighted_entropy(counts: impl Iterator<Item = u64> + Clone, size: u64) -> f64
     h * size as f64
 }
 
-/// Per label, the accepting states of the whole box (summed along one axis).
-fn accept_total(accept: &[u64], lo: usize, hi: usize, labels: usize) -> Vec<u64> {
-    let mut total = vec![0u64; labels];
-    for t in lo..=hi {
-        for (s, a) in total.iter_mut().zip(&accept[t * labels..(t + 1) * labels]) {
-            *s += a;
-        }
-    }
-    total
-}
-
-/// Bottom-up merging of sibling leaves whose sets meet, then renumbering of what the root
-/// still reaches ([`Tree::renumbered`]).
-fn prune(tree: &mut Tree) {
+/// Bottom-up merging of sibling leaves that `meet` makes one, then renumbering of what the
+/// root still reaches ([`Tree::renumbered`]).
+fn prune(tree: &mut Tree, meet: fn(u64, u64) -> Option<u64>) {
     for n in (0..tree.nodes.len()).rev() {
         if let Node::Split { low, high, .. } = tree.nodes[n] {
-            if let (Node::Leaf(a), Node::Leaf(b)) =
+            if let (&Node::Leaf(a), &Node::Leaf(b)) =
                 (&tree.nodes[low as usize], &tree.nodes[high as usize])
             {
-                if a & b != 0 {
-                    tree.nodes[n] = Node::Leaf(a & b);
+                if let Some(m) = meet(a, b) {
+                    tree.nodes[n] = Node::Leaf(m);
                 }
             }
         }
@@ -581,15 +732,28 @@ fn prune(tree: &mut Tree) {
 }
 
 impl Trees {
-    /// Total nodes of both trees.
+    /// Total nodes of the trees.
     pub fn nodes(&self) -> usize {
-        self.decision.nodes.len() + self.winning.nodes.len()
+        self.decision.nodes.len()
+            + self.winning.nodes.len()
+            + self.steps.as_ref().map_or(0, |t| t.nodes.len())
     }
 
     /// Whether the trees are exact for `ctl`, state by state: the winning tree classifies every
-    /// state as the controller does, and at every winning state the decision leaf is a
-    /// non-empty set of modes the controller allows there (one mode if determinized).
+    /// state as the controller does, at every winning state the decision leaf is a non-empty
+    /// set of modes the controller allows there (one mode if determinized), and with a target
+    /// the steps tree gives every winning state the controller's steps.
     pub fn check(&self, ctl: &Controller) -> Result<(), String> {
+        match (&self.steps, &ctl.steps) {
+            (Some(_), Some(_)) | (None, None) => {}
+            (t, _) => {
+                return Err(format!(
+                    "the controller is {} and the trees {} steps",
+                    ctl.problem.name(),
+                    if t.is_some() { "have" } else { "have no" }
+                ));
+            }
+        }
         let mut c = vec![0i64; axes(ctl)];
         for s in 0..ctl.states() {
             coordinates(ctl, s, &mut c);
@@ -612,6 +776,15 @@ impl Trees {
                 if self.leaves == Leaves::One && set.count_ones() != 1 {
                     return Err(format!("a determinized leaf holds {set:#b} at state {s}"));
                 }
+                if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
+                    let k = tree.eval(&c);
+                    if k != st[s] as u64 {
+                        return Err(format!(
+                            "state {s} at {c:?} has {} steps; the steps tree gives {k}",
+                            st[s]
+                        ));
+                    }
+                }
             }
         }
         Ok(())
@@ -625,12 +798,33 @@ impl Trees {
     /// decision tree is a box of states, painted with its set row by row, then each losing
     /// leaf of the winning tree is painted empty. The cost is the trees' nodes plus the rows of
     /// their boxes plus the table's bytes, whatever the depth.
+    ///
+    /// With a steps tree the steps are painted the same way ([`UNREACHABLE`] where the winning
+    /// tree says losing), and `ctl`'s problem is kept; without one the controller has no steps.
     pub fn controller(&self, mut ctl: Controller) -> Controller {
         let mut allowed =
             crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
-        paint(&ctl, &self.decision, &mut allowed, Some);
-        paint(&ctl, &self.winning, &mut allowed, |w| {
-            (w != 0b10).then_some(0)
+        paint(&ctl, &self.decision, Some, &mut |a, b, set| {
+            allowed.fill(a, b, set)
+        });
+        paint(
+            &ctl,
+            &self.winning,
+            |w| (w != 0b10).then_some(0),
+            &mut |a, b, set| allowed.fill(a, b, set),
+        );
+        ctl.steps = self.steps.as_ref().map(|tree| {
+            let mut st = vec![UNREACHABLE; ctl.states()];
+            paint(&ctl, tree, Some, &mut |a, b, k| {
+                st[a..b].fill(u32::try_from(k).unwrap_or(UNREACHABLE))
+            });
+            paint(
+                &ctl,
+                &self.winning,
+                |w| (w != 0b10).then_some(0),
+                &mut |a, b, _| st[a..b].fill(UNREACHABLE),
+            );
+            st
         });
         ctl.allowed = allowed;
         ctl
@@ -641,6 +835,7 @@ impl Trees {
         let mut c = vec![0i64; axes(&ctl)];
         let mut allowed =
             crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
+        let mut steps = self.steps.as_ref().map(|_| vec![UNREACHABLE; ctl.states()]);
         for s in 0..ctl.states() {
             coordinates(&ctl, s, &mut c);
             if self.winning.eval(&c) == 0b10 {
@@ -648,9 +843,13 @@ impl Trees {
                 for p in (0..ctl.modes()).filter(|&p| set >> p & 1 != 0) {
                     allowed.insert(s, p);
                 }
+                if let (Some(st), Some(tree)) = (&mut steps, &self.steps) {
+                    st[s] = u32::try_from(tree.eval(&c)).unwrap_or(UNREACHABLE);
+                }
             }
         }
         ctl.allowed = allowed;
+        ctl.steps = steps;
         ctl
     }
 }
@@ -703,7 +902,8 @@ mod paint_tests {
     }
 
     /// Painting gives the controller that a walk per state gives, on random trees over 1-D to
-    /// 3-D lattices with and without a dwell time, for 1, 3 and 4 modes.
+    /// 3-D lattices with and without a dwell time, for 1, 3 and 4 modes, with and without a
+    /// steps tree.
     #[test]
     fn painting_equals_walking() {
         let mut x = 0x2545_f491_4f6c_dd1du64;
@@ -750,10 +950,34 @@ mod paint_tests {
                 &|r| [0b01, 0b10][(r % 2) as usize],
                 &mut winning,
             );
+            // Every other case with a target: a steps tree of small values and don't-cares.
+            let steps = (case % 4 >= 2).then(|| {
+                let mut nodes = Vec::new();
+                random_tree(
+                    &mut x,
+                    6,
+                    &lo,
+                    &hi,
+                    &|r| {
+                        if r % 5 == 0 {
+                            UNREACHABLE as u64
+                        } else {
+                            r % 7
+                        }
+                    },
+                    &mut nodes,
+                );
+                Tree { nodes }
+            });
+            let mut ctl = ctl;
+            if steps.is_some() {
+                ctl.problem = Problem::ReachAvoid;
+            }
             let trees = Trees {
                 leaves: Leaves::Sets,
                 decision: Tree { nodes: decision },
                 winning: Tree { nodes: winning },
+                steps,
             };
             trees.decision.well_formed(axes).unwrap();
             trees.winning.well_formed(axes).unwrap();

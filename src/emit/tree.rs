@@ -1,13 +1,13 @@
 //! Decision-tree artifacts (`crate::closed_loop::tree`): `ctrl.tree.json` (what `swc info`, `verify`,
 //! `simulate` and `plot` read back) and `ctrl.tree.dot`. docs/formats.md describes the JSON.
 //!
-//! The JSON holds the controller's header (the lattice, the modes, the semantics) and both
-//! trees as flat node lists, root first, children after their parent; `nodes` at the top level
-//! is the total of both. A loader trusts nothing: every field is checked, the node lists must
+//! The JSON holds the controller's header (the lattice, the modes, the semantics, the problem)
+//! and its trees (decision, winning, and steps with a target) as flat node lists, root first,
+//! children after their parent; `nodes` at the top level is their total. A loader trusts nothing: every field is checked, the node lists must
 //! form trees over the declared axes and modes, and the lattice must fit in memory before the
 //! controller it defines is built.
 
-use crate::closed_loop::controller::{Controller, Problem};
+use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 use crate::closed_loop::tree::{Leaves, Node, Tree, Trees};
 use crate::vocab::Semantics;
 use serde_json::{Value, json};
@@ -92,7 +92,9 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
         })
     };
     let winning = |set: u64| json!({ "winning": set == 0b10 });
-    let v = json!({
+    // A steps leaf: the steps, or null for a don't-care (losing states only).
+    let steps = |k: u64| json!({ "steps": (k != UNREACHABLE as u64).then_some(k) });
+    let mut v = json!({
         "format": FORMAT,
         "version": VERSION,
         "system": ctl.system,
@@ -114,17 +116,22 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
         "decision": tree_json(&trees.decision),
         "winning": tree_json(&trees.winning),
     });
+    if let Some(t) = &trees.steps {
+        v["steps"] = tree_json(t);
+    }
     let skeleton = serde_json::to_string_pretty(&v)?;
-    // `decision` sorts before `winning`: the first empty array is the decision tree's.
+    // The keys sort `decision`, `steps`, `winning`: the empty arrays are the trees' in that order.
     let axes = axis_names(ctl);
     let mut rest = skeleton.as_str();
-    for (tree, leaf) in [
-        (&trees.decision, &modes as &dyn Fn(u64) -> Value),
-        (&trees.winning, &winning),
-    ] {
+    let mut order = vec![(&trees.decision, &modes as &dyn Fn(u64) -> Value)];
+    if let Some(t) = &trees.steps {
+        order.push((t, &steps));
+    }
+    order.push((&trees.winning, &winning));
+    for (tree, leaf) in order {
         let at = rest
             .find(EMPTY_TREE)
-            .expect("the skeleton holds both trees");
+            .expect("the skeleton holds every tree");
         w.write_all(&rest.as_bytes()[..at])?;
         w.write_all(b"\"tree\": [")?;
         // The array stands at depth 2 (4 spaces); its elements at depth 3.
@@ -144,16 +151,20 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
     writeln!(w)
 }
 
-/// The DOT of both trees: the decision tree (leaves: the modes) and the winning tree (leaves:
-/// winning or losing), as two clusters.
+/// The DOT of the trees: the decision tree (leaves: the modes), the winning tree (leaves:
+/// winning or losing) and with a target the steps tree (leaves: the steps), as clusters.
 pub fn dot(ctl: &Controller, trees: &Trees) -> String {
     use std::fmt::Write as _;
     let axes = axis_names(ctl);
     let mut o = String::from("digraph tree {\n  node [fontname=\"Helvetica\"];\n");
-    for (prefix, title, tree) in [
+    let mut clusters = vec![
         ("d", "decision tree", &trees.decision),
         ("w", "winning tree", &trees.winning),
-    ] {
+    ];
+    if let Some(t) = &trees.steps {
+        clusters.push(("s", "steps tree", t));
+    }
+    for (prefix, title, tree) in clusters {
         let _ = writeln!(
             o,
             "  subgraph cluster_{prefix} {{\n    label=\"{title} ({} nodes)\";",
@@ -194,6 +205,12 @@ pub fn dot(ctl: &Controller, trees: &Trees) -> String {
                             .map(|p| ctl.mode_names[p].as_str())
                             .collect::<Vec<_>>()
                             .join(", ")
+                    } else if prefix == "s" {
+                        if set == UNREACHABLE as u64 {
+                            "any (losing)".into()
+                        } else {
+                            format!("{set} steps")
+                        }
                     } else if set == 0b10 {
                         "winning".into()
                     } else {
@@ -335,9 +352,13 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         "choice" => Semantics::Choice,
         s => return Err(format!("unknown semantics `{s}`")),
     };
-    if string("problem")? != Problem::Safety.name() {
-        return Err("`problem` is not \"safety\": trees hold safety controllers".into());
-    }
+    let problem = string("problem")?;
+    let problem = Problem::from_name(&problem).ok_or_else(|| {
+        format!(
+            "unknown problem `{problem}` (one of {})",
+            Problem::ALL.map(Problem::name).join(", ")
+        )
+    })?;
     let leaves = match string("leaves")?.as_str() {
         "one" => Leaves::One,
         "sets" => Leaves::Sets,
@@ -371,7 +392,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         shape,
         dwell_steps: dwell,
         semantics,
-        problem: Problem::Safety,
+        problem,
         allowed: Default::default(),
         steps: None,
     };
@@ -394,10 +415,31 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
             0b01
         })
     })?;
+    let steps = match (problem, v.get("steps")) {
+        (Problem::Safety, None) => None,
+        (Problem::Safety, Some(_)) => return Err("a safety controller has no `steps` tree".into()),
+        (_, None) => {
+            return Err(format!(
+                "no `steps` tree: a {} controller needs the steps to {}",
+                problem.name(),
+                problem.goal()
+            ));
+        }
+        (_, Some(t)) => Some(read_tree(
+            t,
+            "steps",
+            axes,
+            &|leaf| match leaf.get("steps")? {
+                Value::Null => Some(UNREACHABLE as u64),
+                k => k.as_u64().filter(|&k| k < UNREACHABLE as u64),
+            },
+        )?),
+    };
     let trees = Trees {
         leaves,
         decision,
         winning,
+        steps,
     };
     if let Some(total) = field("nodes")?.as_u64() {
         if total != trees.nodes() as u64 {

@@ -47,6 +47,15 @@ pub fn info_text(
                 t.winning.depth(),
                 count(t.winning.leaves() as u128)
             );
+            if let Some(st) = &t.steps {
+                let _ = writeln!(
+                    o,
+                    "  steps tree       {} nodes, depth {}, {} leaves",
+                    count(st.nodes.len() as u128),
+                    st.depth(),
+                    count(st.leaves() as u128)
+                );
+            }
         }
     }
     let _ = writeln!(

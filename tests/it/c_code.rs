@@ -646,6 +646,49 @@ fn c_reach_stay_and_recurrence_controllers_decide_as_the_rust_closed_loop() {
     assert!(total >= 60_000, "{total} steps compared");
 }
 
+/// Issue 35: the C controller with trees for every objective with a target — its steps from the
+/// steps tree — decides as the Rust closed loop fed the controller the trees define, period by
+/// period: reach-avoid, reach-and-stay and recurrence, both semantics, with and without a dwell
+/// time, determinized and set-valued.
+#[test]
+fn c_tree_controllers_with_a_target_decide_as_the_rust_closed_loop() {
+    if !have_cc() {
+        eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
+        return;
+    }
+    use swc::closed_loop::tree::Leaves::{One, Sets};
+    use swc::syntax::ast::Semantics::{Adversarial, Choice};
+    let case = |name: &str| {
+        std::fs::read_to_string(format!(
+            "{}/tests/cases/ok/{name}.sw",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    };
+    let reach = case("reach_avoid_choice");
+    let reach_dwell = reach.replace("sampling 0.5", "sampling 0.5\ndwell 1");
+    let stay = case("reach_stay");
+    let recur = case("recurrence");
+    let patrol = spec("patrol.sw").replace(
+        "precision eta = 1/(100*sqrt(2))",
+        "precision eta = 1/(4*sqrt(2))",
+    );
+    assert!(reach_dwell != reach && patrol != spec("patrol.sw"));
+    let mut total = 0;
+    for (name, text, semantics, leaves, seed) in [
+        ("reach_tree_choice", &reach, Choice, One, 51),
+        ("reach_tree_adversarial", &reach, Adversarial, Sets, 52),
+        ("reach_tree_dwell", &reach_dwell, Choice, Sets, 53),
+        ("stay_tree", &stay, Adversarial, One, 54),
+        ("stay_tree_choice", &stay, Choice, Sets, 55),
+        ("recur_tree", &recur, Choice, One, 43),
+        ("patrol_tree", &patrol, Adversarial, Sets, 57),
+    ] {
+        total += compare_with(name, text, Some(semantics), Some(leaves), 10, 1000, seed);
+    }
+    assert!(total >= 20_000, "{total} steps compared");
+}
+
 /// The paper's full-size controllers (boost: 642 001 states; dwell: 7 696 008) through the same
 /// comparison, fewer runs. Slow (synthesis and compiling a megabyte-sized table).
 #[test]

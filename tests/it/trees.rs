@@ -1,6 +1,6 @@
-//! Decision-tree controllers (issue 13): every tree is exact on its controller, state by state,
-//! for every spec in `specs/` and `tests/cases/ok` under both semantics, checked here by an
-//! evaluation independent of `Trees::check`.
+//! Decision-tree controllers (issues 13 and 35): every tree is exact on its controller, state by
+//! state, for every spec in `specs/` and `tests/cases/ok` under both semantics — safety and
+//! every objective with a target — checked here by an evaluation independent of `Trees::check`.
 
 use crate::common;
 
@@ -82,6 +82,20 @@ fn exact(ctl: &Controller, trees: &Trees) -> Result<(), String> {
                 return Err(format!("state {s}: {set:#b} is not one mode"));
             }
         }
+        // With a target, the steps tree gives every winning state the table's steps.
+        match (&trees.steps, &ctl.steps) {
+            (None, None) => {}
+            (Some(t), Some(st)) => {
+                if winning && leaf(t, &c) != st[s] as u64 {
+                    return Err(format!(
+                        "state {s}: {} steps, the steps tree says {}",
+                        st[s],
+                        leaf(t, &c)
+                    ));
+                }
+            }
+            _ => return Err("a steps tree without steps, or steps without a tree".into()),
+        }
     }
     Ok(())
 }
@@ -89,6 +103,7 @@ fn exact(ctl: &Controller, trees: &Trees) -> Result<(), String> {
 #[test]
 fn every_tree_is_exact_on_its_controller() {
     let mut checked = 0;
+    let mut targets = 0;
     for (name, text) in specs() {
         for semantics in [Semantics::Adversarial, Semantics::Choice] {
             let Some(ctl) = controller(&text, semantics) else {
@@ -101,21 +116,33 @@ fn every_tree_is_exact_on_its_controller() {
                         exact(&ctl, &trees)
                             .unwrap_or_else(|e| panic!("{name} {semantics:?} {leaves:?}: {e}"));
                         eprintln!(
-                            "{name} {semantics:?} {leaves:?}: decision {} nodes (depth {}), winning {} nodes, {:.3} s",
+                            "{name} {semantics:?} {leaves:?}: decision {} nodes (depth {}), winning {} nodes, steps {} nodes, {:.3} s",
                             trees.decision.nodes.len(),
                             trees.decision.depth(),
                             trees.winning.nodes.len(),
+                            trees.steps.as_ref().map_or(0, |t| t.nodes.len()),
                             t0.elapsed().as_secs_f64()
                         );
                         checked += 1;
+                        targets += usize::from(ctl.problem != Problem::Safety);
+                        // The controller the trees define has the table's steps exactly, and
+                        // at every state a subset of its allowed modes.
+                        let back = trees.controller(ctl.clone());
+                        assert_eq!(back.steps, ctl.steps, "{name}");
+                        assert_eq!(back.winning_states(), ctl.winning_states(), "{name}");
+                        for s in 0..ctl.states() {
+                            for p in 0..ctl.modes() {
+                                assert!(!back.is_allowed(s, p) || ctl.is_allowed(s, p), "{name}");
+                            }
+                        }
                     }
-                    Err(tree::TreeError::Target(p)) => assert_ne!(p, Problem::Safety, "{name}"),
                     Err(e) => panic!("{name}: {e}"),
                 }
             }
         }
     }
-    assert!(checked >= 40, "only {checked} trees checked");
+    assert!(checked >= 60, "only {checked} trees checked");
+    assert!(targets >= 20, "only {targets} trees with a target checked");
 }
 
 /// A temporary directory for one test.
@@ -126,7 +153,12 @@ fn scratch(name: &str) -> std::path::PathBuf {
 #[test]
 fn tree_json_reads_back_to_the_same_trees_and_controller() {
     for semantics in [Semantics::Adversarial, Semantics::Choice] {
-        for spec in ["boost_coarse.sw", "dwell.sw"] {
+        for spec in [
+            "boost_coarse.sw",
+            "dwell.sw",
+            "tanks_reach.sw",
+            "boost_regulate.sw",
+        ] {
             let text = common::spec(spec).replace(
                 "precision eta = 1/(100*sqrt(2))",
                 "precision eta = 1/(10*sqrt(2))",
@@ -209,6 +241,102 @@ fn swc_writes_reads_and_verifies_tree_files() {
     std::fs::remove_dir_all(&d).ok();
 }
 
+/// Issue 35: trees for every objective. A reach-avoid and a reach-and-stay controller as tree
+/// files: written with a steps tree, read back by `info`, verified against the spec (the
+/// progress claims with the table's bound), and run by `simulate` to the target within the
+/// start's steps.
+#[test]
+fn trees_hold_controllers_with_a_target() {
+    let d = scratch("targets");
+    for (spec, from, bound) in [
+        ("specs/tanks_reach.sw", "1.7,1.7", "arrival within"),
+        ("specs/boost_regulate.sw", "1.31,5.76", "arrival within"),
+    ] {
+        let json = d.join("t.tree.json");
+        let bin = d.join("t.bin");
+        let (code, out, err) = common::swc(&[
+            "synth",
+            spec,
+            "-o",
+            json.to_str().unwrap(),
+            "-o",
+            bin.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{spec}: {out}{err}");
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        let total: u64 = ["decision", "winning", "steps"]
+            .iter()
+            .map(|t| v[t]["nodes"].as_u64().unwrap())
+            .sum();
+        assert_eq!(v["nodes"].as_u64(), Some(total), "{spec}");
+        let (code, out, err) = common::swc(&["info", json.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("steps tree"), "{out}");
+        // The same progress claim, with the same bound, for the table and the trees.
+        let claim = |path: &std::path::Path| {
+            let (code, out, err) = common::swc(&["verify", spec, path.to_str().unwrap()]);
+            assert_eq!(code, 0, "{spec}: {out}{err}");
+            out.lines()
+                .find(|l| l.contains(bound))
+                .unwrap_or_else(|| panic!("{spec}: no progress line in {out}"))
+                .to_string()
+        };
+        assert_eq!(claim(&json), claim(&bin), "{spec}");
+        let (code, out, err) = common::swc(&[
+            "simulate",
+            spec,
+            json.to_str().unwrap(),
+            "--from",
+            from,
+            "--steps",
+            "400",
+        ]);
+        assert_eq!(code, 0, "{spec}: {out}{err}");
+        assert!(
+            out.contains("target reached") || out.contains("target entered"),
+            "{spec}: {out}"
+        );
+        assert!(out.contains("every guarantee held"), "{spec}: {out}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// `verify` catches a steps tree that promises too little: one leaf's steps lowered to 0 makes
+/// states "at the goal" outside the target, or steps that no mode decreases.
+#[test]
+fn verify_catches_a_wrong_steps_tree() {
+    let d = scratch("wrong-steps");
+    let json = d.join("r.tree.json");
+    let (code, _, err) = common::swc(&[
+        "synth",
+        "specs/tanks_reach.sw",
+        "-o",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read(&json).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&text).unwrap();
+    let leaves: Vec<usize> = v["steps"]["tree"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n["steps"].as_u64().is_some_and(|k| k >= 2))
+        .map(|(i, _)| i)
+        .collect();
+    assert!(!leaves.is_empty());
+    for (i, k) in [(leaves[0], 0u64), (leaves[leaves.len() / 2], 1)] {
+        let mut w = v.clone();
+        w["steps"]["tree"][i]["steps"] = k.into();
+        std::fs::write(&json, serde_json::to_vec_pretty(&w).unwrap()).unwrap();
+        let (code, out, err) =
+            common::swc(&["verify", "specs/tanks_reach.sw", json.to_str().unwrap()]);
+        assert_eq!(code, 1, "leaf {i} at {k} steps accepted: {out}{err}");
+        assert!(err.contains("steps") || out.contains("steps"), "{out}{err}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
 /// `verify` checks the controller the trees define, trusting nothing: a winning tree that
 /// calls a losing region winning is caught.
 #[test]
@@ -280,7 +408,18 @@ fn malformed_tree_files_are_refused() {
             "positive number",
             Box::new(|v| v["spacing"] = (-1.0).into()),
         ),
-        ("safety", Box::new(|v| v["problem"] = "reach-avoid".into())),
+        (
+            "no `steps` tree",
+            Box::new(|v| v["problem"] = "reach-avoid".into()),
+        ),
+        (
+            "unknown problem",
+            Box::new(|v| v["problem"] = "reach".into()),
+        ),
+        (
+            "has no `steps` tree",
+            Box::new(|v| v["steps"] = v["winning"].clone()),
+        ),
     ];
     for (want, corrupt) in &cases {
         let mut v = good.clone();
@@ -308,27 +447,6 @@ fn malformed_tree_files_are_refused() {
     let (code, _, err) = common::swc(&["info", path.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("not a valid swc tree file"), "{err}");
-    std::fs::remove_dir_all(&d).ok();
-}
-
-/// A controller with a target needs its steps: a tree artifact is refused before synthesis.
-#[test]
-fn trees_of_target_controllers_are_refused_before_synthesis() {
-    let d = scratch("target");
-    let json = d.join("r.tree.json");
-    let (code, out, err) = common::swc(&[
-        "synth",
-        "specs/boost_regulate.sw",
-        "-o",
-        json.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 1, "{out}");
-    assert!(out.is_empty(), "{out}");
-    assert!(
-        err.contains("decision trees are built for safety controllers"),
-        "{err}"
-    );
-    assert!(!json.exists());
     std::fs::remove_dir_all(&d).ok();
 }
 

@@ -91,28 +91,17 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
             }
         }
     }
-    let wants_tree = outputs.iter().any(|(_, f)| {
-        use swc::emit::Format::*;
-        matches!(f, TreeJson | TreeDot | TreeC)
-    });
     let wants_map = outputs.iter().any(|(_, f)| {
         use swc::emit::Format::*;
         matches!(f, Png | Svg)
     });
-    if wants_map || wants_tree {
+    if wants_map {
         if let Ok(c) = driver::check(&src.text) {
-            if wants_map && c.system.dimension() < 2 {
+            if c.system.dimension() < 2 {
                 err_line!(
                     "error: a controller map needs 2 state variables; {} has {}",
                     c.system.name,
                     c.system.dimension()
-                );
-                return ExitCode::from(1);
-            }
-            if wants_tree && c.system.problem != swc::model::Problem::Safety {
-                err_line!(
-                    "error: {}",
-                    swc::closed_loop::tree::TreeError::Target(c.system.problem)
                 );
                 return ExitCode::from(1);
             }

@@ -236,6 +236,13 @@ impl<'a> Gen<'a> {
             );
             let _ = writeln!(w, "#define SWC_TREE_NODES {}", t.decision.nodes.len());
             let _ = writeln!(w, "#define SWC_WINNING_NODES {}", t.winning.nodes.len());
+            if let Some(st) = &t.steps {
+                let _ = writeln!(
+                    w,
+                    "/* Nodes of the steps tree (the steps to the goal of each winning symbolic state). */"
+                );
+                let _ = writeln!(w, "#define SWC_STEPS_NODES {}", st.nodes.len());
+            }
         }
         let _ = writeln!(
             w,
@@ -412,27 +419,41 @@ impl<'a> Gen<'a> {
                 },
                 ctl.problem.goal()
             );
-            let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
-            for chunk in st.chunks(16) {
-                let line = chunk
-                    .iter()
-                    .map(|&k| {
-                        if k == UNREACHABLE {
-                            losing.to_string()
-                        } else {
-                            k.to_string()
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .join(",");
-                let _ = writeln!(w, "    {line},");
-            }
-            let _ = writeln!(w, "}};\n");
-            w.push_str(match ctl.problem {
+            let progress = match ctl.problem {
                 Problem::ReachStay => SOURCE_PROGRESS_STAY,
                 Problem::Recurrence => SOURCE_PROGRESS_RECUR,
                 _ => SOURCE_PROGRESS_REACH,
-            });
+            };
+            if self.trees.is_some() {
+                // The steps tree answers, through a function defined after the trees' walk.
+                let _ = writeln!(
+                    w,
+                    "/* The steps tree gives them: swc_steps_at(s), defined after the walk of the trees. */\nstatic {ty} swc_steps_at(uint64_t s);\n"
+                );
+                let mut text = progress.to_string();
+                for x in ["t", "from", "s"] {
+                    text = text.replace(&format!("swc_steps[{x}]"), &format!("swc_steps_at({x})"));
+                }
+                w.push_str(&text);
+            } else {
+                let _ = writeln!(w, "static const {ty} swc_steps[SWC_STATES] = {{");
+                for chunk in st.chunks(16) {
+                    let line = chunk
+                        .iter()
+                        .map(|&k| {
+                            if k == UNREACHABLE {
+                                losing.to_string()
+                            } else {
+                                k.to_string()
+                            }
+                        })
+                        .collect::<Vec<_>>()
+                        .join(",");
+                    let _ = writeln!(w, "    {line},");
+                }
+                let _ = writeln!(w, "}};\n");
+                w.push_str(progress);
+            }
         } else {
             w.push_str(SOURCE_PROGRESS_SAFETY);
         }
@@ -442,6 +463,14 @@ impl<'a> Gen<'a> {
         } else {
             ALLOWED_TABLE
         });
+        if let (Some(Trees { steps: Some(_), .. }), Some((ty, losing))) =
+            (self.trees, self.steps_type)
+        {
+            let _ = writeln!(
+                w,
+                "/* The steps to the goal of symbolic state s: the steps tree's leaf at a winning state,\n   {losing} at a losing one. */\nstatic {ty} swc_steps_at(uint64_t s)\n{{\n    int64_t c[SWC_AXES];\n    if (!swc_winning(s)) {{\n        return {losing};\n    }}\n    swc_coordinates(s, c);\n    return ({ty})swc_tree_leaf(swc_steps_tree, SWC_STEPS_NODES, c);\n}}\n"
+            );
+        }
         if c.modes.iter().any(|m| m.affine().is_none()) {
             // The flow of a nonlinear mode is its Taylor integrator.
             w.push_str(&SOURCE_COMMON.replace(FLOW_ENTRY, FLOW_ENTRY_TAYLOR));

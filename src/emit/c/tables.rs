@@ -45,8 +45,9 @@ impl Gen<'_> {
         let _ = writeln!(w, "}};\n");
     }
 
-    /// The two trees as node arrays: a node tests `c[axis] <= value` (children `low`, `high`),
-    /// or is a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning).
+    /// The trees as node arrays: a node tests `c[axis] <= value` (children `low`, `high`), or is
+    /// a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning) or,
+    /// in the steps tree, the steps.
     pub(super) fn tree_tables(&self, w: &mut String, t: &Trees) {
         let axes = crate::closed_loop::tree::axes(self.ctl);
         let _ = writeln!(
@@ -62,7 +63,28 @@ impl Gen<'_> {
         // Breadth-first numbering: a split's children are `low` and `low + 1`. The values are
         // 32-bit where every threshold and leaf set fits.
         let (decision, winning) = (t.decision.renumbered(), t.winning.renumbered());
-        let narrow = [&decision, &winning].iter().all(|tree| {
+        // A steps tree's don't-care leaves (losing states only) hold the steps type's value for
+        // a losing state, as the table does.
+        let losing = self.steps_type.map_or(0, |(_, l)| l);
+        let steps = t.steps.as_ref().map(|st| {
+            let mut st = st.renumbered();
+            for n in &mut st.nodes {
+                if let crate::closed_loop::tree::Node::Leaf(k) = n {
+                    if *k == crate::closed_loop::controller::UNREACHABLE as u64 {
+                        *k = losing;
+                    }
+                }
+            }
+            st
+        });
+        let mut trees = vec![
+            ("swc_decision", &decision, "SWC_TREE_NODES"),
+            ("swc_winning_tree", &winning, "SWC_WINNING_NODES"),
+        ];
+        if let Some(st) = &steps {
+            trees.push(("swc_steps_tree", st, "SWC_STEPS_NODES"));
+        }
+        let narrow = trees.iter().all(|(_, tree, _)| {
             tree.nodes.iter().all(|n| match *n {
                 crate::closed_loop::tree::Node::Split { le, .. } => i32::try_from(le).is_ok(),
                 crate::closed_loop::tree::Node::Leaf(set) => set <= i32::MAX as u64,
@@ -73,10 +95,7 @@ impl Gen<'_> {
             w,
             "struct swc_node {{\n    {value} value;  /* the threshold (c[axis] <= value: child low, else low + 1), or the leaf's set */\n    uint32_t low;   /* the first child */\n    int16_t axis;   /* -1: a leaf */\n}};\n"
         );
-        for (name, tree, count) in [
-            ("swc_decision", &decision, "SWC_TREE_NODES"),
-            ("swc_winning_tree", &winning, "SWC_WINNING_NODES"),
-        ] {
+        for (name, tree, count) in trees {
             let _ = writeln!(w, "static const struct swc_node {name}[{count}] = {{");
             for node in &tree.nodes {
                 let _ = match *node {
