@@ -40,7 +40,12 @@
 //! **Determinization** (`Leaves::One`): each leaf keeps the mode of smallest index in its set —
 //! the same rule the table's lazy policy uses when the current mode is not allowed. With
 //! `Leaves::Sets` the leaves keep their sets, and the lazy policy keeps the current mode
-//! wherever the leaf allows it.
+//! wherever the leaf allows it. Both chatter: the mode changes at leaf borders where the current
+//! one was still allowed. `Leaves::Keep` asks the tree with the current mode too (the state's
+//! own with a dwell time, an axis of its own without) and grows it from the labels {c} where the
+//! current mode c is allowed and the allowed set where it is not, so that the leaf holds c
+//! exactly where the table allows it and the closed loop switches exactly where the table's
+//! does (docs/theory.md, "Trees that keep the current mode").
 
 use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 
@@ -51,6 +56,23 @@ pub enum Leaves {
     One,
     /// Every mode the pruned tree allows there.
     Sets,
+    /// Sets that keep the current mode exactly where the table allows it: at a state where the
+    /// current mode c is allowed the leaf is {c}-compatible (holds c), where it is not the leaf
+    /// holds only modes allowed there, never c. The tree tests the current mode (the state's
+    /// own with a dwell time, an axis of its own without), so the lazy closed loop switches
+    /// exactly where the table's does.
+    Keep,
+}
+
+impl Leaves {
+    /// The name in tree files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Leaves::One => "one",
+            Leaves::Sets => "sets",
+            Leaves::Keep => "keep",
+        }
+    }
 }
 
 /// A node of a tree; the root is node 0 and a split's children have larger indices than it.
@@ -232,26 +254,71 @@ pub fn axes(ctl: &Controller) -> usize {
     ctl.dimension() + if ctl.dwell_steps.is_some() { 2 } else { 0 }
 }
 
+/// The coordinates the decision tree tests: a symbolic state's ([`axes`]), and with
+/// `Leaves::Keep` and no dwell time also the current mode (the mode applied in the period
+/// before), axis `mode`. With a dwell time the state's mode is the current one already.
+pub fn decision_axes(ctl: &Controller, leaves: Leaves) -> usize {
+    axes(ctl) + usize::from(keeps_mode_axis(ctl, leaves))
+}
+
+/// Whether the decision tree has an axis of its own for the current mode.
+fn keeps_mode_axis(ctl: &Controller, leaves: Leaves) -> bool {
+    leaves == Leaves::Keep && ctl.dwell_steps.is_none()
+}
+
+/// The index space of what a tree labels: per axis the first coordinate, the number of values
+/// and the stride of the index. The symbolic states (lattice axes, first fastest; with a dwell
+/// time the plane (p, i), index `(p·N + i)·P + q`), or for a `Keep` decision tree without
+/// dwell the pairs (q, current mode c) at index `c·P + q`.
+struct Space {
+    first: Vec<i64>,
+    len: Vec<usize>,
+    stride: Vec<usize>,
+}
+
+impl Space {
+    fn of(ctl: &Controller, mode_axis: bool) -> Space {
+        let n = ctl.dimension();
+        let mut first = ctl.lo.clone();
+        let mut len: Vec<usize> = ctl.shape.iter().map(|&s| s as usize).collect();
+        let mut stride = Vec::with_capacity(n + 2);
+        let mut acc = 1usize;
+        for l in &len {
+            stride.push(acc);
+            acc = acc.saturating_mul(*l);
+        }
+        if let Some(d) = ctl.dwell_steps {
+            first.extend([0, 0]);
+            len.extend([ctl.modes(), d as usize]);
+            stride.extend([acc.saturating_mul(d as usize), acc]);
+        } else if mode_axis {
+            first.push(0);
+            len.push(ctl.modes());
+            stride.push(acc);
+        }
+        Space { first, len, stride }
+    }
+
+    fn axes(&self) -> usize {
+        self.len.len()
+    }
+}
+
 /// Paints every leaf of `tree` whose `paint(label)` is a value: `fill(from, to, value)` gives
-/// the states `from..to` of each row of the leaf's box that value. Leaves are reached by an
-/// explicit stack with each node's box (the tree is well-formed: every node has one parent, so
-/// each is visited once); an empty box is not descended.
+/// the indices `from..to` of each row of the leaf's box (in `space`) that value. Leaves are
+/// reached by an explicit stack with each node's box (the tree is well-formed: every node has
+/// one parent, so each is visited once); an empty box is not descended.
 fn paint(
-    ctl: &Controller,
+    space: &Space,
     tree: &Tree,
     paint: impl Fn(u64) -> Option<u64>,
     fill: &mut dyn FnMut(usize, usize, u64),
 ) {
-    let n = ctl.dimension();
-    let axes = axes(ctl);
-    let mut lo: Vec<i64> = ctl.lo.clone();
-    let mut hi: Vec<i64> = (0..n)
-        .map(|j| ctl.lo[j] + ctl.shape[j] as i64 - 1)
+    let axes = space.axes();
+    let lo: Vec<i64> = space.first.clone();
+    let hi: Vec<i64> = (0..axes)
+        .map(|j| space.first[j] + space.len[j] as i64 - 1)
         .collect();
-    if let Some(d) = ctl.dwell_steps {
-        lo.extend([0, 0]);
-        hi.extend([ctl.modes() as i64 - 1, d as i64 - 1]);
-    }
     let mut stack = vec![(0usize, lo, hi)];
     while let Some((node, lo, hi)) = stack.pop() {
         if (0..axes).any(|a| lo[a] > hi[a]) {
@@ -260,7 +327,7 @@ fn paint(
         match tree.nodes[node] {
             Node::Leaf(label) => {
                 if let Some(value) = paint(label) {
-                    paint_box(ctl, &lo, &hi, value, fill);
+                    paint_box(space, &lo, &hi, value, fill);
                 }
             }
             Node::Split {
@@ -279,40 +346,23 @@ fn paint(
     }
 }
 
-/// Gives every state of the box [lo, hi] (coordinates as [`coordinates`] numbers them, within
-/// the lattice) the value `value`: one fill per row along the first axis.
+/// Gives every index of the box [lo, hi] (within `space`) the value `value`: one fill per row
+/// along the first axis, the other axes in odometer order.
 fn paint_box(
-    ctl: &Controller,
+    space: &Space,
     lo: &[i64],
     hi: &[i64],
     value: u64,
     fill: &mut dyn FnMut(usize, usize, u64),
 ) {
-    let n = ctl.dimension();
-    let points = ctl.points();
-    let planes: Vec<usize> = match ctl.dwell_steps {
-        None => vec![0],
-        Some(d) => (lo[n]..=hi[n])
-            .flat_map(|p| {
-                (lo[n + 1]..=hi[n + 1]).map(move |i| (p as usize) * d as usize + i as usize)
-            })
-            .collect(),
-    };
-    let rel = |j: usize, k: i64| (k - ctl.lo[j]) as usize;
-    let mut k: Vec<i64> = lo[..n].to_vec();
+    let axes = space.axes();
+    let rel = |j: usize, k: i64| (k - space.first[j]) as usize;
+    let mut k: Vec<i64> = lo.to_vec();
     loop {
-        // The row k[1..] of axis 0 from lo[0] to hi[0].
-        let (mut base, mut stride) = (0usize, ctl.shape[0] as usize);
-        for j in 1..n {
-            base += rel(j, k[j]) * stride;
-            stride *= ctl.shape[j] as usize;
-        }
-        for &plane in &planes {
-            let start = plane * points + base;
-            fill(start + rel(0, lo[0]), start + rel(0, hi[0]) + 1, value);
-        }
+        let base: usize = (1..axes).map(|j| rel(j, k[j]) * space.stride[j]).sum();
+        fill(base + rel(0, lo[0]), base + rel(0, hi[0]) + 1, value);
         let mut j = 1;
-        while j < n {
+        while j < axes {
             if k[j] < hi[j] {
                 k[j] += 1;
                 break;
@@ -320,7 +370,7 @@ fn paint_box(
             k[j] = lo[j];
             j += 1;
         }
-        if j >= n {
+        if j >= axes {
             return;
         }
     }
@@ -360,7 +410,7 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
             let mut values: Vec<u32> = st.iter().copied().filter(|&k| k != UNREACHABLE).collect();
             values.sort_unstable();
             values.dedup();
-            let bytes = histogram_bytes(ctl, values.len());
+            let bytes = histogram_bytes(&Space::of(ctl, false), values.len());
             if bytes > HISTOGRAM_LIMIT {
                 return Err(TreeError::TooManySteps {
                     values: values.len(),
@@ -378,11 +428,31 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
         }
         _ => None,
     };
-    // Labels: none where any will do (a losing state, for the decision tree).
+    // Labels: none where any will do (a losing state, for the decision tree). With `Keep`, at
+    // (state, current mode c): {c} where c is allowed, else the allowed set (which lacks c).
+    let states = Space::of(ctl, false);
+    let decision_space = Space::of(ctl, keeps_mode_axis(ctl, leaves));
+    let points = ctl.points();
+    let current = |x: usize| match ctl.dwell_steps {
+        Some(d) => x / points / d as usize,
+        None => x / points,
+    };
     let mut decision = grow(
-        ctl,
+        &decision_space,
         ctl.modes(),
-        |s| Some(ctl.allowed.word(s)).filter(|&w| w != 0),
+        |x| {
+            let s = if keeps_mode_axis(ctl, leaves) {
+                x % points
+            } else {
+                x
+            };
+            let w = ctl.allowed.word(s);
+            match leaves {
+                _ if w == 0 => None,
+                Leaves::Keep if w >> current(x) & 1 == 1 => Some(1u64 << current(x)),
+                _ => Some(w),
+            }
+        },
         |set| set.unwrap_or(all),
     );
     prune(&mut decision, meet_sets);
@@ -394,7 +464,7 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
         }
     }
     let mut winning = grow(
-        ctl,
+        &states,
         2,
         |s| Some(if ctl.is_winning(s) { 0b10u64 } else { 0b01 }),
         |set| set.unwrap_or(0b11),
@@ -402,7 +472,7 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
     prune(&mut winning, meet_sets);
     let steps = steps.map(|(values, ids)| {
         let mut tree = grow(
-            ctl,
+            &states,
             values.len(),
             |s| (ids[s] != u32::MAX).then_some(One(ids[s])),
             |id| id.map_or(UNREACHABLE as u64, |One(i)| values[i as usize] as u64),
@@ -423,15 +493,8 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
 
 /// The bytes of [`grow`]'s histograms for `labels` labels: one count per coordinate of every
 /// axis, and one per coordinate and label.
-fn histogram_bytes(ctl: &Controller, labels: usize) -> u128 {
-    let n = ctl.dimension();
-    let coordinates: u128 = (0..axes(ctl))
-        .map(|j| match j {
-            _ if j < n => ctl.shape[j] as u128,
-            _ if j == n => ctl.modes() as u128,
-            _ => ctl.dwell_steps.unwrap_or(1) as u128,
-        })
-        .sum();
+fn histogram_bytes(space: &Space, labels: usize) -> u128 {
+    let coordinates: u128 = space.len.iter().map(|&l| l as u128).sum();
     coordinates * (labels as u128 + 1) * 8
 }
 
@@ -501,34 +564,16 @@ struct Pending {
 /// acceptable at s, `None` where any will do; `leaf(set)` is the leaf that stands for the
 /// meet of a box's labelled states (`None` if it has none).
 fn grow<L: LabelSet>(
-    ctl: &Controller,
+    space: &Space,
     labels: usize,
     label: impl Fn(usize) -> Option<L>,
     leaf: impl Fn(Option<L>) -> u64,
 ) -> Tree {
-    let axes = axes(ctl);
-    let n = ctl.dimension();
-    let len: Vec<usize> = (0..axes)
-        .map(|j| match j {
-            _ if j < n => ctl.shape[j] as usize,
-            _ if j == n => ctl.modes(),
-            _ => ctl.dwell_steps.unwrap_or(1) as usize,
-        })
-        .collect();
+    let axes = space.axes();
+    let (len, stride) = (&space.len, &space.stride);
     let mut nodes = vec![Node::Leaf(leaf(None))];
-    if n == 0 || len.contains(&0) {
+    if axes == 0 || len.contains(&0) {
         return Tree { nodes };
-    }
-    // State index = Σ_j c_j·stride_j (lattice axes first axis fastest, then the plane (p, i)).
-    let mut stride = vec![0usize; axes];
-    let mut acc = 1usize;
-    for j in 0..n {
-        stride[j] = acc;
-        acc *= len[j];
-    }
-    if ctl.dwell_steps.is_some() {
-        stride[n + 1] = acc;
-        stride[n] = acc * len[n + 1];
     }
     let mut stack = vec![Pending {
         index: 0,
@@ -668,11 +713,7 @@ fn grow<L: LabelSet>(
         let (low, high) = (nodes.len(), nodes.len() + 1);
         nodes.push(Node::Leaf(leaf(None)));
         nodes.push(Node::Leaf(leaf(None)));
-        let le = if axis < n {
-            ctl.lo[axis] + t as i64
-        } else {
-            t as i64
-        };
+        let le = space.first[axis] + t as i64;
         nodes[node.index] = Node::Split {
             axis,
             le,
@@ -754,7 +795,9 @@ impl Trees {
                 ));
             }
         }
-        let mut c = vec![0i64; axes(ctl)];
+        let mode_axis = keeps_mode_axis(ctl, self.leaves);
+        let n = ctl.dimension();
+        let mut c = vec![0i64; decision_axes(ctl, self.leaves)];
         for s in 0..ctl.states() {
             coordinates(ctl, s, &mut c);
             let w = self.winning.eval(&c);
@@ -766,15 +809,32 @@ impl Trees {
                 ));
             }
             if winning {
-                let set = self.decision.eval(&c);
                 let allowed = ctl.allowed.word(s);
-                if set == 0 || set & !allowed != 0 {
-                    return Err(format!(
-                        "state {s} at {c:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}"
-                    ));
-                }
-                if self.leaves == Leaves::One && set.count_ones() != 1 {
-                    return Err(format!("a determinized leaf holds {set:#b} at state {s}"));
+                // The current modes the decision tree is asked with: its own axis (Keep
+                // without dwell), or the state's mode (with dwell), or none.
+                for current in 0..if mode_axis { ctl.modes() } else { 1 } {
+                    if mode_axis {
+                        c[n] = current as i64;
+                    }
+                    let set = self.decision.eval(&c);
+                    if set == 0 || set & !allowed != 0 {
+                        return Err(format!(
+                            "state {s} at {c:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}"
+                        ));
+                    }
+                    if self.leaves == Leaves::One && set.count_ones() != 1 {
+                        return Err(format!("a determinized leaf holds {set:#b} at state {s}"));
+                    }
+                    let kept = if mode_axis {
+                        current
+                    } else {
+                        c[n.min(c.len() - 1)] as usize
+                    };
+                    if self.leaves == Leaves::Keep && (set ^ allowed) >> kept & 1 == 1 {
+                        return Err(format!(
+                            "state {s} at {c:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does"
+                        ));
+                    }
                 }
                 if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
                     let k = tree.eval(&c);
@@ -801,25 +861,46 @@ impl Trees {
     ///
     /// With a steps tree the steps are painted the same way ([`UNREACHABLE`] where the winning
     /// tree says losing), and `ctl`'s problem is kept; without one the controller has no steps.
+    ///
+    /// A `Keep` decision tree without dwell labels (state, current mode c): the controller
+    /// allows c at a state where the leaf there holds c — the modes the closed loop may keep.
     pub fn controller(&self, mut ctl: Controller) -> Controller {
         let mut allowed =
             crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
-        paint(&ctl, &self.decision, Some, &mut |a, b, set| {
-            allowed.fill(a, b, set)
-        });
+        let states = Space::of(&ctl, false);
+        if keeps_mode_axis(&ctl, self.leaves) {
+            let points = ctl.points();
+            paint(
+                &Space::of(&ctl, true),
+                &self.decision,
+                Some,
+                &mut |a, b, set| {
+                    let current = a / points;
+                    if set >> current & 1 == 1 {
+                        for q in a % points..a % points + (b - a) {
+                            allowed.insert(q, current);
+                        }
+                    }
+                },
+            );
+        } else {
+            paint(&states, &self.decision, Some, &mut |a, b, set| {
+                allowed.fill(a, b, set)
+            });
+        }
         paint(
-            &ctl,
+            &states,
             &self.winning,
             |w| (w != 0b10).then_some(0),
             &mut |a, b, set| allowed.fill(a, b, set),
         );
         ctl.steps = self.steps.as_ref().map(|tree| {
             let mut st = vec![UNREACHABLE; ctl.states()];
-            paint(&ctl, tree, Some, &mut |a, b, k| {
+            paint(&states, tree, Some, &mut |a, b, k| {
                 st[a..b].fill(u32::try_from(k).unwrap_or(UNREACHABLE))
             });
             paint(
-                &ctl,
+                &states,
                 &self.winning,
                 |w| (w != 0b10).then_some(0),
                 &mut |a, b, _| st[a..b].fill(UNREACHABLE),
@@ -832,16 +913,25 @@ impl Trees {
 
     /// [`Trees::controller`] by a walk of both trees per state: the definition, for tests.
     pub fn controller_by_walks(&self, mut ctl: Controller) -> Controller {
-        let mut c = vec![0i64; axes(&ctl)];
+        let mode_axis = keeps_mode_axis(&ctl, self.leaves);
+        let n = ctl.dimension();
+        let mut c = vec![0i64; decision_axes(&ctl, self.leaves)];
         let mut allowed =
             crate::closed_loop::controller::ModeSets::empty(ctl.modes(), ctl.states());
         let mut steps = self.steps.as_ref().map(|_| vec![UNREACHABLE; ctl.states()]);
         for s in 0..ctl.states() {
             coordinates(&ctl, s, &mut c);
             if self.winning.eval(&c) == 0b10 {
-                let set = self.decision.eval(&c);
-                for p in (0..ctl.modes()).filter(|&p| set >> p & 1 != 0) {
-                    allowed.insert(s, p);
+                for p in 0..ctl.modes() {
+                    let set = if mode_axis {
+                        c[n] = p as i64;
+                        self.decision.eval(&c)
+                    } else {
+                        self.decision.eval(&c)
+                    };
+                    if set >> p & 1 != 0 {
+                        allowed.insert(s, p);
+                    }
                 }
                 if let (Some(st), Some(tree)) = (&mut steps, &self.steps) {
                     st[s] = u32::try_from(tree.eval(&c)).unwrap_or(UNREACHABLE);

@@ -26,13 +26,16 @@ pub const LIMIT: u64 = 1 << 30;
 /// the memory budget.
 pub const PARSED_PER_BYTE: u128 = 32;
 
-/// The names of the coordinates a tree tests: the state variables, then `mode` and `counter`
-/// with a dwell time.
-pub fn axis_names(ctl: &Controller) -> Vec<String> {
+/// The names of the coordinates the trees test: the state variables, then `mode` and
+/// `counter` with a dwell time, or `mode` (the current mode, tested by a `keep` decision tree
+/// only) without one.
+pub fn axis_names(ctl: &Controller, leaves: Leaves) -> Vec<String> {
     let mut names = ctl.state_names.clone();
     if ctl.dwell_steps.is_some() {
         names.push("mode".into());
         names.push("counter".into());
+    } else if crate::closed_loop::tree::decision_axes(ctl, leaves) > ctl.dimension() {
+        names.push("mode".into());
     }
     names
 }
@@ -110,8 +113,8 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
         "dwell": ctl.dwell_steps,
         "semantics": ctl.semantics.name(),
         "problem": ctl.problem.name(),
-        "axes": axis_names(ctl),
-        "leaves": match trees.leaves { Leaves::One => "one", Leaves::Sets => "sets" },
+        "axes": axis_names(ctl, trees.leaves),
+        "leaves": trees.leaves.name(),
         "nodes": trees.nodes(),
         "decision": tree_json(&trees.decision),
         "winning": tree_json(&trees.winning),
@@ -121,7 +124,7 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
     }
     let skeleton = serde_json::to_string_pretty(&v)?;
     // The keys sort `decision`, `steps`, `winning`: the empty arrays are the trees' in that order.
-    let axes = axis_names(ctl);
+    let axes = axis_names(ctl, trees.leaves);
     let mut rest = skeleton.as_str();
     let mut order = vec![(&trees.decision, &modes as &dyn Fn(u64) -> Value)];
     if let Some(t) = &trees.steps {
@@ -155,7 +158,7 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
 /// winning or losing) and with a target the steps tree (leaves: the steps), as clusters.
 pub fn dot(ctl: &Controller, trees: &Trees) -> String {
     use std::fmt::Write as _;
-    let axes = axis_names(ctl);
+    let axes = axis_names(ctl, trees.leaves);
     let mut o = String::from("digraph tree {\n  node [fontname=\"Helvetica\"];\n");
     let mut clusters = vec![
         ("d", "decision tree", &trees.decision),
@@ -362,7 +365,12 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
     let leaves = match string("leaves")?.as_str() {
         "one" => Leaves::One,
         "sets" => Leaves::Sets,
-        s => return Err(format!("`leaves` is `{s}`, not \"one\" or \"sets\"")),
+        "keep" => Leaves::Keep,
+        s => {
+            return Err(format!(
+                "`leaves` is `{s}`, not \"one\", \"sets\" or \"keep\""
+            ));
+        }
     };
     // The controller's size, before anything is allocated.
     let points = shape
@@ -398,7 +406,8 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
     };
     let axes = crate::closed_loop::tree::axes(&ctl);
     let mode_index = |name: &str| ctl.mode_names.iter().position(|x| x == name);
-    let decision = read_tree(field("decision")?, "decision", axes, &|leaf| {
+    let decision_axes = crate::closed_loop::tree::decision_axes(&ctl, leaves);
+    let decision = read_tree(field("decision")?, "decision", decision_axes, &|leaf| {
         let modes = leaf
             .get("modes")?
             .as_array()?
@@ -406,7 +415,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
             .map(|x| x.as_str().and_then(mode_index))
             .collect::<Option<Vec<usize>>>()?;
         let set = modes.iter().fold(0u64, |a, &p| a | 1 << p);
-        (set != 0 && (leaves == Leaves::Sets || set.count_ones() == 1)).then_some(set)
+        (set != 0 && (leaves != Leaves::One || set.count_ones() == 1)).then_some(set)
     })?;
     let winning = read_tree(field("winning")?, "winning", axes, &|leaf| {
         Some(if leaf.get("winning")?.as_bool()? {

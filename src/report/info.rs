@@ -38,6 +38,7 @@ pub fn info_text(
                 match t.leaves {
                     crate::closed_loop::tree::Leaves::One => "one mode each",
                     crate::closed_loop::tree::Leaves::Sets => "sets of modes",
+                    crate::closed_loop::tree::Leaves::Keep => "sets that keep the current mode",
                 }
             );
             let _ = writeln!(

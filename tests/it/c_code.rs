@@ -244,6 +244,15 @@ fn compare_with(
                 "#define SWC_WINNING_NODES {}\n",
                 t.winning.nodes.len()
             )));
+            // With a target the steps come from the steps tree, not a table of them.
+            assert_eq!(t.steps.is_some(), s.controller.steps.is_some(), "{name}");
+            if let Some(st) = &t.steps {
+                assert!(h.contains(&format!("#define SWC_STEPS_NODES {}\n", st.nodes.len())));
+                assert!(
+                    !src.contains("swc_steps[SWC_STATES]"),
+                    "{name}: a steps table"
+                );
+            }
             0
         }
     };
@@ -488,7 +497,7 @@ fn c_tree_controller_decides_as_the_rust_closed_loop() {
         eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
         return;
     }
-    use swc::closed_loop::tree::Leaves::{One, Sets};
+    use swc::closed_loop::tree::Leaves::{Keep, One, Sets};
     use swc::syntax::ast::Semantics::{Adversarial, Choice};
     let dwell = common::dwell_coarse();
     let boost = spec("boost.sw");
@@ -528,6 +537,24 @@ fn c_tree_controller_decides_as_the_rust_closed_loop() {
         10,
         1000,
         44,
+    );
+    total += compare_with(
+        "boost_tree_keep",
+        &boost,
+        Some(Adversarial),
+        Some(Keep),
+        10,
+        1000,
+        45,
+    );
+    total += compare_with(
+        "dwell_tree_keep_choice",
+        &dwell,
+        Some(Choice),
+        Some(Keep),
+        10,
+        1000,
+        46,
     );
     assert!(total >= 10_000, "{total} steps compared");
 }
@@ -656,7 +683,7 @@ fn c_tree_controllers_with_a_target_decide_as_the_rust_closed_loop() {
         eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
         return;
     }
-    use swc::closed_loop::tree::Leaves::{One, Sets};
+    use swc::closed_loop::tree::Leaves::{Keep, One, Sets};
     use swc::syntax::ast::Semantics::{Adversarial, Choice};
     let case = |name: &str| {
         std::fs::read_to_string(format!(
@@ -683,6 +710,8 @@ fn c_tree_controllers_with_a_target_decide_as_the_rust_closed_loop() {
         ("stay_tree_choice", &stay, Choice, Sets, 55),
         ("recur_tree", &recur, Choice, One, 43),
         ("patrol_tree", &patrol, Adversarial, Sets, 57),
+        ("reach_tree_keep", &reach, Choice, Keep, 58),
+        ("patrol_tree_keep", &patrol, Choice, Keep, 59),
     ] {
         total += compare_with(name, text, Some(semantics), Some(leaves), 10, 1000, seed);
     }

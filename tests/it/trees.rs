@@ -68,7 +68,19 @@ fn exact(ctl: &Controller, trees: &Trees) -> Result<(), String> {
         if winning != ctl.is_winning(s) {
             return Err(format!("state {s}: winning tree wrong"));
         }
-        if winning {
+        // A keep tree without dwell is asked with each current mode as one more coordinate;
+        // with dwell the state's own mode is the current one.
+        let n = ctl.dimension();
+        let currents: Vec<Option<usize>> = match (trees.leaves, ctl.dwell_steps) {
+            (Leaves::Keep, None) => (0..ctl.modes()).map(Some).collect(),
+            (Leaves::Keep, Some(_)) => vec![Some(c[n] as usize)],
+            _ => vec![None],
+        };
+        for current in currents.into_iter().filter(|_| winning) {
+            let mut c = c.clone();
+            if trees.leaves == Leaves::Keep && ctl.dwell_steps.is_none() {
+                c.push(current.unwrap() as i64);
+            }
             let set = leaf(&trees.decision, &c);
             if set == 0 {
                 return Err(format!("state {s}: empty leaf"));
@@ -80,6 +92,14 @@ fn exact(ctl: &Controller, trees: &Trees) -> Result<(), String> {
             }
             if trees.leaves == Leaves::One && set.count_ones() != 1 {
                 return Err(format!("state {s}: {set:#b} is not one mode"));
+            }
+            // Keep: the current mode is in the leaf exactly where the table allows it.
+            if let Some(k) = current {
+                if (set >> k & 1 == 1) != ctl.is_allowed(s, k) {
+                    return Err(format!(
+                        "state {s}: current mode {k} kept wrongly ({set:#b})"
+                    ));
+                }
             }
         }
         // With a target, the steps tree gives every winning state the table's steps.
@@ -109,7 +129,7 @@ fn every_tree_is_exact_on_its_controller() {
             let Some(ctl) = controller(&text, semantics) else {
                 continue;
             };
-            for leaves in [Leaves::One, Leaves::Sets] {
+            for leaves in [Leaves::One, Leaves::Sets, Leaves::Keep] {
                 let t0 = std::time::Instant::now();
                 match tree::build(&ctl, leaves) {
                     Ok(trees) => {
@@ -135,14 +155,20 @@ fn every_tree_is_exact_on_its_controller() {
                                 assert!(!back.is_allowed(s, p) || ctl.is_allowed(s, p), "{name}");
                             }
                         }
+                        // A keep tree without dwell holds the table's allowed sets exactly (a
+                        // mode is allowed where the tree keeps it as the current one).
+                        if leaves == Leaves::Keep && ctl.dwell_steps.is_none() {
+                            assert!(back.allowed == ctl.allowed, "{name}: keep tree");
+                        }
+                        assert!(back == trees.controller_by_walks(ctl.clone()), "{name}");
                     }
                     Err(e) => panic!("{name}: {e}"),
                 }
             }
         }
     }
-    assert!(checked >= 60, "only {checked} trees checked");
-    assert!(targets >= 20, "only {targets} trees with a target checked");
+    assert!(checked >= 90, "only {checked} trees checked");
+    assert!(targets >= 30, "only {targets} trees with a target checked");
 }
 
 /// A temporary directory for one test.
@@ -164,7 +190,7 @@ fn tree_json_reads_back_to_the_same_trees_and_controller() {
                 "precision eta = 1/(10*sqrt(2))",
             );
             let ctl = controller(&text, semantics).unwrap();
-            for leaves in [Leaves::One, Leaves::Sets] {
+            for leaves in [Leaves::One, Leaves::Sets, Leaves::Keep] {
                 let trees = tree::build(&ctl, leaves).unwrap();
                 let mut json = Vec::new();
                 swc::emit::tree::write_json(&ctl, &trees, &mut json).unwrap();
@@ -298,6 +324,60 @@ fn trees_hold_controllers_with_a_target() {
         );
         assert!(out.contains("every guarantee held"), "{spec}: {out}");
     }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// Issue 35: a tree of one mode per leaf chatters (on the pendulum 111 switches in 300 periods
+/// where the table's lazy closed loop switches about 20 times); a `keep` tree keeps the current
+/// mode exactly where the table does, so its closed loop switches as often as the table's.
+#[test]
+fn keep_trees_switch_where_the_table_does() {
+    let d = scratch("keep");
+    let (bin, keep, one) = (
+        d.join("p.bin"),
+        d.join("k.tree.json"),
+        d.join("o.tree.json"),
+    );
+    for (out, leaves) in [(&keep, "keep"), (&one, "one")] {
+        let (code, _, err) = common::swc(&[
+            "synth",
+            "specs/pendulum.sw",
+            "-o",
+            out.to_str().unwrap(),
+            "-o",
+            bin.to_str().unwrap(),
+            "--tree-leaves",
+            leaves,
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let switches = |ctl: &std::path::Path, from: &str| -> u64 {
+        let (code, out, err) = common::swc(&[
+            "simulate",
+            "specs/pendulum.sw",
+            ctl.to_str().unwrap(),
+            "--from",
+            from,
+            "--steps",
+            "300",
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        let line = out.lines().find(|l| l.contains("switches")).unwrap();
+        line.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let (mut table, mut kept, mut chattered) = (0, 0, 0);
+    for from in ["0.3,0.5", "-0.4,1", "0.1,-1.2"] {
+        let t = switches(&bin, from);
+        assert_eq!(switches(&keep, from), t, "from {from}");
+        table += t;
+        kept += switches(&keep, from);
+        chattered += switches(&one, from);
+    }
+    assert_eq!(kept, table);
+    assert!(
+        chattered > 2 * table,
+        "one mode per leaf: {chattered} against {table}"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 

@@ -203,6 +203,9 @@ pub enum LeavesArg {
     One,
     /// Every mode allowed throughout the leaf (the lazy policy keeps the current one there).
     Sets,
+    /// Sets that keep the current mode wherever the table allows it: the tree also tests the
+    /// current mode, and the closed loop switches exactly where the table's does.
+    Keep,
 }
 
 #[derive(Clone, Copy, ValueEnum)]

@@ -37,6 +37,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
     let leaves = match tree_leaves {
         LeavesArg::One => swc::closed_loop::tree::Leaves::One,
         LeavesArg::Sets => swc::closed_loop::tree::Leaves::Sets,
+        LeavesArg::Keep => swc::closed_loop::tree::Leaves::Keep,
     };
     let mut outputs = Vec::new();
     for o in &output {

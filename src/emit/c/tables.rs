@@ -49,17 +49,24 @@ impl Gen<'_> {
     /// a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning) or,
     /// in the steps tree, the steps.
     pub(super) fn tree_tables(&self, w: &mut String, t: &Trees) {
-        let axes = crate::closed_loop::tree::axes(self.ctl);
+        let axes = crate::closed_loop::tree::decision_axes(self.ctl, t.leaves);
         let _ = writeln!(
             w,
             "/* The decision trees (swc's src/closed_loop/tree.rs, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
             if self.dwell.is_some() {
                 ", then its mode p and its counter i"
+            } else if axes > self.ctl.dimension() {
+                ", and for the decision tree the current mode\n   (the one it is asked to keep: swc_allowed(s, p) walks it with p as c[SWC_DIM])"
             } else {
                 ""
             }
         );
         let _ = writeln!(w, "#define SWC_AXES {axes}");
+        let _ = writeln!(
+            w,
+            "#define SWC_MODE_AXIS {}",
+            u8::from(self.dwell.is_none() && axes > self.ctl.dimension())
+        );
         // Breadth-first numbering: a split's children are `low` and `low + 1`. The values are
         // 32-bit where every threshold and leaf set fits.
         let (decision, winning) = (t.decision.renumbered(), t.winning.renumbered());

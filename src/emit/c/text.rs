@@ -226,6 +226,10 @@ static int swc_allowed(uint64_t s, int p)
         return 0;
     }
     swc_coordinates(s, c);
+#if SWC_MODE_AXIS
+    /* A keep tree: p is allowed where the leaf at (s, current mode p) holds p. */
+    c[SWC_DIM] = p;
+#endif
     return (int)(((uint64_t)swc_tree_leaf(swc_decision, SWC_TREE_NODES, c) >> (unsigned)p) & 1u);
 }
 
