@@ -77,7 +77,9 @@ pub fn integrate(
     }
     let mut done = 0.0;
     let mut h = t / 16.0;
-    let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; 7];
+    // The seven stages in one buffer (stage s at s·n): this runs millions of times in
+    // `verify`, where nine allocations per call were 5 % of the time.
+    let mut k = vec![0.0; 7 * n];
     let mut tmp = vec![0.0; n];
     let mut steps = 0usize;
     let mut have_k0 = false;
@@ -92,18 +94,23 @@ pub fn integrate(
         // last row is B5), so after an accepted step f(y) is already k[6]; after a rejected
         // one y, and so k[0], is unchanged. One evaluation of f saved per step in seven.
         if !have_k0 {
-            f(&y, &mut k[0]);
+            f(&y, &mut k[..n]);
             have_k0 = true;
         }
         for s in 1..7 {
+            // h·a_sj once per stage, not per component: the same product (h·a_sj)·k_j.
+            let mut ha = [0.0; 6];
+            for j in 0..s {
+                ha[j] = h_now * A[s][j];
+            }
             for i in 0..n {
                 let mut acc = y[i];
-                for (j, kj) in k.iter().enumerate().take(s) {
-                    acc += h_now * A[s][j] * kj[i];
+                for j in 0..s {
+                    acc += ha[j] * k[j * n + i];
                 }
                 tmp[i] = acc;
             }
-            f(&tmp, &mut k[s]);
+            f(&tmp, &mut k[s * n..(s + 1) * n]);
         }
         let (mut err, mut local): (f64, f64) = (0.0, 0.0);
         // The order-5 result is the 7th stage's argument (the same sum, in A's last row), so
@@ -111,8 +118,8 @@ pub fn integrate(
         for i in 0..n {
             let (mut a5, mut a4) = (0.0, 0.0);
             for s in 0..7 {
-                a5 += B5[s] * k[s][i];
-                a4 += B4[s] * k[s][i];
+                a5 += B5[s] * k[s * n + i];
+                a4 += B4[s] * k[s * n + i];
             }
             let scale = tol * (1.0 + y[i].abs().max(tmp[i].abs()));
             let e = (h_now * (a5 - a4)).abs();
@@ -129,10 +136,13 @@ pub fn integrate(
         if err <= 1.0 {
             std::mem::swap(&mut y, &mut tmp);
             estimate += local;
-            k.swap(0, 6);
+            let (first, rest) = k.split_at_mut(6 * n);
+            first[..n].swap_with_slice(&mut rest[..n]);
             done = if last { t } else { done + h_now };
         }
-        let factor = if err == 0.0 {
+        // 0.9·err^(−1/5) clamped to [0.2, 4]; below err = 5·10⁻⁴ it exceeds 4 ((0.9/4)⁵ ≈
+        // 5.8·10⁻⁴), so the power (6 % of `verify`'s time) is skipped there: the same factor.
+        let factor = if err < 5e-4 {
             4.0
         } else {
             (0.9 * err.powf(-0.2)).clamp(0.2, 4.0)
