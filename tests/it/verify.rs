@@ -135,6 +135,39 @@ fn corrupted_goals_are_rejected() {
     }
 }
 
+/// Issue 35: off a terminal (here stderr is a pipe) a stage that runs longer than 2 s says so in
+/// a line, and says when it is done; a short one prints nothing. `verify` of the SCOTS pendulum
+/// takes about 4 s on 2 cores (`--threads 1` makes sure it is long enough on any machine).
+#[test]
+fn long_stages_print_lines_off_a_terminal() {
+    let dir = common::temp_dir("verify-lines");
+    let path = dir.join("p.bin");
+    let p = path.to_str().unwrap();
+    let (code, _, err) = common::swc(&["synth", "specs/pendulum_scots.sw", "-o", p]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !err.contains("swc: "),
+        "a short synthesis printed progress: {err}"
+    );
+    let (code, out, err) = common::swc(&["verify", "specs/pendulum_scots.sw", p, "--threads", "1"]);
+    assert_eq!(code, 0, "{out}{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert!(
+        lines
+            .first()
+            .is_some_and(|l| l.starts_with("swc: verify (")),
+        "{err}"
+    );
+    assert!(
+        lines
+            .last()
+            .is_some_and(|l| l.starts_with("swc: verify done (")),
+        "{err}"
+    );
+    assert!(out.contains("holds"), "{out}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `swc verify` through the binary: accepts what `swc synth` wrote, rejects a hand-corrupted file
 /// (re-sealed with a valid checksum) and a controller of another spec.
 #[test]
