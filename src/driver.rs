@@ -221,6 +221,9 @@ pub struct Synthesis {
     pub audit: crate::synthesis::audit::Audited,
     /// (stage, seconds) in pipeline order.
     pub stage_seconds: Vec<(&'static str, f64)>,
+    /// With `--abstraction-cache`: whether the abstraction was read from the file or written
+    /// to it.
+    pub cache: Option<crate::abstraction::cache::CacheUse>,
 }
 
 /// [`plan`], with its refusals as diagnostics: the stored tables asked for past 2³² − 1
@@ -292,12 +295,15 @@ pub fn synthesize(
         &|_| 0,
         on_stage,
         &meter,
+        None,
     )
 }
 
 /// [`synthesize`], with `artifacts(certified)` bytes more counted against `max_memory` (what
 /// writing the requested artifacts will need, `emit::memory_estimate`), the abstraction chosen
-/// by `graph`, and the long stages' progress counted on `meter` (for a progress bar).
+/// by `graph`, the long stages' progress counted on `meter` (for a progress bar), and the
+/// stored abstraction read from or saved to `cache` (`abstraction::cache`).
+#[allow(clippy::too_many_arguments)]
 pub fn synthesize_with(
     src: &str,
     semantics: Option<ast::Semantics>,
@@ -306,6 +312,7 @@ pub fn synthesize_with(
     artifacts: &dyn Fn(&Certified) -> u128,
     on_stage: &mut dyn FnMut(&'static str),
     meter: &crate::progress::Meter,
+    cache: Option<&std::path::Path>,
 ) -> Result<Synthesis, Vec<Error>> {
     use std::time::Instant;
     let mut stage_seconds = Vec::new();
@@ -365,13 +372,43 @@ pub fn synthesize_with(
             controller,
             semantics,
             stage_seconds,
+            cache: cache.map(|_| crate::abstraction::cache::CacheUse::Implicit),
         });
     }
-    on_stage("abstract");
-    let t = Instant::now();
-    let abstraction = crate::memory::guard(|| crate::abstraction::build_metered(&certified, meter))
-        .map_err(refused)?;
-    stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
+    use crate::abstraction::cache::{self, CacheUse};
+    // A saved abstraction of the same dynamics and lattice is read (and checked) instead of
+    // built; any other file is rebuilt over, with the reason.
+    let (loaded, stale) = match cache {
+        Some(path) => {
+            on_stage("load");
+            let t = Instant::now();
+            let r = crate::memory::guard(|| cache::load(path, &certified, estimate))
+                .map_err(refused)?;
+            if !matches!(r, Ok(None)) {
+                stage_seconds.push(("load", t.elapsed().as_secs_f64()));
+            }
+            match r {
+                Ok(a) => (a, None),
+                Err(why) => (None, Some(why)),
+            }
+        }
+        None => (None, None),
+    };
+    let (abstraction, cache_use) = match loaded {
+        Some(a) => (a, cache.map(|_| CacheUse::Reused)),
+        None => {
+            on_stage("abstract");
+            let t = Instant::now();
+            let a = crate::memory::guard(|| crate::abstraction::build_metered(&certified, meter))
+                .map_err(refused)?;
+            stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
+            let used = cache.map(|path| match cache::save(path, &certified, &a) {
+                Ok(()) => CacheUse::Saved { replaced: stale },
+                Err(e) => CacheUse::NotSaved(e.to_string()),
+            });
+            (a, used)
+        }
+    };
     on_stage("solve");
     let t = Instant::now();
     let controller =
@@ -398,6 +435,7 @@ pub fn synthesize_with(
         controller,
         semantics,
         stage_seconds,
+        cache: cache_use,
     })
 }
 

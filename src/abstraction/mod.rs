@@ -14,6 +14,7 @@
 //! compressed sparse rows ([`Csr`]). The dwell-time product (q, p, i) is *not* stored: the games
 //! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
+pub mod cache;
 mod geometry;
 pub mod graph;
 pub mod implicit;
@@ -239,6 +240,42 @@ impl Transitions for Stored<'_> {
     }
 }
 
+/// Per mode what its successors are computed from (everything [`build`] reads of `c`, which is
+/// also what [`cache::key`] spells): the geometry over Φ row-major and ψ as flat arrays (empty
+/// for a nonlinear mode, whose posts come from the Taylor integrator).
+fn geometries(c: &Certified) -> Vec<Geometry<'_>> {
+    let shape = c.lattice.shape();
+    let n = shape.len();
+    // Flat arrays: the hot loop allocates nothing.
+    let flows: Vec<(Vec<f64>, Vec<f64>)> = c
+        .modes
+        .iter()
+        .map(|m| match m.affine() {
+            Some((_, _, f)) => {
+                let phi: Vec<f64> = (0..n * n).map(|e| f.phi[(e / n, e % n)]).collect();
+                (phi, f.psi.iter().copied().collect())
+            }
+            None => (Vec::new(), Vec::new()),
+        })
+        .collect();
+    flows
+        .iter()
+        .zip(&c.modes)
+        .map(|((phi, psi), m)| {
+            let taylor = m.nonlinear().map(|nl| &nl.flow);
+            Geometry::new(
+                phi,
+                psi,
+                taylor,
+                c.eta,
+                c.lattice.spacing,
+                &c.lattice.lo,
+                &shape,
+            )
+        })
+        .collect()
+}
+
 /// Builds the abstraction of a certified system.
 ///
 /// One parallel pass over every (mode, block of points): each work item writes its rows' ends
@@ -253,28 +290,7 @@ pub fn build_metered(c: &Certified, meter: &crate::progress::Meter) -> Abstracti
     let shape = c.lattice.shape();
     let lo = c.lattice.lo.clone();
     let points: usize = shape.iter().product::<u64>() as usize;
-    let n = shape.len();
-    // Φ row-major and ψ as flat arrays, per mode: the hot loop allocates nothing.
-    // (Nonlinear modes: no Φ, ψ; their posts come from the Taylor integrator.)
-    let flows: Vec<(Vec<f64>, Vec<f64>)> = c
-        .modes
-        .iter()
-        .map(|m| match m.affine() {
-            Some((_, _, f)) => {
-                let phi: Vec<f64> = (0..n * n).map(|e| f.phi[(e / n, e % n)]).collect();
-                (phi, f.psi.iter().copied().collect())
-            }
-            None => (Vec::new(), Vec::new()),
-        })
-        .collect();
-    let geometries: Vec<Geometry> = flows
-        .iter()
-        .zip(&c.modes)
-        .map(|((phi, psi), m)| {
-            let taylor = m.nonlinear().map(|nl| &nl.flow);
-            Geometry::new(phi, psi, taylor, c.eta, c.lattice.spacing, &lo, &shape)
-        })
-        .collect();
+    let geometries = geometries(c);
     let blocks_per_mode = points.div_ceil(CHUNK);
     // Zero-initialised by the allocator (fallibly); pages are mapped at the first write, in the
     // pass below.

@@ -79,6 +79,25 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
             bytes(s.graph_bytes as u128)
         );
     }
+    if let Some(u) = &s.cache {
+        use crate::abstraction::cache::CacheUse;
+        let _ = writeln!(
+            o,
+            "  abstraction cache {}",
+            match u {
+                CacheUse::Reused =>
+                    "read from the file (the same dynamics and lattice; checked): not built".into(),
+                CacheUse::Saved { replaced: None } => "built, and saved to the file".into(),
+                CacheUse::Saved {
+                    replaced: Some(why),
+                } => format!("built, and saved over the file, which was not used: {why}"),
+                CacheUse::NotSaved(e) => format!("built; not saved ({e})"),
+                CacheUse::Implicit =>
+                    "unused: the implicit abstraction stores nothing (--abstraction stored caches)"
+                        .into(),
+            }
+        );
+    }
     let _ = writeln!(
         o,
         "  winning states    {} ({:.2} %)",
@@ -167,6 +186,17 @@ pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
     v["semantics"] = s.semantics.name().into();
     v["output"] = output.into();
     v["transitions"] = (s.transitions as u64).into();
+    if let Some(u) = &s.cache {
+        use crate::abstraction::cache::CacheUse;
+        v["abstraction_cache"] = match u {
+            CacheUse::Reused => "reused",
+            CacheUse::Saved { replaced: None } => "saved",
+            CacheUse::Saved { replaced: Some(_) } => "replaced",
+            CacheUse::NotSaved(_) => "not saved",
+            CacheUse::Implicit => "implicit",
+        }
+        .into();
+    }
     v["graph_bytes"] = (s.graph_bytes as u64).into();
     v["abstraction"] = if s.implicit { "implicit" } else { "stored" }.into();
     v["winning_states"] = (c.winning_states() as u64).into();

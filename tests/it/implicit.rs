@@ -110,9 +110,17 @@ fn same_controllers(text: &str, what: &str) -> bool {
     for sem in [Semantics::Adversarial, Semantics::Choice] {
         let run = |g: Graph| {
             let meter = swc::progress::Meter::default();
-            let s =
-                driver::synthesize_with(text, Some(sem), u128::MAX, g, &|_| 0, &mut |_| {}, &meter)
-                    .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+            let s = driver::synthesize_with(
+                text,
+                Some(sem),
+                u128::MAX,
+                g,
+                &|_| 0,
+                &mut |_| {},
+                &meter,
+                None,
+            )
+            .unwrap_or_else(|e| panic!("{what}: {e:?}"));
             assert_eq!(s.implicit, g == Graph::Implicit, "{what}");
             // The progress meter ends on the game's last phase: with a dwell time the
             // controller's states, all of them; else the lost states, every safe point that
@@ -463,6 +471,7 @@ fn past_two_to_the_32_states() {
         &|_| 0,
         &mut |_| {},
         &Default::default(),
+        None,
     );
     assert_eq!(
         code(&stored.err().unwrap_or_else(|| panic!("accepted"))),
@@ -728,6 +737,7 @@ fn a_stiff_mode_keeps_its_predecessors() {
                 &|_| 0,
                 &mut |_| {},
                 &Default::default(),
+                None,
             );
             match s {
                 Ok(s) => assert_eq!(s.controller.winning_states(), 0, "{a11} {g:?}"),
@@ -789,6 +799,7 @@ fn the_consistency_check_passes_good_controllers_and_catches_wrong_ones() {
             &|_| 0,
             &mut |_| {},
             &Default::default(),
+            None,
         )
         .unwrap_or_else(|e| panic!("{what}: {e:?}"));
         let (c, ctl) = (&s.certified, &s.controller);

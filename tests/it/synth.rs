@@ -351,3 +351,107 @@ fn threads_option_gives_the_same_controller() {
     assert!(err.contains("0 is not in 1..=1024"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 35, item 5: `--abstraction-cache FILE` reads a saved abstraction instead of building
+/// it when only what the abstraction does not depend on changed (here the avoid set and the
+/// semantics), and rebuilds over the file when the lattice changed or the file is damaged —
+/// the controller byte-identical to one synthesized without the cache every time.
+#[test]
+fn abstraction_cache_is_reused_only_for_the_same_abstraction() {
+    let dir = common::temp_dir("abstraction-cache");
+    let cache = dir.join("p.abs");
+    let spec = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let base = common::spec("pendulum.sw");
+    let other_sets = base.replace(
+        "avoid  [-0.25, 0.25] x [-0.6, 0.6]",
+        "avoid  [-0.2, 0.3] x [-0.5, 0.6]",
+    );
+    let other_lattice = base.replace("precision epsilon = 0.15", "precision epsilon = 0.2");
+    assert!(other_sets != base && other_lattice != base);
+    let fresh = |path: &Path, extra: &[&str]| -> Vec<u8> {
+        let out = dir.join("fresh.bin");
+        let mut args = vec!["synth", path.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (code, _, err) = common::swc(&args);
+        assert_eq!(code, 0, "{err}");
+        std::fs::read(&out).unwrap()
+    };
+    let cached = |path: &Path, extra: &[&str], want: &str| -> Vec<u8> {
+        let out = dir.join("cached.bin");
+        let mut args = vec![
+            "synth",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--abstraction-cache",
+            cache.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = common::swc(&args);
+        assert_eq!(code, 0, "{err}");
+        let line = stdout
+            .lines()
+            .find(|l| l.contains("abstraction cache"))
+            .unwrap_or_else(|| panic!("no cache line in {stdout}"));
+        assert!(line.contains(want), "want `{want}`: {line}");
+        std::fs::read(&out).unwrap()
+    };
+    let a = spec("a.sw", &base);
+    let b = spec("b.sw", &other_sets);
+    let c = spec("c.sw", &other_lattice);
+    assert_eq!(
+        cached(&a, &[], "built, and saved to the file"),
+        fresh(&a, &[])
+    );
+    assert_eq!(cached(&a, &[], "read from the file"), fresh(&a, &[]));
+    assert_eq!(cached(&b, &[], "read from the file"), fresh(&b, &[]));
+    let choice = ["--semantics", "choice"];
+    assert_eq!(
+        cached(&b, &choice, "read from the file"),
+        fresh(&b, &choice)
+    );
+    assert_eq!(cached(&c, &[], "its key differs"), fresh(&c, &[]));
+    assert_eq!(cached(&c, &[], "read from the file"), fresh(&c, &[]));
+    // A damaged file is caught and rebuilt over: a successor flipped (here the rows' check
+    // sees it), the checksum itself flipped.
+    for (back, want) in [(1000, "which was not used"), (1, "the file is damaged")] {
+        let mut bytes = std::fs::read(&cache).unwrap();
+        let at = bytes.len() - back;
+        bytes[at] ^= 1;
+        std::fs::write(&cache, &bytes).unwrap();
+        assert_eq!(cached(&c, &[], want), fresh(&c, &[]));
+    }
+    // The cache may not be the spec or an output.
+    let (code, _, err) = common::swc(&[
+        "synth",
+        a.to_str().unwrap(),
+        "-o",
+        dir.join("x.bin").to_str().unwrap(),
+        "--abstraction-cache",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(!err.is_empty());
+    assert_eq!(
+        std::fs::read_to_string(&a).unwrap(),
+        base,
+        "the spec was overwritten"
+    );
+    // An implicit abstraction stores nothing: the cache is left alone, and says so.
+    let (code, out, err) = common::swc(&[
+        "synth",
+        "specs/boost.sw",
+        "-o",
+        dir.join("x.bin").to_str().unwrap(),
+        "--abstraction-cache",
+        dir.join("boost.abs").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("unused: the implicit abstraction"), "{out}");
+    assert!(!dir.join("boost.abs").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -79,6 +79,11 @@ pub enum Command {
         /// either way.
         #[arg(long, value_enum, default_value_t = GraphArg::Auto)]
         abstraction: GraphArg,
+        /// Reuse the stored abstraction saved in this file when it was built from the same
+        /// dynamics and lattice (only sets, objective, semantics or dwell changed; checked before
+        /// use); otherwise build it and save it there for the next run.
+        #[arg(long, value_name = "FILE")]
+        abstraction_cache: Option<PathBuf>,
     },
     /// Run the closed loop on the real dynamics with the tracking refinement, checking every
     /// guarantee at every sampling instant.

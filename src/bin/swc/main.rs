@@ -156,6 +156,7 @@ fn run(cli: Cli) -> ExitCode {
             max_memory,
             tree_leaves,
             abstraction,
+            abstraction_cache,
             ..
         } => synth::synth(
             &input,
@@ -167,6 +168,7 @@ fn run(cli: Cli) -> ExitCode {
                 max_memory,
                 tree_leaves,
                 abstraction,
+                abstraction_cache,
             },
         ),
         Command::Simulate {

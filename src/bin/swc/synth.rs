@@ -18,6 +18,7 @@ pub struct Args {
     pub max_memory: Option<u128>,
     pub tree_leaves: LeavesArg,
     pub abstraction: GraphArg,
+    pub abstraction_cache: Option<PathBuf>,
 }
 
 /// `swc synth SPEC -o OUT…`.
@@ -30,6 +31,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
         max_memory,
         tree_leaves,
         abstraction,
+        abstraction_cache,
     } = args;
     let (src, path) = (&input.src, input.path.as_path());
     let mut out = std::io::stdout().lock();
@@ -63,6 +65,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
         ),
         Err(_) => (Vec::new(), None),
     };
+    // The abstraction cache is read and written: it too must be neither the spec nor an output.
     let files: Vec<(PathBuf, PathBuf)> = outputs
         .iter()
         .flat_map(|(o, f)| {
@@ -70,6 +73,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
                 .into_iter()
                 .map(move |file| (file, o.clone()))
         })
+        .chain(abstraction_cache.iter().map(|a| (a.clone(), a.clone())))
         .collect();
     if let Err(e) = swc::emit::outputs::check(&[path], &files) {
         err_line!("error: {e}");
@@ -121,6 +125,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
         &artifacts,
         &mut |stage| progress.stage(stage),
         &meter,
+        abstraction_cache.as_deref(),
     );
     let mut s = match result {
         Ok(s) => s,
