@@ -246,7 +246,7 @@ impl std::fmt::Display for TreeError {
 
 /// The most memory the histograms of one tree's construction may take: per axis, one count per
 /// coordinate and label (8 bytes). Reached only by a steps tree with very many distinct values.
-pub const HISTOGRAM_LIMIT: u128 = 1 << 30;
+pub const HISTOGRAM_LIMIT: u128 = 1 << 28;
 
 /// The coordinates of a symbolic state: the lattice indices k_j, then (with a dwell time) the
 /// mode p and the counter i. Axis names for people: the state variables, `mode`, `counter`.
@@ -989,6 +989,41 @@ mod paint_tests {
             low,
             high,
         };
+    }
+
+    /// A steps tree whose histograms would pass the limit is refused before anything is
+    /// grown: 6 000 points on a line, each with its own steps value (6 001 × 6 001 × 8 bytes).
+    #[test]
+    fn too_many_steps_values_are_refused() {
+        let points = 6000usize;
+        let mut allowed = crate::closed_loop::controller::ModeSets::empty(1, points);
+        for q in 0..points {
+            allowed.insert(q, 0);
+        }
+        let ctl = Controller {
+            spec_hash: 0,
+            system: "line".into(),
+            state_names: vec!["x".into()],
+            mode_names: vec!["go".into()],
+            spacing: 0.1,
+            eta: 0.1,
+            epsilon: 1.0,
+            tau_s: 1.0,
+            lo: vec![0],
+            shape: vec![points as u64],
+            dwell_steps: None,
+            semantics: crate::vocab::Semantics::Adversarial,
+            problem: Problem::ReachAvoid,
+            allowed,
+            steps: Some((0..points as u32).collect()),
+        };
+        match build(&ctl, Leaves::One) {
+            Err(TreeError::TooManySteps { values, bytes }) => {
+                assert_eq!(values, points);
+                assert!(bytes > HISTOGRAM_LIMIT);
+            }
+            other => panic!("{:?}", other.map(|t| t.nodes())),
+        }
     }
 
     /// Painting gives the controller that a walk per state gives, on random trees over 1-D to

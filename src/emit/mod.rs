@@ -329,11 +329,14 @@ impl Format {
 /// - The C source and SCOTS files are built as text first: "0x00," per table byte and up to 11
 ///   characters of steps per state (C), a row of up to 11 + 4·m characters per state (SCOTS).
 /// - The decision trees (built once for every tree artifact) are only known after synthesis, so
-///   their worst case is counted: each of the two trees has at most one leaf per symbolic state
-///   (every leaf holds one), so at most 2·states − 1 nodes, in a vector that may be twice full;
-///   their check rebuilds the controller's table. The tree C source adds a renumbered copy of
-///   both trees and at most 64 characters per node, the tree DOT at most 160 characters per node
-///   plus the names in its labels (twice, escaped).
+///   their worst case is counted: a tree has at most one leaf per index it labels (the symbolic
+///   states; for a `keep` decision tree without dwell, states × modes), so at most twice that in
+///   nodes, in a vector that may be twice full — for the decision, the winning and (with a
+///   target) the steps tree; their check rebuilds the controller's table; a steps tree also
+///   numbers each state's steps (4 bytes) and counts them in histograms of at most
+///   `closed_loop::tree::HISTOGRAM_LIMIT`. The tree C source adds a renumbered copy of the trees
+///   and at most 64 characters per node, the tree DOT at most 160 characters per node plus the
+///   names in its labels (twice, escaped).
 pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u128 {
     let states = c.symbolic_states;
     let m = c.modes.len() as u128;
@@ -343,7 +346,13 @@ pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u12
     } else {
         states.saturating_mul(11)
     };
-    let nodes = states.saturating_mul(4);
+    let target = c.system.problem != crate::vocab::Problem::Safety;
+    // Labelled indices of the trees: decision (with `keep`, up to states × modes), winning,
+    // steps.
+    let labelled = states
+        .saturating_mul(m)
+        .saturating_add(states.saturating_mul(1 + u128::from(target)));
+    let nodes = labelled.saturating_mul(2);
     let node = std::mem::size_of::<crate::closed_loop::tree::Node>() as u128;
     let names: u128 = c
         .system
@@ -362,7 +371,17 @@ pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u12
         .any(|f| matches!(f, Format::TreeJson | Format::TreeDot | Format::TreeC))
     {
         let bytes = states.saturating_mul(m.div_ceil(8));
-        total = nodes.saturating_mul(2 * node).saturating_add(bytes);
+        let steps_tree = if target {
+            states
+                .saturating_mul(4)
+                .saturating_add(crate::closed_loop::tree::HISTOGRAM_LIMIT)
+        } else {
+            0
+        };
+        total = nodes
+            .saturating_mul(2 * node)
+            .saturating_add(bytes)
+            .saturating_add(steps_tree);
     }
     for format in formats {
         let text = match format {
