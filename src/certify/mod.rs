@@ -131,6 +131,35 @@ impl ModeCertificate {
     /// The state after time `t` from `x` by the adaptive reference integrator ([`crate::numerics::ode`],
     /// local error `tol` relative), independent of the abstraction's posts, with the
     /// integrator's estimate of its error ([`crate::numerics::ode::integrate`]).
+    /// [`crate::numerics::ode::integrate_batch`] of this mode's field from the points `xs` (n
+    /// values each): one shared step sequence, the field evaluated for all points at once.
+    pub fn integrate_batch(
+        &self,
+        xs: &[f64],
+        n: usize,
+        t: f64,
+        tol: f64,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        let mut scratch = Vec::new();
+        let count = xs.len() / n.max(1);
+        crate::numerics::ode::integrate_batch(
+            &mut |ys, out| match &self.dynamics {
+                ModeDynamics::Nonlinear(nl) => {
+                    nl.program.eval_batch(ys, n, count, out, &mut scratch)
+                }
+                ModeDynamics::Affine { .. } => {
+                    for (y, o) in ys.chunks(n).zip(out.chunks_mut(n)) {
+                        self.field_into(y, o, &mut scratch);
+                    }
+                }
+            },
+            xs,
+            n,
+            t,
+            tol,
+        )
+    }
+
     pub fn integrate(&self, x: &[f64], t: f64, tol: f64) -> Option<(Vec<f64>, f64)> {
         let mut scratch = Vec::new();
         crate::numerics::ode::integrate(

@@ -25,9 +25,12 @@
 //! within e (plus 10⁻⁹ relative for the reference's own error); the successors are then found
 //! around the Taylor post, the one e is proven for.
 //!
-//! The points are checked in parallel, each with all its states (every current mode and
-//! counter with dwell) and each mode's post computed once; the results are combined in point
-//! order, so the first failure reported is the same for any thread count.
+//! The points are checked in parallel, in batches of 64 consecutive points, each point with all
+//! its states (every current mode and counter with dwell) and each mode's post computed once;
+//! the results are combined in point order, so the first failure reported is the same for any
+//! thread count. The reference posts of a batch's points are integrated together (one shared
+//! step sequence, the field evaluated for all at once: 26 % less time on the SCOTS pendulum),
+//! each accepted by its own estimate as a lone one would be, else integrated again alone.
 //!
 //! Floating point: a lattice point whose distance to the post is within 10⁻⁹ of a cell of η is
 //! *borderline* — the abstraction may have counted it either way, and either is sound (eq. 4.4
@@ -90,7 +93,17 @@ fn reference(
     tau: f64,
     slack: f64,
 ) -> Option<Vec<f64>> {
-    let mut tol = REFERENCE_TOL;
+    reference_from(m, x, tau, slack, REFERENCE_TOL)
+}
+
+/// [`reference`] starting at the tolerance `tol`.
+fn reference_from(
+    m: &crate::certify::ModeCertificate,
+    x: &[f64],
+    tau: f64,
+    slack: f64,
+    mut tol: f64,
+) -> Option<Vec<f64>> {
     loop {
         let (y, estimate) = m.integrate(x, tau, tol)?;
         if estimate <= slack / 10.0 || tol <= REFERENCE_TOL_MIN {
@@ -100,17 +113,66 @@ fn reference(
     }
 }
 
-/// A nonlinear mode's Taylor post `taylor` from `x` against the adaptive reference integrator:
-/// they must agree within e + 10⁻⁹·(1 + ‖x‖∞). Returns the difference (∞-norm) or why not.
+/// The slack of a post's comparison: 10⁻⁹·(1 + the largest |coordinate| of x and the post).
+fn slack_of(x: &[f64], taylor: &[f64]) -> f64 {
+    REFERENCE_SLACK * (1.0 + x.iter().chain(taylor).fold(0.0f64, |a, v| a.max(v.abs())))
+}
+
+/// A nonlinear mode's Taylor post from a lattice point, and its reference post (`None`: the
+/// reference integration failed).
+type Checked = (Vec<f64>, Option<Vec<f64>>);
+
+/// Points whose references are integrated together ([`references`]).
+const BATCH: usize = 64;
+
+/// The reference posts of mode `p` from the points `xs` (each with its Taylor post, for the
+/// slack): integrated as one batch at [`REFERENCE_TOL`] with a shared step sequence, and each
+/// point whose own estimate exceeds a tenth of its slack — the acceptance rule of [`reference`]
+/// — integrated again alone at the next tolerances; every point alone if the batch fails.
+fn references(
+    c: &Certified,
+    p: usize,
+    xs: &[Vec<f64>],
+    taylors: &[Vec<f64>],
+) -> Vec<Option<Vec<f64>>> {
+    let m = &c.modes[p];
+    let n = xs.first().map_or(0, Vec::len);
+    let slacks: Vec<f64> = xs
+        .iter()
+        .zip(taylors)
+        .map(|(x, t)| slack_of(x, t))
+        .collect();
+    let flat: Vec<f64> = xs.iter().flatten().copied().collect();
+    match m.integrate_batch(&flat, n, c.tau_s, REFERENCE_TOL) {
+        Some((ys, estimates)) => (0..xs.len())
+            .map(|b| {
+                if estimates[b] <= slacks[b] / 10.0 {
+                    Some(ys[b * n..(b + 1) * n].to_vec())
+                } else {
+                    reference_from(m, &xs[b], c.tau_s, slacks[b], REFERENCE_TOL / 100.0)
+                }
+            })
+            .collect(),
+        None => (0..xs.len())
+            .map(|b| reference(m, &xs[b], c.tau_s, slacks[b]))
+            .collect(),
+    }
+}
+
+/// A nonlinear mode's Taylor post `taylor` from `x` against the adaptive reference integrator
+/// (`reference`, computed here if not given): they must agree within e + 10⁻⁹·(1 + ‖x‖∞).
+/// Returns the difference (∞-norm) or why not.
 fn compare_post(
     c: &Certified,
     ctl: &Controller,
     p: usize,
     x: &[f64],
     taylor: &[f64],
+    reference_post: Option<Option<Vec<f64>>>,
 ) -> Result<f64, String> {
-    let scale = 1.0 + x.iter().chain(taylor).fold(0.0f64, |a, v| a.max(v.abs()));
-    let d = match reference(&c.modes[p], x, c.tau_s, REFERENCE_SLACK * scale) {
+    let slack = slack_of(x, taylor);
+    let r = reference_post.unwrap_or_else(|| reference(&c.modes[p], x, c.tau_s, slack));
+    let d = match r {
         Some(r) => r
             .iter()
             .zip(taylor)
@@ -121,7 +183,7 @@ fn compare_post(
             ),
         None => f64::INFINITY,
     };
-    if d.is_nan() || d > c.flow_error + REFERENCE_SLACK * scale {
+    if d.is_nan() || d > c.flow_error + slack {
         return Err(format!(
             "the post of mode {} differs from an independent integration by {d:e}, more than e = {:e}",
             ctl.mode_names[p], c.flow_error
@@ -246,7 +308,54 @@ pub fn verify_with(
         post_deviation: 0.0,
     };
     meter.start("points", points as u64);
-    let check_point = |q: usize| -> Result<Verified, Failure> {
+    // The nonlinear modes whose posts from point q the controller relies on: the modes that
+    // flow under an allowed action of a winning state there (the action itself, or with dwell
+    // the current mode).
+    let relied_on = |q: usize| -> u64 {
+        let mut set = 0u64;
+        for p in 0..(if dwell.is_some() { m } else { 1 }) {
+            for i in 0..layers {
+                let w = ctl.allowed.word(state(q, p, i));
+                set |= match dwell {
+                    None => w,
+                    Some(_) if w != 0 => 1 << p,
+                    Some(_) => 0,
+                };
+            }
+        }
+        let nonlinear_set = nonlinear
+            .iter()
+            .enumerate()
+            .fold(0u64, |a, (p, &nl)| if nl { a | 1 << p } else { a });
+        set & nonlinear_set
+    };
+    // Per point of a batch and mode: the Taylor post and its reference, computed for the
+    // batch's points together (`references`).
+    type Posts = Vec<Vec<Option<Checked>>>;
+    let batch_posts = |lo: usize, hi: usize| -> Posts {
+        let mut out: Posts = vec![vec![None; m]; hi - lo];
+        if !nonlinear.iter().any(|&nl| nl) {
+            return out;
+        }
+        let needed: Vec<u64> = (lo..hi).map(relied_on).collect();
+        for p in (0..m).filter(|&p| nonlinear[p]) {
+            let qs: Vec<usize> = (lo..hi).filter(|&q| needed[q - lo] >> p & 1 == 1).collect();
+            if qs.is_empty() {
+                continue;
+            }
+            let xs: Vec<Vec<f64>> = qs
+                .iter()
+                .map(|&q| indices(q).iter().map(|&k| k as f64 * h).collect())
+                .collect();
+            let taylors: Vec<Vec<f64>> = xs.iter().map(|x| c.modes[p].post(x)).collect();
+            let refs = references(c, p, &xs, &taylors);
+            for ((q, t), r) in qs.into_iter().zip(taylors).zip(refs) {
+                out[q - lo][p] = Some((t, r));
+            }
+        }
+        out
+    };
+    let check_point = |q: usize, pre: &mut [Option<Checked>]| -> Result<Verified, Failure> {
         // Counted in blocks (one atomic add per 1 024 points, not per point).
         if q % 1024 == 1023 {
             meter.add(1024);
@@ -345,9 +454,14 @@ pub fn verify_with(
                         posts.resize(m, None);
                     }
                     if posts[flow_mode].is_none() {
-                        let post = c.modes[flow_mode].post(x);
+                        // A nonlinear mode's post and reference come from the batch (computed
+                        // here alone if the batch did not see this point's need).
+                        let (post, reference) = match pre[flow_mode].take() {
+                            Some((t, r)) => (t, Some(r)),
+                            None => (c.modes[flow_mode].post(x), None),
+                        };
                         if nonlinear[flow_mode] {
-                            let d = compare_post(c, ctl, flow_mode, x, &post)
+                            let d = compare_post(c, ctl, flow_mode, x, &post, reference)
                                 .map_err(|why| failure(k.clone(), flow_mode, 0, &why))?;
                             report.posts_compared += 1;
                             report.post_deviation = report.post_deviation.max(d);
@@ -433,25 +547,38 @@ pub fn verify_with(
         }
         Ok(report)
     };
-    // Combined in the order of the points (rayon's reduce keeps it; the combination is
-    // associative): the first failure in that order is the one reported, for any thread count.
-    (0..points).into_par_iter().map(check_point).reduce(
-        || Ok(empty()),
-        |a, b| {
-            let (a, b) = (a?, b?);
-            Ok(Verified {
-                winning_states: a.winning_states + b.winning_states,
-                actions_checked: a.actions_checked + b.actions_checked,
-                borderline: a.borderline + b.borderline,
-                steps_bound: match (a.steps_bound, b.steps_bound) {
-                    (Some(x), Some(y)) => Some(x.max(y)),
-                    (x, _) => x,
-                },
-                posts_compared: a.posts_compared + b.posts_compared,
-                post_deviation: a.post_deviation.max(b.post_deviation),
-            })
-        },
-    )
+    // Combined in the order of the points (rayon's reduce keeps it, and each batch folds its
+    // points in order; the combination is associative): the first failure in that order is the
+    // one reported, for any thread count.
+    let combine = |a: Result<Verified, Failure>, b: Result<Verified, Failure>| {
+        let (a, b) = (a?, b?);
+        Ok(Verified {
+            winning_states: a.winning_states + b.winning_states,
+            actions_checked: a.actions_checked + b.actions_checked,
+            borderline: a.borderline + b.borderline,
+            steps_bound: match (a.steps_bound, b.steps_bound) {
+                (Some(x), Some(y)) => Some(x.max(y)),
+                (x, _) => x,
+            },
+            posts_compared: a.posts_compared + b.posts_compared,
+            post_deviation: a.post_deviation.max(b.post_deviation),
+        })
+    };
+    (0..points.div_ceil(BATCH))
+        .into_par_iter()
+        .map(|b| {
+            let (lo, hi) = (b * BATCH, ((b + 1) * BATCH).min(points));
+            let mut pre = batch_posts(lo, hi);
+            let mut acc = Ok(empty());
+            for q in lo..hi {
+                acc = combine(acc, check_point(q, &mut pre[q - lo]));
+                if acc.is_err() {
+                    break;
+                }
+            }
+            acc
+        })
+        .reduce(|| Ok(empty()), combine)
 }
 
 fn failure(indices: Vec<i64>, mode: usize, counter: usize, what: &str) -> Failure {

@@ -176,6 +176,57 @@ impl Program {
         }
     }
 
+    /// f at `count` points at once: point b is `xs[b·width .. (b+1)·width]` (width ≥ the state
+    /// variables read), its f into `out[b·m .. (b+1)·m]` (m outputs). Each point gets exactly
+    /// the operations of [`Program::eval_into`] (bit-identical values); one instruction is done
+    /// for every point before the next, so its dispatch is paid once per batch, not per point.
+    pub fn eval_batch(
+        &self,
+        xs: &[f64],
+        width: usize,
+        count: usize,
+        out: &mut [f64],
+        slots: &mut Vec<f64>,
+    ) {
+        let m = self.outputs.len();
+        assert!(width >= self.reads && xs.len() >= width * count && out.len() >= m * count);
+        slots.clear();
+        slots.resize(self.ops.len() * count, 0.0);
+        let mut several: Vec<f64> = Vec::new();
+        for (i, op) in self.ops.iter().enumerate() {
+            let (done, rest) = slots.split_at_mut(i * count);
+            let dst = &mut rest[..count];
+            let s = |a: &Arg, b: usize| match *a {
+                Arg::Slot(j) => done[j as usize * count + b],
+                Arg::State(j) => xs[b * width + j as usize],
+                Arg::Const(c) => c,
+            };
+            match op {
+                Op::Copy(a) => (0..count).for_each(|b| dst[b] = s(a, b)),
+                Op::Neg(a) => (0..count).for_each(|b| dst[b] = -s(a, b)),
+                Op::Add(a, c) => (0..count).for_each(|b| dst[b] = s(a, b) + s(c, b)),
+                Op::Sub(a, c) => (0..count).for_each(|b| dst[b] = s(a, b) - s(c, b)),
+                Op::Mul(a, c) => (0..count).for_each(|b| dst[b] = s(a, b) * s(c, b)),
+                Op::Div(a, c) => (0..count).for_each(|b| dst[b] = s(a, b) / s(c, b)),
+                Op::Pow(a, c) => (0..count).for_each(|b| dst[b] = s(a, b).powf(s(c, b))),
+                Op::Call1(f, a) => (0..count).for_each(|b| dst[b] = f.apply(&[s(a, b)])),
+                Op::CallN(f, at, len) => {
+                    let (at, len) = (*at as usize, *len as usize);
+                    for (b, d) in dst.iter_mut().enumerate() {
+                        several.clear();
+                        several.extend(self.args[at..at + len].iter().map(|a| s(a, b)));
+                        *d = f.apply(&several);
+                    }
+                }
+            }
+        }
+        for b in 0..count {
+            for (o, &slot) in self.outputs.iter().enumerate() {
+                out[b * m + o] = slots[slot as usize * count + b];
+            }
+        }
+    }
+
     /// f(x), allocating (for tests and one-off calls).
     pub fn eval(&self, x: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.outputs.len()];
@@ -233,6 +284,27 @@ mod tests {
                 }),
             ]
         })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+        /// A batch of points gets each point's values of `eval_into`, bit for bit.
+        #[test]
+        fn batch_is_one_point_at_a_time_bit_for_bit(
+            rhs in prop::collection::vec(expr(), 1..4),
+            xs in prop::collection::vec(-10.0..10.0f64, 3..16),
+        ) {
+            let program = Program::new(&rhs);
+            let count = xs.len() / 3;
+            let mut out = vec![0.0; rhs.len() * count];
+            program.eval_batch(&xs, 3, count, &mut out, &mut Vec::new());
+            for b in 0..count {
+                let one = program.eval(&xs[3 * b..3 * b + 3]);
+                for (o, v) in one.iter().enumerate() {
+                    prop_assert_eq!(out[b * rhs.len() + o].to_bits(), v.to_bits());
+                }
+            }
+        }
     }
 
     proptest! {

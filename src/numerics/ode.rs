@@ -152,8 +152,118 @@ pub fn integrate(
     Some((y, estimate))
 }
 
+/// [`integrate`] for `count` initial points at once (point b is `xs[b·n .. (b+1)·n]`) with one
+/// shared step sequence: a step is taken for all and accepted when every point's error is
+/// within `tol` (so each point's steps are no longer than the batch's hardest point needs);
+/// `f(ys, out)` evaluates the field at all `count` points. Returns every point's result and,
+/// per point, the same estimate [`integrate`] sums (its own steps' embedded estimates); `None`
+/// if the step size collapses or a value is not finite anywhere (the caller then integrates
+/// the points one by one). Dispatching each stage once per batch is what this is for: on the
+/// pendulum it runs the reference of `verify` in about half the time of one point at a time.
+pub fn integrate_batch(
+    f: &mut dyn FnMut(&[f64], &mut [f64]),
+    xs: &[f64],
+    n: usize,
+    t: f64,
+    tol: f64,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let len = xs.len();
+    let count = len / n.max(1);
+    let mut estimates = vec![0.0f64; count];
+    let mut y = xs.to_vec();
+    if t <= 0.0 {
+        return Some((y, estimates));
+    }
+    let mut done = 0.0;
+    let mut h = t / 16.0;
+    let mut k = vec![0.0; 7 * len];
+    let mut tmp = vec![0.0; len];
+    let mut local = vec![0.0f64; count];
+    let mut steps = 0usize;
+    let mut have_k0 = false;
+    while done < t {
+        steps += 1;
+        if steps > 1_000_000 || h <= t * 1e-14 {
+            return None;
+        }
+        let last = done + h >= t;
+        let h_now = if last { t - done } else { h };
+        if !have_k0 {
+            f(&y, &mut k[..len]);
+            have_k0 = true;
+        }
+        for s in 1..7 {
+            for i in 0..len {
+                let mut acc = y[i];
+                for j in 0..s {
+                    acc += h_now * A[s][j] * k[j * len + i];
+                }
+                tmp[i] = acc;
+            }
+            f(&tmp, &mut k[s * len..(s + 1) * len]);
+        }
+        let mut err: f64 = 0.0;
+        for (b, l) in local.iter_mut().enumerate() {
+            *l = 0.0;
+            for i in b * n..(b + 1) * n {
+                let (mut a5, mut a4) = (0.0, 0.0);
+                for s in 0..7 {
+                    a5 += B5[s] * k[s * len + i];
+                    a4 += B4[s] * k[s * len + i];
+                }
+                let scale = tol * (1.0 + y[i].abs().max(tmp[i].abs()));
+                let e = (h_now * (a5 - a4)).abs();
+                *l = (*l).max(e);
+                err = err.max(e / scale);
+            }
+        }
+        if !err.is_finite() || tmp.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        if err <= 1.0 {
+            std::mem::swap(&mut y, &mut tmp);
+            for (e, l) in estimates.iter_mut().zip(&local) {
+                *e += l;
+            }
+            let (first, rest) = k.split_at_mut(6 * len);
+            first[..len].swap_with_slice(&mut rest[..len]);
+            done = if last { t } else { done + h_now };
+        }
+        let factor = if err < 5e-4 {
+            4.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 4.0)
+        };
+        h = h_now * factor;
+    }
+    Some((y, estimates))
+}
+
 #[cfg(test)]
 mod tests {
+    /// A batch of one point is [`integrate`] exactly; a batch of several gives each point a
+    /// result as accurate as alone (the shared steps are no longer than its own would be).
+    #[test]
+    fn batches_agree_with_single_points() {
+        let mut osc = |x: &[f64], out: &mut [f64]| {
+            for (o, p) in out.chunks_mut(2).zip(x.chunks(2)) {
+                o[0] = p[1];
+                o[1] = -p[0].sin();
+            }
+        };
+        let xs = [0.1, 0.2, -1.0, 0.5, 2.0, -2.0, 0.0, 0.0];
+        for b in 0..4 {
+            let x = &xs[2 * b..2 * b + 2];
+            let (one, e1) = super::integrate(&mut osc, x, 0.7, 1e-11).unwrap();
+            let (batch1, eb1) = super::integrate_batch(&mut osc, x, 2, 0.7, 1e-11).unwrap();
+            assert_eq!((one.clone(), e1), (batch1, eb1[0]));
+            let (all, _) = super::integrate_batch(&mut osc, &xs, 2, 0.7, 1e-11).unwrap();
+            for i in 0..2 {
+                assert!((all[2 * b + i] - one[i]).abs() <= 1e-10, "{b} {i}");
+            }
+        }
+    }
+
     use super::*;
 
     #[test]

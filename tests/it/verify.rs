@@ -194,3 +194,32 @@ fn verify_cli() {
     assert!(err.contains("another spec"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The reference integration catches a Taylor post that is off by more than e (issue 35: the
+/// references are now integrated in batches of lattice points, and this must still fail): the
+/// pendulum's controller checked against a certificate whose integrator takes one step of
+/// degree 2 per period instead of the proven ones.
+#[test]
+fn a_wrong_taylor_post_is_caught_by_the_reference() {
+    let text =
+        common::spec("pendulum.sw").replace("precision epsilon = 0.15", "precision epsilon = 0.3");
+    let s = swc::driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    assert!(swc::closed_loop::verify::verify(&s.certified, &s.controller).is_ok());
+    let mut bad = s.certified.clone();
+    let mut changed = 0;
+    for m in &mut bad.modes {
+        if let swc::certify::ModeDynamics::Nonlinear(n) = &mut m.dynamics {
+            n.flow.order = 2;
+            n.flow.h *= n.flow.steps as f64;
+            n.flow.steps = 1;
+            changed += 1;
+        }
+    }
+    assert!(changed > 0);
+    let e = swc::closed_loop::verify::verify(&bad, &s.controller).unwrap_err();
+    assert!(
+        e.what.contains("differs from an independent integration"),
+        "{}",
+        e.what
+    );
+}
