@@ -69,96 +69,21 @@ pub fn integrate(
     t: f64,
     tol: f64,
 ) -> Option<(Vec<f64>, f64)> {
-    let n = x.len();
-    let mut estimate = 0.0;
-    let mut y = x.to_vec();
-    if t <= 0.0 {
-        return Some((y, 0.0));
+    if x.is_empty() {
+        return Some((Vec::new(), 0.0));
     }
-    let mut done = 0.0;
-    let mut h = t / 16.0;
-    // The seven stages in one buffer (stage s at s·n): this runs millions of times in
-    // `verify`, where nine allocations per call were 5 % of the time.
-    let mut k = vec![0.0; 7 * n];
-    let mut tmp = vec![0.0; n];
-    let mut steps = 0usize;
-    let mut have_k0 = false;
-    while done < t {
-        steps += 1;
-        if steps > 1_000_000 || h <= t * 1e-14 {
-            return None;
-        }
-        let last = done + h >= t;
-        let h_now = if last { t - done } else { h };
-        // First same as last: the 7th stage is evaluated at the step's order-5 result (A's
-        // last row is B5), so after an accepted step f(y) is already k[6]; after a rejected
-        // one y, and so k[0], is unchanged. One evaluation of f saved per step in seven.
-        if !have_k0 {
-            f(&y, &mut k[..n]);
-            have_k0 = true;
-        }
-        for s in 1..7 {
-            // h·a_sj once per stage, not per component: the same product (h·a_sj)·k_j.
-            let mut ha = [0.0; 6];
-            for j in 0..s {
-                ha[j] = h_now * A[s][j];
-            }
-            for i in 0..n {
-                let mut acc = y[i];
-                for j in 0..s {
-                    acc += ha[j] * k[j * n + i];
-                }
-                tmp[i] = acc;
-            }
-            f(&tmp, &mut k[s * n..(s + 1) * n]);
-        }
-        let (mut err, mut local): (f64, f64) = (0.0, 0.0);
-        // The order-5 result is the 7th stage's argument (the same sum, in A's last row), so
-        // that k[6] is f at exactly this point; `tmp` holds it.
-        for i in 0..n {
-            let (mut a5, mut a4) = (0.0, 0.0);
-            for s in 0..7 {
-                a5 += B5[s] * k[s * n + i];
-                a4 += B4[s] * k[s * n + i];
-            }
-            let scale = tol * (1.0 + y[i].abs().max(tmp[i].abs()));
-            let e = (h_now * (a5 - a4)).abs();
-            local = local.max(e);
-            err = err.max(e / scale);
-        }
-        if !err.is_finite() || tmp.iter().any(|v| !v.is_finite()) {
-            h /= 4.0;
-            if !err.is_finite() && h <= t * 1e-14 {
-                return None;
-            }
-            continue;
-        }
-        if err <= 1.0 {
-            std::mem::swap(&mut y, &mut tmp);
-            estimate += local;
-            let (first, rest) = k.split_at_mut(6 * n);
-            first[..n].swap_with_slice(&mut rest[..n]);
-            done = if last { t } else { done + h_now };
-        }
-        // 0.9·err^(−1/5) clamped to [0.2, 4]; below err = 5·10⁻⁴ it exceeds 4 ((0.9/4)⁵ ≈
-        // 5.8·10⁻⁴), so the power (6 % of `verify`'s time) is skipped there: the same factor.
-        let factor = if err < 5e-4 {
-            4.0
-        } else {
-            (0.9 * err.powf(-0.2)).clamp(0.2, 4.0)
-        };
-        h = h_now * factor;
-    }
-    Some((y, estimate))
+    // A batch of one point: the same steps, operations and estimate.
+    let (y, estimates) = integrate_batch(f, x, x.len(), t, tol)?;
+    Some((y, estimates[0]))
 }
 
 /// [`integrate`] for `count` initial points at once (point b is `xs[b·n .. (b+1)·n]`) with one
 /// shared step sequence: a step is taken for all and accepted when every point's error is
 /// within `tol` (so each point's steps are no longer than the batch's hardest point needs);
 /// `f(ys, out)` evaluates the field at all `count` points. Returns every point's result and,
-/// per point, the same estimate [`integrate`] sums (its own steps' embedded estimates); `None`
-/// if the step size collapses or a value is not finite anywhere (the caller then integrates
-/// the points one by one). Dispatching each stage once per batch is what this is for: on the
+/// per point, the estimate [`integrate`] describes (its own steps' embedded estimates); `None`
+/// if the step size collapses (a value that is not finite anywhere shrinks the step for all:
+/// the caller then integrates the points one by one). [`integrate`] is a batch of one. Dispatching each stage once per batch is what this is for: on the
 /// pendulum it runs the reference of `verify` in about half the time of one point at a time.
 pub fn integrate_batch(
     f: &mut dyn FnMut(&[f64], &mut [f64]),
@@ -218,7 +143,11 @@ pub fn integrate_batch(
             }
         }
         if !err.is_finite() || tmp.iter().any(|v| !v.is_finite()) {
-            return None;
+            h /= 4.0;
+            if !err.is_finite() && h <= t * 1e-14 {
+                return None;
+            }
+            continue;
         }
         if err <= 1.0 {
             std::mem::swap(&mut y, &mut tmp);
@@ -241,8 +170,8 @@ pub fn integrate_batch(
 
 #[cfg(test)]
 mod tests {
-    /// A batch of one point is [`integrate`] exactly; a batch of several gives each point a
-    /// result as accurate as alone (the shared steps are no longer than its own would be).
+    /// A batch of several points gives each point a result as accurate as alone (the shared
+    /// steps are no longer than its own would be).
     #[test]
     fn batches_agree_with_single_points() {
         let mut osc = |x: &[f64], out: &mut [f64]| {
@@ -254,9 +183,7 @@ mod tests {
         let xs = [0.1, 0.2, -1.0, 0.5, 2.0, -2.0, 0.0, 0.0];
         for b in 0..4 {
             let x = &xs[2 * b..2 * b + 2];
-            let (one, e1) = super::integrate(&mut osc, x, 0.7, 1e-11).unwrap();
-            let (batch1, eb1) = super::integrate_batch(&mut osc, x, 2, 0.7, 1e-11).unwrap();
-            assert_eq!((one.clone(), e1), (batch1, eb1[0]));
+            let (one, _) = super::integrate(&mut osc, x, 0.7, 1e-11).unwrap();
             let (all, _) = super::integrate_batch(&mut osc, &xs, 2, 0.7, 1e-11).unwrap();
             for i in 0..2 {
                 assert!((all[2 * b + i] - one[i]).abs() <= 1e-10, "{b} {i}");
