@@ -630,6 +630,15 @@ fn c_reach_avoid_controller_arrives_as_the_rust_closed_loop() {
     assert!(total >= 90, "{total} steps compared");
 }
 
+/// The text of `tests/cases/ok/NAME.sw`.
+fn case(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/{name}.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
 /// Reach-and-stay and recurrence (issue 12): the C controller keeps the goal's progress rule
 /// (at the goal: stay in it, or any winning successor) and decides as the Rust closed loop,
 /// period by period, both semantics, with and without a dwell time.
@@ -639,13 +648,6 @@ fn c_reach_stay_and_recurrence_controllers_decide_as_the_rust_closed_loop() {
         eprintln!("SKIPPED: no C compiler `cc` on PATH; the emitted C controller was not tested");
         return;
     }
-    let case = |name: &str| {
-        std::fs::read_to_string(format!(
-            "{}/tests/cases/ok/{name}.sw",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap()
-    };
     let stay = case("reach_stay");
     let recur = case("recurrence");
     let stay_dwell = stay.replace("sampling 0.5", "sampling 0.5\ndwell 1\nsemantics choice");
@@ -685,13 +687,6 @@ fn c_tree_controllers_with_a_target_decide_as_the_rust_closed_loop() {
     }
     use swc::closed_loop::tree::Leaves::{Keep, One, Sets};
     use swc::syntax::ast::Semantics::{Adversarial, Choice};
-    let case = |name: &str| {
-        std::fs::read_to_string(format!(
-            "{}/tests/cases/ok/{name}.sw",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .unwrap()
-    };
     let reach = case("reach_avoid_choice");
     let reach_dwell = reach.replace("sampling 0.5", "sampling 0.5\ndwell 1");
     let stay = case("reach_stay");
