@@ -402,9 +402,15 @@ pub fn synthesize_with(
             let a = crate::memory::guard(|| crate::abstraction::build_metered(&certified, meter))
                 .map_err(refused)?;
             stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
-            let used = cache.map(|path| match cache::save(path, &certified, &a) {
-                Ok(()) => CacheUse::Saved { replaced: stale },
-                Err(e) => CacheUse::NotSaved(e.to_string()),
+            let used = cache.map(|path| {
+                on_stage("save");
+                let t = Instant::now();
+                let r = match cache::save(path, &certified, &a) {
+                    Ok(()) => CacheUse::Saved { replaced: stale },
+                    Err(e) => CacheUse::NotSaved(e.to_string()),
+                };
+                stage_seconds.push(("save", t.elapsed().as_secs_f64()));
+                r
             });
             (a, used)
         }

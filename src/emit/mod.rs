@@ -330,14 +330,18 @@ impl Format {
 ///   characters of steps per state (C), a row of up to 11 + 4·m characters per state (SCOTS).
 /// - The decision trees (built once for every tree artifact) are only known after synthesis, so
 ///   their worst case is counted: a tree has at most one leaf per index it labels (the symbolic
-///   states; for a `keep` decision tree without dwell, states × modes), so at most twice that in
-///   nodes, in a vector that may be twice full — for the decision, the winning and (with a
+///   states; for a `keep` decision tree without dwell, states × modes: `leaves`), so at most
+///   twice that in nodes, in a vector that may be twice full — for the decision, the winning and (with a
 ///   target) the steps tree; their check rebuilds the controller's table; a steps tree also
 ///   numbers each state's steps (4 bytes) and counts them in histograms of at most
 ///   `closed_loop::tree::HISTOGRAM_LIMIT`. The tree C source adds a renumbered copy of the trees
 ///   and at most 64 characters per node, the tree DOT at most 160 characters per node plus the
 ///   names in its labels (twice, escaped).
-pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u128 {
+pub fn memory_estimate(
+    c: &crate::certify::Certified,
+    formats: &[Format],
+    leaves: crate::closed_loop::tree::Leaves,
+) -> u128 {
     let states = c.symbolic_states;
     let m = c.modes.len() as u128;
     let table = states.saturating_mul(m).div_ceil(8);
@@ -349,9 +353,12 @@ pub fn memory_estimate(c: &crate::certify::Certified, formats: &[Format]) -> u12
     let target = c.system.problem != crate::vocab::Problem::Safety;
     // Labelled indices of the trees: decision (with `keep`, up to states × modes), winning,
     // steps.
-    let labelled = states
-        .saturating_mul(m)
-        .saturating_add(states.saturating_mul(1 + u128::from(target)));
+    let decision = if leaves == crate::closed_loop::tree::Leaves::Keep && c.dwell_steps.is_none() {
+        states.saturating_mul(m)
+    } else {
+        states
+    };
+    let labelled = decision.saturating_add(states.saturating_mul(1 + u128::from(target)));
     let nodes = labelled.saturating_mul(2);
     let node = std::mem::size_of::<crate::closed_loop::tree::Node>() as u128;
     let names: u128 = c

@@ -115,7 +115,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
     let mut progress = Progress::new();
     let formats: Vec<swc::emit::Format> = outputs.iter().map(|(_, f)| *f).collect();
     let artifacts =
-        |c: &swc::certify::Certified| -> u128 { swc::emit::memory_estimate(c, &formats) };
+        |c: &swc::certify::Certified| -> u128 { swc::emit::memory_estimate(c, &formats, leaves) };
     let meter = progress.meter.clone();
     let result = driver::synthesize_with(
         &src.text,
