@@ -52,7 +52,7 @@ impl Gen<'_> {
         let axes = crate::closed_loop::tree::decision_axes(self.ctl, t.leaves);
         let _ = writeln!(
             w,
-            "/* The decision trees (swc's src/closed_loop/tree.rs, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
+            "/* The decision trees (swc's src/closed_loop/tree/, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
             if self.dwell.is_some() {
                 ", then its mode p and its counter i"
             } else if axes > self.ctl.dimension() {

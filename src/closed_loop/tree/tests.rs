@@ -1,0 +1,169 @@
+//! Painting against walking, and the steps tree's limit.
+
+use super::*;
+
+/// A random well-formed tree over `axes` axes with coordinates in `lo..=hi`, its nodes in
+/// pre-order (children after their parent, one parent each).
+fn random_tree(
+    x: &mut u64,
+    depth: usize,
+    lo: &[i64],
+    hi: &[i64],
+    leaf: &dyn Fn(u64) -> u64,
+    out: &mut Vec<Node>,
+) {
+    let mut next = || {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        *x
+    };
+    let at = out.len();
+    if depth == 0 || next() % 4 == 0 {
+        out.push(Node::Leaf(leaf(next())));
+        return;
+    }
+    let axis = (next() % lo.len() as u64) as usize;
+    // Sometimes outside the range: an empty side.
+    let span = (hi[axis] - lo[axis] + 3) as u64;
+    let le = lo[axis] - 2 + (next() % span) as i64;
+    out.push(Node::Split {
+        axis,
+        le,
+        low: 0,
+        high: 0,
+    });
+    let low = out.len() as u32;
+    random_tree(x, depth - 1, lo, hi, leaf, out);
+    let high = out.len() as u32;
+    random_tree(x, depth - 1, lo, hi, leaf, out);
+    out[at] = Node::Split {
+        axis,
+        le,
+        low,
+        high,
+    };
+}
+
+/// A steps tree whose histograms would pass the limit is refused before anything is
+/// grown: 6 000 points on a line, each with its own steps value (6 001 × 6 001 × 8 bytes).
+#[test]
+fn too_many_steps_values_are_refused() {
+    let points = 6000usize;
+    let mut allowed = crate::closed_loop::controller::ModeSets::empty(1, points);
+    for q in 0..points {
+        allowed.insert(q, 0);
+    }
+    let ctl = Controller {
+        spec_hash: 0,
+        system: "line".into(),
+        state_names: vec!["x".into()],
+        mode_names: vec!["go".into()],
+        spacing: 0.1,
+        eta: 0.1,
+        epsilon: 1.0,
+        tau_s: 1.0,
+        lo: vec![0],
+        shape: vec![points as u64],
+        dwell_steps: None,
+        semantics: crate::vocab::Semantics::Adversarial,
+        problem: Problem::ReachAvoid,
+        allowed,
+        steps: Some((0..points as u32).collect()),
+    };
+    match build(&ctl, Leaves::One) {
+        Err(TreeError::TooManySteps { values, bytes }) => {
+            assert_eq!(values, points);
+            assert!(bytes > HISTOGRAM_LIMIT);
+        }
+        other => panic!("{:?}", other.map(|t| t.nodes())),
+    }
+}
+
+/// Painting gives the controller that a walk per state gives, on random trees over 1-D to
+/// 3-D lattices with and without a dwell time, for 1, 3 and 4 modes, with and without a
+/// steps tree.
+#[test]
+fn painting_equals_walking() {
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    for case in 0..60 {
+        let n = 1 + case % 3;
+        let m = [1, 3, 4][case % 3];
+        let dwell = (case % 2 == 1).then_some(1 + (case as u32 / 2) % 3);
+        let ctl = Controller {
+            spec_hash: 0,
+            system: "t".into(),
+            state_names: (0..n).map(|i| format!("x{i}")).collect(),
+            mode_names: (0..m).map(|i| format!("{i}")).collect(),
+            spacing: 0.1,
+            eta: 0.1,
+            epsilon: 1.0,
+            tau_s: 1.0,
+            lo: (0..n).map(|i| i as i64 * 3 - 4).collect(),
+            shape: (0..n).map(|i| [5u64, 7, 3][i]).collect(),
+            dwell_steps: dwell,
+            semantics: crate::vocab::Semantics::Adversarial,
+            problem: Problem::Safety,
+            allowed: Default::default(),
+            steps: None,
+        };
+        let axes = axes(&ctl);
+        let mut lo: Vec<i64> = ctl.lo.clone();
+        let mut hi: Vec<i64> = (0..n)
+            .map(|j| ctl.lo[j] + ctl.shape[j] as i64 - 1)
+            .collect();
+        if let Some(d) = dwell {
+            lo.extend([0, 0]);
+            hi.extend([m as i64 - 1, d as i64 - 1]);
+        }
+        assert_eq!(lo.len(), axes);
+        let full = (1u64 << m) - 1;
+        let mut decision = Vec::new();
+        random_tree(&mut x, 6, &lo, &hi, &|r| 1 + r % full, &mut decision);
+        let mut winning = Vec::new();
+        random_tree(
+            &mut x,
+            6,
+            &lo,
+            &hi,
+            &|r| [0b01, 0b10][(r % 2) as usize],
+            &mut winning,
+        );
+        // Every other case with a target: a steps tree of small values and don't-cares.
+        let steps = (case % 4 >= 2).then(|| {
+            let mut nodes = Vec::new();
+            random_tree(
+                &mut x,
+                6,
+                &lo,
+                &hi,
+                &|r| {
+                    if r % 5 == 0 {
+                        UNREACHABLE as u64
+                    } else {
+                        r % 7
+                    }
+                },
+                &mut nodes,
+            );
+            Tree { nodes }
+        });
+        let mut ctl = ctl;
+        if steps.is_some() {
+            ctl.problem = Problem::ReachAvoid;
+        }
+        let trees = Trees {
+            leaves: Leaves::Sets,
+            decision: Tree { nodes: decision },
+            winning: Tree { nodes: winning },
+            steps,
+        };
+        trees.decision.well_formed(axes).unwrap();
+        trees.winning.well_formed(axes).unwrap();
+        assert_eq!(
+            trees.controller(ctl.clone()),
+            trees.controller_by_walks(ctl),
+            "case {case}"
+        );
+    }
+}
