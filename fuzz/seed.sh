@@ -26,6 +26,12 @@ for spec in specs/boost_coarse.sw tests/cases/ok/common_with_dwell.sw; do
   $swc synth "$spec" -o "$c/tree_json/$b.tree.json" > /dev/null
 done
 $swc synth specs/boost_coarse.sw -o "$c/tree_json/boost_coarse_sets.tree.json" --tree-leaves sets > /dev/null
+# Trees with a target (a steps tree) and keep trees (issue 35).
+for spec in tests/cases/ok/reach_avoid.sw tests/cases/ok/reach_stay.sw tests/cases/ok/recurrence.sw; do
+  b=$(basename "$spec" .sw)
+  $swc synth "$spec" -o "$c/tree_json/$b.tree.json" > /dev/null
+  $swc synth "$spec" -o "$c/tree_json/${b}_keep.tree.json" --tree-leaves keep > /dev/null
+done
 # The inputs earlier runs reported (tests/fuzz/TARGET/), kept as regression tests.
 for d in tests/fuzz/*/; do
   t=$(basename "$d")

@@ -221,20 +221,42 @@ pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
         json!({ "modes": modes })
     };
     let winning_leaf = |b: u8| json!({ "winning": b % 2 == 0 });
+    // Steps leaves (issue 35): small counts, don't-cares, rarely one out of range.
+    let steps_leaf = |b: u8| match b {
+        0..=15 => json!({ "steps": null }),
+        0xff => json!({ "steps": 5_000_000_000u64 }),
+        _ => json!({ "steps": b % 17 }),
+    };
     let (decision, d_nodes) = tree(&mode_leaf, &mut next);
     let (winning, w_nodes) = tree(&winning_leaf, &mut next);
-    let file = json!({
+    // Half the files have a target and a steps tree (rarely a target without one, or a steps
+    // tree for safety: both refused).
+    let kind = next();
+    let problem = if kind % 2 == 0 {
+        "safety"
+    } else {
+        "reach-avoid"
+    };
+    let steps = (kind % 2 == 1) != (kind % 16 == 15);
+    let (steps_tree, s_nodes) = if steps {
+        let (t, k) = tree(&steps_leaf, &mut next);
+        (Some(t), k)
+    } else {
+        (None, 0)
+    };
+    let leaves = ["one", "sets", "keep", "all"][next() as usize % 4];
+    let mut file = json!({
         "axes": (0..n).map(|i| format!("x{i}")).collect::<Vec<_>>(),
         "decision": decision,
         "dwell": dwell,
         "epsilon": 2.5,
         "eta": 0.0176,
         "format": "swc-tree",
-        "leaves": if next() % 2 == 0 { "one" } else { "all" },
+        "leaves": leaves,
         "lo": lo,
         "mode_names": names,
-        "nodes": d_nodes + w_nodes,
-        "problem": "safety",
+        "nodes": d_nodes + w_nodes + s_nodes,
+        "problem": problem,
         "semantics": "adversarial",
         "shape": shape,
         "spacing": 0.025,
@@ -245,6 +267,9 @@ pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
         "version": 1,
         "winning": winning,
     });
+    if let Some(t) = steps_tree {
+        file["steps"] = t;
+    }
     file.to_string().into_bytes()
 }
 
