@@ -142,6 +142,9 @@ pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
         |k: usize, next: &mut dyn FnMut() -> u8| (0..k).fold(0u64, |a, _| (a << 8) | next() as u64);
     let n = 1 + next() as usize % 3;
     let m = 1 + next() as usize % 4;
+    // Half the files have a target and a steps tree (rarely a target without one, or a steps
+    // tree for safety: both refused); read early, so that short inputs have both kinds.
+    let kind = next();
     // Mostly lattices the budget holds, sometimes ones it cannot (up to 2^24 per axis).
     let shape: Vec<u64> = (0..n)
         .map(|_| {
@@ -177,13 +180,13 @@ pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
                     let spread = if next() % 4 == 0 { 1 << 23 } else { 64 };
                     let le = lo.get(axis.min(n - 1)).copied().unwrap_or(0)
                         + (wide(3, next) as i64 % (2 * spread) - spread);
+                    // Without the fields for people (`name`, `le_value`), which the loader
+                    // does not read: three trees then fit the parse budget more often.
                     json!({
                         "axis": axis,
                         "le": le,
-                        "le_value": le as f64 * 0.025,
                         "low": child(next()),
                         "high": child(next()),
-                        "name": "x",
                     })
                 } else {
                     leaf(next())
@@ -229,9 +232,6 @@ pub fn tree_sizes_file(data: &[u8]) -> Vec<u8> {
     };
     let (decision, d_nodes) = tree(&mode_leaf, &mut next);
     let (winning, w_nodes) = tree(&winning_leaf, &mut next);
-    // Half the files have a target and a steps tree (rarely a target without one, or a steps
-    // tree for safety: both refused).
-    let kind = next();
     let problem = if kind % 2 == 0 {
         "safety"
     } else {

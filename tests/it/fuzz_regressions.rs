@@ -74,19 +74,25 @@ fn the_structured_targets_hold_on_random_inputs() {
     let mut rng = common::Rng(0x2545_f491_4f6c_dd1d);
     let mut byte = || (rng.next() * 256.0) as u8;
     // Both reach past the first refusal: some inputs are accepted, some refused.
-    let (mut loaded, mut refused) = (0, 0);
+    let (mut loaded, mut refused, mut with_steps) = (0, 0, 0);
     for k in 0..3000 {
         let data: Vec<u8> = (0..(k % 200)).map(|_| byte()).collect();
         swc::fuzzing::tree_sizes(&data);
         let file = swc::fuzzing::tree_sizes_file(&data);
         match swc::emit::tree::decode(&file, 1 << 16) {
-            Ok(_) => loaded += 1,
+            Ok((ctl, trees)) => {
+                loaded += 1;
+                // Issue 35: files with a target reach the steps tree's painting too.
+                if trees.steps.is_some() && ctl.steps.is_some() {
+                    with_steps += 1;
+                }
+            }
             Err(_) => refused += 1,
         }
     }
     assert!(
-        loaded > 0 && refused > 0,
-        "{loaded} loaded, {refused} refused"
+        loaded > 0 && refused > 0 && with_steps > 0,
+        "{loaded} loaded ({with_steps} with a steps tree), {refused} refused"
     );
     let (mut accepted, mut rejected) = (0, 0);
     for k in 0..600 {
