@@ -311,6 +311,10 @@ pub fn verify_with(
     // The nonlinear modes whose posts from point q the controller relies on: the modes that
     // flow under an allowed action of a winning state there (the action itself, or with dwell
     // the current mode).
+    let nonlinear_set = nonlinear
+        .iter()
+        .enumerate()
+        .fold(0u64, |a, (p, &nl)| if nl { a | 1 << p } else { a });
     let relied_on = |q: usize| -> u64 {
         let mut set = 0u64;
         for p in 0..(if dwell.is_some() { m } else { 1 }) {
@@ -323,10 +327,6 @@ pub fn verify_with(
                 };
             }
         }
-        let nonlinear_set = nonlinear
-            .iter()
-            .enumerate()
-            .fold(0u64, |a, (p, &nl)| if nl { a | 1 << p } else { a });
         set & nonlinear_set
     };
     // Per point of a batch and mode: the Taylor post and its reference, computed for the

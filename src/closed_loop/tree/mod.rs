@@ -439,15 +439,15 @@ impl Trees {
                     if self.leaves == Leaves::One && set.count_ones() != 1 {
                         return Err(format!("a determinized leaf holds {set:#b} at state {s}"));
                     }
-                    let kept = if mode_axis {
-                        current
-                    } else {
-                        c[n.min(c.len() - 1)] as usize
-                    };
-                    if self.leaves == Leaves::Keep && (set ^ allowed) >> kept & 1 == 1 {
-                        return Err(format!(
-                            "state {s} at {c:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does"
-                        ));
+                    // Keep: the mode asked with (its own axis, or with dwell the state's mode)
+                    // is in the leaf exactly where the table allows it.
+                    if self.leaves == Leaves::Keep {
+                        let kept = if mode_axis { current } else { c[n] as usize };
+                        if (set ^ allowed) >> kept & 1 == 1 {
+                            return Err(format!(
+                                "state {s} at {c:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does"
+                            ));
+                        }
                     }
                 }
                 if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
