@@ -114,6 +114,29 @@ pub enum Error {
         what: &'static str,
         value: f64,
     },
+    /// A disturbance on a nonlinear mode (not certified yet: the reach tube does not take it).
+    DisturbanceNonlinear {
+        at: Span,
+        mode_at: Span,
+        mode: String,
+    },
+    /// A disturbance or a measurement error that leaves no room for any η > 0 at this ε.
+    RobustInfeasible {
+        at: Span,
+        epsilon_at: Span,
+        /// "disturbance" or "measurement error".
+        what: &'static str,
+        /// Its term (d/γ or ‖z‖) and the room f_i·ε − e it must stay below.
+        term: f64,
+        room: f64,
+        epsilon: f64,
+    },
+    /// A bound that must be zero or more (a measurement error).
+    NegativeBound {
+        at: Span,
+        what: &'static str,
+        value: f64,
+    },
 
     // ---- shapes -------------------------------------------------------------------------
     /// A matrix, vector or box whose size does not fit the state dimension.
@@ -664,6 +687,56 @@ impl Error {
                 format!("{what} must be positive, found {}", g(*value)),
                 vec![(*at, format!("= {}", g(*value)))],
                 Some(format!("make {what} greater than zero")),
+            ),
+            DisturbanceNonlinear { at, mode_at, mode } => d(
+                "swc::disturbance::nonlinear",
+                format!("a disturbance on the nonlinear mode {mode} is not certified yet"),
+                vec![
+                    (*at, "the disturbance".into()),
+                    (*mode_at, format!("mode {mode} is nonlinear")),
+                ],
+                Some("swc proves the effect of a disturbance for affine modes only so far (the reach tube of a nonlinear mode does not take one yet): remove the disturbance from this mode, or write the mode in affine form if it is one".into()),
+            ),
+            RobustInfeasible {
+                at,
+                epsilon_at,
+                what,
+                term,
+                room,
+                epsilon,
+            } => d(
+                if *what == "disturbance" {
+                    "swc::disturbance::too_large"
+                } else {
+                    "swc::measurement::too_large"
+                },
+                format!(
+                    "the {what} leaves no room for a lattice at ε = {}: its term {} is not below {}",
+                    g(*epsilon),
+                    g(*term),
+                    g(*room)
+                ),
+                vec![
+                    (*at, format!("the {what}: {}", g(*term))),
+                    (*epsilon_at, format!("ε = {}", g(*epsilon))),
+                ],
+                Some(if *what == "disturbance" {
+                    format!(
+                        "the theorem needs η + e + d/γ ≤ f₁·ε (d the {what}'s effect over one period, printed by `swc check` when it holds); at this ε at most {}× this box would leave some η > 0: shrink the box, give a larger ε, or a certificate with a larger κ",
+                        g((room / term).max(0.0))
+                    )
+                } else {
+                    format!(
+                        "the initial relation needs max(η + e, ρ) + ‖z‖ ≤ (α/ᾱ)·ε; at this ε at most {}× this error would leave some η > 0: measure more precisely or give a larger ε",
+                        g((room / term).max(0.0))
+                    )
+                }),
+            ),
+            NegativeBound { at, what, value } => d(
+                "swc::value::negative",
+                format!("{what} must be zero or more, found {}", g(*value)),
+                vec![(*at, format!("= {}", g(*value)))],
+                Some("a bound on |x̂_i − x_i| is a size: write 0 for an axis measured exactly".into()),
             ),
             DimensionMismatch {
                 at,

@@ -23,6 +23,7 @@ pub mod epsilon;
 mod estimate;
 mod matrices;
 mod precision;
+pub mod robust;
 mod sets;
 mod settle;
 
@@ -34,7 +35,7 @@ use sets::*;
 pub use dwell::smallest_dwell;
 pub use estimate::*;
 pub use matrices::{Found, Objective};
-pub use precision::{theorem_factor, theorem_factor_enclosure};
+pub use precision::{Conditions, theorem_factor, theorem_factor_enclosure, theorem_factors};
 
 use crate::diag::{Error, Span};
 use crate::lattice::{self, IndexBox, Lattice};
@@ -233,6 +234,8 @@ pub struct Certified {
     pub region: Option<nonlinear::Region>,
     /// With `precision epsilon auto` (no η): what the search for ε tried and kept.
     pub epsilon_search: Option<epsilon::EpsilonSearch>,
+    /// With a disturbance or a measurement error: their terms in the conditions.
+    pub robust: Option<robust::Robust>,
 }
 
 /// The most symbolic states an abstraction may have where its indices are u32 (2³² − 1): the
@@ -270,6 +273,27 @@ type AffineData = Vec<Option<(DMatrix<f64>, nalgebra::DVector<f64>)>>;
 /// then η, ε and the nonlinear modes' region (settled together), and the lattice with the sets
 /// on it. Each step reports every failure of its kind, and a failed step ends the check.
 pub fn check(system: System) -> Result<Certified, Vec<Error>> {
+    // A disturbance on a nonlinear mode needs the reach tube and R to take it (issue 30, item
+    // 3): refused until they do.
+    let refused: Vec<Error> = system
+        .modes
+        .iter()
+        .filter_map(|m| match (&m.dynamics, &m.disturbance) {
+            (Dynamics::Nonlinear { .. }, Some(w))
+                if w.lo.iter().chain(&w.hi).any(|&v| v != 0.0) =>
+            {
+                Some(Error::DisturbanceNonlinear {
+                    at: w.span,
+                    mode_at: m.span,
+                    mode: m.name.clone(),
+                })
+            }
+            _ => None,
+        })
+        .collect();
+    if !refused.is_empty() {
+        return Err(refused);
+    }
     // Affine data of every affine mode; nonlinear ones are certified on a region below.
     let affine: AffineData = system
         .modes
@@ -376,6 +400,7 @@ fn check_with(
         eta,
         epsilon,
         region,
+        robust,
     } = derived;
 
     // The lattice and the sets on it.
@@ -432,6 +457,7 @@ fn check_with(
         found,
         region,
         epsilon_search,
+        robust,
         system: system.clone(),
     })
 }
@@ -563,6 +589,7 @@ struct Derived {
     eta: f64,
     epsilon: f64,
     region: Option<nonlinear::Region>,
+    robust: Option<robust::Robust>,
 }
 
 /// (2.2) for nonlinear modes on R(ε), then κ, α, ᾱ, γ, μ, the dwell conditions, the factor f,
@@ -644,9 +671,15 @@ fn derive(
     let mu = largest_reset_factor(certs, common);
     let tau_s = system.sampling.value;
     let (theorem, tau_d, dwell_steps, bound) = dwell_condition(system, mu, kappa, cert_span)?;
-    // Eq. (4.1) / (4.3): η + e ≤ f·ε, with f rounded down.
-    let factor =
-        theorem_factor_enclosure(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma).lo();
+    // Eq. (4.1) / (4.3): η + e ≤ f·ε, with f rounded down; with a disturbance or a
+    // measurement error, each of its two conditions with its own term.
+    let (f1, f2) = theorem_factors(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma);
+    let robust = robust::terms(system, certs, common, affine, &kappas, gamma);
+    let conditions = Conditions {
+        factors: (f1.lo(), f2.lo()),
+        shifts: robust.as_ref().map_or((0.0, 0.0), |r| r.shifts),
+    };
+    let factor = conditions.factor();
     let tau_d = tau_d.map(Interval::lo);
     let n = system.dimension();
     // e is computed for the largest η the spec can end up with (η given, or at most f·ε).
@@ -708,7 +741,16 @@ fn derive(
         return Err(errors);
     }
     let flow_error = (Interval::point(post_error) + lattice_rounding(n, eta_max, &reach)).hi();
-    let (eta, epsilon) = precision(system, theorem, factor, flow_error)?;
+    let (eta, epsilon) = precision(system, theorem, &conditions, flow_error).map_err(|errors| {
+        robust::explain(errors, system, robust.as_ref(), &conditions, flow_error)
+    })?;
+    let eta_given = system.precision.eta.map(|_| {
+        let lhs = (Interval::point(eta) + flow_error)
+            .hi()
+            .max(precision::covering_radius(eta, n));
+        (eta, lhs)
+    });
+    let robust = robust.map(|r| r.at(&conditions, flow_error, epsilon, eta_given));
     Ok(Derived {
         theorem,
         modes,
@@ -727,6 +769,7 @@ fn derive(
         eta,
         epsilon,
         region,
+        robust,
     })
 }
 

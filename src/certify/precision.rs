@@ -36,6 +36,24 @@ pub fn theorem_factor_enclosure(
     alpha_upper: f64,
     gamma: f64,
 ) -> Interval {
+    let (contraction, initial) =
+        theorem_factors(kappa, tau_s, tau_d, mu, alpha_lower, alpha_upper, gamma);
+    contraction.min(initial)
+}
+
+/// The two terms of eq. (4.1) / (4.3) apart, enclosed: f₁ = (1/μ − e^{−κτd})/(1 − e^{−κτd}) ·
+/// (1 − e^{−κτs})·α/γ, from the relation's step (eq. 4.4), and f₂ = α/ᾱ, from the initial
+/// relation. A disturbance adds to the first condition and a measurement error to the second
+/// (docs/theory.md, "Disturbances and measurement errors"), so they are kept apart there.
+pub fn theorem_factors(
+    kappa: f64,
+    tau_s: f64,
+    tau_d: Option<Interval>,
+    mu: f64,
+    alpha_lower: f64,
+    alpha_upper: f64,
+    gamma: f64,
+) -> (Interval, Interval) {
     let k = Interval::point(kappa);
     // 1 − e^{−κτs} = −expm1(−κτs), accurate for small κτs.
     let contraction = -(-(k * tau_s)).exp_m1();
@@ -47,7 +65,43 @@ pub fn theorem_factor_enclosure(
         }
     };
     let alpha = Interval::point(alpha_lower);
-    (dwell * contraction * alpha / gamma).min(alpha / alpha_upper)
+    (dwell * contraction * alpha / gamma, alpha / alpha_upper)
+}
+
+/// The conditions η and ε must meet, as two inequalities over the same left-hand side
+/// L = max(η + e, ρ) (ρ the covering radius): L + `shifts.0` ≤ f₁·ε and L + `shifts.1` ≤ f₂·ε,
+/// with f₁, f₂ the lower ends of [`theorem_factors`], `shifts.0` = d/γ (a disturbance's effect
+/// over a period) and `shifts.1` = ‖z‖ (a measurement error), both rounded up. Without either
+/// (shifts 0) this is exactly max(η + e, ρ) ≤ min(f₁, f₂)·ε, the paper's condition with e.
+#[derive(Clone, Copy, Debug)]
+pub struct Conditions {
+    pub factors: (f64, f64),
+    pub shifts: (f64, f64),
+}
+
+impl Conditions {
+    /// min(f₁, f₂): the factor of the paper's condition η + e ≤ f·ε.
+    pub fn factor(&self) -> f64 {
+        self.factors.0.min(self.factors.1)
+    }
+    fn admissible(&self, eta: f64, eps: f64, e: f64, n: usize) -> bool {
+        let lhs = Interval::point((Interval::point(eta) + e).hi().max(covering_radius(eta, n)));
+        (lhs + self.shifts.0).hi() <= (Interval::point(self.factors.0) * eps).lo()
+            && (lhs + self.shifts.1).hi() <= (Interval::point(self.factors.1) * eps).lo()
+    }
+    /// The largest η for ε, before the covering radius: min_i(f_i·ε − shift_i) − e, rounded down.
+    pub fn eta_for(&self, eps: f64, e: f64) -> f64 {
+        let one = (Interval::point(self.factors.0) * eps - self.shifts.0 - e).lo();
+        let two = (Interval::point(self.factors.1) * eps - self.shifts.1 - e).lo();
+        one.min(two)
+    }
+    /// The smallest ε for η: max_i (η + e + shift_i)/f_i, rounded up.
+    pub fn epsilon_for(&self, eta: f64, e: f64) -> f64 {
+        let base = Interval::point(eta) + e;
+        let one = ((base + self.shifts.0) / self.factors.0).hi();
+        let two = ((base + self.shifts.1) / self.factors.1).hi();
+        one.max(two)
+    }
 }
 
 /// Per axis, a bound on |q_j| for every lattice point q of the domain, for any η ≤ `eta_max`:
@@ -97,19 +151,18 @@ pub(super) fn lattice_rounding(n: usize, eta_max: f64, reach: &[f64]) -> Interva
 pub(super) fn precision(
     system: &System,
     theorem: Theorem,
-    factor: f64,
+    conditions: &Conditions,
     e: f64,
 ) -> Result<(f64, f64), Vec<Error>> {
     let p = &system.precision;
     let n = system.dimension();
-    let admissible = |eta: f64, eps: f64| {
-        let lhs = (Interval::point(eta) + e).hi().max(covering_radius(eta, n));
-        lhs <= (Interval::point(factor) * eps).lo()
-    };
-    // The largest admissible η for ε: f·ε − e rounded down, then a few ulps lower if the
-    // covering radius needs it.
+    let factor = conditions.factor();
+    let admissible = |eta: f64, eps: f64| conditions.admissible(eta, eps, e, n);
+    // The largest admissible η for ε: f·ε − e rounded down (with a disturbance or a
+    // measurement error, each condition's), then a few ulps lower if the covering radius needs
+    // it.
     let max_eta = |eps: f64| {
-        let mut eta = (Interval::point(factor) * eps - e).lo();
+        let mut eta = conditions.eta_for(eps, e);
         for _ in 0..8 {
             if admissible(eta, eps) || eta <= 0.0 {
                 break;
@@ -120,7 +173,7 @@ pub(super) fn precision(
     };
     // The smallest admissible ε for η: (η + e)/f rounded up, then a few ulps higher if needed.
     let min_epsilon = |eta: f64| {
-        let mut eps = ((Interval::point(eta) + e) / factor).hi();
+        let mut eps = conditions.epsilon_for(eta, e);
         for _ in 0..8 {
             if admissible(eta, eps) || !eps.is_finite() {
                 break;

@@ -14,7 +14,8 @@
 //! enclosed flow at each piece's start ([`per_period`]). Every operation is rounded outward ([`crate::numerics::interval`]),
 //! and the eigenvalue bounds are certify's proven ones: the result is an upper bound, not an
 //! estimate. For a nonlinear mode the bound is τs·sup_R ‖f‖ (the speed bound that closes the
-//! region R, `certify::nonlinear`).
+//! region R, `certify::nonlinear`). A disturbance adds, per affine mode, its proven effect
+//! d_p/√λmin(M_p) (`certify::robust`).
 
 use crate::certify::Certified;
 use crate::numerics::interval::Interval;
@@ -72,6 +73,17 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
         let Some(ratio) = (Interval::point(lmax) / Interval::point(lmin)).sqrt() else {
             return f64::INFINITY;
         };
+        // A disturbance moves the plant off the undisturbed flow by ∫₀ᵗ e^{A(t−s)} w(s) ds,
+        // whose M_p-norm is at most d_p for every t ≤ τs (the integrand's bound is
+        // non-negative, so the integral up to t is at most the one up to τs): in the Euclidean
+        // norm at most d_p/√λmin (docs/theory.md, "Disturbances and measurement errors").
+        let disturbed = match c.robust.as_ref().and_then(|r| r.effect[p]) {
+            None => Interval::ZERO,
+            Some(d) => match Interval::point(lmin).sqrt() {
+                Some(root) => Interval::point(d) / root,
+                None => return f64::INFINITY,
+            },
+        };
         // A x + b over an interval vector (each x_j once per row: exact up to rounding).
         let field = |x: &[Interval]| -> Vec<Interval> {
             (0..n)
@@ -117,7 +129,7 @@ pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
                 return f64::INFINITY;
             };
             let span = Interval::point(times[k + 1]) - Interval::point(times[k]);
-            let delta = (Interval::point(moved) + ratio * speed * span).hi();
+            let delta = (Interval::point(moved) + ratio * speed * span + disturbed).hi();
             worst = worst.max(delta);
         }
     }

@@ -26,6 +26,149 @@
 use crate::certify::Certified;
 use crate::closed_loop::controller::{Controller, Problem, UNREACHABLE};
 
+/// The disturbance the closed loop's plant is subjected to (issue 30), in each mode that has a
+/// `disturbance` box W_p, piecewise constant over pieces of the period.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Disturbance {
+    /// w = 0: the nominal plant.
+    #[default]
+    Zero,
+    /// w drawn uniformly from W_p on every piece.
+    Random,
+    /// Bang-bang: on every piece the vertex of W_p that pushes the plant away from the
+    /// undisturbed trajectory of the symbolic state fastest in the certificate's norm
+    /// (maximising (x − y)ᵀM_p w, y the flow from q without disturbance).
+    Worst,
+}
+
+/// What perturbs the closed loop beyond the nominal model: the disturbance, measurement noise
+/// (x̂ = x + ζ, ζ uniform in the spec's `measurement error` box at every sample; the controller
+/// sees only x̂), and the seed of both.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Perturbation {
+    pub disturbance: Disturbance,
+    pub noise: bool,
+    pub seed: u64,
+}
+
+/// Pieces of a period over which a disturbance is constant (at least; a multiple of the dense
+/// points).
+const DISTURBANCE_PIECES: usize = 16;
+
+/// splitmix64: the closed loop's deterministic random numbers.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi].
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        let u = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
+        (lo + (hi - lo) * u).clamp(lo, hi)
+    }
+}
+
+/// The disturbed plant of an affine mode over one period, piece by piece:
+/// x ← e^{A s}x + Γ_s(b + w), Γ_s = ∫₀^s e^{Aσ}dσ.
+struct DisturbedPlant {
+    kind: Disturbance,
+    /// Per mode: e^{A s}, Γ_s, b, W's corners and M_p (modes without a disturbance: `None`).
+    modes: Vec<Option<DisturbedMode>>,
+    /// Pieces per dense point.
+    per_point: usize,
+}
+
+struct DisturbedMode {
+    phi: nalgebra::DMatrix<f64>,
+    gamma: nalgebra::DMatrix<f64>,
+    b: nalgebra::DVector<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    m: nalgebra::DMatrix<f64>,
+}
+
+impl DisturbedPlant {
+    fn new(c: &Certified, kind: Disturbance, substeps: usize) -> Option<DisturbedPlant> {
+        if kind == Disturbance::Zero {
+            return None;
+        }
+        let per_point = DISTURBANCE_PIECES.div_ceil(substeps);
+        let s = c.tau_s / (substeps * per_point) as f64;
+        let modes: Vec<Option<DisturbedMode>> = c
+            .modes
+            .iter()
+            .zip(&c.system.modes)
+            .enumerate()
+            .map(|(p, (m, spec))| {
+                let w = spec.disturbance.as_ref()?;
+                let (a, b, _) = m.affine()?;
+                let (phi, gamma) = crate::numerics::flow::input_flow(a, s);
+                Some(DisturbedMode {
+                    phi,
+                    gamma,
+                    b: b.clone(),
+                    lo: w.lo.clone(),
+                    hi: w.hi.clone(),
+                    m: c.matrices[if c.matrices.len() == 1 { 0 } else { p }]
+                        .m
+                        .clone(),
+                })
+            })
+            .collect();
+        modes.iter().any(Option::is_some).then_some(DisturbedPlant {
+            kind,
+            modes,
+            per_point,
+        })
+    }
+
+    /// One period in mode `p` from x (the symbolic state's point q for the worst case): the
+    /// state after τs and the states at the dense points inside the period; `None` if the mode
+    /// has no disturbance.
+    fn period(
+        &self,
+        p: usize,
+        x: &[f64],
+        q: &[f64],
+        substeps: usize,
+        rng: &mut SplitMix,
+    ) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+        let d = self.modes[p].as_ref()?;
+        let n = x.len();
+        let mut x = nalgebra::DVector::from_column_slice(x);
+        let mut y = nalgebra::DVector::from_column_slice(q);
+        let mut points = Vec::with_capacity(substeps.saturating_sub(1));
+        let mut w = nalgebra::DVector::zeros(n);
+        for piece in 1..=substeps * self.per_point {
+            match self.kind {
+                Disturbance::Zero => {}
+                Disturbance::Random => {
+                    for i in 0..n {
+                        w[i] = rng.uniform(d.lo[i], d.hi[i]);
+                    }
+                }
+                Disturbance::Worst => {
+                    let g = &d.m * (&x - &y);
+                    for i in 0..n {
+                        w[i] = if g[i] >= 0.0 { d.hi[i] } else { d.lo[i] };
+                    }
+                }
+            }
+            x = &d.phi * &x + &d.gamma * (&d.b + &w);
+            y = &d.phi * &y + &d.gamma * &d.b;
+            if piece % self.per_point == 0 && piece < substeps * self.per_point {
+                points.push(x.iter().copied().collect());
+            }
+        }
+        Some((x.iter().copied().collect(), points))
+    }
+}
+
 /// How to pick among the allowed modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Policy {
@@ -249,8 +392,43 @@ pub fn simulate_dense(
     policy: Policy,
     substeps: usize,
 ) -> Result<Trajectory, StartError> {
+    simulate_perturbed(
+        c,
+        ctl,
+        x0,
+        mode0,
+        steps,
+        policy,
+        substeps,
+        Perturbation::default(),
+    )
+}
+
+/// [`simulate_dense`] under a disturbance and measurement noise (issue 30): the plant of a mode
+/// with a `disturbance` box flows with w from `perturbation`, and the controller sees the
+/// measured state (x plus noise in the `measurement error` box) where it reads the plant: the
+/// nearest lattice point at the start and the successor nearest the measurement. Every
+/// guarantee is checked on the true plant state.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_perturbed(
+    c: &Certified,
+    ctl: &Controller,
+    x0: &[f64],
+    mode0: Option<usize>,
+    steps: usize,
+    policy: Policy,
+    substeps: usize,
+    perturbation: Perturbation,
+) -> Result<Trajectory, StartError> {
     let exact = |p: usize, x: &[f64]| -> Vec<f64> { plant_flow(c, p, x, c.tau_s) };
-    closed_loop(c, ctl, x0, mode0, steps, policy, substeps, &exact)
+    closed_loop(
+        c,
+        ctl,
+        x0,
+        (mode0, steps, policy, substeps),
+        perturbation,
+        &exact,
+    )
 }
 
 /// [`simulate`] with the plant integrated by `plant` (e.g. an integrator independent of the
@@ -264,21 +442,50 @@ pub fn simulate_plant(
     policy: Policy,
     plant: Plant,
 ) -> Result<Trajectory, StartError> {
-    closed_loop(c, ctl, x0, mode0, steps, policy, 1, plant)
+    closed_loop(
+        c,
+        ctl,
+        x0,
+        (mode0, steps, policy, 1),
+        Perturbation::default(),
+        plant,
+    )
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The initial mode, periods, policy and dense points per period of a run.
+type RunShape = (Option<usize>, usize, Policy, usize);
+
 fn closed_loop(
     c: &Certified,
     ctl: &Controller,
     x0: &[f64],
-    mode0: Option<usize>,
-    steps: usize,
-    policy: Policy,
-    substeps: usize,
+    (mode0, steps, policy, substeps): RunShape,
+    perturbation: Perturbation,
     plant: Plant,
 ) -> Result<Trajectory, StartError> {
     let substeps = substeps.max(1);
+    // Two streams from the seed: the disturbance's and the noise's, so that one does not shift
+    // the other when the dense points change.
+    let mut rng = SplitMix(perturbation.seed);
+    let mut noise_rng = SplitMix(perturbation.seed ^ 0x6A09_E667_F3BC_C908);
+    let disturbed = DisturbedPlant::new(c, perturbation.disturbance, substeps);
+    let noise = c
+        .system
+        .measurement
+        .as_ref()
+        .filter(|_| perturbation.noise)
+        .map(|z| z.z.clone());
+    // What the controller reads: the plant's state plus measurement noise.
+    let mut measure = |x: &[f64]| -> Vec<f64> {
+        match &noise {
+            None => x.to_vec(),
+            Some(z) => x
+                .iter()
+                .zip(z)
+                .map(|(&v, &zi)| v + noise_rng.uniform(-zi, zi))
+                .collect(),
+        }
+    };
     let sub_tau = c.tau_s / substeps as f64;
     let mut dense = Vec::new();
     let n = ctl.dimension();
@@ -295,8 +502,8 @@ fn closed_loop(
     let last = dwell.map_or(0, |d| d - 1);
     let state = |q: usize, p: usize, i: usize| ctl.state_index(q, p, i);
 
-    // Start: the nearest lattice point, in a winning initial state.
-    let k0: Vec<i64> = x0.iter().map(|x| (x / h).round() as i64).collect();
+    // Start: the lattice point nearest the measured state, in a winning initial state.
+    let k0: Vec<i64> = measure(x0).iter().map(|x| (x / h).round() as i64).collect();
     let q0 = index_of(&k0).ok_or(StartError::OutsideDomain)?;
     let mode0 = match mode0 {
         Some(p) if p >= ctl.modes() => return Err(StartError::NoSuchMode(p)),
@@ -439,23 +646,41 @@ fn closed_loop(
         current = flow_mode;
         periods_in_mode += 1;
 
-        // The plant, exactly; the symbolic state, to the winning successor nearest the plant.
-        let x2 = plant(flow_mode, &x);
-        if substeps > 1 {
+        // The plant, exactly (disturbed, where the mode has a disturbance and the run asks for
+        // one); the symbolic state, to the winning successor nearest the measured plant.
+        let b = &guarantees.between;
+        let outside_between = |y: &[f64]| {
+            b.excursion.is_finite()
+                && (!b.stays_in.iter().any(|bx| inside(y, bx))
+                    || b.avoids.iter().flatten().any(|bx| inside(y, bx)))
+        };
+        let disturbed_period = disturbed
+            .as_ref()
+            .and_then(|d| d.period(flow_mode, &x, &qx, substeps, &mut rng));
+        let x2 = if let Some((x2, points)) = disturbed_period {
+            for (j, y) in points.into_iter().enumerate() {
+                let t = (step as f64 + (j + 1) as f64 / substeps as f64) * c.tau_s;
+                if outside_between(&y) {
+                    violation.get_or_insert(Violation::Between { t });
+                }
+                dense.push((t, y, flow_mode));
+            }
+            x2
+        } else {
+            plant(flow_mode, &x)
+        };
+        if substeps > 1 && disturbed_period_none(&disturbed, flow_mode) {
             let mut y = x.clone();
             for j in 1..substeps {
                 y = plant_flow(c, flow_mode, &y, sub_tau);
                 let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
-                let b = &guarantees.between;
-                if b.excursion.is_finite()
-                    && (!b.stays_in.iter().any(|bx| inside(&y, bx))
-                        || b.avoids.iter().flatten().any(|bx| inside(&y, bx)))
-                {
+                if outside_between(&y) {
                     violation.get_or_insert(Violation::Between { t });
                 }
                 dense.push((t, y.clone(), flow_mode));
             }
         }
+        let measured = measure(&x2);
         let post: Vec<f64> = c.modes[flow_mode].post(&qx);
         let i2 = match dwell {
             None => 0,
@@ -492,7 +717,9 @@ fn closed_loop(
                         (k, _) => st[t] < k,
                     });
                     if progress && ctl.is_winning(t) {
-                        let dx: f64 = (0..n).map(|j| (x2[j] - cand[j] as f64 * h).powi(2)).sum();
+                        let dx: f64 = (0..n)
+                            .map(|j| (measured[j] - cand[j] as f64 * h).powi(2))
+                            .sum();
                         if best.as_ref().is_none_or(|b| dx < b.0) {
                             best = Some((dx, cand.to_vec(), q2));
                         }
@@ -525,6 +752,12 @@ fn closed_loop(
         visits,
         gap_bound,
     })
+}
+
+/// Whether mode `p` flows undisturbed in this run (its dense points then come from the exact
+/// flow, not from the disturbed pieces).
+fn disturbed_period_none(d: &Option<DisturbedPlant>, p: usize) -> bool {
+    d.as_ref().is_none_or(|d| d.modes[p].is_none())
 }
 
 /// The trajectory as CSV: a header, then one row per sample.

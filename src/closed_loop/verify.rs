@@ -69,6 +69,8 @@ pub struct Verified {
     /// largest difference (∞-norm) seen, against the certified e.
     pub posts_compared: usize,
     pub post_deviation: f64,
+    /// With a disturbance: per mode, this module's own estimate of d_p (`robust_terms`).
+    pub disturbance_estimates: Vec<Option<f64>>,
 }
 
 /// The slack allowed on top of e when a Taylor post is compared with the reference
@@ -274,6 +276,7 @@ pub fn verify_with(
     ctl: &Controller,
     meter: &crate::progress::Meter,
 ) -> Result<Verified, Failure> {
+    let disturbance_estimates = robust_terms(c)?;
     let semantics = ctl.semantics;
     let n = ctl.dimension();
     let h = ctl.spacing;
@@ -306,6 +309,7 @@ pub fn verify_with(
         steps_bound: steps.map(|_| 0),
         posts_compared: 0,
         post_deviation: 0.0,
+        disturbance_estimates: Vec::new(),
     };
     meter.start("points", points as u64);
     // The nonlinear modes whose posts from point q the controller relies on: the modes that
@@ -562,6 +566,7 @@ pub fn verify_with(
             },
             posts_compared: a.posts_compared + b.posts_compared,
             post_deviation: a.post_deviation.max(b.post_deviation),
+            disturbance_estimates: Vec::new(),
         })
     };
     (0..points.div_ceil(BATCH))
@@ -579,6 +584,118 @@ pub fn verify_with(
             acc
         })
         .reduce(|| Ok(empty()), combine)
+        .map(|v| Verified {
+            disturbance_estimates,
+            ..v
+        })
+}
+
+/// Pieces of [0, τs] for the independent estimate of d_p.
+const DISTURBANCE_NODES: usize = 256;
+
+/// The disturbance and measurement terms, recomputed apart from `certify::robust`: per mode
+/// with a disturbance box, d̂_p ≈ ∫₀^τs max over W's vertices of ‖e^{Aσ}w‖_{M_p} dσ by the
+/// midpoint rule on 256 pieces, in floats (nalgebra's exponential, the M-norm through its
+/// Cholesky factor); certify's proven d_p must not be below it (10⁻⁶ relative for the
+/// quadrature), and the robust conditions must hold with the estimates:
+/// γ(η + e) + max d̂_p ≤ c·α(ε) (c the factor of eq. 4.1 or 4.3 without α/γ) and
+/// ᾱ(max(η + e, h√n/2) + ‖z‖) ≤ α(ε), each to 10⁻⁹ relative.
+fn robust_terms(c: &Certified) -> Result<Vec<Option<f64>>, Failure> {
+    let Some(r) = &c.robust else {
+        return Ok(vec![None; c.modes.len()]);
+    };
+    let fail = |mode: usize, what: String| Failure {
+        indices: Vec::new(),
+        mode,
+        counter: 0,
+        what,
+    };
+    let tau = c.tau_s;
+    let mut estimates = Vec::with_capacity(c.modes.len());
+    let mut largest: f64 = 0.0;
+    for (p, (mode, spec)) in c.modes.iter().zip(&c.system.modes).enumerate() {
+        let Some(w) = &spec.disturbance else {
+            estimates.push(None);
+            continue;
+        };
+        let Some((a, _, _)) = mode.affine() else {
+            return Err(fail(
+                p,
+                "a disturbance on a nonlinear mode was certified".into(),
+            ));
+        };
+        let m = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }].m;
+        let Some(chol) = nalgebra::Cholesky::new(m.clone()) else {
+            return Err(fail(
+                p,
+                "the certificate matrix is not positive definite".into(),
+            ));
+        };
+        let lt = chol.l().transpose();
+        let n = a.nrows();
+        let wide: Vec<usize> = (0..n).filter(|&j| w.lo[j] < w.hi[j]).collect();
+        let zero = nalgebra::DVector::zeros(n);
+        let piece = tau / DISTURBANCE_NODES as f64;
+        let mut total = 0.0;
+        for k in 0..DISTURBANCE_NODES {
+            let e = crate::numerics::flow::affine_flow(a, &zero, piece * (k as f64 + 0.5)).phi;
+            let mut best: f64 = 0.0;
+            for corner in 0u64..(1u64 << wide.len().min(16)) {
+                let mut v = nalgebra::DVector::from_column_slice(&w.lo);
+                for (bit, &j) in wide.iter().enumerate().take(16) {
+                    if corner >> bit & 1 == 1 {
+                        v[j] = w.hi[j];
+                    }
+                }
+                best = best.max((&lt * (&e * v)).norm());
+            }
+            total += best * piece;
+        }
+        let certified = r.effect[p].unwrap_or(f64::INFINITY);
+        if total > certified * (1.0 + 1e-6) {
+            return Err(fail(
+                p,
+                format!(
+                    "the disturbance's effect over a period is about {total:e} here, above the {certified:e} certified"
+                ),
+            ));
+        }
+        largest = largest.max(total);
+        estimates.push(Some(total));
+    }
+    // The conditions, in floats with these estimates.
+    let k = c.kappa;
+    let mut factor = -(-k * tau).exp_m1();
+    if let Some(td) = c.tau_d {
+        factor *= (1.0 / c.mu - (-k * td).exp()) / -(-k * td).exp_m1();
+    }
+    let tol = 1.0 + 1e-9;
+    let step = c.gamma * (c.eta + c.flow_error) + largest;
+    let room = factor * c.alpha_lower * c.epsilon * tol;
+    if step > room {
+        return Err(fail(
+            r.effect_mode,
+            format!("the robust condition fails: γ(η + e) + d = {step:e} > {room:e}"),
+        ));
+    }
+    let n = c.system.dimension() as f64;
+    let z = c
+        .system
+        .measurement
+        .as_ref()
+        .map_or(0.0, |z| z.z.iter().map(|v| v * v).sum::<f64>().sqrt());
+    let start =
+        c.alpha_upper * ((c.eta + c.flow_error).max(c.lattice.spacing * n.sqrt() / 2.0) + z);
+    if start > c.alpha_lower * c.epsilon * tol {
+        return Err(fail(
+            0,
+            format!(
+                "the initial relation fails with the measurement error: ᾱ(η + e + ‖z‖) = {start:e} > α(ε) = {:e}",
+                c.alpha_lower * c.epsilon
+            ),
+        ));
+    }
+    Ok(estimates)
 }
 
 fn failure(indices: Vec<i64>, mode: usize, counter: usize, what: &str) -> Failure {

@@ -50,9 +50,19 @@ pub struct System {
     /// The objective: safety without a target, else the target statement's.
     pub problem: Problem,
     pub semantics: Semantics,
+    /// `measurement error [z_1, …]`: the controller sees x̂ with |x̂_i − x_i| ≤ z_i.
+    pub measurement: Option<Measurement>,
 }
 
 pub use crate::vocab::Problem;
+
+/// `measurement error [z_1, …, z_n]`: per axis, the largest |x̂_i − x_i| between the state the
+/// controller measures and the plant's (each z_i ≥ 0, finite).
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub z: Vec<f64>,
+    pub span: Span,
+}
 
 impl System {
     pub fn dimension(&self) -> usize {
@@ -74,6 +84,9 @@ pub struct Mode {
     pub name: String,
     pub span: Span,
     pub dynamics: Dynamics,
+    /// The box W of the additive disturbance, ẋ = f_p(x) + w(t) with w(t) ∈ W (measurable):
+    /// the mode's own `disturbance`, else the spec's, else none.
+    pub disturbance: Option<BoxSet>,
 }
 
 /// The right-hand side f_p.
@@ -470,6 +483,7 @@ impl Lowering {
         let (mut safe, mut avoid, mut reach) = (None, Vec::new(), None);
         let mut objective: Option<(Problem, Span)> = None;
         let mut semantics = Semantics::default();
+        let mut measurement = None;
         for s in &spec.statements {
             match &s.kind {
                 StatementKind::Lyapunov(l) if self.once("lyapunov", s) => {
@@ -515,6 +529,9 @@ impl Lowering {
                     reach = bs.iter().map(|b| self.box_set(b, key)).collect();
                 }
                 StatementKind::Semantics(k) if self.once("semantics", s) => semantics = *k,
+                StatementKind::Measurement(v) if self.once("measurement error", s) => {
+                    measurement = self.measurement(v);
+                }
                 _ => {}
             }
         }
@@ -570,6 +587,7 @@ impl Lowering {
                 reach,
                 problem: objective.map_or(Problem::Safety, |(p, _)| p),
                 semantics,
+                measurement,
             }),
             // Each missing part has produced an error above; this is only reached without one if
             // a part failed silently, which would be a bug.
@@ -591,6 +609,15 @@ impl Lowering {
         let mut modes: Vec<Mode> = Vec::new();
         let mut mode_index: HashMap<String, usize> = HashMap::new();
         let mut mode_spans: HashMap<String, Span> = HashMap::new();
+        // The spec's disturbance, for every mode without one of its own.
+        let mut global = None;
+        for s in &spec.statements {
+            if let StatementKind::Disturbance(b) = &s.kind
+                && self.once("disturbance", s)
+            {
+                global = self.box_set(b, "disturbance");
+            }
+        }
         for s in &spec.statements {
             let StatementKind::Mode(id, items) = &s.kind else {
                 continue;
@@ -605,12 +632,14 @@ impl Lowering {
                 continue;
             }
             mode_spans.insert(id.name.clone(), id.span);
+            let own = self.mode_disturbance(items);
             if let Some(dynamics) = self.mode(id, items, s.span) {
                 mode_index.insert(id.name.clone(), modes.len());
                 modes.push(Mode {
                     name: id.name.clone(),
                     span: id.span,
                     dynamics,
+                    disturbance: own.or_else(|| global.clone()),
                 });
             }
         }
@@ -729,6 +758,50 @@ impl Lowering {
         Some(p)
     }
 
+    /// A mode's own `disturbance` box (at most one per mode).
+    fn mode_disturbance(&mut self, items: &[ast::ModeItem]) -> Option<BoxSet> {
+        let mut first: Option<Span> = None;
+        let mut found = None;
+        for it in items {
+            let ast::ModeItem::Disturbance(b) = it else {
+                continue;
+            };
+            if let Some(first) = first {
+                self.errors.push(Error::Duplicate {
+                    at: b.span,
+                    first,
+                    what: "statement",
+                    name: "disturbance".into(),
+                });
+                continue;
+            }
+            first = Some(b.span);
+            found = self.box_set(b, "disturbance");
+        }
+        found
+    }
+
+    /// `measurement error [z_1, …]`: n finite bounds, none negative.
+    fn measurement(&mut self, v: &ast::Vector) -> Option<Measurement> {
+        let n = self.states.len();
+        let z = self.vector(v, "the measurement error", n)?;
+        let mut ok = true;
+        for (i, e) in v.entries.iter().enumerate() {
+            if z[i].is_nan() || z[i] < 0.0 {
+                self.errors.push(Error::NegativeBound {
+                    at: e.span,
+                    what: "a measurement error bound",
+                    value: z[i],
+                });
+                ok = false;
+            }
+        }
+        ok.then(|| Measurement {
+            z: z.iter().copied().collect(),
+            span: v.span,
+        })
+    }
+
     fn mode(&mut self, id: &ast::Ident, items: &[ast::ModeItem], span: Span) -> Option<Dynamics> {
         let n = self.states.len();
         let mut ders: Vec<Option<&ast::Expr>> = vec![None; n];
@@ -785,6 +858,8 @@ impl Lowering {
                     }
                     b = Some(v);
                 }
+                // Lowered by `mode_disturbance`.
+                ast::ModeItem::Disturbance(_) => {}
             }
         }
         if !ok {

@@ -57,6 +57,25 @@ pub fn affine_flow(a: &DMatrix<f64>, b: &DVector<f64>, tau: f64) -> AffineFlow {
     split(&augmented(a, b, tau).exp(), a.nrows())
 }
 
+/// e^{A s} and Γ_s = ∫₀^s e^{Aσ} dσ, from nalgebra's exponential of [[A, I], [0, 0]]·s: over
+/// a time s with a constant input u, x(s) = e^{A s}x(0) + Γ_s u (the closed loop's disturbed
+/// plant, with u = b + w; a float computation, not a proof).
+pub fn input_flow(a: &DMatrix<f64>, s: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            m[(i, j)] = a[(i, j)] * s;
+        }
+        m[(i, n + i)] = s;
+    }
+    let e = m.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, n)).into_owned(),
+    )
+}
+
 /// The augmented matrix [[A, b], [0, 0]]·τ with entries enclosed (A·τ is not a float).
 fn augmented_enclosure(a: &DMatrix<f64>, b: &DVector<f64>, tau: f64) -> IMatrix {
     let n = a.nrows();

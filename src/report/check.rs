@@ -317,13 +317,37 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         "  ✓ (3.1)  |V(x,y) − V(x,z)| ≤ γ(‖y−z‖) with γ(s) = {} s",
         num(c.gamma)
     );
-    let _ = writeln!(
-        o,
-        "  ✓ ({cond})  η + e ≤ ε / {} (η + e = {}, ε = {})",
-        num(1.0 / c.factor),
-        num(c.eta + c.flow_error),
-        num(c.epsilon)
-    );
+    match &c.robust {
+        None => {
+            let _ = writeln!(
+                o,
+                "  ✓ ({cond})  η + e ≤ ε / {} (η + e = {}, ε = {})",
+                num(1.0 / c.factor),
+                num(c.eta + c.flow_error),
+                num(c.epsilon)
+            );
+        }
+        Some(r) => {
+            let (f1, f2) = r.conditions.factors;
+            let _ = writeln!(
+                o,
+                "  ✓ ({cond}), robust  γ(η + e) + d ≤ {}α(ε): η + e + d/γ = {} ≤ ε / {}",
+                if c.tau_d.is_some() {
+                    "(1/μ − e^{−κτd})/(1 − e^{−κτd})·(1 − e^{−κτs})·"
+                } else {
+                    "(1 − e^{−κτs})·"
+                },
+                num(c.eta + c.flow_error + r.shifts.0),
+                num(1.0 / f1)
+            );
+            let _ = writeln!(
+                o,
+                "  ✓ ({cond}), initial  ᾱ(η + e + ‖z‖) ≤ α(ε): η + e + ‖z‖ = {} ≤ ε / {}",
+                num(c.eta + c.flow_error + r.shifts.1),
+                num(1.0 / f2)
+            );
+        }
+    }
 
     let _ = writeln!(o, "\nprecision");
     let _ = writeln!(o, "  τs          {}", num(c.tau_s));
@@ -335,7 +359,9 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
             c.dwell_steps.unwrap_or(1)
         );
     }
-    let _ = writeln!(o, "  ε/η         {}", num(1.0 / c.factor));
+    if c.robust.is_none() {
+        let _ = writeln!(o, "  ε/η         {}", num(1.0 / c.factor));
+    }
     let given = |g: bool| if g { "given" } else { "derived" };
     let _ = writeln!(o, "  η           {} ({})", num(c.eta), given(c.eta_given));
     let _ = writeln!(
@@ -389,14 +415,21 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         let _ = writeln!(
             o,
             "  best ε      {} (for this η)",
-            num((c.eta + c.flow_error) / c.factor)
+            num(match &c.robust {
+                None => (c.eta + c.flow_error) / c.factor,
+                Some(r) => r.conditions.epsilon_for(c.eta, c.flow_error),
+            })
         );
     }
+
     let _ = writeln!(
         o,
         "  e           {} (flow error, added to η)",
         num(c.flow_error)
     );
+    if let Some(r) = &c.robust {
+        robust_section(&mut o, s, r);
+    }
 
     let n = s.dimension();
     let _ = writeln!(
@@ -665,7 +698,7 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
             }))).collect::<Vec<_>>(),
         })
     });
-    json!({
+    let mut report = json!({
         "system": s.name,
         "states": s.states.iter().map(|v| v.name.clone()).collect::<Vec<_>>(),
         "dimension": s.dimension(),
@@ -718,5 +751,106 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
         "semantics": s.semantics.name(),
         "guaranteed": g.json_at_instants(),
         "guaranteed_between_samples": g.json_between(),
+    });
+    // Apart: one more key would pass `json!`'s recursion limit.
+    report["robust"] = c
+        .robust
+        .as_ref()
+        .map_or(serde_json::Value::Null, |r| robust_json(s, r));
+    report
+}
+
+/// The disturbance and measurement-error terms (issue 30; docs/theory.md, "Disturbances and
+/// measurement errors").
+fn robust_section(o: &mut String, s: &crate::model::System, r: &crate::certify::robust::Robust) {
+    let _ = writeln!(o, "\ndisturbance and measurement error");
+    if r.effect.iter().any(Option::is_some) {
+        let _ = writeln!(
+            o,
+            "  ẋ = f_p(x) + w(t); d_p bounds its effect on V over one period (crude: (1 − e^{{−κ_p τs}})/κ_p · sup ‖w‖_M)"
+        );
+    }
+    let boxed = |lo: &[f64], hi: &[f64]| {
+        lo.iter()
+            .zip(hi)
+            .map(|(l, h)| format!("[{}, {}]", num(*l), num(*h)))
+            .collect::<Vec<_>>()
+            .join(" × ")
+    };
+    for (p, m) in s.modes.iter().enumerate() {
+        let (Some(w), Some(d)) = (&m.disturbance, r.effect[p]) else {
+            continue;
+        };
+        let _ = writeln!(
+            o,
+            "  mode {:<5} w ∈ {}   d_{} = {} (crude bound {})",
+            m.name,
+            boxed(&w.lo, &w.hi),
+            m.name,
+            bound(d, 6, Toward::Up),
+            bound(r.crude[p].unwrap_or(f64::INFINITY), 6, Toward::Up),
+        );
+    }
+    if r.effect.iter().any(Option::is_some) {
+        let _ = writeln!(
+            o,
+            "  d = max d_p = {} (mode {}); its share, d/γ = {}, is taken from η's room",
+            bound(r.effect_max, 6, Toward::Up),
+            s.modes[r.effect_mode].name,
+            bound(r.shifts.0, 6, Toward::Up)
+        );
+        if let Some(k) = r.largest_scale_at_eta {
+            let _ = writeln!(
+                o,
+                "  largest disturbance at this ε and η: {}× the boxes written (scaled about 0)",
+                bound(k, 4, Toward::Down)
+            );
+        }
+        if let Some(k) = r.largest_scale {
+            let _ = writeln!(
+                o,
+                "  largest disturbance at this ε: below {}× the boxes written, with η → 0",
+                bound(k, 4, Toward::Down)
+            );
+        }
+    }
+    if let Some(z) = &s.measurement {
+        let _ = writeln!(
+            o,
+            "  measurement error |x̂_i − x_i| ≤ [{}], ‖z‖ = {}: the initial symbolic state is the lattice point nearest x̂₀",
+            z.z.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
+            bound(r.measurement, 6, Toward::Up)
+        );
+        if let Some(k) = r.largest_measurement_scale_at_eta {
+            let _ = writeln!(
+                o,
+                "  largest measurement error at this ε and η: {}× the bounds written",
+                bound(k, 4, Toward::Down)
+            );
+        }
+        if let Some(k) = r.largest_measurement_scale {
+            let _ = writeln!(
+                o,
+                "  largest measurement error at this ε: below {}× the bounds written, with η → 0",
+                bound(k, 4, Toward::Down)
+            );
+        }
+    }
+}
+
+/// The `robust` object of `check --json`: the disturbance and measurement-error terms.
+fn robust_json(s: &crate::model::System, r: &crate::certify::robust::Robust) -> serde_json::Value {
+    json!({
+        "disturbance": s.modes.iter().map(|m| m.disturbance.as_ref().map(|w| json!({"lo": w.lo, "hi": w.hi}))).collect::<Vec<_>>(),
+        "effect_per_mode": r.effect,
+        "crude_effect_per_mode": r.crude,
+        "effect": r.effect_max,
+        "effect_over_gamma": r.shifts.0,
+        "measurement_error": s.measurement.as_ref().map(|z| z.z.clone()),
+        "measurement_radius": r.measurement,
+        "factor_step": r.conditions.factors.0,
+        "factor_initial": r.conditions.factors.1,
+        "largest_disturbance_scale": r.largest_scale,
+        "largest_measurement_scale": r.largest_measurement_scale,
     })
 }

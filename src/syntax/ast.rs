@@ -47,6 +47,11 @@ pub enum StatementKind {
     /// `recur T`: visit T again and again (recurrence, Büchi).
     Recur(Vec<BoxExpr>),
     Semantics(Semantics),
+    /// `disturbance [..] x …`: ẋ = f_p(x) + w(t), w(t) in the box, for every mode without a
+    /// disturbance of its own.
+    Disturbance(BoxExpr),
+    /// `measurement error [z_1, …]`: the controller sees x̂ with |x̂_i − x_i| ≤ z_i.
+    Measurement(Vector),
 }
 
 /// One line of a mode's body.
@@ -58,6 +63,8 @@ pub enum ModeItem {
     A(Matrix),
     /// `b = […]`
     B(Vector),
+    /// `disturbance [..] x …`: this mode's disturbance box.
+    Disturbance(BoxExpr),
 }
 
 /// `lyapunov common|multiple quadratic { … }` or `… auto`.

@@ -116,6 +116,9 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         kw_adversarial => "`adversarial`",
         kw_choice => "`choice`",
         kw_x => "`x`",
+        kw_disturbance => "`disturbance`",
+        kw_measurement => "`measurement`",
+        kw_error => "`error`",
         ident => "a name",
         state_var => "a state variable",
         // Not offered after every state variable ("expected a statement, … or a label" would
@@ -132,7 +135,7 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         vector => "a vector `[…]`",
         precision_item => "`epsilon = …`, `eta = …` or `epsilon auto`",
         cert_body => "`{`",
-        mode_body => "a `der`, `A` or `b` line",
+        mode_body => "a `der`, `A`, `b` or `disturbance` line",
         EOI => "end of file",
         _ => return None,
     })
@@ -154,6 +157,8 @@ const STATEMENT_KEYWORDS: &[Rule] = &[
     Rule::kw_stay,
     Rule::kw_recur,
     Rule::kw_semantics,
+    Rule::kw_disturbance,
+    Rule::kw_measurement,
 ];
 
 fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
@@ -295,6 +300,9 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
                         ModeItem::Der(x, expr(c.next().unwrap())?)
                     }
                     Rule::a_matrix => ModeItem::A(matrix(children(it).next().unwrap())?),
+                    Rule::mode_disturbance => {
+                        ModeItem::Disturbance(box_expr(children(it).next().unwrap())?)
+                    }
                     _ => ModeItem::B(vector(children(it).next().unwrap())?),
                 });
             }
@@ -357,6 +365,10 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             StatementKind::Precision(items)
         }
         Rule::domain_decl => StatementKind::Domain(box_expr(children(p).next().unwrap())?),
+        Rule::disturbance_decl => {
+            StatementKind::Disturbance(box_expr(children(p).next().unwrap())?)
+        }
+        Rule::measurement_decl => StatementKind::Measurement(vector(children(p).next().unwrap())?),
         Rule::safe_decl
         | Rule::avoid_decl
         | Rule::reach_decl

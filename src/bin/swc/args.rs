@@ -115,6 +115,20 @@ pub enum Command {
         /// Dense output: points per period in the CSV (exact flow between samples; 1 = samples only).
         #[arg(long, default_value_t = 1)]
         dense: usize,
+        /// The disturbance on the plant, in the modes the spec gives a `disturbance` box:
+        /// piecewise constant over 16 pieces a period, drawn from the box (random), the box's
+        /// vertex that pushes the plant away from the symbolic state (worst), or none (zero).
+        /// Default: random when the spec has a disturbance.
+        #[arg(long, value_enum)]
+        disturbance: Option<DisturbanceArg>,
+        /// Measurement noise: the controller sees x plus noise drawn from the spec's
+        /// `measurement error` box at every sample (random), or x itself (zero). Default:
+        /// random when the spec has a measurement error.
+        #[arg(long, value_enum)]
+        noise: Option<NoiseArg>,
+        /// The seed of the disturbance's and the noise's random numbers.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
     },
     /// Draw a controller map (PNG or SVG by extension), optionally with a trajectory.
     Plot {
@@ -180,6 +194,24 @@ pub enum PolicyArg {
     Lazy,
     /// The allowed mode with the smallest index.
     First,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum DisturbanceArg {
+    /// Drawn uniformly from the box on every piece of a period.
+    Random,
+    /// Bang-bang: the vertex that pushes the plant away from the symbolic state.
+    Worst,
+    /// None: the nominal plant.
+    Zero,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum NoiseArg {
+    /// Drawn uniformly from the measurement error's box at every sample.
+    Random,
+    /// None: the controller sees the plant's state.
+    Zero,
 }
 
 #[derive(Clone, Copy, ValueEnum)]

@@ -179,6 +179,9 @@ fn run(cli: Cli) -> ExitCode {
             policy,
             output,
             dense,
+            disturbance,
+            noise,
+            seed,
             ..
         } => simulate::simulate(
             &input,
@@ -190,6 +193,9 @@ fn run(cli: Cli) -> ExitCode {
                 policy,
                 output,
                 dense,
+                disturbance,
+                noise,
+                seed,
             },
         ),
         Command::Verify { controller, .. } => verify::verify(&input, &controller),

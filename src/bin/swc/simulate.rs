@@ -1,7 +1,7 @@
 //! `swc simulate`: the closed loop on the real dynamics from a start, every guarantee checked at
 //! every sampling instant (and at dense points between them), the trajectory as CSV.
 
-use crate::args::PolicyArg;
+use crate::args::{DisturbanceArg, NoiseArg, PolicyArg};
 use crate::input::Input;
 use std::io::Write;
 use std::path::PathBuf;
@@ -18,6 +18,9 @@ pub struct Args {
     pub policy: PolicyArg,
     pub output: Option<PathBuf>,
     pub dense: usize,
+    pub disturbance: Option<DisturbanceArg>,
+    pub noise: Option<NoiseArg>,
+    pub seed: u64,
 }
 
 /// `swc simulate SPEC CTRL --from X`.
@@ -30,6 +33,9 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
         policy,
         output,
         dense,
+        disturbance,
+        noise,
+        seed,
     } = args;
     let path = input.path.as_path();
     let mut out = std::io::stdout().lock();
@@ -78,8 +84,32 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
         );
         return ExitCode::from(2);
     }
-    let t = match swc::closed_loop::simulate::simulate_dense(
-        &c, &ctl, &from, mode0, steps, policy, dense,
+    use swc::closed_loop::simulate::{Disturbance, Perturbation};
+    let has_disturbance = c.system.modes.iter().any(|m| m.disturbance.is_some());
+    let perturbation = Perturbation {
+        disturbance: match disturbance {
+            Some(DisturbanceArg::Random) => Disturbance::Random,
+            Some(DisturbanceArg::Worst) => Disturbance::Worst,
+            Some(DisturbanceArg::Zero) => Disturbance::Zero,
+            None if has_disturbance => Disturbance::Random,
+            None => Disturbance::Zero,
+        },
+        noise: match noise {
+            Some(NoiseArg::Random) => true,
+            Some(NoiseArg::Zero) => false,
+            None => c.system.measurement.is_some(),
+        },
+        seed,
+    };
+    let t = match swc::closed_loop::simulate::simulate_perturbed(
+        &c,
+        &ctl,
+        &from,
+        mode0,
+        steps,
+        policy,
+        dense,
+        perturbation,
     ) {
         Ok(t) => t,
         Err(e) => {
@@ -146,6 +176,18 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
         report::num(c.epsilon)
     );
     let _ = writeln!(out, "  switches          {switches}");
+    if has_disturbance || c.system.measurement.is_some() {
+        let _ = writeln!(
+            out,
+            "  perturbed by      disturbance {}, measurement noise {} (seed {seed})",
+            match perturbation.disturbance {
+                Disturbance::Random => "random",
+                Disturbance::Worst => "worst",
+                Disturbance::Zero => "zero",
+            },
+            if perturbation.noise { "random" } else { "zero" }
+        );
+    }
     // `--mode` names the current mode at the start; the controller may not allow it.
     if let (Some(p), Some(first)) = (mode0, t.samples.first()) {
         if first.mode != p {

@@ -51,6 +51,28 @@ pub fn verify(input: &Input, controller: &Path) -> ExitCode {
                     ),
                 };
             }
+            if let Some(r) = &c.robust {
+                for (p, d) in v.disturbance_estimates.iter().enumerate() {
+                    if let (Some(d), Some(bound)) = (d, r.effect[p]) {
+                        let _ = writeln!(
+                            out,
+                            "  disturbance       mode {}: its effect over a period estimated at {} independently (quadrature), within the certified d = {}",
+                            ctl.mode_names[p],
+                            report::num(*d),
+                            report::num(bound)
+                        );
+                    }
+                }
+                let _ = writeln!(
+                    out,
+                    "  robust condition  recomputed with these estimates{}: holds",
+                    if c.system.measurement.is_some() {
+                        " and the measurement error"
+                    } else {
+                        ""
+                    }
+                );
+            }
             if v.posts_compared > 0 {
                 let _ = writeln!(
                     out,

@@ -325,7 +325,16 @@ impl<'a> Gen<'a> {
         );
         let _ = writeln!(w, "static const double swc_h = {};", float(ctl.spacing));
         let _ = writeln!(w, "static const double swc_eta = {};", float(c.eta));
-        let _ = writeln!(w, "static const double swc_epsilon = {};", float(c.epsilon));
+        // What swc_step accepts between the measured state and the symbolic state: ε, plus the
+        // spec's measurement error ‖z‖ (the plant is within ε, the measurement within ‖z‖ of it).
+        let radius = c.robust.as_ref().map_or(c.epsilon, |r| {
+            (crate::numerics::interval::Interval::point(c.epsilon) + r.measurement).hi()
+        });
+        let _ = writeln!(
+            w,
+            "static const double swc_measured_radius = {};",
+            float(radius)
+        );
         let lo = ctl.lo.iter().map(|&v| int(v)).collect::<Vec<_>>();
         let hi = ctl
             .lo

@@ -41,8 +41,8 @@ pub(super) const HEADER_ERRORS: &str = r#"
 /* The state was not set up by a successful swc_init (or is corrupted). */
 #define SWC_ERR_STATE (-2)
 /* swc_init: x0 is not finite or its nearest lattice point is outside the controller's domain.
-   swc_step: a coordinate of x is not finite or lies farther than SWC_EPSILON (plus a margin of
-   1e-6 relative, for rounding) outside the lattice's box: the plant left the region where the
+   swc_step: a coordinate of x is not finite or lies farther than SWC_EPSILON plus the spec's
+   measurement error ||z|| (plus a margin of 1e-6 relative, for rounding) outside the lattice's box: the plant left the region where the
    controller's guarantee holds. */
 #define SWC_ERR_OUTSIDE_DOMAIN (-3)
 /* swc_init: the nearest lattice point of x0 is not winning (for any mode, or for the requested
@@ -54,8 +54,8 @@ pub(super) const HEADER_ERRORS: &str = r#"
    the target): the embedded tables do not belong together (cannot happen for a generated
    controller). */
 #define SWC_ERR_STUCK (-6)
-/* swc_step: the measured x is farther than SWC_EPSILON from the (new) symbolic state (what
-   swc's closed loop reports as a violation): the measurements do not follow the model. Compile
+/* swc_step: the measured x is farther than SWC_EPSILON plus the spec's measurement error ||z||
+   from the (new) symbolic state (what swc's closed loop reports as a violation): the measurements do not follow the model. Compile
    with -DSWC_NO_TRACKING_CHECK to skip this check. */
 #define SWC_ERR_TRACKING (-7)
 /* Not an error. swc_step of a reach-avoid controller (SWC_REACH 1): the symbolic state is in
@@ -306,7 +306,7 @@ static double swc_dist2(const double x[SWC_DIM], const int64_t k[SWC_DIM])
 /* Every coordinate finite and within epsilon (plus a rounding margin) of the lattice's box. */
 static int swc_near_domain(const double x[SWC_DIM])
 {
-    double margin = swc_epsilon * (1.0 + 1e-6);
+    double margin = swc_measured_radius * (1.0 + 1e-6);
     int j;
     for (j = 0; j < SWC_DIM; j++) {
         double lo = (double)swc_lo[j] * swc_h;
@@ -318,7 +318,8 @@ static int swc_near_domain(const double x[SWC_DIM])
     return 1;
 }
 
-/* ||x - k h|| <= epsilon, with swc's tolerance epsilon*(1 + 1e-9). */
+/* ||x - k h|| <= epsilon + ||z|| (the measurement error; 0 without one), with swc's tolerance
+   of 1e-9 relative. */
 static int swc_tracking(const double x[SWC_DIM], const int64_t k[SWC_DIM])
 {
 #ifdef SWC_NO_TRACKING_CHECK
@@ -326,7 +327,7 @@ static int swc_tracking(const double x[SWC_DIM], const int64_t k[SWC_DIM])
     (void)k;
     return 1;
 #else
-    double eps = swc_epsilon * (1.0 + 1e-9);
+    double eps = swc_measured_radius * (1.0 + 1e-9);
     return !(sqrt(swc_dist2(x, k)) > eps);
 #endif
 }
