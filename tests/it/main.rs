@@ -10,6 +10,7 @@ mod artifacts;
 mod c_code;
 mod certificates;
 mod closed_loop;
+mod disturbances;
 mod docs;
 mod exact;
 mod fuzz_regressions;
