@@ -131,6 +131,12 @@ pub enum Error {
         room: f64,
         epsilon: f64,
     },
+    /// `guarantee plant`: a box that the margin ε + δ leaves empty, or no δ.
+    PlantMargin {
+        at: Span,
+        what: &'static str,
+        margin: f64,
+    },
     /// A bound that must be zero or more (a measurement error).
     NegativeBound {
         at: Span,
@@ -731,6 +737,21 @@ impl Error {
                         g((room / term).max(0.0))
                     )
                 }),
+            ),
+            PlantMargin { at, what, margin } if margin.is_finite() => d(
+                "swc::set::plant_margin",
+                format!(
+                    "{what} shrunk by {} (what `guarantee plant` needs) is empty",
+                    g(*margin)
+                ),
+                vec![(*at, format!("narrower than 2 × {}", g(*margin)))],
+                Some("`guarantee plant` keeps the plant in the box at every time: the symbolic states must stay ε + δ inside it (ε the precision, δ the plant's excursion within a period, both printed by `swc check` without `guarantee plant`). Widen the box, choose a smaller ε or a shorter sampling period, or use `guarantee lattice` (the paper's meaning)".into()),
+            ),
+            PlantMargin { at, what, .. } => d(
+                "swc::set::plant_margin",
+                format!("`guarantee plant` needs a bound on the excursion within a period: {what}"),
+                vec![(*at, "here".into())],
+                Some("use `guarantee lattice` (the paper's meaning), or a shorter sampling period".into()),
             ),
             NegativeBound { at, what, value } => d(
                 "swc::value::negative",

@@ -22,6 +22,28 @@ impl Semantics {
     }
 }
 
+/// What the spec's safe, avoid and target boxes mean (issue 30, item 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Guarantee {
+    /// The paper's: the symbolic states respect the boxes; the plant is within ε of them at
+    /// the sampling instants (and within ε + δ at every time), which `swc check` prints.
+    #[default]
+    Lattice,
+    /// The plant respects the boxes as written at every time: synthesis runs on the safe boxes
+    /// shrunk and the avoid boxes inflated by ε + δ, the targets shrunk by what their promise
+    /// needs.
+    Plant,
+}
+
+impl Guarantee {
+    pub fn name(self) -> &'static str {
+        match self {
+            Guarantee::Lattice => "lattice",
+            Guarantee::Plant => "plant",
+        }
+    }
+}
+
 /// The objective of the game, always within safe ∖ avoid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Problem {

@@ -21,10 +21,11 @@ mod auto;
 mod dwell;
 pub mod epsilon;
 mod estimate;
+pub mod excursion;
 mod matrices;
 mod precision;
 pub mod robust;
-mod sets;
+pub mod sets;
 mod settle;
 
 use dwell::*;
@@ -236,6 +237,8 @@ pub struct Certified {
     pub epsilon_search: Option<epsilon::EpsilonSearch>,
     /// With a disturbance or a measurement error: their terms in the conditions.
     pub robust: Option<robust::Robust>,
+    /// With `guarantee plant`: the margins and the boxes synthesis ran on.
+    pub margins: Option<sets::Margins>,
 }
 
 /// The most symbolic states an abstraction may have where its indices are u32 (2³² − 1): the
@@ -411,7 +414,18 @@ fn check_with(
             spacing: 2.0 * eta / (system.dimension() as f64).sqrt(),
         }]
     })?;
-    let (safe, avoid, reach) = sets_on_lattice(system, &lattice)?;
+    // `guarantee plant`: the boxes synthesis runs on, shrunk and inflated by ε + δ.
+    let margins = match system.guarantee {
+        crate::vocab::Guarantee::Lattice => None,
+        crate::vocab::Guarantee::Plant => Some(sets::plant_margins(
+            system,
+            &modes,
+            &certs,
+            robust.as_ref(),
+            epsilon,
+        )?),
+    };
+    let (safe, avoid, reach) = sets_on_lattice(system, &lattice, margins.as_ref())?;
     let lattice_points = lattice.points();
     let symbolic_states = match dwell_steps {
         None => lattice_points,
@@ -458,6 +472,7 @@ fn check_with(
         region,
         epsilon_search,
         robust,
+        margins,
         system: system.clone(),
     })
 }

@@ -87,9 +87,11 @@ pub fn guarantees(c: &Certified) -> Guarantees {
             hi.iter().map(|x| add_up(*x, r)).collect::<Vec<_>>(),
         )
     };
+    // The avoid boxes synthesis ran on: as written, or with `guarantee plant` inflated by
+    // ε + δ (whose deflation by ε + δ contains the written box).
+    let avoid_boxes = c.margins.as_ref().map_or(&c.system.avoid, |m| &m.avoid);
     let deflate = |r: f64| -> Vec<Option<(Vec<f64>, Vec<f64>)>> {
-        c.system
-            .avoid
+        avoid_boxes
             .iter()
             .map(|b| {
                 let lo: Vec<f64> = b.lo.iter().map(|x| add_up(*x, r)).collect();

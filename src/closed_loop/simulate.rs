@@ -337,6 +337,12 @@ pub struct Trajectory {
     /// Recurrence: the largest number of periods between two visits that the controller
     /// promises (1 + its largest steps).
     pub gap_bound: Option<usize>,
+    /// Samples and dense points at which the plant was outside the safe boxes as written or
+    /// inside an avoid box as written, and the first such time: under the paper's meaning of
+    /// the boxes (`guarantee lattice`) not promised, so a warning; with `guarantee plant` a
+    /// [`Violation`] instead.
+    pub outside_written: usize,
+    pub first_outside_written: Option<f64>,
 }
 
 impl Trajectory {
@@ -464,6 +470,26 @@ fn closed_loop(
     plant: Plant,
 ) -> Result<Trajectory, StartError> {
     let substeps = substeps.max(1);
+    let plant_meaning = c.system.guarantee == crate::vocab::Guarantee::Plant;
+    let written_safe: Vec<(Vec<f64>, Vec<f64>)> = match &c.system.safe {
+        Some(s) => s.iter().map(|b| (b.lo.clone(), b.hi.clone())).collect(),
+        None => vec![(c.system.domain.lo.clone(), c.system.domain.hi.clone())],
+    };
+    let written_avoid: Vec<(Vec<f64>, Vec<f64>)> = c
+        .system
+        .avoid
+        .iter()
+        .map(|b| (b.lo.clone(), b.hi.clone()))
+        .collect();
+    let in_written = |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| {
+        (0..x.len()).all(|i| lo[i] <= x[i] && x[i] <= hi[i])
+    };
+    let breaks_written = |x: &[f64]| {
+        !written_safe.iter().any(|b| in_written(x, b))
+            || written_avoid.iter().any(|b| in_written(x, b))
+    };
+    let mut outside_written = 0usize;
+    let mut first_outside_written = None;
     // Two streams from the seed: the disturbance's and the noise's, so that one does not shift
     // the other when the dense points change.
     let mut rng = SplitMix(perturbation.seed);
@@ -602,6 +628,16 @@ fn closed_loop(
             violation = Some(Violation::Distance { k: step, distance });
             break;
         }
+        if breaks_written(&x) {
+            outside_written += 1;
+            first_outside_written.get_or_insert(step as f64 * c.tau_s);
+            if plant_meaning {
+                violation = Some(Violation::Between {
+                    t: step as f64 * c.tau_s,
+                });
+                break;
+            }
+        }
         if !guarantees.stays_in.iter().any(|b| inside(&x, b)) {
             violation = Some(Violation::LeftSafe { k: step });
             break;
@@ -649,10 +685,18 @@ fn closed_loop(
         // The plant, exactly (disturbed, where the mode has a disturbance and the run asks for
         // one); the symbolic state, to the winning successor nearest the measured plant.
         let b = &guarantees.between;
-        let outside_between = |y: &[f64]| {
-            b.excursion.is_finite()
-                && (!b.stays_in.iter().any(|bx| inside(y, bx))
-                    || b.avoids.iter().flatten().any(|bx| inside(y, bx)))
+        // Outside what holds at every time, or (with `guarantee plant`, where it is promised)
+        // outside the boxes as written; the latter is counted either way.
+        let mut outside_between = |y: &[f64], t: f64| {
+            let written = breaks_written(y);
+            if written {
+                outside_written += 1;
+                first_outside_written.get_or_insert(t);
+            }
+            (plant_meaning && written)
+                || b.excursion.is_finite()
+                    && (!b.stays_in.iter().any(|bx| inside(y, bx))
+                        || b.avoids.iter().flatten().any(|bx| inside(y, bx)))
         };
         let disturbed_period = disturbed
             .as_ref()
@@ -660,7 +704,7 @@ fn closed_loop(
         let x2 = if let Some((x2, points)) = disturbed_period {
             for (j, y) in points.into_iter().enumerate() {
                 let t = (step as f64 + (j + 1) as f64 / substeps as f64) * c.tau_s;
-                if outside_between(&y) {
+                if outside_between(&y, t) {
                     violation.get_or_insert(Violation::Between { t });
                 }
                 dense.push((t, y, flow_mode));
@@ -674,7 +718,7 @@ fn closed_loop(
             for j in 1..substeps {
                 y = plant_flow(c, flow_mode, &y, sub_tau);
                 let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
-                if outside_between(&y) {
+                if outside_between(&y, t) {
                     violation.get_or_insert(Violation::Between { t });
                 }
                 dense.push((t, y.clone(), flow_mode));
@@ -751,6 +795,8 @@ fn closed_loop(
         bound,
         visits,
         gap_bound,
+        outside_written,
+        first_outside_written,
     })
 }
 

@@ -52,6 +52,8 @@ pub struct System {
     pub semantics: Semantics,
     /// `measurement error [z_1, …]`: the controller sees x̂ with |x̂_i − x_i| ≤ z_i.
     pub measurement: Option<Measurement>,
+    /// What the boxes mean (`guarantee`; the paper's lattice meaning by default).
+    pub guarantee: crate::vocab::Guarantee,
 }
 
 pub use crate::vocab::Problem;
@@ -484,6 +486,7 @@ impl Lowering {
         let mut objective: Option<(Problem, Span)> = None;
         let mut semantics = Semantics::default();
         let mut measurement = None;
+        let mut guarantee = crate::vocab::Guarantee::default();
         for s in &spec.statements {
             match &s.kind {
                 StatementKind::Lyapunov(l) if self.once("lyapunov", s) => {
@@ -532,6 +535,7 @@ impl Lowering {
                 StatementKind::Measurement(v) if self.once("measurement error", s) => {
                     measurement = self.measurement(v);
                 }
+                StatementKind::Guarantee(g) if self.once("guarantee", s) => guarantee = *g,
                 _ => {}
             }
         }
@@ -588,6 +592,7 @@ impl Lowering {
                 problem: objective.map_or(Problem::Safety, |(p, _)| p),
                 semantics,
                 measurement,
+                guarantee,
             }),
             // Each missing part has produced an error above; this is only reached without one if
             // a part failed silently, which would be a bug.

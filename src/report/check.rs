@@ -517,6 +517,20 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
         let parts: Vec<String> = r.iter().map(|b| interval_box(&b.lo, &b.hi)).collect();
         let _ = writeln!(o, "  {:<8} {}", s.problem.keyword(), parts.join(" ∪ "));
     }
+    if let Some(m) = &c.margins {
+        let _ = writeln!(
+            o,
+            "  meaning  `guarantee plant`: the plant respects these boxes as written at every time;\n           synthesised on the safe boxes shrunk and the avoid boxes inflated by ε + δ = {}\n           (δ = {}, the excursion within a period from the safe boxes ⊕ ε), the target{} shrunk by {}",
+            bound(m.margin, 6, Toward::Up),
+            bound(m.delta, 6, Toward::Up),
+            if s.reach.as_ref().is_some_and(|r| r.len() > 1) {
+                "s"
+            } else {
+                ""
+            },
+            bound(m.target_margin, 6, Toward::Up)
+        );
+    }
     let g = guarantees(c);
     let _ = writeln!(
         o,
@@ -757,6 +771,11 @@ pub fn json_with(c: &Certified, plan: &crate::driver::Plan) -> Value {
         .robust
         .as_ref()
         .map_or(serde_json::Value::Null, |r| robust_json(s, r));
+    report["guarantee"] = json!(s.guarantee.name());
+    report["margins"] = c
+        .margins
+        .as_ref()
+        .map_or(serde_json::Value::Null, margins_json);
     report
 }
 
@@ -852,5 +871,23 @@ fn robust_json(s: &crate::model::System, r: &crate::certify::robust::Robust) -> 
         "factor_initial": r.conditions.factors.1,
         "largest_disturbance_scale": r.largest_scale,
         "largest_measurement_scale": r.largest_measurement_scale,
+    })
+}
+
+/// The `margins` object of `check --json` (`guarantee plant`): δ, ε + δ, the targets' margin
+/// and the boxes synthesis ran on.
+fn margins_json(m: &crate::certify::sets::Margins) -> serde_json::Value {
+    let boxes = |v: &[crate::model::BoxSet]| {
+        v.iter()
+            .map(|b| json!({"lo": b.lo, "hi": b.hi}))
+            .collect::<Vec<_>>()
+    };
+    json!({
+        "delta": m.delta,
+        "margin": m.margin,
+        "target_margin": m.target_margin,
+        "safe": boxes(&m.safe),
+        "avoid": boxes(&m.avoid),
+        "reach": m.reach.as_deref().map(boxes),
     })
 }

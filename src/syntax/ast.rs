@@ -52,6 +52,8 @@ pub enum StatementKind {
     Disturbance(BoxExpr),
     /// `measurement error [z_1, …]`: the controller sees x̂ with |x̂_i − x_i| ≤ z_i.
     Measurement(Vector),
+    /// `guarantee plant|lattice`: what the boxes mean.
+    Guarantee(crate::vocab::Guarantee),
 }
 
 /// One line of a mode's body.

@@ -119,6 +119,9 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         kw_disturbance => "`disturbance`",
         kw_measurement => "`measurement`",
         kw_error => "`error`",
+        kw_guarantee => "`guarantee`",
+        kw_plant => "`plant`",
+        kw_lattice => "`lattice`",
         ident => "a name",
         state_var => "a state variable",
         // Not offered after every state variable ("expected a statement, … or a label" would
@@ -159,6 +162,7 @@ const STATEMENT_KEYWORDS: &[Rule] = &[
     Rule::kw_semantics,
     Rule::kw_disturbance,
     Rule::kw_measurement,
+    Rule::kw_guarantee,
 ];
 
 fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
@@ -386,6 +390,16 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
                 Rule::recur_decl => StatementKind::Recur(boxes),
                 _ => StatementKind::Reach(boxes),
             }
+        }
+        Rule::guarantee_decl => {
+            let mut inner = p.into_inner();
+            inner.next();
+            let which = inner.next().unwrap().as_rule();
+            StatementKind::Guarantee(if which == Rule::kw_plant {
+                crate::vocab::Guarantee::Plant
+            } else {
+                crate::vocab::Guarantee::Lattice
+            })
         }
         Rule::semantics_decl => {
             let mut inner = p.into_inner();

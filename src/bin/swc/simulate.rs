@@ -236,6 +236,19 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
         }
         _ => {}
     }
+    if t.outside_written > 0 && c.system.guarantee == swc::vocab::Guarantee::Lattice {
+        let _ = writeln!(
+            out,
+            "  warning           at {} of the {} (first at t = {}) the plant was outside the safe boxes or inside an avoid box as written: not promised under the paper's meaning of the boxes (`guarantee lattice`); write `guarantee plant` for that promise",
+            t.outside_written,
+            if t.dense.is_empty() {
+                "samples"
+            } else {
+                "samples and dense points"
+            },
+            report::num(t.first_outside_written.unwrap_or(0.0))
+        );
+    }
     match t.violation {
         None => {
             let _ = writeln!(out, "  every guarantee held at every sampling instant");
