@@ -260,3 +260,122 @@ fn simulate_and_verify_through_the_cli() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("robust condition  recomputed"), "{out}");
 }
+
+/// Reach-avoid runs from random winning starts of `text` to the target, 20 dense points a
+/// period: (runs, runs with a point outside the boxes as written). No violation in any.
+fn wall_runs(
+    text: &str,
+    runs: usize,
+    disturbance: Disturbance,
+    seed: u64,
+    right_of_wall: bool,
+) -> (usize, usize) {
+    let s = driver::synthesize(text, None, u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let dom = &c.system.domain;
+    let mut rng = Rng(seed);
+    let (mut started, mut outside, mut tries) = (0, 0, 0);
+    while started < runs {
+        tries += 1;
+        assert!(tries < 500 * runs, "too few winning starts");
+        // Starts right of the wall (the target behind it), or anywhere.
+        let x_lo = if right_of_wall { 0.0 } else { dom.lo[0] };
+        let x0 = vec![
+            x_lo + rng.next() * (dom.hi[0] - x_lo),
+            dom.lo[1] + rng.next() * (dom.hi[1] - dom.lo[1]),
+        ];
+        let p = Perturbation {
+            disturbance,
+            noise: true,
+            seed: seed + started as u64,
+        };
+        let Ok(t) = simulate_perturbed(c, ctl, &x0, None, 200, Policy::Lazy, 20, p) else {
+            continue;
+        };
+        started += 1;
+        assert_eq!(t.violation, None, "from {x0:?}");
+        assert!(
+            t.reached.is_some(),
+            "from {x0:?}: not reached in 200 periods"
+        );
+        outside += usize::from(t.outside_written > 0);
+    }
+    (started, outside)
+}
+
+#[test]
+fn the_plant_meaning_keeps_the_plant_out_of_the_wall_and_the_paper_s_does_not() {
+    let plant = case("tests/cases/ok/wall_plant.sw");
+    assert!(plant.contains("\nguarantee plant"));
+    let (runs, outside) = wall_runs(&plant, 30, Disturbance::Zero, 21, true);
+    assert_eq!(
+        outside, 0,
+        "{outside} of {runs} plant-meaning runs left the boxes as written"
+    );
+    // The paper's meaning: the same runs keep every promise, and some pass through the wall
+    // between samples (warned, not a violation).
+    let lattice = plant.replace("\nguarantee plant", "\n");
+    let (runs, outside) = wall_runs(&lattice, 30, Disturbance::Zero, 21, true);
+    eprintln!("paper's meaning: {outside} of {runs} runs outside the boxes as written");
+    assert!(
+        outside > 0,
+        "no run of the paper's meaning crossed the wall"
+    );
+}
+
+/// The wall with a disturbance [−a, a]², a = 0, 0.05, 0.1, …, on every mode, under `guarantee plant`: ε and δ
+/// grow with s, the margins with them, and the winning set shrinks, monotonically, until no
+/// lattice is left (the printed largest disturbance) or the margins close the passage.
+#[test]
+fn under_the_plant_meaning_the_winning_set_shrinks_with_the_disturbance() {
+    let plant = case("tests/cases/ok/wall_plant.sw");
+    let mut last = usize::MAX;
+    let mut seen = Vec::new();
+    for k in 0..8 {
+        let a = format!("{:.2}", 0.05 * k as f64);
+        let text = format!("{plant}\ndisturbance [-{a}, {a}] x [-{a}, {a}]\n");
+        let Ok(s) = driver::synthesize(&text, None, u128::MAX, &mut |_| {}) else {
+            seen.push((a.clone(), None));
+            break;
+        };
+        let w = s.controller.winning_states();
+        seen.push((a.clone(), Some(w)));
+        assert!(w <= last, "{seen:?}");
+        last = w;
+        if k > 0 && w > 10_000 {
+            // And a disturbed closed loop keeps the boxes as written (where enough of the
+            // lattice wins for random starts to find it).
+            eprintln!("a = {a}: {w} winning states");
+            let (_, outside) = wall_runs(&text, 5, Disturbance::Worst, 40 + k, false);
+            assert_eq!(outside, 0, "a = {a}");
+        }
+    }
+    eprintln!("winning states against the disturbance: {seen:?}");
+    assert!(seen.len() >= 3 && seen[0].1 > seen[2].1, "{seen:?}");
+}
+
+/// The full run of issue 30, item 5 (bench/disturbances.md): 1 000 random winning starts ×
+/// 1 000 periods under random and worst-case disturbances with measurement noise, on
+/// specs/boost_drift.sw and the dwell example, both semantics for the boost. Ignored in CI
+/// (about a minute in release): `cargo test --release --test it disturbances::full -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore]
+fn full_closed_loop_runs() {
+    let boost = common::spec("boost_drift.sw");
+    let dwell = case("tests/cases/ok/dwell_disturbed.sw");
+    for (name, text, semantics) in [
+        ("boost_drift", &boost, Semantics::Adversarial),
+        ("boost_drift", &boost, Semantics::Choice),
+        ("dwell_disturbed", &dwell, Semantics::Adversarial),
+    ] {
+        for d in [Disturbance::Random, Disturbance::Worst] {
+            let t0 = std::time::Instant::now();
+            let largest = perturbed_loops(text, semantics, d, 1000, 1000, 1000);
+            eprintln!(
+                "{name} {semantics:?} {d:?}: 1000 × 1000 periods, no guarantee broken, max ‖x − q‖ {largest:.6}, {:.1} s",
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
