@@ -45,6 +45,8 @@ static void show(const struct swc_state *s, int r)
         printf(" %d", s->counter);
     }
     printf("\n");
+    /* One line per command, at once: a test may drive the controller in a closed loop. */
+    fflush(stdout);
 }
 
 int main(void)
@@ -724,4 +726,126 @@ fn full_size_c_controllers_decide_as_the_rust_closed_loop() {
     }
     compare("boost", &spec("boost.sw"), 4, 1000, 21);
     compare("dwell", &spec("dwell.sw"), 4, 1000, 22);
+}
+
+/// The C controller in the loop with a disturbed plant and noisy measurements (issue 30): the
+/// dwell example with a disturbance on both modes and a measurement error, compiled strictly,
+/// driven line by line — the plant (in the test, piecewise-constant disturbance on 16 pieces a
+/// period, random or the worst vertex in the certificate's norm) flows with the mode the C
+/// controller returns, which sees only the measured state (the plant plus noise from the error
+/// box). At every instant the controller accepts the measurement (no tracking error: it allows
+/// ε + ‖z‖) and the plant is within ε of the symbolic state the C code holds.
+#[test]
+fn c_controller_drives_a_disturbed_plant() {
+    use std::io::{BufRead, BufReader, Write as _};
+    if !have_cc() {
+        eprintln!("no C compiler: skipped");
+        return;
+    }
+    let text = std::fs::read_to_string(format!(
+        "{}/tests/cases/ok/dwell_disturbed.sw",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let (c, ctl) = (&s.certified, &s.controller);
+    let (h, src) = swc::emit::c::emit_with(c, ctl, None, "ctrl.h");
+    let dir = common::temp_dir("c-disturbed");
+    std::fs::write(dir.join("ctrl.h"), &h).unwrap();
+    std::fs::write(dir.join("ctrl.c"), &src).unwrap();
+    std::fs::write(dir.join("main.c"), MAIN).unwrap();
+    let exe = build(&dir, "strict", STRICT).unwrap_or_else(|e| panic!("cc failed:\n{e}"));
+    let mut child = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut to_c = child.stdin.take().unwrap();
+    let mut from_c = BufReader::new(child.stdout.take().unwrap());
+    let mut ask = |line: String| -> Vec<i64> {
+        to_c.write_all(line.as_bytes()).unwrap();
+        to_c.flush().unwrap();
+        let mut reply = String::new();
+        from_c.read_line(&mut reply).unwrap();
+        reply
+            .split_whitespace()
+            .map(|v| v.parse::<i64>().unwrap())
+            .collect()
+    };
+    let n = 2;
+    let z = c.system.measurement.as_ref().unwrap().z.clone();
+    let dom = c.system.domain.clone();
+    let pieces = 16;
+    let flows: Vec<_> = c
+        .modes
+        .iter()
+        .map(|m| {
+            let (a, b, _) = m.affine().unwrap();
+            let (phi, gamma) = swc::numerics::flow::input_flow(a, c.tau_s / pieces as f64);
+            (phi, gamma, b.clone())
+        })
+        .collect();
+    let mut rng = Rng(77);
+    let (mut runs, mut periods) = (0, 0);
+    while runs < 12 {
+        let x0: Vec<f64> = (0..n)
+            .map(|i| dom.lo[i] + rng.next() * (dom.hi[i] - dom.lo[i]))
+            .collect();
+        let measure = |x: &[f64], rng: &mut Rng| -> Vec<f64> {
+            (0..n)
+                .map(|i| x[i] + z[i] * (2.0 * rng.next() - 1.0))
+                .collect()
+        };
+        let r = ask(point("I", &measure(&x0, &mut rng)));
+        if r[0] != SWC_OK {
+            assert!(
+                r[0] == SWC_ERR_NOT_WINNING || r[0] == SWC_ERR_OUTSIDE_DOMAIN,
+                "{r:?}"
+            );
+            continue;
+        }
+        runs += 1;
+        let worst = runs % 2 == 0;
+        let mut x = nalgebra::DVector::from_column_slice(&x0);
+        for k in 0..200 {
+            let r = ask(point("S", &measure(x.as_slice(), &mut rng)));
+            assert!(r[0] >= 0, "run {runs}, period {k}: code {}", r[0]);
+            let p = r[0] as usize;
+            let q: Vec<f64> = r[2..2 + n]
+                .iter()
+                .map(|&k| k as f64 * ctl.spacing)
+                .collect();
+            let dist = (0..n).map(|i| (x[i] - q[i]).powi(2)).sum::<f64>().sqrt();
+            assert!(
+                dist <= c.epsilon * (1.0 + 1e-9),
+                "run {runs}, period {k}: ‖x − q‖ = {dist}"
+            );
+            // The mode swc_step returns is the one to apply during the period that starts now.
+            let flow_mode = p;
+            let (phi, gamma, b) = &flows[flow_mode];
+            let w_box = c.system.modes[flow_mode].disturbance.as_ref().unwrap();
+            let m = &c.matrices[flow_mode].m;
+            let mut y = nalgebra::DVector::from_column_slice(&q);
+            for _ in 0..pieces {
+                let g = m * (&x - &y);
+                let w = nalgebra::DVector::from_fn(n, |i, _| {
+                    if worst {
+                        if g[i] >= 0.0 {
+                            w_box.hi[i]
+                        } else {
+                            w_box.lo[i]
+                        }
+                    } else {
+                        w_box.lo[i] + rng.next() * (w_box.hi[i] - w_box.lo[i])
+                    }
+                });
+                x = phi * &x + gamma * (b + &w);
+                y = phi * &y + gamma * b;
+            }
+            periods += 1;
+        }
+    }
+    drop(to_c);
+    assert!(child.wait().unwrap().success());
+    eprintln!("C controller with a disturbed plant: {runs} runs, {periods} periods");
 }
