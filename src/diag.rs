@@ -114,12 +114,6 @@ pub enum Error {
         what: &'static str,
         value: f64,
     },
-    /// A disturbance on a nonlinear mode (not certified yet: the reach tube does not take it).
-    DisturbanceNonlinear {
-        at: Span,
-        mode_at: Span,
-        mode: String,
-    },
     /// A disturbance or a measurement error that leaves no room for any η > 0 at this ε.
     RobustInfeasible {
         at: Span,
@@ -693,15 +687,6 @@ impl Error {
                 format!("{what} must be positive, found {}", g(*value)),
                 vec![(*at, format!("= {}", g(*value)))],
                 Some(format!("make {what} greater than zero")),
-            ),
-            DisturbanceNonlinear { at, mode_at, mode } => d(
-                "swc::disturbance::nonlinear",
-                format!("a disturbance on the nonlinear mode {mode} is not certified yet"),
-                vec![
-                    (*at, "the disturbance".into()),
-                    (*mode_at, format!("mode {mode} is nonlinear")),
-                ],
-                Some("swc proves the effect of a disturbance for affine modes only so far (the reach tube of a nonlinear mode does not take one yet): remove the disturbance from this mode, or write the mode in affine form if it is one".into()),
             ),
             RobustInfeasible {
                 at,

@@ -40,16 +40,17 @@ fn norm_hi(v: &[Interval]) -> Option<f64> {
 }
 
 /// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τs], every mode, and every start x(0) in the
-/// box [lo, hi] (module doc). `effects`: per mode, a disturbance's proven effect d_p on V_p
-/// over one period (`certify::robust`), or none.
+/// box [lo, hi] (module doc), with the disturbances of `robust` (`certify::robust`): per affine
+/// mode its proven effect d_p on V_p over one period, per nonlinear mode τs·sup ‖w‖₂.
 pub fn per_period(
     modes: &[ModeCertificate],
     matrices: &[MatrixCertificate],
     tau_s: f64,
-    effects: Option<&[Option<f64>]>,
+    robust: Option<&super::robust::Robust>,
     lo: &[f64],
     hi: &[f64],
 ) -> f64 {
+    let effects = robust.map(|r| r.effect.as_slice());
     let n = lo.len();
     let start: Vec<Interval> = (0..n)
         .map(|j| Interval::new(lo[j], hi[j]).unwrap_or(Interval::ENTIRE))
@@ -88,7 +89,9 @@ pub fn per_period(
             ) else {
                 return f64::INFINITY;
             };
-            worst = worst.max((Interval::point(speed) * tau_s).hi());
+            // A disturbance adds at most sup ‖w‖₂ to the speed.
+            let push = robust.and_then(|r| r.push[p]).unwrap_or(0.0);
+            worst = worst.max(((Interval::point(speed) + push) * tau_s).hi());
             continue;
         };
         let cert = &matrices[if matrices.len() == 1 { 0 } else { p }];

@@ -276,27 +276,6 @@ type AffineData = Vec<Option<(DMatrix<f64>, nalgebra::DVector<f64>)>>;
 /// then η, ε and the nonlinear modes' region (settled together), and the lattice with the sets
 /// on it. Each step reports every failure of its kind, and a failed step ends the check.
 pub fn check(system: System) -> Result<Certified, Vec<Error>> {
-    // A disturbance on a nonlinear mode needs the reach tube and R to take it (issue 30, item
-    // 3): refused until they do.
-    let refused: Vec<Error> = system
-        .modes
-        .iter()
-        .filter_map(|m| match (&m.dynamics, &m.disturbance) {
-            (Dynamics::Nonlinear { .. }, Some(w))
-                if w.lo.iter().chain(&w.hi).any(|&v| v != 0.0) =>
-            {
-                Some(Error::DisturbanceNonlinear {
-                    at: w.span,
-                    mode_at: m.span,
-                    mode: m.name.clone(),
-                })
-            }
-            _ => None,
-        })
-        .collect();
-    if !refused.is_empty() {
-        return Err(refused);
-    }
     // Affine data of every affine mode; nonlinear ones are certified on a region below.
     let affine: AffineData = system
         .modes
@@ -627,7 +606,16 @@ fn derive(
     let region = if nonlinear_modes.is_empty() {
         None
     } else {
-        Some(nonlinear::region(system, epsilon)?)
+        let r = nonlinear::region(system, epsilon)?;
+        // A disturbance on a nonlinear mode: R grows by how far a disturbed trajectory can be
+        // from the undisturbed one over a period while both are in R (docs/theory.md,
+        // "Disturbances and measurement errors", nonlinear modes).
+        let spread = robust::nonlinear_spread(system, certs, common, affine);
+        Some(if spread > 0.0 {
+            nonlinear::inflated(r, spread)
+        } else {
+            r
+        })
     };
     let mut kappas = affine_kappas.to_vec();
     let mut proofs = vec![None; system.modes.len()];

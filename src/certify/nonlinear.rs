@@ -442,6 +442,19 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
     })
 }
 
+/// R (and the speed bound's box) grown by `spread` on every side, rounded outward: the region
+/// of a system whose nonlinear modes are disturbed (`robust::nonlinear_spread`).
+pub fn inflated(r: Region, spread: f64) -> Region {
+    let grow = |b: &[Interval]| -> Vec<Interval> {
+        b.iter().map(|x| *x + Interval::symmetric(spread)).collect()
+    };
+    Region {
+        region: grow(&r.region),
+        speed_box: r.speed_box.as_deref().map(grow),
+        ..r
+    }
+}
+
 /// The domain ⊕ ε: where the plant states related to lattice points of the domain lie.
 fn inner_domain(system: &System, epsilon: f64) -> Vec<Interval> {
     let d = &system.domain;

@@ -130,6 +130,50 @@ pub fn crude_effect(m: &DMatrix<f64>, kappa: f64, tau_s: f64, lo: &[f64], hi: &[
     (Interval::point(sup) * decayed_length(kappa, Interval::point(tau_s))).hi()
 }
 
+/// sup over the box of ‖w‖₂, rounded up (at the vertex of the largest |w_i| per axis).
+pub fn push_bound(lo: &[f64], hi: &[f64]) -> f64 {
+    lo.iter()
+        .zip(hi)
+        .fold(Interval::ZERO, |acc, (l, h)| {
+            acc + Interval::point(l.abs().max(h.abs())).square()
+        })
+        .sqrt()
+        .map_or(f64::INFINITY, Interval::hi)
+}
+
+/// How far a disturbed trajectory of a nonlinear mode can be from the undisturbed one from the
+/// same start over one period, while both are in a box on which the mode contracts V_p
+/// (κ_p ≥ 0): d/dt V ≤ −κ_p V + ‖w‖_M ≤ ‖w‖_M, so V ≤ τs·sup_W ‖w‖_M and the Euclidean
+/// distance ≤ τs·sup_W ‖w‖_M/√λmin(M_p). The largest over the disturbed nonlinear modes, times
+/// 1 + 2⁻²⁰ (strictly inside the grown R, for the first-exit argument), rounded up; 0 without
+/// one. Independent of κ_p, so R can be grown before κ_p is proven on it.
+pub(super) fn nonlinear_spread(
+    system: &crate::model::System,
+    certs: &[super::MatrixCertificate],
+    common: bool,
+    affine: &[Option<(DMatrix<f64>, DVector<f64>)>],
+) -> f64 {
+    let tau = Interval::point(system.sampling.value);
+    let mut spread: f64 = 0.0;
+    for (p, mode) in system.modes.iter().enumerate() {
+        let (Some(w), None) = (&mode.disturbance, &affine[p]) else {
+            continue;
+        };
+        if w.lo.iter().chain(&w.hi).all(|&v| v == 0.0) {
+            continue;
+        }
+        let cert = &certs[if common { 0 } else { p }];
+        let n = w.lo.len();
+        let sup = sup_norm(&IMatrix::identity(n), &cert.m, &w.lo, &w.hi);
+        let Some(root) = Interval::point(cert.spectrum.min).sqrt() else {
+            return f64::INFINITY;
+        };
+        let r = (tau * sup / root * (1.0 + 2f64.powi(-20))).hi();
+        spread = spread.max(r);
+    }
+    spread
+}
+
 /// ‖z‖₂, rounded up: the farthest the measured state can be from the plant's.
 pub fn measurement_radius(z: &[f64]) -> f64 {
     z.iter()
@@ -145,8 +189,11 @@ pub struct Robust {
     /// Per mode: d_p, the disturbance's effect over one period in the mode's certificate norm
     /// (rounded up; `None` for a mode without a disturbance).
     pub effect: Vec<Option<f64>>,
-    /// Per mode: the crude bound (1 − e^{−κ_p τs})/κ_p · sup_W ‖w‖_{M_p}, for comparison.
+    /// Per mode: the crude bound (1 − e^{−κ_p τs})/κ_p · sup_W ‖w‖_{M_p}, for comparison (a
+    /// nonlinear mode's d_p is this bound).
     pub crude: Vec<Option<f64>>,
+    /// Per mode: sup_W ‖w‖₂, rounded up (a nonlinear mode's excursion adds τs times it).
+    pub push: Vec<Option<f64>>,
     /// d = max_p d_p and the mode attaining it.
     pub effect_max: f64,
     pub effect_mode: usize,
@@ -184,21 +231,25 @@ pub(super) fn terms(
     let tau_s = system.sampling.value;
     let mut effect = Vec::with_capacity(system.modes.len());
     let mut crude = Vec::with_capacity(system.modes.len());
+    let mut push = Vec::with_capacity(system.modes.len());
     for (p, mode) in system.modes.iter().enumerate() {
         let Some(w) = &mode.disturbance else {
             effect.push(None);
             crude.push(None);
+            push.push(None);
             continue;
         };
         let m = &certs[if common { 0 } else { p }].m;
+        let rough = crude_effect(m, kappas[p], tau_s, &w.lo, &w.hi);
         let d = match &affine[p] {
             Some((a, _)) => affine_effect(a, m, kappas[p], tau_s, &w.lo, &w.hi),
-            // Refused before (a zero box on a nonlinear mode is no disturbance at all).
-            None if w.lo.iter().chain(&w.hi).all(|&v| v == 0.0) => 0.0,
-            None => f64::INFINITY,
+            // A nonlinear mode: the bound of any δ-GAS certificate, with κ_p proven on the
+            // region R grown by `nonlinear_spread`, where both trajectories stay.
+            None => rough,
         };
         effect.push(Some(d));
-        crude.push(Some(crude_effect(m, kappas[p], tau_s, &w.lo, &w.hi)));
+        crude.push(Some(rough));
+        push.push(Some(push_bound(&w.lo, &w.hi)));
     }
     let (effect_mode, effect_max) =
         effect
@@ -216,6 +267,7 @@ pub(super) fn terms(
     Some(Robust {
         effect,
         crude,
+        push,
         effect_max,
         effect_mode,
         measurement,

@@ -39,7 +39,6 @@ pub(super) fn plant_margins(
         .safe
         .clone()
         .unwrap_or_else(|| vec![system.domain.clone()]);
-    let effects = robust.map(|r| r.effect.as_slice());
     let mut delta: f64 = 0.0;
     for b in &written_safe {
         let lo: Vec<f64> = b.lo.iter().map(|x| add_down(*x, -epsilon)).collect();
@@ -48,7 +47,7 @@ pub(super) fn plant_margins(
             modes,
             certs,
             system.sampling.value,
-            effects,
+            robust,
             &lo,
             &hi,
         ));

@@ -8,14 +8,7 @@ use crate::certify::Certified;
 /// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τs], every mode, and every start x(0) in the
 /// box [lo, hi], the disturbance included ([`crate::certify::excursion::per_period`]).
 pub fn per_period(c: &Certified, lo: &[f64], hi: &[f64]) -> f64 {
-    crate::certify::excursion::per_period(
-        &c.modes,
-        &c.matrices,
-        c.tau_s,
-        c.robust.as_ref().map(|r| r.effect.as_slice()),
-        lo,
-        hi,
-    )
+    crate::certify::excursion::per_period(&c.modes, &c.matrices, c.tau_s, c.robust.as_ref(), lo, hi)
 }
 
 #[cfg(test)]

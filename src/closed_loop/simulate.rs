@@ -79,14 +79,19 @@ struct DisturbedPlant {
     kind: Disturbance,
     /// Per mode: e^{A s}, Γ_s, b, W's corners and M_p (modes without a disturbance: `None`).
     modes: Vec<Option<DisturbedMode>>,
-    /// Pieces per dense point.
+    /// Pieces per dense point, and a piece's length.
     per_point: usize,
+    piece: f64,
 }
 
 struct DisturbedMode {
-    phi: nalgebra::DMatrix<f64>,
-    gamma: nalgebra::DMatrix<f64>,
-    b: nalgebra::DVector<f64>,
+    /// An affine mode's e^{A s}, Γ_s and b; `None` for a nonlinear one, whose pieces the
+    /// reference integrator takes with f + w.
+    affine: Option<(
+        nalgebra::DMatrix<f64>,
+        nalgebra::DMatrix<f64>,
+        nalgebra::DVector<f64>,
+    )>,
     lo: Vec<f64>,
     hi: Vec<f64>,
     m: nalgebra::DMatrix<f64>,
@@ -106,12 +111,12 @@ impl DisturbedPlant {
             .enumerate()
             .map(|(p, (m, spec))| {
                 let w = spec.disturbance.as_ref()?;
-                let (a, b, _) = m.affine()?;
-                let (phi, gamma) = crate::numerics::flow::input_flow(a, s);
+                let affine = m.affine().map(|(a, b, _)| {
+                    let (phi, gamma) = crate::numerics::flow::input_flow(a, s);
+                    (phi, gamma, b.clone())
+                });
                 Some(DisturbedMode {
-                    phi,
-                    gamma,
-                    b: b.clone(),
+                    affine,
                     lo: w.lo.clone(),
                     hi: w.hi.clone(),
                     m: c.matrices[if c.matrices.len() == 1 { 0 } else { p }]
@@ -124,14 +129,17 @@ impl DisturbedPlant {
             kind,
             modes,
             per_point,
+            piece: s,
         })
     }
 
     /// One period in mode `p` from x (the symbolic state's point q for the worst case): the
     /// state after τs and the states at the dense points inside the period; `None` if the mode
     /// has no disturbance.
+    #[allow(clippy::too_many_arguments)]
     fn period(
         &self,
+        c: &Certified,
         p: usize,
         x: &[f64],
         q: &[f64],
@@ -139,6 +147,33 @@ impl DisturbedPlant {
         rng: &mut SplitMix,
     ) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
         let d = self.modes[p].as_ref()?;
+        let mode = &c.modes[p];
+        let mut scratch = Vec::new();
+        // One piece with the disturbance w constant: exactly for an affine mode, by the
+        // reference integrator (10⁻¹² relative, as the undisturbed plant) for a nonlinear one.
+        let mut flow =
+            |x: &nalgebra::DVector<f64>, w: &nalgebra::DVector<f64>| -> nalgebra::DVector<f64> {
+                match &d.affine {
+                    Some((phi, gamma, b)) => phi * x + gamma * (b + w),
+                    None => {
+                        let mut field = |y: &[f64], out: &mut [f64]| {
+                            mode.field_into(y, out, &mut scratch);
+                            for (o, wi) in out.iter_mut().zip(w.iter()) {
+                                *o += wi;
+                            }
+                        };
+                        match crate::numerics::ode::integrate(
+                            &mut field,
+                            x.as_slice(),
+                            self.piece,
+                            1e-12,
+                        ) {
+                            Some((y, _)) => nalgebra::DVector::from_vec(y),
+                            None => nalgebra::DVector::from_element(x.len(), f64::NAN),
+                        }
+                    }
+                }
+            };
         let n = x.len();
         let mut x = nalgebra::DVector::from_column_slice(x);
         let mut y = nalgebra::DVector::from_column_slice(q);
@@ -159,8 +194,10 @@ impl DisturbedPlant {
                     }
                 }
             }
-            x = &d.phi * &x + &d.gamma * (&d.b + &w);
-            y = &d.phi * &y + &d.gamma * &d.b;
+            x = flow(&x, &w);
+            if self.kind == Disturbance::Worst {
+                y = flow(&y, &nalgebra::DVector::zeros(n));
+            }
             if piece % self.per_point == 0 && piece < substeps * self.per_point {
                 points.push(x.iter().copied().collect());
             }
@@ -700,7 +737,7 @@ fn closed_loop(
         };
         let disturbed_period = disturbed
             .as_ref()
-            .and_then(|d| d.period(flow_mode, &x, &qx, substeps, &mut rng));
+            .and_then(|d| d.period(c, flow_mode, &x, &qx, substeps, &mut rng));
         let x2 = if let Some((x2, points)) = disturbed_period {
             for (j, y) in points.into_iter().enumerate() {
                 let t = (step as f64 + (j + 1) as f64 / substeps as f64) * c.tau_s;

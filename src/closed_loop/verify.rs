@@ -618,12 +618,6 @@ fn robust_terms(c: &Certified) -> Result<Vec<Option<f64>>, Failure> {
             estimates.push(None);
             continue;
         };
-        let Some((a, _, _)) = mode.affine() else {
-            return Err(fail(
-                p,
-                "a disturbance on a nonlinear mode was certified".into(),
-            ));
-        };
         let m = &c.matrices[if c.matrices.len() == 1 { 0 } else { p }].m;
         let Some(chol) = nalgebra::Cholesky::new(m.clone()) else {
             return Err(fail(
@@ -632,13 +626,10 @@ fn robust_terms(c: &Certified) -> Result<Vec<Option<f64>>, Failure> {
             ));
         };
         let lt = chol.l().transpose();
-        let n = a.nrows();
+        let n = w.lo.len();
         let wide: Vec<usize> = (0..n).filter(|&j| w.lo[j] < w.hi[j]).collect();
-        let zero = nalgebra::DVector::zeros(n);
-        let piece = tau / DISTURBANCE_NODES as f64;
-        let mut total = 0.0;
-        for k in 0..DISTURBANCE_NODES {
-            let e = crate::numerics::flow::affine_flow(a, &zero, piece * (k as f64 + 0.5)).phi;
+        // max over W's vertices of ‖E w‖_M.
+        let sup = |e: &nalgebra::DMatrix<f64>| -> f64 {
             let mut best: f64 = 0.0;
             for corner in 0u64..(1u64 << wide.len().min(16)) {
                 let mut v = nalgebra::DVector::from_column_slice(&w.lo);
@@ -647,10 +638,29 @@ fn robust_terms(c: &Certified) -> Result<Vec<Option<f64>>, Failure> {
                         v[j] = w.hi[j];
                     }
                 }
-                best = best.max((&lt * (&e * v)).norm());
+                best = best.max((&lt * (e * v)).norm());
             }
-            total += best * piece;
-        }
+            best
+        };
+        let total = match mode.affine() {
+            Some((a, _, _)) => {
+                let zero = nalgebra::DVector::zeros(n);
+                let piece = tau / DISTURBANCE_NODES as f64;
+                (0..DISTURBANCE_NODES)
+                    .map(|k| {
+                        let e =
+                            crate::numerics::flow::affine_flow(a, &zero, piece * (k as f64 + 0.5))
+                                .phi;
+                        sup(&e) * piece
+                    })
+                    .sum::<f64>()
+            }
+            // A nonlinear mode: the δ-GAS bound (1 − e^{−κ_p τs})/κ_p · sup ‖w‖_M, in floats.
+            None => {
+                let k = mode.kappa;
+                -(-k * tau).exp_m1() / k * sup(&nalgebra::DMatrix::identity(n, n))
+            }
+        };
         let certified = r.effect[p].unwrap_or(f64::INFINITY);
         if total > certified * (1.0 + 1e-6) {
             return Err(fail(

@@ -379,3 +379,36 @@ fn full_closed_loop_runs() {
         }
     }
 }
+
+/// Nonlinear modes disturbed (issue 30, item 3): the pendulum with a torque disturbance and a
+/// sensor error, at a coarser ε. Closed loops with the plant integrated piece by piece with
+/// f + w (random and worst), every guarantee held; verify's estimate within the certified d_p;
+/// and R grown by the drift bound τs·sup‖w‖_M/√λmin against the undisturbed spec's.
+#[test]
+fn disturbed_nonlinear_modes_keep_every_guarantee() {
+    let text = case("tests/cases/ok/nonlinear_disturbed.sw")
+        .replace("precision epsilon = 0.15", "precision epsilon = 0.3");
+    let plain = driver::check(&without_perturbations(&text)).unwrap();
+    let s = driver::synthesize(&text, None, u128::MAX, &mut |_| {}).unwrap();
+    let c = &s.certified;
+    let (r, r0) = (c.region.as_ref().unwrap(), plain.region.as_ref().unwrap());
+    let sup = 0.02 * c.matrices[0].m[(1, 1)].sqrt();
+    let drift = 0.1 * sup / c.matrices[0].spectrum.min.sqrt();
+    for i in 0..2 {
+        let grown = r.region[i].hi() - r0.region[i].hi();
+        assert!(
+            grown >= drift && grown <= drift * 1.001 + 1e-12,
+            "axis {i}: R grew by {grown}, the drift bound is {drift}"
+        );
+    }
+    let v = swc::closed_loop::verify::verify(c, &s.controller).unwrap();
+    let robust = c.robust.as_ref().unwrap();
+    for (p, est) in v.disturbance_estimates.iter().enumerate() {
+        let (est, d) = (est.unwrap(), robust.effect[p].unwrap());
+        assert!(est <= d && est >= 0.999 * d, "mode {p}: {est} vs {d}");
+    }
+    for d in [Disturbance::Random, Disturbance::Worst] {
+        let largest = perturbed_loops(&text, Semantics::Adversarial, d, 8, 100, 5);
+        eprintln!("pendulum with a torque disturbance, {d:?}: max ‖x − q‖ {largest}");
+    }
+}
