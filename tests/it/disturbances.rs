@@ -102,14 +102,13 @@ fn the_largest_disturbance_printed_is_the_edge() {
 /// Random winning starts, `runs` of `steps` periods, under `disturbance` with measurement
 /// noise: no violation. Returns the largest ‖x − q‖ seen.
 fn perturbed_loops(
-    text: &str,
-    semantics: Semantics,
+    s: &driver::Synthesis,
     disturbance: Disturbance,
     runs: usize,
     steps: usize,
     seed: u64,
 ) -> f64 {
-    let s = driver::synthesize(text, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+    let semantics = s.controller.semantics;
     let (c, ctl) = (&s.certified, &s.controller);
     let dom = &c.system.domain;
     let mut rng = Rng(seed);
@@ -143,9 +142,10 @@ fn perturbed_loops(
 fn disturbed_closed_loops_keep_every_guarantee() {
     let boost = common::spec("boost_drift.sw");
     for semantics in [Semantics::Adversarial, Semantics::Choice] {
-        let zero = perturbed_loops(&boost, semantics, Disturbance::Zero, 10, 300, 1);
-        let random = perturbed_loops(&boost, semantics, Disturbance::Random, 10, 300, 1);
-        let worst = perturbed_loops(&boost, semantics, Disturbance::Worst, 10, 300, 1);
+        let s = driver::synthesize(&boost, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
+        let zero = perturbed_loops(&s, Disturbance::Zero, 10, 300, 1);
+        let random = perturbed_loops(&s, Disturbance::Random, 10, 300, 1);
+        let worst = perturbed_loops(&s, Disturbance::Worst, 10, 300, 1);
         eprintln!(
             "boost_drift {semantics:?}: max ‖x − q‖ zero {zero}, random {random}, worst {worst}"
         );
@@ -153,8 +153,9 @@ fn disturbed_closed_loops_keep_every_guarantee() {
         assert!(worst > zero, "worst {worst} vs zero {zero}");
     }
     let dwell = case("tests/cases/ok/dwell_disturbed.sw");
+    let s = driver::synthesize(&dwell, None, u128::MAX, &mut |_| {}).unwrap();
     for d in [Disturbance::Random, Disturbance::Worst] {
-        perturbed_loops(&dwell, Semantics::Adversarial, d, 20, 300, 7);
+        perturbed_loops(&s, d, 20, 300, 7);
     }
 }
 
@@ -369,9 +370,10 @@ fn full_closed_loop_runs() {
         ("boost_drift", &boost, Semantics::Choice),
         ("dwell_disturbed", &dwell, Semantics::Adversarial),
     ] {
+        let s = driver::synthesize(text, Some(semantics), u128::MAX, &mut |_| {}).unwrap();
         for d in [Disturbance::Random, Disturbance::Worst] {
             let t0 = std::time::Instant::now();
-            let largest = perturbed_loops(text, semantics, d, 1000, 1000, 1000);
+            let largest = perturbed_loops(&s, d, 1000, 1000, 1000);
             eprintln!(
                 "{name} {semantics:?} {d:?}: 1000 × 1000 periods, no guarantee broken, max ‖x − q‖ {largest:.6}, {:.1} s",
                 t0.elapsed().as_secs_f64()
@@ -408,7 +410,7 @@ fn disturbed_nonlinear_modes_keep_every_guarantee() {
         assert!(est <= d && est >= 0.999 * d, "mode {p}: {est} vs {d}");
     }
     for d in [Disturbance::Random, Disturbance::Worst] {
-        let largest = perturbed_loops(&text, Semantics::Adversarial, d, 8, 100, 5);
+        let largest = perturbed_loops(&s, d, 8, 100, 5);
         eprintln!("pendulum with a torque disturbance, {d:?}: max ‖x − q‖ {largest}");
     }
 }
