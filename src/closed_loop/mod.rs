@@ -7,14 +7,17 @@
 //! - [`tree`]: decision-tree controllers (axis-aligned trees exact on the controller);
 //! - [`excursion`]: a proven bound on the motion between sampling instants;
 //! - [`guarantee`]: what is guaranteed for the user's boxes, at the samples and between them;
+//! - [`disturbed`]: the disturbed plant and noisy measurements of the closed loop (issue 30);
 //! - [`simulate`]: the closed loop on the real dynamics (the refinement of the symbolic
 //!   controller, the plant by its exact or reference flow);
 //! - [`verify`]: `swc verify`, the check of a controller file against its spec, independent of
 //!   the abstraction and synthesis.
 //!
-//! Disturbances (issue 30) add their closed loop and robust guarantees here.
+//! Disturbances (issue 30): their terms are proven in `certify::robust`; here the closed loop
+//! that tests them.
 
 pub mod controller;
+pub mod disturbed;
 pub mod excursion;
 pub mod guarantee;
 pub mod modeset;

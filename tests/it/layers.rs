@@ -26,6 +26,7 @@ const RANKS: &[(&str, u32)] = &[
     ("certify", 6),
     ("closed_loop::excursion", 7),
     ("closed_loop::guarantee", 8),
+    ("closed_loop::disturbed", 8),
     ("abstraction", 9),
     ("closed_loop::controller", 10),
     ("synthesis", 11),
