@@ -124,6 +124,8 @@ pub enum Error {
         term: f64,
         room: f64,
         epsilon: f64,
+        /// Whether room/term is the exact largest multiple (affine modes) or an estimate.
+        exact: bool,
     },
     /// `guarantee plant`: a box that the margin ε + δ leaves empty, or no δ.
     PlantMargin {
@@ -695,6 +697,7 @@ impl Error {
                 term,
                 room,
                 epsilon,
+                exact,
             } => d(
                 if *what == "disturbance" {
                     "swc::disturbance::too_large"
@@ -713,7 +716,8 @@ impl Error {
                 ],
                 Some(if *what == "disturbance" {
                     format!(
-                        "the theorem needs η + e + d/γ ≤ f₁·ε (d the {what}'s effect over one period, printed by `swc check` when it holds); at this ε at most {}× this box would leave some η > 0: shrink the box, give a larger ε, or a certificate with a larger κ",
+                        "the theorem needs η + e + d/γ ≤ f₁·ε (d the {what}'s effect over one period, printed by `swc check` when it holds); at this ε {} {}× this box would leave some η > 0: shrink the box, give a larger ε, or a certificate with a larger κ",
+                        if *exact { "at most" } else { "about (κ and R as proven at this size)" },
                         g((room / term).max(0.0))
                     )
                 } else {
@@ -730,7 +734,7 @@ impl Error {
                     g(*margin)
                 ),
                 vec![(*at, format!("narrower than 2 × {}", g(*margin)))],
-                Some("`guarantee plant` keeps the plant in the box at every time: the symbolic states must stay ε + δ inside it (ε the precision, δ the plant's excursion within a period, both printed by `swc check` without `guarantee plant`). Widen the box, choose a smaller ε or a shorter sampling period, or use `guarantee lattice` (the paper's meaning)".into()),
+                Some("`guarantee plant` keeps the plant in the box at every time: the symbolic states must stay ε + δ inside it (ε the precision, δ the plant's excursion within a period from the written safe boxes ⊕ ε; without `guarantee plant`, `swc check` prints ε and a δ over the safe lattice points, at most this one). Widen the box, choose a smaller ε or a shorter sampling period, or use `guarantee lattice` (the paper's meaning)".into()),
             ),
             PlantMargin { at, what, .. } => d(
                 "swc::set::plant_margin",

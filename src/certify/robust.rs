@@ -36,7 +36,12 @@ pub fn m_norm_hi(u: &[Interval], m: &DMatrix<f64>) -> f64 {
             q = q + u[i] * u[j] * m[(i, j)];
         }
     }
-    let top = q.hi().max(0.0);
+    // NaN (never seen: interval 0·∞ is 0) must not become 0.
+    let top = if q.hi().is_nan() {
+        f64::INFINITY
+    } else {
+        q.hi().max(0.0)
+    };
     Interval::point(top)
         .sqrt()
         .map_or(f64::INFINITY, Interval::hi)
@@ -211,11 +216,14 @@ pub struct Robust {
     pub largest_measurement_scale_at_eta: Option<f64>,
     /// The conditions η and ε were settled with (the two factors and the shifts above).
     pub conditions: super::Conditions,
+    /// Whether the largest scales are exact: every disturbed mode affine (d_p then scales with
+    /// the box). A disturbed nonlinear mode's R grows with the box and κ_p on it may fall, so
+    /// there they are estimates (κ_p and R held as proven at the written size).
+    pub scale_exact: bool,
 }
 
 /// The terms of a system's disturbances and measurement error, or `None` when it has neither.
-/// `kappas` are the proven κ_p; every mode with a disturbance is affine here
-/// (`certify::check` refuses the others first).
+/// `kappas` are the proven κ_p (a nonlinear mode's on R grown by [`nonlinear_spread`]).
 pub(super) fn terms(
     system: &crate::model::System,
     certs: &[super::MatrixCertificate],
@@ -247,8 +255,9 @@ pub(super) fn terms(
             // region R grown by `nonlinear_spread`, where both trajectories stay.
             None => rough,
         };
-        effect.push(Some(d));
-        crude.push(Some(rough));
+        let unbounded = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        effect.push(Some(unbounded(d)));
+        crude.push(Some(unbounded(rough)));
         push.push(Some(push_bound(&w.lo, &w.hi)));
     }
     let (effect_mode, effect_max) =
@@ -280,6 +289,11 @@ pub(super) fn terms(
             factors: (0.0, 0.0),
             shifts: (shift, measurement),
         },
+        scale_exact: system
+            .modes
+            .iter()
+            .zip(affine)
+            .all(|(m, a)| m.disturbance.is_none() || a.is_some()),
     })
 }
 
@@ -311,6 +325,7 @@ pub(super) fn explain(
             term: r.shifts.0,
             room: room(c.factors.0),
             epsilon: eps.value,
+            exact: r.scale_exact,
         }];
     }
     if let Some(z) = &system.measurement
@@ -324,6 +339,7 @@ pub(super) fn explain(
             term: r.shifts.1,
             room: room(c.factors.1),
             epsilon: eps.value,
+            exact: true,
         }];
     }
     errors

@@ -81,9 +81,14 @@ pub(super) fn plant_margins(
             span: b.span,
         }
     };
+    let safe_what = if system.safe.is_some() {
+        "the safe box"
+    } else {
+        "the domain (the safe set: no `safe` is written)"
+    };
     let safe: Vec<BoxSet> = written_safe
         .iter()
-        .map(|b| shrink(b, margin, "the safe box"))
+        .map(|b| shrink(b, margin, safe_what))
         .collect();
     let reach = system.reach.as_ref().map(|r| {
         r.iter()

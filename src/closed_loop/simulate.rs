@@ -65,6 +65,9 @@ pub enum Violation {
     /// Dense output only: between samples, at time t, the plant left the safe set inflated by
     /// ε + δ or entered an avoid box deflated by ε + δ (δ the proven excursion bound).
     Between { t: f64 },
+    /// `guarantee plant`: at time t (a sampling instant or a dense point) the plant was outside
+    /// the safe boxes or inside an avoid box as written.
+    OutsideWritten { t: f64, at_sample: bool },
     /// A switch at sample k after fewer than N periods in the mode.
     Dwell { k: usize, periods: usize },
     /// No allowed mode, or no winning successor (for reach-avoid: none closer to the target),
@@ -100,6 +103,16 @@ impl std::fmt::Display for Violation {
                 f,
                 "at time {} (between two samples) the plant left what holds at every time",
                 crate::numfmt::num(*t)
+            ),
+            Violation::OutsideWritten { t, at_sample } => write!(
+                f,
+                "at time {} ({}) the plant was outside the safe boxes or inside an avoid box as written, which `guarantee plant` promises at every time",
+                crate::numfmt::num(*t),
+                if *at_sample {
+                    "a sampling instant"
+                } else {
+                    "between two samples"
+                }
             ),
             Violation::Dwell { k, periods } => write!(
                 f,
@@ -491,8 +504,9 @@ fn closed_loop(
             outside_written += 1;
             first_outside_written.get_or_insert(step as f64 * c.tau_s);
             if plant_meaning {
-                violation = Some(Violation::Between {
+                violation = Some(Violation::OutsideWritten {
                     t: step as f64 * c.tau_s,
+                    at_sample: true,
                 });
                 break;
             }
@@ -546,16 +560,25 @@ fn closed_loop(
         let b = &guarantees.between;
         // Outside what holds at every time, or (with `guarantee plant`, where it is promised)
         // outside the boxes as written; the latter is counted either way.
-        let mut outside_between = |y: &[f64], t: f64| {
+        let mut outside_between = |y: &[f64], t: f64| -> Option<Violation> {
             let written = breaks_written(y);
             if written {
                 outside_written += 1;
                 first_outside_written.get_or_insert(t);
             }
-            (plant_meaning && written)
-                || b.excursion.is_finite()
-                    && (!b.stays_in.iter().any(|bx| inside(y, bx))
-                        || b.avoids.iter().flatten().any(|bx| inside(y, bx)))
+            if plant_meaning && written {
+                Some(Violation::OutsideWritten {
+                    t,
+                    at_sample: false,
+                })
+            } else if b.excursion.is_finite()
+                && (!b.stays_in.iter().any(|bx| inside(y, bx))
+                    || b.avoids.iter().flatten().any(|bx| inside(y, bx)))
+            {
+                Some(Violation::Between { t })
+            } else {
+                None
+            }
         };
         let disturbed_period = disturbed
             .as_ref()
@@ -563,8 +586,8 @@ fn closed_loop(
         let x2 = if let Some((x2, points)) = disturbed_period {
             for (j, y) in points.into_iter().enumerate() {
                 let t = (step as f64 + (j + 1) as f64 / substeps as f64) * c.tau_s;
-                if outside_between(&y, t) {
-                    violation.get_or_insert(Violation::Between { t });
+                if let Some(v) = outside_between(&y, t) {
+                    violation.get_or_insert(v);
                 }
                 dense.push((t, y, flow_mode));
             }
@@ -577,8 +600,8 @@ fn closed_loop(
             for j in 1..substeps {
                 y = plant_flow(c, flow_mode, &y, sub_tau);
                 let t = (step as f64 + j as f64 / substeps as f64) * c.tau_s;
-                if outside_between(&y, t) {
-                    violation.get_or_insert(Violation::Between { t });
+                if let Some(v) = outside_between(&y, t) {
+                    violation.get_or_insert(v);
                 }
                 dense.push((t, y.clone(), flow_mode));
             }

@@ -628,12 +628,21 @@ fn robust_terms(c: &Certified) -> Result<Vec<Option<f64>>, Failure> {
         let lt = chol.l().transpose();
         let n = w.lo.len();
         let wide: Vec<usize> = (0..n).filter(|&j| w.lo[j] < w.hi[j]).collect();
-        // max over W's vertices of ‖E w‖_M.
+        // max over W's vertices of ‖E w‖_M (up to 12 wide axes, as certify); beyond, the
+        // triangle inequality from the centre, as certify too (an upper estimate then).
         let sup = |e: &nalgebra::DMatrix<f64>| -> f64 {
+            if wide.len() > 12 {
+                let centre = nalgebra::DVector::from_fn(n, |j, _| (w.lo[j] + w.hi[j]) / 2.0);
+                let mut total = (&lt * (e * centre)).norm();
+                for &j in &wide {
+                    total += (w.hi[j] - w.lo[j]) / 2.0 * (&lt * e.column(j)).norm();
+                }
+                return total;
+            }
             let mut best: f64 = 0.0;
-            for corner in 0u64..(1u64 << wide.len().min(16)) {
+            for corner in 0u64..(1u64 << wide.len()) {
                 let mut v = nalgebra::DVector::from_column_slice(&w.lo);
-                for (bit, &j) in wide.iter().enumerate().take(16) {
+                for (bit, &j) in wide.iter().enumerate() {
                     if corner >> bit & 1 == 1 {
                         v[j] = w.hi[j];
                     }

@@ -505,6 +505,9 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
             let parts: Vec<String> = boxes.iter().map(|b| interval_box(&b.lo, &b.hi)).collect();
             let _ = writeln!(o, "  safe     {}", parts.join(" ∪ "));
         }
+        None if c.margins.is_some() => {
+            let _ = writeln!(o, "  safe     the domain (shrunk by ε + δ for synthesis)");
+        }
         None => {
             let _ = writeln!(o, "  safe     the domain");
         }
@@ -520,15 +523,17 @@ pub fn text_with(c: &Certified, plan: &crate::driver::Plan) -> String {
     if let Some(m) = &c.margins {
         let _ = writeln!(
             o,
-            "  meaning  `guarantee plant`: the plant respects these boxes as written at every time;\n           synthesised on the safe boxes shrunk and the avoid boxes inflated by ε + δ = {}\n           (δ = {}, the excursion within a period from the safe boxes ⊕ ε), the target{} shrunk by {}",
+            "  meaning  `guarantee plant`: the plant respects these boxes as written at every time;\n           synthesised on the safe boxes (or the domain) shrunk and the avoid boxes inflated by\n           ε + δ = {} (δ = {}: the excursion within a period from the written safe boxes ⊕ ε;\n           the δ below, from the synthesised safe set, is at most this){}",
             bound(m.margin, 6, Toward::Up),
             bound(m.delta, 6, Toward::Up),
-            if s.reach.as_ref().is_some_and(|r| r.len() > 1) {
-                "s"
-            } else {
-                ""
-            },
-            bound(m.target_margin, 6, Toward::Up)
+            match &s.reach {
+                None => String::new(),
+                Some(r) => format!(
+                    ", the target{} shrunk by {}",
+                    if r.len() > 1 { "s" } else { "" },
+                    bound(m.target_margin, 6, Toward::Up)
+                ),
+            }
         );
     }
     let g = guarantees(c);
@@ -813,22 +818,43 @@ fn robust_section(o: &mut String, s: &crate::model::System, r: &crate::certify::
     if r.effect.iter().any(Option::is_some) {
         let _ = writeln!(
             o,
-            "  d = max d_p = {} (mode {}); its share, d/γ = {}, is taken from η's room",
+            "  d = max d_p = {}{}; its share, d/γ = {}, is {}",
             bound(r.effect_max, 6, Toward::Up),
-            s.modes[r.effect_mode].name,
-            bound(r.shifts.0, 6, Toward::Up)
+            if r.effect_max > 0.0 {
+                format!(" (mode {})", s.modes[r.effect_mode].name)
+            } else {
+                String::new()
+            },
+            bound(r.shifts.0, 6, Toward::Up),
+            match (s.precision.eta.is_some(), s.precision.epsilon.is_some()) {
+                (true, true) => "within the room ε leaves beside this η (both given)",
+                (true, false) => "added to what ε must cover (η given)",
+                _ => "taken from η's room (ε given)",
+            }
         );
+        // Exact for affine modes (d scales with the box); with a disturbed nonlinear mode R
+        // grows with the box too and κ on it may fall: then an estimate, said so.
+        let estimate = if r.scale_exact {
+            ""
+        } else {
+            " (an estimate: κ and R held as proven here; a check at that size decides)"
+        };
         if let Some(k) = r.largest_scale_at_eta {
             let _ = writeln!(
                 o,
-                "  largest disturbance at this ε and η: {}× the boxes written (scaled about 0)",
-                bound(k, 4, Toward::Down)
+                "  largest disturbance at this ε and η: {}× the boxes written (scaled about 0){}{estimate}",
+                bound(k, 4, Toward::Down),
+                if s.precision.epsilon.is_none() {
+                    ", by construction: ε was derived for them"
+                } else {
+                    ""
+                }
             );
         }
         if let Some(k) = r.largest_scale {
             let _ = writeln!(
                 o,
-                "  largest disturbance at this ε: below {}× the boxes written, with η → 0",
+                "  largest disturbance at this ε: below {}× the boxes written, with η → 0{estimate}",
                 bound(k, 4, Toward::Down)
             );
         }
@@ -871,6 +897,9 @@ fn robust_json(s: &crate::model::System, r: &crate::certify::robust::Robust) -> 
         "factor_initial": r.conditions.factors.1,
         "largest_disturbance_scale": r.largest_scale,
         "largest_measurement_scale": r.largest_measurement_scale,
+        "largest_disturbance_scale_at_eta": r.largest_scale_at_eta,
+        "largest_measurement_scale_at_eta": r.largest_measurement_scale_at_eta,
+        "largest_scale_exact": r.scale_exact,
     })
 }
 

@@ -249,6 +249,12 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
             report::num(t.first_outside_written.unwrap_or(0.0))
         );
     }
+    if c.system.guarantee == swc::vocab::Guarantee::Plant && dense <= 1 {
+        let _ = writeln!(
+            out,
+            "  note              `guarantee plant` promises the boxes at every time: --dense K also checks K − 1 points inside each period"
+        );
+    }
     match t.violation {
         None => {
             let _ = writeln!(out, "  every guarantee held at every sampling instant");
@@ -262,6 +268,12 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
                             .between
                             .excursion
                     )
+                );
+            }
+            if c.system.guarantee == swc::vocab::Guarantee::Plant {
+                let _ = writeln!(
+                    out,
+                    "  and the boxes as written (`guarantee plant`) at every point checked"
                 );
             }
             ExitCode::SUCCESS

@@ -54,9 +54,14 @@ pub fn verify(input: &Input, controller: &Path) -> ExitCode {
             if let Some(r) = &c.robust {
                 for (p, d) in v.disturbance_estimates.iter().enumerate() {
                     if let (Some(d), Some(bound)) = (d, r.effect[p]) {
+                        let how = if c.modes[p].affine().is_some() {
+                            "estimated independently (quadrature of the float exponential)"
+                        } else {
+                            "the δ-GAS bound recomputed in floats"
+                        };
                         let _ = writeln!(
                             out,
-                            "  disturbance       mode {}: its effect over a period estimated at {} independently (quadrature), within the certified d = {}",
+                            "  disturbance       mode {}: its effect over a period {how}: {}, within the certified d = {}",
                             ctl.mode_names[p],
                             report::num(*d),
                             report::num(bound)
@@ -65,7 +70,7 @@ pub fn verify(input: &Input, controller: &Path) -> ExitCode {
                 }
                 let _ = writeln!(
                     out,
-                    "  robust condition  recomputed with these estimates{}: holds",
+                    "  robust condition  recomputed with these estimates{}: holds (δ and the margins of `guarantee plant` are check's, not re-derived here)",
                     if c.system.measurement.is_some() {
                         " and the measurement error"
                     } else {
@@ -83,6 +88,16 @@ pub fn verify(input: &Input, controller: &Path) -> ExitCode {
                 );
             }
             ExitCode::SUCCESS
+        }
+        Err(f) if f.indices.is_empty() => {
+            // A condition of the spec, not of a symbolic state.
+            err_line!(
+                "error: `{}` does not hold for `{}`: {}",
+                controller.display(),
+                src.name,
+                f.what
+            );
+            ExitCode::from(1)
         }
         Err(f) => {
             let coords: Vec<String> = f
