@@ -143,10 +143,14 @@ fn long_stages_print_lines_off_a_terminal() {
     let dir = common::temp_dir("verify-lines");
     let path = dir.join("p.bin");
     let p = path.to_str().unwrap();
+    let started = std::time::Instant::now();
     let (code, _, err) = common::swc(&["synth", "specs/pendulum_scots.sw", "-o", p]);
+    let took = started.elapsed().as_secs_f64();
     assert_eq!(code, 0, "{err}");
+    // About 0.8 s on an idle machine; on a loaded one its stage may pass the 2 s at which a
+    // line is due, and then the line is right: only a run well under 2 s must print nothing.
     assert!(
-        !err.contains("swc: "),
+        took > 1.8 || !err.contains("swc: "),
         "a short synthesis printed progress: {err}"
     );
     let (code, out, err) = common::swc(&["verify", "specs/pendulum_scots.sw", p, "--threads", "1"]);
