@@ -343,22 +343,17 @@ fn closed_loop(
 ) -> Result<Trajectory, StartError> {
     let substeps = substeps.max(1);
     let plant_meaning = c.system.guarantee == crate::vocab::Guarantee::Plant;
-    let written_safe: Vec<(Vec<f64>, Vec<f64>)> = match &c.system.safe {
-        Some(s) => s.iter().map(|b| (b.lo.clone(), b.hi.clone())).collect(),
-        None => vec![(c.system.domain.lo.clone(), c.system.domain.hi.clone())],
-    };
-    let written_avoid: Vec<(Vec<f64>, Vec<f64>)> = c
+    // The boxes as written (the domain when there is no `safe`), read in place.
+    let written_safe = c
         .system
-        .avoid
-        .iter()
-        .map(|b| (b.lo.clone(), b.hi.clone()))
-        .collect();
-    let in_written = |x: &[f64], (lo, hi): &(Vec<f64>, Vec<f64>)| {
-        (0..x.len()).all(|i| lo[i] <= x[i] && x[i] <= hi[i])
+        .safe
+        .as_deref()
+        .unwrap_or(std::slice::from_ref(&c.system.domain));
+    let in_box = |x: &[f64], b: &crate::model::BoxSet| {
+        (0..x.len()).all(|i| b.lo[i] <= x[i] && x[i] <= b.hi[i])
     };
     let breaks_written = |x: &[f64]| {
-        !written_safe.iter().any(|b| in_written(x, b))
-            || written_avoid.iter().any(|b| in_written(x, b))
+        !written_safe.iter().any(|b| in_box(x, b)) || c.system.avoid.iter().any(|b| in_box(x, b))
     };
     let mut outside_written = 0usize;
     let mut first_outside_written = None;
