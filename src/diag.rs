@@ -448,6 +448,62 @@ pub enum Error {
         points: u128,
         limit: u128,
     },
+
+    // ---- the abstraction on cells (no certificate) and input grids ---------------------
+    /// What is wrong with a spec for the over-approximating abstraction on cells.
+    Cells { at: Span, problem: CellsProblem },
+    /// What is wrong with an input grid or its use.
+    Input { at: Span, problem: InputProblem },
+}
+
+/// The facts of an [`Error::Cells`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum CellsProblem {
+    /// `precision cells` beside a certificate (`certificate`: where it is written).
+    WithCertificate { certificate: Span },
+    /// No certificate and no `precision cells`.
+    Missing,
+    /// A spec without a certificate where only the certified path runs (a library caller of
+    /// `certify::check`, or a command that does not take cells yet).
+    NoCertificate,
+    /// ε or η without a certificate.
+    LatticeParameter,
+    /// A width ≤ 0 or not finite.
+    NonPositive { axis: String, width: f64 },
+    /// A width that does not divide the domain's extent on its axis: `count` cells would leave
+    /// a remainder; `nearest` divides it into `count` (or `count + 1`) cells.
+    NotDividing {
+        axis: String,
+        width: f64,
+        extent: f64,
+        nearest: f64,
+        count: u64,
+    },
+    /// More cells than the abstraction can number.
+    TooMany { cells: u128, limit: u128 },
+    /// `semantics choice`: an over-approximation has successors no trajectory reaches.
+    Choice,
+    /// `guarantee plant`: the cells path guarantees the boxes at sampling instants only.
+    Plant,
+    /// A mode's one-period enclosure could not be proven (`why`).
+    Enclosure { mode: String, why: String },
+}
+
+/// The facts of an [`Error::Input`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum InputProblem {
+    /// A step ≤ 0 or not finite.
+    Step { step: f64 },
+    /// lo > hi, or an end not finite.
+    Range { lo: f64, hi: f64 },
+    /// More grid values than swc takes per input.
+    TooMany { values: f64 },
+    /// A mode names an input that no `input` statement declares.
+    Unknown { name: String },
+    /// A mode names the same input twice.
+    Twice { name: String },
+    /// Two values of a grid print alike (the mode names would collide).
+    Names { name: String },
 }
 
 /// The rendered form of an [`Error`]: code, message, labelled spans, help.
@@ -500,6 +556,172 @@ fn g2(a: f64, b: f64) -> (String, String) {
         (format!("{a:?}"), format!("{b:?}"))
     } else {
         (x, y)
+    }
+}
+
+/// The wording of [`Error::Cells`].
+fn cells_diagnostic(at: Span, p: &CellsProblem) -> Diagnostic {
+    use CellsProblem::*;
+    let (code, message, label, help): (&'static str, String, String, String) = match p {
+        WithCertificate { .. } => (
+            "swc::cells::with_certificate",
+            "`precision cells` is for specs without a certificate".into(),
+            "cells of the over-approximating abstraction".into(),
+            "with a certificate, give `precision epsilon = …` or `eta = …` (the bisimilar \
+             lattice abstraction); for cells, remove the `lyapunov` statement or write \
+             `lyapunov none`"
+                .into(),
+        ),
+        Missing => (
+            "swc::cells::missing",
+            "a spec without a certificate needs the widths of its cells".into(),
+            "no `cells = […]` here".into(),
+            "add `cells = [w_1, …, w_n]` to `precision` (one width per state variable, each \
+             dividing the domain's extent on its axis), or give a `lyapunov` certificate"
+                .into(),
+        ),
+        NoCertificate => (
+            "swc::cells::no_certificate",
+            "this spec has no certificate, and this command needs one".into(),
+            "the abstraction on cells (no `lyapunov` statement)".into(),
+            "`swc check`, `synth`, `simulate` and `verify` take specs without a certificate; \
+             for the other commands, give a `lyapunov` certificate"
+                .into(),
+        ),
+        LatticeParameter => (
+            "swc::cells::lattice_parameter",
+            "ε and η need a certificate: without one, swc builds the abstraction on cells".into(),
+            "ε or η without a `lyapunov` statement".into(),
+            "write `precision cells = [w_1, …, w_n]`, or add a `lyapunov` certificate".into(),
+        ),
+        NonPositive { axis, width } => (
+            "swc::cells::width",
+            format!(
+                "the cell width on `{axis}` is {}, not a positive number",
+                g(*width)
+            ),
+            "this width".into(),
+            "give a positive width per state variable".into(),
+        ),
+        NotDividing {
+            axis,
+            width,
+            extent,
+            nearest,
+            count,
+        } => (
+            "swc::cells::not_dividing",
+            format!(
+                "the cell width {} does not divide the domain's extent {} on `{axis}`",
+                g(*width),
+                g(*extent)
+            ),
+            format!("{} cells would leave a remainder", g(*extent / *width)),
+            format!(
+                "cells cover the domain exactly: use {} ({} cells), or widen the domain",
+                g(*nearest),
+                crate::numfmt::count(*count as u128)
+            ),
+        ),
+        TooMany { cells, limit } => (
+            "swc::cells::too_many",
+            format!(
+                "{} cells: the abstraction numbers at most {}",
+                crate::numfmt::count(*cells),
+                crate::numfmt::count(*limit)
+            ),
+            "these widths".into(),
+            "use wider cells or a smaller domain".into(),
+        ),
+        Choice => (
+            "swc::cells::choice",
+            "`semantics choice` is not sound on the abstraction on cells".into(),
+            "choice".into(),
+            "the abstraction over-approximates: a successor cell need not be reached by any \
+             trajectory, so the controller must win against every successor; remove the \
+             statement (adversarial is the default)"
+                .into(),
+        ),
+        Plant => (
+            "swc::cells::plant",
+            "`guarantee plant` is not available on cells yet".into(),
+            "plant".into(),
+            "on cells the boxes as written hold at every sampling instant (a cell is safe only \
+             inside the safe boxes and away from the avoid boxes); between samples nothing is \
+             promised yet: remove the statement"
+                .into(),
+        ),
+        Enclosure { mode, why } => (
+            "swc::cells::enclosure",
+            format!("no proven enclosure of one period of mode `{mode}`: {why}"),
+            "this mode".into(),
+            "a shorter sampling period or a smaller domain keeps the reach sets bounded".into(),
+        ),
+    };
+    Diagnostic {
+        code,
+        message,
+        labels: vec![(at, label)],
+        help: Some(help),
+    }
+}
+
+/// The wording of [`Error::Input`].
+fn input_diagnostic(at: Span, p: &InputProblem) -> Diagnostic {
+    use InputProblem::*;
+    let (code, message, label, help): (&'static str, String, String, String) = match p {
+        Step { step } => (
+            "swc::input::step",
+            format!(
+                "the step of an input grid is {}, not a positive number",
+                g(*step)
+            ),
+            "this step".into(),
+            "give a positive step, e.g. `input v in [-1, 1] step 0.5`".into(),
+        ),
+        Range { lo, hi } => (
+            "swc::input::range",
+            format!(
+                "the input range [{}, {}] is empty or unbounded",
+                g(*lo),
+                g(*hi)
+            ),
+            "this range".into(),
+            "write `[lo, hi]` with finite lo ≤ hi".into(),
+        ),
+        TooMany { values } => (
+            "swc::input::too_many",
+            format!(
+                "this grid has {} values: at most 255 modes in all",
+                g(*values)
+            ),
+            "this grid".into(),
+            "use a larger step".into(),
+        ),
+        Unknown { name } => (
+            "swc::input::unknown",
+            format!("no input `{name}` is declared"),
+            "used as an input here".into(),
+            format!("declare it: `input {name} in [lo, hi] step s`"),
+        ),
+        Twice { name } => (
+            "swc::input::twice",
+            format!("the input `{name}` is named twice"),
+            "a second time here".into(),
+            "name each input once".into(),
+        ),
+        Names { name } => (
+            "swc::input::names",
+            format!("two values of the grid of `{name}` print alike"),
+            "this grid".into(),
+            "use a step of at most six significant digits".into(),
+        ),
+    };
+    Diagnostic {
+        code,
+        message,
+        labels: vec![(at, label)],
+        help: Some(help),
     }
 }
 
@@ -788,6 +1010,8 @@ impl Error {
                 vec![(*at, "here".into())],
                 Some("give a mode either as `der x = …` equations or as `A = [[…]]` with an optional `b = […]`".into()),
             ),
+            Cells { at, problem } => cells_diagnostic(*at, problem),
+            Input { at, problem } => input_diagnostic(*at, problem),
             TooManyModes { at, count } => d(
                 "swc::mode::too_many",
                 format!("{count} modes: swc supports at most 255"),

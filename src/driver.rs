@@ -532,3 +532,110 @@ pub fn parse_bytes(s: &str) -> Result<u128, String> {
     };
     Ok((value * scale) as u128)
 }
+
+/// Whether the spec asks for the abstraction on cells (no certificate): decided on the model,
+/// `false` for a spec that does not lower (its errors come from the command's own check).
+pub fn is_uncertified(src: &str) -> bool {
+    lower(src).is_ok_and(|s| s.certificate.is_none())
+}
+
+/// Stages 1–3 for a spec without a certificate: `certify::cover::check`.
+pub fn check_cover(src: &str) -> Result<crate::certify::cover::Covered, Vec<Error>> {
+    crate::certify::cover::check(lower(src)?)
+}
+
+/// Everything `swc synth` computed for a spec without a certificate.
+pub struct CoverSynthesis {
+    pub covered: crate::certify::cover::Covered,
+    pub transitions: usize,
+    pub graph_bytes: usize,
+    pub controller: crate::closed_loop::controller::Controller,
+    /// (stage, seconds) in pipeline order.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+}
+
+/// [`synthesize_with`] for a spec without a certificate: check, refuse what will not fit in
+/// `max_memory` (with `artifacts` bytes more), build the abstraction on cells, solve.
+pub fn synthesize_cover(
+    src: &str,
+    max_memory: u128,
+    artifacts: u128,
+    on_stage: &mut dyn FnMut(&'static str),
+    meter: &crate::progress::Meter,
+) -> Result<CoverSynthesis, Vec<Error>> {
+    use std::time::Instant;
+    let mut stage_seconds = Vec::new();
+    on_stage("check");
+    let t = Instant::now();
+    let covered = check_cover(src)?;
+    stage_seconds.push(("check", t.elapsed().as_secs_f64()));
+    let at = covered.system.precision.span;
+    let estimate = covered.memory_estimate.saturating_add(artifacts);
+    cover_within_budget(&covered, estimate, max_memory)?;
+    let refused = |e: crate::memory::Exhausted| {
+        vec![Error::MemoryRefused {
+            at,
+            bytes: e.bytes,
+            estimate,
+        }]
+    };
+    crate::memory::available(estimate).map_err(refused)?;
+    on_stage("abstract");
+    let t = Instant::now();
+    let a = crate::memory::guard(|| crate::abstraction::cover::build_cover(&covered, meter))
+        .map_err(refused)?;
+    stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
+    on_stage("solve");
+    let t = Instant::now();
+    let hash = crate::closed_loop::controller::spec_hash(src);
+    let controller = crate::memory::guard(|| crate::synthesis::solve_cover(&covered, &a, hash))
+        .map_err(refused)?;
+    stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
+    Ok(CoverSynthesis {
+        transitions: a.transitions(),
+        graph_bytes: a.bytes(),
+        covered,
+        controller,
+        stage_seconds,
+    })
+}
+
+/// [`within_budget`] for the abstraction on cells.
+pub fn cover_within_budget(
+    c: &crate::certify::cover::Covered,
+    estimate: u128,
+    max_memory: u128,
+) -> Result<(), Vec<Error>> {
+    let at = c.system.precision.span;
+    let states = c.symbolic_states;
+    if let Some(machine) = machine_memory() {
+        if estimate > machine && max_memory > machine {
+            return Err(vec![Error::MemoryMachine {
+                at,
+                estimate,
+                machine,
+                states,
+            }]);
+        }
+    }
+    if let Some((room, which)) = crate::memory::process_limit() {
+        if estimate > room && max_memory > room {
+            return Err(vec![Error::MemoryLimit {
+                at,
+                estimate,
+                room,
+                which,
+                states,
+            }]);
+        }
+    }
+    if estimate > max_memory {
+        return Err(vec![Error::MemoryBudget {
+            at,
+            estimate,
+            budget: max_memory,
+            states,
+        }]);
+    }
+    Ok(())
+}

@@ -50,6 +50,15 @@ pub fn check(data: &[u8]) {
         return;
     }
     let (src, errors) = match driver::decode("fuzz.sw", data) {
+        // A spec without a certificate: the abstraction on cells' check and report.
+        Ok(src) if driver::is_uncertified(&src.text) => match driver::check_cover(&src.text) {
+            Ok(c) => {
+                let _ = report::cover_text(&c);
+                let _ = report::cover_json(&c).to_string();
+                return;
+            }
+            Err(errors) => (src, errors),
+        },
         Ok(src) => match driver::check(&src.text) {
             Ok(c) => {
                 let _ = report::text(&c);

@@ -561,3 +561,118 @@ mod tests {
         }
     }
 }
+
+/// The cells of the over-approximating abstraction (issue 31): the domain split into closed
+/// boxes of width `widths[i]` along axis i, `counts[i]` of them; cell k (per axis index
+/// 0 ≤ k_i < counts_i) is ∏ [origin_i + k_i·w_i, origin_i + (k_i + 1)·w_i]. Cells share their
+/// faces; a point on a face belongs to both (the abstraction's transitions are computed for
+/// closed cells, so either choice is sound).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellGrid {
+    pub origin: Vec<f64>,
+    pub widths: Vec<f64>,
+    pub counts: Vec<u64>,
+}
+
+impl CellGrid {
+    pub fn dimension(&self) -> usize {
+        self.widths.len()
+    }
+
+    /// The centre of cell `k` on axis `i`: origin + (k + ½)·w.
+    #[inline]
+    pub fn centre(&self, i: usize, k: i64) -> f64 {
+        self.origin[i] + (k as f64 + 0.5) * self.widths[i]
+    }
+
+    /// The cell that contains `x` (the lower one on a shared face, the nearest one within 10⁻⁹
+    /// of a cell outside the domain), or `None` outside the domain.
+    pub fn cell_of(&self, x: &[f64]) -> Option<Vec<i64>> {
+        let mut k = Vec::with_capacity(x.len());
+        for i in 0..self.dimension() {
+            let t = (x[i] - self.origin[i]) / self.widths[i];
+            if !t.is_finite() {
+                return None;
+            }
+            let c = t.floor();
+            let c = if c == self.counts[i] as f64 && t <= c + SNAP {
+                c - 1.0
+            } else if c == -1.0 && t >= -SNAP {
+                0.0
+            } else {
+                c
+            };
+            if c < 0.0 || c >= self.counts[i] as f64 {
+                return None;
+            }
+            k.push(c as i64);
+        }
+        Some(k)
+    }
+
+    /// The cells whose closed box lies inside `[lo, hi]` shrunk by `z` (per axis index ranges,
+    /// possibly empty), the box's edges snapped onto cell edges within [`SNAP`] of a width.
+    pub fn inside(&self, lo: &[f64], hi: &[f64], z: &[f64]) -> Option<IndexBox> {
+        let n = self.dimension();
+        let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for i in 0..n {
+            let w = self.widths[i];
+            let from = index_at_or_above(lo[i] + z[i] - self.origin[i], w)?;
+            let to = index_at_or_below(hi[i] - z[i] - self.origin[i], w)? - 1;
+            a.push(from.max(0));
+            b.push(to.min(self.counts[i] as i64 - 1));
+        }
+        Some(IndexBox { lo: a, hi: b })
+    }
+
+    /// The cells whose closed box meets `[lo, hi]` grown by `z` (touching counts), as index
+    /// ranges clipped to the grid (possibly empty).
+    pub fn meeting(&self, lo: &[f64], hi: &[f64], z: &[f64]) -> Option<IndexBox> {
+        let n = self.dimension();
+        let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for i in 0..n {
+            let w = self.widths[i];
+            let from = index_at_or_above(lo[i] - z[i] - self.origin[i], w)? - 1;
+            let to = index_at_or_below(hi[i] + z[i] - self.origin[i], w)?;
+            a.push(from.max(0));
+            b.push(to.min(self.counts[i] as i64 - 1));
+        }
+        Some(IndexBox { lo: a, hi: b })
+    }
+
+    /// The number of cells (saturating: a huge grid stays huge).
+    pub fn cells(&self) -> u128 {
+        self.counts
+            .iter()
+            .fold(1u128, |acc, &c| acc.saturating_mul(c as u128))
+    }
+}
+
+#[cfg(test)]
+mod cell_tests {
+    use super::*;
+
+    #[test]
+    fn cells_of_points_and_boxes() {
+        let g = CellGrid {
+            origin: vec![0.0, -1.0],
+            widths: vec![0.2, 0.5],
+            counts: vec![50, 4],
+        };
+        assert_eq!(g.cell_of(&[0.0, -1.0]), Some(vec![0, 0]));
+        assert_eq!(g.cell_of(&[10.0, 1.0]), Some(vec![49, 3]));
+        assert_eq!(g.cell_of(&[0.3, 0.0]), Some(vec![1, 2]));
+        assert_eq!(g.cell_of(&[10.01, 0.0]), None);
+        assert_eq!(g.cell_of(&[-0.01, 0.0]), None);
+        assert!((g.centre(0, 0) - 0.1).abs() < 1e-15);
+        // [1, 1.2] meets cells 4 (touching at 1.0), 5 and 6 (touching at 1.2).
+        let m = g.meeting(&[1.0, -1.0], &[1.2, 1.0], &[0.0, 0.0]).unwrap();
+        assert_eq!((m.lo[0], m.hi[0]), (4, 6));
+        assert_eq!((m.lo[1], m.hi[1]), (0, 3));
+        // Inside [1, 1.2]: cell 5 only; shrunk by 0.01: none.
+        let s = g.inside(&[1.0, -1.0], &[1.2, 1.0], &[0.0, 0.0]).unwrap();
+        assert_eq!((s.lo[0], s.hi[0]), (5, 5));
+        let s = g.inside(&[1.0, -1.0], &[1.2, 1.0], &[0.01, 0.0]).unwrap();
+        assert!(s.is_empty());
+    }
+}

@@ -15,6 +15,7 @@
 //! in `synthesis` walk this base graph and handle the mode and counter themselves.
 
 pub mod cache;
+pub mod cover;
 mod geometry;
 pub mod graph;
 pub mod implicit;

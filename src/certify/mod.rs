@@ -18,6 +18,7 @@ pub mod region;
 pub mod search;
 
 mod auto;
+pub mod cover;
 mod dwell;
 pub mod epsilon;
 mod estimate;
@@ -276,6 +277,22 @@ type AffineData = Vec<Option<(DMatrix<f64>, nalgebra::DVector<f64>)>>;
 /// then η, ε and the nonlinear modes' region (settled together), and the lattice with the sets
 /// on it. Each step reports every failure of its kind, and a failed step ends the check.
 pub fn check(system: System) -> Result<Certified, Vec<Error>> {
+    // `precision cells` is the abstraction on cells (`cover`); without a certificate, only it.
+    match (&system.certificate, &system.cells) {
+        (Certificate::None { .. }, _) => {
+            return Err(vec![Error::Cells {
+                at: system.precision.span,
+                problem: crate::diag::CellsProblem::NoCertificate,
+            }]);
+        }
+        (Certificate::Given { span, .. } | Certificate::Auto { span, .. }, Some(cells)) => {
+            return Err(vec![Error::Cells {
+                at: cells.span,
+                problem: crate::diag::CellsProblem::WithCertificate { certificate: *span },
+            }]);
+        }
+        _ => {}
+    }
     // Affine data of every affine mode; nonlinear ones are certified on a region below.
     let affine: AffineData = system
         .modes
@@ -469,6 +486,7 @@ fn certificate_matrices(system: &System, affine: &AffineData) -> Result<Matrices
             let found = find_certificate(&sets, &[], *common, *span, system)?;
             found_matrices(found, *common, *span)
         }
+        Certificate::None { .. } => unreachable!("`check` refuses a spec without a certificate"),
         Certificate::Given {
             matrices,
             common,

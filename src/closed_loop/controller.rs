@@ -42,6 +42,11 @@ pub struct Controller {
     /// Every problem but safety: per symbolic state the steps to its goal ([`UNREACHABLE`] if
     /// losing; [`Problem::goal`] says what the goal is, where the steps are 0).
     pub steps: Option<Vec<u32>>,
+    /// A controller on cells (a spec without a certificate, issue 31): the cells, whose indices
+    /// are the states' (`lo` is all zeros; `spacing`, `eta` and `epsilon` are 0: they do not
+    /// apply, and every reader of them refuses a controller on cells first). The controller
+    /// acts on the cell that holds the measured state.
+    pub cells: Option<crate::lattice::CellGrid>,
 }
 
 impl Controller {

@@ -403,6 +403,38 @@ pub fn memory_estimate(
     total
 }
 
+/// Writes the artifacts of a controller on cells (issue 31): ctrl.bin and the CSV (cell
+/// centres); the other formats are refused before the work (`cells_format`).
+pub fn write_cover_artifacts(
+    ctl: &crate::closed_loop::controller::Controller,
+    outputs: &[(std::path::PathBuf, Format)],
+) -> Result<Vec<std::path::PathBuf>, String> {
+    let mut written = Vec::new();
+    for (path, format) in outputs {
+        let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
+        match format {
+            Format::Bin => bin::write(ctl, path).map_err(err)?,
+            Format::Csv => {
+                write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
+            }
+            other => return Err(cells_format(*other).unwrap_or_default()),
+        }
+        written.push(path.clone());
+    }
+    Ok(written)
+}
+
+/// Why `format` cannot hold a controller on cells yet (`None`: it can).
+pub fn cells_format(format: Format) -> Option<String> {
+    match format {
+        Format::Bin | Format::Csv => None,
+        other => Some(format!(
+            "the {other:?} output does not take controllers on cells (specs without a \
+             certificate) yet: write ctrl.bin or a .csv"
+        )),
+    }
+}
+
 /// Writes every requested artifact of a synthesis; returns the files written.
 /// `leaves` is what the leaves of the decision trees hold (tree formats only).
 pub fn write_artifacts(

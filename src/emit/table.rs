@@ -39,7 +39,11 @@ fn winning(ctl: &Controller, mut f: impl FnMut(usize, &[i64], usize, usize)) {
 /// A lattice coordinate k·h for people: to 10 decimals, so 1.5499999999999998 reads 1.55 (the
 /// exact point is the index times `lattice.spacing`, in the header).
 fn coord(k: i64, h: f64) -> f64 {
-    let x = k as f64 * h;
+    round10(k as f64 * h)
+}
+
+/// `x` to 10 decimals (a cell's centre on the abstraction on cells).
+fn round10(x: f64) -> f64 {
     format!("{x:.10}").parse().unwrap_or(x)
 }
 
@@ -82,7 +86,11 @@ pub fn write_csv(ctl: &Controller, w: &mut dyn std::io::Write) -> std::io::Resul
             if j > 0 {
                 o.push(',');
             }
-            let _ = write!(o, "{}", coord(kj, ctl.spacing));
+            let x = match &ctl.cells {
+                Some(g) => round10(g.centre(j, kj)),
+                None => coord(kj, ctl.spacing),
+            };
+            let _ = write!(o, "{x}");
         }
         if dwell {
             let _ = write!(o, ",{},{i}", ctl.mode_names[p]);

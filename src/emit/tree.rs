@@ -403,6 +403,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         problem,
         allowed: Default::default(),
         steps: None,
+        cells: None,
     };
     let axes = crate::closed_loop::tree::axes(&ctl);
     let mode_index = |name: &str| ctl.mode_names.iter().position(|x| x == name);

@@ -251,6 +251,40 @@ impl Scope<'_> {
                 )
             }
             ast::ExprKind::Call(f, args) => {
+                // Functions of constants only (folded in f64 here, like a literal, as the
+                // model's parameter): atan, asin, acos, e.g. a steering angle's α = atan(tan(δ)/2).
+                if let Some(g) = constant_only(&f.name) {
+                    if args.len() != 1 {
+                        return Err(Error::Arity {
+                            at: e.span,
+                            name: f.name.clone(),
+                            expected: "1 argument",
+                            found: args.len(),
+                        });
+                    }
+                    let a = self.lower(&args[0])?;
+                    let Some(c) = a.as_constant() else {
+                        return Err(Error::NotConstant {
+                            at: first_state(&args[0], self.states).unwrap_or(args[0].span),
+                            name: first_state_name(&args[0], self.states).unwrap_or_default(),
+                        });
+                    };
+                    return Ok(fold(
+                        Expr::Const(g(c)),
+                        Some(Affine::constant(n, g(c))),
+                        e.span,
+                    ))
+                    .and_then(|v: Value| {
+                        if v.as_constant().is_some_and(f64::is_finite) {
+                            Ok(v)
+                        } else {
+                            Err(Error::NonFinite {
+                                at: e.span,
+                                value: g(c),
+                            })
+                        }
+                    });
+                }
                 let Some(func) = Func::lookup(&f.name) else {
                     return Err(Error::UnknownFunction {
                         at: f.span,
@@ -327,6 +361,16 @@ impl Scope<'_> {
         }
         best.map(|(_, c)| c.to_string())
     }
+}
+
+/// The functions a spec may apply to constants only (not to the state): their f64 value.
+fn constant_only(name: &str) -> Option<fn(f64) -> f64> {
+    Some(match name {
+        "atan" => f64::atan,
+        "asin" => f64::asin,
+        "acos" => f64::acos,
+        _ => return None,
+    })
 }
 
 /// A node whose affine form is constant becomes a constant leaf.

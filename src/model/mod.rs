@@ -54,6 +54,11 @@ pub struct System {
     pub measurement: Option<Measurement>,
     /// What the boxes mean (`guarantee`; the paper's lattice meaning by default).
     pub guarantee: crate::vocab::Guarantee,
+    /// `precision cells = […]`: the cells of the abstraction without a certificate.
+    pub cells: Option<Cells>,
+    /// Where `semantics` and `guarantee` are written (the header where they are not).
+    pub semantics_span: Span,
+    pub guarantee_span: Span,
 }
 
 pub use crate::vocab::Problem;
@@ -120,6 +125,16 @@ pub enum Certificate {
     },
     /// `auto`: the spec asks the compiler to find one.
     Auto { common: bool, span: Span },
+    /// None (`lyapunov none`, or no `lyapunov` statement): the over-approximating abstraction
+    /// on cells (`certify::cover`). `span`: the statement, or the spec's header.
+    None { span: Span },
+}
+
+impl Certificate {
+    /// Whether the spec gives no certificate (the abstraction on cells).
+    pub fn is_none(&self) -> bool {
+        matches!(self, Certificate::None { .. })
+    }
 }
 
 /// A constant matrix with the span of every entry.
@@ -139,6 +154,15 @@ pub struct Precision {
     /// `epsilon auto`, where written: without η, ε is searched for the fewest lattice points
     /// (`certify::epsilon`); with η, ε is the smallest the theorem allows, as without it.
     pub auto: Option<Span>,
+    pub span: Span,
+}
+
+/// `precision cells = [w_1, …, w_n]`: per axis the width of a cell.
+#[derive(Clone, Debug)]
+pub struct Cells {
+    pub widths: Vec<f64>,
+    /// Each width's span.
+    pub spans: Vec<Span>,
     pub span: Span,
 }
 
@@ -216,6 +240,10 @@ struct Lowering {
     declared_states: std::collections::HashSet<String>,
     /// The singular statements seen so far (`system`, `state`, `sampling`, …) and where.
     seen: HashMap<&'static str, Span>,
+    /// The input grids (`input v in [lo, hi] step s`): their values and where declared.
+    inputs: HashMap<String, (Vec<f64>, Span)>,
+    /// `precision cells = […]`, where given.
+    cells: Option<Cells>,
 }
 
 impl Lowering {
@@ -442,6 +470,7 @@ impl Lowering {
                         }
                     }
                 }
+                StatementKind::Input(input) => self.input(input),
                 StatementKind::Const(id, e) => match self.constant(e) {
                     Some(v) => {
                         if self.define(id, "constant") {
@@ -487,10 +516,15 @@ impl Lowering {
         let mut semantics = Semantics::default();
         let mut measurement = None;
         let mut guarantee = crate::vocab::Guarantee::default();
+        // Where `semantics` and `guarantee` are written, if they are.
+        let mut statement_spans: (Option<Span>, Option<Span>) = (None, None);
         for s in &spec.statements {
             match &s.kind {
                 StatementKind::Lyapunov(l) if self.once("lyapunov", s) => {
                     certificate = self.certificate(l, s.span, &modes, &mode_index, &mode_spans);
+                }
+                StatementKind::NoCertificate if self.once("lyapunov", s) => {
+                    certificate = Some(Certificate::None { span: s.span });
                 }
                 StatementKind::Sampling(e) if self.once("sampling", s) => {
                     sampling = self.positive(e, "the sampling period τs");
@@ -531,11 +565,17 @@ impl Lowering {
                     objective = Some((kind, s.keyword));
                     reach = bs.iter().map(|b| self.box_set(b, key)).collect();
                 }
-                StatementKind::Semantics(k) if self.once("semantics", s) => semantics = *k,
+                StatementKind::Semantics(k) if self.once("semantics", s) => {
+                    semantics = *k;
+                    statement_spans.0 = Some(s.span);
+                }
                 StatementKind::Measurement(v) if self.once("measurement error", s) => {
                     measurement = self.measurement(v);
                 }
-                StatementKind::Guarantee(g) if self.once("guarantee", s) => guarantee = *g,
+                StatementKind::Guarantee(g) if self.once("guarantee", s) => {
+                    guarantee = *g;
+                    statement_spans.1 = Some(s.span);
+                }
                 _ => {}
             }
         }
@@ -546,18 +586,20 @@ impl Lowering {
                 example,
             })
         };
+        // No certificate: the abstraction on cells (issue 31).
         if !self.seen.contains_key("lyapunov") {
-            missing(
-                &mut self,
-                "certificate (`lyapunov`)",
-                "lyapunov common quadratic { M = [[1, 0], [0, 1]] }",
-            );
+            certificate = Some(Certificate::None { span: header });
         }
         if !self.seen.contains_key("sampling") {
             missing(&mut self, "sampling period", "sampling 0.5");
         }
         if !self.seen.contains_key("precision") {
-            missing(&mut self, "precision", "precision epsilon = 0.1");
+            match certificate {
+                Some(Certificate::None { .. }) => {
+                    missing(&mut self, "precision", "precision cells = [0.1, 0.1]")
+                }
+                _ => missing(&mut self, "precision", "precision epsilon = 0.1"),
+            }
         }
         if !self.seen.contains_key("domain") {
             missing(&mut self, "domain", "domain [0, 1] x [0, 1]");
@@ -593,6 +635,9 @@ impl Lowering {
                 semantics,
                 measurement,
                 guarantee,
+                cells: self.cells.take(),
+                semantics_span: statement_spans.0.unwrap_or(header),
+                guarantee_span: statement_spans.1.unwrap_or(header),
             }),
             // Each missing part has produced an error above; this is only reached without one if
             // a part failed silently, which would be a bug.
@@ -624,7 +669,7 @@ impl Lowering {
             }
         }
         for s in &spec.statements {
-            let StatementKind::Mode(id, items) = &s.kind else {
+            let StatementKind::Mode(id, params, items) = &s.kind else {
                 continue;
             };
             if let Some(first) = mode_spans.get(&id.name) {
@@ -638,13 +683,38 @@ impl Lowering {
             }
             mode_spans.insert(id.name.clone(), id.span);
             let own = self.mode_disturbance(items);
-            if let Some(dynamics) = self.mode(id, items, s.span) {
-                mode_index.insert(id.name.clone(), modes.len());
+            // One mode per point of the inputs' grids (none: one mode), the inputs constants
+            // within it; named `u[v=0.3,w=-0.6]`.
+            let Some(points) = self.grid_points(params) else {
+                continue;
+            };
+            for point in points {
+                let name = if params.is_empty() {
+                    id.name.clone()
+                } else {
+                    let values: Vec<String> = params
+                        .iter()
+                        .zip(&point)
+                        .map(|(v, x)| format!("{}={}", v.name, crate::numfmt::num(*x)))
+                        .collect();
+                    format!("{}[{}]", id.name, values.join(","))
+                };
+                for (v, x) in params.iter().zip(&point) {
+                    self.constants.insert(v.name.clone(), *x);
+                }
+                let dynamics = self.mode(id, items, s.span);
+                for v in params {
+                    self.constants.remove(&v.name);
+                }
+                let Some(dynamics) = dynamics else {
+                    break; // the errors are the same for every point
+                };
+                mode_index.insert(name.clone(), modes.len());
                 modes.push(Mode {
-                    name: id.name.clone(),
+                    name,
                     span: id.span,
                     dynamics,
-                    disturbance: own.or_else(|| global.clone()),
+                    disturbance: own.clone().or_else(|| global.clone()),
                 });
             }
         }
@@ -662,6 +732,114 @@ impl Lowering {
             });
         }
         (modes, mode_index, mode_spans)
+    }
+
+    /// `input v in [lo, hi] step s`: the grid lo + k·s (k = 0, 1, …) up to hi, where an end
+    /// within 10⁻⁹ of a step of hi counts as reaching it (`[-1, 1] step 0.3` has 7 values, the
+    /// last 0.8; `[0, 1] step 0.25` 5, the last 1).
+    fn input(&mut self, input: &ast::Input) {
+        let (lo, hi, step) = match (
+            self.constant(&input.lo),
+            self.constant(&input.hi),
+            self.constant(&input.step),
+        ) {
+            (Some(a), Some(b), Some(c)) => (a.value, b.value, c.value),
+            _ => {
+                self.poisoned.insert(input.name.name.clone());
+                return;
+            }
+        };
+        let bad = |this: &mut Self, at, problem| {
+            this.errors.push(Error::Input { at, problem });
+            this.poisoned.insert(input.name.name.clone());
+        };
+        if !(step > 0.0 && step.is_finite()) {
+            return bad(
+                self,
+                input.step.span,
+                crate::diag::InputProblem::Step { step },
+            );
+        }
+        if !(lo <= hi && lo.is_finite() && hi.is_finite()) {
+            return bad(
+                self,
+                input.range,
+                crate::diag::InputProblem::Range { lo, hi },
+            );
+        }
+        let steps = ((hi - lo) / step * (1.0 + 1e-12) + 1e-9).floor();
+        if steps + 1.0 > 255.0 {
+            return bad(
+                self,
+                input.range,
+                crate::diag::InputProblem::TooMany {
+                    values: steps + 1.0,
+                },
+            );
+        }
+        let values: Vec<f64> = (0..=steps as u64)
+            .map(|k| lo + k as f64 * step)
+            .map(|x| if x.abs() < step * 1e-9 { 0.0 } else { x })
+            .collect();
+        let mut printed: Vec<String> = values.iter().map(|x| crate::numfmt::num(*x)).collect();
+        printed.sort();
+        printed.dedup();
+        if printed.len() != values.len() {
+            return bad(
+                self,
+                input.step.span,
+                crate::diag::InputProblem::Names {
+                    name: input.name.name.clone(),
+                },
+            );
+        }
+        if self.define(&input.name, "input") {
+            self.inputs
+                .insert(input.name.name.clone(), (values, input.name.span));
+        }
+    }
+
+    /// The points of the grids of `params` (first parameter slowest), or `None` after an
+    /// error (an unknown input, or one named twice).
+    fn grid_points(&mut self, params: &[ast::Ident]) -> Option<Vec<Vec<f64>>> {
+        let mut out = vec![Vec::new()];
+        let mut seen = std::collections::HashSet::new();
+        for v in params {
+            if !seen.insert(v.name.clone()) {
+                self.errors.push(Error::Input {
+                    at: v.span,
+                    problem: crate::diag::InputProblem::Twice {
+                        name: v.name.clone(),
+                    },
+                });
+                return None;
+            }
+            let Some((values, _)) = self.inputs.get(&v.name) else {
+                if !self.poisoned.contains(&v.name) {
+                    self.errors.push(Error::Input {
+                        at: v.span,
+                        problem: crate::diag::InputProblem::Unknown {
+                            name: v.name.clone(),
+                        },
+                    });
+                }
+                return None;
+            };
+            out = out
+                .iter()
+                .flat_map(|p| {
+                    values.iter().map(move |x| {
+                        let mut q = p.clone();
+                        q.push(*x);
+                        q
+                    })
+                })
+                .collect();
+            if out.len() > 256 {
+                break; // `TooManyModes` says so
+            }
+        }
+        Some(out)
     }
 
     /// Safe and target boxes must lie in the domain, avoid boxes meet it.
@@ -708,6 +886,24 @@ impl Lowering {
             span,
         };
         for it in items {
+            if let Some(v) = &it.cells {
+                if let Some(first) = self.cells.as_ref().map(|c| c.span) {
+                    self.errors.push(Error::Duplicate {
+                        at: it.span,
+                        first,
+                        what: "precision parameter",
+                        name: "cells".into(),
+                    });
+                    continue;
+                }
+                let widths = self.vector(v, "the cell widths", self.states.len())?;
+                self.cells = Some(Cells {
+                    widths: widths.iter().copied().collect(),
+                    spans: v.entries.iter().map(|e| e.span).collect(),
+                    span: it.span,
+                });
+                continue;
+            }
             let Some(value) = &it.value else {
                 // `epsilon auto`: once, and not beside `epsilon = …`.
                 if let Some(first) = p.epsilon.map(|v| v.span).or(p.auto) {

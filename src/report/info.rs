@@ -19,7 +19,7 @@ pub fn info_text(
             let _ = writeln!(
                 o,
                 "{path}: swc controller, format version {}",
-                crate::emit::bin::version_for(c.problem)
+                crate::emit::bin::version_of(c)
             );
         }
         Some(t) => {
@@ -75,14 +75,27 @@ pub fn info_text(
         c.problem.name(),
         c.semantics.name()
     );
-    let _ = writeln!(
-        o,
-        "  τs, η, ε         {}, {}, {}",
-        num(c.tau_s),
-        num(c.eta),
-        num(c.epsilon)
-    );
-    let _ = writeln!(o, "  lattice spacing  {}", num(c.spacing));
+    match &c.cells {
+        None => {
+            let _ = writeln!(
+                o,
+                "  τs, η, ε         {}, {}, {}",
+                num(c.tau_s),
+                num(c.eta),
+                num(c.epsilon)
+            );
+            let _ = writeln!(o, "  lattice spacing  {}", num(c.spacing));
+        }
+        Some(g) => {
+            let _ = writeln!(o, "  τs               {}", num(c.tau_s));
+            let _ = writeln!(
+                o,
+                "  cells            widths {}, from {} (the abstraction on cells)",
+                crate::report::vector(g.widths.iter().copied()),
+                crate::report::vector(g.origin.iter().copied())
+            );
+        }
+    }
     let ranges: Vec<String> =
         c.lo.iter()
             .zip(&c.shape)
@@ -108,7 +121,20 @@ pub fn info_text(
     let breakdown = crate::synthesis::breakdown(c);
     let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(o, "  winning states   {}", count(winning as u128));
-    breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    // At most 24 lines of sets (49 modes have thousands of combinations).
+    if breakdown.len() <= 24 {
+        breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    } else {
+        let mut largest = breakdown.clone();
+        largest.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        largest.truncate(24);
+        breakdown_lines(&mut o, &largest, &c.mode_names);
+        let _ = writeln!(
+            o,
+            "    … {} more sets of modes",
+            count((breakdown.len() - 24) as u128)
+        );
+    }
     if let Some(max) = c.steps.as_ref().and_then(|st| {
         st.iter()
             .filter(|&&k| k != crate::closed_loop::controller::UNREACHABLE)

@@ -4,12 +4,14 @@
 //! (`numfmt`), so golden files do not depend on the last bits of libm.
 
 mod check;
+mod cover;
 mod info;
 mod synth;
 
 use crate::numfmt::{Toward, bound, digits_for, distinct};
 pub use crate::numfmt::{bytes, ceil_sig, count, floor_sig, num};
 pub use check::{certificate_snippet, json, json_with, text, text_with};
+pub use cover::{cover_json, cover_synth_json, cover_synth_text, cover_text};
 pub use info::info_text;
 pub use synth::{mode_set, synth_json, synth_text};
 

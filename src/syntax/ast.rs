@@ -33,8 +33,12 @@ pub enum StatementKind {
     Const(Ident, Expr),
     /// The state variables, each with its optional label (`state i_l "inductor current"`).
     State(Vec<Ident>, Vec<Option<String>>),
-    Mode(Ident, Vec<ModeItem>),
+    /// `mode name(v, …) { … }`: the name, the inputs it ranges over (none for a plain mode),
+    /// its body.
+    Mode(Ident, Vec<Ident>, Vec<ModeItem>),
     Lyapunov(Lyapunov),
+    /// `lyapunov none`: no certificate (the over-approximating abstraction on cells).
+    NoCertificate,
     Sampling(Expr),
     Dwell(Expr),
     Precision(Vec<PrecisionItem>),
@@ -54,6 +58,19 @@ pub enum StatementKind {
     Measurement(Vector),
     /// `guarantee plant|lattice`: what the boxes mean.
     Guarantee(crate::vocab::Guarantee),
+    /// `input v in [lo, hi] step s`: a control input on the grid lo, lo + s, … ≤ hi.
+    Input(Input),
+}
+
+/// `input v in [lo, hi] step s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    pub name: Ident,
+    pub lo: Expr,
+    pub hi: Expr,
+    /// The interval `[lo, hi]`.
+    pub range: Span,
+    pub step: Expr,
 }
 
 /// One line of a mode's body.
@@ -91,6 +108,9 @@ pub enum CertItem {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrecisionItem {
+    /// `cells = [w_1, …]`: the widths of the cells of the over-approximating abstraction (then
+    /// `epsilon` is false and `value` is `None`).
+    pub cells: Option<Vector>,
     pub epsilon: bool,
     /// `None`: `epsilon auto` (ε searched for the fewest lattice points).
     pub value: Option<Expr>,

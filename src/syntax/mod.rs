@@ -122,6 +122,13 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         kw_guarantee => "`guarantee`",
         kw_plant => "`plant`",
         kw_lattice => "`lattice`",
+        kw_none => "`none`",
+        kw_cells => "`cells`",
+        kw_input => "`input`",
+        kw_in => "`in`",
+        kw_step => "`step`",
+        mode_params => "`(`",
+        input_decl => "an input `input v in [lo, hi] step s`",
         ident => "a name",
         state_var => "a state variable",
         // Not offered after every state variable ("expected a statement, … or a label" would
@@ -136,7 +143,7 @@ fn describe_rule(r: Rule) -> Option<&'static str> {
         box_expr | box_union => "a box `[lo, hi] x …`",
         matrix => "a matrix `[[…], …]`",
         vector => "a vector `[…]`",
-        precision_item => "`epsilon = …`, `eta = …` or `epsilon auto`",
+        precision_item => "`epsilon = …`, `eta = …`, `epsilon auto` or `cells = […]`",
         cert_body => "`{`",
         mode_body => "a `der`, `A`, `b` or `disturbance` line",
         EOI => "end of file",
@@ -163,6 +170,7 @@ const STATEMENT_KEYWORDS: &[Rule] = &[
     Rule::kw_disturbance,
     Rule::kw_measurement,
     Rule::kw_guarantee,
+    Rule::kw_input,
 ];
 
 fn syntax_error(src: &str, e: pest::error::Error<Rule>) -> Error {
@@ -292,8 +300,14 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             StatementKind::State(ids, labels)
         }
         Rule::mode_decl => {
-            let mut c = children(p);
+            let mut c = children(p).peekable();
             let name = declared(c.next().unwrap())?;
+            let mut params = Vec::new();
+            if c.peek().map(|x| x.as_rule()) == Some(Rule::mode_params) {
+                for id in c.next().unwrap().into_inner() {
+                    params.push(ident(id));
+                }
+            }
             let body = c.next().unwrap();
             let mut items = Vec::new();
             for it in body.into_inner() {
@@ -310,12 +324,19 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
                     _ => ModeItem::B(vector(children(it).next().unwrap())?),
                 });
             }
-            StatementKind::Mode(name, items)
+            StatementKind::Mode(name, params, items)
         }
         Rule::lyapunov_decl => {
             let mut inner = p.into_inner();
             inner.next(); // `lyapunov`
             let kind = inner.next().unwrap();
+            if kind.as_rule() == Rule::kw_none {
+                return Ok(Statement {
+                    kind: StatementKind::NoCertificate,
+                    span,
+                    keyword,
+                });
+            }
             let common = kind.into_inner().next().unwrap().as_rule() == Rule::kw_common;
             inner.next(); // `quadratic`
             let last = inner.next().unwrap();
@@ -355,9 +376,20 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
             for it in children(p) {
                 let it_span = span_of(&it);
                 let mut c = it.into_inner();
-                let epsilon = c.next().unwrap().as_rule() == Rule::kw_epsilon;
+                let first = c.next().unwrap().as_rule();
+                let epsilon = first == Rule::kw_epsilon;
                 let value = c.next().unwrap();
+                if first == Rule::kw_cells {
+                    items.push(PrecisionItem {
+                        cells: Some(vector(value)?),
+                        epsilon: false,
+                        value: None,
+                        span: it_span,
+                    });
+                    continue;
+                }
                 items.push(PrecisionItem {
+                    cells: None,
                     epsilon,
                     value: match value.as_rule() {
                         Rule::kw_auto => None,
@@ -371,6 +403,23 @@ fn statement(p: Pair<Rule>) -> Result<Statement, Error> {
         Rule::domain_decl => StatementKind::Domain(box_expr(children(p).next().unwrap())?),
         Rule::disturbance_decl => {
             StatementKind::Disturbance(box_expr(children(p).next().unwrap())?)
+        }
+        Rule::input_decl => {
+            let mut c = children(p);
+            let name = ident(c.next().unwrap());
+            let range = c.next().unwrap();
+            let range_span = span_of(&range);
+            let mut ends = range.into_inner();
+            let lo = expr(ends.next().unwrap())?;
+            let hi = expr(ends.next().unwrap())?;
+            let step = expr(c.next().unwrap())?;
+            StatementKind::Input(Input {
+                name,
+                lo,
+                hi,
+                range: range_span,
+                step,
+            })
         }
         Rule::measurement_decl => StatementKind::Measurement(vector(children(p).next().unwrap())?),
         Rule::safe_decl

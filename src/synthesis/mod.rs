@@ -79,15 +79,74 @@ fn points_in(a: &Abstraction, inside: &[IndexBox], outside: &[IndexBox]) -> Vec<
 
 /// Solves the spec's game on its abstraction and packs the controller.
 pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u64) -> Controller {
-    let safe = safe_points(a, &c.safe, &c.avoid);
+    let (allowed, steps) = solve_sets(
+        a,
+        &c.safe,
+        &c.avoid,
+        c.reach.as_deref(),
+        c.system.problem,
+        c.dwell_steps.map(|n| n as usize),
+        semantics,
+    );
+    controller(c, semantics, spec_hash, allowed, steps)
+}
+
+/// Solves the game of a spec without a certificate on its abstraction on cells (adversarial:
+/// the abstraction over-approximates) and packs the controller on the cells.
+pub fn solve_cover(
+    c: &crate::certify::cover::Covered,
+    a: &Abstraction,
+    spec_hash: u64,
+) -> Controller {
+    let semantics = Semantics::Adversarial;
+    let (allowed, steps) = solve_sets(
+        a,
+        &c.safe,
+        &c.avoid,
+        c.reach.as_deref(),
+        c.system.problem,
+        c.dwell_steps.map(|n| n as usize),
+        semantics,
+    );
+    let s = &c.system;
+    Controller {
+        spec_hash,
+        system: s.name.clone(),
+        state_names: s.states.iter().map(|v| v.name.clone()).collect(),
+        mode_names: s.modes.iter().map(|m| m.name.clone()).collect(),
+        spacing: 0.0,
+        eta: 0.0,
+        epsilon: 0.0,
+        tau_s: c.tau_s,
+        lo: vec![0; c.grid.dimension()],
+        shape: c.grid.counts.clone(),
+        dwell_steps: c.dwell_steps.map(|n| n as u32),
+        semantics,
+        problem: s.problem,
+        allowed,
+        steps,
+        cells: Some(c.grid.clone()),
+    }
+}
+
+/// The game on stored tables: the sets of `safe`, `avoid` and the target (index boxes on the
+/// abstraction's points), the objective, the dwell time.
+fn solve_sets(
+    a: &Abstraction,
+    safe_boxes: &[IndexBox],
+    avoid_boxes: &[IndexBox],
+    reach: Option<&[IndexBox]>,
+    problem: Problem,
+    dwell: Option<usize>,
+    semantics: Semantics,
+) -> (ModeSets, Option<Vec<u32>>) {
+    let safe = safe_points(a, safe_boxes, avoid_boxes);
     let preds: Vec<Csr> = a
         .posts
         .par_iter()
         .map(|p| p.transpose_kept(a.points(), &safe))
         .collect();
-    let dwell = c.dwell_steps.map(|n| n as usize);
-    let problem = c.system.problem;
-    let (allowed, steps) = match &c.reach {
+    match reach {
         None => (safety_sets(a, &preds, &safe, dwell, semantics), None),
         Some(reach) => {
             let inside = points_in(a, reach, &[]);
@@ -120,8 +179,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
             };
             (ModeSets::from_sets(masks, a.modes()), Some(steps))
         }
-    };
-    controller(c, semantics, spec_hash, allowed, steps)
+    }
 }
 
 /// Whether [`solve_implicit`] solves this system's game, with at most 8 modes: the safety game
@@ -268,6 +326,7 @@ fn controller(
         problem: s.problem,
         allowed,
         steps,
+        cells: None,
     }
 }
 

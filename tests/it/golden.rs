@@ -17,13 +17,18 @@ fn golden(path: &Path) -> String {
     let bytes = std::fs::read(path).expect("reading the case");
     let (src, result) = match driver::decode(&name, &bytes) {
         Ok(src) => {
-            let r = driver::check(&src.text);
+            // A spec without a certificate: the abstraction on cells' report.
+            let r = if driver::is_uncertified(&src.text) {
+                driver::check_cover(&src.text).map(|c| report::cover_text(&c))
+            } else {
+                driver::check(&src.text).map(|c| report::text(&c))
+            };
             (src, r)
         }
         Err((src, errors)) => (src, Err(errors)),
     };
     match result {
-        Ok(c) => format!("== {name}: accepted\n{}", without_time(&report::text(&c))),
+        Ok(text) => format!("== {name}: accepted\n{}", without_time(&text)),
         Err(errors) => format!(
             "== {name}: rejected ({} diagnostic{})\n{}",
             errors.len(),

@@ -8,6 +8,7 @@ mod common;
 
 mod artifacts;
 mod c_code;
+mod cells;
 mod certificates;
 mod closed_loop;
 mod disturbances;

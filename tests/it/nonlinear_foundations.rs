@@ -492,7 +492,7 @@ fn der_forms(src: &str) -> Vec<(String, Vec<Expr>)> {
                     states.insert(id.name.clone(), i);
                 }
             }
-            ast::StatementKind::Mode(id, items) => {
+            ast::StatementKind::Mode(id, params, items) if params.is_empty() => {
                 let n = states.len();
                 let mut rhs = vec![Expr::Const(0.0); n];
                 let mut any = false;

@@ -284,6 +284,7 @@ fn three_modes_with_dwell() {
         problem: Problem::Safety,
         allowed: swc::closed_loop::controller::ModeSets::from_sets(allowed, modes),
         steps: None,
+        cells: None,
     };
     let dir = temp_dir("three");
     let svg = dir.join("three.svg");

@@ -28,6 +28,17 @@ fn examples() -> Vec<Vec<u8>> {
 /// The whole `swc check` path on arbitrary bytes; returns whether the spec was accepted.
 fn check_path(bytes: &[u8]) -> bool {
     let (src, result) = match driver::decode("mutant.sw", bytes) {
+        Ok(s) if driver::is_uncertified(&s.text) => {
+            // The abstraction on cells: its report, no NaN.
+            match driver::check_cover(&s.text) {
+                Ok(c) => {
+                    let text = report::cover_text(&c);
+                    assert!(!text.contains("NaN"), "NaN in an accepted report:\n{text}");
+                    return true;
+                }
+                Err(e) => (s, Err(e)),
+            }
+        }
         Ok(s) => {
             let r = driver::check(&s.text);
             (s, r)

@@ -15,6 +15,9 @@ pub fn check(
     max_memory: Option<u128>,
 ) -> ExitCode {
     let src = &input.src;
+    if driver::is_uncertified(&src.text) && !print_certificate {
+        return crate::cover::check(input, json, max_memory);
+    }
     let mut out = std::io::stdout().lock();
     match driver::check(&src.text) {
         Ok(c) => {

@@ -28,6 +28,7 @@ macro_rules! err_text {
 // After the macros, which the files below use.
 mod args;
 mod check;
+mod cover;
 mod info;
 mod input;
 mod plot;

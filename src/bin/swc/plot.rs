@@ -32,6 +32,13 @@ pub fn plot(
         Ok(c) => c,
         Err(code) => return code,
     };
+    if ctl.cells.is_some() {
+        err_line!(
+            "error: `{}` is a controller on cells (a spec without a certificate): `swc plot` does not draw those yet",
+            controller.display()
+        );
+        return ExitCode::from(1);
+    }
     let index = |name: &str| -> Result<usize, ExitCode> {
         ctl.state_names
             .iter()

@@ -51,6 +51,15 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
             }
         }
     }
+    if driver::is_uncertified(&src.text) {
+        if matches!(semantics, Some(SemanticsArg::Choice)) {
+            err_line!(
+                "error: `--semantics choice` is not sound on the abstraction on cells (a spec without a certificate): the abstraction over-approximates, so the controller must win against every successor"
+            );
+            return ExitCode::from(2);
+        }
+        return crate::cover::synth(input, &outputs, json, max_memory);
+    }
     let semantics = semantics.map(|s| match s {
         SemanticsArg::Adversarial => swc::syntax::ast::Semantics::Adversarial,
         SemanticsArg::Choice => swc::syntax::ast::Semantics::Choice,

@@ -70,6 +70,7 @@ fn too_many_steps_values_are_refused() {
         problem: Problem::ReachAvoid,
         allowed,
         steps: Some((0..points as u32).collect()),
+        cells: None,
     };
     match build(&ctl, Leaves::One) {
         Err(TreeError::TooManySteps { values, bytes }) => {
@@ -106,6 +107,7 @@ fn painting_equals_walking() {
             problem: Problem::Safety,
             allowed: Default::default(),
             steps: None,
+            cells: None,
         };
         let axes = axes(&ctl);
         let mut lo: Vec<i64> = ctl.lo.clone();

@@ -11,7 +11,8 @@
 //! payload is spec_hash u64; system name; n u32; m u32; dwell_steps u32 (0 = none); semantics u8
 //! (0 adversarial, 1 choice); problem u8 (0 safety, 1 reach-avoid, and from version 2 on
 //! 2 reach-and-stay, 3 recurrence); has_steps u8; spacing, eta,
-//! epsilon, tau_s f64; lo\[n\] i64; shape\[n\] u64; n state names; m mode names (a string is a
+//! epsilon, tau_s f64 (version 3, a controller on cells: tau_s only); lo\[n\] i64; shape\[n\] u64;
+//! (version 3: origin\[n\], widths\[n\] f64, the cells); n state names; m mode names (a string is a
 //! u32 byte length and that many UTF-8 bytes); states u64; bits u32 (= m); allowed
 //! (⌈states × m / 8⌉ bytes); and, if has_steps, steps u32 × states (version 1) or
 //! steps_width u8 (1, 2 or 4) and steps as that many bytes × states (version 2: the narrowest
@@ -45,16 +46,28 @@ pub const MAGIC: [u8; 8] = *b"SWCCTRL\0";
 /// width byte and stores each value in that many bytes. Safety and reach-avoid controllers are
 /// still written as version 1 (byte for byte what an older swc writes, and what it can read);
 /// this build reads both.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// The oldest format version this build reads.
 pub const OLDEST_VERSION: u32 = 1;
 
-/// The version a controller of `problem` is written with: the oldest that can hold it.
+/// The version a controller of `problem` on the lattice is written with: the oldest that can
+/// hold it.
 pub fn version_for(problem: Problem) -> u32 {
     match problem {
         Problem::Safety | Problem::ReachAvoid => 1,
         Problem::ReachStay | Problem::Recurrence => 2,
+    }
+}
+
+/// The version `c` is written with: 3 for a controller on cells (issue 31: version 2's layout
+/// for every problem, with the cells' origin and widths in place of spacing, η and ε), else
+/// [`version_for`] its problem.
+pub fn version_of(c: &Controller) -> u32 {
+    if c.cells.is_some() {
+        3
+    } else {
+        version_for(c.problem)
     }
 }
 
@@ -217,6 +230,19 @@ fn losing_value(width: usize) -> u32 {
 }
 
 /// Lattice axis `lo .. lo + shape − 1`: representable indices with finite coordinates.
+/// Cells whose every edge is a finite number: finite origins, positive finite widths, and
+/// origin + count·width finite.
+fn cells_ok(origin: &[f64], widths: &[f64], shape: &[u64]) -> bool {
+    origin.len() == shape.len()
+        && widths.len() == shape.len()
+        && (0..shape.len()).all(|i| {
+            origin[i].is_finite()
+                && widths[i].is_finite()
+                && widths[i] > 0.0
+                && (origin[i] + shape[i] as f64 * widths[i]).is_finite()
+        })
+}
+
 fn lattice_axis_ok(lo: i64, shape: u64, spacing: f64) -> bool {
     let Some(Ok(extent)) = shape.checked_sub(1).map(i64::try_from) else {
         return false;

@@ -179,10 +179,10 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
     // Each problem has one version (`version_for`), so the version a file claims is the one
     // its problem implies (what `swc info` prints).
     let problem = match (r.u8("problem")?, version) {
-        (0, 1) => Problem::Safety,
-        (1, 1) => Problem::ReachAvoid,
-        (2, 2) => Problem::ReachStay,
-        (3, 2) => Problem::Recurrence,
+        (0, 1 | 3) => Problem::Safety,
+        (1, 1 | 3) => Problem::ReachAvoid,
+        (2, 2 | 3) => Problem::ReachStay,
+        (3, 2 | 3) => Problem::Recurrence,
         _ => return Err(FormatError::Invalid { field: "problem" }),
     };
     let has_steps = match r.u8("has_steps")? {
@@ -193,9 +193,17 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
         1 => true,
         _ => return Err(FormatError::Invalid { field: "has_steps" }),
     };
-    let spacing = r.positive("spacing")?;
-    let eta = r.positive("eta")?;
-    let epsilon = r.positive("epsilon")?;
+    // Version 3 (cells) has no lattice parameters.
+    let on_cells = version >= 3;
+    let (spacing, eta, epsilon) = if on_cells {
+        (0.0, 0.0, 0.0)
+    } else {
+        (
+            r.positive("spacing")?,
+            r.positive("eta")?,
+            r.positive("epsilon")?,
+        )
+    };
     let tau_s = r.positive("tau_s")?;
 
     r.need("lo", n as u64 * 8)?;
@@ -216,13 +224,34 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
             .ok_or(FormatError::Invalid { field: "shape" })?;
         shape.push(k);
     }
-    if !lo
-        .iter()
-        .zip(&shape)
-        .all(|(&l, &k)| lattice_axis_ok(l, k, spacing))
-    {
-        return Err(FormatError::Invalid { field: "lo" });
-    }
+    let cells = if on_cells {
+        if lo.iter().any(|&l| l != 0) {
+            return Err(FormatError::Invalid { field: "lo" });
+        }
+        r.need("cells", n as u64 * 16)?;
+        let mut v = Vec::with_capacity(2 * n as usize);
+        for _ in 0..2 * n {
+            v.push(f64::from_le_bytes(r.array("cells")?));
+        }
+        let widths = v.split_off(n as usize);
+        if !cells_ok(&v, &widths, &shape) {
+            return Err(FormatError::Invalid { field: "cells" });
+        }
+        Some(crate::lattice::CellGrid {
+            origin: v,
+            widths,
+            counts: shape.clone(),
+        })
+    } else {
+        if !lo
+            .iter()
+            .zip(&shape)
+            .all(|(&l, &k)| lattice_axis_ok(l, k, spacing))
+        {
+            return Err(FormatError::Invalid { field: "lo" });
+        }
+        None
+    };
     let state_names = r.strings("state names", "state name", n)?;
     let mode_names = r.strings("mode names", "mode name", m)?;
 
@@ -313,5 +342,6 @@ fn payload(bytes: &[u8], version: u32) -> Result<Controller, FormatError> {
         problem,
         allowed,
         steps,
+        cells,
     })
 }

@@ -28,6 +28,7 @@ fn plain() -> Controller {
         problem: Problem::Safety,
         allowed: ModeSets::from_sets(vec![0b01, 0b11, 0b10, 0b00, 0b11], 2),
         steps: None,
+        cells: None,
     }
 }
 
@@ -55,6 +56,7 @@ fn dwell() -> Controller {
                 .map(|s| if s % 8 == 0 { UNREACHABLE } else { s })
                 .collect(),
         ),
+        cells: None,
     }
 }
 
@@ -77,6 +79,7 @@ fn dwell_two() -> Controller {
         problem: Problem::ReachAvoid,
         allowed: ModeSets::from_sets((0..states).map(|s| ((s * 5 + 1) % 4) as u8).collect(), 2),
         steps: Some((0..states as u32).map(|s| s / 3).collect()),
+        cells: None,
     }
 }
 
@@ -104,6 +107,7 @@ fn nine() -> Controller {
         problem: Problem::Safety,
         allowed: ModeSets::from_sets(allowed, 9),
         steps: None,
+        cells: None,
     }
 }
 
@@ -348,7 +352,12 @@ fn every_flipped_byte_is_rejected() {
             let e = decode(&bad).unwrap_err();
             match i {
                 0..8 => assert_eq!(e, FormatError::BadMagic),
-                8..12 => assert!(matches!(e, FormatError::UnsupportedVersion { .. })),
+                // A flip that lands on another version this build reads (2 ↔ 3) is caught
+                // by the checksum, which covers the version too.
+                8..12 => assert!(matches!(
+                    e,
+                    FormatError::UnsupportedVersion { .. } | FormatError::ChecksumMismatch { .. }
+                )),
                 12..20 => assert!(matches!(
                     e,
                     FormatError::LengthMismatch {
@@ -377,7 +386,7 @@ fn wrong_magic() {
 
 #[test]
 fn wrong_version() {
-    for v in [0u32, 3, u32::MAX] {
+    for v in [0u32, 4, u32::MAX] {
         let mut buf = encode(&dwell());
         patch(&mut buf, 8, &v.to_le_bytes());
         assert_eq!(
@@ -735,6 +744,7 @@ fn lattice(states: usize, m: usize, allowed: Vec<u8>) -> Controller {
         problem: Problem::Safety,
         allowed: ModeSets::from_sets(allowed, m),
         steps: None,
+        cells: None,
     }
 }
 
@@ -865,7 +875,7 @@ fn every_error_has_wording() {
     }
     assert_eq!(
         FormatError::UnsupportedVersion { found: 7 }.to_string(),
-        "ctrl.bin format version 7 is not supported (this swc reads versions 1 to 2); \
+        "ctrl.bin format version 7 is not supported (this swc reads versions 1 to 3); \
          rebuild the controller with this swc"
     );
 }

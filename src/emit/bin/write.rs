@@ -7,7 +7,7 @@ use super::*;
 /// Bytes per stored steps value: 4 in version 1; in version 2 the narrowest of 1, 2, 4 whose
 /// all-ones value (losing) is above every finite steps.
 fn steps_width(c: &Controller) -> usize {
-    if version_for(c.problem) < 2 {
+    if version_of(c) < 2 {
         return 4;
     }
     let max = c
@@ -29,7 +29,7 @@ fn steps_width(c: &Controller) -> usize {
 #[cfg(test)]
 pub(super) fn steps_len(c: &Controller, states: usize) -> usize {
     let w = steps_width(c);
-    w * states + (version_for(c.problem) >= 2) as usize
+    w * states + (version_of(c) >= 2) as usize
 }
 
 fn put_u32(out: &mut Vec<u8>, v: u32) {
@@ -100,13 +100,27 @@ fn head(c: &Controller) -> Head {
         c.shape.iter().all(|&k| k >= 1),
         "ctrl.bin: an empty lattice axis"
     );
+    let lattice = match &c.cells {
+        None => vec![c.spacing, c.eta, c.epsilon, c.tau_s],
+        Some(g) => {
+            assert!(
+                c.lo.iter().all(|&l| l == 0) && g.counts == c.shape && g.dimension() == n,
+                "ctrl.bin: cells that disagree with the shape"
+            );
+            assert!(
+                cells_ok(&g.origin, &g.widths, &c.shape),
+                "ctrl.bin: cells out of range"
+            );
+            vec![c.tau_s]
+        }
+    };
     for (i, &lo) in c.lo.iter().enumerate() {
         assert!(
-            lattice_axis_ok(lo, c.shape[i], c.spacing),
+            c.cells.is_some() || lattice_axis_ok(lo, c.shape[i], c.spacing),
             "ctrl.bin: lattice axis {i} out of range"
         );
     }
-    for v in [c.spacing, c.eta, c.epsilon, c.tau_s] {
+    for &v in &lattice {
         assert!(
             v.is_finite() && v > 0.0,
             "ctrl.bin: a non-positive parameter"
@@ -133,7 +147,7 @@ fn head(c: &Controller) -> Head {
         .map(|s| 4 + s.len())
         .sum();
     let width = steps_width(c);
-    let version = version_for(c.problem);
+    let version = version_of(c);
     let steps_len = c
         .steps
         .as_ref()
@@ -162,7 +176,7 @@ fn head(c: &Controller) -> Head {
         Problem::Recurrence => 3,
     });
     p.push(c.steps.is_some() as u8);
-    for v in [c.spacing, c.eta, c.epsilon, c.tau_s] {
+    for v in lattice {
         put_f64(&mut p, v);
     }
     for &lo in &c.lo {
@@ -170,6 +184,11 @@ fn head(c: &Controller) -> Head {
     }
     for &k in &c.shape {
         put_u64(&mut p, k);
+    }
+    if let Some(g) = &c.cells {
+        for &v in g.origin.iter().chain(&g.widths) {
+            put_f64(&mut p, v);
+        }
     }
     for s in c.state_names.iter().chain(&c.mode_names) {
         put_str(&mut p, s);

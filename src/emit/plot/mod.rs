@@ -316,6 +316,7 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
         dwell_steps: ctl.dwell_steps,
         semantics: ctl.semantics,
         problem: ctl.problem,
+        cells: None,
     })
 }
 

@@ -1,0 +1,251 @@
+//! The abstraction on cells (issue 31): every transition of a coarse vehicle maze against an
+//! independent integrator of the dynamics written here in Rust (not the spec's lowering),
+//! closed loops from random winning starts that reach the target and never touch a wall, an
+//! affine spec's transitions the same way, ctrl.bin version 3 round trip, and the CLI.
+
+use crate::common::{Rng, swc, temp_dir};
+use swc::driver;
+use swc::numerics::ode;
+
+/// SCOTS's vehicle on a small grid: 15 × 15 × 16 cells, 15 inputs, one wall.
+const VEHICLE: &str = "
+system coarse_vehicle
+state x, y, theta
+input v in [-0.9, 0.9] step 0.9
+input w in [-0.9, 0.9] step 0.45
+mode u(v, w) {
+  der x = v * cos(atan(tan(w) / 2) + theta) / cos(atan(tan(w) / 2))
+  der y = v * sin(atan(tan(w) / 2) + theta) / cos(atan(tan(w) / 2))
+  der theta = v * tan(w)
+}
+sampling 0.3
+precision cells = [0.2, 0.2, 0.2]
+domain [0, 3] x [0, 3] x [-1.6, 1.6]
+avoid [1.2, 1.4] x [0, 2] x [-1.6, 1.6]
+reach [2.4, 3] x [0, 0.6] x [-1.6, 1.6]
+";
+
+/// The vehicle's field for input (v, w), written independently of the spec.
+fn vehicle(v: f64, w: f64) -> impl FnMut(&[f64], &mut [f64]) {
+    let a = (w.tan() / 2.0).atan();
+    move |x: &[f64], out: &mut [f64]| {
+        out[0] = v * (a + x[2]).cos() / a.cos();
+        out[1] = v * (a + x[2]).sin() / a.cos();
+        out[2] = v * w.tan();
+    }
+}
+
+/// The inputs of mode p, in the spec's order (first input slowest).
+fn inputs(p: usize) -> (f64, f64) {
+    let v = [-0.9, 0.0, 0.9];
+    let w = [-0.9, -0.45, 0.0, 0.45, 0.9];
+    (v[p / 5], w[p % 5])
+}
+
+fn point_in(g: &swc::lattice::CellGrid, k: &[i64], rng: &mut Rng) -> Vec<f64> {
+    (0..k.len())
+        .map(|i| g.origin[i] + (k[i] as f64 + rng.next()) * g.widths[i])
+        .collect()
+}
+
+#[test]
+fn every_sampled_post_of_the_vehicle_lies_in_a_successor_cell() {
+    let c = driver::check_cover(VEHICLE).unwrap();
+    assert_eq!(c.cells, 3600);
+    assert_eq!(c.system.modes.len(), 15);
+    assert_eq!(c.system.modes[2].name, "u[v=-0.9,w=0]");
+    let a = swc::abstraction::cover::build_cover(&c, &Default::default());
+    let mut rng = Rng(7);
+    let (mut checked, mut empty) = (0, 0);
+    for q in (0..a.points() as u32).step_by(3) {
+        let k = a.indices(q);
+        for p in 0..a.modes() {
+            let row = a.post(q, p);
+            if row.is_empty() {
+                empty += 1;
+                continue;
+            }
+            let (v, w) = inputs(p);
+            let mut f = vehicle(v, w);
+            for _ in 0..4 {
+                let x = point_in(&c.grid, &k, &mut rng);
+                let (y, _) = ode::integrate(&mut f, &x, 0.3, 1e-12).unwrap();
+                let cell = c.grid.cell_of(&y).unwrap_or_else(|| {
+                    panic!("cell {k:?} mode {p}: {x:?} → {y:?} leaves the domain")
+                });
+                let flat = cell[0] + 15 * (cell[1] + 15 * cell[2]);
+                assert!(
+                    row.contains(&(flat as u32)),
+                    "cell {k:?} mode {p}: {x:?} → {y:?} in cell {cell:?}, not among {row:?}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    // Most rows stay in the domain; the ones that leave it are refused, not checked.
+    assert!(checked > 40_000 && empty < 6_000, "{checked} {empty}");
+}
+
+#[test]
+fn closed_loops_of_the_vehicle_reach_the_target_and_never_touch_the_wall() {
+    let s =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let ctl = &s.controller;
+    let g = ctl.cells.as_ref().unwrap();
+    let steps = ctl.steps.as_ref().unwrap();
+    let winning: Vec<usize> = (0..ctl.states())
+        .filter(|&q| ctl.is_winning(q) && steps[q] > 0)
+        .collect();
+    assert!(winning.len() > 100, "{}", winning.len());
+    let mut rng = Rng(11);
+    for run in 0..60 {
+        let q0 = winning[(rng.next() * winning.len() as f64) as usize];
+        let mut x = point_in(g, &ctl.indices(q0), &mut rng);
+        let bound = steps[q0];
+        let mut arrived = None;
+        for t in 0..=bound {
+            let k = g
+                .cell_of(&x)
+                .unwrap_or_else(|| panic!("run {run}: {x:?} left the domain"));
+            assert!(
+                !(1.2..=1.4).contains(&x[0]) || x[1] > 2.0,
+                "run {run}: {x:?} is in the wall at period {t}"
+            );
+            if (2.4..=3.0).contains(&x[0]) && (0.0..=0.6).contains(&x[1]) {
+                arrived = Some(t);
+                break;
+            }
+            let q = ctl.flat_index(&k).unwrap();
+            assert!(
+                ctl.is_winning(q),
+                "run {run}: {x:?} in a losing cell at period {t}"
+            );
+            let p = (0..ctl.modes()).find(|&p| ctl.is_allowed(q, p)).unwrap();
+            let (v, w) = inputs(p);
+            x = ode::integrate(&mut vehicle(v, w), &x, 0.3, 1e-12)
+                .unwrap()
+                .0;
+        }
+        assert!(
+            arrived.is_some(),
+            "run {run}: not at the target within {bound} periods"
+        );
+    }
+}
+
+#[test]
+fn an_unstable_affine_systems_transitions_hold_every_sampled_post() {
+    // The double integrator: no certificate exists; the exact flow's enclosure is |Φ|·w/2.
+    let spec = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/cases/ok/cells_double_integrator.sw"
+    ))
+    .unwrap();
+    let c = driver::check_cover(&spec).unwrap();
+    let a = swc::abstraction::cover::build_cover(&c, &Default::default());
+    let forces = [-1.0, -0.5, 0.0, 0.5, 1.0];
+    let mut rng = Rng(3);
+    let mut checked = 0;
+    for q in (0..a.points() as u32).step_by(7) {
+        let k = a.indices(q);
+        for (p, &f) in forces.iter().enumerate() {
+            let row = a.post(q, p);
+            if row.is_empty() {
+                continue;
+            }
+            for _ in 0..4 {
+                let x = point_in(&c.grid, &k, &mut rng);
+                // Exact: p + v τ + f τ²/2, v + f τ.
+                let tau = 0.2;
+                let y = [x[0] + x[1] * tau + f * tau * tau / 2.0, x[1] + f * tau];
+                let cell = c.grid.cell_of(&y).unwrap();
+                let flat = (cell[0] + 40 * cell[1]) as u32;
+                assert!(
+                    row.contains(&flat),
+                    "{k:?} {p}: {y:?} in {cell:?}, not in {row:?}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 1_000, "{checked}");
+    // A safety game on it keeps a band of states around v = 0 (slow enough to brake).
+    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let w = s.controller.winning_states();
+    assert!(w > 200 && w < 1600, "{w}");
+}
+
+#[test]
+fn ctrl_bin_version_3_round_trips_and_tampering_is_caught() {
+    let s =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let bytes = swc::emit::bin::encode(&s.controller);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
+    let back = swc::emit::bin::decode(&bytes).unwrap();
+    assert_eq!(back.cells, s.controller.cells);
+    assert_eq!(back.allowed, s.controller.allowed);
+    assert_eq!(back.steps, s.controller.steps);
+    assert_eq!(back.mode_names, s.controller.mode_names);
+    let mut bad = bytes.clone();
+    let at = bad.len() / 2;
+    bad[at] ^= 1;
+    assert!(swc::emit::bin::decode(&bad).is_err());
+}
+
+#[test]
+fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
+    let dir = temp_dir("cells_cli");
+    let spec = dir.join("vehicle.sw");
+    std::fs::write(&spec, VEHICLE).unwrap();
+    let spec = spec.to_str().unwrap();
+    let (code, out, _) = swc(&["check", spec]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("no certificate: the abstraction on cells"),
+        "{out}"
+    );
+    assert!(out.contains("3600 (15 × 15 × 16"), "{out}");
+    let bin = dir.join("ctrl.bin");
+    let csv = dir.join("ctrl.csv");
+    let (code, out, err) = swc(&[
+        "synth",
+        spec,
+        "-o",
+        bin.to_str().unwrap(),
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("abstraction on cells"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("x,y,theta,allowed,steps\n"), "{text}");
+    let (code, out, _) = swc(&["info", bin.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("format version 3") && out.contains("widths [0.2, 0.2, 0.2]"),
+        "{out}"
+    );
+    // Not yet on cells: C output, choice semantics, simulate.
+    let c = dir.join("ctrl.c");
+    let (code, _, err) = swc(&["synth", spec, "-o", c.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("does not take controllers on cells"), "{err}");
+    let (code, _, err) = swc(&[
+        "synth",
+        spec,
+        "--semantics",
+        "choice",
+        "-o",
+        bin.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = swc(&[
+        "simulate",
+        spec,
+        bin.to_str().unwrap(),
+        "--from",
+        "0.5,0.5,0",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("swc::cells::no_certificate"), "{err}");
+}
