@@ -11,11 +11,13 @@
 //! - [`simulate`]: the closed loop on the real dynamics (the refinement of the symbolic
 //!   controller, the plant by its exact or reference flow);
 //! - [`verify`]: `swc verify`, the check of a controller file against its spec, independent of
-//!   the abstraction and synthesis.
+//!   the abstraction and synthesis;
+//! - [`cells`]: a controller on cells (issue 31) in the loop, and its independent check.
 //!
 //! Disturbances (issue 30): their terms are proven in `certify::robust`; here the closed loop
 //! that tests them.
 
+pub mod cells;
 pub mod controller;
 pub mod disturbed;
 pub mod excursion;

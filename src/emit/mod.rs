@@ -417,6 +417,22 @@ pub fn write_cover_artifacts(
             Format::Csv => {
                 write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
             }
+            Format::C if ctl.dwell_steps.is_none() => {
+                let source = path.with_extension("c");
+                let header = path.with_extension("h");
+                let header_name = header
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "ctrl.h".into());
+                let (h, c) = c::emit_cells(ctl, &header_name);
+                write_atomic(&header, h.as_bytes())
+                    .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
+                write_atomic(&source, c.as_bytes())
+                    .map_err(|e| format!("cannot write `{}`: {e}", source.display()))?;
+                written.push(header);
+                written.push(source);
+                continue;
+            }
             other => return Err(cells_format(*other).unwrap_or_default()),
         }
         written.push(path.clone());
@@ -424,13 +440,14 @@ pub fn write_cover_artifacts(
     Ok(written)
 }
 
-/// Why `format` cannot hold a controller on cells yet (`None`: it can).
+/// Why `format` cannot hold a controller on cells yet (`None`: it can); the C output without
+/// a dwell time (see `write_cover_artifacts`).
 pub fn cells_format(format: Format) -> Option<String> {
     match format {
-        Format::Bin | Format::Csv => None,
+        Format::Bin | Format::Csv | Format::C => None,
         other => Some(format!(
             "the {other:?} output does not take controllers on cells (specs without a \
-             certificate) yet: write ctrl.bin or a .csv"
+             certificate) yet: write ctrl.bin, a .csv or C"
         )),
     }
 }

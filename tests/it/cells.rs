@@ -225,9 +225,9 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
         out.contains("format version 3") && out.contains("widths [0.2, 0.2, 0.2]"),
         "{out}"
     );
-    // Not yet on cells: C output, choice semantics, simulate.
-    let c = dir.join("ctrl.c");
-    let (code, _, err) = swc(&["synth", spec, "-o", c.to_str().unwrap()]);
+    // Not yet on cells: trees, pictures; choice semantics.
+    let t = dir.join("ctrl.tree.json");
+    let (code, _, err) = swc(&["synth", spec, "-o", t.to_str().unwrap()]);
     assert_eq!(code, 1);
     assert!(err.contains("does not take controllers on cells"), "{err}");
     let (code, _, err) = swc(&[
@@ -239,13 +239,159 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
         bin.to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
-    let (code, _, err) = swc(&[
-        "simulate",
-        spec,
-        bin.to_str().unwrap(),
-        "--from",
-        "0.5,0.5,0",
-    ]);
-    assert_ne!(code, 0);
-    assert!(err.contains("swc::cells::no_certificate"), "{err}");
+    // simulate and verify on cells, from the centre of a winning cell the CSV lists (one not
+    // in the target).
+    let row = text
+        .lines()
+        .skip(1)
+        .find(|l| !l.ends_with(",0"))
+        .unwrap()
+        .split(',')
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(",");
+    let b = bin.to_str().unwrap();
+    let (code, out, err) = swc(&["simulate", spec, b, "--from", &row]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("every guarantee held"), "{out}");
+    let (code, out, err) = swc(&["verify", spec, b]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("holds for"), "{out}");
+    // A losing start is refused.
+    let (code, _, err) = swc(&["simulate", spec, b, "--from", "1.3,1,0"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not in a winning cell"), "{err}");
+    // The plot of a controller on cells: refused, not drawn wrong.
+    let png = dir.join("map.png");
+    let (code, _, err) = swc(&["plot", b, "-o", png.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("controller on cells"), "{err}");
+}
+
+/// The C driver for a controller on cells: `I x…` swc_init, `S x…` swc_step; prints the code.
+const C_MAIN: &str = r#"#include <stdio.h>
+#include <string.h>
+#include "ctrl.h"
+int main(void)
+{
+    struct swc_state s;
+    char cmd[4];
+    double x[SWC_DIM];
+    int j, r;
+    memset(&s, 0, sizeof s);
+    memset(x, 0, sizeof x);
+    if (swc_step(&s, x, NULL) != SWC_ERR_STATE || swc_init(NULL, x) != SWC_ERR_ARGUMENT) {
+        return 3;
+    }
+    while (scanf("%3s", cmd) == 1) {
+        for (j = 0; j < SWC_DIM; j++) {
+            if (scanf("%lf", &x[j]) != 1) {
+                return 2;
+            }
+        }
+        r = cmd[0] == 'I' ? swc_init(&s, x) : swc_step(&s, x, NULL);
+        printf("%d\n", r);
+    }
+    return 0;
+}
+"#;
+
+#[test]
+fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
+    if std::process::Command::new("cc")
+        .arg("--version")
+        .output()
+        .is_err()
+    {
+        eprintln!("no C compiler: skipped");
+        return;
+    }
+    let s =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let ctl = &s.controller;
+    let dir = temp_dir("cells_c");
+    let (h, c) = swc::emit::c::emit_cells(ctl, "ctrl.h");
+    std::fs::write(dir.join("ctrl.h"), h).unwrap();
+    std::fs::write(dir.join("ctrl.c"), c).unwrap();
+    std::fs::write(dir.join("main.c"), C_MAIN).unwrap();
+    let exe = dir.join("drive");
+    let out = std::process::Command::new("cc")
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O2",
+            "-o",
+        ])
+        .arg(&exe)
+        .arg(dir.join("main.c"))
+        .arg(dir.join("ctrl.c"))
+        .arg("-lm")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let g = ctl.cells.as_ref().unwrap();
+    let steps = ctl.steps.as_ref().unwrap();
+    let mut rng = Rng(5);
+    let mut input = String::new();
+    let mut expected = Vec::new();
+    let line = |cmd: &str, x: &[f64]| {
+        let xs: Vec<String> = x.iter().map(|v| format!("{v:.17e}")).collect();
+        format!("{cmd} {}\n", xs.join(" "))
+    };
+    let winning: Vec<usize> = (0..ctl.states())
+        .filter(|&q| ctl.is_winning(q) && steps[q] > 0)
+        .collect();
+    for _ in 0..20 {
+        let q0 = winning[(rng.next() * winning.len() as f64) as usize];
+        let x0 = point_in(g, &ctl.indices(q0), &mut rng);
+        let run = swc::closed_loop::cells::simulate(
+            &s.covered,
+            ctl,
+            &x0,
+            10_000,
+            true,
+            swc::closed_loop::cells::Perturb {
+                disturbance: false,
+                noise: false,
+                seed: 1,
+            },
+        );
+        assert!(run.violation.is_none(), "{:?}", run.violation);
+        input.push_str(&line("I", &run.samples[0]));
+        expected.push(0);
+        for (t, x) in run.samples.iter().enumerate() {
+            input.push_str(&line("S", x));
+            expected.push(match run.modes.get(t) {
+                Some(&p) => p as i64,
+                None => -8, // SWC_REACHED at the arrival
+            });
+        }
+    }
+    // Outside the domain and in the wall (a losing cell).
+    input.push_str(&line("S", &[-1.0, 0.5, 0.0]));
+    expected.push(-3);
+    input.push_str(&line("S", &[1.3, 1.0, 0.0]));
+    expected.push(-4);
+    std::fs::write(dir.join("input.txt"), &input).unwrap();
+    let out = std::process::Command::new(&exe)
+        .stdin(std::fs::File::open(dir.join("input.txt")).unwrap())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{:?}", out.status);
+    let got: Vec<i64> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    assert_eq!(got.len(), expected.len());
+    for (i, (a, b)) in got.iter().zip(&expected).enumerate() {
+        assert_eq!(a, b, "command {i}");
+    }
 }

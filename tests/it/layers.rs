@@ -34,6 +34,7 @@ const RANKS: &[(&str, u32)] = &[
     ("driver", 12),
     ("closed_loop::verify", 13),
     ("closed_loop::simulate", 13),
+    ("closed_loop::cells", 13),
     ("emit", 14),
     ("report", 15),
     ("fuzzing", 16),

@@ -45,10 +45,30 @@ pub fn synth(
             return ExitCode::from(1);
         }
     }
+    if let Ok(c) = driver::check_cover(&src.text) {
+        if c.dwell_steps.is_some() && outputs.iter().any(|(_, f)| *f == swc::emit::Format::C) {
+            err_line!(
+                "error: the C output of a controller on cells takes no dwell time yet: write ctrl.bin or a .csv"
+            );
+            return ExitCode::from(1);
+        }
+    }
     let files: Vec<(PathBuf, PathBuf)> = outputs
         .iter()
-        .map(|(o, _)| (o.clone(), o.clone()))
+        .flat_map(|(o, f)| {
+            swc::emit::outputs::files_of(o, *f, &[], None)
+                .into_iter()
+                .map(move |file| (file, o.clone()))
+        })
         .collect();
+    for (o, f) in outputs {
+        if *f == swc::emit::Format::C {
+            if let Err(e) = swc::emit::outputs::c_include_ok(o) {
+                err_line!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
     if let Err(e) = swc::emit::outputs::check(&[path], &files) {
         err_line!("error: {e}");
         return ExitCode::from(1);
@@ -89,4 +109,216 @@ pub fn synth(
     };
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
     ExitCode::SUCCESS
+}
+
+/// The spec's checked cells and the controller synthesised from it (by hash, and the same
+/// cells, modes and problem).
+fn covered_with_controller(
+    input: &Input,
+    controller: &std::path::Path,
+) -> Result<
+    (
+        swc::certify::cover::Covered,
+        swc::closed_loop::controller::Controller,
+    ),
+    ExitCode,
+> {
+    let c = driver::check_cover(&input.src.text).map_err(|e| input.fail(&e, false))?;
+    let ctl = crate::input::controller_for(controller, &input.src)?;
+    let why = if ctl.cells.as_ref() != Some(&c.grid) {
+        Some("its cells are not the spec's")
+    } else if ctl.mode_names.len() != c.system.modes.len()
+        || ctl
+            .mode_names
+            .iter()
+            .zip(&c.system.modes)
+            .any(|(a, b)| a != &b.name)
+    {
+        Some("its modes are not the spec's")
+    } else if ctl.problem != c.system.problem || ctl.dwell_steps != c.dwell_steps.map(|n| n as u32)
+    {
+        Some("its objective or dwell time is not the spec's")
+    } else {
+        None
+    };
+    if let Some(why) = why {
+        err_line!(
+            "error: `{}` is not this spec's controller: {why}; run `swc synth` again",
+            controller.display()
+        );
+        return Err(ExitCode::from(1));
+    }
+    Ok((c, ctl))
+}
+
+/// `swc simulate SPEC CTRL --from X` on cells.
+pub fn simulate(input: &Input, args: crate::simulate::Args) -> ExitCode {
+    use swc::closed_loop::cells::{self, CellViolation};
+    if args.dense > 1 || args.mode.is_some() {
+        err_line!(
+            "error: `--dense` and `--mode` do not apply to a controller on cells (it has no memory, and nothing is promised between samples)"
+        );
+        return ExitCode::from(2);
+    }
+    if let Some(o) = &args.output {
+        let file = (o.clone(), o.clone());
+        if let Err(e) =
+            swc::emit::outputs::check(&[input.path.as_path(), &args.controller], &[file])
+        {
+            err_line!("error: {e}");
+            return ExitCode::from(1);
+        }
+    }
+    let (c, ctl) = match covered_with_controller(input, &args.controller) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    if args.from.len() != ctl.dimension() {
+        err_line!(
+            "error: --from has {} coordinates; {} has {} state variables ({})",
+            args.from.len(),
+            c.system.name,
+            ctl.dimension(),
+            ctl.state_names.join(", ")
+        );
+        return ExitCode::from(2);
+    }
+    if args.steps > 10_000_000 {
+        err_line!(
+            "error: --steps {} is more than 10⁷ periods: simulate fewer, in several runs",
+            args.steps
+        );
+        return ExitCode::from(2);
+    }
+    let g = ctl.cells.as_ref().expect("checked");
+    let start = g.cell_of(&args.from).and_then(|k| ctl.flat_index(&k));
+    if !start.is_some_and(|q| ctl.is_winning(q)) {
+        err_line!(
+            "error: the start ({}) is not in a winning cell of the controller",
+            args.from
+                .iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return ExitCode::from(1);
+    }
+    let perturb = cells::Perturb {
+        disturbance: matches!(args.disturbance, Some(crate::args::DisturbanceArg::Random)),
+        noise: matches!(args.noise, Some(crate::args::NoiseArg::Random)),
+        seed: args.seed,
+    };
+    if matches!(args.disturbance, Some(crate::args::DisturbanceArg::Worst)) {
+        err_line!(
+            "error: `--disturbance worst` needs a certificate's norm; on cells use random or zero"
+        );
+        return ExitCode::from(2);
+    }
+    let lazy = matches!(args.policy, crate::args::PolicyArg::Lazy);
+    let run = cells::simulate(&c, &ctl, &args.from, args.steps, lazy, perturb);
+    if let Some(o) = &args.output {
+        let mut text = format!("t,{},mode\n", ctl.state_names.join(","));
+        for (t, x) in run.samples.iter().enumerate() {
+            let xs: Vec<String> = x.iter().map(|v| format!("{v}")).collect();
+            let mode = run.modes.get(t).map_or("", |&p| ctl.mode_names[p].as_str());
+            text.push_str(&format!("{},{},{mode}\n", t as f64 * c.tau_s, xs.join(",")));
+        }
+        if let Err(e) = swc::emit::write_atomic(o, text.as_bytes()) {
+            err_line!("error: cannot write `{}`: {e}", o.display());
+            return ExitCode::from(1);
+        }
+    }
+    let mut out = std::io::stdout().lock();
+    let periods = run.samples.len() - 1;
+    let _ = writeln!(
+        out,
+        "swc simulate: {} on cells, {} periods of {} s{}",
+        c.system.name,
+        periods,
+        swc::report::num(c.tau_s),
+        match run.arrived {
+            Some(t) => format!(", at the target after {t}"),
+            None => String::new(),
+        }
+    );
+    match run.violation {
+        None => {
+            let _ = writeln!(
+                out,
+                "  every guarantee held at every sampling instant: in a winning cell, inside the safe boxes and outside the avoid boxes as written{}",
+                if ctl.steps.is_some() {
+                    ", within the start's steps"
+                } else {
+                    ""
+                }
+            );
+            ExitCode::SUCCESS
+        }
+        Some(v) => {
+            let what = match v {
+                CellViolation::LeftDomain { t } => {
+                    format!("the plant left the domain at period {t}")
+                }
+                CellViolation::Losing { t } => {
+                    format!("the measured state is in a losing cell at period {t}")
+                }
+                CellViolation::InAvoid { t } => {
+                    format!("the plant is in an avoid box at period {t}")
+                }
+                CellViolation::OutsideSafe { t } => {
+                    format!("the plant is outside the safe boxes at period {t}")
+                }
+                CellViolation::Late { steps } => {
+                    format!("the target was not reached within the start's {steps} steps")
+                }
+                CellViolation::Integration { t } => {
+                    format!("the plant's integration failed at period {t}")
+                }
+            };
+            let _ = writeln!(out, "  VIOLATION: {what}");
+            ExitCode::from(3)
+        }
+    }
+}
+
+/// `swc verify SPEC CTRL` on cells.
+pub fn verify(input: &Input, controller: &std::path::Path) -> ExitCode {
+    let (c, ctl) = match covered_with_controller(input, controller) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let mut progress = Progress::new();
+    progress.stage("verify");
+    let result = swc::closed_loop::cells::verify(&c, &ctl, 4, 1);
+    progress.finish();
+    let mut out = std::io::stdout().lock();
+    match result {
+        Ok(v) => {
+            let _ = writeln!(
+                out,
+                "swc verify: `{}` holds for `{}` ({}, on cells)\n  winning cells     {}\n  actions checked   {}\n  posts integrated  {} (the centre, the corners and 4 random starts of each winning cell, moved by up to the measurement error, under no and random disturbances, by an adaptive integrator; a sampled check of the proven enclosures)",
+                controller.display(),
+                input.src.name,
+                ctl.problem.name(),
+                report::count(v.winning as u128),
+                report::count(v.actions as u128),
+                report::count(v.posts as u128),
+            );
+            ExitCode::SUCCESS
+        }
+        Err(f) => {
+            let _ = writeln!(
+                out,
+                "swc verify: `{}` FAILS for `{}`: from {:?} in cell {:?} under mode {}, the post {:?}: {}",
+                controller.display(),
+                input.src.name,
+                f.start,
+                f.cell,
+                ctl.mode_names[f.mode],
+                f.post,
+                f.why
+            );
+            ExitCode::from(3)
+        }
+    }
 }

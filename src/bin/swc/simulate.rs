@@ -25,6 +25,9 @@ pub struct Args {
 
 /// `swc simulate SPEC CTRL --from X`.
 pub fn simulate(input: &Input, args: Args) -> ExitCode {
+    if driver::is_uncertified(&input.src.text) {
+        return crate::cover::simulate(input, args);
+    }
     let Args {
         controller,
         from,

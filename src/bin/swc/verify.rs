@@ -10,6 +10,9 @@ use swc::report;
 
 /// `swc verify SPEC CTRL`.
 pub fn verify(input: &Input, controller: &Path) -> ExitCode {
+    if swc::driver::is_uncertified(&input.src.text) {
+        return crate::cover::verify(input, controller);
+    }
     let src = &input.src;
     let mut out = std::io::stdout().lock();
     let (c, ctl) = match input.checked_with_controller(controller) {

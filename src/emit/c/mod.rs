@@ -543,8 +543,11 @@ fn comment(s: &str) -> String {
     format!("`{}`", escaped(s))
 }
 
+mod cells;
 mod tables;
 mod taylor;
+
+pub use cells::emit_cells;
 mod text;
 
 use taylor::*;
