@@ -483,6 +483,8 @@ pub enum CellsProblem {
     TooMany { cells: u128, limit: u128 },
     /// `semantics choice`: an over-approximation has successors no trajectory reaches.
     Choice,
+    /// One mode may have more transitions than the tables index (2³² − 1).
+    Transitions { mode: String, bound: u128 },
     /// `guarantee plant`: the cells path guarantees the boxes at sampling instants only.
     Plant,
     /// A mode's one-period enclosure could not be proven (`why`).
@@ -632,6 +634,16 @@ fn cells_diagnostic(at: Span, p: &CellsProblem) -> Diagnostic {
             ),
             "these widths".into(),
             "use wider cells or a smaller domain".into(),
+        ),
+        Transitions { mode, bound } => (
+            "swc::cells::too_many_transitions",
+            format!(
+                "mode `{mode}` may have {} transitions: the abstraction numbers at most 4 294 967 295 per mode",
+                crate::numfmt::count(*bound)
+            ),
+            "this mode".into(),
+            "use wider cells, a smaller domain or a shorter sampling period (smaller reach sets)"
+                .into(),
         ),
         Choice => (
             "swc::cells::choice",

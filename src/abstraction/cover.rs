@@ -5,7 +5,8 @@
 //! Row (cell c, mode p) lists every cell that meets the proven box `post_p(centre c) ±
 //! (radius_p + z)` (`certify::cover`), increasing; it is empty when the box leaves the domain
 //! (the distinguished "outside" successor: under the adversarial games an action with it is
-//! never allowed, and an empty row is exactly that). Rows are computed in parallel over fixed
+//! never allowed, and an empty row is exactly that), and where it can never be allowed: a cell
+//! outside safe ∖ avoid, or a box that reaches one (`kept`). Rows are computed in parallel over fixed
 //! blocks of cells, as the lattice build does, so the tables are the same for any thread count.
 
 use super::Abstraction;
@@ -21,6 +22,7 @@ pub fn build_cover(c: &Covered, meter: &crate::progress::Meter) -> Abstraction {
     let n = shape.len();
     let cells: usize = shape.iter().product::<u64>() as usize;
     let blocks_per_mode = cells.div_ceil(CHUNK);
+    let keep = kept(c);
     meter.start("rows", (cells * c.modes.len()) as u64);
     let items: Vec<(usize, usize)> = (0..c.modes.len())
         .flat_map(|p| (0..blocks_per_mode).map(move |b| (p, b)))
@@ -30,7 +32,7 @@ pub fn build_cover(c: &Covered, meter: &crate::progress::Meter) -> Abstraction {
         .map(|(p, b)| {
             let start = b * CHUNK;
             let end = (start + CHUNK).min(cells);
-            let r = rows(c, p, start..end);
+            let r = rows(c, p, start..end, &keep);
             meter.add((end - start) as u64);
             r
         })
@@ -66,8 +68,37 @@ fn axis_range(y: f64, r: f64, o: f64, w: f64, count: u64) -> Option<(i64, i64)> 
     (lo >= 0.0 && hi < count as f64).then_some((lo as i64, hi as i64))
 }
 
+/// Per cell: in safe ∖ avoid. Every winning state of every game is (the games are adversarial
+/// and within safe ∖ avoid), so a row of another cell, or with a successor outside, is never
+/// allowed: it is stored empty, which the games read the same way (the controller is the one
+/// the full rows give; the tables hold a fraction).
+fn kept(c: &Covered) -> Vec<bool> {
+    let g = &c.grid;
+    let n = g.dimension();
+    let cells = g.cells() as usize;
+    let mut keep = vec![false; cells];
+    let mut k = vec![0i64; n];
+    for flag in keep.iter_mut() {
+        *flag = c.safe.iter().any(|b| b.contains(&k)) && !c.avoid.iter().any(|b| b.contains(&k));
+        for i in 0..n {
+            if k[i] + 1 < g.counts[i] as i64 {
+                k[i] += 1;
+                break;
+            }
+            k[i] = 0;
+        }
+    }
+    keep
+}
+
 /// The rows of cells `range` under mode `p`: (the block's bounds starting with 0, its lists).
-fn rows(c: &Covered, p: usize, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<u32>) {
+/// Rows of cells outside `keep`, and rows that reach one, are empty ([`kept`]).
+fn rows(
+    c: &Covered,
+    p: usize,
+    range: std::ops::Range<usize>,
+    keep: &[bool],
+) -> (Vec<u32>, Vec<u32>) {
     let g = &c.grid;
     let n = g.dimension();
     let mode = &c.modes[p];
@@ -93,7 +124,12 @@ fn rows(c: &Covered, p: usize, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<
         k[i] = (rest % g.counts[i] as usize) as i64;
         rest /= g.counts[i] as usize;
     }
-    for _ in range {
+    for cell in range {
+        if !keep[cell] {
+            bounds.push(out.len() as u32);
+            advance(&mut k, g);
+            continue;
+        }
         for i in 0..n {
             x[i] = g.centre(i, k[i]);
         }
@@ -123,12 +159,19 @@ fn rows(c: &Covered, p: usize, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<
             }
         }
         if inside {
-            // Every cell of the box, first axis fastest: increasing flat indices.
+            // Every cell of the box, first axis fastest: increasing flat indices; the row is
+            // dropped at its first cell outside `keep`.
+            let start = out.len();
             at.copy_from_slice(&from);
             'cells: loop {
                 let base: usize = (1..n).map(|i| at[i] as usize * strides[i]).sum();
                 for k0 in from[0]..=to[0] {
-                    out.push((base + k0 as usize) as u32);
+                    let t = base + k0 as usize;
+                    if !keep[t] {
+                        out.truncate(start);
+                        break 'cells;
+                    }
+                    out.push(t as u32);
                 }
                 for i in 1..n {
                     if at[i] < to[i] {
@@ -141,15 +184,21 @@ fn rows(c: &Covered, p: usize, range: std::ops::Range<usize>) -> (Vec<u32>, Vec<
             }
         }
         bounds.push(out.len() as u32);
-        for i in 0..n {
-            if k[i] + 1 < g.counts[i] as i64 {
-                k[i] += 1;
-                break;
-            }
-            k[i] = 0;
-        }
+        advance(&mut k, g);
     }
     (bounds, out)
+}
+
+/// The next cell's indices (first axis fastest).
+#[inline]
+fn advance(k: &mut [i64], g: &crate::lattice::CellGrid) {
+    for i in 0..k.len() {
+        if k[i] + 1 < g.counts[i] as i64 {
+            k[i] += 1;
+            return;
+        }
+        k[i] = 0;
+    }
 }
 
 #[cfg(test)]

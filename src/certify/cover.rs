@@ -38,7 +38,7 @@ use rayon::prelude::*;
 pub const MAX_CELLS: u128 = (1 << 32) - 1;
 
 /// The numerical error of a centre's post is driven below this fraction of the cell width.
-pub const POST_ERROR: f64 = 1e-6;
+pub const POST_ERROR: f64 = 1e-4;
 
 /// A spec without a certificate, checked: the cells, each mode's proven enclosure, the sets on
 /// the cells and what the abstraction will cost.
@@ -184,11 +184,22 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
     // The sets on the cells.
     let domain_box = [d.clone()];
     let safe_boxes = system.safe.as_deref().unwrap_or(&domain_box);
+    // A box is clipped to the grid (one cell beyond it) first: an avoid box may reach far
+    // outside the domain, where indices would overflow.
+    let clip = |x: f64, i: usize| {
+        let w = grid.widths[i];
+        x.clamp(
+            grid.origin[i] - w,
+            grid.origin[i] + (grid.counts[i] as f64 + 1.0) * w,
+        )
+    };
     let to_cells = |b: &crate::model::BoxSet, inside: bool| -> Result<IndexBox, Vec<Error>> {
+        let lo: Vec<f64> = (0..n).map(|i| clip(b.lo[i], i)).collect();
+        let hi: Vec<f64> = (0..n).map(|i| clip(b.hi[i], i)).collect();
         let r = if inside {
-            grid.inside(&b.lo, &b.hi, &z)
+            grid.inside(&lo, &hi, &z)
         } else {
-            grid.meeting(&b.lo, &b.hi, &z)
+            grid.meeting(&lo, &hi, &z)
         };
         r.ok_or_else(|| {
             err(
@@ -232,6 +243,19 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
     }
     if !errors.is_empty() {
         return Err(errors);
+    }
+    // The stored tables index one mode's transitions in 32 bits.
+    for (p, c) in out.iter().enumerate() {
+        let bound = c.successors.saturating_mul(total);
+        if bound > u32::MAX as u128 {
+            return Err(err(
+                system.modes[p].span,
+                CellsProblem::Transitions {
+                    mode: system.modes[p].name.clone(),
+                    bound,
+                },
+            ));
+        }
     }
     let transitions_bound = out
         .iter()
@@ -311,6 +335,44 @@ fn growth(l: &DMatrix<f64>, w: &[f64], t: f64) -> Option<(DMatrix<f64>, Vec<f64>
     (g.iter().all(|x| x.is_finite()) && gw.iter().all(|x| x.is_finite())).then_some((g, gw))
 }
 
+/// Pieces of the affine disturbance bound.
+const PIECES: usize = 32;
+
+/// Per axis an upper bound on sup over measurable w(s) ∈ [−w̄, w̄] of |∫₀^τ e^{A(τ−s)} w(s) ds|:
+/// (∫₀^τ |e^{As}| ds)·w̄, bounded on [`PIECES`] pieces (see the caller).
+fn disturbance_effect(a: &DMatrix<f64>, wbar: &[f64], tau: f64) -> Option<Vec<f64>> {
+    let n = a.nrows();
+    let h = tau / PIECES as f64;
+    let metzler = DMatrix::from_fn(
+        n,
+        n,
+        |i, j| if i == j { a[(i, j)] } else { a[(i, j)].abs() },
+    );
+    // D = ∫₀^h e^{Mσ} dσ column by column (the ψ of ẋ = Mx + e_j over h); e^{Mσ} ≥ 0.
+    let mut d = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let mut ej = vec![0.0; n];
+        ej[j] = 1.0;
+        let (_, col) = growth(&metzler, &ej, h)?;
+        for i in 0..n {
+            d[(i, j)] = col[i];
+        }
+    }
+    let zero = DVector::zeros(n);
+    let mut total = vec![0.0f64; n];
+    for k in 0..PIECES {
+        // |e^{A s_k}|, s_k = k·h (an enclosure: the upper ends of the magnitudes).
+        let e = enclose_augmented_exp(a, &zero, k as f64 * h);
+        let abs_e = DMatrix::from_fn(n, n, |i, j| e.get(i, j).mag());
+        let dw = times_up(&d, wbar, &vec![0.0; n]);
+        let piece = times_up(&abs_e, &dw, &vec![0.0; n]);
+        for i in 0..n {
+            total[i] = (Interval::point(total[i]) + piece[i]).hi();
+        }
+    }
+    total.iter().all(|x| x.is_finite()).then_some(total)
+}
+
 /// g·v + extra, rounded up (g, v, extra ≥ 0).
 fn times_up(g: &DMatrix<f64>, v: &[f64], extra: &[f64]) -> Vec<f64> {
     let n = v.len();
@@ -325,11 +387,24 @@ fn times_up(g: &DMatrix<f64>, v: &[f64], extra: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Per axis the cell's half-width plus z: how far a plant state related to a cell is from its
-/// centre.
+/// Per axis the cell's half-width plus z plus the classification fuzz: how far a plant state
+/// whose measurement the controller assigns to a cell can be from the cell's centre.
 fn half_widths(grid: &CellGrid, z: &[f64]) -> Vec<f64> {
+    let fuzz = classification_fuzz(grid);
     (0..grid.dimension())
-        .map(|i| (Interval::point(grid.widths[i]) * 0.5 + z[i]).hi())
+        .map(|i| (Interval::point(grid.widths[i]) * 0.5 + z[i] + fuzz[i]).hi())
+        .collect()
+}
+
+/// Per axis how far outside the exact cell [o + k·w, o + (k + 1)·w] a point can be that
+/// `CellGrid::cell_of` (and the C controller) assigns to it: the rounding of (x − o)/w, and the
+/// 10⁻⁹ of a width by which the domain's edge cells reach outside it.
+pub fn classification_fuzz(grid: &CellGrid) -> Vec<f64> {
+    (0..grid.dimension())
+        .map(|i| {
+            let reach = grid.origin[i].abs() + grid.counts[i] as f64 * grid.widths[i] * 1.0001;
+            (Interval::point(8.0 * UNIT_ROUNDOFF) * reach + grid.widths[i] * 1.0000001e-9).hi()
+        })
         .collect()
 }
 
@@ -370,19 +445,14 @@ fn enclosure(system: &System, grid: &CellGrid, z: &[f64], p: usize) -> Result<Co
                 .collect();
             let fe = flow_error(&flow, a, b, tau, &reach);
             let post_error = times_up(&abs_phi, &centre_error, &vec![fe; n]);
-            // Γ = ∫₀^τ e^{As} ds column by column (the ψ of ẋ = Ax + e_j), only when disturbed.
+            // A measurable w(t) moves the state by ∫₀^τ e^{A(τ−s)} w(s) ds, at most
+            // (∫₀^τ |e^{As}| ds)·w̄ per axis: on K pieces [s_k, s_k + h], |e^{As}| ≤
+            // |e^{A s_k}|·e^{M(s − s_k)} with M the Metzler majorant of A, so the integral is at
+            // most Σ_k |e^{A s_k}|·∫₀^h e^{Mσ} dσ (only when disturbed).
             let mut dist = vec![0.0; n];
             if wbar.iter().any(|&w| w > 0.0) {
-                let mut abs_gamma = DMatrix::zeros(n, n);
-                for j in 0..n {
-                    let mut ej = DVector::zeros(n);
-                    ej[j] = 1.0;
-                    let g = enclose_augmented_exp(a, &ej, tau);
-                    for i in 0..n {
-                        abs_gamma[(i, j)] = g.get(i, n).mag();
-                    }
-                }
-                dist = times_up(&abs_gamma, &wbar, &vec![0.0; n]);
+                dist = disturbance_effect(a, &wbar, tau)
+                    .ok_or_else(|| fail("the disturbance's effect is unbounded".into()))?;
             }
             let extra: Vec<f64> = (0..n)
                 .map(|i| (Interval::point(post_error[i]) + dist[i]).hi())
@@ -401,10 +471,13 @@ fn enclosure(system: &System, grid: &CellGrid, z: &[f64], p: usize) -> Result<Co
             }
         }
         Dynamics::Nonlinear { rhs, .. } => {
+            // The starts: the domain grown by z and the classification fuzz.
+            let fuzz = classification_fuzz(grid);
             let domain: Vec<Interval> = (0..n)
                 .map(|i| {
                     Interval::new(system.domain.lo[i], system.domain.hi[i])
                         .unwrap_or(Interval::ENTIRE)
+                        + Interval::symmetric((Interval::point(z[i]) + fuzz[i]).hi())
                 })
                 .collect();
             // T₀ holds every trajectory from the domain over one period (any w ∈ W), R every
@@ -555,10 +628,13 @@ fn split(r: &[Interval]) -> Vec<Vec<Interval>> {
     boxes
 }
 
-/// The Taylor integrator for a nonlinear mode and its proven per-axis post error: the smallest
-/// power-of-two number of steps S whose error stays within `budget` at every step, with
-/// E₀ = the centre's rounding, E_{j+1} = e^{Lh}E_j + ℓ (ℓ the local remainder and rounding
-/// bounds over R). `None` if no S up to `MAX_STEPS` does.
+/// The Taylor integrator for a nonlinear mode and its proven per-axis post error: for each
+/// degree K in [`ORDERS`], the smallest power-of-two number of steps S whose error stays within
+/// `budget` at every step, with E₀ = the centre's rounding, E_{j+1} = e^{Lh}E_j + ℓ (ℓ the local
+/// remainder and rounding bounds over R); of those, the cheapest per post (S·(K + 4)², the
+/// work of S steps of the degree-K recurrences, measured: the pendulum of
+/// specs/pendulum_cells.sw builds in 1.9 s at K = 12, S = 4 against 3.5 s at K = 6, S = 16).
+/// `None` if no degree reaches the budget within `MAX_STEPS` steps.
 fn taylor(
     rhs: &[crate::model::Expr],
     r: &[Interval],
@@ -567,15 +643,41 @@ fn taylor(
     e0: &[f64],
     budget: &[f64],
 ) -> Option<(TaylorFlow, usize, Vec<f64>)> {
-    use crate::certify::nonlinear::{MAX_STEPS, ORDER};
-    let n = rhs.len();
     let boxes = split(r);
+    let mut best: Option<(usize, (TaylorFlow, usize, Vec<f64>))> = None;
+    for &order in ORDERS {
+        let Some(found) = taylor_of_order(rhs, &boxes, l, tau, e0, budget, order) else {
+            continue;
+        };
+        let cost = found.1 * (order + 4) * (order + 4);
+        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+            best = Some((cost, found));
+        }
+    }
+    best.map(|(_, f)| f)
+}
+
+/// The degrees of the Taylor method tried for the posts of cells.
+const ORDERS: &[usize] = &[6, 8, 12, 16];
+
+/// [`taylor`] at one degree.
+fn taylor_of_order(
+    rhs: &[crate::model::Expr],
+    boxes: &[Vec<Interval>],
+    l: &DMatrix<f64>,
+    tau: f64,
+    e0: &[f64],
+    budget: &[f64],
+    order: usize,
+) -> Option<(TaylorFlow, usize, Vec<f64>)> {
+    use crate::certify::nonlinear::MAX_STEPS;
+    let n = rhs.len();
     let zero = vec![0.0; n];
     let mut steps = 1;
     while steps <= MAX_STEPS {
-        let fl = TaylorFlow::new(crate::model::tape::compile(rhs), tau, ORDER, steps);
+        let fl = TaylorFlow::new(crate::model::tape::compile(rhs), tau, order, steps);
         let mut local = vec![0.0f64; n];
-        for b in &boxes {
+        for b in boxes {
             let (t, q) = (fl.remainder(b).ok()?, fl.rounding(b).ok()?);
             for i in 0..n {
                 local[i] = local[i].max((Interval::point(t[i]) + q[i]).hi());

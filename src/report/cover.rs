@@ -79,12 +79,11 @@ pub fn cover_text(c: &Covered) -> String {
     for (p, m) in c.modes.iter().enumerate().take(show) {
         let how = match (&m.post, m.steps) {
             (CentrePost::Affine(_), _) => "exact flow, |Φ|".to_string(),
-            (CentrePost::Taylor(_), Some(k)) => {
-                format!(
-                    "growth bound, Taylor posts in {k} step{}",
-                    if k == 1 { "" } else { "s" }
-                )
-            }
+            (CentrePost::Taylor(f), Some(k)) => format!(
+                "growth bound, Taylor posts of degree {} in {k} step{}",
+                f.order,
+                if k == 1 { "" } else { "s" }
+            ),
             (CentrePost::Taylor(_), None) => "growth bound".to_string(),
         };
         let _ = writeln!(
@@ -97,6 +96,22 @@ pub fn cover_text(c: &Covered) -> String {
     }
     if c.modes.len() > show {
         let _ = writeln!(o, "    … and {} more modes", c.modes.len() - show);
+    }
+    // The target games' counters saturate at 255 successors: such rows are never taken.
+    if s.reach.is_some() {
+        if let Some((p, m)) = c
+            .modes
+            .iter()
+            .enumerate()
+            .find(|(_, m)| m.successors >= 255)
+        {
+            let _ = writeln!(
+                o,
+                "  note              mode {}'s rows can have up to {} successors; the target games never take a row of 255 or more (sound, the winning set may be smaller): narrower reach sets (a shorter period) avoid it",
+                s.modes[p].name,
+                count(m.successors)
+            );
+        }
     }
     if let Some(ms) = &s.measurement {
         let _ = writeln!(
@@ -198,6 +213,6 @@ pub fn cover_synth_json(s: &crate::driver::CoverSynthesis, output: &str) -> Valu
         "graph_bytes": s.graph_bytes,
         "winning": c.winning_states(),
         "output": output,
-        "stage_seconds": s.stage_seconds.iter().map(|(k, t)| json!({"stage": k, "seconds": t})).collect::<Vec<_>>(),
+        "stage_seconds": s.stage_seconds.iter().map(|(k, t)| (k.to_string(), json!(t))).collect::<serde_json::Map<_, _>>(),
     })
 }

@@ -395,3 +395,78 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
         assert_eq!(a, b, "command {i}");
     }
 }
+
+/// A time-varying disturbance that changes sign within a period (review of issue 31: the
+/// constant-w bound |Γ|·w̄ would be too small here): the oscillator over half a turn, w
+/// bang-bang with the sign of the flow's entry, from random points of random cells. Every post
+/// lies in the proven box about the centre's post, and in a cell of the row.
+#[test]
+fn a_bang_bang_disturbance_and_a_measurement_error_stay_inside_the_enclosure() {
+    let spec = "
+state x, y
+mode spin { der x = y; der y = -x }
+disturbance [-0.01, 0.01] x [0, 0]
+measurement error [0.004, 0.004]
+sampling 3.14159
+precision cells = [0.1, 0.1]
+domain [-2, 2] x [-2, 2]
+";
+    let c = driver::check_cover(spec).unwrap();
+    let a = swc::abstraction::cover::build_cover(&c, &Default::default());
+    let r = &c.modes[0].radius;
+    let tau = 3.14159;
+    let mut rng = Rng(9);
+    let mut worst: f64 = 0.0;
+    for q in (0..a.points() as u32).step_by(5) {
+        let k = a.indices(q);
+        let centre: Vec<f64> = (0..2).map(|i| c.grid.centre(i, k[i])).collect();
+        let post_c = [-centre[0], -centre[1]]; // Φ = −I at τ ≈ π (to 3·10⁻⁶)
+        for _ in 0..3 {
+            // A start within z of the cell, and the worst w for the x axis: w_x = w̄·sign of
+            // the (x, x) entry of e^{A(τ − s)} = cos(τ − s).
+            let mut x: Vec<f64> = point_in(&c.grid, &k, &mut rng);
+            for xi in x.iter_mut() {
+                *xi += (rng.next() * 2.0 - 1.0) * 0.004;
+            }
+            let steps = 20_000;
+            let h = tau / steps as f64;
+            for s in 0..steps {
+                let t = (s as f64 + 0.5) * h;
+                let w = 0.01 * (tau - t).cos().signum();
+                // One RK4 step of ẋ = y + w, ẏ = −x (w constant over the step).
+                let f = |p: [f64; 2]| [p[1] + w, -p[0]];
+                let p = [x[0], x[1]];
+                let k1 = f(p);
+                let k2 = f([p[0] + h / 2.0 * k1[0], p[1] + h / 2.0 * k1[1]]);
+                let k3 = f([p[0] + h / 2.0 * k2[0], p[1] + h / 2.0 * k2[1]]);
+                let k4 = f([p[0] + h * k3[0], p[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] = p[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            for i in 0..2 {
+                let d = (x[i] - post_c[i]).abs();
+                worst = worst.max(d / r[i]);
+                assert!(
+                    d <= r[i],
+                    "{k:?}: {x:?} is {d} from the centre's post, radius {}",
+                    r[i]
+                );
+            }
+            let row = a.post(q, 0);
+            if !row.is_empty() {
+                // Measured within z of the post: every such cell is in the row.
+                for dx in [-0.004, 0.004] {
+                    for dy in [-0.004, 0.004] {
+                        if let Some(cell) = c.grid.cell_of(&[x[0] + dx, x[1] + dy]) {
+                            let flat = (cell[0] + 40 * cell[1]) as u32;
+                            assert!(row.contains(&flat), "{k:?}: {cell:?} not in {row:?}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The bound is tight to a few per cent for this w (not vacuous).
+    assert!(worst > 0.85, "{worst}");
+}
