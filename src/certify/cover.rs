@@ -642,9 +642,9 @@ fn taylor(
     tau: f64,
     e0: &[f64],
     budget: &[f64],
-) -> Option<(TaylorFlow, usize, Vec<f64>)> {
+) -> Option<Integrator> {
     let boxes = split(r);
-    let mut best: Option<(usize, (TaylorFlow, usize, Vec<f64>))> = None;
+    let mut best: Option<(usize, Integrator)> = None;
     for &order in ORDERS {
         let Some(found) = taylor_of_order(rhs, &boxes, l, tau, e0, budget, order) else {
             continue;
@@ -656,6 +656,9 @@ fn taylor(
     }
     best.map(|(_, f)| f)
 }
+
+/// A mode's Taylor integrator, its steps and its proven per-axis post error.
+type Integrator = (TaylorFlow, usize, Vec<f64>);
 
 /// The degrees of the Taylor method tried for the posts of cells.
 const ORDERS: &[usize] = &[6, 8, 12, 16];
@@ -669,7 +672,7 @@ fn taylor_of_order(
     e0: &[f64],
     budget: &[f64],
     order: usize,
-) -> Option<(TaylorFlow, usize, Vec<f64>)> {
+) -> Option<Integrator> {
     use crate::certify::nonlinear::MAX_STEPS;
     let n = rhs.len();
     let zero = vec![0.0; n];

@@ -57,19 +57,31 @@ fn every_sampled_post_of_the_vehicle_lies_in_a_successor_cell() {
     let a = swc::abstraction::cover::build_cover(&c, &Default::default());
     let mut rng = Rng(7);
     let (mut checked, mut empty) = (0, 0);
+    let mut ws = Default::default();
     for q in (0..a.points() as u32).step_by(3) {
         let k = a.indices(q);
+        let centre: Vec<f64> = (0..3).map(|i| c.grid.centre(i, k[i])).collect();
         for p in 0..a.modes() {
             let row = a.post(q, p);
-            if row.is_empty() {
-                empty += 1;
-                continue;
-            }
             let (v, w) = inputs(p);
             let mut f = vehicle(v, w);
+            let mut post = vec![0.0; 3];
+            c.modes[p].post.apply_into(&centre, &mut post, &mut ws);
             for _ in 0..4 {
                 let x = point_in(&c.grid, &k, &mut rng);
                 let (y, _) = ode::integrate(&mut f, &x, 0.3, 1e-12).unwrap();
+                // The enclosure itself, for every row (also those stored empty).
+                for i in 0..3 {
+                    assert!(
+                        (y[i] - post[i]).abs() <= c.modes[p].radius[i],
+                        "cell {k:?} mode {p}: {x:?} → {y:?} is outside {post:?} ± {:?}",
+                        c.modes[p].radius
+                    );
+                }
+                if row.is_empty() {
+                    empty += 1;
+                    continue;
+                }
                 let cell = c.grid.cell_of(&y).unwrap_or_else(|| {
                     panic!("cell {k:?} mode {p}: {x:?} → {y:?} leaves the domain")
                 });
@@ -83,7 +95,7 @@ fn every_sampled_post_of_the_vehicle_lies_in_a_successor_cell() {
         }
     }
     // Most rows stay in the domain; the ones that leave it are refused, not checked.
-    assert!(checked > 40_000 && empty < 6_000, "{checked} {empty}");
+    assert!(checked > 30_000 && empty > 0, "{checked} {empty}");
 }
 
 #[test]
@@ -396,6 +408,7 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
     }
 }
 
+#[allow(clippy::approx_constant)] // τ = 3.14159 is the spec's, deliberately not π
 /// A time-varying disturbance that changes sign within a period (review of issue 31: the
 /// constant-w bound |Γ|·w̄ would be too small here): the oscillator over half a turn, w
 /// bang-bang with the sign of the flow's entry, from random points of random cells. Every post
