@@ -233,11 +233,57 @@ pub struct CellFailure {
 /// Checks `ctl` against the dynamics of `c`, `random` random starts per (winning cell, allowed
 /// mode) besides the centre and the corners (2ⁿ, up to n = 4), each moved by up to z, under
 /// the zero disturbance and random constant ones from the box.
+///
+/// In parallel over fixed blocks of states, each with its own generator (seeded by `seed` and
+/// the block), the first failure in state order reported: the same result for any thread count.
 pub fn verify(
     c: &Covered,
     ctl: &Controller,
     random: usize,
     seed: u64,
+    meter: &crate::progress::Meter,
+) -> Result<CellVerified, CellFailure> {
+    use rayon::prelude::*;
+    const BLOCK: usize = 4096;
+    let states = ctl.states();
+    meter.start("cells", states as u64);
+    let blocks: Vec<Result<CellVerified, CellFailure>> = (0..states.div_ceil(BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let range = b * BLOCK..((b + 1) * BLOCK).min(states);
+            let len = range.len() as u64;
+            let r = verify_block(
+                c,
+                ctl,
+                random,
+                seed ^ (b as u64).wrapping_mul(0x9E37_79B9),
+                range,
+            );
+            meter.add(len);
+            r
+        })
+        .collect();
+    let mut out = CellVerified {
+        winning: 0,
+        actions: 0,
+        posts: 0,
+    };
+    for r in blocks {
+        let v = r?;
+        out.winning += v.winning;
+        out.actions += v.actions;
+        out.posts += v.posts;
+    }
+    Ok(out)
+}
+
+/// [`verify`] on the states of `range`.
+fn verify_block(
+    c: &Covered,
+    ctl: &Controller,
+    random: usize,
+    seed: u64,
+    range: std::ops::Range<usize>,
 ) -> Result<CellVerified, CellFailure> {
     let g = ctl.cells.as_ref().expect("a controller on cells");
     let n = g.dimension();
@@ -248,7 +294,7 @@ pub fn verify(
         posts: 0,
     };
     let corners = if n <= 4 { 1usize << n } else { 0 };
-    for q in 0..ctl.states() {
+    for q in range {
         if !ctl.is_winning(q) {
             continue;
         }

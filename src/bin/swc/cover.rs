@@ -289,7 +289,7 @@ pub fn verify(input: &Input, controller: &std::path::Path) -> ExitCode {
     };
     let mut progress = Progress::new();
     progress.stage("verify");
-    let result = swc::closed_loop::cells::verify(&c, &ctl, 4, 1);
+    let result = swc::closed_loop::cells::verify(&c, &ctl, 4, 1, &progress.meter);
     progress.finish();
     let mut out = std::io::stdout().lock();
     match result {
