@@ -585,7 +585,7 @@ impl CellGrid {
         self.origin[i] + (k as f64 + 0.5) * self.widths[i]
     }
 
-    /// The cell that contains `x` (the lower one on a shared face, the nearest one within 10⁻⁹
+    /// The cell that contains `x` (⌊(x − o)/w⌋: the upper one on a shared face), the nearest one within 10⁻⁹
     /// of a cell outside the domain), or `None` outside the domain.
     pub fn cell_of(&self, x: &[f64]) -> Option<Vec<i64>> {
         let mut k = Vec::with_capacity(x.len());

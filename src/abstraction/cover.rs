@@ -58,8 +58,11 @@ pub fn build_cover(c: &Covered, meter: &crate::progress::Meter) -> Abstraction {
 
 /// The per-axis range of cells that meet [y − r, y + r] (r ≥ 0), or `None` if that box is not
 /// inside the domain. Cell k meets it iff k ≥ (y − r − o)/w − 1 and k ≤ (y + r − o)/w; the
-/// quotients are widened by 10⁻⁹ of a cell plus their rounding error, so a computed range holds
-/// every cell the exact one does (a few more touching ones only make the row larger).
+/// quotients are widened by 10⁻⁹ of a cell plus 8u of their magnitudes, so a computed range
+/// holds every cell the exact one does (a few more touching ones only make the row larger). The
+/// same slack also covers the rounding of `CellGrid::cell_of` when the controller classifies
+/// the successor's measurement (about 6u of the same magnitudes): the cell it will see is in
+/// the row.
 #[inline]
 fn axis_range(y: f64, r: f64, o: f64, w: f64, count: u64) -> Option<(i64, i64)> {
     let slack = 1e-9 + 8.0 * UNIT_ROUNDOFF * (y.abs() + r + o.abs()) / w;

@@ -4,21 +4,24 @@
 //!
 //! The domain is split into closed cells of the given widths; the controller acts on the cell
 //! that holds the measured state. For every (cell c, mode p), every state the plant can reach at
-//! τs from c (from anywhere within the measurement error z of it, under any disturbance w ∈ W)
-//! lies in the box `post_p(centre of c) ± radius_p`, where `post_p` is computed in floating
-//! point and `radius_p` is proven once per mode, for every cell at once (docs/theory.md, "The
-//! abstraction on cells"):
+//! τs from c (from anywhere within z + φ of it: the measurement error and the classification
+//! fuzz of `CellGrid::cell_of`, [`classification_fuzz`]; under any measurable disturbance
+//! w(t) ∈ W) lies in the box `post_p(centre of c) ± radius_p`, where `post_p` is computed in
+//! floating point and `radius_p` is proven once per mode, for every cell at once (docs/theory.md,
+//! "The abstraction on cells"); with h = w/2 + z + φ the half-widths and w̄ per axis the largest
+//! |w_i| over W:
 //!
-//! - **affine modes**: radius = |Φ|·(w/2 + z) + |Γ|·w̄ + the post's rounding error, with Φ and
-//!   Γ = ∫₀^τ e^{As} ds enclosed in interval arithmetic (`numerics::flow`), w̄ = per axis the
-//!   largest |w_i| over W;
+//! - **affine modes**: radius = |Φ|·h + (∫₀^τ |e^{As}| ds)·w̄ + the post's rounding error, Φ
+//!   enclosed in interval arithmetic (`numerics::flow`) and the integral bounded on 32 pieces
+//!   through the Metzler majorant of A ([`disturbance_effect`]; |∫ e^{As} ds|·w̄ would hold only
+//!   for a constant w);
 //! - **nonlinear modes**: the growth bound. On a box R that holds every trajectory from the
-//!   domain over one period (a speed bound closed by iteration), L is an upper bound of the
-//!   Jacobian with |·| off the diagonal (a Metzler matrix), and for two trajectories in R,
+//!   domain ⊕ (z + φ) over one period (a speed bound closed by iteration), L is an upper bound of
+//!   the Jacobian with |·| off the diagonal (a Metzler matrix), and for two trajectories in R,
 //!   |x(t) − y(t)| ≤ e^{Lt}|x(0) − y(0)| + ∫₀^t e^{Ls} w̄ ds (componentwise: the comparison
-//!   lemma for quasi-monotone systems). The centre's post comes from the Taylor integrator of
-//!   the certified path, whose error is bounded by propagating each step's proven local error
-//!   (remainder and rounding over R) with e^{Lh}: radius = e^{Lτ}(w/2 + z) + ∫ e^{Ls}w̄ ds + E.
+//!   lemma for quasi-monotone systems). The centre's post comes from a Taylor integrator whose
+//!   error is bounded by propagating each step's proven local error (remainder and rounding over
+//!   R) with e^{Lh}: radius = e^{Lτ}·h + ∫ e^{Ls}w̄ ds + E.
 //!
 //! The cells a transition leads to are those meeting that box grown by z (the controller will
 //! measure the successor within z of it); a box that leaves the domain makes the action losing
@@ -343,6 +346,9 @@ const PIECES: usize = 32;
 fn disturbance_effect(a: &DMatrix<f64>, wbar: &[f64], tau: f64) -> Option<Vec<f64>> {
     let n = a.nrows();
     let h = tau / PIECES as f64;
+    // The pieces start at fl(k·h), which may leave gaps of an ulp between them: each one covers
+    // [fl(k·h), fl(k·h) + h⁺] with h⁺ a little above h, so together they cover [0, τ].
+    let h_up = (Interval::point(h) * (1.0 + 16.0 * UNIT_ROUNDOFF)).hi();
     let metzler = DMatrix::from_fn(
         n,
         n,
@@ -353,7 +359,7 @@ fn disturbance_effect(a: &DMatrix<f64>, wbar: &[f64], tau: f64) -> Option<Vec<f6
     for j in 0..n {
         let mut ej = vec![0.0; n];
         ej[j] = 1.0;
-        let (_, col) = growth(&metzler, &ej, h)?;
+        let (_, col) = growth(&metzler, &ej, h_up)?;
         for i in 0..n {
             d[(i, j)] = col[i];
         }

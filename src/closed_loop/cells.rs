@@ -105,7 +105,9 @@ pub struct Perturb {
 }
 
 /// The closed loop from `x0` for `periods` periods (a reach-avoid run stops at the target).
-/// `lazy`: keep the current mode while it is allowed, else the first allowed mode.
+/// `lazy`: keep the current mode while it is allowed, else the first allowed mode. For a
+/// controller without a dwell time (its states are the cells; the CLI refuses one with).
+
 pub fn simulate(
     c: &Covered,
     ctl: &Controller,
@@ -200,9 +202,10 @@ pub fn simulate(
     }
     if run.violation.is_none() {
         if let (Some(b), Problem::ReachAvoid) = (bound, ctl.problem) {
+            // Late: arrived after B periods, or not arrived within a run of more than B.
             let late = match run.arrived {
                 Some(t) => t as u32 > b,
-                None => run.samples.len() as u32 > b,
+                None => run.samples.len() as u32 > b + 1,
             };
             if late && b != UNREACHABLE {
                 run.violation = Some(CellViolation::Late { steps: b });
@@ -232,7 +235,8 @@ pub struct CellFailure {
 
 /// Checks `ctl` against the dynamics of `c`, `random` random starts per (winning cell, allowed
 /// mode) besides the centre and the corners (2ⁿ, up to n = 4), each moved by up to z, under
-/// the zero disturbance and random constant ones from the box.
+/// the zero disturbance and random constant ones from the box. For a controller without a
+/// dwell time (the CLI refuses one with).
 ///
 /// In parallel over fixed blocks of states, each with its own generator (seeded by `seed` and
 /// the block), the first failure in state order reported: the same result for any thread count.

@@ -141,6 +141,13 @@ fn covered_with_controller(
     } else {
         None
     };
+    if why.is_none() && ctl.dwell_steps.is_some() {
+        err_line!(
+            "error: `{}` is a controller on cells with a dwell time: `swc simulate` and `swc verify` do not take those yet (the games do; ctrl.bin and the CSV hold it)",
+            controller.display()
+        );
+        return Err(ExitCode::from(1));
+    }
     if let Some(why) = why {
         err_line!(
             "error: `{}` is not this spec's controller: {why}; run `swc synth` again",
