@@ -107,7 +107,6 @@ pub struct Perturb {
 /// The closed loop from `x0` for `periods` periods (a reach-avoid run stops at the target).
 /// `lazy`: keep the current mode while it is allowed, else the first allowed mode. For a
 /// controller without a dwell time (its states are the cells; the CLI refuses one with).
-
 pub fn simulate(
     c: &Covered,
     ctl: &Controller,
