@@ -582,18 +582,31 @@ pub fn synthesize_cover(
     crate::memory::available(estimate).map_err(refused)?;
     on_stage("abstract");
     let t = Instant::now();
-    let a = crate::memory::guard(|| crate::abstraction::cover::build_cover(&covered, meter))
-        .map_err(refused)?;
+    // The compact tables (boxes and coded predecessor lists, `abstraction::cover`).
+    let tables =
+        crate::memory::guard(|| crate::abstraction::cover::build_cover_tables(&covered, meter))
+            .map_err(refused)?
+            .map_err(|why| {
+                vec![Error::Cells {
+                    at,
+                    problem: crate::diag::CellsProblem::Enclosure {
+                        mode: covered.system.modes[0].name.clone(),
+                        why,
+                    },
+                }]
+            })?;
     stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));
     on_stage("solve");
     let t = Instant::now();
     let hash = crate::closed_loop::controller::spec_hash(src);
-    let controller = crate::memory::guard(|| crate::synthesis::solve_cover(&covered, &a, hash))
-        .map_err(refused)?;
+    let controller = crate::memory::guard(|| {
+        crate::synthesis::solve_cover_tables(&covered, &tables, hash, meter)
+    })
+    .map_err(refused)?;
     stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
     Ok(CoverSynthesis {
-        transitions: a.transitions(),
-        graph_bytes: a.bytes(),
+        transitions: tables.transitions() as usize,
+        graph_bytes: tables.bytes(),
         covered,
         controller,
         stage_seconds,

@@ -9,8 +9,8 @@
 //! outside safe ∖ avoid, or a box that reaches one (`kept`). Rows are computed in parallel over fixed
 //! blocks of cells, as the lattice build does, so the tables are the same for any thread count.
 
-use super::Abstraction;
 use super::tables::{CHUNK, Posts};
+use super::{Abstraction, Transitions};
 use crate::certify::cover::{CentrePost, Covered};
 use crate::numerics::interval::UNIT_ROUNDOFF;
 use crate::numerics::taylor::Workspace;
@@ -219,4 +219,291 @@ mod tests {
         assert_eq!(axis_range(9.95, 0.1, 0.0, 0.2, 50), None);
         assert_eq!(axis_range(5.0, 0.0, 0.0, 0.2, 50), Some((24, 25)));
     }
+}
+
+/// The abstraction on cells stored compactly (`build_cover_tables`): each row is the box of
+/// cells it meets — its lowest cell's flat index and per axis the box's extent minus one, n + 4
+/// bytes instead of 4 per transition — and each predecessor list is varint-coded gaps between
+/// increasing cells (1–2 bytes per transition for the boxes' neighbours). The same transitions
+/// as [`build_cover`]'s lists (a test compares them row by row), through [`Transitions`], so
+/// every game runs on it; a row wider than 255 cells along an axis is stored empty (never
+/// allowed: sound, and such a row has 256 or more successors, which the target games never take
+/// either).
+pub struct CoverTables {
+    shape: Vec<u64>,
+    strides: Vec<usize>,
+    /// Per mode, per row: the lowest cell, or [`EMPTY`].
+    base: Vec<Vec<u32>>,
+    /// Per mode, per row, per axis: the box's extent − 1.
+    ext: Vec<Vec<u8>>,
+    /// Per mode: the byte offset of each cell's predecessor list (cells + 1 entries).
+    pre_at: Vec<Vec<u32>>,
+    /// Per mode: the predecessor lists, each a sequence of LEB128 gaps (first from −1).
+    pre_bytes: Vec<Vec<u8>>,
+    transitions: u64,
+}
+
+const EMPTY: u32 = u32::MAX;
+
+impl CoverTables {
+    /// Transitions stored (rows' cells).
+    pub fn transitions(&self) -> u64 {
+        self.transitions
+    }
+
+    /// Bytes held by the tables.
+    pub fn bytes(&self) -> usize {
+        self.base.iter().map(|b| 4 * b.len()).sum::<usize>()
+            + self.ext.iter().map(Vec::len).sum::<usize>()
+            + self.pre_at.iter().map(|b| 4 * b.len()).sum::<usize>()
+            + self.pre_bytes.iter().map(Vec::len).sum::<usize>()
+    }
+
+    /// Calls `f` with every cell of row (q, p), increasing.
+    #[inline]
+    fn each_successor(&self, q: usize, p: usize, mut f: impl FnMut(u32)) {
+        let base = self.base[p][q];
+        if base == EMPTY {
+            return;
+        }
+        let n = self.shape.len();
+        let ext = &self.ext[p][q * n..(q + 1) * n];
+        let mut at = [0u8; 16];
+        loop {
+            let mut cell = base as usize;
+            for i in 1..n {
+                cell += at[i] as usize * self.strides[i];
+            }
+            for k0 in 0..=ext[0] as usize {
+                f((cell + k0) as u32);
+            }
+            let mut i = 1;
+            while i < n {
+                if at[i] < ext[i] {
+                    at[i] += 1;
+                    break;
+                }
+                at[i] = 0;
+                i += 1;
+            }
+            if i >= n {
+                return;
+            }
+        }
+    }
+}
+
+/// The buffer of a query on [`CoverTables`].
+#[derive(Default)]
+pub struct CoverBuf(Vec<u32>);
+
+impl Transitions for CoverTables {
+    type Buf = CoverBuf;
+
+    fn points(&self) -> usize {
+        self.base.first().map_or(0, Vec::len)
+    }
+
+    fn modes(&self) -> usize {
+        self.base.len()
+    }
+
+    fn post<'a>(&'a self, q: u32, p: usize, buf: &'a mut CoverBuf) -> &'a [u32] {
+        buf.0.clear();
+        self.each_successor(q as usize, p, |t| buf.0.push(t));
+        &buf.0
+    }
+
+    fn pre<'a>(&'a self, t: u32, p: usize, buf: &'a mut CoverBuf) -> &'a [u32] {
+        buf.0.clear();
+        let (from, to) = (
+            self.pre_at[p][t as usize] as usize,
+            self.pre_at[p][t as usize + 1] as usize,
+        );
+        let bytes = &self.pre_bytes[p][from..to];
+        let (mut prev, mut acc, mut shift) = (-1i64, 0u64, 0u32);
+        for &b in bytes {
+            acc |= ((b & 0x7f) as u64) << shift;
+            if b & 0x80 == 0 {
+                prev += acc as i64;
+                buf.0.push(prev as u32);
+                acc = 0;
+                shift = 0;
+            } else {
+                shift += 7;
+            }
+        }
+        &buf.0
+    }
+}
+
+/// The bytes of the LEB128 code of `x`.
+#[inline]
+fn leb_len(x: u64) -> usize {
+    (64 - (x | 1).leading_zeros() as usize).div_ceil(7)
+}
+
+/// [`build_cover`] stored compactly ([`CoverTables`]): the rows computed in parallel over fixed
+/// blocks (the same routine and the same rows), then per mode the predecessor lists in two
+/// passes (their byte lengths, then their bytes), each mode's in parallel with the others.
+pub fn build_cover_tables(
+    c: &Covered,
+    meter: &crate::progress::Meter,
+) -> Result<CoverTables, String> {
+    let shape = c.grid.counts.clone();
+    let n = shape.len();
+    if n > 16 {
+        return Err("the compact tables take at most 16 state variables".into());
+    }
+    let cells: usize = shape.iter().product::<u64>() as usize;
+    let strides: Vec<usize> = (0..n)
+        .scan(1usize, |acc, i| {
+            let s = *acc;
+            *acc *= shape[i] as usize;
+            Some(s)
+        })
+        .collect();
+    let blocks_per_mode = cells.div_ceil(CHUNK);
+    let keep = kept(c);
+    meter.start("rows", (cells * c.modes.len()) as u64);
+    let items: Vec<(usize, usize)> = (0..c.modes.len())
+        .flat_map(|p| (0..blocks_per_mode).map(move |b| (p, b)))
+        .collect();
+    // Per block: its rows as boxes.
+    let blocks: Vec<(Vec<u32>, Vec<u8>)> = items
+        .into_par_iter()
+        .map(|(p, b)| {
+            let start = b * CHUNK;
+            let end = (start + CHUNK).min(cells);
+            let r = boxes(c, p, start..end, &keep, &strides);
+            meter.add((end - start) as u64);
+            r
+        })
+        .collect();
+    let mut blocks = blocks.into_iter();
+    let mut base = Vec::with_capacity(c.modes.len());
+    let mut ext = Vec::with_capacity(c.modes.len());
+    for _ in 0..c.modes.len() {
+        let mut b = Vec::with_capacity(cells);
+        let mut e = Vec::with_capacity(cells * n);
+        for (bb, eb) in blocks.by_ref().take(blocks_per_mode) {
+            b.extend_from_slice(&bb);
+            e.extend_from_slice(&eb);
+        }
+        base.push(b);
+        ext.push(e);
+    }
+    let mut tables = CoverTables {
+        shape,
+        strides,
+        base,
+        ext,
+        pre_at: Vec::new(),
+        pre_bytes: Vec::new(),
+        transitions: 0,
+    };
+    meter.start("predecessors", c.modes.len() as u64);
+    let built: Vec<Result<Predecessors, String>> = (0..c.modes.len())
+        .into_par_iter()
+        .map(|p| {
+            let r = predecessors(&tables, p, cells);
+            meter.add(1);
+            r
+        })
+        .collect();
+    for r in built {
+        let (at, bytes, count) = r?;
+        tables.pre_at.push(at);
+        tables.pre_bytes.push(bytes);
+        tables.transitions += count;
+    }
+    Ok(tables)
+}
+
+/// One mode's predecessor lists: (offsets, bytes, transitions).
+type Predecessors = (Vec<u32>, Vec<u8>, u64);
+
+/// Mode p's predecessor lists.
+fn predecessors(
+    t: &CoverTables,
+    p: usize,
+    cells: usize,
+) -> Result<Predecessors, String> {
+    let mut last = vec![-1i64; cells];
+    let mut len = vec![0u64; cells + 1];
+    let mut count = 0u64;
+    for q in 0..cells {
+        t.each_successor(q, p, |s| {
+            let s = s as usize;
+            len[s + 1] += leb_len((q as i64 - last[s]) as u64) as u64;
+            last[s] = q as i64;
+            count += 1;
+        });
+    }
+    for i in 0..cells {
+        len[i + 1] += len[i];
+    }
+    if len[cells] > u32::MAX as u64 {
+        return Err("a mode's predecessor lists exceed 4 GiB".into());
+    }
+    let mut at: Vec<u32> = len.iter().map(|&x| x as u32).collect();
+    let mut bytes = crate::memory::zeroed::<u8>(len[cells] as usize);
+    last.iter_mut().for_each(|x| *x = -1);
+    let mut cursor: Vec<u32> = at[..cells].to_vec();
+    for q in 0..cells {
+        t.each_successor(q, p, |s| {
+            let s = s as usize;
+            let mut gap = (q as i64 - last[s]) as u64;
+            last[s] = q as i64;
+            loop {
+                let b = (gap & 0x7f) as u8;
+                gap >>= 7;
+                let i = cursor[s] as usize;
+                cursor[s] += 1;
+                if gap == 0 {
+                    bytes[i] = b;
+                    break;
+                }
+                bytes[i] = b | 0x80;
+            }
+        });
+    }
+    at.truncate(cells + 1);
+    Ok((at, bytes, count))
+}
+
+/// The rows of cells `range` under mode `p` as boxes: (lowest cells, extents), as [`rows`]
+/// computes them (the same boxes; a row wider than 255 cells along an axis stored empty).
+fn boxes(
+    c: &Covered,
+    p: usize,
+    range: std::ops::Range<usize>,
+    keep: &[bool],
+    strides: &[usize],
+) -> (Vec<u32>, Vec<u8>) {
+    let (bounds, lists) = rows(c, p, range.clone(), keep);
+    let n = strides.len();
+    let mut base = Vec::with_capacity(range.len());
+    let mut ext = vec![0u8; range.len() * n];
+    for r in 0..range.len() {
+        let row = &lists[bounds[r] as usize..bounds[r + 1] as usize];
+        let (Some(&first), Some(&last)) = (row.first(), row.last()) else {
+            base.push(EMPTY);
+            continue;
+        };
+        // The box's extents: the last cell minus the first, axis by axis.
+        let (mut a, mut b) = (first as usize, last as usize);
+        let mut wide = false;
+        for i in (0..n).rev() {
+            let (ka, kb) = (a / strides[i], b / strides[i]);
+            a %= strides[i];
+            b %= strides[i];
+            match u8::try_from(kb - ka) {
+                Ok(e) if e < 255 => ext[r * n + i] = e,
+                _ => wide = true,
+            }
+        }
+        base.push(if wide { EMPTY } else { first });
+    }
+    (base, ext)
 }

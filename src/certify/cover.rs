@@ -271,6 +271,7 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
         dwell_steps,
         symbolic_states,
         system.problem,
+        n as u128,
     );
     Ok(Covered {
         grid,
@@ -289,10 +290,13 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
     })
 }
 
-/// Bytes `synth` needs at most: the successor tables (4 per row end and per transition), the
-/// predecessor tables (the same again), the game's counters (a byte per (state, mode), N + m
-/// per (cell, mode) with a dwell time), 4 to 10 bytes per state for the target games' steps
-/// and queues, and the controller's sets.
+/// Bytes `synth` needs (an upper estimate): the compact tables (`abstraction::cover::
+/// CoverTables`: n + 4 bytes per row, a 4-byte offset per (cell, mode) and about 2 bytes per
+/// transition of the coded predecessor lists, counted at `transitions`, every row at its mode's
+/// largest size), the two 8-byte arrays per cell of each mode's predecessor build (two modes at
+/// a time), the game's counters (a byte per (state, mode), N + m per (cell, mode) with a dwell
+/// time), 4 to 10 bytes per state for the target games' steps and queues, and the controller's
+/// sets. (The lists of `build_cover` would need 8 bytes per transition.)
 pub fn memory_estimate(
     cells: u128,
     m: u128,
@@ -300,11 +304,13 @@ pub fn memory_estimate(
     dwell: Option<u64>,
     states: u128,
     problem: crate::model::Problem,
+    n: u128,
 ) -> u128 {
     use crate::model::Problem;
     let mul = |a: u128, b: u128| a.saturating_mul(b);
     let rows = mul(cells, m);
-    let graphs = mul(2, mul(4, rows).saturating_add(mul(4, transitions)));
+    let tables = mul(rows, n + 8).saturating_add(mul(2, transitions));
+    let build = mul(32, cells);
     let game = mul(rows, dwell.map_or(1, |k| k as u128).saturating_add(m))
         .saturating_add(mul(4, states))
         .saturating_add(match problem {
@@ -313,7 +319,8 @@ pub fn memory_estimate(
             Problem::ReachStay => mul(5 + m.div_ceil(8), states),
             Problem::Recurrence => mul(10, states),
         });
-    graphs
+    tables
+        .saturating_add(build)
         .saturating_add(game)
         .saturating_add(mul(states, m.div_ceil(8)))
 }

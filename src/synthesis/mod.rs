@@ -108,6 +108,84 @@ pub fn solve_cover(
         c.dwell_steps.map(|n| n as usize),
         semantics,
     );
+    cover_controller(c, allowed, steps, spec_hash)
+}
+
+/// [`solve_cover`] on the compact tables (`abstraction::cover::CoverTables`): the same games
+/// through `arena::TransitionsArena` (and `arena::DwellArena` over it with a dwell time), the
+/// same controller.
+pub fn solve_cover_tables(
+    c: &crate::certify::cover::Covered,
+    t: &crate::abstraction::cover::CoverTables,
+    spec_hash: u64,
+    meter: &crate::progress::Meter,
+) -> Controller {
+    use crate::abstraction::Transitions;
+    let semantics = Semantics::Adversarial;
+    let shape = c.grid.counts.clone();
+    let lo = vec![0i64; shape.len()];
+    let points = t.points();
+    let m = t.modes();
+    let safe_bits = implicit::points_in(&shape, &lo, &c.safe, &c.avoid);
+    let safe = safe_bits.flags(points);
+    let dwell = c.dwell_steps.map(|n| n as usize);
+    let problem = c.system.problem;
+    // The most permissive safety controller of `set`: its masks.
+    let safety_of = |set: &[bool]| -> Vec<u8> {
+        match dwell {
+            None => {
+                let arena = arena::TransitionsArena::metered(t, meter);
+                arena.pack(&safety(&arena, set, semantics))
+            }
+            Some(n) => {
+                let arena = DwellArena::over(t, n);
+                arena.pack(&safety(&arena, set, semantics))
+            }
+        }
+    };
+    let (allowed, steps) = match &c.reach {
+        None => (ModeSets::from_sets(safety_of(&safe), m), None),
+        Some(reach) => {
+            let target = safe_bits
+                .and(&implicit::points_in(&shape, &lo, reach, &[]))
+                .flags(points);
+            let invariant = match problem {
+                Problem::ReachStay => Some(safety_of(&target)),
+                Problem::Recurrence => Some(safety_of(&safe)),
+                _ => None,
+            };
+            let (masks, steps) = match dwell {
+                None => target_game(
+                    &arena::TransitionsArena::metered(t, meter),
+                    &safe,
+                    &target,
+                    problem,
+                    invariant.as_deref(),
+                    semantics,
+                ),
+                Some(n) => target_game(
+                    &DwellArena::over(t, n),
+                    &safe,
+                    &target,
+                    problem,
+                    invariant.as_deref(),
+                    semantics,
+                ),
+            };
+            (ModeSets::from_sets(masks, m), Some(steps))
+        }
+    };
+    cover_controller(c, allowed, steps, spec_hash)
+}
+
+/// The controller on the cells of `c` with these sets (and steps).
+fn cover_controller(
+    c: &crate::certify::cover::Covered,
+    allowed: ModeSets,
+    steps: Option<Vec<u32>>,
+    spec_hash: u64,
+) -> Controller {
+    let semantics = Semantics::Adversarial;
     let s = &c.system;
     Controller {
         spec_hash,

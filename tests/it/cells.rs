@@ -483,3 +483,55 @@ domain [-2, 2] x [-2, 2]
     // The bound is tight to a few per cent for this w (not vacuous).
     assert!(worst > 0.85, "{worst}");
 }
+
+/// The compact tables (rows as boxes, coded predecessor lists) hold exactly the lists' rows and
+/// their transposes, and the games on both give the same controller: the vehicle (reach-avoid),
+/// the double integrator (safety), with a dwell time, and as reach-and-stay and recurrence.
+#[test]
+fn compact_tables_equal_the_lists_and_give_the_same_controllers() {
+    use swc::abstraction::Transitions;
+    use swc::abstraction::cover::{CoverBuf, build_cover, build_cover_tables};
+    let di = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/cases/ok/cells_double_integrator.sw"
+    ))
+    .unwrap();
+    let specs = [
+        VEHICLE.to_string(),
+        di.clone(),
+        format!("{di}\ndwell 0.4\nsafe [-0.9, 0.9] x [-0.9, 0.9]"),
+        format!("{di}\nstay [-0.3, 0.3] x [-0.3, 0.3]"),
+        format!("{di}\nrecur [0.2, 0.5] x [-0.2, 0.2]"),
+        format!("{di}\ndwell 0.4\nreach [0.2, 0.5] x [-0.2, 0.2]"),
+    ];
+    for spec in &specs {
+        let c = driver::check_cover(spec).unwrap();
+        let meter = Default::default();
+        let lists = build_cover(&c, &meter);
+        let tables = build_cover_tables(&c, &meter).unwrap();
+        assert_eq!(tables.points(), lists.points());
+        let mut buf = CoverBuf::default();
+        let mut total = 0;
+        for p in 0..lists.modes() {
+            let preds = lists.posts[p].transpose(lists.points());
+            for q in 0..lists.points() as u32 {
+                assert_eq!(
+                    tables.post(q, p, &mut buf),
+                    lists.post(q, p),
+                    "row ({q}, {p})"
+                );
+                total += lists.post(q, p).len();
+                assert_eq!(
+                    tables.pre(q, p, &mut buf),
+                    preds.row(q as usize),
+                    "pre ({q}, {p})"
+                );
+            }
+        }
+        assert_eq!(tables.transitions() as usize, total);
+        let a = swc::synthesis::solve_cover(&c, &lists, 7);
+        let b = swc::synthesis::solve_cover_tables(&c, &tables, 7, &meter);
+        assert_eq!(a, b, "{spec}");
+        assert!(a.winning_states() > 0, "{spec}");
+    }
+}
