@@ -489,6 +489,8 @@ pub enum CellsProblem {
     Plant,
     /// A mode's one-period enclosure could not be proven (`why`).
     Enclosure { mode: String, why: String },
+    /// The estimate is above the memory budget (`--max-memory`, or half the RAM).
+    MemoryBudget { estimate: u128, budget: u128 },
 }
 
 /// The facts of an [`Error::Input`].
@@ -662,6 +664,16 @@ fn cells_diagnostic(at: Span, p: &CellsProblem) -> Diagnostic {
              inside the safe boxes and away from the avoid boxes); between samples nothing is \
              promised yet: remove the statement"
                 .into(),
+        ),
+        MemoryBudget { estimate, budget } => (
+            "swc::cells::memory_budget",
+            format!(
+                "the abstraction on cells and the game would need about {} (an upper estimate: every row at its largest), more than the budget of {}",
+                crate::numfmt::bytes(*estimate),
+                crate::numfmt::bytes(*budget)
+            ),
+            "these cells".into(),
+            "use wider cells or a smaller domain (memory grows with the cells × modes and the cells a reach set meets), or raise the budget with --max-memory".into(),
         ),
         Enclosure { mode, why } => (
             "swc::cells::enclosure",

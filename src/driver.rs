@@ -643,11 +643,12 @@ pub fn cover_within_budget(
         }
     }
     if estimate > max_memory {
-        return Err(vec![Error::MemoryBudget {
-            at,
-            estimate,
-            budget: max_memory,
-            states,
+        return Err(vec![Error::Cells {
+            at: c.system.cells.as_ref().map_or(at, |cells| cells.span),
+            problem: crate::diag::CellsProblem::MemoryBudget {
+                estimate,
+                budget: max_memory,
+            },
         }]);
     }
     Ok(())

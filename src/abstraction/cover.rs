@@ -424,11 +424,7 @@ pub fn build_cover_tables(
 type Predecessors = (Vec<u32>, Vec<u8>, u64);
 
 /// Mode p's predecessor lists.
-fn predecessors(
-    t: &CoverTables,
-    p: usize,
-    cells: usize,
-) -> Result<Predecessors, String> {
+fn predecessors(t: &CoverTables, p: usize, cells: usize) -> Result<Predecessors, String> {
     let mut last = vec![-1i64; cells];
     let mut len = vec![0u64; cells + 1];
     let mut count = 0u64;

@@ -113,6 +113,28 @@ pub fn cover_text(c: &Covered) -> String {
             );
         }
     }
+    if let Some((p, b)) = s
+        .modes
+        .iter()
+        .enumerate()
+        .find_map(|(p, m)| m.disturbance.as_ref().map(|b| (p, b)))
+    {
+        let same = s.modes.iter().all(|m| {
+            m.disturbance
+                .as_ref()
+                .is_some_and(|d| d.lo == b.lo && d.hi == b.hi)
+        });
+        let _ = writeln!(
+            o,
+            "  disturbance       w(t) in {}{}: inside every enclosure, for any measurable w(t) in the box",
+            crate::report::interval_box(&b.lo, &b.hi),
+            if same {
+                " in every mode".to_string()
+            } else {
+                format!(" in mode {} (and each mode's own box)", s.modes[p].name)
+            }
+        );
+    }
     if let Some(ms) = &s.measurement {
         let _ = writeln!(
             o,
