@@ -244,36 +244,49 @@ pub fn plan_or_refuse(c: &Certified, graph: Graph, budget: u128) -> Result<Plan,
 /// names the machine, not the flag, as the limit) or beyond `max_memory`. `synth` before the
 /// work, and `check --max-memory`, which says so instead of accepting silently.
 pub fn within_budget(c: &Certified, estimate: u128, max_memory: u128) -> Result<(), Vec<Error>> {
-    if let Some(machine) = machine_memory() {
-        if estimate > machine && max_memory > machine {
-            return Err(vec![Error::MemoryMachine {
-                at: c.system.precision.span,
-                estimate,
-                machine,
-                states: c.symbolic_states,
-            }]);
-        }
-    }
-    // The process's own limits too (ulimit -v, a cgroup), whatever the budget: the allocator
-    // or the kernel would end the work midway.
-    if let Some((room, which)) = crate::memory::process_limit() {
-        if estimate > room && max_memory > room {
-            return Err(vec![Error::MemoryLimit {
-                at: c.system.precision.span,
-                estimate,
-                room,
-                which,
-                states: c.symbolic_states,
-            }]);
-        }
-    }
+    let at = c.system.precision.span;
+    within_machine(at, estimate, max_memory, c.symbolic_states)?;
     if estimate > max_memory {
         return Err(vec![Error::MemoryBudget {
-            at: c.system.precision.span,
+            at,
             estimate,
             budget: max_memory,
             states: c.symbolic_states,
         }]);
+    }
+    Ok(())
+}
+
+/// The machine's and the process's limits, whatever the budget (checked first: they name the
+/// machine, not the flag, as the limit): `estimate` bytes beyond the RAM and swap, or beyond
+/// what ulimit -v or a cgroup leave the process (the allocator or the kernel would end the work
+/// midway), unless `max_memory` stays below them.
+fn within_machine(
+    at: Span,
+    estimate: u128,
+    max_memory: u128,
+    states: u128,
+) -> Result<(), Vec<Error>> {
+    if let Some(machine) = machine_memory() {
+        if estimate > machine && max_memory > machine {
+            return Err(vec![Error::MemoryMachine {
+                at,
+                estimate,
+                machine,
+                states,
+            }]);
+        }
+    }
+    if let Some((room, which)) = crate::memory::process_limit() {
+        if estimate > room && max_memory > room {
+            return Err(vec![Error::MemoryLimit {
+                at,
+                estimate,
+                room,
+                which,
+                states,
+            }]);
+        }
     }
     Ok(())
 }
@@ -620,28 +633,7 @@ pub fn cover_within_budget(
     max_memory: u128,
 ) -> Result<(), Vec<Error>> {
     let at = c.system.precision.span;
-    let states = c.symbolic_states;
-    if let Some(machine) = machine_memory() {
-        if estimate > machine && max_memory > machine {
-            return Err(vec![Error::MemoryMachine {
-                at,
-                estimate,
-                machine,
-                states,
-            }]);
-        }
-    }
-    if let Some((room, which)) = crate::memory::process_limit() {
-        if estimate > room && max_memory > room {
-            return Err(vec![Error::MemoryLimit {
-                at,
-                estimate,
-                room,
-                which,
-                states,
-            }]);
-        }
-    }
+    within_machine(at, estimate, max_memory, c.symbolic_states)?;
     if estimate > max_memory {
         return Err(vec![Error::Cells {
             at: c.system.cells.as_ref().map_or(at, |cells| cells.span),

@@ -23,21 +23,7 @@ pub fn build_cover(c: &Covered, meter: &crate::progress::Meter) -> Abstraction {
     let cells: usize = shape.iter().product::<u64>() as usize;
     let blocks_per_mode = cells.div_ceil(CHUNK);
     let keep = kept(c);
-    meter.start("rows", (cells * c.modes.len()) as u64);
-    let items: Vec<(usize, usize)> = (0..c.modes.len())
-        .flat_map(|p| (0..blocks_per_mode).map(move |b| (p, b)))
-        .collect();
-    let blocks: Vec<(Vec<u32>, Vec<u32>)> = items
-        .into_par_iter()
-        .map(|(p, b)| {
-            let start = b * CHUNK;
-            let end = (start + CHUNK).min(cells);
-            let r = rows(c, p, start..end, &keep);
-            meter.add((end - start) as u64);
-            r
-        })
-        .collect();
-    let mut blocks = blocks.into_iter();
+    let mut blocks = per_block(c, meter, |p, range| rows(c, p, range, &keep)).into_iter();
     let posts = (0..c.modes.len())
         .map(|_| {
             let mut bounds = Vec::with_capacity(cells + blocks_per_mode);
@@ -54,6 +40,31 @@ pub fn build_cover(c: &Covered, meter: &crate::progress::Meter) -> Abstraction {
         lo: vec![0; n],
         posts,
     }
+}
+
+/// `block(p, cells)` for every mode p and fixed block of [`CHUNK`] cells, in parallel, in mode
+/// then block order (the split never depends on the thread count); the meter counts the rows.
+fn per_block<T: Send>(
+    c: &Covered,
+    meter: &crate::progress::Meter,
+    block: impl Fn(usize, std::ops::Range<usize>) -> T + Sync,
+) -> Vec<T> {
+    let cells = c.grid.cells() as usize;
+    let blocks_per_mode = cells.div_ceil(CHUNK);
+    meter.start("rows", (cells * c.modes.len()) as u64);
+    let items: Vec<(usize, usize)> = (0..c.modes.len())
+        .flat_map(|p| (0..blocks_per_mode).map(move |b| (p, b)))
+        .collect();
+    items
+        .into_par_iter()
+        .map(|(p, b)| {
+            let start = b * CHUNK;
+            let end = (start + CHUNK).min(cells);
+            let r = block(p, start..end);
+            meter.add((end - start) as u64);
+            r
+        })
+        .collect()
 }
 
 /// The per-axis range of cells that meet [y − r, y + r] (r ≥ 0), or `None` if that box is not
@@ -365,22 +376,9 @@ pub fn build_cover_tables(
         .collect();
     let blocks_per_mode = cells.div_ceil(CHUNK);
     let keep = kept(c);
-    meter.start("rows", (cells * c.modes.len()) as u64);
-    let items: Vec<(usize, usize)> = (0..c.modes.len())
-        .flat_map(|p| (0..blocks_per_mode).map(move |b| (p, b)))
-        .collect();
     // Per block: its rows as boxes.
-    let blocks: Vec<(Vec<u32>, Vec<u8>)> = items
-        .into_par_iter()
-        .map(|(p, b)| {
-            let start = b * CHUNK;
-            let end = (start + CHUNK).min(cells);
-            let r = boxes(c, p, start..end, &keep, &strides);
-            meter.add((end - start) as u64);
-            r
-        })
-        .collect();
-    let mut blocks = blocks.into_iter();
+    let mut blocks =
+        per_block(c, meter, |p, range| boxes(c, p, range, &keep, &strides)).into_iter();
     let mut base = Vec::with_capacity(c.modes.len());
     let mut ext = Vec::with_capacity(c.modes.len());
     for _ in 0..c.modes.len() {

@@ -403,6 +403,26 @@ pub fn memory_estimate(
     total
 }
 
+/// ctrl.c and ctrl.h side by side (ctrl.tree.c and ctrl.tree.h) from `emit(header name)`;
+/// the files written.
+fn write_c_pair(
+    path: &std::path::Path,
+    emit: impl FnOnce(&str) -> (String, String),
+) -> Result<Vec<std::path::PathBuf>, String> {
+    let source = path.with_extension("c");
+    let header = path.with_extension("h");
+    let header_name = header
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "ctrl.h".into());
+    let (h, c) = emit(&header_name);
+    write_atomic(&header, h.as_bytes())
+        .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
+    write_atomic(&source, c.as_bytes())
+        .map_err(|e| format!("cannot write `{}`: {e}", source.display()))?;
+    Ok(vec![header, source])
+}
+
 /// Writes the artifacts of a controller on cells (issue 31): ctrl.bin and the CSV (cell
 /// centres); the other formats are refused before the work (`cells_format`).
 pub fn write_cover_artifacts(
@@ -418,19 +438,7 @@ pub fn write_cover_artifacts(
                 write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
             }
             Format::C if ctl.dwell_steps.is_none() => {
-                let source = path.with_extension("c");
-                let header = path.with_extension("h");
-                let header_name = header
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "ctrl.h".into());
-                let (h, c) = c::emit_cells(ctl, &header_name);
-                write_atomic(&header, h.as_bytes())
-                    .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
-                write_atomic(&source, c.as_bytes())
-                    .map_err(|e| format!("cannot write `{}`: {e}", source.display()))?;
-                written.push(header);
-                written.push(source);
+                written.extend(write_c_pair(path, |header| c::emit_cells(ctl, header))?);
                 continue;
             }
             other => return Err(cells_format(*other).unwrap_or_default()),
@@ -507,25 +515,14 @@ pub fn write_artifacts(
                 write_atomic(path, text.as_bytes()).map_err(err)?;
             }
             Format::C | Format::TreeC => {
-                // ctrl.c and ctrl.h side by side (ctrl.tree.c and ctrl.tree.h).
-                let source = path.with_extension("c");
-                let header = path.with_extension("h");
-                let header_name = header
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "ctrl.h".into());
                 let tree = if *format == Format::TreeC {
                     trees.as_ref()
                 } else {
                     None
                 };
-                let (h, c) = c::emit_with(&s.certified, ctl, tree, &header_name);
-                write_atomic(&header, h.as_bytes())
-                    .map_err(|e| format!("cannot write `{}`: {e}", header.display()))?;
-                write_atomic(&source, c.as_bytes())
-                    .map_err(|e| format!("cannot write `{}`: {e}", source.display()))?;
-                written.push(header);
-                written.push(source);
+                written.extend(write_c_pair(path, |header| {
+                    c::emit_with(&s.certified, ctl, tree, header)
+                })?);
                 continue;
             }
             Format::Png | Format::Svg => {
