@@ -257,3 +257,17 @@ pub enum Stage {
     Model,
     Certified,
 }
+
+/// The arguments of `swc simulate` after the spec.
+pub struct SimulateArgs {
+    pub controller: std::path::PathBuf,
+    pub from: Vec<f64>,
+    pub mode: Option<String>,
+    pub steps: usize,
+    pub policy: PolicyArg,
+    pub output: Option<std::path::PathBuf>,
+    pub dense: usize,
+    pub disturbance: Option<DisturbanceArg>,
+    pub noise: Option<NoiseArg>,
+    pub seed: u64,
+}

@@ -159,7 +159,7 @@ fn covered_with_controller(
 }
 
 /// `swc simulate SPEC CTRL --from X` on cells.
-pub fn simulate(input: &Input, args: crate::simulate::Args) -> ExitCode {
+pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
     use swc::closed_loop::cells::{self, CellViolation};
     if args.dense > 1 || args.mode.is_some() {
         err_line!(

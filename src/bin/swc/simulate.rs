@@ -4,24 +4,11 @@
 use crate::args::{DisturbanceArg, NoiseArg, PolicyArg};
 use crate::input::Input;
 use std::io::Write;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use swc::closed_loop::controller::Problem;
 use swc::{driver, report};
 
-/// The arguments of `swc simulate` after the spec.
-pub struct Args {
-    pub controller: PathBuf,
-    pub from: Vec<f64>,
-    pub mode: Option<String>,
-    pub steps: usize,
-    pub policy: PolicyArg,
-    pub output: Option<PathBuf>,
-    pub dense: usize,
-    pub disturbance: Option<DisturbanceArg>,
-    pub noise: Option<NoiseArg>,
-    pub seed: u64,
-}
+pub use crate::args::SimulateArgs as Args;
 
 /// `swc simulate SPEC CTRL --from X`.
 pub fn simulate(input: &Input, args: Args) -> ExitCode {
