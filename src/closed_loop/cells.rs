@@ -50,12 +50,12 @@ fn period(
     p: usize,
     x: &[f64],
     pieces: usize,
-    draw: &mut dyn FnMut() -> Vec<f64>,
+    draw: &mut dyn FnMut(&[f64]) -> Vec<f64>,
 ) -> Option<Vec<f64>> {
     let mut y = x.to_vec();
     let h = c.tau_s / pieces as f64;
     for _ in 0..pieces {
-        let w = draw();
+        let w = draw(&y);
         y = ode::integrate(&mut field(c, p, &w), &y, h, TOL)?.0;
     }
     Some(y)
@@ -94,11 +94,23 @@ pub struct CellRun {
     pub violation: Option<CellViolation>,
 }
 
+/// The disturbance of a closed loop on cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CellDisturbance {
+    /// None: the nominal plant.
+    Zero,
+    /// w uniform from each mode's box, constant over each of 16 pieces a period.
+    Random,
+    /// Bang-bang on each piece: per axis the end of the box that pushes the plant away from
+    /// the centre of the cell it was measured in at the period's start (a heuristic worst case:
+    /// on cells there is no certificate's norm to maximise).
+    Worst,
+}
+
 /// How the disturbance and the measurement noise are drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Perturb {
-    /// w uniform from each mode's box, constant over 16 pieces a period.
-    pub disturbance: bool,
+    pub disturbance: CellDisturbance,
     /// x̂ uniform within z of x at every sample.
     pub noise: bool,
     pub seed: u64,
@@ -185,9 +197,16 @@ pub fn simulate(
         current = Some(p);
         run.modes.push(p);
         let wbox = c.system.modes[p].disturbance.clone();
-        let mut draw = || -> Vec<f64> {
+        let k = ctl.indices(q);
+        let centre: Vec<f64> = (0..n).map(|i| g.centre(i, k[i])).collect();
+        let mut draw = |y: &[f64]| -> Vec<f64> {
             match (&wbox, perturb.disturbance) {
-                (Some(b), true) => (0..n).map(|i| rng.uniform(b.lo[i], b.hi[i])).collect(),
+                (Some(b), CellDisturbance::Random) => {
+                    (0..n).map(|i| rng.uniform(b.lo[i], b.hi[i])).collect()
+                }
+                (Some(b), CellDisturbance::Worst) => (0..n)
+                    .map(|i| if y[i] >= centre[i] { b.hi[i] } else { b.lo[i] })
+                    .collect(),
                 _ => vec![0.0; n],
             }
         };
@@ -343,7 +362,7 @@ fn verify_block(
                     post,
                     why,
                 };
-                let Some(y) = period(c, p, &x, 1, &mut || w.clone()) else {
+                let Some(y) = period(c, p, &x, 1, &mut |_| w.clone()) else {
                     return Err(fail(vec![], "the integration failed"));
                 };
                 out.posts += 1;

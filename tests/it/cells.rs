@@ -370,7 +370,7 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
             10_000,
             true,
             swc::closed_loop::cells::Perturb {
-                disturbance: false,
+                disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
                 noise: false,
                 seed: 1,
             },
@@ -534,4 +534,74 @@ fn compact_tables_equal_the_lists_and_give_the_same_controllers() {
         assert_eq!(a, b, "{spec}");
         assert!(a.winning_states() > 0, "{spec}");
     }
+}
+
+/// Closed loops on cells under their disturbance (issue 30 item 5 at a small size): the double
+/// integrator pushed by a force disturbance and measured with an error, a reach-avoid target;
+/// from random winning starts, under random and bang-bang (worst) disturbances and noise, every
+/// guarantee holds and the target is reached in time. The same controller under 100 times the
+/// disturbance it was built for breaks a guarantee (the check can fail).
+#[test]
+fn closed_loops_on_cells_hold_under_random_and_worst_disturbances() {
+    use swc::closed_loop::cells::{CellDisturbance, Perturb, simulate};
+    let base = "
+state p, v
+input f in [-1, 1] step 0.5
+mode push(f) {
+  der p = v
+  der v = f
+}
+measurement error [0.002, 0.002]
+sampling 0.2
+precision cells = [0.05, 0.05]
+domain [-1, 1] x [-1, 1]
+avoid [-0.2, 0.2] x [0.3, 1]
+reach [0.4, 0.8] x [-0.3, 0.3]
+";
+    let spec = format!("{base}disturbance [0, 0] x [-0.02, 0.02]\n");
+    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let ctl = &s.controller;
+    let g = ctl.cells.as_ref().unwrap();
+    let steps = ctl.steps.as_ref().unwrap();
+    let winning: Vec<usize> = (0..ctl.states())
+        .filter(|&q| ctl.is_winning(q) && steps[q] > 0)
+        .collect();
+    assert!(winning.len() > 100, "{}", winning.len());
+    let mut rng = Rng(21);
+    let mut runs = 0;
+    for kind in [CellDisturbance::Random, CellDisturbance::Worst] {
+        for seed in 0..40 {
+            let q0 = winning[(rng.next() * winning.len() as f64) as usize];
+            let x0 = point_in(g, &ctl.indices(q0), &mut rng);
+            let perturb = Perturb {
+                disturbance: kind,
+                noise: true,
+                seed,
+            };
+            let run = simulate(&s.covered, ctl, &x0, 1000, true, perturb);
+            assert!(
+                run.violation.is_none(),
+                "{kind:?} from {x0:?}: {:?}",
+                run.violation
+            );
+            assert!(run.arrived.is_some_and(|t| t as u32 <= steps[q0]));
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 80);
+    // 100 times the disturbance (stronger than the force): some run breaks a guarantee.
+    let big = driver::check_cover(&format!("{base}disturbance [0, 0] x [-2, 2]\n")).unwrap();
+    let broken = (0..40).any(|seed| {
+        let q0 = winning[(seed * 7919) % winning.len()];
+        let x0: Vec<f64> = (0..2).map(|i| g.centre(i, ctl.indices(q0)[i])).collect();
+        let perturb = Perturb {
+            disturbance: CellDisturbance::Worst,
+            noise: false,
+            seed: seed as u64,
+        };
+        simulate(&big, ctl, &x0, 1000, true, perturb)
+            .violation
+            .is_some()
+    });
+    assert!(broken, "100 times the disturbance broke nothing");
 }

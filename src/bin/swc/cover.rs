@@ -211,16 +211,14 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
         return ExitCode::from(1);
     }
     let perturb = cells::Perturb {
-        disturbance: matches!(args.disturbance, Some(crate::args::DisturbanceArg::Random)),
+        disturbance: match args.disturbance {
+            Some(crate::args::DisturbanceArg::Random) => cells::CellDisturbance::Random,
+            Some(crate::args::DisturbanceArg::Worst) => cells::CellDisturbance::Worst,
+            _ => cells::CellDisturbance::Zero,
+        },
         noise: matches!(args.noise, Some(crate::args::NoiseArg::Random)),
         seed: args.seed,
     };
-    if matches!(args.disturbance, Some(crate::args::DisturbanceArg::Worst)) {
-        err_line!(
-            "error: `--disturbance worst` needs a certificate's norm; on cells use random or zero"
-        );
-        return ExitCode::from(2);
-    }
     let lazy = matches!(args.policy, crate::args::PolicyArg::Lazy);
     let run = cells::simulate(&c, &ctl, &args.from, args.steps, lazy, perturb);
     if let Some(o) = &args.output {
