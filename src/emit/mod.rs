@@ -427,6 +427,7 @@ fn write_c_pair(
 /// centres); the other formats are refused before the work (`cells_format`).
 pub fn write_cover_artifacts(
     ctl: &crate::closed_loop::controller::Controller,
+    system: &crate::model::System,
     outputs: &[(std::path::PathBuf, Format)],
 ) -> Result<Vec<std::path::PathBuf>, String> {
     let mut written = Vec::new();
@@ -441,6 +442,12 @@ pub fn write_cover_artifacts(
                 written.extend(write_c_pair(path, |header| c::emit_cells(ctl, header))?);
                 continue;
             }
+            Format::Png | Format::Svg => {
+                let (map, overlay) = plot::view(ctl, Some(system), (0, 1), &[])
+                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
+                plot::controller_map(&map, path, None, &overlay)
+                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
+            }
             other => return Err(cells_format(*other).unwrap_or_default()),
         }
         written.push(path.clone());
@@ -452,10 +459,10 @@ pub fn write_cover_artifacts(
 /// a dwell time (see `write_cover_artifacts`).
 pub fn cells_format(format: Format) -> Option<String> {
     match format {
-        Format::Bin | Format::Csv | Format::C => None,
+        Format::Bin | Format::Csv | Format::C | Format::Png | Format::Svg => None,
         other => Some(format!(
             "the {other:?} output does not take controllers on cells (specs without a \
-             certificate) yet: write ctrl.bin, a .csv or C"
+             certificate) yet: write ctrl.bin, a .csv, C or a picture"
         )),
     }
 }
@@ -526,7 +533,7 @@ pub fn write_artifacts(
                 continue;
             }
             Format::Png | Format::Svg => {
-                let (map, overlay) = plot::view(ctl, Some(&s.certified), (0, 1), &[])
+                let (map, overlay) = plot::view(ctl, Some(&s.certified.system), (0, 1), &[])
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
                 plot::controller_map(&map, path, None, &overlay)
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;

@@ -237,7 +237,7 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
         out.contains("format version 3") && out.contains("widths [0.2, 0.2, 0.2]"),
         "{out}"
     );
-    // Not yet on cells: trees, pictures; choice semantics.
+    // Not yet on cells: trees; choice semantics.
     let t = dir.join("ctrl.tree.json");
     let (code, _, err) = swc(&["synth", spec, "-o", t.to_str().unwrap()]);
     assert_eq!(code, 1);
@@ -273,11 +273,21 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
     let (code, _, err) = swc(&["simulate", spec, b, "--from", "1.3,1,0"]);
     assert_eq!(code, 1);
     assert!(err.contains("not in a winning cell"), "{err}");
-    // The plot of a controller on cells: refused, not drawn wrong.
+    // The map of a controller on cells: a slice through θ with the spec's boxes.
     let png = dir.join("map.png");
-    let (code, _, err) = swc(&["plot", b, "-o", png.to_str().unwrap()]);
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains("controller on cells"), "{err}");
+    let (code, _, err) = swc(&[
+        "plot",
+        b,
+        "-o",
+        png.to_str().unwrap(),
+        "--spec",
+        spec,
+        "--at",
+        "theta=0.1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000);
 }
 
 /// The C driver for a controller on cells: `I x…` swc_init, `S x…` swc_step; prints the code.

@@ -313,7 +313,8 @@ fn slices_of_a_three_dimensional_controller() {
     assert_eq!(ctl.dimension(), 3);
     let at = [None, None, Some(0.5)];
     for (a, b) in [(0, 1), (0, 2), (2, 1)] {
-        let (map, overlay) = swc::emit::plot::view(ctl, Some(&s.certified), (a, b), &at).unwrap();
+        let (map, overlay) =
+            swc::emit::plot::view(ctl, Some(&s.certified.system), (a, b), &at).unwrap();
         assert_eq!(map.dimension(), 2);
         assert_eq!(
             map.state_names,

@@ -87,8 +87,9 @@ pub fn synth(
     };
     progress.stage("write");
     let t = std::time::Instant::now();
-    let written =
-        swc::emit::all_or_none(|| swc::emit::write_cover_artifacts(&s.controller, outputs));
+    let written = swc::emit::all_or_none(|| {
+        swc::emit::write_cover_artifacts(&s.controller, &s.covered.system, outputs)
+    });
     progress.finish();
     if let Err(e) = written {
         err_line!("error: {e}");

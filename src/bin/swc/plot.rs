@@ -32,13 +32,7 @@ pub fn plot(
         Ok(c) => c,
         Err(code) => return code,
     };
-    if ctl.cells.is_some() {
-        err_line!(
-            "error: `{}` is a controller on cells (a spec without a certificate): `swc plot` does not draw those yet",
-            controller.display()
-        );
-        return ExitCode::from(1);
-    }
+
     let index = |name: &str| -> Result<usize, ExitCode> {
         ctl.state_names
             .iter()
@@ -111,7 +105,13 @@ pub fn plot(
                 );
                 return ExitCode::from(1);
             }
-            match driver::check(&src.text) {
+            // The spec's boxes: from its model (a spec without a certificate included).
+            let checked = if driver::is_uncertified(&src.text) {
+                driver::check_cover(&src.text).map(|c| c.system)
+            } else {
+                driver::check(&src.text).map(|c| c.system)
+            };
+            match checked {
                 Ok(c) => Some(c),
                 Err(errors) => {
                     err_text!(

@@ -51,14 +51,15 @@ pub(super) fn draw<DB: DrawingBackend>(
 
     let h = ctl.spacing;
     let (nx, ny) = (ctl.shape[0] as usize, ctl.shape[1] as usize);
-    let xr = (
-        (ctl.lo[0] as f64 - 0.5) * h,
-        (ctl.lo[0] as f64 + nx as f64 - 0.5) * h,
-    );
-    let yr = (
-        (ctl.lo[1] as f64 - 0.5) * h,
-        (ctl.lo[1] as f64 + ny as f64 - 0.5) * h,
-    );
+    // Each state's square: a lattice point's cell of side h about it, or the cell itself.
+    let range = |j: usize, count: usize| match &ctl.cells {
+        Some(g) => (g.origin[j], g.origin[j] + count as f64 * g.widths[j]),
+        None => (
+            (ctl.lo[j] as f64 - 0.5) * h,
+            (ctl.lo[j] as f64 + count as f64 - 0.5) * h,
+        ),
+    };
+    let (xr, yr) = (range(0, nx), range(1, ny));
     let (xt, xd) = ticks(xr.0, xr.1, 8);
     let (yt, yd) = ticks(yr.0, yr.1, 8);
     let block_h = fig.chart_h + fig.legend_h;

@@ -227,8 +227,7 @@ const TARGET: RGBColor = RGBColor(0, 110, 40);
 
 /// The spec's boxes seen on the plane of state variables `a` and `b` at the coordinates `at`
 /// of the others (a box that does not contain them is not on the slice).
-pub fn overlay(c: &crate::certify::Certified, a: usize, b: usize, at: &[f64]) -> Overlay {
-    let sys = &c.system;
+pub fn overlay(sys: &crate::model::System, a: usize, b: usize, at: &[f64]) -> Overlay {
     let mut boxes = Vec::new();
     let on_slice = |bx: &crate::model::BoxSet| {
         (0..sys.dimension())
@@ -309,6 +308,11 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
         spec_hash: ctl.spec_hash,
         system: ctl.system.clone(),
         mode_names: ctl.mode_names.clone(),
+        cells: ctl.cells.as_ref().map(|g| crate::lattice::CellGrid {
+            origin: vec![g.origin[a], g.origin[b]],
+            widths: vec![g.widths[a], g.widths[b]],
+            counts: vec![g.counts[a], g.counts[b]],
+        }),
         spacing: ctl.spacing,
         eta: ctl.eta,
         epsilon: ctl.epsilon,
@@ -316,7 +320,6 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
         dwell_steps: ctl.dwell_steps,
         semantics: ctl.semantics,
         problem: ctl.problem,
-        cells: None,
     })
 }
 
@@ -326,7 +329,7 @@ pub fn slice(ctl: &Controller, a: usize, b: usize, at: &[i64]) -> Option<Control
 /// the spec's boxes when the certified spec is given. Errors name what to change.
 pub fn view(
     ctl: &Controller,
-    c: Option<&crate::certify::Certified>,
+    c: Option<&crate::model::System>,
     axes: (usize, usize),
     at: &[Option<f64>],
 ) -> Result<(Controller, Overlay), String> {
@@ -342,13 +345,23 @@ pub fn view(
         return Err("the two axes must be two different state variables".into());
     }
     let h = ctl.spacing;
+    // The index of coordinate v on axis j, and the coordinate of index k: lattice points k·h,
+    // or the cells' centres.
+    let index = |j: usize, v: f64| match &ctl.cells {
+        Some(g) => ((v - g.origin[j]) / g.widths[j]).floor(),
+        None => (v / h).round(),
+    };
+    let coordinate = |j: usize, k: i64| match &ctl.cells {
+        Some(g) => g.centre(j, k),
+        None => k as f64 * h,
+    };
     let mut k = vec![0i64; n];
     let mut x = vec![0.0; n];
     let mut fixed = Vec::new();
     for j in 0..n {
         k[j] = match at.get(j).copied().flatten() {
             Some(v) => {
-                let kj = (v / h).round();
+                let kj = index(j, v);
                 if !(kj.is_finite()
                     && kj >= ctl.lo[j] as f64
                     && kj < (ctl.lo[j] + ctl.shape[j] as i64) as f64)
@@ -356,15 +369,15 @@ pub fn view(
                     return Err(format!(
                         "{} = {v} is outside the domain ({} to {})",
                         ctl.state_names[j],
-                        crate::numfmt::num(ctl.lo[j] as f64 * h),
-                        crate::numfmt::num((ctl.lo[j] + ctl.shape[j] as i64 - 1) as f64 * h)
+                        crate::numfmt::num(coordinate(j, ctl.lo[j])),
+                        crate::numfmt::num(coordinate(j, ctl.lo[j] + ctl.shape[j] as i64 - 1))
                     ));
                 }
                 kj as i64
             }
             None => ctl.lo[j] + (ctl.shape[j] as i64 - 1) / 2,
         };
-        x[j] = k[j] as f64 * h;
+        x[j] = coordinate(j, k[j]);
         if j != a && j != b {
             fixed.push(format!(
                 "{} = {}",
@@ -421,8 +434,7 @@ pub fn controller_map(
         || ctl.allowed.modes() != ctl.modes()
         || ctl.state_names.len() != 2
         || ctl.dwell_steps == Some(0)
-        || ctl.spacing.is_nan()
-        || ctl.spacing <= 0.0
+        || (ctl.cells.is_none() && (ctl.spacing.is_nan() || ctl.spacing <= 0.0))
     {
         return Err(format!(
             "the controller of {} is malformed (allowed-mode table, lattice or names)",
