@@ -400,15 +400,21 @@ pub fn build_cover_tables(
         pre_bytes: Vec::new(),
         transitions: 0,
     };
+    // Two modes at a time (their temporaries are what the memory estimate counts).
     meter.start("predecessors", c.modes.len() as u64);
-    let built: Vec<Result<Predecessors, String>> = (0..c.modes.len())
-        .into_par_iter()
-        .map(|p| {
-            let r = predecessors(&tables, p, cells);
-            meter.add(1);
-            r
-        })
-        .collect();
+    let modes: Vec<usize> = (0..c.modes.len()).collect();
+    let mut built: Vec<Result<Predecessors, String>> = Vec::with_capacity(c.modes.len());
+    for pair in modes.chunks(2) {
+        let done: Vec<Result<Predecessors, String>> = pair
+            .par_iter()
+            .map(|&p| {
+                let r = predecessors(&tables, p, cells);
+                meter.add(1);
+                r
+            })
+            .collect();
+        built.extend(done);
+    }
     for r in built {
         let (at, bytes, count) = r?;
         tables.pre_at.push(at);
@@ -423,32 +429,51 @@ type Predecessors = (Vec<u32>, Vec<u8>, u64);
 
 /// Mode p's predecessor lists.
 fn predecessors(t: &CoverTables, p: usize, cells: usize) -> Result<Predecessors, String> {
-    let mut last = vec![-1i64; cells];
-    let mut len = vec![0u64; cells + 1];
+    // Per cell the last predecessor seen (NONE: none yet; the first gap is counted from −1), then
+    // the byte lengths, which become the offsets in place: 8 bytes per cell besides the offsets
+    // (`certify::cover::memory_estimate` counts them for two modes at a time).
+    const NONE: u32 = u32::MAX;
+    let gap_of = |q: usize, last: u32| -> u64 {
+        if last == NONE {
+            q as u64 + 1
+        } else {
+            (q - last as usize) as u64
+        }
+    };
+    let mut last = vec![NONE; cells];
+    let mut at = vec![0u32; cells + 1];
     let mut count = 0u64;
+    let mut overflow = false;
     for q in 0..cells {
         t.each_successor(q, p, |s| {
             let s = s as usize;
-            len[s + 1] += leb_len((q as i64 - last[s]) as u64) as u64;
-            last[s] = q as i64;
+            let len = leb_len(gap_of(q, last[s])) as u32;
+            match at[s + 1].checked_add(len) {
+                Some(v) => at[s + 1] = v,
+                None => overflow = true,
+            }
+            last[s] = q as u32;
             count += 1;
         });
     }
     for i in 0..cells {
-        len[i + 1] += len[i];
+        match at[i + 1].checked_add(at[i]) {
+            Some(v) => at[i + 1] = v,
+            None => overflow = true,
+        }
     }
-    if len[cells] > u32::MAX as u64 {
+    if overflow {
         return Err("a mode's predecessor lists exceed 4 GiB".into());
     }
-    let mut at: Vec<u32> = len.iter().map(|&x| x as u32).collect();
-    let mut bytes = crate::memory::zeroed::<u8>(len[cells] as usize);
-    last.iter_mut().for_each(|x| *x = -1);
-    let mut cursor: Vec<u32> = at[..cells].to_vec();
+    let mut bytes = crate::memory::zeroed::<u8>(at[cells] as usize);
+    last.iter_mut().for_each(|x| *x = NONE);
+    // The cursors: the offsets themselves, advanced to each list's end, then shifted back.
+    let mut cursor = at;
     for q in 0..cells {
         t.each_successor(q, p, |s| {
             let s = s as usize;
-            let mut gap = (q as i64 - last[s]) as u64;
-            last[s] = q as i64;
+            let mut gap = gap_of(q, last[s]);
+            last[s] = q as u32;
             loop {
                 let b = (gap & 0x7f) as u8;
                 gap >>= 7;
@@ -462,8 +487,10 @@ fn predecessors(t: &CoverTables, p: usize, cells: usize) -> Result<Predecessors,
             }
         });
     }
-    at.truncate(cells + 1);
-    Ok((at, bytes, count))
+    // cursor[s] is now the end of list s = the start of list s + 1.
+    cursor.copy_within(0..cells, 1);
+    cursor[0] = 0;
+    Ok((cursor, bytes, count))
 }
 
 /// The rows of cells `range` under mode `p` as boxes: (lowest cells, extents), as [`rows`]

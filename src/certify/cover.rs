@@ -293,8 +293,7 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
 /// Bytes `synth` needs (an upper estimate): the compact tables (`abstraction::cover::
 /// CoverTables`: n + 4 bytes per row, a 4-byte offset per (cell, mode) and about 2 bytes per
 /// transition of the coded predecessor lists, counted at `transitions`, every row at its mode's
-/// largest size), the two 8-byte arrays per cell of each mode's predecessor build (two modes at
-/// a time), the game's counters (a byte per (state, mode), N + m per (cell, mode) with a dwell
+/// largest size), the 8 bytes per cell of each mode's predecessor build (two modes at a time), the game's counters (a byte per (state, mode), N + m per (cell, mode) with a dwell
 /// time), 4 to 10 bytes per state for the target games' steps and queues, and the controller's
 /// sets. (The lists of `build_cover` would need 8 bytes per transition.)
 pub fn memory_estimate(
@@ -310,7 +309,7 @@ pub fn memory_estimate(
     let mul = |a: u128, b: u128| a.saturating_mul(b);
     let rows = mul(cells, m);
     let tables = mul(rows, n + 8).saturating_add(mul(2, transitions));
-    let build = mul(32, cells);
+    let build = mul(16, cells);
     let game = mul(rows, dwell.map_or(1, |k| k as u128).saturating_add(m))
         .saturating_add(mul(4, states))
         .saturating_add(match problem {
