@@ -10,7 +10,7 @@
 // extra bound on the vertical speed (−0.91 ≤ V·sin γ: swc's targets are boxes). The cells cover
 // [58, 83] × [−3°, 0] × [0, 56] (SCOTS's grid points are the multiples of the widths inside it,
 // a half cell away: the same number of cells). `swc synth` takes about 75 s and 4.8 GiB on a
-// 2-core machine; `swc check` estimates 12.2 GiB (every row at its largest), so give
+// 2-core machine; `swc check` estimates 12.4 GiB (every row at its largest), so give
 // `--max-memory 16G` where the default budget (half the RAM) is below that (bench/cells.md).
 system aircraft
 

@@ -491,6 +491,8 @@ pub enum CellsProblem {
     Enclosure { mode: String, why: String },
     /// The estimate is above the memory budget (`--max-memory`, or half the RAM).
     MemoryBudget { estimate: u128, budget: u128 },
+    /// What the compact tables cannot hold (`why`).
+    Storage { why: String },
 }
 
 /// The facts of an [`Error::Input`].
@@ -674,6 +676,12 @@ fn cells_diagnostic(at: Span, p: &CellsProblem) -> Diagnostic {
             ),
             "these cells".into(),
             "use wider cells or a smaller domain (memory grows with the cells × modes and the cells a reach set meets), or raise the budget with --max-memory".into(),
+        ),
+        Storage { why } => (
+            "swc::cells::storage",
+            format!("the abstraction on cells cannot store this: {why}"),
+            "here".into(),
+            "use fewer state variables, wider cells or a shorter sampling period".into(),
         ),
         Enclosure { mode, why } => (
             "swc::cells::enclosure",

@@ -602,10 +602,7 @@ pub fn synthesize_cover(
             .map_err(|why| {
                 vec![Error::Cells {
                     at,
-                    problem: crate::diag::CellsProblem::Enclosure {
-                        mode: covered.system.modes[0].name.clone(),
-                        why,
-                    },
+                    problem: crate::diag::CellsProblem::Storage { why },
                 }]
             })?;
     stage_seconds.push(("abstract", t.elapsed().as_secs_f64()));

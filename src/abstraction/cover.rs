@@ -233,20 +233,20 @@ mod tests {
 }
 
 /// The abstraction on cells stored compactly (`build_cover_tables`): each row is the box of
-/// cells it meets — its lowest cell's flat index and per axis the box's extent minus one, n + 4
-/// bytes instead of 4 per transition — and each predecessor list is varint-coded gaps between
-/// increasing cells (1–2 bytes per transition for the boxes' neighbours). The same transitions
-/// as [`build_cover`]'s lists (a test compares them row by row), through [`Transitions`], so
-/// every game runs on it; a row wider than 255 cells along an axis is stored empty (never
-/// allowed: sound, and such a row has 256 or more successors, which the target games never take
-/// either).
+/// cells it meets — its lowest cell's flat index and per axis the box's extent minus one as a
+/// u16, 2n + 4 bytes instead of 4 per transition — and each predecessor list is varint-coded
+/// gaps between increasing cells (1–2 bytes per transition for the boxes' neighbours). The same
+/// transitions as [`build_cover`]'s lists (a test compares them row by row, wide rows
+/// included), through [`Transitions`], so every game runs on it. A row wider than 65 536 cells
+/// along an axis would be stored empty (never allowed: sound, and not the lists' controller);
+/// `certify::cover::check` refuses such a mode first (`swc::cells::storage`).
 pub struct CoverTables {
     shape: Vec<u64>,
     strides: Vec<usize>,
     /// Per mode, per row: the lowest cell, or [`EMPTY`].
     base: Vec<Vec<u32>>,
     /// Per mode, per row, per axis: the box's extent − 1.
-    ext: Vec<Vec<u8>>,
+    ext: Vec<Vec<u16>>,
     /// Per mode: the byte offset of each cell's predecessor list (cells + 1 entries).
     pre_at: Vec<Vec<u32>>,
     /// Per mode: the predecessor lists, each a sequence of LEB128 gaps (first from −1).
@@ -265,7 +265,7 @@ impl CoverTables {
     /// Bytes held by the tables.
     pub fn bytes(&self) -> usize {
         self.base.iter().map(|b| 4 * b.len()).sum::<usize>()
-            + self.ext.iter().map(Vec::len).sum::<usize>()
+            + self.ext.iter().map(|e| 2 * e.len()).sum::<usize>()
             + self.pre_at.iter().map(|b| 4 * b.len()).sum::<usize>()
             + self.pre_bytes.iter().map(Vec::len).sum::<usize>()
     }
@@ -279,7 +279,7 @@ impl CoverTables {
         }
         let n = self.shape.len();
         let ext = &self.ext[p][q * n..(q + 1) * n];
-        let mut at = [0u8; 16];
+        let mut at = [0u16; 16];
         loop {
             let mut cell = base as usize;
             for i in 1..n {
@@ -494,18 +494,18 @@ fn predecessors(t: &CoverTables, p: usize, cells: usize) -> Result<Predecessors,
 }
 
 /// The rows of cells `range` under mode `p` as boxes: (lowest cells, extents), as [`rows`]
-/// computes them (the same boxes; a row wider than 255 cells along an axis stored empty).
+/// computes them (the same boxes; a row wider than 65 536 cells along an axis stored empty).
 fn boxes(
     c: &Covered,
     p: usize,
     range: std::ops::Range<usize>,
     keep: &[bool],
     strides: &[usize],
-) -> (Vec<u32>, Vec<u8>) {
+) -> (Vec<u32>, Vec<u16>) {
     let (bounds, lists) = rows(c, p, range.clone(), keep);
     let n = strides.len();
     let mut base = Vec::with_capacity(range.len());
-    let mut ext = vec![0u8; range.len() * n];
+    let mut ext = vec![0u16; range.len() * n];
     for r in 0..range.len() {
         let row = &lists[bounds[r] as usize..bounds[r + 1] as usize];
         let (Some(&first), Some(&last)) = (row.first(), row.last()) else {
@@ -519,9 +519,9 @@ fn boxes(
             let (ka, kb) = (a / strides[i], b / strides[i]);
             a %= strides[i];
             b %= strides[i];
-            match u8::try_from(kb - ka) {
-                Ok(e) if e < 255 => ext[r * n + i] = e,
-                _ => wide = true,
+            match u16::try_from(kb - ka) {
+                Ok(e) => ext[r * n + i] = e,
+                Err(_) => wide = true,
             }
         }
         base.push(if wide { EMPTY } else { first });

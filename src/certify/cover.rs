@@ -247,6 +247,30 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
     if !errors.is_empty() {
         return Err(errors);
     }
+    // The compact tables: at most 16 axes, a row's extent along an axis in 16 bits.
+    if n > 16 {
+        return Err(err(
+            cells.span,
+            CellsProblem::Storage {
+                why: format!("{n} state variables, at most 16"),
+            },
+        ));
+    }
+    for (p, c) in out.iter().enumerate() {
+        if let Some(i) =
+            (0..n).find(|&i| (2.0 * (c.radius[i] + z[i]) / grid.widths[i]).floor() + 2.0 > 65536.0)
+        {
+            return Err(err(
+                system.modes[p].span,
+                CellsProblem::Storage {
+                    why: format!(
+                        "mode `{}`'s reach set spans more than 65 536 cells along `{}`",
+                        system.modes[p].name, system.states[i].name
+                    ),
+                },
+            ));
+        }
+    }
     // The stored tables index one mode's transitions in 32 bits.
     for (p, c) in out.iter().enumerate() {
         let bound = c.successors.saturating_mul(total);
@@ -291,7 +315,7 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
 }
 
 /// Bytes `synth` needs (an upper estimate): the compact tables (`abstraction::cover::
-/// CoverTables`: n + 4 bytes per row, a 4-byte offset per (cell, mode) and about 2 bytes per
+/// CoverTables`: 2n + 4 bytes per row, a 4-byte offset per (cell, mode) and about 2 bytes per
 /// transition of the coded predecessor lists, counted at `transitions`, every row at its mode's
 /// largest size), the 8 bytes per cell of each mode's predecessor build (two modes at a time), the game's counters (a byte per (state, mode), N + m per (cell, mode) with a dwell
 /// time), 4 to 10 bytes per state for the target games' steps and queues, and the controller's
@@ -308,7 +332,7 @@ pub fn memory_estimate(
     use crate::model::Problem;
     let mul = |a: u128, b: u128| a.saturating_mul(b);
     let rows = mul(cells, m);
-    let tables = mul(rows, n + 8).saturating_add(mul(2, transitions));
+    let tables = mul(rows, 2 * n + 8).saturating_add(mul(2, transitions));
     let build = mul(16, cells);
     let game = mul(rows, dwell.map_or(1, |k| k as u128).saturating_add(m))
         .saturating_add(mul(4, states))

@@ -220,10 +220,11 @@ pub fn simulate(
     }
     if run.violation.is_none() {
         if let (Some(b), Problem::ReachAvoid) = (bound, ctl.problem) {
-            // Late: arrived after B periods, or not arrived within a run of more than B.
+            // Late: arrived after B periods, or not arrived in a run that reached period B
+            // (samples at t = 0, …, B).
             let late = match run.arrived {
                 Some(t) => t as u32 > b,
-                None => run.samples.len() as u32 > b + 1,
+                None => run.samples.len() as u32 > b,
             };
             if late && b != UNREACHABLE {
                 run.violation = Some(CellViolation::Late { steps: b });

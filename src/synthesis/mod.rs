@@ -130,6 +130,8 @@ pub fn solve_cover_tables(
     let safe = safe_bits.flags(points);
     let dwell = c.dwell_steps.map(|n| n as usize);
     let problem = c.system.problem;
+    // The states the games reach are not known before: counts, no bar.
+    meter.start("game: states reached", 0);
     // The most permissive safety controller of `set`: its masks.
     let safety_of = |set: &[bool]| -> Vec<u8> {
         match dwell {

@@ -513,6 +513,9 @@ fn compact_tables_equal_the_lists_and_give_the_same_controllers() {
         format!("{di}\nstay [-0.3, 0.3] x [-0.3, 0.3]"),
         format!("{di}\nrecur [0.2, 0.5] x [-0.2, 0.2]"),
         format!("{di}\ndwell 0.4\nreach [0.2, 0.5] x [-0.2, 0.2]"),
+        // Rows of hundreds of cells (a wide reach set on fine cells): kept, not dropped.
+        "state x\nmode a { der x = -x }\nmode b { der x = -x + 0.5 }\ndisturbance [-0.2, 0.2]\nsampling 1\nprecision cells = [0.001]\ndomain [-1, 1]\nsafe [-0.9, 0.9]".to_string(),
+        "state x\nmode a { der x = -x }\nmode b { der x = -x + 0.5 }\ndisturbance [-0.2, 0.2]\nsampling 1\nprecision cells = [0.001]\ndomain [-1, 1]\nstay [-0.2, 0.7]".to_string(),
     ];
     for spec in &specs {
         let c = driver::check_cover(spec).unwrap();

@@ -45,6 +45,22 @@ pub fn synth(
             return ExitCode::from(1);
         }
     }
+    // A map needs two state variables: refused before the work.
+    if outputs
+        .iter()
+        .any(|(_, f)| matches!(f, swc::emit::Format::Png | swc::emit::Format::Svg))
+    {
+        if let Ok(s) = driver::lower(&src.text) {
+            if s.dimension() < 2 {
+                err_line!(
+                    "error: a controller map needs 2 state variables; {} has {}",
+                    s.name,
+                    s.dimension()
+                );
+                return ExitCode::from(1);
+            }
+        }
+    }
     if let Ok(c) = driver::check_cover(&src.text) {
         if c.dwell_steps.is_some() && outputs.iter().any(|(_, f)| *f == swc::emit::Format::C) {
             err_line!(
@@ -252,7 +268,7 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
             let _ = writeln!(
                 out,
                 "  every guarantee held at every sampling instant: in a winning cell, inside the safe boxes and outside the avoid boxes as written{}",
-                if ctl.steps.is_some() {
+                if ctl.problem == swc::closed_loop::controller::Problem::ReachAvoid {
                     ", within the start's steps"
                 } else {
                     ""

@@ -348,8 +348,28 @@ pub fn view(
     // The index of coordinate v on axis j, and the coordinate of index k: lattice points k·h,
     // or the cells' centres.
     let index = |j: usize, v: f64| match &ctl.cells {
-        Some(g) => ((v - g.origin[j]) / g.widths[j]).floor(),
+        // As `CellGrid::cell_of`: the domain's upper face in the last cell, 10⁻⁹ of a width
+        // outside the domain in the edge cell.
+        Some(g) => {
+            let t = (v - g.origin[j]) / g.widths[j];
+            let (f, count) = (t.floor(), g.counts[j] as f64);
+            if f == count && t <= count + crate::lattice::SNAP {
+                count - 1.0
+            } else if f == -1.0 && t >= -crate::lattice::SNAP {
+                0.0
+            } else {
+                f
+            }
+        }
         None => (v / h).round(),
+    };
+    // The extent of axis j people read: the lattice points, or the cells' outer faces.
+    let extent = |j: usize| match &ctl.cells {
+        Some(g) => (g.origin[j], g.origin[j] + g.counts[j] as f64 * g.widths[j]),
+        None => (
+            ctl.lo[j] as f64 * h,
+            (ctl.lo[j] + ctl.shape[j] as i64 - 1) as f64 * h,
+        ),
     };
     let coordinate = |j: usize, k: i64| match &ctl.cells {
         Some(g) => g.centre(j, k),
@@ -369,8 +389,8 @@ pub fn view(
                     return Err(format!(
                         "{} = {v} is outside the domain ({} to {})",
                         ctl.state_names[j],
-                        crate::numfmt::num(coordinate(j, ctl.lo[j])),
-                        crate::numfmt::num(coordinate(j, ctl.lo[j] + ctl.shape[j] as i64 - 1))
+                        crate::numfmt::num(extent(j).0),
+                        crate::numfmt::num(extent(j).1)
                     ));
                 }
                 kj as i64
