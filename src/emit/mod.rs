@@ -58,13 +58,26 @@ pub fn write_atomic_with(
             unpredictable()
         ));
         let tmp = target.with_file_name(tmp_name);
+        // The list is held across the creation: an interrupt's `remove_pending` runs before it
+        // (no file yet) or after the file is listed (and removes it), never in between — which
+        // left a temporary file once in CI (a signal between the open and the push).
+        let mut list = pending();
+        // And after an interrupt's `remove_pending` no temporary file is created at all (the
+        // process is about to exit: a file created now would be left behind).
+        if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::Interrupted,
+                "interrupted",
+            ));
+        }
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&tmp)
         {
             Ok(f) => {
-                pending().push(tmp.clone());
+                list.push(tmp.clone());
+                drop(list);
                 break (tmp, f);
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => {
@@ -186,10 +199,15 @@ pub fn all_or_none<T>(write: impl FnOnce() -> Result<T, String>) -> Result<T, St
 /// handler about to exit; the writes themselves are abandoned). A file already renamed to its
 /// final name is not among them.
 pub fn remove_pending() {
-    for tmp in pending().drain(..) {
+    let mut list = pending();
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    for tmp in list.drain(..) {
         let _ = std::fs::remove_file(tmp);
     }
 }
+
+/// Set by [`remove_pending`] (under the list's lock): no temporary file is created after it.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// `path` with symbolic links followed (a dangling link resolves to where it points); `path`
 /// itself when it is not a link or does not exist.
