@@ -660,11 +660,11 @@ fn cells_diagnostic(at: Span, p: &CellsProblem) -> Diagnostic {
         ),
         Plant => (
             "swc::cells::plant",
-            "`guarantee plant` is not available on cells yet".into(),
+            "`guarantee plant` with a reach-and-stay target is not available on cells yet".into(),
             "plant".into(),
-            "on cells the boxes as written hold at every sampling instant (a cell is safe only \
-             inside the safe boxes and away from the avoid boxes); between samples nothing is \
-             promised yet: remove the statement"
+            "on cells `guarantee plant` keeps the safe and avoid boxes at every time, but the \
+             target is checked at sampling instants only: remove the statement (the boxes then \
+             hold at every sampling instant), or use `reach` or `recurrence`"
                 .into(),
         ),
         MemoryBudget { estimate, budget } => (

@@ -1,5 +1,5 @@
 //! Numbers for people: the one place that decides how swc prints a float (six significant
-//! digits), a count (thin groups), a byte size and a rounded bound. A leaf module: diagnostics
+//! digits), a count (thin groups), a byte size, a rounded bound and a CSV field. A leaf module: diagnostics
 //! and every report use it, it uses nothing of swc.
 
 /// A number for people: six significant digits, no trailing zeros, scientific when tiny or huge.
@@ -198,9 +198,56 @@ fn num_short(x: f64) -> String {
     trim(&format!("{x:.1}"))
 }
 
+/// `s` as one CSV field (RFC 4180): quoted, with its quotes doubled, where it holds a comma,
+/// a quote or a line break — the modes of an input grid do (`u[v=0.3,w=-0.6]`).
+pub fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
+/// The fields of one CSV line as [`csv_field`] writes them (quotes removed, doubled quotes
+/// undone).
+pub fn csv_split(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        let field = fields.last_mut().expect("never empty");
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            c => field.push(c),
+        }
+    }
+    fields
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_fields_with_commas_and_quotes_round_trip() {
+        let fields = ["u[v=0.3,w=-0.6]", "plain", "say \"hi\"", "", "a|b,c"];
+        let line = fields
+            .iter()
+            .map(|f| csv_field(f))
+            .collect::<Vec<_>>()
+            .join(",");
+        assert_eq!(
+            line,
+            "\"u[v=0.3,w=-0.6]\",plain,\"say \"\"hi\"\"\",,\"a|b,c\""
+        );
+        assert_eq!(csv_split(&line), fields);
+        assert_eq!(csv_split("1,2"), ["1", "2"]);
+    }
 
     #[test]
     fn numbers_read_well() {

@@ -6,7 +6,8 @@
 //! (radius_p + z)` (`certify::cover`), increasing; it is empty when the box leaves the domain
 //! (the distinguished "outside" successor: under the adversarial games an action with it is
 //! never allowed, and an empty row is exactly that), and where it can never be allowed: a cell
-//! outside safe ∖ avoid, or a box that reaches one (`kept`). Rows are computed in parallel over fixed
+//! outside safe ∖ avoid, or a box that reaches one (`kept`), and under `guarantee plant` an
+//! action whose trajectories may leave the boxes as written between samples. Rows are computed in parallel over fixed
 //! blocks of cells, as the lattice build does, so the tables are the same for any thread count.
 
 use super::tables::{CHUNK, Posts};
@@ -139,7 +140,9 @@ fn rows(
         rest /= g.counts[i] as usize;
     }
     for cell in range {
-        if !keep[cell] {
+        // Under `guarantee plant`, an action whose trajectories may leave the boxes as written
+        // between samples is never allowed (`certify::between`).
+        if !keep[cell] || c.between.as_ref().is_some_and(|b| !b.holds(p, &k)) {
             bounds.push(out.len() as u32);
             advance(&mut k, g);
             continue;

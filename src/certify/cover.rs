@@ -64,6 +64,9 @@ pub struct Covered {
     /// An upper bound on the transitions (every row at its mode's largest size).
     pub transitions_bound: u128,
     pub memory_estimate: u128,
+    /// Under `guarantee plant`: the check of every action's trajectories between samples
+    /// against the boxes as written.
+    pub between: Option<super::between::Between>,
 }
 
 /// How the post of a cell's centre is computed.
@@ -117,7 +120,11 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
     if system.semantics == crate::vocab::Semantics::Choice {
         return Err(err(system.semantics_span, CellsProblem::Choice));
     }
-    if system.guarantee == crate::vocab::Guarantee::Plant {
+    // Under `guarantee plant` a reach-and-stay target would have to hold between samples
+    // after the arrival too, which the stay game on cells does not check.
+    if system.guarantee == crate::vocab::Guarantee::Plant
+        && system.problem == crate::vocab::Problem::ReachStay
+    {
         return Err(err(system.guarantee_span, CellsProblem::Plant));
     }
     // The grid: each width divides its axis's extent (within 10⁻⁹ of a cell).
@@ -297,6 +304,8 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
         system.problem,
         n as u128,
     );
+    let between = (system.guarantee == crate::vocab::Guarantee::Plant)
+        .then(|| super::between::Between::new(&system, &grid, &z, tau_s));
     Ok(Covered {
         grid,
         modes: out,
@@ -310,6 +319,7 @@ pub fn check(system: System) -> Result<Covered, Vec<Error>> {
         symbolic_states,
         transitions_bound,
         memory_estimate,
+        between,
         system,
     })
 }

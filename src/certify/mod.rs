@@ -18,6 +18,7 @@ pub mod region;
 pub mod search;
 
 mod auto;
+pub mod between;
 pub mod cover;
 mod dwell;
 pub mod epsilon;

@@ -702,7 +702,9 @@ pub fn csv(t: &Trajectory, state_names: &[String], mode_names: &[String], tau_s:
         }
         o.push_str(&format!(
             ",{},{},{:?},1\n",
-            mode_names[s.mode], s.counter, s.distance
+            crate::numfmt::csv_field(&mode_names[s.mode]),
+            s.counter,
+            s.distance
         ));
         // Dense points of the period that starts here: no symbolic state, empty columns.
         while let Some((td, x, m)) = dense.next_if(|d| d.0 < time + tau_s * (1.0 - 1e-9)) {
@@ -711,7 +713,10 @@ pub fn csv(t: &Trajectory, state_names: &[String], mode_names: &[String], tau_s:
                 o.push_str(&format!(",{v:?}"));
             }
             o.push_str(&",".repeat(state_names.len()));
-            o.push_str(&format!(",{},,,0\n", mode_names[*m]));
+            o.push_str(&format!(
+                ",{},,,0\n",
+                crate::numfmt::csv_field(&mode_names[*m])
+            ));
         }
     }
     o
@@ -739,7 +744,8 @@ pub fn parse_csv(
     }
     let mut out = Vec::new();
     for (k, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
+        let f = crate::numfmt::csv_split(line);
+        let f: Vec<&str> = f.iter().map(String::as_str).collect();
         if f.len() != 2 * n + 5 {
             return Err(format!("line {}: expected {} columns", k + 2, 2 * n + 5));
         }

@@ -360,18 +360,35 @@ pub fn memory_estimate(
     formats: &[Format],
     leaves: crate::closed_loop::tree::Leaves,
 ) -> u128 {
-    let states = c.symbolic_states;
-    let m = c.modes.len() as u128;
+    artifacts_estimate(
+        &c.system,
+        c.symbolic_states,
+        c.dwell_steps.is_some(),
+        formats,
+        leaves,
+    )
+}
+
+/// [`memory_estimate`] for a controller of `system` with `states` symbolic states (on the
+/// lattice or on cells).
+pub fn artifacts_estimate(
+    system: &crate::model::System,
+    states: u128,
+    dwell: bool,
+    formats: &[Format],
+    leaves: crate::closed_loop::tree::Leaves,
+) -> u128 {
+    let m = system.modes.len() as u128;
     let table = states.saturating_mul(m).div_ceil(8);
-    let steps = if c.system.problem == crate::vocab::Problem::Safety {
+    let steps = if system.problem == crate::vocab::Problem::Safety {
         0
     } else {
         states.saturating_mul(11)
     };
-    let target = c.system.problem != crate::vocab::Problem::Safety;
+    let target = system.problem != crate::vocab::Problem::Safety;
     // Labelled indices of the trees: decision (with `keep`, up to states × modes), winning,
     // steps.
-    let decision = if leaves == crate::closed_loop::tree::Leaves::Keep && c.dwell_steps.is_none() {
+    let decision = if leaves == crate::closed_loop::tree::Leaves::Keep && !dwell {
         states.saturating_mul(m)
     } else {
         states
@@ -379,13 +396,12 @@ pub fn memory_estimate(
     let labelled = decision.saturating_add(states.saturating_mul(1 + u128::from(target)));
     let nodes = labelled.saturating_mul(2);
     let node = std::mem::size_of::<crate::closed_loop::tree::Node>() as u128;
-    let names: u128 = c
-        .system
+    let names: u128 = system
         .states
         .iter()
         .map(|v| v.name.len() as u128)
         .sum::<u128>()
-        + c.system
+        + system
             .modes
             .iter()
             .map(|p| p.name.len() as u128 + 2)
@@ -441,24 +457,46 @@ fn write_c_pair(
     Ok(vec![header, source])
 }
 
-/// Writes the artifacts of a controller on cells (issue 31): ctrl.bin and the CSV (cell
-/// centres); the other formats are refused before the work (`cells_format`).
+/// Writes the artifacts of a controller on cells (issue 31): ctrl.bin, the CSV (cell
+/// centres), the C controller, maps and the decision trees (JSON, DOT, C; their leaves hold
+/// `leaves`); the other formats are refused before the work (`cells_format`).
 pub fn write_cover_artifacts(
     ctl: &crate::closed_loop::controller::Controller,
     system: &crate::model::System,
     outputs: &[(std::path::PathBuf, Format)],
+    leaves: crate::closed_loop::tree::Leaves,
 ) -> Result<Vec<std::path::PathBuf>, String> {
     let mut written = Vec::new();
+    // The trees, built once for every tree artifact.
+    let mut trees: Option<crate::closed_loop::tree::Trees> = None;
     for (path, format) in outputs {
+        if matches!(format, Format::TreeJson | Format::TreeDot | Format::TreeC) && trees.is_none() {
+            trees = Some(crate::closed_loop::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
+        }
         let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
         match format {
             Format::Bin => bin::write(ctl, path).map_err(err)?,
             Format::Csv => {
                 write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
             }
-            Format::C if ctl.dwell_steps.is_none() => {
-                written.extend(write_c_pair(path, |header| c::emit_cells(ctl, header))?);
+            Format::C | Format::TreeC => {
+                let tree = if *format == Format::TreeC {
+                    trees.as_ref()
+                } else {
+                    None
+                };
+                written.extend(write_c_pair(path, |header| {
+                    c::emit_cells(ctl, tree, header)
+                })?);
                 continue;
+            }
+            Format::TreeJson => {
+                let t = trees.as_ref().expect("built above");
+                write_atomic_with(path, &mut |w| tree::write_json(ctl, t, w)).map_err(err)?
+            }
+            Format::TreeDot => {
+                let text = tree::dot(ctl, trees.as_ref().expect("built above"));
+                write_atomic(path, text.as_bytes()).map_err(err)?;
             }
             Format::Png | Format::Svg => {
                 let (map, overlay) = plot::view(ctl, Some(system), (0, 1), &[])
@@ -473,15 +511,21 @@ pub fn write_cover_artifacts(
     Ok(written)
 }
 
-/// Why `format` cannot hold a controller on cells yet (`None`: it can); the C output without
-/// a dwell time (see `write_cover_artifacts`).
+/// Why `format` cannot hold a controller on cells (`None`: it can; see
+/// `write_cover_artifacts`).
 pub fn cells_format(format: Format) -> Option<String> {
     match format {
-        Format::Bin | Format::Csv | Format::C | Format::Png | Format::Svg => None,
-        other => Some(format!(
-            "the {other:?} output does not take controllers on cells (specs without a \
-             certificate) yet: write ctrl.bin, a .csv, C or a picture"
+        Format::Json | Format::Dot | Format::Scots => Some(format!(
+            "the {} output does not take controllers on cells (specs without a \
+             certificate): write ctrl.bin, a .csv, C, a picture or the decision trees \
+             (.tree.json, .tree.dot, .tree.c)",
+            match format {
+                Format::Json => "JSON table (it lists lattice points and transitions)",
+                Format::Dot => "DOT graph (it draws the lattice's transitions)",
+                _ => "SCOTS",
+            }
         )),
+        _ => None,
     }
 }
 

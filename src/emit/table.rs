@@ -93,9 +93,13 @@ pub fn write_csv(ctl: &Controller, w: &mut dyn std::io::Write) -> std::io::Resul
             let _ = write!(o, "{x}");
         }
         if dwell {
-            let _ = write!(o, ",{},{i}", ctl.mode_names[p]);
+            let _ = write!(o, ",{},{i}", crate::numfmt::csv_field(&ctl.mode_names[p]));
         }
-        let _ = write!(o, ",{}", allowed_names(ctl, s).join("|"));
+        let _ = write!(
+            o,
+            ",{}",
+            crate::numfmt::csv_field(&allowed_names(ctl, s).join("|"))
+        );
         if let Some(st) = &ctl.steps {
             let _ = write!(o, ",{}", st[s]);
         }

@@ -15,8 +15,11 @@ use std::io::Write;
 
 /// The `format` value of a tree file.
 pub const FORMAT: &str = "swc-tree";
-/// The version written (and the only one read).
+/// The version written for a controller on the lattice.
 pub const VERSION: u64 = 1;
+/// The version written for a controller on cells (issue 31): `cells` (origin, widths, counts)
+/// in place of `spacing`, `eta`, `epsilon`, `lo` and `shape`, and `lt_value` in the splits.
+pub const VERSION_CELLS: u64 = 2;
 /// The largest tree file read (a tree of 10⁷ nodes is about 1 GiB, pretty-printed).
 pub const LIMIT: u64 = 1 << 30;
 
@@ -25,6 +28,15 @@ pub const LIMIT: u64 = 1 << 30;
 /// of text, in a vector up to twice full: 32. A file is parsed only if 32 times its length fits
 /// the memory budget.
 pub const PARSED_PER_BYTE: u128 = 32;
+
+/// The version a tree file of `ctl` is written in.
+pub fn version_of(ctl: &Controller) -> u64 {
+    if ctl.cells.is_some() {
+        VERSION_CELLS
+    } else {
+        VERSION
+    }
+}
 
 /// The names of the coordinates the trees test: the state variables, then `mode` and
 /// `counter` with a dwell time, or `mode` (the current mode, tested by a `keep` decision tree
@@ -56,7 +68,10 @@ fn node_json(ctl: &Controller, axes: &[String], node: &Node, leaf: &dyn Fn(u64) 
                 "low": low,
                 "high": high,
             });
-            if axis < ctl.dimension() {
+            if let (Some(g), true) = (&ctl.cells, axis < ctl.dimension()) {
+                // For people: the face between cells le and le + 1; the low side is below it.
+                v["lt_value"] = json!(g.origin[axis] + (le + 1) as f64 * g.widths[axis]);
+            } else if axis < ctl.dimension() {
                 // For people: the coordinate of the last lattice point on the low side.
                 v["le_value"] = json!(le as f64 * ctl.spacing);
             } else if axis == ctl.dimension() {
@@ -122,6 +137,16 @@ pub fn write_json(ctl: &Controller, trees: &Trees, w: &mut dyn Write) -> std::io
     if let Some(t) = &trees.steps {
         v["steps"] = tree_json(t);
     }
+    if let (Some(g), Some(o)) = (&ctl.cells, v.as_object_mut()) {
+        for k in ["spacing", "eta", "epsilon", "lo", "shape"] {
+            o.remove(k);
+        }
+        o.insert("version".into(), json!(version_of(ctl)));
+        o.insert(
+            "cells".into(),
+            json!({"origin": g.origin, "widths": g.widths, "counts": g.counts}),
+        );
+    }
     let skeleton = serde_json::to_string_pretty(&v)?;
     // The keys sort `decision`, `steps`, `winning`: the empty arrays are the trees' in that order.
     let axes = axis_names(ctl, trees.leaves);
@@ -181,7 +206,13 @@ pub fn dot(ctl: &Controller, trees: &Trees) -> String {
                     low,
                     high,
                 } => {
-                    let test = if axis < ctl.dimension() {
+                    let test = if let (Some(g), true) = (&ctl.cells, axis < ctl.dimension()) {
+                        format!(
+                            "{} < {} (cell ≤ {le})",
+                            axes[axis],
+                            crate::numfmt::num(g.origin[axis] + (le + 1) as f64 * g.widths[axis])
+                        )
+                    } else if axis < ctl.dimension() {
                         format!(
                             "{} ≤ {} (k ≤ {le})",
                             axes[axis],
@@ -292,12 +323,13 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         return Err(format!("`format` is not \"{FORMAT}\""));
     }
     let version = field("version")?.as_u64();
-    if version != Some(VERSION) {
+    if version != Some(VERSION) && version != Some(VERSION_CELLS) {
         return Err(format!(
-            "version {} is not supported (this swc reads version {VERSION})",
+            "version {} is not supported (this swc reads versions {VERSION} and {VERSION_CELLS})",
             field("version")?
         ));
     }
+    let on_cells = version == Some(VERSION_CELLS);
     let spec_hash = string("spec_hash")?;
     let spec_hash = (spec_hash.len() == 16)
         .then(|| u64::from_str_radix(&spec_hash, 16).ok())
@@ -312,36 +344,15 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
             "{n} state variables and {m} modes: a tree needs at least one of each and at most 64 modes"
         ));
     }
-    let lo: Vec<i64> = field("lo")?
-        .as_array()
-        .ok_or("`lo` is not a list")?
-        .iter()
-        .map(|x| x.as_i64().ok_or("`lo` holds a non-integer"))
-        .collect::<Result<_, _>>()?;
-    let shape: Vec<u64> = field("shape")?
-        .as_array()
-        .ok_or("`shape` is not a list")?
-        .iter()
-        .map(|x| {
-            x.as_u64()
-                .filter(|&s| s > 0)
-                .ok_or("`shape` holds a non-positive or non-integer entry")
-        })
-        .collect::<Result<_, _>>()?;
-    if lo.len() != n || shape.len() != n {
-        return Err(format!(
-            "`lo` has {} entries and `shape` {}; there are {n} state variables",
-            lo.len(),
-            shape.len()
-        ));
-    }
-    if lo
-        .iter()
-        .zip(&shape)
-        .any(|(&l, &s)| l.checked_add(s as i64).is_none() || s > i64::MAX as u64)
-    {
-        return Err("`lo` + `shape` overflows".into());
-    }
+    let grid = if on_cells {
+        Some(read_cells(field("cells")?, n)?)
+    } else {
+        None
+    };
+    let (lo, shape) = match &grid {
+        Some(g) => (vec![0; n], g.counts.clone()),
+        None => lattice_fields(&v, n)?,
+    };
     let dwell = match field("dwell")? {
         Value::Null => None,
         d => Some(
@@ -392,9 +403,9 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         system: string("system")?,
         state_names,
         mode_names,
-        spacing: number("spacing")?,
-        eta: number("eta")?,
-        epsilon: number("epsilon")?,
+        spacing: if on_cells { 0.0 } else { number("spacing")? },
+        eta: if on_cells { 0.0 } else { number("eta")? },
+        epsilon: if on_cells { 0.0 } else { number("epsilon")? },
         tau_s: number("tau_s")?,
         lo,
         shape,
@@ -403,7 +414,7 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         problem,
         allowed: Default::default(),
         steps: None,
-        cells: None,
+        cells: grid,
     };
     let axes = crate::closed_loop::tree::axes(&ctl);
     let mode_index = |name: &str| ctl.mode_names.iter().position(|x| x == name);
@@ -508,4 +519,80 @@ fn read_tree(
         ));
     }
     Ok(tree)
+}
+
+/// `lo` and `shape` of a tree file on the lattice (version 1).
+fn lattice_fields(v: &Value, n: usize) -> Result<(Vec<i64>, Vec<u64>), String> {
+    let list = |k: &str| {
+        v.get(k)
+            .ok_or_else(|| format!("no `{k}` field"))?
+            .as_array()
+            .ok_or_else(|| format!("`{k}` is not a list"))
+    };
+    let lo: Vec<i64> = list("lo")?
+        .iter()
+        .map(|x| x.as_i64().ok_or("`lo` holds a non-integer"))
+        .collect::<Result<_, _>>()?;
+    let shape: Vec<u64> = list("shape")?
+        .iter()
+        .map(|x| {
+            x.as_u64()
+                .filter(|&s| s > 0)
+                .ok_or("`shape` holds a non-positive or non-integer entry")
+        })
+        .collect::<Result<_, _>>()?;
+    if lo.len() != n || shape.len() != n {
+        return Err(format!(
+            "`lo` has {} entries and `shape` {}; there are {n} state variables",
+            lo.len(),
+            shape.len()
+        ));
+    }
+    if lo
+        .iter()
+        .zip(&shape)
+        .any(|(&l, &s)| l.checked_add(s as i64).is_none() || s > i64::MAX as u64)
+    {
+        return Err("`lo` + `shape` overflows".into());
+    }
+    Ok((lo, shape))
+}
+
+/// The `cells` object of a tree file on cells (version 2): origin, widths and counts, one
+/// per state variable, checked as ctrl.bin's are.
+fn read_cells(v: &Value, n: usize) -> Result<crate::lattice::CellGrid, String> {
+    let numbers = |k: &str| -> Result<Vec<f64>, String> {
+        v.get(k)
+            .and_then(Value::as_array)
+            .ok_or_else(|| format!("`cells.{k}` is not a list"))?
+            .iter()
+            .map(|x| {
+                x.as_f64()
+                    .ok_or_else(|| format!("`cells.{k}` holds a non-number"))
+            })
+            .collect()
+    };
+    let origin = numbers("origin")?;
+    let widths = numbers("widths")?;
+    let counts: Vec<u64> = v
+        .get("counts")
+        .and_then(Value::as_array)
+        .ok_or("`cells.counts` is not a list")?
+        .iter()
+        .map(|x| {
+            x.as_u64()
+                .filter(|&s| s > 0 && s <= i64::MAX as u64)
+                .ok_or("`cells.counts` holds a non-positive or non-integer entry")
+        })
+        .collect::<Result<_, _>>()?;
+    if counts.len() != n || !crate::emit::bin::cells_ok(&origin, &widths, &counts) {
+        return Err(format!(
+            "`cells` must give a finite origin, a positive width and a count for each of the {n} state variables"
+        ));
+    }
+    Ok(crate::lattice::CellGrid {
+        origin,
+        widths,
+        counts,
+    })
 }

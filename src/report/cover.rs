@@ -42,7 +42,12 @@ fn sets_lines(o: &mut String, c: &Covered) {
     }
     let _ = writeln!(
         o,
-        "                    between sampling instants nothing is promised"
+        "{}",
+        if c.between.is_some() {
+            "                    and between sampling instants (`guarantee plant`): every trajectory of an allowed mode stays inside a safe box and outside the avoid boxes as written, proven over 4 pieces of each period"
+        } else {
+            "                    between sampling instants nothing is promised (`guarantee plant` would ask for it)"
+        }
     );
 }
 
@@ -181,6 +186,7 @@ pub fn cover_json(c: &Covered) -> Value {
         "post_error": c.modes.iter().map(|m| m.post_error.clone()).collect::<Vec<_>>(),
         "measurement": c.measurement,
         "problem": s.problem.name(),
+        "guarantee": if c.between.is_some() { "plant" } else { "sampling instants" },
         "symbolic_states": c.symbolic_states as u64,
         "transitions_bound": c.transitions_bound.min(u64::MAX as u128) as u64,
         "memory_estimate": c.memory_estimate.min(u64::MAX as u128) as u64,

@@ -27,7 +27,7 @@ pub fn info_text(
                 o,
                 "{path}: swc decision trees, format {} version {}",
                 crate::emit::tree::FORMAT,
-                crate::emit::tree::VERSION
+                crate::emit::tree::version_of(c)
             );
             let _ = writeln!(
                 o,

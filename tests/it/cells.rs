@@ -205,7 +205,7 @@ fn ctrl_bin_version_3_round_trips_and_tampering_is_caught() {
 }
 
 #[test]
-fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
+fn the_cli_checks_synthesises_simulates_verifies_and_plots_on_cells() {
     let dir = temp_dir("cells_cli");
     let spec = dir.join("vehicle.sw");
     std::fs::write(&spec, VEHICLE).unwrap();
@@ -237,11 +237,47 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
         out.contains("format version 3") && out.contains("widths [0.2, 0.2, 0.2]"),
         "{out}"
     );
-    // Not yet on cells: trees; choice semantics.
+    // The decision trees: JSON (read back by info, simulate and verify), DOT and C.
     let t = dir.join("ctrl.tree.json");
-    let (code, _, err) = swc(&["synth", spec, "-o", t.to_str().unwrap()]);
-    assert_eq!(code, 1);
-    assert!(err.contains("does not take controllers on cells"), "{err}");
+    let (tdot, tc) = (dir.join("ctrl.tree.dot"), dir.join("ctrl.tree.c"));
+    let (code, _, err) = swc(&[
+        "synth",
+        spec,
+        "-o",
+        t.to_str().unwrap(),
+        "-o",
+        tdot.to_str().unwrap(),
+        "-o",
+        tc.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let json = std::fs::read_to_string(&t).unwrap();
+    assert!(
+        json.contains("\"version\": 2")
+            && json.contains("\"lt_value\"")
+            && !json.contains("\"eta\""),
+        "{json}"
+    );
+    let dot = std::fs::read_to_string(&tdot).unwrap();
+    assert!(dot.contains("(cell ≤ "), "{dot}");
+    assert!(
+        std::fs::read_to_string(&tc)
+            .unwrap()
+            .contains("swc_tree_leaf")
+    );
+    assert!(dir.join("ctrl.tree.h").exists());
+    let (code, out, _) = swc(&["info", t.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("format swc-tree version 2") && out.contains("widths [0.2, 0.2, 0.2]"),
+        "{out}"
+    );
+    // Not on cells: the JSON table, DOT of the transitions, SCOTS; choice semantics.
+    for f in ["ctrl.json", "ctrl.dot", "ctrl.scs"] {
+        let (code, _, err) = swc(&["synth", spec, "-o", dir.join(f).to_str().unwrap()]);
+        assert_eq!(code, 1, "{f}");
+        assert!(err.contains("does not take controllers on cells"), "{err}");
+    }
     let (code, _, err) = swc(&[
         "synth",
         spec,
@@ -269,6 +305,29 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
     let (code, out, err) = swc(&["verify", spec, b]);
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("holds for"), "{out}");
+    // The tree file in the loop: the same commands.
+    let tj = t.to_str().unwrap();
+    let traj = dir.join("traj.csv");
+    let (code, out, err) = swc(&[
+        "simulate",
+        spec,
+        tj,
+        "--from",
+        &row,
+        "-o",
+        traj.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("every guarantee held"), "{out}");
+    let (code, out, err) = swc(&["verify", spec, tj]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("holds for"), "{out}");
+    // The trajectory in the lattice's columns (q_…: the measured cell's centre).
+    let csv = std::fs::read_to_string(&traj).unwrap();
+    assert!(
+        csv.starts_with("t,x,y,theta,q_x,q_y,q_theta,mode,counter,distance,sample\n"),
+        "{csv}"
+    );
     // A losing start is refused.
     let (code, _, err) = swc(&["simulate", spec, b, "--from", "1.3,1,0"]);
     assert_eq!(code, 1);
@@ -284,6 +343,8 @@ fn the_cli_checks_synthesises_and_refuses_what_it_does_not_take_yet() {
         spec,
         "--at",
         "theta=0.1",
+        "--trajectory",
+        traj.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
     let bytes = std::fs::read(&png).unwrap();
@@ -318,8 +379,19 @@ int main(void)
 }
 "#;
 
-#[test]
-fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
+/// Compiles the C controller on cells of `ctl` (with `trees` in place of the table when given)
+/// and drives it with the samples of `runs` closed loops of the Rust `simulate` from random
+/// winning cells (at most `periods` each): every decision (mode, SWC_REACHED) must be the
+/// same. Then each `(x, code)` of `extra` (outside the domain, a losing cell).
+fn c_decides_as_rust(
+    name: &str,
+    covered: &swc::certify::cover::Covered,
+    ctl: &swc::closed_loop::controller::Controller,
+    trees: Option<&swc::closed_loop::tree::Trees>,
+    runs: usize,
+    periods: usize,
+    extra: &[(Vec<f64>, i64)],
+) {
     if std::process::Command::new("cc")
         .arg("--version")
         .output()
@@ -328,11 +400,13 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
         eprintln!("no C compiler: skipped");
         return;
     }
-    let s =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
-    let ctl = &s.controller;
-    let dir = temp_dir("cells_c");
-    let (h, c) = swc::emit::c::emit_cells(ctl, "ctrl.h");
+    let dir = temp_dir(name);
+    let (h, c) = swc::emit::c::emit_cells(ctl, trees, "ctrl.h");
+    // The closed loop runs the controller the trees define.
+    let ctl = &match trees {
+        Some(t) => t.controller(ctl.clone()),
+        None => ctl.clone(),
+    };
     std::fs::write(dir.join("ctrl.h"), h).unwrap();
     std::fs::write(dir.join("ctrl.c"), c).unwrap();
     std::fs::write(dir.join("main.c"), C_MAIN).unwrap();
@@ -359,7 +433,6 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
         String::from_utf8_lossy(&out.stderr)
     );
     let g = ctl.cells.as_ref().unwrap();
-    let steps = ctl.steps.as_ref().unwrap();
     let mut rng = Rng(5);
     let mut input = String::new();
     let mut expected = Vec::new();
@@ -367,17 +440,26 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
         let xs: Vec<String> = x.iter().map(|v| format!("{v:.17e}")).collect();
         format!("{cmd} {}\n", xs.join(" "))
     };
-    let winning: Vec<usize> = (0..ctl.states())
-        .filter(|&q| ctl.is_winning(q) && steps[q] > 0)
+    // Cells where a run can start (with a dwell time: (cell, p, 0) winning for some p), not
+    // at a reach-avoid goal.
+    let starts: Vec<usize> = (0..ctl.points())
+        .filter(|&q| {
+            (0..ctl.modes()).any(|p| {
+                let s = ctl.state_index(q, p, 0);
+                ctl.is_winning(s) && ctl.steps.as_ref().is_none_or(|st| st[s] > 0)
+            })
+        })
         .collect();
-    for _ in 0..20 {
-        let q0 = winning[(rng.next() * winning.len() as f64) as usize];
+    assert!(!starts.is_empty());
+    let mut decisions = 0;
+    for _ in 0..runs {
+        let q0 = starts[(rng.next() * starts.len() as f64) as usize];
         let x0 = point_in(g, &ctl.indices(q0), &mut rng);
         let run = swc::closed_loop::cells::simulate(
-            &s.covered,
+            covered,
             ctl,
             &x0,
-            10_000,
+            periods,
             true,
             swc::closed_loop::cells::Perturb {
                 disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
@@ -389,18 +471,21 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
         input.push_str(&line("I", &run.samples[0]));
         expected.push(0);
         for (t, x) in run.samples.iter().enumerate() {
-            input.push_str(&line("S", x));
-            expected.push(match run.modes.get(t) {
+            let code = match run.modes.get(t) {
                 Some(&p) => p as i64,
-                None => -8, // SWC_REACHED at the arrival
-            });
+                None if run.arrived == Some(t) => -8, // SWC_REACHED at the arrival
+                None => break,                        // the run's last sample
+            };
+            input.push_str(&line("S", x));
+            expected.push(code);
+            decisions += 1;
         }
     }
-    // Outside the domain and in the wall (a losing cell).
-    input.push_str(&line("S", &[-1.0, 0.5, 0.0]));
-    expected.push(-3);
-    input.push_str(&line("S", &[1.3, 1.0, 0.0]));
-    expected.push(-4);
+    assert!(decisions > runs, "{decisions} decisions");
+    for (x, code) in extra {
+        input.push_str(&line("S", x));
+        expected.push(*code);
+    }
     std::fs::write(dir.join("input.txt"), &input).unwrap();
     let out = std::process::Command::new(&exe)
         .stdin(std::fs::File::open(dir.join("input.txt")).unwrap())
@@ -415,6 +500,102 @@ fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
     assert_eq!(got.len(), expected.len());
     for (i, (a, b)) in got.iter().zip(&expected).enumerate() {
         assert_eq!(a, b, "command {i}");
+    }
+}
+
+#[test]
+fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
+    let s =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    // Outside the domain and in the wall (a losing cell).
+    let extra = [(vec![-1.0, 0.5, 0.0], -3), (vec![1.3, 1.0, 0.0], -4)];
+    c_decides_as_rust(
+        "cells_c",
+        &s.covered,
+        &s.controller,
+        None,
+        20,
+        10_000,
+        &extra,
+    );
+    // The decision trees in place of the table (one mode per leaf, and `keep`).
+    for (leaves, name) in [
+        (swc::closed_loop::tree::Leaves::One, "cells_tree_one"),
+        (swc::closed_loop::tree::Leaves::Keep, "cells_tree_keep"),
+    ] {
+        let t = swc::closed_loop::tree::build(&s.controller, leaves).unwrap();
+        c_decides_as_rust(
+            name,
+            &s.covered,
+            &s.controller,
+            Some(&t),
+            20,
+            10_000,
+            &extra,
+        );
+    }
+}
+
+/// With a dwell time (the double integrator, N = 2, safety and reach-avoid): the C controller
+/// carries the mode and the counter as the Rust loop does, with the table and with trees, and
+/// every Rust run keeps the dwell time (`simulate` checks each switch).
+#[test]
+fn the_c_controller_on_cells_with_a_dwell_time_decides_as_the_rust_closed_loop() {
+    let di = include_str!("../cases/ok/cells_double_integrator.sw");
+    for (spec, name) in [
+        (
+            format!("{di}\ndwell 0.4\nsafe [-0.9, 0.9] x [-0.9, 0.9]"),
+            "cells_dwell_safety",
+        ),
+        (
+            format!("{di}\ndwell 0.6\nreach [0.2, 0.5] x [-0.2, 0.2]"),
+            "cells_dwell_reach",
+        ),
+    ] {
+        let s =
+            driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+        assert!(s.controller.dwell_steps.unwrap() >= 2);
+        let extra = [(vec![1.5, 0.0], -3)];
+        c_decides_as_rust(name, &s.covered, &s.controller, None, 30, 200, &extra);
+        for leaves in [
+            swc::closed_loop::tree::Leaves::One,
+            swc::closed_loop::tree::Leaves::Sets,
+        ] {
+            let t = swc::closed_loop::tree::build(&s.controller, leaves).unwrap();
+            c_decides_as_rust(
+                &format!("{name}_{leaves:?}"),
+                &s.covered,
+                &s.controller,
+                Some(&t),
+                30,
+                200,
+                &extra,
+            );
+        }
+        // Under a random disturbance and noise too, a run never switches before the dwell time.
+        let g = s.controller.cells.as_ref().unwrap();
+        let mut rng = Rng(9);
+        for q in (0..s.controller.points()).step_by(7) {
+            if !(0..s.controller.modes())
+                .any(|p| s.controller.is_winning(s.controller.state_index(q, p, 0)))
+            {
+                continue;
+            }
+            let x0 = point_in(g, &s.controller.indices(q), &mut rng);
+            let run = swc::closed_loop::cells::simulate(
+                &s.covered,
+                &s.controller,
+                &x0,
+                100,
+                true,
+                swc::closed_loop::cells::Perturb {
+                    disturbance: swc::closed_loop::cells::CellDisturbance::Random,
+                    noise: true,
+                    seed: q as u64,
+                },
+            );
+            assert!(run.violation.is_none(), "from {x0:?}: {:?}", run.violation);
+        }
     }
 }
 
@@ -617,4 +798,164 @@ reach [0.4, 0.8] x [-0.3, 0.3]
             .is_some()
     });
     assert!(broken, "100 times the disturbance broke nothing");
+}
+
+/// The tree file of a controller on cells (version 2) reads back as the trees and the
+/// controller they define, cells included; a tampered `cells` object is refused.
+#[test]
+fn tree_files_on_cells_round_trip_and_bad_cells_are_refused() {
+    let s =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let ctl = &s.controller;
+    for leaves in [
+        swc::closed_loop::tree::Leaves::One,
+        swc::closed_loop::tree::Leaves::Sets,
+        swc::closed_loop::tree::Leaves::Keep,
+    ] {
+        let t = swc::closed_loop::tree::build(ctl, leaves).unwrap();
+        let mut bytes = Vec::new();
+        swc::emit::tree::write_json(ctl, &t, &mut bytes).unwrap();
+        let (back, trees) = swc::emit::tree::decode(&bytes, 1 << 30).unwrap();
+        assert_eq!(trees, t);
+        assert_eq!(back, t.controller(ctl.clone()));
+        assert_eq!(back.cells, ctl.cells);
+        // Every winning cell keeps its steps, and each allowed mode is allowed by the table.
+        for q in 0..ctl.states() {
+            assert_eq!(back.is_winning(q), ctl.is_winning(q));
+            for p in (0..ctl.modes()).filter(|&p| back.is_allowed(q, p)) {
+                assert!(ctl.is_allowed(q, p));
+            }
+        }
+    }
+    let t = swc::closed_loop::tree::build(ctl, swc::closed_loop::tree::Leaves::One).unwrap();
+    let mut bytes = Vec::new();
+    swc::emit::tree::write_json(ctl, &t, &mut bytes).unwrap();
+    let good: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    type Corrupt = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<Corrupt> = vec![
+        Box::new(|v| v["cells"]["widths"][1] = (-0.2).into()),
+        Box::new(|v| v["cells"]["widths"][1] = 0.0.into()),
+        Box::new(|v| v["cells"]["origin"] = serde_json::json!([0.0, 0.0])),
+        Box::new(|v| v["cells"]["counts"][0] = 0.into()),
+        Box::new(|v| v["cells"]["origin"][0] = "x".into()),
+        Box::new(|v| v["cells"]["counts"][2] = "35".into()),
+    ];
+    for (i, corrupt) in cases.iter().enumerate() {
+        let mut v = good.clone();
+        corrupt(&mut v);
+        let bytes = serde_json::to_vec(&v).unwrap();
+        match swc::emit::tree::decode(&bytes, 1 << 30) {
+            Ok(_) => panic!("case {i}: accepted a tree file with bad cells"),
+            Err(e) => assert!(e.contains("cells"), "case {i}: {e}"),
+        }
+    }
+}
+
+/// `guarantee plant` on cells: an action is refused exactly where its trajectories may leave
+/// the boxes between samples. On the coarse maze every action the proven tube keeps is checked
+/// by integrating the vehicle (its field written here) from 9 points of the cell (its centre and
+/// its 8 corners) at 16 points of the period: none
+/// may touch the wall or leave the domain (soundness); and the tube refuses few actions whose
+/// sampled trajectories stay clear (tightness). Then the controller: no larger than the one for
+/// the sampling instants only, and its closed loops keep the boxes at 16 points a period.
+#[test]
+fn guarantee_plant_on_cells_refuses_what_may_leave_the_boxes_between_samples() {
+    let spec = format!("{VEHICLE}guarantee plant\n");
+    let c = driver::check_cover(&spec).unwrap();
+    let b = c.between.as_ref().expect("guarantee plant");
+    let g = &c.grid;
+    let sys = &c.system;
+    let ok = |x: &[f64]| {
+        (0..3).all(|i| sys.domain.lo[i] <= x[i] && x[i] <= sys.domain.hi[i])
+            && !sys
+                .avoid
+                .iter()
+                .any(|a| (0..3).all(|i| a.lo[i] <= x[i] && x[i] <= a.hi[i]))
+    };
+    let (mut total, mut refused, mut violating) = (0, 0, 0);
+    for q in (0..g.cells() as usize).step_by(3) {
+        let k: Vec<i64> = {
+            let mut r = q;
+            (0..3)
+                .map(|i| {
+                    let v = (r % g.counts[i] as usize) as i64;
+                    r /= g.counts[i] as usize;
+                    v
+                })
+                .collect()
+        };
+        // The cells the sampling instants allow (inside the domain, away from the wall).
+        if !c.safe.iter().any(|s| s.contains(&k)) || c.avoid.iter().any(|s| s.contains(&k)) {
+            continue;
+        }
+        for p in 0..sys.modes.len() {
+            let (v, w) = inputs(p);
+            let mut f = vehicle(v, w);
+            let mut leaves = false;
+            'starts: for s in 0..9usize {
+                let mut x: Vec<f64> = (0..3)
+                    .map(|i| {
+                        let u = if s == 8 { 0.5 } else { (s >> i & 1) as f64 };
+                        (g.origin[i] + (k[i] as f64 + u) * g.widths[i])
+                            .clamp(sys.domain.lo[i], sys.domain.hi[i])
+                    })
+                    .collect();
+                for _ in 0..16 {
+                    x = ode::integrate(&mut f, &x, c.tau_s / 16.0, 1e-10).unwrap().0;
+                    if !ok(&x) {
+                        leaves = true;
+                        break 'starts;
+                    }
+                }
+            }
+            let holds = b.holds(p, &k);
+            assert!(
+                !(holds && leaves),
+                "cell {k:?}, mode {}: kept, but a trajectory leaves the boxes",
+                sys.modes[p].name
+            );
+            total += 1;
+            refused += usize::from(!holds);
+            violating += usize::from(leaves);
+        }
+    }
+    eprintln!("{total} actions: {refused} refused, {violating} seen to leave the boxes");
+    assert!(violating > 0 && refused >= violating);
+    assert!(
+        (refused - violating) * 20 <= total,
+        "the tube refuses {} actions whose samples stay clear, of {total}",
+        refused - violating
+    );
+    // The controller under `guarantee plant` and its closed loops.
+    let plain =
+        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let (wp, w) = (
+        s.controller.winning_states(),
+        plain.controller.winning_states(),
+    );
+    eprintln!("winning: {wp} under guarantee plant, {w} at sampling instants only");
+    assert!(wp > 0 && wp <= w);
+    for q in 0..s.controller.points() {
+        if !s.controller.is_winning(q) || q % 5 != 0 || s.controller.steps.as_ref().unwrap()[q] == 0
+        {
+            continue;
+        }
+        let mut rng = Rng(q as u64);
+        let x0 = point_in(g, &s.controller.indices(q), &mut rng);
+        let run = swc::closed_loop::cells::simulate(
+            &s.covered,
+            &s.controller,
+            &x0,
+            500,
+            true,
+            swc::closed_loop::cells::Perturb {
+                disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
+                noise: false,
+                seed: 1,
+            },
+        );
+        assert!(run.violation.is_none(), "from {x0:?}: {:?}", run.violation);
+        assert!(run.arrived.is_some());
+    }
 }

@@ -483,7 +483,9 @@ fn malformed_tree_files_are_refused() {
             "budget",
             Box::new(|v| v["shape"] = serde_json::json!([4294967296u64, 4294967296u64])),
         ),
-        ("version", Box::new(|v| v["version"] = 2.into())),
+        ("version", Box::new(|v| v["version"] = 3.into())),
+        // Version 2 is a controller on cells: it must say where they are.
+        ("no `cells` field", Box::new(|v| v["version"] = 2.into())),
         (
             "positive number",
             Box::new(|v| v["spacing"] = (-1.0).into()),

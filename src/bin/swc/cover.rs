@@ -31,12 +31,13 @@ pub fn check(input: &Input, json: bool, max_memory: Option<u128>) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// `swc synth SPEC -o OUT…` on cells: ctrl.bin and CSV outputs.
+/// `swc synth SPEC -o OUT…` on cells: ctrl.bin, CSV, C, maps and the decision trees.
 pub fn synth(
     input: &Input,
     outputs: &[(PathBuf, swc::emit::Format)],
     json: bool,
     max_memory: Option<u128>,
+    leaves: swc::closed_loop::tree::Leaves,
 ) -> ExitCode {
     let (src, path) = (&input.src, input.path.as_path());
     for (_, f) in outputs {
@@ -61,14 +62,6 @@ pub fn synth(
             }
         }
     }
-    if let Ok(c) = driver::check_cover(&src.text) {
-        if c.dwell_steps.is_some() && outputs.iter().any(|(_, f)| *f == swc::emit::Format::C) {
-            err_line!(
-                "error: the C output of a controller on cells takes no dwell time yet: write ctrl.bin or a .csv"
-            );
-            return ExitCode::from(1);
-        }
-    }
     let files: Vec<(PathBuf, PathBuf)> = outputs
         .iter()
         .flat_map(|(o, f)| {
@@ -78,7 +71,7 @@ pub fn synth(
         })
         .collect();
     for (o, f) in outputs {
-        if *f == swc::emit::Format::C {
+        if matches!(f, swc::emit::Format::C | swc::emit::Format::TreeC) {
             if let Err(e) = swc::emit::outputs::c_include_ok(o) {
                 err_line!("error: {e}");
                 return ExitCode::from(1);
@@ -93,7 +86,26 @@ pub fn synth(
     let mut progress = Progress::new();
     let meter = progress.meter.clone();
     // The controller's sets: a bit per (state, mode).
-    let result = driver::synthesize_cover(&src.text, budget, 0, &mut |s| progress.stage(s), &meter);
+    // What the artifacts need beyond the controller (the trees, the C text), counted in the
+    // budget before the work.
+    let formats: Vec<swc::emit::Format> = outputs.iter().map(|(_, f)| *f).collect();
+    let artifacts = match driver::check_cover(&src.text) {
+        Ok(c) => swc::emit::artifacts_estimate(
+            &c.system,
+            c.symbolic_states,
+            c.dwell_steps.is_some(),
+            &formats,
+            leaves,
+        ),
+        Err(_) => 0,
+    };
+    let result = driver::synthesize_cover(
+        &src.text,
+        budget,
+        artifacts,
+        &mut |s| progress.stage(s),
+        &meter,
+    );
     let mut s = match result {
         Ok(s) => s,
         Err(errors) => {
@@ -104,7 +116,7 @@ pub fn synth(
     progress.stage("write");
     let t = std::time::Instant::now();
     let written = swc::emit::all_or_none(|| {
-        swc::emit::write_cover_artifacts(&s.controller, &s.covered.system, outputs)
+        swc::emit::write_cover_artifacts(&s.controller, &s.covered.system, outputs, leaves)
     });
     progress.finish();
     if let Err(e) = written {
@@ -158,13 +170,6 @@ fn covered_with_controller(
     } else {
         None
     };
-    if why.is_none() && ctl.dwell_steps.is_some() {
-        err_line!(
-            "error: `{}` is a controller on cells with a dwell time: `swc simulate` and `swc verify` do not take those yet (the games do; ctrl.bin and the CSV hold it)",
-            controller.display()
-        );
-        return Err(ExitCode::from(1));
-    }
     if let Some(why) = why {
         err_line!(
             "error: `{}` is not this spec's controller: {why}; run `swc synth` again",
@@ -216,7 +221,10 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
     }
     let g = ctl.cells.as_ref().expect("checked");
     let start = g.cell_of(&args.from).and_then(|k| ctl.flat_index(&k));
-    if !start.is_some_and(|q| ctl.is_winning(q)) {
+    // With a dwell time the start is (cell, p, 0) for some mode p.
+    let winning_start =
+        |q: usize| (0..ctl.modes()).any(|p| ctl.is_winning(ctl.state_index(q, p, 0)));
+    if !start.is_some_and(winning_start) {
         err_line!(
             "error: the start ({}) is not in a winning cell of the controller",
             args.from
@@ -239,12 +247,7 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
     let lazy = matches!(args.policy, crate::args::PolicyArg::Lazy);
     let run = cells::simulate(&c, &ctl, &args.from, args.steps, lazy, perturb);
     if let Some(o) = &args.output {
-        let mut text = format!("t,{},mode\n", ctl.state_names.join(","));
-        for (t, x) in run.samples.iter().enumerate() {
-            let xs: Vec<String> = x.iter().map(|v| format!("{v}")).collect();
-            let mode = run.modes.get(t).map_or("", |&p| ctl.mode_names[p].as_str());
-            text.push_str(&format!("{},{},{mode}\n", t as f64 * c.tau_s, xs.join(",")));
-        }
+        let text = cells::csv(&run, &ctl, c.tau_s);
         if let Err(e) = swc::emit::write_atomic(o, text.as_bytes()) {
             err_line!("error: cannot write `{}`: {e}", o.display());
             return ExitCode::from(1);
@@ -267,9 +270,14 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
         None => {
             let _ = writeln!(
                 out,
-                "  every guarantee held at every sampling instant: in a winning cell, inside the safe boxes and outside the avoid boxes as written{}",
+                "  every guarantee held at every sampling instant: in a winning cell, inside the safe boxes and outside the avoid boxes as written{}{}",
                 if ctl.problem == swc::closed_loop::controller::Problem::ReachAvoid {
                     ", within the start's steps"
+                } else {
+                    ""
+                },
+                if c.system.guarantee == swc::vocab::Guarantee::Plant {
+                    "; and the boxes at 16 points of every period (`guarantee plant`)"
                 } else {
                     ""
                 }
@@ -296,6 +304,13 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
                 CellViolation::Integration { t } => {
                     format!("the plant's integration failed at period {t}")
                 }
+                CellViolation::BetweenSamples { t } => format!(
+                    "between periods {t} and {} the plant left the safe boxes or entered an avoid box as written (`guarantee plant`)",
+                    t + 1
+                ),
+                CellViolation::Dwell { t, periods } => format!(
+                    "the mode switched at period {t} after {periods} periods, before the dwell time"
+                ),
             };
             let _ = writeln!(out, "  VIOLATION: {what}");
             ExitCode::from(3)
@@ -318,10 +333,19 @@ pub fn verify(input: &Input, controller: &std::path::Path) -> ExitCode {
         Ok(v) => {
             let _ = writeln!(
                 out,
-                "swc verify: `{}` holds for `{}` ({}, on cells)\n  winning cells     {}\n  actions checked   {}\n  posts integrated  {} (the centre, the corners and 4 random starts of each winning cell, moved by up to the measurement error, under no and random disturbances, by an adaptive integrator; a sampled check of the proven enclosures)",
+                "swc verify: `{}` holds for `{}` ({}, on cells{})\n  winning {:<10}{}\n  actions checked   {}\n  posts integrated  {} (the centre, the corners and 4 random starts of each winning cell and mode it flows in, moved by up to the measurement error, under no and random disturbances, by an adaptive integrator; a sampled check of the proven enclosures)",
                 controller.display(),
                 input.src.name,
                 ctl.problem.name(),
+                match ctl.dwell_steps {
+                    Some(d) => format!(", a dwell time of {d} periods"),
+                    None => String::new(),
+                },
+                if ctl.dwell_steps.is_some() {
+                    "states"
+                } else {
+                    "cells"
+                },
                 report::count(v.winning as u128),
                 report::count(v.actions as u128),
                 report::count(v.posts as u128),

@@ -58,7 +58,7 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
             );
             return ExitCode::from(2);
         }
-        return crate::cover::synth(input, &outputs, json, max_memory);
+        return crate::cover::synth(input, &outputs, json, max_memory, leaves);
     }
     let semantics = semantics.map(|s| match s {
         SemanticsArg::Adversarial => swc::syntax::ast::Semantics::Adversarial,

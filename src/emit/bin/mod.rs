@@ -232,7 +232,7 @@ fn losing_value(width: usize) -> u32 {
 /// Lattice axis `lo .. lo + shape − 1`: representable indices with finite coordinates.
 /// Cells whose every edge is a finite number: finite origins, positive finite widths, and
 /// origin + count·width finite.
-fn cells_ok(origin: &[f64], widths: &[f64], shape: &[u64]) -> bool {
+pub(crate) fn cells_ok(origin: &[f64], widths: &[f64], shape: &[u64]) -> bool {
     origin.len() == shape.len()
         && widths.len() == shape.len()
         && (0..shape.len()).all(|i| {

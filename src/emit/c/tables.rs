@@ -49,13 +49,22 @@ impl Gen<'_> {
     /// a leaf (`axis` -1) whose `value` is its set (bit p: mode p; winning tree: 1 winning) or,
     /// in the steps tree, the steps.
     pub(super) fn tree_tables(&self, w: &mut String, t: &Trees) {
-        let axes = crate::closed_loop::tree::decision_axes(self.ctl, t.leaves);
+        tree_tables(w, self.ctl, self.steps_type.map_or(0, |(_, l)| l), t)
+    }
+}
+
+/// The trees of `ctl` as C node arrays (see [`Gen::tree_tables`]); `losing` is the steps
+/// value of a losing state. For the lattice's controller and the one on cells alike.
+pub(super) fn tree_tables(w: &mut String, ctl: &Controller, losing: u64, t: &Trees) {
+    {
+        let dwell = ctl.dwell_steps;
+        let axes = crate::closed_loop::tree::decision_axes(ctl, t.leaves);
         let _ = writeln!(
             w,
             "/* The decision trees (swc's src/closed_loop/tree/, docs/formats.md): the coordinates of a symbolic\n   state are its lattice indices k_0 .. k_{{SWC_DIM-1}}{}. */",
-            if self.dwell.is_some() {
+            if dwell.is_some() {
                 ", then its mode p and its counter i"
-            } else if axes > self.ctl.dimension() {
+            } else if axes > ctl.dimension() {
                 ", and for the decision tree the current mode\n   (the one it is asked to keep: swc_allowed(s, p) walks it with p as c[SWC_DIM])"
             } else {
                 ""
@@ -65,14 +74,13 @@ impl Gen<'_> {
         let _ = writeln!(
             w,
             "#define SWC_MODE_AXIS {}",
-            u8::from(self.dwell.is_none() && axes > self.ctl.dimension())
+            u8::from(dwell.is_none() && axes > ctl.dimension())
         );
         // Breadth-first numbering: a split's children are `low` and `low + 1`. The values are
         // 32-bit where every threshold and leaf set fits.
         let (decision, winning) = (t.decision.renumbered(), t.winning.renumbered());
         // A steps tree's don't-care leaves (losing states only) hold the steps type's value for
         // a losing state, as the table does.
-        let losing = self.steps_type.map_or(0, |(_, l)| l);
         let steps = t.steps.as_ref().map(|st| {
             let mut st = st.renumbered();
             for n in &mut st.nodes {
