@@ -498,6 +498,22 @@ pub fn write_cover_artifacts(
                 let text = tree::dot(ctl, trees.as_ref().expect("built above"));
                 write_atomic(path, text.as_bytes()).map_err(err)?;
             }
+            Format::Scots => {
+                let g = ctl.cells.as_ref().expect("a controller on cells");
+                scots::on_scots_grid(g, &ctl.state_names)?;
+                // One file per (current mode, counter) with dwell time, as on the lattice.
+                for (suffix, text) in scots::files(ctl) {
+                    let target = with_suffix(path, &suffix);
+                    write_atomic(&target, text.as_bytes())
+                        .map_err(|e| format!("cannot write `{}`: {e}", target.display()))?;
+                    if !suffix.is_empty() {
+                        written.push(target);
+                    }
+                }
+                if ctl.dwell_steps.is_some() {
+                    continue;
+                }
+            }
             Format::Png | Format::Svg => {
                 let (map, overlay) = plot::view(ctl, Some(system), (0, 1), &[])
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
@@ -515,14 +531,13 @@ pub fn write_cover_artifacts(
 /// `write_cover_artifacts`).
 pub fn cells_format(format: Format) -> Option<String> {
     match format {
-        Format::Json | Format::Dot | Format::Scots => Some(format!(
+        Format::Json | Format::Dot => Some(format!(
             "the {} output does not take controllers on cells (specs without a \
-             certificate): write ctrl.bin, a .csv, C, a picture or the decision trees \
+             certificate): write ctrl.bin, a .csv, C, SCOTS, a picture or the decision trees \
              (.tree.json, .tree.dot, .tree.c)",
             match format {
                 Format::Json => "JSON table (it lists lattice points and transitions)",
-                Format::Dot => "DOT graph (it draws the lattice's transitions)",
-                _ => "SCOTS",
+                _ => "DOT graph (it draws the lattice's transitions)",
             }
         )),
         _ => None,

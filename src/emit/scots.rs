@@ -189,7 +189,27 @@ pub fn files(c: &Controller) -> Vec<(String, String)> {
     }
 }
 
-/// One StaticController: lattice points q, state `c.state_index(q, p, i)`.
+/// Whether SCOTS can hold a controller on the cells `g`: its grids run through the origin (a
+/// grid point every ETA from 0, `UniformGrid`'s constructor rounds its bounds onto them), so
+/// each cell's centre must be a multiple of its width — origin/w + ½ an integer, within 10⁻⁹
+/// — for SCOTS's reader to rebuild the cells (SCOTS's own examples are laid out so).
+pub fn on_scots_grid(g: &crate::lattice::CellGrid, names: &[String]) -> Result<(), String> {
+    for i in 0..g.dimension() {
+        let t = g.origin[i] / g.widths[i] + 0.5;
+        if (t - t.round()).abs() > 1e-9 {
+            return Err(format!(
+                "SCOTS's grids run through the origin, and the centres of the cells of `{}` (from {} in steps of {}) are not multiples of the width: shift its domain by {} to write a SCOTS file",
+                names.get(i).map_or("?", |s| s.as_str()),
+                crate::numfmt::num(g.centre(i, 0)),
+                crate::numfmt::num(g.widths[i]),
+                crate::numfmt::num((t.round() - t) * g.widths[i]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// One StaticController: lattice points q (on cells, the cells), state `c.state_index(q, p, i)`.
 fn write_plane(c: &Controller, p: usize, i: usize) -> String {
     let n = c.dimension();
     let m = c.modes();
@@ -198,11 +218,23 @@ fn write_plane(c: &Controller, p: usize, i: usize) -> String {
     s.push_str(VERSION_LINE);
     s.push('\n');
     s.push_str("#TYPE:STATICCONTROLLER\n");
-    let eta = vec![h; n];
-    let ll: Vec<f64> = c.lo.iter().map(|&l| l as f64 * h).collect();
-    let ur: Vec<f64> = (c.lo.iter().zip(&c.shape))
-        .map(|(&l, &k)| (l as i128 + k as i128 - 1) as f64 * h)
-        .collect();
+    let (eta, ll, ur): (Vec<f64>, Vec<f64>, Vec<f64>) = match &c.cells {
+        // On cells SCOTS's grid points are the cells' centres (`on_scots_grid` holds).
+        Some(g) => (
+            g.widths.clone(),
+            (0..n).map(|i| g.centre(i, 0)).collect(),
+            (0..n)
+                .map(|i| g.centre(i, g.counts[i] as i64 - 1))
+                .collect(),
+        ),
+        None => (
+            vec![h; n],
+            c.lo.iter().map(|&l| l as f64 * h).collect(),
+            (c.lo.iter().zip(&c.shape))
+                .map(|(&l, &k)| (l as i128 + k as i128 - 1) as f64 * h)
+                .collect(),
+        ),
+    };
     write_grid(&mut s, "STATE_SPACE", &eta, &ll, &ur);
     write_grid(&mut s, "INPUT_SPACE", &[1.0], &[1.0], &[m as f64]);
     s.push_str("#TYPE:WINNINGDOMAIN\n");

@@ -272,12 +272,17 @@ fn the_cli_checks_synthesises_simulates_verifies_and_plots_on_cells() {
         out.contains("format swc-tree version 2") && out.contains("widths [0.2, 0.2, 0.2]"),
         "{out}"
     );
-    // Not on cells: the JSON table, DOT of the transitions, SCOTS; choice semantics.
-    for f in ["ctrl.json", "ctrl.dot", "ctrl.scs"] {
+    // Not on cells: the JSON table, DOT of the transitions; choice semantics. SCOTS where the
+    // cells' centres are on its grid only (here 0.1, 0.3, …: refused before the work).
+    for f in ["ctrl.json", "ctrl.dot"] {
         let (code, _, err) = swc(&["synth", spec, "-o", dir.join(f).to_str().unwrap()]);
         assert_eq!(code, 1, "{f}");
         assert!(err.contains("does not take controllers on cells"), "{err}");
     }
+    let (code, _, err) = swc(&["synth", spec, "-o", dir.join("ctrl.scs").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("shift its domain by"), "{err}");
+    assert!(!dir.join("ctrl.scs").exists());
     let (code, _, err) = swc(&[
         "synth",
         spec,
@@ -958,4 +963,53 @@ fn guarantee_plant_on_cells_refuses_what_may_leave_the_boxes_between_samples() {
         assert!(run.violation.is_none(), "from {x0:?}: {:?}", run.violation);
         assert!(run.arrived.is_some());
     }
+}
+
+/// SCOTS files of a controller on cells: the state grid is the cells' centres (SCOTS's grid
+/// through the origin rebuilds them where they are multiples of the widths), and the
+/// winning rows are the controller's, mode by mode; with a dwell time one file per (mode,
+/// counter). A grid whose centres are off SCOTS's grid is refused with the shift that fixes it.
+#[test]
+fn scots_files_on_cells_hold_the_cells_and_the_allowed_modes() {
+    // The coarse maze moved by half a cell: its centres on SCOTS's grid.
+    let spec = VEHICLE.replace(
+        "domain [0, 3] x [0, 3] x [-1.6, 1.6]",
+        "domain [-0.1, 3.1] x [-0.1, 3.1] x [-1.7, 1.7]",
+    );
+    assert_ne!(spec, VEHICLE);
+    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let ctl = &s.controller;
+    let g = ctl.cells.as_ref().unwrap();
+    swc::emit::scots::on_scots_grid(g, &ctl.state_names).unwrap();
+    let files = swc::emit::scots::files(ctl);
+    assert_eq!(files.len(), 1);
+    let parsed = swc::emit::scots::parse(&files[0].1).unwrap();
+    assert_eq!(parsed.state_grid.points().unwrap(), g.counts);
+    let first = parsed.state_grid.first_index().unwrap();
+    for i in 0..3 {
+        let x = first[i] as f64 * parsed.state_grid.eta[i];
+        assert!((x - g.centre(i, 0)).abs() < 1e-12, "axis {i}: {x}");
+    }
+    assert_eq!(parsed.inputs as usize, ctl.modes());
+    let rows: Vec<(u64, Vec<u64>)> = (0..ctl.states())
+        .filter(|&q| ctl.is_winning(q))
+        .map(|q| {
+            let modes = (0..ctl.modes())
+                .filter(|&p| ctl.is_allowed(q, p))
+                .map(|p| p as u64)
+                .collect();
+            (q as u64, modes)
+        })
+        .collect();
+    assert_eq!(parsed.winning, rows);
+    // The double integrator's centres (−0.975, −0.925, …) are off SCOTS's grid of 0.05.
+    let di = include_str!("../cases/ok/cells_double_integrator.sw");
+    let spec = format!("{di}\ndwell 0.4\nsafe [-0.9, 0.9] x [-0.9, 0.9]");
+    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let g = s.controller.cells.as_ref().unwrap();
+    let e = swc::emit::scots::on_scots_grid(g, &s.controller.state_names).unwrap_err();
+    assert!(e.contains("shift its domain by -0.025"), "{e}");
+    let files = swc::emit::scots::files(&s.controller);
+    assert_eq!(files.len(), 5 * 2);
+    assert_eq!(files[3].0, "_modepush[f=-0.5]_i1");
 }

@@ -62,10 +62,30 @@ pub fn synth(
             }
         }
     }
+    // The modes and the dwell time name a SCOTS output's files; SCOTS's grid must hold the
+    // cells. Both known from the check, before the work.
+    // The check, once: what it refuses is refused again, with its diagnostics, by the synthesis.
+    let checked = driver::check_cover(&src.text).ok();
+    let (modes, dwell) = match &checked {
+        Some(c) => {
+            if outputs.iter().any(|(_, f)| *f == swc::emit::Format::Scots) {
+                let names: Vec<String> = c.system.states.iter().map(|v| v.name.clone()).collect();
+                if let Err(e) = swc::emit::scots::on_scots_grid(&c.grid, &names) {
+                    err_line!("error: {e}");
+                    return ExitCode::from(1);
+                }
+            }
+            (
+                c.system.modes.iter().map(|m| m.name.clone()).collect(),
+                c.dwell_steps,
+            )
+        }
+        None => (Vec::new(), None),
+    };
     let files: Vec<(PathBuf, PathBuf)> = outputs
         .iter()
         .flat_map(|(o, f)| {
-            swc::emit::outputs::files_of(o, *f, &[], None)
+            swc::emit::outputs::files_of(o, *f, &modes, dwell)
                 .into_iter()
                 .map(move |file| (file, o.clone()))
         })
@@ -89,16 +109,15 @@ pub fn synth(
     // What the artifacts need beyond the controller (the trees, the C text), counted in the
     // budget before the work.
     let formats: Vec<swc::emit::Format> = outputs.iter().map(|(_, f)| *f).collect();
-    let artifacts = match driver::check_cover(&src.text) {
-        Ok(c) => swc::emit::artifacts_estimate(
+    let artifacts = checked.as_ref().map_or(0, |c| {
+        swc::emit::artifacts_estimate(
             &c.system,
             c.symbolic_states,
             c.dwell_steps.is_some(),
             &formats,
             leaves,
-        ),
-        Err(_) => 0,
-    };
+        )
+    });
     let result = driver::synthesize_cover(
         &src.text,
         budget,
