@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The abstraction on cells against SCOTS v0.2 (issue 31, item 4): whole `swc synth` of
 specs/vehicle.sw (SCOTS's maze), specs/pendulum_cells.sw (SCOTS's pendulum at τs = 0.5) and
-specs/boost_cells.sw (the paper's boost without its certificate) as RUNS processes, interleaved:
+specs/boost_cells.sw (the paper's boost without its certificate), and the vehicle under
+`guarantee plant` (its walls kept between samples too), as RUNS processes, interleaved:
 median wall time, the largest peak RSS, the median stage times, cells, transitions and the
 winning set. SCOTS's figures are quoted (issue 31; SCOTS is not built here).
 Usage: python3 bench/cells.py [RUNS]  (default 7)."""
@@ -11,22 +12,30 @@ root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 runs = int(sys.argv[1]) if len(sys.argv) > 1 else 7
 subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=root, check=True)
 swc = os.path.join(root, "target", "release", "swc")
-cases = ["vehicle", "pendulum_cells", "boost_cells"]
+cases = ["vehicle", "vehicle_plant", "pendulum_cells", "boost_cells"]
 scots = {
     "vehicle": "SCOTS v0.2: 35.8 M transitions, 48 018 winning, 3.4 s, 266 MB",
     "pendulum_cells": "SCOTS v0.2: 956 825 winning, 1.7–2.1 s, 135 MB",
     "boost_cells": "specs/boost.sw (certified, same spacing): 259 763 winning",
+    "vehicle_plant": "the same maze at sampling instants only: see `vehicle`",
 }
 walls = {c: [] for c in cases}
 rss = {c: 0 for c in cases}
 stages = {c: {} for c in cases}
 last = {}
 with tempfile.TemporaryDirectory() as out:
+    # The vehicle with `guarantee plant`, written beside the outputs.
+    with open(f"{root}/specs/vehicle.sw") as f:
+        plant = f.read() + "\nguarantee plant\n"
+    with open(f"{out}/vehicle_plant.sw", "w") as f:
+        f.write(plant)
+    spec = {c: f"{root}/specs/{c}.sw" for c in cases}
+    spec["vehicle_plant"] = f"{out}/vehicle_plant.sw"
     for _ in range(runs):
         for c in cases:
             t = time.perf_counter()
             r = subprocess.run(
-                ["/usr/bin/time", "-f", "%M", swc, "synth", f"{root}/specs/{c}.sw",
+                ["/usr/bin/time", "-f", "%M", swc, "synth", spec[c],
                  "-o", f"{out}/{c}.bin", "--json"],
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, check=True, text=True)
             walls[c].append(time.perf_counter() - t)

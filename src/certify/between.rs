@@ -7,15 +7,16 @@
 //! measurement classified into c; φ the classifier's fuzz, `cover::classification_fuzz`). The
 //! period [0, τ] is cut into [`PIECES`] pieces of length h. On a piece with starts X:
 //!
-//! - an a-priori box T: if X + [0, h]·(F(T) + W) ⊆ T, with F(T) an interval enclosure of the
-//!   field on T and W the disturbance box, then every trajectory from X stays in T over the
-//!   piece (it cannot reach T's boundary: while inside, it moves by at most h·(F(T) + W));
+//! - an a-priori box T: if X + [0, h]·(F(T) + W) lies in the interior of T, with F(T) an
+//!   interval enclosure of the field on T and W the disturbance box, then every trajectory from X
+//!   stays in T over the piece (while in T it is within X + [0, t]·(F(T) + W), strictly inside,
+//!   so it is never on T's boundary: it cannot leave);
 //! - then T' = (X + [0, h]·(F(T) + W)) ∩ T holds them too (their velocity is in F(T) + W while
 //!   they are in T), and it is refined that way twice;
 //! - the next piece's starts: (X + h·(F(T) + W)) ∩ T.
 //!
 //! Each piece's box must lie inside one safe box (the domain without `safe`) and be disjoint
-//! from every avoid box (closed: touching counts as meeting). Then at every t ∈ [0, τ] the plant
+//! from every avoid box (closed: touching counts as meeting), but for a tolerance of 2φ. Then at every t ∈ [0, τ] the plant
 //! is inside a safe box and outside every avoid box as written. Interval arithmetic with
 //! outward rounding throughout (`numerics::interval`); a box that does not close is a refusal of
 //! the action (sound: fewer actions). A first, cheaper test uses one speed bound per mode over
@@ -80,11 +81,12 @@ fn sweep(x: &[Interval], h: f64, v: &[Interval]) -> Vec<Interval> {
     x.iter().zip(v).map(|(x, v)| *x + span * *v).collect()
 }
 
+/// Whether `inner` lies in the interior of `outer` (strictly: the a-priori test's condition).
 fn inside(inner: &[Interval], outer: &[Interval]) -> bool {
     inner
         .iter()
         .zip(outer)
-        .all(|(a, b)| b.lo() <= a.lo() && a.hi() <= b.hi())
+        .all(|(a, b)| b.lo() < a.lo() && a.hi() < b.hi())
 }
 
 /// The boxes of one piece of length `h` from the starts `x`: (a box holding every trajectory
@@ -152,12 +154,9 @@ impl Between {
         let pad: Vec<f64> = (0..n)
             .map(|i| (Interval::point(z[i]) + fuzz[i]).hi())
             .collect();
-        let domain: Vec<Interval> = (0..n)
-            .map(|i| {
-                Interval::new(system.domain.lo[i], system.domain.hi[i]).unwrap_or(Interval::ENTIRE)
-                    + Interval::symmetric(pad[i])
-            })
-            .collect();
+        // Every cell's starts lie in it (the last cell may reach 10⁻⁹ of a width past the
+        // domain).
+        let domain = super::cover::starts_hull(system, grid, &pad);
         let modes = system
             .modes
             .iter()

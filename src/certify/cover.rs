@@ -454,6 +454,21 @@ pub fn classification_fuzz(grid: &CellGrid) -> Vec<f64> {
         .collect()
 }
 
+/// Where the plant can start a period, per axis: the hull of the domain and of the cells
+/// [o, o + N·w] (rounded outward: `check` accepts N·w within 10⁻⁹ of a width of the extent,
+/// so the last cell may reach past the domain), grown by `pad` (z and the classification fuzz).
+pub fn starts_hull(system: &System, grid: &CellGrid, pad: &[f64]) -> Vec<Interval> {
+    (0..grid.dimension())
+        .map(|i| {
+            let o = Interval::point(grid.origin[i]);
+            let end = o + Interval::point(grid.counts[i] as f64) * Interval::point(grid.widths[i]);
+            let lo = system.domain.lo[i].min(o.lo());
+            let hi = system.domain.hi[i].max(end.hi());
+            Interval::new(lo, hi).unwrap_or(Interval::ENTIRE) + Interval::symmetric(pad[i])
+        })
+        .collect()
+}
+
 /// Per axis a bound on |computed centre − exact centre| (o + (k + ½)·w: two roundings).
 fn centre_rounding(grid: &CellGrid) -> Vec<f64> {
     (0..grid.dimension())
@@ -517,15 +532,12 @@ fn enclosure(system: &System, grid: &CellGrid, z: &[f64], p: usize) -> Result<Co
             }
         }
         Dynamics::Nonlinear { rhs, .. } => {
-            // The starts: the domain grown by z and the classification fuzz.
+            // The starts: the domain and the cells, grown by z and the classification fuzz.
             let fuzz = classification_fuzz(grid);
-            let domain: Vec<Interval> = (0..n)
-                .map(|i| {
-                    Interval::new(system.domain.lo[i], system.domain.hi[i])
-                        .unwrap_or(Interval::ENTIRE)
-                        + Interval::symmetric((Interval::point(z[i]) + fuzz[i]).hi())
-                })
+            let pad: Vec<f64> = (0..n)
+                .map(|i| (Interval::point(z[i]) + fuzz[i]).hi())
                 .collect();
+            let domain = starts_hull(system, grid, &pad);
             // T₀ holds every trajectory from the domain over one period (any w ∈ W), R every
             // one-period trajectory from T₀ ⊕ the error budget (where the integrator's points
             // lie): the local errors and L are bounded over R.

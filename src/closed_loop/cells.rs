@@ -65,13 +65,26 @@ fn period(
 }
 
 /// Whether `x` is inside a safe box (the domain without `safe`) and outside every avoid box,
-/// as written.
-fn in_boxes(c: &Covered, x: &[f64]) -> bool {
-    let in_safe = match &c.system.safe {
-        Some(s) => s.iter().any(|b| inside(b, x)),
-        None => inside(&c.system.domain, x),
+/// as written, but for the tolerance `e` per axis (safe boxes grown, avoid boxes shrunk by it:
+/// what `guarantee plant` promises between samples, `certify::between`).
+fn in_boxes(c: &Covered, x: &[f64], e: &[f64]) -> bool {
+    let within = |b: &crate::model::BoxSet, grow: f64| {
+        (0..x.len()).all(|i| b.lo[i] - grow * e[i] <= x[i] && x[i] <= b.hi[i] + grow * e[i])
     };
-    in_safe && !c.system.avoid.iter().any(|b| inside(b, x))
+    let in_safe = match &c.system.safe {
+        Some(s) => s.iter().any(|b| within(b, 1.0)),
+        None => within(&c.system.domain, 1.0),
+    };
+    // Inside an avoid box shrunk by e: strictly past the tolerance.
+    in_safe && !c.system.avoid.iter().any(|b| within(b, -1.0))
+}
+
+/// The tolerance of the boxes between samples: 2φ per axis.
+fn between_tolerance(c: &Covered) -> Vec<f64> {
+    crate::certify::cover::classification_fuzz(&c.grid)
+        .iter()
+        .map(|f| 2.0 * f)
+        .collect()
 }
 
 /// Under `guarantee plant` the boxes hold between samples too.
@@ -295,7 +308,8 @@ pub fn simulate(
         };
         let mut left = false;
         let plant = plant_guarantee(c);
-        let mut visit = |y: &[f64]| left |= plant && !in_boxes(c, y);
+        let tolerance = between_tolerance(c);
+        let mut visit = |y: &[f64]| left |= plant && !in_boxes(c, y, &tolerance);
         match period(c, p, &x, 16, &mut draw, &mut visit) {
             Some(y) => x = y,
             None => {
@@ -491,6 +505,15 @@ fn verify_block(
                         continue;
                     }
                     for p2 in (0..m).filter(|&p2| ctl.is_allowed(s, p2)) {
+                        if p2 != p && i + 1 < d {
+                            return Err(CellFailure {
+                                cell: ctl.indices(q),
+                                mode: p,
+                                start: vec![],
+                                post: vec![],
+                                why: "a switch before the dwell time is allowed",
+                            });
+                        }
                         let i2 = if p2 == p { (i + 1).min(d - 1) } else { 0 };
                         v.push((s, p2, i2));
                     }
@@ -540,8 +563,9 @@ fn verify_block(
             // Under `guarantee plant` the trajectory is looked at 8 times a period.
             let plant = plant_guarantee(c);
             let mut left: Option<Vec<f64>> = None;
+            let tolerance = between_tolerance(c);
             let mut visit = |y: &[f64]| {
-                if plant && left.is_none() && !in_boxes(c, y) {
+                if plant && left.is_none() && !in_boxes(c, y, &tolerance) {
                     left = Some(y.to_vec());
                 }
             };

@@ -392,10 +392,12 @@ pub fn decode(bytes: &[u8], max_bytes: u128) -> Result<(Controller, Trees), Stri
         None => points,
         Some(d) => points.saturating_mul(m as u128 * d as u128),
     };
-    let bytes_needed = states.saturating_mul(m.div_ceil(8) as u128);
+    // The table, and with a target the steps (4 bytes a state) the trees define.
+    let steps_bytes = if problem == Problem::Safety { 0 } else { 4 };
+    let bytes_needed = states.saturating_mul(m.div_ceil(8) as u128 + steps_bytes);
     if states > u32::MAX as u128 || bytes_needed > max_bytes {
         return Err(format!(
-            "it declares {states} symbolic states ({bytes_needed} bytes of table), more than this machine's budget of {max_bytes} bytes or 2^32 states"
+            "it declares {states} symbolic states ({bytes_needed} bytes of table and steps), more than this machine's budget of {max_bytes} bytes or 2^32 states"
         ));
     }
     let ctl = Controller {

@@ -44,7 +44,7 @@ fn sets_lines(o: &mut String, c: &Covered) {
         o,
         "{}",
         if c.between.is_some() {
-            "                    and between sampling instants (`guarantee plant`): every trajectory of an allowed mode stays inside a safe box and outside the avoid boxes as written, proven over 4 pieces of each period"
+            "                    and between sampling instants (`guarantee plant`): every trajectory of an allowed mode stays inside a safe box and outside the avoid boxes as written (but for 2·10⁻⁹ of a cell), proven by a-priori enclosures over the period"
         } else {
             "                    between sampling instants nothing is promised (`guarantee plant` would ask for it)"
         }

@@ -577,6 +577,17 @@ fn the_c_controller_on_cells_with_a_dwell_time_decides_as_the_rust_closed_loop()
                 &extra,
             );
         }
+        // verify holds, and catches a controller that allows a switch before the dwell time.
+        let meter = Default::default();
+        assert!(swc::closed_loop::cells::verify(&s.covered, &s.controller, 1, 1, &meter).is_ok());
+        let mut early = s.controller.clone();
+        let at = (0..early.points())
+            .map(|q| early.state_index(q, 0, 0))
+            .find(|&st| early.is_winning(st) && early.steps.as_ref().is_none_or(|k| k[st] > 0))
+            .unwrap();
+        early.allowed.insert(at, 1);
+        let e = swc::closed_loop::cells::verify(&s.covered, &early, 1, 1, &meter).unwrap_err();
+        assert!(e.why.contains("before the dwell time"), "{e:?}");
         // Under a random disturbance and noise too, a run never switches before the dwell time.
         let g = s.controller.cells.as_ref().unwrap();
         let mut rng = Rng(9);

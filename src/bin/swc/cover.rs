@@ -204,7 +204,7 @@ pub fn simulate(input: &Input, args: crate::args::SimulateArgs) -> ExitCode {
     use swc::closed_loop::cells::{self, CellViolation};
     if args.dense > 1 || args.mode.is_some() {
         err_line!(
-            "error: `--dense` and `--mode` do not apply to a controller on cells (it has no memory, and nothing is promised between samples)"
+            "error: `--dense` and `--mode` do not apply to a controller on cells: it starts in the first mode its cell allows (with a dwell time, the first whose (cell, mode, 0) is winning), and the boxes between samples are checked at 16 points a period under `guarantee plant`"
         );
         return ExitCode::from(2);
     }
