@@ -575,6 +575,41 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
+    /// Per axis how far outside the exact cell [o + k·w, o + (k + 1)·w] a point can be that
+    /// [`CellGrid::cell_of`] (and the C controller) assigns to it: the rounding of (x − o)/w,
+    /// and the 10⁻⁹ of a width by which the domain's edge cells reach outside it.
+    pub fn classification_fuzz(&self) -> Vec<f64> {
+        use crate::numerics::interval::{Interval, UNIT_ROUNDOFF};
+        (0..self.dimension())
+            .map(|i| {
+                let reach = self.origin[i].abs() + self.counts[i] as f64 * self.widths[i] * 1.0001;
+                (Interval::point(8.0 * UNIT_ROUNDOFF) * reach + self.widths[i] * 1.0000001e-9).hi()
+            })
+            .collect()
+    }
+
+    /// Where the plant can start a period, per axis: the hull of `domain` and of the cells
+    /// [o, o + N·w] (rounded outward: the check accepts N·w within 10⁻⁹ of a width of the
+    /// extent, so the last cell may reach past the domain), grown by `pad` (z and the
+    /// classification fuzz).
+    pub fn starts_hull(
+        &self,
+        domain: &BoxSet,
+        pad: &[f64],
+    ) -> Vec<crate::numerics::interval::Interval> {
+        use crate::numerics::interval::Interval;
+        (0..self.dimension())
+            .map(|i| {
+                let o = Interval::point(self.origin[i]);
+                let end =
+                    o + Interval::point(self.counts[i] as f64) * Interval::point(self.widths[i]);
+                let lo = domain.lo[i].min(o.lo());
+                let hi = domain.hi[i].max(end.hi());
+                Interval::new(lo, hi).unwrap_or(Interval::ENTIRE) + Interval::symmetric(pad[i])
+            })
+            .collect()
+    }
+
     pub fn dimension(&self) -> usize {
         self.widths.len()
     }

@@ -4,7 +4,7 @@
 //! never allowed (its row is stored empty, `abstraction::cover`).
 //!
 //! The starts of (cell c, mode p) are B(c) = c ⊕ (z + φ) (the plant is within z of a
-//! measurement classified into c; φ the classifier's fuzz, `cover::classification_fuzz`). The
+//! measurement classified into c; φ the classifier's fuzz, `CellGrid::classification_fuzz`). The
 //! period [0, τ] is cut into [`PIECES`] pieces of length h. On a piece with starts X:
 //!
 //! - an a-priori box T: if X + [0, h]·(F(T) + W) lies in the interior of T, with F(T) an
@@ -150,13 +150,13 @@ impl Between {
     /// The data of the tube check for `system` on `grid` with the measurement error `z`.
     pub fn new(system: &System, grid: &CellGrid, z: &[f64], tau: f64) -> Between {
         let n = grid.dimension();
-        let fuzz = super::cover::classification_fuzz(grid);
+        let fuzz = grid.classification_fuzz();
         let pad: Vec<f64> = (0..n)
             .map(|i| (Interval::point(z[i]) + fuzz[i]).hi())
             .collect();
         // Every cell's starts lie in it (the last cell may reach 10⁻⁹ of a width past the
         // domain).
-        let domain = super::cover::starts_hull(system, grid, &pad);
+        let domain = grid.starts_hull(&system.domain, &pad);
         let modes = system
             .modes
             .iter()

@@ -5,7 +5,7 @@
 //! The domain is split into closed cells of the given widths; the controller acts on the cell
 //! that holds the measured state. For every (cell c, mode p), every state the plant can reach at
 //! τs from c (from anywhere within z + φ of it: the measurement error and the classification
-//! fuzz of `CellGrid::cell_of`, [`classification_fuzz`]; under any measurable disturbance
+//! fuzz of `CellGrid::cell_of`, `CellGrid::classification_fuzz`; under any measurable disturbance
 //! w(t) ∈ W) lies in the box `post_p(centre of c) ± radius_p`, where `post_p` is computed in
 //! floating point and `radius_p` is proven once per mode, for every cell at once (docs/theory.md,
 //! "The abstraction on cells"); with h = w/2 + z + φ the half-widths and w̄ per axis the largest
@@ -436,36 +436,9 @@ fn times_up(g: &DMatrix<f64>, v: &[f64], extra: &[f64]) -> Vec<f64> {
 /// Per axis the cell's half-width plus z plus the classification fuzz: how far a plant state
 /// whose measurement the controller assigns to a cell can be from the cell's centre.
 fn half_widths(grid: &CellGrid, z: &[f64]) -> Vec<f64> {
-    let fuzz = classification_fuzz(grid);
+    let fuzz = grid.classification_fuzz();
     (0..grid.dimension())
         .map(|i| (Interval::point(grid.widths[i]) * 0.5 + z[i] + fuzz[i]).hi())
-        .collect()
-}
-
-/// Per axis how far outside the exact cell [o + k·w, o + (k + 1)·w] a point can be that
-/// `CellGrid::cell_of` (and the C controller) assigns to it: the rounding of (x − o)/w, and the
-/// 10⁻⁹ of a width by which the domain's edge cells reach outside it.
-pub fn classification_fuzz(grid: &CellGrid) -> Vec<f64> {
-    (0..grid.dimension())
-        .map(|i| {
-            let reach = grid.origin[i].abs() + grid.counts[i] as f64 * grid.widths[i] * 1.0001;
-            (Interval::point(8.0 * UNIT_ROUNDOFF) * reach + grid.widths[i] * 1.0000001e-9).hi()
-        })
-        .collect()
-}
-
-/// Where the plant can start a period, per axis: the hull of the domain and of the cells
-/// [o, o + N·w] (rounded outward: `check` accepts N·w within 10⁻⁹ of a width of the extent,
-/// so the last cell may reach past the domain), grown by `pad` (z and the classification fuzz).
-pub fn starts_hull(system: &System, grid: &CellGrid, pad: &[f64]) -> Vec<Interval> {
-    (0..grid.dimension())
-        .map(|i| {
-            let o = Interval::point(grid.origin[i]);
-            let end = o + Interval::point(grid.counts[i] as f64) * Interval::point(grid.widths[i]);
-            let lo = system.domain.lo[i].min(o.lo());
-            let hi = system.domain.hi[i].max(end.hi());
-            Interval::new(lo, hi).unwrap_or(Interval::ENTIRE) + Interval::symmetric(pad[i])
-        })
         .collect()
 }
 
@@ -533,11 +506,11 @@ fn enclosure(system: &System, grid: &CellGrid, z: &[f64], p: usize) -> Result<Co
         }
         Dynamics::Nonlinear { rhs, .. } => {
             // The starts: the domain and the cells, grown by z and the classification fuzz.
-            let fuzz = classification_fuzz(grid);
+            let fuzz = grid.classification_fuzz();
             let pad: Vec<f64> = (0..n)
                 .map(|i| (Interval::point(z[i]) + fuzz[i]).hi())
                 .collect();
-            let domain = starts_hull(system, grid, &pad);
+            let domain = grid.starts_hull(&system.domain, &pad);
             // T₀ holds every trajectory from the domain over one period (any w ∈ W), R every
             // one-period trajectory from T₀ ⊕ the error budget (where the integrator's points
             // lie): the local errors and L are bounded over R.

@@ -81,7 +81,8 @@ fn in_boxes(c: &Covered, x: &[f64], e: &[f64]) -> bool {
 
 /// The tolerance of the boxes between samples: 2φ per axis.
 fn between_tolerance(c: &Covered) -> Vec<f64> {
-    crate::certify::cover::classification_fuzz(&c.grid)
+    c.grid
+        .classification_fuzz()
         .iter()
         .map(|f| 2.0 * f)
         .collect()

@@ -458,73 +458,16 @@ fn write_c_pair(
 }
 
 /// Writes the artifacts of a controller on cells (issue 31): ctrl.bin, the CSV (cell
-/// centres), the C controller, maps and the decision trees (JSON, DOT, C; their leaves hold
-/// `leaves`); the other formats are refused before the work (`cells_format`).
+/// centres), the C controller, SCOTS files, maps and the decision trees (JSON, DOT, C; their
+/// leaves hold `leaves`); the JSON table and the transitions' DOT are refused before the work
+/// (`cells_format`).
 pub fn write_cover_artifacts(
     ctl: &crate::closed_loop::controller::Controller,
     system: &crate::model::System,
     outputs: &[(std::path::PathBuf, Format)],
     leaves: crate::closed_loop::tree::Leaves,
 ) -> Result<Vec<std::path::PathBuf>, String> {
-    let mut written = Vec::new();
-    // The trees, built once for every tree artifact.
-    let mut trees: Option<crate::closed_loop::tree::Trees> = None;
-    for (path, format) in outputs {
-        if matches!(format, Format::TreeJson | Format::TreeDot | Format::TreeC) && trees.is_none() {
-            trees = Some(crate::closed_loop::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
-        }
-        let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
-        match format {
-            Format::Bin => bin::write(ctl, path).map_err(err)?,
-            Format::Csv => {
-                write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
-            }
-            Format::C | Format::TreeC => {
-                let tree = if *format == Format::TreeC {
-                    trees.as_ref()
-                } else {
-                    None
-                };
-                written.extend(write_c_pair(path, |header| {
-                    c::emit_cells(ctl, tree, header)
-                })?);
-                continue;
-            }
-            Format::TreeJson => {
-                let t = trees.as_ref().expect("built above");
-                write_atomic_with(path, &mut |w| tree::write_json(ctl, t, w)).map_err(err)?
-            }
-            Format::TreeDot => {
-                let text = tree::dot(ctl, trees.as_ref().expect("built above"));
-                write_atomic(path, text.as_bytes()).map_err(err)?;
-            }
-            Format::Scots => {
-                let g = ctl.cells.as_ref().expect("a controller on cells");
-                scots::on_scots_grid(g, &ctl.state_names)?;
-                // One file per (current mode, counter) with dwell time, as on the lattice.
-                for (suffix, text) in scots::files(ctl) {
-                    let target = with_suffix(path, &suffix);
-                    write_atomic(&target, text.as_bytes())
-                        .map_err(|e| format!("cannot write `{}`: {e}", target.display()))?;
-                    if !suffix.is_empty() {
-                        written.push(target);
-                    }
-                }
-                if ctl.dwell_steps.is_some() {
-                    continue;
-                }
-            }
-            Format::Png | Format::Svg => {
-                let (map, overlay) = plot::view(ctl, Some(system), (0, 1), &[])
-                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
-                plot::controller_map(&map, path, None, &overlay)
-                    .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
-            }
-            other => return Err(cells_format(*other).unwrap_or_default()),
-        }
-        written.push(path.clone());
-    }
-    Ok(written)
+    write_each(ctl, system, None, outputs, leaves)
 }
 
 /// Why `format` cannot hold a controller on cells (`None`: it can; see
@@ -551,7 +494,24 @@ pub fn write_artifacts(
     outputs: &[(std::path::PathBuf, Format)],
     leaves: crate::closed_loop::tree::Leaves,
 ) -> Result<Vec<std::path::PathBuf>, String> {
-    let ctl = &s.controller;
+    write_each(
+        &s.controller,
+        &s.certified.system,
+        Some(&s.certified),
+        outputs,
+        leaves,
+    )
+}
+
+/// The artifacts of `ctl`, a controller of `system`: on the lattice with its `certified` spec
+/// (the JSON table, the transitions' DOT and the C output read its flows), on cells without.
+fn write_each(
+    ctl: &crate::closed_loop::controller::Controller,
+    system: &crate::model::System,
+    certified: Option<&crate::certify::Certified>,
+    outputs: &[(std::path::PathBuf, Format)],
+    leaves: crate::closed_loop::tree::Leaves,
+) -> Result<Vec<std::path::PathBuf>, String> {
     let mut written = Vec::new();
     // The trees, built once for every tree artifact.
     let mut trees: Option<crate::closed_loop::tree::Trees> = None;
@@ -560,22 +520,24 @@ pub fn write_artifacts(
             trees = Some(crate::closed_loop::tree::build(ctl, leaves).map_err(|e| e.to_string())?);
         }
         let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
-        match format {
-            Format::Bin => bin::write(ctl, path).map_err(err)?,
-            Format::Json => {
-                write_atomic_with(path, &mut |w| table::write_json(&s.certified, ctl, w))
-                    .map_err(err)?
+        match (format, certified) {
+            (Format::Bin, _) => bin::write(ctl, path).map_err(err)?,
+            (Format::Json, Some(c)) => {
+                write_atomic_with(path, &mut |w| table::write_json(c, ctl, w)).map_err(err)?
             }
-            Format::Csv => {
+            (Format::Csv, _) => {
                 write_atomic_with(path, &mut |w| table::write_csv(ctl, w)).map_err(err)?
             }
-            Format::Dot => {
-                dot::fits(&s.certified, path)?;
-                let a = crate::abstraction::build(&s.certified);
+            (Format::Dot, Some(c)) => {
+                dot::fits(c, path)?;
+                let a = crate::abstraction::build(c);
                 let text = dot::dot(&a, ctl)?;
                 write_atomic(path, text.as_bytes()).map_err(err)?;
             }
-            Format::Scots => {
+            (Format::Scots, _) => {
+                if let Some(g) = &ctl.cells {
+                    scots::on_scots_grid(g, &ctl.state_names)?;
+                }
                 // One file per (current mode, counter) with dwell time: the suffix goes before
                 // the extension (ctrl_mode1_i3.scs).
                 for (suffix, text) in scots::files(ctl) {
@@ -590,31 +552,33 @@ pub fn write_artifacts(
                     continue;
                 }
             }
-            Format::TreeJson => {
+            (Format::TreeJson, _) => {
                 let t = trees.as_ref().expect("built above");
                 write_atomic_with(path, &mut |w| tree::write_json(ctl, t, w)).map_err(err)?
             }
-            Format::TreeDot => {
+            (Format::TreeDot, _) => {
                 let text = tree::dot(ctl, trees.as_ref().expect("built above"));
                 write_atomic(path, text.as_bytes()).map_err(err)?;
             }
-            Format::C | Format::TreeC => {
+            (Format::C | Format::TreeC, _) => {
                 let tree = if *format == Format::TreeC {
                     trees.as_ref()
                 } else {
                     None
                 };
-                written.extend(write_c_pair(path, |header| {
-                    c::emit_with(&s.certified, ctl, tree, header)
+                written.extend(write_c_pair(path, |header| match certified {
+                    Some(c) => c::emit_with(c, ctl, tree, header),
+                    None => c::emit_cells(ctl, tree, header),
                 })?);
                 continue;
             }
-            Format::Png | Format::Svg => {
-                let (map, overlay) = plot::view(ctl, Some(&s.certified.system), (0, 1), &[])
+            (Format::Png | Format::Svg, _) => {
+                let (map, overlay) = plot::view(ctl, Some(system), (0, 1), &[])
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
                 plot::controller_map(&map, path, None, &overlay)
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
             }
+            (other, None) => return Err(cells_format(*other).unwrap_or_default()),
         }
         written.push(path.clone());
     }

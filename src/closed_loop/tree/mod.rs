@@ -396,9 +396,169 @@ impl Trees {
 
     /// Whether the trees are exact for `ctl`, state by state: the winning tree classifies every
     /// state as the controller does, at every winning state the decision leaf is a non-empty
+    /// set of modes the controller allows there (one mode if determinized; with `keep`, holding
+    /// the current mode exactly where the table allows it), and with a target the steps tree
+    /// gives every winning state the controller's steps.
+    ///
+    /// By painting ([`Trees::controller`]'s way): each leaf is a box of states, and every state
+    /// of it is checked against the leaf's label — the states once per tree, whatever its
+    /// depth (a walk per state cost 7·10⁶ × the depth on specs/dwell.sw, most of the trees'
+    /// time). The leaves of a well-formed tree partition its space; that every index was
+    /// painted once is checked too. [`Trees::check_by_walks`] is the same check by walks.
+    pub fn check(&self, ctl: &Controller) -> Result<(), String> {
+        match (&self.steps, &ctl.steps) {
+            (Some(_), Some(_)) | (None, None) => {}
+            (t, _) => {
+                return Err(format!(
+                    "the controller is {} and the trees {} steps",
+                    ctl.problem.name(),
+                    if t.is_some() { "have" } else { "have no" }
+                ));
+            }
+        }
+        let mode_axis = keeps_mode_axis(ctl, self.leaves);
+        let n = ctl.dimension();
+        let at = |s: usize| {
+            let mut c = vec![0i64; axes(ctl)];
+            coordinates(ctl, s, &mut c);
+            c
+        };
+        let states = Space::of(ctl, false);
+        let mut first: Option<String> = None;
+        let mut painted = 0usize;
+        paint(&states, &self.winning, Some, &mut |a, b, w| {
+            painted += b - a;
+            if first.is_some() {
+                return;
+            }
+            for s in a..b {
+                let winning = ctl.is_winning(s);
+                if w != if winning { 0b10 } else { 0b01 } {
+                    first = Some(format!(
+                        "state {s} at {:?} is {} but the winning tree says {w:#b}",
+                        at(s),
+                        if winning { "winning" } else { "losing" }
+                    ));
+                    return;
+                }
+            }
+        });
+        if let Some(e) = first {
+            return Err(e);
+        }
+        if painted != ctl.states() {
+            return Err(format!(
+                "the winning tree's leaves cover {painted} indices of {}",
+                ctl.states()
+            ));
+        }
+        // The decision tree: over (state, current mode) pairs with its own mode axis.
+        let space = Space::of(ctl, mode_axis);
+        let (points, per_plane) = (
+            ctl.points(),
+            ctl.points() * ctl.dwell_steps.unwrap_or(1) as usize,
+        );
+        let size = if mode_axis {
+            points * ctl.modes()
+        } else {
+            ctl.states()
+        };
+        let mut painted = 0usize;
+        paint(&space, &self.decision, Some, &mut |a, b, set| {
+            painted += b - a;
+            if first.is_some() {
+                return;
+            }
+            for u in a..b {
+                // The state, and the mode the tree is asked with: its own axis (Keep without
+                // dwell), or the state's mode (with dwell).
+                let (s, current) = if mode_axis {
+                    (u % points, Some(u / points))
+                } else {
+                    (u, ctl.dwell_steps.map(|_| u / per_plane))
+                };
+                if !ctl.is_winning(s) {
+                    continue;
+                }
+                let allowed = ctl.allowed.word(s);
+                // The coordinates, for a message only.
+                let c = || {
+                    let mut c = at(s);
+                    if mode_axis {
+                        c.truncate(n);
+                        c.push(current.unwrap_or(0) as i64);
+                    }
+                    c
+                };
+                if set == 0 || set & !allowed != 0 {
+                    first = Some(format!(
+                        "state {s} at {:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}",
+                        c()
+                    ));
+                    return;
+                }
+                if self.leaves == Leaves::One && set.count_ones() != 1 {
+                    first = Some(format!("a determinized leaf holds {set:#b} at state {s}"));
+                    return;
+                }
+                if self.leaves == Leaves::Keep {
+                    let kept = current.unwrap_or(0);
+                    if (set ^ allowed) >> kept & 1 == 1 {
+                        first = Some(format!(
+                            "state {s} at {:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does",
+                            c()
+                        ));
+                        return;
+                    }
+                }
+            }
+        });
+        if let Some(e) = first {
+            return Err(e);
+        }
+        if painted != size {
+            return Err(format!(
+                "the decision tree's leaves cover {painted} indices of {size}"
+            ));
+        }
+        if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
+            let mut painted = 0usize;
+            paint(&states, tree, Some, &mut |a, b, k| {
+                painted += b - a;
+                if first.is_some() {
+                    return;
+                }
+                for s in a..b {
+                    if ctl.is_winning(s) && k != st[s] as u64 {
+                        first = Some(format!(
+                            "state {s} at {:?} has {} steps; the steps tree gives {k}",
+                            at(s),
+                            st[s]
+                        ));
+                        return;
+                    }
+                }
+            });
+            if let Some(e) = first {
+                return Err(e);
+            }
+            if painted != ctl.states() {
+                return Err(format!(
+                    "the steps tree's leaves cover {painted} indices of {}",
+                    ctl.states()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Trees::check`] by a walk of every tree per state: the definition, for tests.
+    ///
+    /// Whether the trees are exact for `ctl`, state by state: the winning tree classifies every
+    /// state as the controller does, at every winning state the decision leaf is a non-empty
     /// set of modes the controller allows there (one mode if determinized), and with a target
     /// the steps tree gives every winning state the controller's steps.
-    pub fn check(&self, ctl: &Controller) -> Result<(), String> {
+    pub fn check_by_walks(&self, ctl: &Controller) -> Result<(), String> {
         match (&self.steps, &ctl.steps) {
             (Some(_), Some(_)) | (None, None) => {}
             (t, _) => {

@@ -164,8 +164,39 @@ fn painting_equals_walking() {
         trees.winning.well_formed(axes).unwrap();
         assert_eq!(
             trees.controller(ctl.clone()),
-            trees.controller_by_walks(ctl),
+            trees.controller_by_walks(ctl.clone()),
             "case {case}"
         );
+        // The check by painting and by walks agree: on the controller the trees define (exact,
+        // so Ok), on it with one state's modes or steps changed, and with other leaf kinds.
+        let exact = trees.controller(ctl);
+        assert_eq!(trees.check(&exact), Ok(()), "case {case}");
+        assert_eq!(trees.check_by_walks(&exact), Ok(()), "case {case}");
+        let mut variants = Vec::new();
+        for s in [0, exact.states() / 2, exact.states() - 1] {
+            let mut c = exact.clone();
+            c.allowed.insert(s, (s + case) % m);
+            variants.push(c);
+            if let Some(st) = &exact.steps {
+                let mut c = exact.clone();
+                c.steps.as_mut().unwrap()[s] = st[s].wrapping_add(1);
+                variants.push(c);
+            }
+        }
+        for c in &variants {
+            for leaves in [Leaves::Sets, Leaves::One] {
+                let t = Trees {
+                    leaves,
+                    ..trees.clone()
+                };
+                assert_eq!(
+                    t.check(c).is_ok(),
+                    t.check_by_walks(c).is_ok(),
+                    "case {case}, {leaves:?}: {:?} against {:?}",
+                    t.check(c),
+                    t.check_by_walks(c)
+                );
+            }
+        }
     }
 }
