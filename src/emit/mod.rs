@@ -578,7 +578,10 @@ fn write_each(
                 plot::controller_map(&map, path, None, &overlay)
                     .map_err(|e| format!("cannot draw `{}`: {e}", path.display()))?;
             }
-            (other, None) => return Err(cells_format(*other).unwrap_or_default()),
+            // The lattice-only formats (`cells_format` refuses them before the work).
+            (other @ (Format::Json | Format::Dot), None) => {
+                return Err(cells_format(*other).unwrap_or_default());
+            }
         }
         written.push(path.clone());
     }

@@ -403,8 +403,10 @@ impl Trees {
     /// By painting ([`Trees::controller`]'s way): each leaf is a box of states, and every state
     /// of it is checked against the leaf's label — the states once per tree, whatever its
     /// depth (a walk per state cost 7·10⁶ × the depth on specs/dwell.sw, most of the trees'
-    /// time). The leaves of a well-formed tree partition its space; that every index was
-    /// painted once is checked too. [`Trees::check_by_walks`] is the same check by walks.
+    /// time). The trees must be well-formed ([`Tree::well_formed`]: `build`'s are, and a tree
+    /// file's are checked when it is read); their leaves' boxes then partition the space, and
+    /// that they add up to it is checked too. [`Trees::check_by_walks`] is the same check by
+    /// walks.
     pub fn check(&self, ctl: &Controller) -> Result<(), String> {
         match (&self.steps, &ctl.steps) {
             (Some(_), Some(_)) | (None, None) => {}

@@ -177,6 +177,14 @@ fn painting_equals_walking() {
             let mut c = exact.clone();
             c.allowed.insert(s, (s + case) % m);
             variants.push(c);
+            // One mode fewer at a winning state: a leaf no longer a subset (or, with one
+            // mode left, the state losing).
+            let w = exact.allowed.word(s);
+            if w != 0 {
+                let mut c = exact.clone();
+                c.allowed.fill(s, s + 1, w & (w - 1));
+                variants.push(c);
+            }
             if let Some(st) = &exact.steps {
                 let mut c = exact.clone();
                 c.steps.as_mut().unwrap()[s] = st[s].wrapping_add(1);
@@ -184,7 +192,8 @@ fn painting_equals_walking() {
             }
         }
         for c in &variants {
-            for leaves in [Leaves::Sets, Leaves::One] {
+            // (The random decision trees never split on a mode axis: valid `keep` trees too.)
+            for leaves in [Leaves::Sets, Leaves::One, Leaves::Keep] {
                 let t = Trees {
                     leaves,
                     ..trees.clone()
