@@ -25,6 +25,18 @@ avoid [1.2, 1.4] x [0, 2] x [-1.6, 1.6]
 reach [2.4, 3] x [0, 0.6] x [-1.6, 1.6]
 ";
 
+/// Synthesis on cells with a 1 GiB budget, no progress, no artifacts.
+fn synth(spec: &str) -> driver::CoverSynthesis {
+    driver::synthesize_cover(spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap()
+}
+
+/// The closed loop without disturbance or noise.
+const NOMINAL: swc::closed_loop::cells::Perturb = swc::closed_loop::cells::Perturb {
+    disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
+    noise: false,
+    seed: 1,
+};
+
 /// The vehicle's field for input (v, w), written independently of the spec.
 fn vehicle(v: f64, w: f64) -> impl FnMut(&[f64], &mut [f64]) {
     let a = (w.tan() / 2.0).atan();
@@ -100,8 +112,7 @@ fn every_sampled_post_of_the_vehicle_lies_in_a_successor_cell() {
 
 #[test]
 fn closed_loops_of_the_vehicle_reach_the_target_and_never_touch_the_wall() {
-    let s =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(VEHICLE);
     let ctl = &s.controller;
     let g = ctl.cells.as_ref().unwrap();
     let steps = ctl.steps.as_ref().unwrap();
@@ -182,15 +193,14 @@ fn an_unstable_affine_systems_transitions_hold_every_sampled_post() {
     }
     assert!(checked > 1_000, "{checked}");
     // A safety game on it keeps a band of states around v = 0 (slow enough to brake).
-    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(&spec);
     let w = s.controller.winning_states();
     assert!(w > 200 && w < 1600, "{w}");
 }
 
 #[test]
 fn ctrl_bin_version_3_round_trips_and_tampering_is_caught() {
-    let s =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(VEHICLE);
     let bytes = swc::emit::bin::encode(&s.controller);
     assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
     let back = swc::emit::bin::decode(&bytes).unwrap();
@@ -460,18 +470,7 @@ fn c_decides_as_rust(
     for _ in 0..runs {
         let q0 = starts[(rng.next() * starts.len() as f64) as usize];
         let x0 = point_in(g, &ctl.indices(q0), &mut rng);
-        let run = swc::closed_loop::cells::simulate(
-            covered,
-            ctl,
-            &x0,
-            periods,
-            true,
-            swc::closed_loop::cells::Perturb {
-                disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
-                noise: false,
-                seed: 1,
-            },
-        );
+        let run = swc::closed_loop::cells::simulate(covered, ctl, &x0, periods, true, NOMINAL);
         assert!(run.violation.is_none(), "{:?}", run.violation);
         input.push_str(&line("I", &run.samples[0]));
         expected.push(0);
@@ -510,8 +509,7 @@ fn c_decides_as_rust(
 
 #[test]
 fn the_c_controller_on_cells_decides_as_the_rust_closed_loop() {
-    let s =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(VEHICLE);
     // Outside the domain and in the wall (a losing cell).
     let extra = [(vec![-1.0, 0.5, 0.0], -3), (vec![1.3, 1.0, 0.0], -4)];
     c_decides_as_rust(
@@ -557,8 +555,7 @@ fn the_c_controller_on_cells_with_a_dwell_time_decides_as_the_rust_closed_loop()
             "cells_dwell_reach",
         ),
     ] {
-        let s =
-            driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+        let s = synth(&spec);
         assert!(s.controller.dwell_steps.unwrap() >= 2);
         let extra = [(vec![1.5, 0.0], -3)];
         c_decides_as_rust(name, &s.covered, &s.controller, None, 30, 200, &extra);
@@ -769,7 +766,7 @@ avoid [-0.2, 0.2] x [0.3, 1]
 reach [0.4, 0.8] x [-0.3, 0.3]
 ";
     let spec = format!("{base}disturbance [0, 0] x [-0.02, 0.02]\n");
-    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(&spec);
     let ctl = &s.controller;
     let g = ctl.cells.as_ref().unwrap();
     let steps = ctl.steps.as_ref().unwrap();
@@ -820,8 +817,7 @@ reach [0.4, 0.8] x [-0.3, 0.3]
 /// controller they define, cells included; a tampered `cells` object is refused.
 #[test]
 fn tree_files_on_cells_round_trip_and_bad_cells_are_refused() {
-    let s =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(VEHICLE);
     let ctl = &s.controller;
     for leaves in [
         swc::closed_loop::tree::Leaves::One,
@@ -943,9 +939,8 @@ fn guarantee_plant_on_cells_refuses_what_may_leave_the_boxes_between_samples() {
         refused - violating
     );
     // The controller under `guarantee plant` and its closed loops.
-    let plain =
-        driver::synthesize_cover(VEHICLE, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
-    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let plain = synth(VEHICLE);
+    let s = synth(&spec);
     let (wp, w) = (
         s.controller.winning_states(),
         plain.controller.winning_states(),
@@ -959,18 +954,8 @@ fn guarantee_plant_on_cells_refuses_what_may_leave_the_boxes_between_samples() {
         }
         let mut rng = Rng(q as u64);
         let x0 = point_in(g, &s.controller.indices(q), &mut rng);
-        let run = swc::closed_loop::cells::simulate(
-            &s.covered,
-            &s.controller,
-            &x0,
-            500,
-            true,
-            swc::closed_loop::cells::Perturb {
-                disturbance: swc::closed_loop::cells::CellDisturbance::Zero,
-                noise: false,
-                seed: 1,
-            },
-        );
+        let run =
+            swc::closed_loop::cells::simulate(&s.covered, &s.controller, &x0, 500, true, NOMINAL);
         assert!(run.violation.is_none(), "from {x0:?}: {:?}", run.violation);
         assert!(run.arrived.is_some());
     }
@@ -988,7 +973,7 @@ fn scots_files_on_cells_hold_the_cells_and_the_allowed_modes() {
         "domain [-0.1, 3.1] x [-0.1, 3.1] x [-1.7, 1.7]",
     );
     assert_ne!(spec, VEHICLE);
-    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(&spec);
     let ctl = &s.controller;
     let g = ctl.cells.as_ref().unwrap();
     swc::emit::scots::on_scots_grid(g, &ctl.state_names).unwrap();
@@ -1016,7 +1001,7 @@ fn scots_files_on_cells_hold_the_cells_and_the_allowed_modes() {
     // The double integrator's centres (−0.975, −0.925, …) are off SCOTS's grid of 0.05.
     let di = include_str!("../cases/ok/cells_double_integrator.sw");
     let spec = format!("{di}\ndwell 0.4\nsafe [-0.9, 0.9] x [-0.9, 0.9]");
-    let s = driver::synthesize_cover(&spec, 1 << 30, 0, &mut |_| {}, &Default::default()).unwrap();
+    let s = synth(&spec);
     let g = s.controller.cells.as_ref().unwrap();
     let e = swc::emit::scots::on_scots_grid(g, &s.controller.state_names).unwrap_err();
     assert!(e.contains("shift its domain by -0.025"), "{e}");

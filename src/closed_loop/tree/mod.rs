@@ -408,16 +408,7 @@ impl Trees {
     /// that they add up to it is checked too. [`Trees::check_by_walks`] is the same check by
     /// walks.
     pub fn check(&self, ctl: &Controller) -> Result<(), String> {
-        match (&self.steps, &ctl.steps) {
-            (Some(_), Some(_)) | (None, None) => {}
-            (t, _) => {
-                return Err(format!(
-                    "the controller is {} and the trees {} steps",
-                    ctl.problem.name(),
-                    if t.is_some() { "have" } else { "have no" }
-                ));
-            }
-        }
+        self.steps_agree(ctl)?;
         let mode_axis = keeps_mode_axis(ctl, self.leaves);
         let n = ctl.dimension();
         let at = |s: usize| {
@@ -554,6 +545,18 @@ impl Trees {
         Ok(())
     }
 
+    /// Whether the trees have a steps tree exactly where the controller has steps.
+    fn steps_agree(&self, ctl: &Controller) -> Result<(), String> {
+        match (&self.steps, &ctl.steps) {
+            (Some(_), Some(_)) | (None, None) => Ok(()),
+            (t, _) => Err(format!(
+                "the controller is {} and the trees {} steps",
+                ctl.problem.name(),
+                if t.is_some() { "have" } else { "have no" }
+            )),
+        }
+    }
+
     /// [`Trees::check`] by a walk of every tree per state: the definition, for tests.
     ///
     /// Whether the trees are exact for `ctl`, state by state: the winning tree classifies every
@@ -561,16 +564,7 @@ impl Trees {
     /// set of modes the controller allows there (one mode if determinized), and with a target
     /// the steps tree gives every winning state the controller's steps.
     pub fn check_by_walks(&self, ctl: &Controller) -> Result<(), String> {
-        match (&self.steps, &ctl.steps) {
-            (Some(_), Some(_)) | (None, None) => {}
-            (t, _) => {
-                return Err(format!(
-                    "the controller is {} and the trees {} steps",
-                    ctl.problem.name(),
-                    if t.is_some() { "have" } else { "have no" }
-                ));
-            }
-        }
+        self.steps_agree(ctl)?;
         let mode_axis = keeps_mode_axis(ctl, self.leaves);
         let n = ctl.dimension();
         let mut c = vec![0i64; decision_axes(ctl, self.leaves)];
