@@ -18,9 +18,11 @@
 //! per row: only rounding widens it, but the coordinate-wise maxima need not belong to one
 //! point). Every operation is rounded outward ([`crate::numerics::interval`]), and the eigenvalue
 //! bounds are certify's proven ones: the result is an upper bound, not an estimate. For a
-//! nonlinear mode the bound is τs·sup_R ‖f‖ (the speed bound that closes the region R,
-//! `certify::nonlinear`). A disturbance adds, per affine mode, its proven effect
-//! d_p/√λmin(M_p) (`certify::robust`).
+//! nonlinear mode the bound is the largest excursion of the reach tubes from a grid of cells of
+//! the box, the disturbance taken as an interval input (`certify::nonlinear::excursion`), or
+//! where a tube is not proven τs·(‖sup_R |f|‖₂ + sup_W ‖w‖₂) (the speed bound that closes the
+//! region R). A disturbance adds, per affine mode, its proven effect d_p/√λmin(M_p)
+//! (`certify::robust`).
 
 use super::{MatrixCertificate, ModeCertificate};
 use crate::numerics::interval::Interval;
@@ -91,7 +93,19 @@ pub fn per_period(
             };
             // A disturbance adds at most sup ‖w‖₂ to the speed.
             let push = robust.and_then(|r| r.push[p]).unwrap_or(0.0);
-            worst = worst.max(((Interval::point(speed) + push) * tau_s).hi());
+            let by_speed = ((Interval::point(speed) + push) * tau_s).hi();
+            // The reach tubes from cells of the box, the disturbance taken as an interval input:
+            // where every one is proven, the displacement they enclose.
+            let w: Option<Vec<Interval>> =
+                robust.and_then(|r| r.boxes[p].as_ref()).map(|(l, h)| {
+                    l.iter()
+                        .zip(h)
+                        .map(|(&a, &b)| Interval::new(a, b).unwrap_or(Interval::ENTIRE))
+                        .collect()
+                });
+            let by_tubes = super::nonlinear::excursion(&nl.rhs, w.as_deref(), tau_s, &start)
+                .unwrap_or(f64::INFINITY);
+            worst = worst.max(by_speed.min(by_tubes));
             continue;
         };
         let cert = &matrices[if matrices.len() == 1 { 0 } else { p }];

@@ -625,16 +625,9 @@ fn derive(
     let region = if nonlinear_modes.is_empty() {
         None
     } else {
-        let r = nonlinear::region(system, epsilon)?;
-        // A disturbance on a nonlinear mode: R grows by how far a disturbed trajectory can be
-        // from the undisturbed one over a period while both are in R (docs/theory.md,
-        // "Disturbances and measurement errors", nonlinear modes).
-        let spread = robust::nonlinear_spread(system, certs, common, affine);
-        Some(if spread > 0.0 {
-            nonlinear::inflated(r, spread)
-        } else {
-            r
-        })
+        // With a disturbance on a nonlinear mode, R holds its disturbed trajectories: the tubes
+        // and the speed bound take W (docs/theory.md, "Disturbances and measurement errors").
+        Some(nonlinear::region(system, epsilon)?)
     };
     let mut kappas = affine_kappas.to_vec();
     let mut proofs = vec![None; system.modes.len()];

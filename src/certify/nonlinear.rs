@@ -8,7 +8,11 @@
 //!   hull of validated reach tubes from the boundary cells of a grid
 //!   ([`crate::numerics::tube`]) plus the margin, and the speed bound — the domain ⊕ ε ⊕ r ⊕ margin with r a fixed point of
 //!   r_i ≥ τs·sup_R |f_{p,i}| (strictly), found by iteration (docs/theory.md, "Nonlinear
-//!   modes" and "The reach tube").
+//!   modes" and "The reach tube"). A disturbed mode's tubes take its box W ∪ {0} as an
+//!   interval input and the speed bound sup_R |f_{p,i} + w_i|: R holds the disturbed and the
+//!   undisturbed trajectories (issue 30).
+//! - **δ between samples**: [`excursion`], the largest displacement the tubes from a grid of
+//!   cells of a box of starts enclose.
 //! - **κ_p**: [`super::region::prove_contraction`] on R with the mode's matrix M_p.
 //! - **e**: S steps of the degree-K Taylor method; per step the Lagrange remainder and the
 //!   rounding of the f64 step are bounded over R (on a grid of sub-boxes, [`crate::numerics::taylor`]),
@@ -107,7 +111,100 @@ fn tubes(
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
 ) -> Result<Vec<Interval>, TubeError> {
-    tubes_over(system.sampling.value, inner, nl, TUBE_STEPS, TUBE_SPLITS)
+    let ws: Vec<_> = nl
+        .iter()
+        .map(|(p, _, _)| disturbance_hull(system, *p))
+        .collect();
+    tubes_over(
+        system.sampling.value,
+        inner,
+        nl,
+        &ws,
+        TUBE_STEPS,
+        TUBE_SPLITS,
+    )
+}
+
+/// The most start cells of the tubes that bound a nonlinear mode's excursion over a box of
+/// starts ([`excursion`]; fewer in fuzzing builds).
+const EXCURSION_CELLS: usize = if cfg!(fuzzing) { 16 } else { 1024 };
+
+/// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τ], every start in the box `starts` and every
+/// disturbance in the box `w` (none without one): the largest excursion of the reach tubes from
+/// a grid of at most [`EXCURSION_CELLS`] cells over the box (`numerics::tube`, item 4), in
+/// parallel and combined by the maximum (the same for any thread count); `None` where a tube
+/// is not proven.
+pub fn excursion(
+    rhs: &[Expr],
+    w: Option<&[Interval]>,
+    tau: f64,
+    starts: &[Interval],
+) -> Option<f64> {
+    let (rhs, w) = centred(rhs, w);
+    let w = w.as_deref();
+    let tape = crate::model::tape::compile(&rhs);
+    let jacobian = crate::model::diff::Jacobian::of(&rhs);
+    let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
+    let options = TubeOptions {
+        max_steps: TUBE_STEPS,
+        ..TubeOptions::default()
+    };
+    let each: Option<Vec<f64>> = cells(starts, EXCURSION_CELLS)
+        .par_iter()
+        .map(|b| {
+            tube::enclose(&tape, Some(&jf), w, b, tau, &options)
+                .ok()
+                .map(|t| t.excursion)
+        })
+        .collect();
+    each?
+        .into_iter()
+        .try_fold(0.0f64, |acc, e| e.is_finite().then(|| acc.max(e)))
+}
+
+/// ẋ = f(x) + w, w ∈ W, written ẋ = (f(x) + c) + w̃ with c W's centre and w̃ ∈ W − c (rounded
+/// outward): the tube bounds a disturbance's drift by sup |w̃| (`numerics::tube`), so a bias
+/// costs only its spread. Without a disturbance, f as it is.
+pub(super) fn centred(rhs: &[Expr], w: Option<&[Interval]>) -> (Vec<Expr>, Option<Vec<Interval>>) {
+    let Some(w) = w else {
+        return (rhs.to_vec(), None);
+    };
+    let c: Vec<f64> = w.iter().map(|v| v.mid()).collect();
+    let rhs = rhs
+        .iter()
+        .zip(&c)
+        .map(|(f, &c)| {
+            if c == 0.0 {
+                f.clone()
+            } else {
+                Expr::Binary(
+                    crate::syntax::ast::BinOp::Add,
+                    Box::new(f.clone()),
+                    Box::new(Expr::Const(c)),
+                )
+            }
+        })
+        .collect();
+    let spread = w
+        .iter()
+        .zip(&c)
+        .map(|(v, &c)| *v - Interval::point(c))
+        .collect();
+    (rhs, Some(spread))
+}
+
+/// A disturbed mode's box W ∪ {0} (its hull), `None` for a mode without a disturbance (or with
+/// W = {0}): R holds the trajectories under every w in it, the undisturbed ones included
+/// (docs/theory.md, "Disturbances and measurement errors", nonlinear modes).
+pub(super) fn disturbance_hull(system: &System, p: usize) -> Option<Vec<Interval>> {
+    let w = system.modes.get(p)?.disturbance.as_ref()?;
+    if w.lo.iter().chain(&w.hi).all(|&v| v == 0.0) {
+        return None;
+    }
+    w.lo.iter()
+        .zip(&w.hi)
+        .map(|(&l, &h)| Interval::new(l.min(0.0), h.max(0.0)))
+        .collect()
 }
 
 /// The most steps per period of a tube (fewer in fuzzing builds: the same code to the same
@@ -121,25 +218,27 @@ const TUBE_STEPS: usize = if cfg!(fuzzing) { 64 } else { 1024 };
 /// which R is built; one that fails costs 8 times less than with 1024.
 const BISECTION_STEPS: usize = if cfg!(fuzzing) { 16 } else { 128 };
 
-/// [`tubes`] over a period of `tau`.
+/// [`tubes`] over a period of `tau`, each mode of `nl` under its disturbance box in `ws`.
 fn tubes_over(
     tau: f64,
     inner: &[Interval],
     nl: &[(usize, &[Expr], &[ast::Expr])],
+    ws: &[Option<Vec<Interval>>],
     max_steps: usize,
     splits: usize,
 ) -> Result<Vec<Interval>, TubeError> {
     let starts = boundary_cells(inner, TUBE_CELLS);
-    let hull = tubes_over_starts(tau, &starts, nl, max_steps, splits)?;
+    let hull = tubes_over_starts(tau, &starts, nl, ws, max_steps, splits)?;
     Ok(inner.iter().zip(hull).map(|(a, b)| a.hull(b)).collect())
 }
 
 /// The hull of the tubes over a period of `tau` from each of `starts` (and the starts), for
-/// every mode of `nl`.
+/// every mode of `nl` under its disturbance box in `ws` (aligned with `nl`).
 fn tubes_over_starts(
     tau: f64,
     starts: &[Vec<Interval>],
     nl: &[(usize, &[Expr], &[ast::Expr])],
+    ws: &[Option<Vec<Interval>>],
     max_steps: usize,
     splits: usize,
 ) -> Result<Vec<Interval>, TubeError> {
@@ -151,8 +250,10 @@ fn tubes_over_starts(
         return Ok(Vec::new());
     };
     for (k, (_, rhs, _)) in nl.iter().enumerate() {
-        let tape = crate::model::tape::compile(rhs);
-        let jacobian = crate::model::diff::Jacobian::of(rhs);
+        let (rhs, w) = centred(rhs, ws.get(k).and_then(|w| w.as_deref()));
+        let w = w.as_deref();
+        let tape = crate::model::tape::compile(&rhs);
+        let jacobian = crate::model::diff::Jacobian::of(&rhs);
         let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
         // In parallel over the start boxes, combined in their order (by hulls, and the first
         // failure in that order: the same result for any thread count). A failure ends the
@@ -168,7 +269,7 @@ fn tubes_over_starts(
                 if i > first_failure.load(AtomicOrdering::Relaxed) {
                     return None;
                 }
-                let t = enclose_split(&tape, &jf, b, tau, &options, splits);
+                let t = enclose_split(&tape, &jf, w, b, tau, &options, splits);
                 if t.is_err() {
                     first_failure.fetch_min(i, AtomicOrdering::Relaxed);
                 }
@@ -200,12 +301,13 @@ fn tubes_over_starts(
 fn enclose_split(
     tape: &crate::numerics::taylor::Tape,
     jf: tube::JacobianFn<'_>,
+    w: Option<&[Interval]>,
     b: &[Interval],
     tau: f64,
     options: &TubeOptions,
     splits: usize,
 ) -> SplitTube {
-    match tube::enclose(tape, Some(jf), b, tau, options) {
+    match tube::enclose(tape, Some(jf), w, b, tau, options) {
         Ok(t) => Ok(t.hull),
         Err(e) => {
             let e = (e, b.to_vec());
@@ -225,8 +327,8 @@ fn enclose_split(
                 return Err(e);
             };
             (lo[d], hi[d]) = (l, h);
-            let a = enclose_split(tape, jf, &lo, tau, options, splits - 1)?;
-            let c = enclose_split(tape, jf, &hi, tau, options, splits - 1)?;
+            let a = enclose_split(tape, jf, w, &lo, tau, options, splits - 1)?;
+            let c = enclose_split(tape, jf, w, &hi, tau, options, splits - 1)?;
             Ok(a.iter().zip(&c).map(|(x, y)| x.hull(*y)).collect())
         }
     }
@@ -302,6 +404,10 @@ fn unbounded_with_period(
     // Bisection (log scale) on the tube that failed alone, then every tube at the period found;
     // where another fails there, on that one from there down (at most 4 times): a tube costs
     // the most where it fails, and 13 rounds of all 256 took 17 s on a fuzzed spec.
+    let ws: Vec<_> = nl
+        .iter()
+        .map(|(p, _, _)| disturbance_hull(system, *p))
+        .collect();
     let mut failing = (e.mode, e.start.clone());
     for _ in 0..4 {
         let (mode, start) = &failing;
@@ -309,13 +415,24 @@ fn unbounded_with_period(
             return errors;
         };
         let one = [(0, *rhs, &[][..])];
-        if tubes_over_starts(good, std::slice::from_ref(start), &one, BISECTION_STEPS, 0).is_err() {
+        let one_w = [ws[*mode].clone()];
+        let close = |tau: f64| {
+            tubes_over_starts(
+                tau,
+                std::slice::from_ref(start),
+                &one,
+                &one_w,
+                BISECTION_STEPS,
+                0,
+            )
+            .is_ok()
+        };
+        if !close(good) {
             return errors;
         }
         for _ in 0..12 {
             let mid = (good * bad).sqrt();
-            if tubes_over_starts(mid, std::slice::from_ref(start), &one, BISECTION_STEPS, 0).is_ok()
-            {
+            if close(mid) {
                 good = mid;
             } else {
                 bad = mid;
@@ -323,7 +440,7 @@ fn unbounded_with_period(
         }
         // Not split: the bisection asks where the tubes close as they are, and splitting would
         // multiply the cost of every probe that fails.
-        match tubes_over(good, inner, nl, BISECTION_STEPS, 0) {
+        match tubes_over(good, inner, nl, &ws, BISECTION_STEPS, 0) {
             Ok(_) => {
                 return vec![Error::RegionUnbounded {
                     at: system.modes[*p].span,
@@ -442,19 +559,6 @@ pub fn region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
     })
 }
 
-/// R (and the speed bound's box) grown by `spread` on every side, rounded outward: the region
-/// of a system whose nonlinear modes are disturbed (`robust::nonlinear_spread`).
-pub fn inflated(r: Region, spread: f64) -> Region {
-    let grow = |b: &[Interval]| -> Vec<Interval> {
-        b.iter().map(|x| *x + Interval::symmetric(spread)).collect()
-    };
-    Region {
-        region: grow(&r.region),
-        speed_box: r.speed_box.as_deref().map(grow),
-        ..r
-    }
-}
-
 /// The domain ⊕ ε: where the plant states related to lattice points of the domain lie.
 fn inner_domain(system: &System, epsilon: f64) -> Vec<Interval> {
     let d = &system.domain;
@@ -489,6 +593,7 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
         let big = grow(&inner, &with_margin);
         let mut need = vec![0.0f64; n];
         for (p, rhs, source) in &nl {
+            let w = disturbance_hull(system, *p);
             for (i, f) in rhs.iter().enumerate() {
                 let v = f.eval_box(&big).map_err(|e| {
                     vec![Error::UndefinedInRegion {
@@ -499,7 +604,8 @@ fn speed_region(system: &System, epsilon: f64) -> Result<Region, Vec<Error>> {
                         from: None,
                     }]
                 })?;
-                // Strictly above τs·sup|f_i|.
+                // Strictly above τs·sup|f_i + w_i| (w in W ∪ {0}).
+                let v = w.as_ref().map_or(v, |w| v + w[i]);
                 let s = (tau * v.mag() * (1.0 + 1.0 / 1048576.0) + 1e-300).hi();
                 need[i] = need[i].max(s);
             }
@@ -589,7 +695,15 @@ pub fn contraction(
                         .then(|| contracting_edge(system, rhs, m, &point))
                         .flatten(),
                     from: (!in_domain && unstable.is_none())
-                        .then(|| reached_from(rhs, &r.inner, system.sampling.value, &region_box))
+                        .then(|| {
+                            reached_from(
+                                rhs,
+                                disturbance_hull(system, p).as_deref(),
+                                &r.inner,
+                                system.sampling.value,
+                                &region_box,
+                            )
+                        })
                         .flatten()
                         .map(|b| bounds(&b)),
                 }),
@@ -680,13 +794,16 @@ fn contracting_edge(
 /// domain leads there).
 fn reached_from(
     rhs: &[Expr],
+    w: Option<&[Interval]>,
     inner: &[Interval],
     tau: f64,
     x: &[Interval],
 ) -> Option<Vec<Interval>> {
     let starts = boundary_cells(inner, TUBE_CELLS);
-    let tape = crate::model::tape::compile(rhs);
-    let jacobian = crate::model::diff::Jacobian::of(rhs);
+    let (rhs, w) = centred(rhs, w);
+    let w = w.as_deref();
+    let tape = crate::model::tape::compile(&rhs);
+    let jacobian = crate::model::diff::Jacobian::of(&rhs);
     let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
     let options = TubeOptions {
         max_steps: TUBE_STEPS,
@@ -695,7 +812,7 @@ fn reached_from(
     let holds: Vec<bool> = starts
         .par_iter()
         .map(|b| {
-            tube::enclose(&tape, Some(&jf), b, tau, &options)
+            tube::enclose(&tape, Some(&jf), w, b, tau, &options)
                 .is_ok_and(|t| t.hull.iter().zip(x).all(|(a, b)| a.intersect(*b).is_some()))
         })
         .collect();

@@ -146,39 +146,6 @@ pub fn push_bound(lo: &[f64], hi: &[f64]) -> f64 {
         .map_or(f64::INFINITY, Interval::hi)
 }
 
-/// How far a disturbed trajectory of a nonlinear mode can be from the undisturbed one from the
-/// same start over one period, while both are in a box on which the mode contracts V_p
-/// (κ_p ≥ 0): d/dt V ≤ −κ_p V + ‖w‖_M ≤ ‖w‖_M, so V ≤ τs·sup_W ‖w‖_M and the Euclidean
-/// distance ≤ τs·sup_W ‖w‖_M/√λmin(M_p). The largest over the disturbed nonlinear modes, times
-/// 1 + 2⁻²⁰ (strictly inside the grown R, for the first-exit argument), rounded up; 0 without
-/// one. Independent of κ_p, so R can be grown before κ_p is proven on it.
-pub(super) fn nonlinear_spread(
-    system: &crate::model::System,
-    certs: &[super::MatrixCertificate],
-    common: bool,
-    affine: &[Option<(DMatrix<f64>, DVector<f64>)>],
-) -> f64 {
-    let tau = Interval::point(system.sampling.value);
-    let mut spread: f64 = 0.0;
-    for (p, mode) in system.modes.iter().enumerate() {
-        let (Some(w), None) = (&mode.disturbance, &affine[p]) else {
-            continue;
-        };
-        if w.lo.iter().chain(&w.hi).all(|&v| v == 0.0) {
-            continue;
-        }
-        let cert = &certs[if common { 0 } else { p }];
-        let n = w.lo.len();
-        let sup = sup_norm(&IMatrix::identity(n), &cert.m, &w.lo, &w.hi);
-        let Some(root) = Interval::point(cert.spectrum.min).sqrt() else {
-            return f64::INFINITY;
-        };
-        let r = (tau * sup / root * (1.0 + 2f64.powi(-20))).hi();
-        spread = spread.max(r);
-    }
-    spread
-}
-
 /// ‖z‖₂, rounded up: the farthest the measured state can be from the plant's.
 pub fn measurement_radius(z: &[f64]) -> f64 {
     z.iter()
@@ -199,6 +166,9 @@ pub struct Robust {
     pub crude: Vec<Option<f64>>,
     /// Per mode: sup_W ‖w‖₂, rounded up (a nonlinear mode's excursion adds τs times it).
     pub push: Vec<Option<f64>>,
+    /// Per mode: the box W_p as written, (lo, hi) (`None` for a mode without one): what a
+    /// nonlinear mode's reach tubes take (`certify::excursion`).
+    pub boxes: Vec<Option<(Vec<f64>, Vec<f64>)>>,
     /// d = max_p d_p and the mode attaining it.
     pub effect_max: f64,
     pub effect_mode: usize,
@@ -223,7 +193,7 @@ pub struct Robust {
 }
 
 /// The terms of a system's disturbances and measurement error, or `None` when it has neither.
-/// `kappas` are the proven κ_p (a nonlinear mode's on R grown by [`nonlinear_spread`]).
+/// `kappas` are the proven κ_p (a nonlinear mode's on R, which holds its disturbed trajectories).
 pub(super) fn terms(
     system: &crate::model::System,
     certs: &[super::MatrixCertificate],
@@ -240,6 +210,11 @@ pub(super) fn terms(
     let mut effect = Vec::with_capacity(system.modes.len());
     let mut crude = Vec::with_capacity(system.modes.len());
     let mut push = Vec::with_capacity(system.modes.len());
+    let boxes = system
+        .modes
+        .iter()
+        .map(|m| m.disturbance.as_ref().map(|w| (w.lo.clone(), w.hi.clone())))
+        .collect();
     for (p, mode) in system.modes.iter().enumerate() {
         let Some(w) = &mode.disturbance else {
             effect.push(None);
@@ -252,7 +227,7 @@ pub(super) fn terms(
         let d = match &affine[p] {
             Some((a, _)) => affine_effect(a, m, kappas[p], tau_s, &w.lo, &w.hi),
             // A nonlinear mode: the bound of any δ-GAS certificate, with κ_p proven on the
-            // region R grown by `nonlinear_spread`, where both trajectories stay.
+            // region R, which holds the disturbed and the undisturbed trajectories.
             None => rough,
         };
         let unbounded = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
@@ -277,6 +252,7 @@ pub(super) fn terms(
         effect,
         crude,
         push,
+        boxes,
         effect_max,
         effect_mode,
         measurement,

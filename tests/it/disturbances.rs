@@ -383,9 +383,13 @@ fn full_closed_loop_runs() {
 }
 
 /// Nonlinear modes disturbed (issue 30, item 3): the pendulum with a torque disturbance and a
-/// sensor error, at a coarser ε. Closed loops with the plant integrated piece by piece with
-/// f + w (random and worst), every guarantee held; verify's estimate within the certified d_p;
-/// and R grown by the drift bound τs·sup‖w‖_M/√λmin against the undisturbed spec's.
+/// sensor error, at a coarser ε. R is built from reach tubes that take w as an interval input:
+/// it holds the undisturbed spec's R, grows by no more than a small multiple of the drift bound
+/// τs·sup‖w‖_M/√λmin (the earlier construction; measured 0.87× and 1.34× of it per axis), and
+/// holds every sampled disturbed trajectory of a period from the domain ⊕ ε (RK4 here, w
+/// piecewise constant: random, and each constant vertex). Closed loops with the plant integrated
+/// piece by piece with f + w (random and worst), every guarantee held; verify's estimate within
+/// the certified d_p.
 #[test]
 fn disturbed_nonlinear_modes_keep_every_guarantee() {
     let text = case("tests/cases/ok/nonlinear_disturbed.sw")
@@ -397,12 +401,68 @@ fn disturbed_nonlinear_modes_keep_every_guarantee() {
     let sup = 0.02 * c.matrices[0].m[(1, 1)].sqrt();
     let drift = 0.1 * sup / c.matrices[0].spectrum.min.sqrt();
     for i in 0..2 {
+        assert!(
+            r.region[i].lo() <= r0.region[i].lo() && r0.region[i].hi() <= r.region[i].hi(),
+            "axis {i}: R {:?} does not hold the undisturbed R {:?}",
+            r.region[i],
+            r0.region[i]
+        );
         let grown = r.region[i].hi() - r0.region[i].hi();
         assert!(
-            grown >= drift && grown <= drift * 1.001 + 1e-12,
+            grown > 0.0 && grown <= 2.0 * drift,
             "axis {i}: R grew by {grown}, the drift bound is {drift}"
         );
     }
+    // Sampled disturbed trajectories from C_ε stay in R.
+    let (g, damping, eps) = (9.81, 2.0, c.epsilon);
+    let d = &c.system.domain;
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = |lo: f64, hi: f64| {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        lo + (hi - lo) * ((rng >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut checked = 0;
+    for u in [-2.0, 0.0, 2.0] {
+        for k in 0..=8 {
+            for l in 0..=8 {
+                let mut x = [
+                    d.lo[0] - eps + (d.hi[0] - d.lo[0] + 2.0 * eps) * k as f64 / 8.0,
+                    d.lo[1] - eps + (d.hi[1] - d.lo[1] + 2.0 * eps) * l as f64 / 8.0,
+                ];
+                for kind in 0..3 {
+                    let start = x;
+                    for _piece in 0..16 {
+                        let w = match kind {
+                            0 => uniform(-0.02, 0.02),
+                            1 => -0.02,
+                            _ => 0.02,
+                        };
+                        let f = |x: [f64; 2]| [x[1], -g * x[0].sin() - damping * x[1] + u + w];
+                        let h = 0.1 / 16.0 / 20.0;
+                        for _ in 0..20 {
+                            let k1 = f(x);
+                            let k2 = f([x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]]);
+                            let k3 = f([x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]]);
+                            let k4 = f([x[0] + h * k3[0], x[1] + h * k3[1]]);
+                            for i in 0..2 {
+                                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                                assert!(
+                                    r.region[i].contains(x[i]),
+                                    "u = {u}: from {start:?} the plant reached {x:?}, outside R {:?}",
+                                    r.region
+                                );
+                            }
+                            checked += 1;
+                        }
+                    }
+                    x = start;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * 81 * 3 * 16 * 20);
     let v = swc::closed_loop::verify::verify(c, &s.controller).unwrap();
     let robust = c.robust.as_ref().unwrap();
     for (p, est) in v.disturbance_estimates.iter().enumerate() {

@@ -449,3 +449,79 @@ fn epsilon_search_against_brute_force() {
         found.lattice_points
     );
 }
+
+/// δ between samples from the reach tubes (issue 30, item 6): on the pendulum, the tanks and the
+/// disturbed pendulum, the proven excursion bound over the domain ⊕ ε is above the largest
+/// excursion of sampled trajectories (a 41 × 41 grid of starts, every mode, RK4 on 200 steps a
+/// period, w piecewise constant at the box's corners and random where the spec has one) and
+/// within a few percent of it (measured: 0.6 % on the pendulum; the speed bound sup_R ‖f‖·τs
+/// it replaced was 23 % above).
+#[test]
+fn the_excursion_bound_is_tight_against_sampled_trajectories() {
+    let disturbed = case("nonlinear_disturbed.sw")
+        .replace("precision epsilon = 0.15", "precision epsilon = 0.3");
+    for (name, text, slack) in [
+        ("pendulum", spec("pendulum.sw"), 1.02),
+        ("tanks_reach", spec("tanks_reach.sw"), 1.05),
+        ("pendulum disturbed", disturbed, 1.05),
+    ] {
+        let c = driver::check(&text).unwrap();
+        let (d, eps) = (&c.system.domain, c.epsilon);
+        let lo: Vec<f64> = d.lo.iter().map(|x| x - eps).collect();
+        let hi: Vec<f64> = d.hi.iter().map(|x| x + eps).collect();
+        let delta = swc::closed_loop::excursion::per_period(&c, &lo, &hi);
+        let mut rng = Rng(7);
+        let mut seen: f64 = 0.0;
+        for (p, mode) in c.modes.iter().enumerate() {
+            let nl = mode.nonlinear().unwrap();
+            let w = c.system.modes[p]
+                .disturbance
+                .as_ref()
+                .map(|w| (w.lo.clone(), w.hi.clone()));
+            for k in 0..=40 {
+                for l in 0..=40 {
+                    let x0 = [
+                        lo[0] + (hi[0] - lo[0]) * k as f64 / 40.0,
+                        lo[1] + (hi[1] - lo[1]) * l as f64 / 40.0,
+                    ];
+                    // Without a disturbance one run; with one, each corner and a random w.
+                    let kinds = if w.is_some() { 5 } else { 1 };
+                    for kind in 0..kinds {
+                        let mut x = x0.to_vec();
+                        for _piece in 0..20 {
+                            let wv: Vec<f64> = match &w {
+                                None => vec![0.0, 0.0],
+                                Some((wl, wh)) => (0..2)
+                                    .map(|i| match kind {
+                                        0 => wl[i] + (wh[i] - wl[i]) * rng.next(),
+                                        _ if (kind - 1) >> i & 1 == 1 => wh[i],
+                                        _ => wl[i],
+                                    })
+                                    .collect(),
+                            };
+                            let f = |y: &[f64]| -> Vec<f64> {
+                                nl.rhs
+                                    .iter()
+                                    .zip(&wv)
+                                    .map(|(e, wi)| e.eval(y) + wi)
+                                    .collect()
+                            };
+                            for _ in 0..10 {
+                                x = rk4(&f, &x, c.tau_s / 200.0, 1);
+                                let moved =
+                                    ((x[0] - x0[0]).powi(2) + (x[1] - x0[1]).powi(2)).sqrt();
+                                seen = seen.max(moved);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{name}: δ = {delta}, largest sampled excursion {seen}");
+        assert!(seen <= delta, "{name}: sampled {seen} > δ = {delta}");
+        assert!(
+            delta <= slack * seen,
+            "{name}: δ = {delta} against sampled {seen}"
+        );
+    }
+}

@@ -1,7 +1,6 @@
 // specs/pendulum.sw with a torque disturbance and a sensor error (issue 30, item 3): the region
-// R grows by how far a disturbed trajectory can drift from the undisturbed one in a period
-// (τs·sup‖w‖_M/√λmin), κ is proven on the grown R, and each mode's effect is the δ-GAS bound
-// (1 − e^{−κτs})/κ·sup‖w‖_M; η shrinks to pay for it.
+// R is built from reach tubes that take w as an interval input, κ is proven on it, and each
+// mode's effect is the δ-GAS bound (1 − e^{−κτs})/κ·sup‖w‖_M; η shrinks to pay for it.
 system pendulum_torque
 
 const g = 9.81   // gravity over length, s⁻²
