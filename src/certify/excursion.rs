@@ -43,7 +43,8 @@ fn norm_hi(v: &[Interval]) -> Option<f64> {
 
 /// An upper bound on ‖x(t) − x(0)‖₂ over t ∈ [0, τs], every mode, and every start x(0) in the
 /// box [lo, hi] (module doc), with the disturbances of `robust` (`certify::robust`): per affine
-/// mode its proven effect d_p on V_p over one period, per nonlinear mode τs·sup ‖w‖₂.
+/// mode its proven effect d_p on V_p over one period, per nonlinear mode in its reach tubes
+/// (any w in W ∪ {0}'s hull), or τs·sup ‖w‖₂ on top of the speed bound.
 pub fn per_period(
     modes: &[ModeCertificate],
     matrices: &[MatrixCertificate],
@@ -94,13 +95,17 @@ pub fn per_period(
             // A disturbance adds at most sup ‖w‖₂ to the speed.
             let push = robust.and_then(|r| r.push[p]).unwrap_or(0.0);
             let by_speed = ((Interval::point(speed) + push) * tau_s).hi();
-            // The reach tubes from cells of the box, the disturbance taken as an interval input:
-            // where every one is proven, the displacement they enclose.
+            // The reach tubes from cells of the box, the disturbance taken as an interval input
+            // (W ∪ {0}'s hull: the undisturbed plant, which `simulate` runs without a
+            // disturbance, must move no farther than δ either): where every one is proven, the
+            // displacement they enclose.
             let w: Option<Vec<Interval>> =
                 robust.and_then(|r| r.boxes[p].as_ref()).map(|(l, h)| {
                     l.iter()
                         .zip(h)
-                        .map(|(&a, &b)| Interval::new(a, b).unwrap_or(Interval::ENTIRE))
+                        .map(|(&a, &b)| {
+                            Interval::new(a.min(0.0), b.max(0.0)).unwrap_or(Interval::ENTIRE)
+                        })
                         .collect()
                 });
             let by_tubes = super::nonlinear::excursion(&nl.rhs, w.as_deref(), tau_s, &start)

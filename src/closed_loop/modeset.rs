@@ -181,11 +181,18 @@ impl ModeSets {
     }
 
     /// The set of state s as a word, bit p for mode p. Needs m ≤ 64.
-    #[inline]
+    #[inline(always)]
     pub fn word(&self, s: usize) -> u64 {
-        assert!(self.modes <= 64, "mode sets: a word holds at most 64 modes");
+        let m = self.modes;
+        assert!(m <= 64, "mode sets: a word holds at most 64 modes");
         debug_assert!(s < self.states);
-        self.bits_at(s * self.modes, self.modes)
+        if m.is_power_of_two() && m <= 8 {
+            // m ∈ {1, 2, 4, 8}: a set never straddles a byte (the trees' and the checks' inner
+            // loops read every state this way).
+            let bit = s * m;
+            return (self.bits[bit >> 3] >> (bit & 7)) as u64 & ((1u64 << m) - 1);
+        }
+        self.bits_at(s * m, m)
     }
 
     /// `count` ≤ 64 bits of the stream from bit `start` (all inside the stream).
@@ -208,7 +215,7 @@ impl ModeSets {
     }
 
     /// Whether the set of state s is non-empty (the state is winning).
-    #[inline]
+    #[inline(always)]
     pub fn any(&self, s: usize) -> bool {
         let m = self.modes;
         if m <= 64 {

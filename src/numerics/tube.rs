@@ -20,18 +20,21 @@
 //!    the logarithmic ∞-norm over the Jacobian's enclosure on E' (a one-sided Lipschitz bound:
 //!    both trajectories stay in the convex E'); intersected with the step of 2.
 //!
-//! 4. *The excursion*: x(t) − x(0) is the integral of ẋ, whose values over step j lie in the
-//!    box f(E'_j) + W, so x(t) − x(0) ∈ Σ_{j<k} h·(f(E'_j) + W) + [0, h]·(f(E'_k) + W) for t in
-//!    step k (and in E'_k − X₀): the largest Euclidean norm over the steps bounds how far any
-//!    trajectory moves within the period, at one time for all axes together.
+//! 4. *The excursion*: x(t) − x(0) = (x(t_k) − x(0)) + (x(t) − x(t_k)) for t in step k. The
+//!    second term is the undisturbed increment Σ_{1≤j≤K} x_[j](X_k)·s^j plus the remainder over
+//!    E' (and the disturbance's drift), and also the integral of ẋ, whose values lie in the box
+//!    f(E'_k) + W: in [0, h]·(f(E'_k) + W); each enclosure is intersected with the other and
+//!    with E'_k − X₀, and the first term is the same sum over the earlier steps. The largest
+//!    Euclidean norm over the steps bounds how far any trajectory moves within the period, at
+//!    one time for all axes together.
 //!
 //! *A disturbance* ẋ = f(x) + w(t), w measurable with values in a box W (issue 30): the a-priori
 //! enclosure takes f(E) + (W ∪ {0})'s hull, so E' holds the disturbed and the undisturbed
 //! trajectories from X; the Taylor step encloses the undisturbed ones, and a disturbed one is
 //! within sup‖w‖∞·(e^{μh} − 1)/μ of the undisturbed one from the same start (D⁺‖e‖∞ ≤
 //! μ‖e‖∞ + ‖w‖∞, both in the convex E'); the centre's bound of 3 adds the same, and the step is
-//! intersected with the first-order one X + h·(f(E') + W). Without a Jacobian only the
-//! first-order step is taken.
+//! intersected with the first-order one X + h·(f(E') + W). Without a Jacobian (and a W other
+//! than {0}) only the first-order step is taken.
 //!
 //! The tube is the hull of the E' of every step. The direct step alone wraps: over a box its
 //! width grows like e^{‖|J|‖t} where the exact set's may shrink; 3 gives back the shrinking of a
@@ -70,7 +73,7 @@ pub struct Tube {
     pub hull: Vec<Interval>,
     /// Holds x(τ) for every start.
     pub end: Vec<Interval>,
-    /// sup |f_i| over the tube, rounded up: a bound on the speed of every such trajectory.
+    /// sup |f_i| over the tube, rounded up (f alone: a disturbance adds sup |w_i|).
     pub speed: Vec<f64>,
     /// The steps per period the enclosure took.
     pub steps: usize,
@@ -217,6 +220,10 @@ fn taylor_polynomial(
 /// as [`taylor_polynomial`] leaves them): the undisturbed increment x(t_k + s) − x(t_k) up to
 /// the remainder, for every start in the box.
 fn increments(c: &[Interval], n: usize, order: usize, s: Interval) -> Vec<Interval> {
+    if order == 0 {
+        // The polynomial is its constant term: no increment (the remainder holds it all).
+        return vec![Interval::ZERO; n];
+    }
     let w = order + 1;
     (0..n)
         .map(|i| {

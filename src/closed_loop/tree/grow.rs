@@ -13,7 +13,7 @@ pub(super) fn histogram_bytes(space: &Space, labels: usize) -> u128 {
 }
 
 /// What [`grow`] reads of a labelled state: the labels acceptable there.
-pub(super) trait LabelSet: Copy {
+pub(super) trait LabelSet: Copy + PartialEq {
     /// The labels both sets accept, if any.
     fn meet(self, other: Self) -> Option<Self>;
     /// Calls `f` with the number of every label in the set, in increasing order.
@@ -74,13 +74,82 @@ struct Pending {
     labels: std::rc::Rc<Vec<usize>>,
 }
 
+/// The labels of every row of the space (the states along axis 0, the other coordinates
+/// fixed) as runs of equal labels: run k covers offsets `first[k]` up to the next run's first
+/// (or the row's end), with label `label[k]`; row r's runs are `row[r]..row[r + 1]`. A node's
+/// scan then visits runs, not states: the labels are read once, not once per level.
+pub(super) struct Runs<L> {
+    first: Vec<u32>,
+    label: Vec<Option<L>>,
+    row: Vec<usize>,
+}
+
+/// At most this many runs per state on average, or the runs are not kept (a label that changes
+/// at almost every state would cost more memory than it saves time): 1/4.
+const RUNS_PER_STATE: (usize, usize) = (1, 4);
+
+impl<L: LabelSet> Runs<L> {
+    pub(super) fn of(space: &Space, label: &impl Fn(usize) -> Option<L>) -> Option<Runs<L>> {
+        let len0 = space.len[0];
+        let states = space.len.iter().product::<usize>();
+        let rows = states / len0;
+        let most = states / RUNS_PER_STATE.1 * RUNS_PER_STATE.0 + rows;
+        if len0 > u32::MAX as usize {
+            return None;
+        }
+        let (mut first, mut labels) = (Vec::new(), Vec::new());
+        let mut row = Vec::with_capacity(rows + 1);
+        // Rows in the order of their index: base = r·len0 (every other axis's stride is a
+        // multiple of len0, Space::of).
+        for r in 0..rows {
+            row.push(first.len());
+            let base = r * len0;
+            let mut prev = None;
+            for c0 in 0..len0 {
+                let l = label(base + c0);
+                if c0 == 0 || l != prev {
+                    first.push(c0 as u32);
+                    labels.push(l);
+                    if first.len() > most {
+                        return None;
+                    }
+                    prev = l;
+                }
+            }
+        }
+        row.push(first.len());
+        Some(Runs {
+            first,
+            label: labels,
+            row,
+        })
+    }
+}
+
 /// Grows a tree top-down over the states' coordinates. `label(s)` is the set of labels
 /// acceptable at s, `None` where any will do; `leaf(set)` is the leaf that stands for the
-/// meet of a box's labelled states (`None` if it has none).
+/// meet of a box's labelled states (`None` if it has none). The labels are read once into runs
+/// along axis 0 where they are long enough ([`Runs`]), else at every node.
 pub(super) fn grow<L: LabelSet>(
     space: &Space,
     labels: usize,
     label: impl Fn(usize) -> Option<L>,
+    leaf: impl Fn(Option<L>) -> u64,
+) -> Tree {
+    let runs = if space.axes() == 0 || space.len.contains(&0) {
+        None
+    } else {
+        Runs::of(space, &label)
+    };
+    grow_with(space, labels, label, runs.as_ref(), leaf)
+}
+
+/// [`grow`], with the labels' runs where given (the same tree either way).
+pub(super) fn grow_with<L: LabelSet>(
+    space: &Space,
+    labels: usize,
+    label: impl Fn(usize) -> Option<L>,
+    runs: Option<&Runs<L>>,
     leaf: impl Fn(Option<L>) -> u64,
 ) -> Tree {
     let axes = space.axes();
@@ -105,6 +174,18 @@ pub(super) fn grow<L: LabelSet>(
     let mut c = vec![0usize; axes];
     let mut left = vec![0u64; labels];
     let mut total = vec![0u64; labels];
+    // With runs: axis 0's histograms as differences (+1 at a run's first offset, −1 after its
+    // last), summed once per node; wrapping, as the sums end non-negative.
+    let len0 = len[0];
+    let mut d_count = vec![0u64; if runs.is_some() { len0 + 1 } else { 0 }];
+    let mut d_accept = vec![
+        0u64;
+        if runs.is_some() {
+            (len0 + 1) * labels
+        } else {
+            0
+        }
+    ];
     while let Some(node) = stack.pop() {
         for j in 0..axes {
             count[j][node.lo[j]..=node.hi[j]].fill(0);
@@ -126,7 +207,45 @@ pub(super) fn grow<L: LabelSet>(
             for &l in node.labels.iter() {
                 run_accept[l] = 0;
             }
+            if let Some(runs) = runs {
+                let (lo0, hi0) = (node.lo[0], node.hi[0]);
+                let r = base / len0;
+                let (from, to) = (runs.row[r], runs.row[r + 1]);
+                // The run that holds lo0 (the row's first run starts at 0).
+                let mut k = from + runs.first[from..to].partition_point(|&f| f as usize <= lo0) - 1;
+                while k < to && runs.first[k] as usize <= hi0 {
+                    let a = (runs.first[k] as usize).max(lo0);
+                    let end = if k + 1 < to {
+                        runs.first[k + 1] as usize
+                    } else {
+                        len0
+                    };
+                    let b = (end - 1).min(hi0);
+                    if let Some(set) = runs.label[k] {
+                        let n = (b - a + 1) as u64;
+                        run += n;
+                        if !conflict {
+                            match inter.map_or(Some(set), |i| i.meet(set)) {
+                                Some(m) => inter = Some(m),
+                                None => conflict = true,
+                            }
+                        }
+                        d_count[a] = d_count[a].wrapping_add(1);
+                        d_count[b + 1] = d_count[b + 1].wrapping_sub(1);
+                        set.each(|l| {
+                            d_accept[a * labels + l] = d_accept[a * labels + l].wrapping_add(1);
+                            d_accept[(b + 1) * labels + l] =
+                                d_accept[(b + 1) * labels + l].wrapping_sub(1);
+                            run_accept[l] += n;
+                        });
+                    }
+                    k += 1;
+                }
+            }
             for c0 in node.lo[0]..=node.hi[0] {
+                if runs.is_some() {
+                    break;
+                }
                 if let Some(set) = label(base + c0) {
                     run += 1;
                     if !conflict {
@@ -164,6 +283,29 @@ pub(super) fn grow<L: LabelSet>(
             }
             if j == axes {
                 break;
+            }
+        }
+        if runs.is_some() {
+            // Axis 0's histograms from their differences; the differences cleared for the next
+            // node (only the labels this node held were touched).
+            let mut n = 0u64;
+            for &l in node.labels.iter() {
+                run_accept[l] = 0;
+            }
+            for t in node.lo[0]..=node.hi[0] {
+                n = n.wrapping_add(d_count[t]);
+                d_count[t] = 0;
+                count[0][t] = n;
+                for &l in node.labels.iter() {
+                    run_accept[l] = run_accept[l].wrapping_add(d_accept[t * labels + l]);
+                    d_accept[t * labels + l] = 0;
+                    accept[0][t * labels + l] = run_accept[l];
+                }
+            }
+            let t = node.hi[0] + 1;
+            d_count[t] = 0;
+            for &l in node.labels.iter() {
+                d_accept[t * labels + l] = 0;
             }
         }
         if labelled == 0 || !conflict {

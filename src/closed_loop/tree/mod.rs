@@ -328,43 +328,49 @@ pub fn build(ctl: &Controller, leaves: Leaves) -> Result<Trees, TreeError> {
     let states = Space::of(ctl, false);
     let decision_space = Space::of(ctl, keeps_mode_axis(ctl, leaves));
     let points = ctl.points();
-    let current = |x: usize| match ctl.dwell_steps {
-        Some(d) => x / points / d as usize,
-        None => x / points,
-    };
-    let mut decision = grow(
-        &decision_space,
-        ctl.modes(),
-        |x| {
-            let s = if keeps_mode_axis(ctl, leaves) {
-                x % points
-            } else {
-                x
-            };
-            let w = ctl.allowed.word(s);
-            match leaves {
-                _ if w == 0 => None,
-                Leaves::Keep if w >> current(x) & 1 == 1 => Some(1u64 << current(x)),
-                _ => Some(w),
+    // The current mode of index x: its plane of (q, p, i) with dwell, else its mode axis.
+    let per_mode = points * ctl.dwell_steps.unwrap_or(1) as usize;
+    let current = |x: usize| x / per_mode;
+    let mode_axis = keeps_mode_axis(ctl, leaves);
+    // The decision and the winning tree are independent: grown side by side (each the same
+    // tree as alone, so the result does not depend on the threads).
+    let (decision, winning) = rayon::join(
+        || {
+            let mut decision = grow(
+                &decision_space,
+                ctl.modes(),
+                |x| {
+                    let s = if mode_axis { x % points } else { x };
+                    let w = ctl.allowed.word(s);
+                    match leaves {
+                        _ if w == 0 => None,
+                        Leaves::Keep if w >> current(x) & 1 == 1 => Some(1u64 << current(x)),
+                        _ => Some(w),
+                    }
+                },
+                |set| set.unwrap_or(all),
+            );
+            prune(&mut decision, meet_sets);
+            if leaves == Leaves::One {
+                for node in &mut decision.nodes {
+                    if let Node::Leaf(set) = node {
+                        *set &= set.wrapping_neg();
+                    }
+                }
             }
+            decision
         },
-        |set| set.unwrap_or(all),
+        || {
+            let mut winning = grow(
+                &states,
+                2,
+                |s| Some(if ctl.is_winning(s) { 0b10u64 } else { 0b01 }),
+                |set| set.unwrap_or(0b11),
+            );
+            prune(&mut winning, meet_sets);
+            winning
+        },
     );
-    prune(&mut decision, meet_sets);
-    if leaves == Leaves::One {
-        for node in &mut decision.nodes {
-            if let Node::Leaf(set) = node {
-                *set &= set.wrapping_neg();
-            }
-        }
-    }
-    let mut winning = grow(
-        &states,
-        2,
-        |s| Some(if ctl.is_winning(s) { 0b10u64 } else { 0b01 }),
-        |set| set.unwrap_or(0b11),
-    );
-    prune(&mut winning, meet_sets);
     let steps = steps.map(|(values, ids)| {
         let mut tree = grow(
             &states,
@@ -417,116 +423,22 @@ impl Trees {
             c
         };
         let states = Space::of(ctl, false);
-        let mut first: Option<String> = None;
-        let mut painted = 0usize;
-        paint(&states, &self.winning, Some, &mut |a, b, w| {
-            painted += b - a;
-            if first.is_some() {
-                return;
-            }
-            for s in a..b {
-                let winning = ctl.is_winning(s);
-                if w != if winning { 0b10 } else { 0b01 } {
-                    first = Some(format!(
-                        "state {s} at {:?} is {} but the winning tree says {w:#b}",
-                        at(s),
-                        if winning { "winning" } else { "losing" }
-                    ));
-                    return;
-                }
-            }
-        });
-        if let Some(e) = first {
-            return Err(e);
-        }
-        if painted != ctl.states() {
-            return Err(format!(
-                "the winning tree's leaves cover {painted} indices of {}",
-                ctl.states()
-            ));
-        }
-        // The decision tree: over (state, current mode) pairs with its own mode axis.
-        let space = Space::of(ctl, mode_axis);
-        let (points, per_plane) = (
-            ctl.points(),
-            ctl.points() * ctl.dwell_steps.unwrap_or(1) as usize,
-        );
-        let size = if mode_axis {
-            points * ctl.modes()
-        } else {
-            ctl.states()
-        };
-        let mut painted = 0usize;
-        paint(&space, &self.decision, Some, &mut |a, b, set| {
-            painted += b - a;
-            if first.is_some() {
-                return;
-            }
-            for u in a..b {
-                // The state, and the mode the tree is asked with: its own axis (Keep without
-                // dwell), or the state's mode (with dwell).
-                let (s, current) = if mode_axis {
-                    (u % points, Some(u / points))
-                } else {
-                    (u, ctl.dwell_steps.map(|_| u / per_plane))
-                };
-                if !ctl.is_winning(s) {
-                    continue;
-                }
-                let allowed = ctl.allowed.word(s);
-                // The coordinates, for a message only.
-                let c = || {
-                    let mut c = at(s);
-                    if mode_axis {
-                        c.truncate(n);
-                        c.push(current.unwrap_or(0) as i64);
-                    }
-                    c
-                };
-                if set == 0 || set & !allowed != 0 {
-                    first = Some(format!(
-                        "state {s} at {:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}",
-                        c()
-                    ));
-                    return;
-                }
-                if self.leaves == Leaves::One && set.count_ones() != 1 {
-                    first = Some(format!("a determinized leaf holds {set:#b} at state {s}"));
-                    return;
-                }
-                if self.leaves == Leaves::Keep {
-                    let kept = current.unwrap_or(0);
-                    if (set ^ allowed) >> kept & 1 == 1 {
-                        first = Some(format!(
-                            "state {s} at {:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does",
-                            c()
-                        ));
-                        return;
-                    }
-                }
-            }
-        });
-        if let Some(e) = first {
-            return Err(e);
-        }
-        if painted != size {
-            return Err(format!(
-                "the decision tree's leaves cover {painted} indices of {size}"
-            ));
-        }
-        if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
+        // The three trees are checked side by side; the first error in this order is reported.
+        let check_winning = || -> Result<(), String> {
+            let mut first: Option<String> = None;
             let mut painted = 0usize;
-            paint(&states, tree, Some, &mut |a, b, k| {
+            paint(&states, &self.winning, Some, &mut |a, b, w| {
                 painted += b - a;
                 if first.is_some() {
                     return;
                 }
                 for s in a..b {
-                    if ctl.is_winning(s) && k != st[s] as u64 {
+                    let winning = ctl.is_winning(s);
+                    if w != if winning { 0b10 } else { 0b01 } {
                         first = Some(format!(
-                            "state {s} at {:?} has {} steps; the steps tree gives {k}",
+                            "state {s} at {:?} is {} but the winning tree says {w:#b}",
                             at(s),
-                            st[s]
+                            if winning { "winning" } else { "losing" }
                         ));
                         return;
                     }
@@ -537,12 +449,123 @@ impl Trees {
             }
             if painted != ctl.states() {
                 return Err(format!(
-                    "the steps tree's leaves cover {painted} indices of {}",
+                    "the winning tree's leaves cover {painted} indices of {}",
                     ctl.states()
                 ));
             }
-        }
-        Ok(())
+            Ok(())
+        };
+        // The decision tree: over (state, current mode) pairs with its own mode axis.
+        let check_decision = || -> Result<(), String> {
+            let mut first: Option<String> = None;
+            let space = Space::of(ctl, mode_axis);
+            let (points, per_plane) = (
+                ctl.points(),
+                ctl.points() * ctl.dwell_steps.unwrap_or(1) as usize,
+            );
+            let size = if mode_axis {
+                points * ctl.modes()
+            } else {
+                ctl.states()
+            };
+            let mut painted = 0usize;
+            paint(&space, &self.decision, Some, &mut |a, b, set| {
+                painted += b - a;
+                if first.is_some() {
+                    return;
+                }
+                for u in a..b {
+                    // The state, and the mode the tree is asked with: its own axis (Keep without
+                    // dwell), or the state's mode (with dwell).
+                    let s = if mode_axis { u % points } else { u };
+                    let allowed = ctl.allowed.word(s);
+                    if allowed == 0 {
+                        continue;
+                    }
+                    // (A division per state: only where it is read.)
+                    let current = || {
+                        if mode_axis {
+                            Some(u / points)
+                        } else {
+                            ctl.dwell_steps.map(|_| u / per_plane)
+                        }
+                    };
+                    // The coordinates, for a message only.
+                    let c = || {
+                        let mut c = at(s);
+                        if mode_axis {
+                            c.truncate(n);
+                            c.push(current().unwrap_or(0) as i64);
+                        }
+                        c
+                    };
+                    if set == 0 || set & !allowed != 0 {
+                        first = Some(format!(
+                            "state {s} at {:?} allows the modes {allowed:#b}; the decision tree gives {set:#b}",
+                            c()
+                        ));
+                        return;
+                    }
+                    if self.leaves == Leaves::One && set.count_ones() != 1 {
+                        first = Some(format!("a determinized leaf holds {set:#b} at state {s}"));
+                        return;
+                    }
+                    if self.leaves == Leaves::Keep {
+                        let kept = current().unwrap_or(0);
+                        if (set ^ allowed) >> kept & 1 == 1 {
+                            first = Some(format!(
+                                "state {s} at {:?}: the leaf {set:#b} does not keep the current mode {kept} as the table ({allowed:#b}) does",
+                                c()
+                            ));
+                            return;
+                        }
+                    }
+                }
+            });
+            if let Some(e) = first {
+                return Err(e);
+            }
+            if painted != size {
+                return Err(format!(
+                    "the decision tree's leaves cover {painted} indices of {size}"
+                ));
+            }
+            Ok(())
+        };
+        let check_steps = || -> Result<(), String> {
+            let mut first: Option<String> = None;
+            if let (Some(tree), Some(st)) = (&self.steps, &ctl.steps) {
+                let mut painted = 0usize;
+                paint(&states, tree, Some, &mut |a, b, k| {
+                    painted += b - a;
+                    if first.is_some() {
+                        return;
+                    }
+                    for s in a..b {
+                        if ctl.is_winning(s) && k != st[s] as u64 {
+                            first = Some(format!(
+                                "state {s} at {:?} has {} steps; the steps tree gives {k}",
+                                at(s),
+                                st[s]
+                            ));
+                            return;
+                        }
+                    }
+                });
+                if let Some(e) = first {
+                    return Err(e);
+                }
+                if painted != ctl.states() {
+                    return Err(format!(
+                        "the steps tree's leaves cover {painted} indices of {}",
+                        ctl.states()
+                    ));
+                }
+            }
+            Ok(())
+        };
+        let (w, (d, st)) = rayon::join(check_winning, || rayon::join(check_decision, check_steps));
+        w.and(d).and(st)
     }
 
     /// Whether the trees have a steps tree exactly where the controller has steps.

@@ -209,3 +209,69 @@ fn painting_equals_walking() {
         }
     }
 }
+
+/// The runs along axis 0 ([`grow::Runs`]) are only a faster way to the same histograms: on
+/// random labellings with long and short runs, don't-cares, one to five axes and mode sets or
+/// single labels, the tree grown from the runs is the one grown by reading every state at every
+/// node, node for node; and a labelling that changes at every state keeps no runs.
+#[test]
+fn runs_grow_the_tree_the_scan_grows() {
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        x
+    };
+    for case in 0..300 {
+        let axes = 1 + case % 5;
+        let len: Vec<usize> = (0..axes).map(|_| 1 + (next() % 9) as usize).collect();
+        let mut stride = Vec::new();
+        let mut acc = 1;
+        for l in &len {
+            stride.push(acc);
+            acc *= l;
+        }
+        let space = Space {
+            first: (0..axes).map(|_| (next() % 7) as i64 - 3).collect(),
+            len: len.clone(),
+            stride,
+        };
+        // Piecewise constant along axis 0 with a break at a state with probability 1/k.
+        let k = [1u64, 2, 4, 16][case % 4];
+        let labels = 1 + (next() % 6) as usize;
+        let mut table: Vec<Option<u64>> = Vec::with_capacity(acc);
+        let mut current = None;
+        for s in 0..acc {
+            if s % len[0] == 0 || next() % k == 0 {
+                current = match next() % 5 {
+                    0 => None,
+                    _ => Some(1 + next() % ((1u64 << labels) - 1)),
+                };
+            }
+            table.push(current);
+        }
+        let label = |s: usize| table[s];
+        let runs = grow::Runs::of(&space, &label);
+        if len[0] >= 8 {
+            // A label that alternates at every state: a run per state, more than a quarter of
+            // them, so none kept.
+            let alternating = |s: usize| Some(1u64 << (s % 2));
+            assert!(
+                grow::Runs::of(&space, &alternating).is_none(),
+                "case {case}"
+            );
+        }
+        let scan = grow::grow_with(&space, labels, label, None, |s| s.unwrap_or(0));
+        let fast = grow::grow_with(&space, labels, label, runs.as_ref(), |s| s.unwrap_or(0));
+        assert_eq!(scan.nodes, fast.nodes, "case {case}: sets");
+        // Single labels (a steps tree's).
+        let one = |s: usize| table[s].map(|v| grow::One((v % labels as u64) as u32));
+        let runs = grow::Runs::of(&space, &one);
+        let scan = grow::grow_with(&space, labels, one, None, |s| s.map_or(99, |o| o.0 as u64));
+        let fast = grow::grow_with(&space, labels, one, runs.as_ref(), |s| {
+            s.map_or(99, |o| o.0 as u64)
+        });
+        assert_eq!(scan.nodes, fast.nodes, "case {case}: one label");
+    }
+}
