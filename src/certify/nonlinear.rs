@@ -140,26 +140,47 @@ pub fn excursion(
     tau: f64,
     starts: &[Interval],
 ) -> Option<f64> {
-    let (rhs, w) = centred(rhs, w);
-    let w = w.as_deref();
-    let tape = crate::model::tape::compile(&rhs);
-    let jacobian = crate::model::diff::Jacobian::of(&rhs);
-    let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
+    let field = TubeField::new(rhs, w);
     let options = TubeOptions {
         max_steps: TUBE_STEPS,
         ..TubeOptions::default()
     };
     let each: Option<Vec<f64>> = cells(starts, EXCURSION_CELLS)
         .par_iter()
-        .map(|b| {
-            tube::enclose(&tape, Some(&jf), w, b, tau, &options)
-                .ok()
-                .map(|t| t.excursion)
-        })
+        .map(|b| field.enclose(b, tau, &options).ok().map(|t| t.excursion))
         .collect();
     each?
         .into_iter()
         .try_fold(0.0f64, |acc, e| e.is_finite().then(|| acc.max(e)))
+}
+
+/// A mode's field as the tubes take it: W's centre moved into f ([`centred`]), compiled to a
+/// tape, with its interval Jacobian (for the logarithmic-norm bounds of `numerics::tube`).
+struct TubeField {
+    tape: crate::numerics::taylor::Tape,
+    jacobian: crate::model::diff::Jacobian,
+    w: Option<Vec<Interval>>,
+}
+
+impl TubeField {
+    fn new(rhs: &[Expr], w: Option<&[Interval]>) -> TubeField {
+        let (rhs, w) = centred(rhs, w);
+        TubeField {
+            tape: crate::model::tape::compile(&rhs),
+            jacobian: crate::model::diff::Jacobian::of(&rhs),
+            w,
+        }
+    }
+
+    fn enclose(
+        &self,
+        b: &[Interval],
+        tau: f64,
+        options: &TubeOptions,
+    ) -> Result<tube::Tube, tube::TubeFailure> {
+        let jf = |x: &[Interval]| self.jacobian.eval_box(x).ok();
+        tube::enclose(&self.tape, Some(&jf), self.w.as_deref(), b, tau, options)
+    }
 }
 
 /// ẋ = f(x) + w, w ∈ W, written ẋ = (f(x) + c) + w̃ with c W's centre and w̃ ∈ W − c (rounded
@@ -250,11 +271,7 @@ fn tubes_over_starts(
         return Ok(Vec::new());
     };
     for (k, (_, rhs, _)) in nl.iter().enumerate() {
-        let (rhs, w) = centred(rhs, ws.get(k).and_then(|w| w.as_deref()));
-        let w = w.as_deref();
-        let tape = crate::model::tape::compile(&rhs);
-        let jacobian = crate::model::diff::Jacobian::of(&rhs);
-        let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
+        let field = TubeField::new(rhs, ws.get(k).and_then(|w| w.as_deref()));
         // In parallel over the start boxes, combined in their order (by hulls, and the first
         // failure in that order: the same result for any thread count). A failure ends the
         // work: a tube that fails costs the most (every step count up to the limit is tried),
@@ -269,7 +286,7 @@ fn tubes_over_starts(
                 if i > first_failure.load(AtomicOrdering::Relaxed) {
                     return None;
                 }
-                let t = enclose_split(&tape, &jf, w, b, tau, &options, splits);
+                let t = enclose_split(&field, b, tau, &options, splits);
                 if t.is_err() {
                     first_failure.fetch_min(i, AtomicOrdering::Relaxed);
                 }
@@ -299,15 +316,13 @@ fn tubes_over_starts(
 /// enclosure may be small enough halved. The failure reported is the deepest one's, with its
 /// start box: the smallest that fails.
 fn enclose_split(
-    tape: &crate::numerics::taylor::Tape,
-    jf: tube::JacobianFn<'_>,
-    w: Option<&[Interval]>,
+    field: &TubeField,
     b: &[Interval],
     tau: f64,
     options: &TubeOptions,
     splits: usize,
 ) -> SplitTube {
-    match tube::enclose(tape, Some(jf), w, b, tau, options) {
+    match field.enclose(b, tau, options) {
         Ok(t) => Ok(t.hull),
         Err(e) => {
             let e = (e, b.to_vec());
@@ -327,8 +342,8 @@ fn enclose_split(
                 return Err(e);
             };
             (lo[d], hi[d]) = (l, h);
-            let a = enclose_split(tape, jf, w, &lo, tau, options, splits - 1)?;
-            let c = enclose_split(tape, jf, w, &hi, tau, options, splits - 1)?;
+            let a = enclose_split(field, &lo, tau, options, splits - 1)?;
+            let c = enclose_split(field, &hi, tau, options, splits - 1)?;
             Ok(a.iter().zip(&c).map(|(x, y)| x.hull(*y)).collect())
         }
     }
@@ -800,11 +815,7 @@ fn reached_from(
     x: &[Interval],
 ) -> Option<Vec<Interval>> {
     let starts = boundary_cells(inner, TUBE_CELLS);
-    let (rhs, w) = centred(rhs, w);
-    let w = w.as_deref();
-    let tape = crate::model::tape::compile(&rhs);
-    let jacobian = crate::model::diff::Jacobian::of(&rhs);
-    let jf = |b: &[Interval]| jacobian.eval_box(b).ok();
+    let field = TubeField::new(rhs, w);
     let options = TubeOptions {
         max_steps: TUBE_STEPS,
         ..TubeOptions::default()
@@ -812,7 +823,8 @@ fn reached_from(
     let holds: Vec<bool> = starts
         .par_iter()
         .map(|b| {
-            tube::enclose(&tape, Some(&jf), w, b, tau, &options)
+            field
+                .enclose(b, tau, &options)
                 .is_ok_and(|t| t.hull.iter().zip(x).all(|(a, b)| a.intersect(*b).is_some()))
         })
         .collect();
