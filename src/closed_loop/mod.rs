@@ -23,6 +23,7 @@ pub mod disturbed;
 pub mod excursion;
 pub mod guarantee;
 pub mod modeset;
+pub mod query;
 pub mod simulate;
 pub mod tree;
 pub mod verify;

@@ -31,6 +31,7 @@ const RANKS: &[(&str, u32)] = &[
     ("closed_loop::controller", 10),
     ("synthesis", 11),
     ("closed_loop::tree", 11),
+    ("closed_loop::query", 11),
     ("driver", 12),
     ("closed_loop::verify", 13),
     ("closed_loop::simulate", 13),
