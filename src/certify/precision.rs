@@ -127,7 +127,9 @@ pub(super) fn lattice_rounding(n: usize, eta_max: f64, reach: &[f64]) -> Interva
     let u = Interval::point(UNIT_ROUNDOFF);
     let one_minus = Interval::point(1.0 - UNIT_ROUNDOFF); // exact
     let shrink = one_minus.powi(n as u32 + 2);
-    let tiny = Interval::point(2f64.powi(-1074)) / 2.0;
+    // 2⁻¹⁰⁷⁵ (rounded outward), from 2⁻¹⁰⁷⁴'s bits: `2f64.powi(-1074)` is 0 unoptimised
+    // (`numerics::flow`).
+    let tiny = Interval::point(f64::from_bits(1)) / 2.0;
     let stretch = ((Interval::ONE + u) / shrink)
         .sqrt()
         .unwrap_or(Interval::ENTIRE);

@@ -179,7 +179,10 @@ pub fn flow_error(
     let u = Interval::point(UNIT_ROUNDOFF);
     let nu = Interval::point((n + 1) as f64) * u;
     let gamma = nu / (Interval::ONE - nu);
-    let tiny = Interval::point(2f64.powi(-1074));
+    // 2⁻¹⁰⁷⁴, the smallest subnormal, from its bits: `2f64.powi(-1074)` is 0 in an
+    // unoptimised build (compiler-rt's powi forms 2¹⁰⁷⁴, which overflows, and takes 1/∞),
+    // 2⁻¹⁰⁷⁴ where LLVM folds it — the flow error then differed in its last bit by build.
+    let tiny = Interval::point(f64::from_bits(1));
     let mut sum_sq = Interval::ZERO;
     for i in 0..n {
         let psi = Interval::point(p.psi[i]);
