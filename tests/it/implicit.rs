@@ -172,6 +172,7 @@ fn spec_files() -> Vec<std::path::PathBuf> {
         .chain(std::fs::read_dir(format!("{root}/tests/cases/ok")).unwrap())
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "sw"))
+        .filter(|p| common::this_build_covers(&std::fs::read_to_string(p).unwrap()))
         .collect();
     files.sort();
     files
@@ -186,18 +187,28 @@ fn example_and_accepted_specs_have_identical_controllers() {
             compared.push(f.file_name().unwrap().to_string_lossy().into_owned());
         }
     }
-    for name in [
-        "boost.sw",
-        "boost_coarse.sw",
-        "heater3.sw",
-        "boost_regulate.sw",
-        "reach_avoid.sw",
-        "reach_avoid_choice.sw",
-        "reach_stay.sw",
-        // Targets with a dwell time.
-        "patrol.sw",
-        "recurrence.sw",
-    ] {
+    let expected: &[&str] = if cfg!(feature = "sdp") {
+        &[
+            "boost_auto.sw",
+            "dwell_auto.sw",
+            "three_auto.sw",
+            "three_dwell_auto.sw",
+        ]
+    } else {
+        &[
+            "boost.sw",
+            "boost_coarse.sw",
+            "heater3.sw",
+            "boost_regulate.sw",
+            "reach_avoid.sw",
+            "reach_avoid_choice.sw",
+            "reach_stay.sw",
+            // Targets with a dwell time.
+            "patrol.sw",
+            "recurrence.sw",
+        ]
+    };
+    for name in expected {
         assert!(
             compared.iter().any(|c| c == name),
             "{name} not compared: {compared:?}"
@@ -361,7 +372,8 @@ fn example_and_accepted_specs_have_identical_graphs() {
             compared += 1;
         }
     }
-    assert!(compared >= 12, "only {compared} affine specs compared");
+    let least = if cfg!(feature = "sdp") { 4 } else { 12 };
+    assert!(compared >= least, "only {compared} affine specs compared");
 }
 
 /// A random δ-GAS affine spec in `n` dimensions: A = −a I + K + E with K skew and |E| small

@@ -17,7 +17,8 @@ fn controller(text: &str, semantics: Semantics) -> Option<Controller> {
     })
 }
 
-/// The spec files the test covers: every `specs/*.sw` and `tests/cases/ok/*.sw`.
+/// The spec files the test covers: every `specs/*.sw` and `tests/cases/ok/*.sw` that this
+/// build covers ([`common::this_build_covers`]).
 fn specs() -> Vec<(String, String)> {
     let root = env!("CARGO_MANIFEST_DIR");
     let mut out = Vec::new();
@@ -29,10 +30,11 @@ fn specs() -> Vec<(String, String)> {
             .collect();
         names.sort();
         for p in names {
-            out.push((
-                p.strip_prefix(root).unwrap().display().to_string(),
-                std::fs::read_to_string(&p).unwrap(),
-            ));
+            let text = std::fs::read_to_string(&p).unwrap();
+            if !common::this_build_covers(&text) {
+                continue;
+            }
+            out.push((p.strip_prefix(root).unwrap().display().to_string(), text));
         }
     }
     out
@@ -167,8 +169,17 @@ fn every_tree_is_exact_on_its_controller() {
             }
         }
     }
-    assert!(checked >= 90, "only {checked} trees checked");
-    assert!(targets >= 30, "only {targets} trees with a target checked");
+    // The sdp build: the five `auto` specs (safety only) × 2 semantics × 3 kinds of leaves.
+    let (least, least_targets) = if cfg!(feature = "sdp") {
+        (24, 0)
+    } else {
+        (90, 30)
+    };
+    assert!(checked >= least, "only {checked} trees checked");
+    assert!(
+        targets >= least_targets,
+        "only {targets} trees with a target checked"
+    );
 }
 
 /// A temporary directory for one test.

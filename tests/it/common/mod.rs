@@ -13,6 +13,16 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     dir
 }
 
+/// Whether this test build covers `text` in the tests that run every example spec (trees,
+/// the two abstractions compared): the default build every spec it certifies, the `sdp` build
+/// only the specs that search for a certificate (`quadratic auto`), which only it certifies.
+/// The feature adds the search and nothing else (`certify::auto`), so every other spec gives
+/// the same results in both builds; CI runs both, and together they cover every spec once.
+/// (Those loops took 4.3 min of the `sdp` run, which repeated the default run's work.)
+pub fn this_build_covers(text: &str) -> bool {
+    !cfg!(feature = "sdp") || text.contains("quadratic auto")
+}
+
 /// The text of `specs/NAME`.
 pub fn spec(name: &str) -> String {
     std::fs::read_to_string(format!("{}/specs/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
