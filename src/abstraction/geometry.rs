@@ -30,6 +30,10 @@ pub(super) fn ceil(x: f64) -> i64 {
     r + (((r as f64) < x) as i64)
 }
 
+/// [`Geometry::successors_in`] tabulates the squared distances of up to this many candidate
+/// indices per axis (the lattice [ℝⁿ]_η has about √n + 1 per axis for a ball of radius η).
+const SQUARES: usize = 4;
+
 /// What one mode's successor computation needs (owned: the implicit abstraction keeps one per
 /// mode for the whole synthesis).
 pub(crate) struct Geometry<'a> {
@@ -94,8 +98,11 @@ impl<'a> Geometry<'a> {
     /// list written to `ends` (one per point of the range).
     pub(super) fn rows<I: Flat>(&self, range: std::ops::Range<usize>, ends: &mut [u32]) -> Vec<I> {
         let n = self.shape.len();
-        if n == 2 && self.taylor.is_none() {
-            return self.rows_2d(range, ends);
+        match (n, self.taylor.is_none()) {
+            (2, true) => return self.rows_2d(range, ends),
+            (3, true) => return self.rows_in::<3, I>(range, ends),
+            (4, true) => return self.rows_in::<4, I>(range, ends),
+            _ => {}
         }
         let mut ws = crate::numerics::taylor::Workspace::default();
         let mut succ = Vec::with_capacity(range.len() * 2);
@@ -115,6 +122,7 @@ impl<'a> Geometry<'a> {
             for i in 0..n {
                 x[i] = (self.lo[i] + digit[i] as i64) as f64 * self.h;
             }
+            let d0 = digit[0] as usize;
             for i in 0..n {
                 if digit[i] + 1 < self.shape[i] {
                     digit[i] += 1;
@@ -125,16 +133,70 @@ impl<'a> Geometry<'a> {
             if let Some(t) = self.taylor {
                 t.apply_into(&x, &mut post, &mut ws);
             } else {
-                // Φ q + ψ, summed in the same order as `AffineFlow::apply`.
+                // Φ q + ψ, summed in the same order as `AffineFlow::apply`, from the first
+                // partial sum ψ_i + Φ_i0·x_0 (tabulated: the same operation).
                 for i in 0..n {
-                    let mut acc = self.psi[i];
-                    for j in 0..n {
+                    let mut acc = self.first[i][d0];
+                    for j in 1..n {
                         acc += self.phi[i * n + j] * x[j];
                     }
                     post[i] = acc;
                 }
             }
             self.successors(&post, &mut from, &mut to, &mut k, &mut succ);
+            *end = succ.len() as u32;
+        }
+        succ
+    }
+
+    /// [`Geometry::rows`] of an affine mode for N axes known at compile time: the same post
+    /// by the same operations in the same order (the first partial sum, then + Φ_ij·x_j for
+    /// j = 1.. in turn), the products Φ_ij·x_j (j ≥ 1) formed once per line of axis 0.
+    fn rows_in<const N: usize, I: Flat>(
+        &self,
+        range: std::ops::Range<usize>,
+        ends: &mut [u32],
+    ) -> Vec<I> {
+        let mut succ = Vec::with_capacity(range.len() * 2);
+        let mut digit = [0usize; N];
+        let mut rest = range.start;
+        for i in 0..N {
+            digit[i] = rest % self.shape[i] as usize;
+            rest /= self.shape[i] as usize;
+        }
+        let products = |digit: &[usize; N]| {
+            let mut p = [[0.0f64; N]; N];
+            for i in 0..N {
+                for j in 1..N {
+                    p[i][j] = self.phi[i * N + j] * self.coords[j][digit[j]];
+                }
+            }
+            p
+        };
+        let mut line = products(&digit);
+        let s0 = self.shape[0] as usize;
+        for end in ends.iter_mut().take(range.len()) {
+            let mut post = [0.0f64; N];
+            for i in 0..N {
+                let mut acc = self.first[i][digit[0]];
+                for j in 1..N {
+                    acc += line[i][j];
+                }
+                post[i] = acc;
+            }
+            digit[0] += 1;
+            if digit[0] == s0 {
+                digit[0] = 0;
+                for i in 1..N {
+                    if digit[i] + 1 < self.shape[i] as usize {
+                        digit[i] += 1;
+                        break;
+                    }
+                    digit[i] = 0;
+                }
+                line = products(&digit);
+            }
+            self.successors_in::<N, I>(&post, &mut succ);
             *end = succ.len() as u32;
         }
         succ
@@ -288,6 +350,24 @@ impl<'a> Geometry<'a> {
         k: &mut [i64],
         out: &mut Vec<I>,
     ) {
+        match self.shape.len() {
+            2 => self.successors_in::<2, I>(post, out),
+            3 => self.successors_in::<3, I>(post, out),
+            4 => self.successors_in::<4, I>(post, out),
+            _ => self.successors_any(post, from, to, k, out),
+        }
+    }
+
+    /// [`Geometry::successors`] for any number of axes (the definition the unrolled paths
+    /// follow operation for operation; tests compare them).
+    pub(crate) fn successors_any<I: Flat>(
+        &self,
+        post: &[f64],
+        from: &mut [i64],
+        to: &mut [i64],
+        k: &mut [i64],
+        out: &mut Vec<I>,
+    ) {
         let n = self.shape.len();
         let (eta, h) = (self.eta, self.h);
         let inv_h = self.inv_h;
@@ -311,8 +391,8 @@ impl<'a> Geometry<'a> {
             from[i] = a;
             to[i] = b;
         }
-        k.copy_from_slice(from);
         let eta2 = eta * eta;
+        k.copy_from_slice(from);
         // Odometer over the candidate box, first axis fastest, so flat indices increase.
         loop {
             let mut d2 = 0.0;
@@ -340,5 +420,165 @@ impl<'a> Geometry<'a> {
                 i += 1;
             }
         }
+    }
+
+    /// [`Geometry::successors`] for N axes known at compile time (3 and 4: the loops unrolled,
+    /// the indices on the stack). The same candidate box by the same operations; then each
+    /// axis's squared distances (post_i − x_i)² once per candidate index (when no axis has
+    /// more than `SQUARES`), not once per candidate point: the same operations on the same
+    /// numbers, summed in the same order (axis 0 first), so the same list.
+    #[inline(never)]
+    fn successors_in<const N: usize, I: Flat>(&self, post: &[f64], out: &mut Vec<I>) {
+        let (eta, inv_h) = (self.eta, self.inv_h);
+        let (mut from, mut to) = ([0usize; N], [0usize; N]);
+        for i in 0..N {
+            let a = (post[i] - eta) * inv_h - 1e-9;
+            let b = (post[i] + eta) * inv_h + 1e-9;
+            if !(a.abs() < MAX_INDEX && b.abs() < MAX_INDEX) {
+                return;
+            }
+            let a = (ceil(a) - self.lo[i]).max(0);
+            let b = (floor(b) - self.lo[i]).min(self.shape[i] as i64 - 1);
+            if a > b {
+                return;
+            }
+            (from[i], to[i]) = (a as usize, b as usize);
+        }
+        let eta2 = eta * eta;
+        let mut stride = [1u64; N];
+        for i in 1..N {
+            stride[i] = stride[i - 1] * self.shape[i - 1];
+        }
+        let tabulated = (0..N).all(|i| to[i] - from[i] < SQUARES);
+        let mut sq = [[0.0f64; SQUARES]; N];
+        if tabulated {
+            for i in 0..N {
+                for c in 0..=to[i] - from[i] {
+                    let d = post[i] - self.coords[i][from[i] + c];
+                    sq[i][c] = d * d;
+                }
+            }
+        }
+        // Odometer over axes 1.., each step a run along axis 0 (flat indices increase).
+        let mut k = from;
+        loop {
+            let mut base = 0u64;
+            for i in 1..N {
+                base += k[i] as u64 * stride[i];
+            }
+            for k0 in from[0]..=to[0] {
+                let d2 = if tabulated {
+                    let mut d2 = sq[0][k0 - from[0]];
+                    for i in 1..N {
+                        d2 += sq[i][k[i] - from[i]];
+                    }
+                    d2
+                } else {
+                    let d = post[0] - self.coords[0][k0];
+                    let mut d2 = d * d;
+                    for i in 1..N {
+                        let d = post[i] - self.coords[i][k[i]];
+                        d2 += d * d;
+                    }
+                    d2
+                };
+                if d2 <= eta2 {
+                    out.push(I::from_u64(base + k0 as u64));
+                }
+            }
+            let mut i = 1;
+            loop {
+                if i == N {
+                    return;
+                }
+                if k[i] < to[i] {
+                    k[i] += 1;
+                    break;
+                }
+                k[i] = from[i];
+                i += 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Geometry;
+
+    /// A small deterministic generator (xorshift), for reproducible cases.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Random affine geometries in 1 to 5 dimensions, with η from a third of a cell to 2.5
+    /// cells (more than `SQUARES` candidates per axis: the untabulated path), and posts inside,
+    /// on the lattice, halfway between points and off the domain: the unrolled paths list
+    /// exactly what the general one does, and `rows` what the general post and list give.
+    #[test]
+    fn unrolled_successors_and_rows_equal_the_general_path() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut compared = 0usize;
+        for case in 0..60 {
+            let n = 1 + case % 5;
+            let shape: Vec<u64> = (0..n).map(|_| 3 + (rng.next() * 6.0) as u64).collect();
+            let lo: Vec<i64> = (0..n).map(|_| (rng.next() * 20.0) as i64 - 10).collect();
+            let h = 0.05 + rng.next() * 0.2;
+            let eta = h * [0.3, (n as f64).sqrt() / 2.0, 1.0, 2.5][case % 4];
+            let phi: Vec<f64> = (0..n * n)
+                .map(|e| if e % (n + 1) == 0 { 0.5 } else { 0.0 } + 0.4 * (rng.next() - 0.5))
+                .collect();
+            let psi: Vec<f64> = (0..n).map(|_| 0.3 * (rng.next() - 0.5)).collect();
+            let g = Geometry::new(&phi, &psi, None, eta, h, &lo, &shape);
+            let (mut from, mut to, mut k) = (vec![0; n], vec![0; n], vec![0; n]);
+            for _ in 0..300 {
+                let post: Vec<f64> = (0..n)
+                    .map(|i| {
+                        let cell = lo[i] as f64 - 2.0 + rng.next() * (shape[i] as f64 + 4.0);
+                        // On a point, halfway, or anywhere.
+                        match (rng.next() * 3.0) as u32 {
+                            0 => cell.round() * h,
+                            1 => (cell.floor() + 0.5) * h,
+                            _ => cell * h,
+                        }
+                    })
+                    .collect();
+                let (mut a, mut b) = (Vec::<u32>::new(), Vec::<u32>::new());
+                g.successors(&post, &mut from, &mut to, &mut k, &mut a);
+                g.successors_any(&post, &mut from, &mut to, &mut k, &mut b);
+                assert_eq!(a, b, "n = {n}, η = {eta}, h = {h}, post {post:?}");
+                compared += a.len();
+            }
+            // rows against the general post (ψ + Σ Φ_ij x_j in order) and list, point by point.
+            let points = shape.iter().product::<u64>() as usize;
+            let (mut want, mut want_ends) = (Vec::<u32>::new(), Vec::new());
+            for q in 0..points {
+                let (mut rest, mut x) = (q as u64, vec![0.0; n]);
+                for i in 0..n {
+                    x[i] = (lo[i] + (rest % shape[i]) as i64) as f64 * h;
+                    rest /= shape[i];
+                }
+                let post: Vec<f64> = (0..n)
+                    .map(|i| (0..n).fold(psi[i], |acc, j| acc + phi[i * n + j] * x[j]))
+                    .collect();
+                g.successors_any(&post, &mut from, &mut to, &mut k, &mut want);
+                want_ends.push(want.len() as u32);
+            }
+            for start in [0, 1, points / 3] {
+                let mut ends = vec![0u32; points - start];
+                let got = g.rows::<u32>(start..points, &mut ends);
+                let skip = if start == 0 { 0 } else { want_ends[start - 1] };
+                assert_eq!(got, want[skip as usize..], "n = {n}, rows from {start}");
+                let shifted: Vec<u32> = want_ends[start..].iter().map(|e| e - skip).collect();
+                assert_eq!(ends, shifted, "n = {n}, ends from {start}");
+            }
+        }
+        assert!(compared > 10_000, "only {compared} successors compared");
     }
 }

@@ -399,7 +399,7 @@ mod tests {
                         post[i] = acc;
                     }
                     let before = general.1.len();
-                    g.successors(&post, &mut from, &mut to, &mut k, &mut general.1);
+                    g.successors_any(&post, &mut from, &mut to, &mut k, &mut general.1);
                     general.0.push((general.1.len() - before) as u32);
                 }
                 // Ends are cumulative counts within the range.
