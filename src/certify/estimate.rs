@@ -49,6 +49,11 @@ pub fn memory_estimate(
 
 /// The most transitions the implicit sweep (`synthesis::implicit`) lists at once per thread.
 pub const SWEEP_LIST: usize = 1 << 14;
+/// A worklist level of the implicit safety game lists at most points/`LEVEL_LISTED` states
+/// (4 bytes each; past that a bit per point), so two levels at once take at most points/16
+/// bytes. 128, not 64: the estimate is then 1.07 times the peak RSS of specs/heater3.sw at
+/// 1.1·10⁹ points, not 1.12 (bench/speed.md), and no level of it came near the limit.
+pub const LEVEL_LISTED: usize = 128;
 
 /// [`memory_estimate`] for the implicit abstraction's games (`synthesis::implicit`, and the
 /// dwell-time threshold game `synthesis::dwell` with `dwell_steps`). Nothing grows with the
@@ -56,7 +61,8 @@ pub const SWEEP_LIST: usize = 1 << 14;
 /// the binary, its libraries, the thread stacks in use), plus a slack for what the allocator
 /// keeps around the large buffers:
 /// - Thm 4.1, the game: per point the mask byte(s) and a bit of safe ∖ avoid, and two worklist
-///   levels, each a list of at most points/64 states (4 bytes): points · (mask + 1/8 + 1/8).
+///   levels, each a list of at most points/128 states (4 bytes, 8 past 2³² points):
+///   points · (mask + 1/8 + 1/16), or + 1/8 past 2³² points.
 ///   A level past the list spills into a bit per point, which is *not* counted: two spilled
 ///   levels at once would add 2 bits per point (docs/theory.md, "Sizes");
 /// - with N, the rounds of the threshold game: the thresholds k (m bytes per point), three bits
@@ -90,8 +96,13 @@ pub fn implicit_memory_estimate(
     let states = mul(points, dwell_steps.map_or(1, |n| mul(m, n)));
     let mask = mul(states, modes.div_ceil(8) as u128);
     let bits = points.div_ceil(8);
-    // Thm 4.1: the masks, the safe bits, two worklist levels of up to points/64 listed states.
-    let safety = mask.saturating_add(mul(bits, 2));
+    // A listed state: 4 bytes, 8 past 2³² points (`synthesis::implicit` numbers them in u64).
+    let entry = if points <= u32::MAX as u128 { 4 } else { 8 };
+    // Thm 4.1: the masks, the safe bits, two worklist levels of up to points/128 listed states
+    // (`LEVEL_LISTED`).
+    let safety = mask
+        .saturating_add(bits)
+        .saturating_add(mul(points.div_ceil(LEVEL_LISTED as u128), 2 * entry));
     // The target games (Thm 4.1): per point the safe and target flags, a counter per mode, the
     // steps, a queue entry and the masks, beside the two bit sets; reach-and-stay and
     // recurrence also keep their invariant's masks (computed first, by the safety game), and

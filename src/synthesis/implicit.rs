@@ -35,6 +35,9 @@ const CHUNK: usize = 16384;
 /// lattice whose posts have thousands of successors (150-D) does not hold a chunk's worth.
 /// (Defined in `certify`, whose estimate counts it.)
 pub const LIST: usize = crate::certify::SWEEP_LIST;
+/// A worklist level lists at most points/`LISTED` states, past that a bit per point (defined in
+/// `certify`, whose estimate counts it).
+const LISTED: usize = crate::certify::LEVEL_LISTED;
 /// Levels with at least this many states are split over the threads.
 const PARALLEL_LEVEL: usize = 1024;
 /// States of a level per parallel work item.
@@ -170,7 +173,7 @@ pub fn safety(
 }
 
 /// [`safety`] in numbering `I`, with at most `limit` states listed per level (default
-/// points/64; tests make every level spill).
+/// points/128; tests make every level spill).
 fn safety_in<I: Flat>(
     imp: &Implicit,
     safe: &Bits,
@@ -188,7 +191,7 @@ fn safety_in<I: Flat>(
     // a level never needs more than points/16 + points/8 bytes). The first level, the points
     // the sweep finds lost, too: where the sweep loses most safe points, a list of them all
     // would take 4 to 8 bytes per point.
-    let limit = limit.unwrap_or((points / 64).max(PARALLEL_LEVEL));
+    let limit = limit.unwrap_or((points / LISTED).max(PARALLEL_LEVEL));
     let (listed, spill) = (AtomicUsize::new(0), OnceLock::new());
     meter.start("sweep: points", points as u64);
     let swept: Vec<(Vec<I>, u64)> = mask
