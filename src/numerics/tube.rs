@@ -112,6 +112,24 @@ fn plus_segment(x: &[Interval], seg: Interval, f: &[Interval]) -> Vec<Interval> 
     x.iter().zip(f).map(|(&a, &b)| a + seg * b).collect()
 }
 
+/// X + seg·(f + W) (X + seg·f without a disturbance), without building f + W.
+fn plus_segment_w(
+    x: &[Interval],
+    seg: Interval,
+    f: &[Interval],
+    w: Option<&[Interval]>,
+) -> Vec<Interval> {
+    match w {
+        None => plus_segment(x, seg, f),
+        Some(w) => x
+            .iter()
+            .zip(f)
+            .zip(w)
+            .map(|((&a, &b), &d)| a + seg * (b + d))
+            .collect(),
+    }
+}
+
 fn strictly_inside(a: &[Interval], b: &[Interval]) -> bool {
     a.iter()
         .zip(b)
@@ -126,9 +144,9 @@ fn finite(x: &[Interval]) -> bool {
 type Enclosure = (Vec<Interval>, Vec<Interval>);
 
 /// f + W over a box: the velocity of a disturbed trajectory there (f alone without W).
-fn plus_w(f: Vec<Interval>, w: Option<&[Interval]>) -> Vec<Interval> {
+fn plus_w(f: &[Interval], w: Option<&[Interval]>) -> Vec<Interval> {
     match w {
-        None => f,
+        None => f.to_vec(),
         Some(w) => f.iter().zip(w).map(|(a, b)| *a + *b).collect(),
     }
 }
@@ -146,7 +164,7 @@ fn a_priori(
 ) -> Result<Enclosure, Option<(DomainKind, Vec<Interval>)>> {
     let seg = Interval::new(0.0, h).ok_or(None)?;
     let fx = field(tape, x, c, ch).map_err(|k| Some((k, x.to_vec())))?;
-    let mut e = plus_segment(x, seg, &plus_w(fx, w));
+    let mut e = plus_segment_w(x, seg, &fx, w);
     let mut undefined = None;
     for _ in 0..6 {
         if !finite(&e) {
@@ -165,7 +183,7 @@ fn a_priori(
                 break;
             }
         };
-        let image = plus_segment(x, seg, &plus_w(f.clone(), w));
+        let image = plus_segment_w(x, seg, &f, w);
         if finite(&image) && strictly_inside(&image, &trial) {
             // f over the smaller box, for the speed and the first-order step.
             let f_in = field(tape, &image, c, ch).unwrap_or(f);
@@ -308,7 +326,7 @@ fn attempt(
             Err(Some((kind, at))) => return Err((true, TubeFailure::Undefined { kind, at })),
         };
         // The velocity of a (disturbed) trajectory over the step.
-        let velocity = plus_w(fe.clone(), w);
+        let velocity = plus_w(&fe, w);
         for i in 0..n {
             hull[i] = hull[i].hull(e[i]);
             speed[i] = speed[i].max(fe[i].mag());

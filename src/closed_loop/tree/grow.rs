@@ -241,25 +241,23 @@ pub(super) fn grow_with<L: LabelSet>(
                     }
                     k += 1;
                 }
-            }
-            for c0 in node.lo[0]..=node.hi[0] {
-                if runs.is_some() {
-                    break;
-                }
-                if let Some(set) = label(base + c0) {
-                    run += 1;
-                    if !conflict {
-                        match inter.map_or(Some(set), |i| i.meet(set)) {
-                            Some(m) => inter = Some(m),
-                            None => conflict = true,
+            } else {
+                for c0 in node.lo[0]..=node.hi[0] {
+                    if let Some(set) = label(base + c0) {
+                        run += 1;
+                        if !conflict {
+                            match inter.map_or(Some(set), |i| i.meet(set)) {
+                                Some(m) => inter = Some(m),
+                                None => conflict = true,
+                            }
                         }
+                        count[0][c0] += 1;
+                        let row = &mut accept[0][c0 * labels..(c0 + 1) * labels];
+                        set.each(|b| {
+                            row[b] += 1;
+                            run_accept[b] += 1;
+                        });
                     }
-                    count[0][c0] += 1;
-                    let row = &mut accept[0][c0 * labels..(c0 + 1) * labels];
-                    set.each(|b| {
-                        row[b] += 1;
-                        run_accept[b] += 1;
-                    });
                 }
             }
             if run > 0 {
