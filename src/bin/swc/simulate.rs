@@ -5,7 +5,6 @@ use crate::args::{DisturbanceArg, NoiseArg, PolicyArg};
 use crate::input::Input;
 use std::io::Write;
 use std::process::ExitCode;
-use swc::closed_loop::controller::Problem;
 use swc::{driver, report};
 
 pub use crate::args::SimulateArgs as Args;
@@ -147,127 +146,18 @@ pub fn simulate(input: &Input, args: Args) -> ExitCode {
             return ExitCode::from(1);
         }
     }
-    let max = t.samples.iter().map(|s| s.distance).fold(0.0, f64::max);
-    let switches = t
-        .samples
-        .windows(2)
-        .filter(|w| w[0].mode != w[1].mode)
-        .count();
-    let _ = writeln!(
-        out,
-        "swc simulate: {} periods of τs = {} from {from:?}",
-        t.samples.len().saturating_sub(1),
-        report::num(ctl.tau_s)
-    );
-    let _ = writeln!(
-        out,
-        "  max ‖x − q‖       {} (ε = {})",
-        report::num(max),
-        report::num(c.epsilon)
-    );
-    let _ = writeln!(out, "  switches          {switches}");
-    if has_disturbance || c.system.measurement.is_some() {
-        let _ = writeln!(
-            out,
-            "  perturbed by      disturbance {}, measurement noise {} (seed {seed})",
-            match perturbation.disturbance {
-                Disturbance::Random => "random",
-                Disturbance::Worst => "worst",
-                Disturbance::Zero => "zero",
-            },
-            if perturbation.noise { "random" } else { "zero" }
-        );
-    }
-    // `--mode` names the current mode at the start; the controller may not allow it.
-    if let (Some(p), Some(first)) = (mode0, t.samples.first()) {
-        if first.mode != p {
-            let _ = writeln!(
-                out,
-                "  note              mode `{}` (--mode) is not allowed at the start; the controller applied `{}` first",
-                ctl.mode_names[p], ctl.mode_names[first.mode]
-            );
-        }
-    }
-    match (ctl.problem, t.reached, t.bound) {
-        (Problem::ReachAvoid, Some(k), Some(b)) => {
-            let _ = writeln!(
-                out,
-                "  target reached    at period {k} (guaranteed by period {b}); the run stops there"
-            );
-        }
-        (Problem::ReachStay, Some(k), Some(b)) => {
-            let last = t.samples.len().saturating_sub(1);
-            let after = if t.violation.is_none() {
-                format!(" and not left in the {} periods after", last - k.min(last))
-            } else {
-                String::new()
-            };
-            let _ = writeln!(
-                out,
-                "  target entered    at period {k} (guaranteed by period {b}){after}"
-            );
-        }
-        (Problem::Recurrence, Some(k), Some(b)) => {
-            let gap = t.largest_gap().map_or("one visit only".to_string(), |g| {
-                format!("at most {g} periods apart")
-            });
-            let _ = writeln!(
-                out,
-                "  target visited    {} times, first at period {k} (guaranteed by period {b}), {gap} (guaranteed at most {})",
-                t.visits.len(),
-                t.gap_bound.unwrap_or(0)
-            );
-        }
-        (_, None, Some(b)) if t.violation.is_none() => {
-            let _ = writeln!(
-                out,
-                "  target not yet reached in {steps} periods (guaranteed by period {b}: run at least that long)"
-            );
-        }
-        _ => {}
-    }
-    if t.outside_written > 0 && c.system.guarantee == swc::vocab::Guarantee::Lattice {
-        let _ = writeln!(
-            out,
-            "  warning           at {} of the {} (first at t = {}) the plant was outside the safe boxes or inside an avoid box as written: not promised under the paper's meaning of the boxes (`guarantee lattice`); write `guarantee plant` for that promise",
-            t.outside_written,
-            if t.dense.is_empty() {
-                "samples"
-            } else {
-                "samples and dense points"
-            },
-            report::num(t.first_outside_written.unwrap_or(0.0))
-        );
-    }
-    if c.system.guarantee == swc::vocab::Guarantee::Plant && dense <= 1 {
-        let _ = writeln!(
-            out,
-            "  note              `guarantee plant` promises the boxes at every time: --dense K also checks K − 1 points inside each period"
-        );
-    }
-    match t.violation {
-        None => {
-            let _ = writeln!(out, "  every guarantee held at every sampling instant");
-            if !t.dense.is_empty() {
-                let _ = writeln!(
-                    out,
-                    "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
-                    t.dense.len(),
-                    report::num(
-                        swc::closed_loop::guarantee::guarantees(&c)
-                            .between
-                            .excursion
-                    )
-                );
-            }
-            if c.system.guarantee == swc::vocab::Guarantee::Plant {
-                let _ = writeln!(
-                    out,
-                    "  and the boxes as written (`guarantee plant`) at every point checked"
-                );
-            }
-            ExitCode::SUCCESS
-        }
+    let run = report::SimulationRun {
+        x0: &from,
+        steps,
+        mode0,
+        perturbation,
+        has_disturbance,
+        own_plant: false,
+        dense,
+    };
+    let _ = write!(out, "{}", report::simulation_text(&c, &ctl, &t, &run));
+    match &t.violation {
+        None => ExitCode::SUCCESS,
         Some(v) => {
             err_line!("error: a guarantee was broken: {v}");
             ExitCode::from(1)
