@@ -206,26 +206,23 @@ struct Controller {
     origin: Arc<Origin>,
 }
 
-/// States as a flat row-major vector, and N for an (N, n) array (`None`: one state).
-fn states_of(
-    py: Python<'_>,
+/// States as a C-contiguous float64 array (no copy when `x` already is one), and N for an
+/// (N, n) array (`None`: one state).
+fn states_of<'py>(
+    py: Python<'py>,
     ctl: &Ctl,
-    x: &Bound<'_, PyAny>,
-) -> PyResult<(Vec<f64>, Option<usize>)> {
+    x: &Bound<'py, PyAny>,
+) -> PyResult<(PyReadonlyArrayDyn<'py, f64>, Option<usize>)> {
     let np = py.import("numpy")?;
     let kw = PyDict::new(py);
     kw.set_item("dtype", "float64")?;
     let arr = np.call_method("ascontiguousarray", (x,), Some(&kw))?;
-    let arr: PyReadonlyArrayDyn<'_, f64> = arr.extract()?;
+    let arr: PyReadonlyArrayDyn<'py, f64> = arr.extract()?;
     let n = ctl.dimension();
     let shape = arr.shape().to_vec();
-    let data = arr
-        .as_slice()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
-        .to_vec();
     match shape.as_slice() {
-        [k] if *k == n => Ok((data, None)),
-        [rows, k] if *k == n => Ok((data, Some(*rows))),
+        [k] if *k == n => Ok((arr, None)),
+        [rows, k] if *k == n => Ok((arr, Some(*rows))),
         _ => Err(PyValueError::new_err(format!(
             "a state has {n} coordinates ({}): give a sequence of {n} floats or an (N, {n}) array, not shape {shape:?}",
             ctl.state_names.join(", ")
@@ -313,7 +310,7 @@ impl Controller {
         mode_needed: bool,
     ) -> PyResult<(Vec<i64>, Option<usize>)> {
         let ctl = self.ctl();
-        let (xs, rows) = states_of(py, ctl, x)?;
+        let (arr, rows) = states_of(py, ctl, x)?;
         let modes = modes_of(ctl, mode)?;
         let counters = counters_of(counter)?;
         let n = rows.unwrap_or(1);
@@ -329,8 +326,14 @@ impl Controller {
                 "this controller has a dwell time: its states are (point, current mode, counter); give the current mode",
             ));
         }
-        let origin = self.origin.clone();
-        let out = py.detach(move || query::answer(origin.ctl(), query, &xs, &modes, &counters));
+        // Copied while the GIL is held: with it released another Python thread could write
+        // into the array while it is read (10⁶ states: 16 MB, about 1 ms).
+        let xs = arr
+            .as_slice()
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .to_vec();
+        drop(arr);
+        let out = py.detach(|| query::answer(ctl, query, &xs, &modes, &counters));
         Ok((out, rows))
     }
 
@@ -360,6 +363,13 @@ impl Controller {
         let a = PyArray1::from_vec(py, out);
         Ok(a.reshape([rows, ctl.dimension()])?.into_any())
     }
+}
+
+/// A colour for Python: a tuple of three ints (a `[u8; 3]` would become `bytes`).
+type Rgb = (u8, u8, u8);
+
+fn rgb(c: [u8; 3]) -> Rgb {
+    (c[0], c[1], c[2])
 }
 
 fn to_bool_array<'py>(py: Python<'py>, v: &[i64]) -> Bound<'py, PyAny> {
@@ -570,7 +580,8 @@ impl Controller {
     /// Writes the controller to `path`, its format told by the extension as `swc synth -o`
     /// does (or by `format`: bin, json, csv, c, scots, dot, tree.json, tree.dot, tree.c, png,
     /// svg). A controller from `swc.synth` writes every format the CLI writes; one read with
-    /// `swc.load` writes ctrl.bin and CSV (the others need the spec: synthesize it again).
+    /// `swc.load` writes ctrl.bin, CSV and SCOTS (the others need the spec: synthesize it
+    /// again).
     #[pyo3(signature = (path, format = None))]
     fn save(&self, py: Python<'_>, path: PathBuf, format: Option<String>) -> PyResult<()> {
         use swc::emit::Format;
@@ -608,12 +619,13 @@ impl Controller {
                     let err = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
                     match f {
                         Format::Bin => swc::emit::bin::write(ctl, &path).map_err(err),
+                        Format::Scots => swc::emit::scots::write_files(ctl, &path).map(|_| ()),
                         Format::Csv => swc::emit::write_atomic_with(&path, &mut |w| {
                             swc::emit::table::write_csv(ctl, w)
                         })
                         .map_err(err),
                         _ => Err(format!(
-                            "a controller read from a file is saved as ctrl.bin or CSV here; for `{}` synthesize it with swc.synth (or `swc synth -o`)",
+                            "a controller read from a file is saved as ctrl.bin, CSV or SCOTS here; for `{}` synthesize it with swc.synth (or `swc synth -o`)",
                             path.display()
                         )),
                     }
@@ -621,6 +633,277 @@ impl Controller {
             }
         });
         r.map_err(PyValueError::new_err)
+    }
+
+    /// Writes the controller as SCOTS v0.2 `StaticController` files, the files `swc synth -o
+    /// ctrl.scs` writes (docs/formats.md): `path` itself; with a dwell time one file per
+    /// (current mode, counter), `ctrl_mode<name>_i<i>.scs`. Works on a loaded controller too
+    /// (the format holds the controller only). Returns the paths written.
+    fn to_scots(&self, py: Python<'_>, path: PathBuf) -> PyResult<Vec<String>> {
+        let origin = self.origin.clone();
+        let written = py
+            .detach(move || swc::emit::scots::write_files(origin.ctl(), &path))
+            .map_err(PyValueError::new_err)?;
+        Ok(written.iter().map(|p| p.display().to_string()).collect())
+    }
+
+    /// What dtControl's SCOTS loader builds from this controller's SCOTS file (one plane: with a
+    /// dwell time, the current mode and counter of file `_mode<name>_i<i>`): a dict of
+    /// `x`, `x_metadata`, `y`, `y_metadata`, `index_to_actual` (see `swc.Controller.to_dtcontrol`).
+    #[pyo3(signature = (current_mode = None, counter = None))]
+    fn _dtcontrol<'py>(
+        &self,
+        py: Python<'py>,
+        current_mode: Option<&Bound<'py, PyAny>>,
+        counter: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ctl = self.ctl();
+        let modes = modes_of(ctl, current_mode)?;
+        if modes.len() > 1 {
+            return Err(PyValueError::new_err("give one current mode"));
+        }
+        let (p, i) = match (ctl.dwell_steps, modes.first(), counter) {
+            (None, None, None) => (0, 0),
+            (None, ..) => {
+                return Err(PyValueError::new_err(
+                    "this controller has no dwell time: its SCOTS file has no current mode or counter (give neither)",
+                ));
+            }
+            (Some(n), Some(&p), Some(i)) if (i as u64) < n as u64 => (p, i),
+            (Some(n), Some(_), Some(i)) => {
+                return Err(PyValueError::new_err(format!(
+                    "counter {i} is not below the dwell time N = {n} (a SCOTS file per counter 0..{})",
+                    n - 1
+                )));
+            }
+            (Some(n), ..) => {
+                return Err(PyValueError::new_err(format!(
+                    "this controller has a dwell time (N = {n}): SCOTS and dtControl see one file per (current mode, counter); give current_mode (one of {}) and counter (0..{})",
+                    ctl.mode_names.join(", "),
+                    n - 1
+                )));
+            }
+        };
+        if let Some(g) = &ctl.cells {
+            swc::emit::scots::on_scots_grid(g, &ctl.state_names).map_err(PyValueError::new_err)?;
+        }
+        let m = ctl.modes();
+        let n = ctl.dimension();
+        let mut xs = Vec::new();
+        let mut ys: Vec<i32> = Vec::new();
+        let mut mapping = Vec::new();
+        let mut present = vec![false; m];
+        for q in 0..ctl.points() {
+            let s = ctl.state_index(q, p, i);
+            if !ctl.is_winning(s) {
+                continue;
+            }
+            mapping.push(q);
+            self.coordinates(q, &mut xs);
+            let row = ys.len();
+            for a in (0..m).filter(|&a| ctl.is_allowed(s, a)) {
+                ys.push(a as i32 + 1);
+                present[a] = true;
+            }
+            ys.resize(row + m, -1);
+        }
+        let rows = mapping.len();
+        // The SCOTS grids (emit::scots): the state grid ETA = h (or the cells' widths) from the
+        // first point (cell centre) to the last; inputs 1..m, input value p + 1 for mode p.
+        let (eta, lower, upper): (Vec<f64>, Vec<f64>, Vec<f64>) = match &ctl.cells {
+            Some(g) => (
+                g.widths.clone(),
+                (0..n).map(|j| g.centre(j, 0)).collect(),
+                (0..n)
+                    .map(|j| g.centre(j, g.counts[j] as i64 - 1))
+                    .collect(),
+            ),
+            None => (
+                vec![ctl.spacing; n],
+                (0..n).map(|j| ctl.lo[j] as f64 * ctl.spacing).collect(),
+                (0..n)
+                    .map(|j| (ctl.lo[j] as i128 + ctl.shape[j] as i128 - 1) as f64 * ctl.spacing)
+                    .collect(),
+            ),
+        };
+        let column = |j: usize, f: fn(f64, f64) -> f64, start: f64| {
+            (0..rows).map(|r| xs[r * n + j]).fold(start, f)
+        };
+        let x_meta = PyDict::new(py);
+        x_meta.set_item("variables", ctl.state_names.clone())?;
+        x_meta.set_item("categorical", PyList::empty(py))?;
+        x_meta.set_item("state_mapping", mapping)?;
+        x_meta.set_item("min_outer", lower)?;
+        x_meta.set_item("max_outer", upper)?;
+        if rows > 0 {
+            x_meta.set_item(
+                "min_inner",
+                (0..n)
+                    .map(|j| column(j, f64::min, f64::INFINITY))
+                    .collect::<Vec<_>>(),
+            )?;
+            x_meta.set_item(
+                "max_inner",
+                (0..n)
+                    .map(|j| column(j, f64::max, f64::NEG_INFINITY))
+                    .collect::<Vec<_>>(),
+            )?;
+        }
+        x_meta.set_item("step_size", eta)?;
+        let values: Vec<f64> = (0..m)
+            .filter(|&a| present[a])
+            .map(|a| a as f64 + 1.0)
+            .collect();
+        let index_to_actual = PyDict::new(py);
+        for &v in &values {
+            index_to_actual.set_item(v as i64, v)?;
+        }
+        let y_meta = PyDict::new(py);
+        y_meta.set_item("variables", vec!["u_0"])?;
+        y_meta.set_item("min", values.first().map(|&v| vec![v]))?;
+        y_meta.set_item("max", values.last().map(|&v| vec![v]))?;
+        y_meta.set_item("step_size", vec![1.0])?;
+        y_meta.set_item("num_rows", rows)?;
+        y_meta.set_item("num_flattened", rows * m)?;
+        let d = PyDict::new(py);
+        d.set_item("x", PyArray1::from_vec(py, xs).reshape([rows, n])?)?;
+        d.set_item("y", PyArray1::from_vec(py, ys).reshape([rows, m])?)?;
+        d.set_item("x_metadata", x_meta)?;
+        d.set_item("y_metadata", y_meta)?;
+        d.set_item("index_to_actual", index_to_actual)?;
+        Ok(d)
+    }
+
+    /// What `swc plot` draws, for `swc.Controller.plot`: the panels (caption, classes, the
+    /// class of every point as a (ny, nx) uint16 array), the axes' ranges and titles, the
+    /// goal, the spec's boxes and the colours, of the controller or its slice on `axes` at
+    /// `at` (as `swc plot --axes a,b --at name=v`), with the boxes of `spec` (a synthesized
+    /// controller's own spec by default; a loaded one's must match by hash, as `--spec`).
+    #[pyo3(signature = (spec = None, axes = None, at = None))]
+    fn _map<'py>(
+        &self,
+        py: Python<'py>,
+        spec: Option<&Bound<'py, PyAny>>,
+        axes: Option<Vec<String>>,
+        at: Option<std::collections::HashMap<String, f64>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ctl = self.ctl();
+        let index = |name: &str| -> PyResult<usize> {
+            ctl.state_names
+                .iter()
+                .position(|x| x == name)
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "no state variable {name:?}; the controller's are {}",
+                        ctl.state_names.join(", ")
+                    ))
+                })
+        };
+        let pair = match axes.as_deref() {
+            None => (0, 1),
+            Some([a, b]) => (index(a)?, index(b)?),
+            Some(_) => {
+                return Err(PyValueError::new_err(format!(
+                    "axes are two state variables, e.g. axes=({})",
+                    ctl.state_names
+                        .iter()
+                        .map(|s| format!("{s:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+        };
+        let mut cut = vec![None; ctl.dimension()];
+        for (name, v) in at.into_iter().flatten() {
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!(
+                    "at[{name:?}] = {v} is not a finite number"
+                )));
+            }
+            cut[index(&name)?] = Some(v);
+        }
+        let system: Option<swc::model::System> = match spec {
+            Some(spec) => {
+                let src = spec_source(spec)?;
+                if swc::closed_loop::controller::spec_hash(&src.text) != ctl.spec_hash {
+                    return Err(ControllerError::new_err(format!(
+                        "the controller was synthesized from another spec than `{}`; run `swc synth` again",
+                        src.name
+                    )));
+                }
+                let text = src.text.clone();
+                let checked = py.detach(move || {
+                    driver::with_stack(move || {
+                        if driver::is_uncertified(&text) {
+                            driver::check_cover(&text).map(|c| c.system)
+                        } else {
+                            driver::check(&text).map(|c| c.system)
+                        }
+                    })
+                });
+                Some(checked.map_err(|errors| spec_error(&src, &errors))?)
+            }
+            None => match &*self.origin {
+                Origin::Synth(s) => Some(s.certified.system.clone()),
+                Origin::Cover(s) => Some(s.covered.system.clone()),
+                Origin::Loaded(_) => None,
+            },
+        };
+        use swc::emit::plot;
+        let (map, overlay) =
+            plot::view(ctl, system.as_ref(), pair, &cut).map_err(PyValueError::new_err)?;
+        let content = plot::content(&map, &overlay).map_err(PyValueError::new_err)?;
+        let (nx, ny) = (map.shape[0] as usize, map.shape[1] as usize);
+        let panels = PyList::empty(py);
+        for p in content.panels {
+            let item = PyDict::new(py);
+            item.set_item("caption", p.caption)?;
+            let classes: Vec<(String, Rgb)> =
+                p.classes.into_iter().map(|(l, c)| (l, rgb(c))).collect();
+            item.set_item("classes", classes)?;
+            item.set_item("cells", PyArray1::from_vec(py, p.cells).reshape([ny, nx])?)?;
+            panels.append(item)?;
+        }
+        let d = PyDict::new(py);
+        d.set_item("title", content.title)?;
+        d.set_item("panels", panels)?;
+        d.set_item("x_range", content.ranges[0])?;
+        d.set_item("y_range", content.ranges[1])?;
+        d.set_item("axes", pair)?;
+        d.set_item(
+            "axis_titles",
+            overlay
+                .axis_titles
+                .clone()
+                .unwrap_or_else(|| [map.state_names[0].clone(), map.state_names[1].clone()]),
+        )?;
+        match content.goal {
+            Some((g, label)) => {
+                d.set_item(
+                    "goal",
+                    (PyArray1::from_vec(py, g).reshape([ny, nx])?, label),
+                )?;
+            }
+            None => d.set_item("goal", py.None())?,
+        }
+        d.set_item("goal_rgb", rgb(content.goal_rgb))?;
+        let boxes = PyList::empty(py);
+        for (kind, lo, hi) in &overlay.boxes {
+            let name = match kind {
+                plot::BoxKind::Safe => "safe",
+                plot::BoxKind::Avoid => "avoid",
+                plot::BoxKind::Target => "target",
+            };
+            boxes.append((name, kind.legend(map.problem), rgb(kind.rgb()), *lo, *hi))?;
+        }
+        d.set_item("boxes", boxes)?;
+        d.set_item(
+            "mode_rgb",
+            (0..ctl.modes())
+                .map(|p| rgb(plot::mode_rgb(p)))
+                .collect::<Vec<_>>(),
+        )?;
+        Ok(d)
     }
 
     fn __repr__(&self) -> String {
@@ -791,7 +1074,7 @@ fn synth(
 
 /// The closed loop of `swc simulate`; returns a dict (see `swc.simulate`).
 #[pyfunction]
-#[pyo3(signature = (spec, controller, x0, steps, plant = None, mode = None, seed = 0))]
+#[pyo3(signature = (spec, controller, x0, steps, plant = None, mode = None, seed = 0, disturbance = None, noise = None, dense = 1))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_raw(
     py: Python<'_>,
@@ -802,8 +1085,51 @@ fn simulate_raw(
     plant: Option<Py<PyAny>>,
     mode: Option<&Bound<'_, PyAny>>,
     seed: u64,
+    disturbance: Option<&str>,
+    noise: Option<&str>,
+    dense: usize,
 ) -> PyResult<Py<PyAny>> {
     use swc::closed_loop::simulate::{self as sim, Disturbance, Perturbation, StartError};
+    // `swc simulate --disturbance random|worst|zero --noise random|zero`.
+    let disturbance = match disturbance {
+        None => None,
+        Some("random") => Some(Disturbance::Random),
+        Some("worst") => Some(Disturbance::Worst),
+        Some("zero") => Some(Disturbance::Zero),
+        Some(other) => {
+            return Err(PyValueError::new_err(format!(
+                "disturbance must be \"random\", \"worst\", \"zero\" or None (the CLI's default: random where the spec has a disturbance), not {other:?}"
+            )));
+        }
+    };
+    let noise = match noise {
+        None => None,
+        Some("random") => Some(true),
+        Some("zero") => Some(false),
+        Some(other) => {
+            return Err(PyValueError::new_err(format!(
+                "noise must be \"random\", \"zero\" or None (the CLI's default: random where the spec has a measurement error), not {other:?}"
+            )));
+        }
+    };
+    if plant.is_some()
+        && (matches!(disturbance, Some(Disturbance::Random | Disturbance::Worst))
+            || noise == Some(true))
+    {
+        return Err(PyValueError::new_err(
+            "disturbance= and noise= perturb the spec's own plant; with plant= your model is the plant (add its disturbance there): give disturbance=None or \"zero\" and noise=None or \"zero\"",
+        ));
+    }
+    if dense == 0 {
+        return Err(PyValueError::new_err(
+            "dense is the points per period (1: the sampling instants only), at least 1",
+        ));
+    }
+    if plant.is_some() && dense > 1 {
+        return Err(PyValueError::new_err(
+            "dense > 1 checks the spec's own plant between samples; with plant= only the sampling instants are checked (dense=1)",
+        ));
+    }
     let src = spec_source(spec)?;
     let text = src.text.clone();
     let c = py
@@ -859,18 +1185,20 @@ fn simulate_raw(
         };
         PyValueError::new_err(format!("cannot start from {x0:?}: {why}{hint}"))
     };
+    let has_disturbance = c.system.modes.iter().any(|m| m.disturbance.is_some());
+    // As the CLI: random where the spec has a disturbance (a measurement error), else zero.
+    let perturbation = Perturbation {
+        disturbance: match disturbance {
+            Some(d) => d,
+            None if has_disturbance && plant.is_none() => Disturbance::Random,
+            None => Disturbance::Zero,
+        },
+        noise: noise.unwrap_or(c.system.measurement.is_some()) && plant.is_none(),
+        seed,
+    };
+    let own_plant = plant.is_some();
     let trajectory = match plant {
         None => {
-            let has_disturbance = c.system.modes.iter().any(|m| m.disturbance.is_some());
-            let perturbation = Perturbation {
-                disturbance: if has_disturbance {
-                    Disturbance::Random
-                } else {
-                    Disturbance::Zero
-                },
-                noise: c.system.measurement.is_some(),
-                seed,
-            };
             let (c2, origin, x) = (&c, controller.origin.clone(), x0.clone());
             py.detach(move || {
                 sim::simulate_perturbed(
@@ -880,7 +1208,7 @@ fn simulate_raw(
                     mode0,
                     steps,
                     sim::Policy::Lazy,
-                    1,
+                    dense,
                     perturbation,
                 )
             })
@@ -1001,6 +1329,21 @@ fn simulate_raw(
         "csv",
         sim::csv(&trajectory, &ctl.state_names, &ctl.mode_names, ctl.tau_s),
     )?;
+    let run = swc::report::SimulationRun {
+        x0: &x0,
+        steps,
+        mode0,
+        perturbation,
+        has_disturbance,
+        own_plant,
+        dense,
+    };
+    let mut report = swc::report::simulation_text(&c, ctl, &trajectory, &run);
+    if let Some(v) = &trajectory.violation {
+        // The CLI's stderr line, without its `error: `.
+        report.push_str(&format!("a guarantee was broken: {v}\n"));
+    }
+    d.set_item("report", report)?;
     Ok(d.into_any().unbind())
 }
 

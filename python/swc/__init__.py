@@ -19,7 +19,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _swc
+from . import _plot, _swc
 from ._swc import Controller, ControllerError, SpecError, load, synth
 
 __all__ = [
@@ -30,6 +30,7 @@ __all__ = [
     "Controller",
     "Report",
     "Simulation",
+    "DtControlData",
     "SpecError",
     "ControllerError",
 ]
@@ -104,7 +105,8 @@ class Simulation:
     boxes as written (a warning under ``guarantee lattice``);
     ``guarantees`` what the spec guarantees (the ``guaranteed`` and
     ``guaranteed_between_samples`` objects of ``swc check --json``); ``csv`` the run as
-    ``swc simulate -o traj.csv`` writes it.
+    ``swc simulate -o traj.csv`` writes it; ``report`` what ``swc simulate`` prints for the
+    run, line for line (a broken guarantee, which the CLI writes to stderr, is its last line).
     """
 
     t: np.ndarray
@@ -122,6 +124,7 @@ class Simulation:
     epsilon: float
     guarantees: Dict[str, Any] = field(repr=False)
     csv: str = field(repr=False)
+    report: str = field(repr=False)
 
     @property
     def ok(self) -> bool:
@@ -137,16 +140,107 @@ def simulate(
     plant: Optional[Callable[[np.ndarray, str, float], Sequence[float]]] = None,
     mode: Union[str, int, None] = None,
     seed: int = 0,
+    disturbance: Optional[str] = None,
+    noise: Optional[str] = None,
+    dense: int = 1,
 ) -> Simulation:
     """Runs the closed loop of ``swc simulate spec ctrl --from x0 --steps steps``.
 
     The controller must be the spec's (checked as the CLI checks it). Without ``plant`` the
     plant is the spec's own (the exact affine flow, or the reference integrator for nonlinear
-    modes; disturbances and measurement noise as the CLI's defaults, from ``seed``). With
-    ``plant``, ``plant(x, mode, dt)`` is the state after ``dt`` = τs in mode ``mode`` (its
-    name) from ``x`` (a float64 array): the loop is closed around your model, and every
-    guarantee is still checked at every instant. ``mode`` is the current mode at the start.
-    A start outside the winning set raises ValueError with the CLI's message.
+    modes). ``disturbance`` and ``noise`` are the CLI's ``--disturbance random|worst|zero``
+    and ``--noise random|zero``, ``seed`` its ``--seed`` and ``dense`` its ``--dense`` (points
+    per period checked between the samples); ``None`` is the CLI's default: random where the
+    spec has a ``disturbance`` box (a ``measurement error``), else zero. With ``plant``,
+    ``plant(x, mode, dt)`` is the state after ``dt`` = τs in mode ``mode`` (its name) from
+    ``x`` (a float64 array): the loop is closed around your model (its disturbance is yours:
+    ``disturbance`` and ``noise`` must then be None or "zero"), and every guarantee is still
+    checked at every instant. ``mode`` is the current mode at the start. A start outside the
+    winning set raises ValueError with the CLI's message. The result's ``report`` is what the
+    CLI prints.
     """
-    d = _swc.simulate_raw(spec, controller, [float(v) for v in x0], int(steps), plant, mode, seed)
+    d = _swc.simulate_raw(
+        spec, controller, [float(v) for v in x0], int(steps), plant, mode, int(seed),
+        disturbance, noise, int(dense),
+    )
     return Simulation(modes=controller.modes, **d)
+
+
+@dataclass
+class DtControlData:
+    """A controller as dtControl's SCOTS loader (``ScotsDatasetLoader``) builds its dataset
+    from the controller's SCOTS file (``to_scots``): one row per winning state.
+
+    ``x`` (W, n) float64, the states' coordinates (lattice points k·h, or cells' centres; dtControl
+    computes them as float32 from the file); ``y`` (W, m) int32, the allowed modes' labels,
+    label p + 1 for mode p (the SCOTS input value p + 1), padded with −1; ``x_metadata``
+    (``variables``, ``categorical``, ``state_mapping`` — the states' SCOTS indices, i.e. lattice
+    point indices —, ``min_outer`` / ``max_outer`` the grid's first and last point,
+    ``min_inner`` / ``max_inner`` the winning states' bounds, ``step_size``); ``y_metadata``
+    (``variables``, ``min``, ``max``, ``step_size``, ``num_rows``, ``num_flattened``);
+    ``index_to_actual`` label → input value. ``modes`` names the modes (mode p: label p + 1).
+    ``as_tuple()`` is the loader's return value, ``(x, x_metadata, y, y_metadata,
+    index_to_actual)``, so that a dtControl dataset can be filled without a file::
+
+        from dtcontrol.dataset.single_output_dataset import SingleOutputDataset
+        ds = SingleOutputDataset("boost.scs")   # the name dtControl reports; nothing is read
+        ds.x, ds.x_metadata, ds.y, ds.y_metadata, ds.index_to_actual = ctl.to_dtcontrol().as_tuple()
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    x_metadata: Dict[str, Any]
+    y_metadata: Dict[str, Any]
+    index_to_actual: Dict[int, float]
+    modes: List[str]
+
+    def as_tuple(self):
+        """``(x, x_metadata, y, y_metadata, index_to_actual)``, as dtControl's loaders return."""
+        return (self.x, self.x_metadata, self.y, self.y_metadata, self.index_to_actual)
+
+
+def _to_dtcontrol(
+    self: Controller, current_mode: Union[str, int, None] = None, counter: Optional[int] = None
+) -> DtControlData:
+    """The dataset dtControl builds from this controller's SCOTS file (a :class:`DtControlData`).
+
+    dtControl reads SCOTS files (``to_scots``; bench/dtcontrol.md runs it on them); this is
+    the same data in memory, for dtControl's Python API or any other learner, without a file
+    round trip. With a dwell time SCOTS holds one file per (current mode, counter), and so
+    does this: give ``current_mode`` and ``counter`` (0 … N − 1).
+    """
+    d = self._dtcontrol(current_mode, None if counter is None else int(counter))
+    return DtControlData(modes=self.modes, **d)
+
+
+def _controller_plot(
+    self: Controller,
+    ax: Any = None,
+    *,
+    trajectory: Any = None,
+    spec: Optional[SpecLike] = None,
+    axes: Optional[Sequence[str]] = None,
+    at: Optional[Dict[str, float]] = None,
+    panel: Union[int, str, None] = None,
+    legend: bool = True,
+) -> Any:
+    """Draws the controller map of ``swc plot`` with matplotlib and returns the Axes.
+
+    The same picture: the lattice cells coloured by the modes allowed there (two modes: the
+    paper's greys; more: a colour per set), with a dwell time one panel per current mode and
+    the lazy controller's; the goal (0 steps) outlined, dashed; the spec's boxes (safe
+    outlined, avoid hatched, the target) — a synthesized controller's own spec, or ``spec``
+    (which must be the controller's, as ``swc plot --spec``); ``trajectory`` (a
+    :class:`Simulation`, or a pair ``(x, mode)``) drawn on it in the colour of each period's
+    mode. ``axes`` (two state names) and ``at`` ({name: value}) pick the slice of a larger
+    controller (``--axes``, ``--at``). ``ax``: draw into it (one panel: choose it with
+    ``panel``, an index or caption, or give one Axes per panel); else a new figure. Returns
+    the Axes, or a list of them for several panels. Needs matplotlib (ImportError if it is
+    not installed).
+    """
+    return _plot.plot(self, ax, trajectory=trajectory, spec=spec, axes=axes, at=at, panel=panel,
+                      legend=legend)
+
+
+Controller.plot = _controller_plot
+Controller.to_dtcontrol = _to_dtcontrol

@@ -1,5 +1,5 @@
 import os
-from typing import Any, Callable, Dict, List, Optional, Sequence, Union, overload
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -81,6 +81,34 @@ class Controller:
     def lattice(self) -> npt.NDArray[np.float64]: ...
     def winning_points(self) -> npt.NDArray[np.float64]: ...
     def save(self, path: Union[str, os.PathLike[str]], format: Optional[str] = None) -> None: ...
+    def to_scots(self, path: Union[str, os.PathLike[str]]) -> List[str]: ...
+    def to_dtcontrol(
+        self, current_mode: Optional[ModeLike] = None, counter: Optional[int] = None
+    ) -> DtControlData: ...
+    def plot(
+        self,
+        ax: Any = None,
+        *,
+        trajectory: Any = None,
+        spec: Optional[SpecLike] = None,
+        axes: Optional[Sequence[str]] = None,
+        at: Optional[Dict[str, float]] = None,
+        panel: Union[int, str, None] = None,
+        legend: bool = True,
+    ) -> Any: ...
+
+class DtControlData:
+    x: npt.NDArray[np.float64]
+    y: npt.NDArray[np.int32]
+    x_metadata: Dict[str, Any]
+    y_metadata: Dict[str, Any]
+    index_to_actual: Dict[int, float]
+    modes: List[str]
+    def as_tuple(
+        self,
+    ) -> Tuple[
+        npt.NDArray[np.float64], Dict[str, Any], npt.NDArray[np.int32], Dict[str, Any], Dict[int, float]
+    ]: ...
 
 class Simulation:
     t: npt.NDArray[np.float64]
@@ -98,6 +126,7 @@ class Simulation:
     epsilon: float
     guarantees: Dict[str, Any]
     csv: str
+    report: str
     @property
     def ok(self) -> bool: ...
 
@@ -120,4 +149,7 @@ def simulate(
     plant: Optional[Callable[[npt.NDArray[np.float64], str, float], Sequence[float]]] = None,
     mode: Optional[ModeLike] = None,
     seed: int = 0,
+    disturbance: Optional[str] = None,
+    noise: Optional[str] = None,
+    dense: int = 1,
 ) -> Simulation: ...

@@ -17,11 +17,23 @@ pub fn point_of(ctl: &Controller, x: &[f64]) -> Option<usize> {
     if x.len() != ctl.dimension() || x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let k: Vec<i64> = match &ctl.cells {
-        Some(g) => g.cell_of(x)?,
-        None => x.iter().map(|v| (v / ctl.spacing).round() as i64).collect(),
-    };
-    ctl.flat_index(&k)
+    match &ctl.cells {
+        Some(g) => ctl.flat_index(&g.cell_of(x)?),
+        // As `Controller::flat_index` of the indices round(x / h), without allocating them
+        // (a query runs once per state, 10⁶ at a time).
+        None => {
+            let (mut flat, mut stride) = (0usize, 1usize);
+            for (j, v) in x.iter().enumerate() {
+                let d = ((v / ctl.spacing).round() as i64).saturating_sub(ctl.lo[j]);
+                if d < 0 || d >= ctl.shape[j] as i64 {
+                    return None;
+                }
+                flat += d as usize * stride;
+                stride *= ctl.shape[j] as usize;
+            }
+            Some(flat)
+        }
+    }
 }
 
 /// The symbolic state of point `q` in current mode `mode` with `counter` periods since the last

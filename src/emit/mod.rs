@@ -535,22 +535,8 @@ fn write_each(
                 write_atomic(path, text.as_bytes()).map_err(err)?;
             }
             (Format::Scots, _) => {
-                if let Some(g) = &ctl.cells {
-                    scots::on_scots_grid(g, &ctl.state_names)?;
-                }
-                // One file per (current mode, counter) with dwell time: the suffix goes before
-                // the extension (ctrl_mode1_i3.scs).
-                for (suffix, text) in scots::files(ctl) {
-                    let target = with_suffix(path, &suffix);
-                    write_atomic(&target, text.as_bytes())
-                        .map_err(|e| format!("cannot write `{}`: {e}", target.display()))?;
-                    if !suffix.is_empty() {
-                        written.push(target);
-                    }
-                }
-                if ctl.dwell_steps.is_some() {
-                    continue;
-                }
+                written.extend(scots::write_files(ctl, path)?);
+                continue;
             }
             (Format::TreeJson, _) => {
                 let t = trees.as_ref().expect("built above");

@@ -189,6 +189,26 @@ pub fn files(c: &Controller) -> Vec<(String, String)> {
     }
 }
 
+/// Writes the SCOTS files of `c` to `path` (what `swc synth -o ctrl.scs` writes): `path`
+/// itself without dwell time; with dwell time one file per (current mode, counter), the suffix
+/// of [`files`] before the extension (ctrl_mode1_i3.scs). Returns the files written.
+pub fn write_files(
+    c: &Controller,
+    path: &std::path::Path,
+) -> Result<Vec<std::path::PathBuf>, String> {
+    if let Some(g) = &c.cells {
+        on_scots_grid(g, &c.state_names)?;
+    }
+    let mut written = Vec::new();
+    for (suffix, text) in files(c) {
+        let target = super::with_suffix(path, &suffix);
+        super::write_atomic(&target, text.as_bytes())
+            .map_err(|e| format!("cannot write `{}`: {e}", target.display()))?;
+        written.push(target);
+    }
+    Ok(written)
+}
+
 /// Whether SCOTS can hold a controller on the cells `g`: its grids run through the origin (a
 /// grid point every ETA from 0, `UniformGrid`'s constructor rounds its bounds onto them), so
 /// each cell's centre must be a multiple of its width — origin/w + ½ an integer, within 10⁻⁹

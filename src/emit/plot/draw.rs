@@ -49,17 +49,9 @@ pub(super) fn draw<DB: DrawingBackend>(
     )
     .map_err(err)?;
 
-    let h = ctl.spacing;
     let (nx, ny) = (ctl.shape[0] as usize, ctl.shape[1] as usize);
     // Each state's square: a lattice point's cell of side h about it, or the cell itself.
-    let range = |j: usize, count: usize| match &ctl.cells {
-        Some(g) => (g.origin[j], g.origin[j] + count as f64 * g.widths[j]),
-        None => (
-            (ctl.lo[j] as f64 - 0.5) * h,
-            (ctl.lo[j] as f64 + count as f64 - 0.5) * h,
-        ),
-    };
-    let (xr, yr) = (range(0, nx), range(1, ny));
+    let (xr, yr) = (axis_range(ctl, 0), axis_range(ctl, 1));
     let (xt, xd) = ticks(xr.0, xr.1, 8);
     let (yt, yd) = ticks(yr.0, yr.1, 8);
     let block_h = fig.chart_h + fig.legend_h;

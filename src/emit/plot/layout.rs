@@ -132,15 +132,7 @@ impl Figure {
             .round()
             .clamp(PLOT_H_MIN as f64, PLOT_H_MAX as f64);
         let chart_h = plot_h as u32 + CHART_EXTRA;
-        let mut title = format!(
-            "{}: {} controller, {} semantics",
-            ctl.system,
-            ctl.problem.name(),
-            ctl.semantics.name()
-        );
-        if let Some(slice) = &overlay.slice {
-            title.push_str(&format!(" — {slice}"));
-        }
+        let title = title(ctl, overlay);
 
         Ok(Figure {
             width: PANEL_W * columns as u32,

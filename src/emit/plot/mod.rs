@@ -204,6 +204,17 @@ pub enum BoxKind {
 }
 
 impl BoxKind {
+    /// The box's outline colour, as RGB.
+    pub fn rgb(self) -> [u8; 3] {
+        let c = self.color();
+        [c.0, c.1, c.2]
+    }
+
+    /// The box's legend entry for a controller of `problem`.
+    pub fn legend(self, problem: crate::closed_loop::controller::Problem) -> String {
+        self.label(problem)
+    }
+
     fn color(self) -> RGBColor {
         match self {
             BoxKind::Safe => BLACK,
@@ -420,26 +431,8 @@ pub fn view(
     Ok((sliced, overlay))
 }
 
-pub fn controller_map(
-    ctl: &Controller,
-    path: &Path,
-    trajectory: Option<&[Sample]>,
-    overlay: &Overlay,
-) -> Result<(), String> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    let format = match ext.as_deref() {
-        Some("png") => Format::Png,
-        Some("svg") => Format::Svg,
-        _ => {
-            return Err(format!(
-                "cannot draw a controller map to {}: the file name must end in .png or .svg",
-                path.display()
-            ));
-        }
-    };
+/// Whether `ctl` can be drawn as a map: 2 state variables and a well-formed table.
+fn drawable(ctl: &Controller) -> Result<(), String> {
     if ctl.dimension() != 2 {
         return Err(format!(
             "a controller map is drawn on 2 state variables; {} has {} ({}): draw a slice (`swc plot --axes`)",
@@ -467,6 +460,115 @@ pub fn controller_map(
             ctl.system
         ));
     }
+    Ok(())
+}
+
+/// The title of a controller's map: the system, the objective, the semantics and the slice.
+fn title(ctl: &Controller, overlay: &Overlay) -> String {
+    let mut title = format!(
+        "{}: {} controller, {} semantics",
+        ctl.system,
+        ctl.problem.name(),
+        ctl.semantics.name()
+    );
+    if let Some(slice) = &overlay.slice {
+        title.push_str(&format!(" — {slice}"));
+    }
+    title
+}
+
+/// The extent of axis `j` of a map: each state's square, a lattice point's cell of side h
+/// about it, or the cell itself.
+fn axis_range(ctl: &Controller, j: usize) -> (f64, f64) {
+    let count = ctl.shape[j] as f64;
+    match &ctl.cells {
+        Some(g) => (g.origin[j], g.origin[j] + count * g.widths[j]),
+        None => (
+            (ctl.lo[j] as f64 - 0.5) * ctl.spacing,
+            (ctl.lo[j] as f64 + count - 0.5) * ctl.spacing,
+        ),
+    }
+}
+
+/// What a controller map shows, without its rendering: for drawing it with another library
+/// (the Python package's `Controller.plot` draws it with matplotlib, issue 33). The same
+/// panels, classes, colours, goal and title as [`controller_map`] draws.
+#[derive(Clone, Debug)]
+pub struct MapContent {
+    pub title: String,
+    pub panels: Vec<MapPanel>,
+    /// The axes' ranges (x, y): each state's square (side h about a lattice point) or cell.
+    pub ranges: [(f64, f64); 2],
+    /// Per point (first axis fastest), whether it is in the goal (0 steps), with the legend's
+    /// words for it; `None` without a target (or an empty goal).
+    pub goal: Option<(Vec<bool>, &'static str)>,
+    /// The goal outline's colour (dashed).
+    pub goal_rgb: [u8; 3],
+}
+
+/// One panel of a [`MapContent`].
+#[derive(Clone, Debug)]
+pub struct MapPanel {
+    pub caption: String,
+    /// The legend's classes: (label, RGB), in the legend's order.
+    pub classes: Vec<(String, [u8; 3])>,
+    /// Per point (first axis fastest), an index into `classes`.
+    pub cells: Vec<u16>,
+}
+
+/// The content of the map of `ctl` (2-D: a controller or a [`slice`] from [`view`]) with
+/// `overlay`'s slice in the title; errors as [`controller_map`]'s.
+pub fn content(ctl: &Controller, overlay: &Overlay) -> Result<MapContent, String> {
+    drawable(ctl)?;
+    let rgb = |c: RGBColor| [c.0, c.1, c.2];
+    let panels = panels(ctl)
+        .into_iter()
+        .map(|p| MapPanel {
+            caption: p.caption,
+            classes: p
+                .classes
+                .into_iter()
+                .map(|c| (c.label, rgb(c.color)))
+                .collect(),
+            cells: p.cells,
+        })
+        .collect();
+    Ok(MapContent {
+        title: title(ctl, overlay),
+        panels,
+        ranges: [axis_range(ctl, 0), axis_range(ctl, 1)],
+        goal: goal_points(ctl).map(|g| (g, goal_label(ctl))),
+        goal_rgb: rgb(GOAL),
+    })
+}
+
+/// The colour of mode `p` in a trajectory (and its legend), as RGB.
+pub fn mode_rgb(p: usize) -> [u8; 3] {
+    let c = mode_color(p);
+    [c.0, c.1, c.2]
+}
+
+pub fn controller_map(
+    ctl: &Controller,
+    path: &Path,
+    trajectory: Option<&[Sample]>,
+    overlay: &Overlay,
+) -> Result<(), String> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let format = match ext.as_deref() {
+        Some("png") => Format::Png,
+        Some("svg") => Format::Svg,
+        _ => {
+            return Err(format!(
+                "cannot draw a controller map to {}: the file name must end in .png or .svg",
+                path.display()
+            ));
+        }
+    };
+    drawable(ctl)?;
     if let Some(t) = trajectory {
         if let Some(s) = t.iter().find(|s| s.x.len() != 2) {
             return Err(format!(
