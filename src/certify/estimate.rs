@@ -77,7 +77,9 @@ pub const LEVEL_LISTED: usize = 128;
 ///   every point is within η of every other. The excess over `LIST` is counted (4 bytes each,
 ///   twice for the vector's growth, for up to 64 threads); the rest is in `BASE`.
 ///
-/// Measured (`bench/scale.py --big`, 2026-12-22): 1.12 times the peak RSS of heater3 at
+/// Measured (`bench/stages.py --big`, 2026-12-25): 1.07 times the peak RSS of heater3 at
+/// η = 0.0025 (1298 MiB against 1217 MiB, bench/speed.md). Before, with levels of points/64
+/// (`bench/scale.py --big`, 2026-12-22): 1.12 times the peak RSS of heater3 at
 /// η = 0.005 and 0.0025 (and at 0.0015, 5.2·10⁹ points: 6.13 GiB against 5.46 GiB), 1.08 times
 /// that of the paper's second example at η/10, and 1.02–1.17 times it for the small lattices
 /// where `BASE` dominates. A sweep that loses every safe point (a drift spec of 32 M points)
