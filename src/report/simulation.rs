@@ -144,27 +144,25 @@ pub fn simulation_text(
             "  note              `guarantee plant` promises the boxes at every time: --dense K also checks K − 1 points inside each period"
         );
     }
-    match &t.violation {
-        None => {
-            let _ = writeln!(out, "  every guarantee held at every sampling instant");
-            if !t.dense.is_empty() {
-                let _ = writeln!(
-                    out,
-                    "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
-                    t.dense.len(),
-                    num(crate::closed_loop::guarantee::guarantees(c)
-                        .between
-                        .excursion)
-                );
-            }
-            if c.system.guarantee == crate::vocab::Guarantee::Plant {
-                let _ = writeln!(
-                    out,
-                    "  and the boxes as written (`guarantee plant`) at every point checked"
-                );
-            }
+    // A broken guarantee is the caller's to report (above).
+    if t.violation.is_none() {
+        let _ = writeln!(out, "  every guarantee held at every sampling instant");
+        if !t.dense.is_empty() {
+            let _ = writeln!(
+                out,
+                "  and at the {} dense points between them (the sets with ε + δ, δ = {})",
+                t.dense.len(),
+                num(crate::closed_loop::guarantee::guarantees(c)
+                    .between
+                    .excursion)
+            );
         }
-        Some(_) => {}
+        if c.system.guarantee == crate::vocab::Guarantee::Plant {
+            let _ = writeln!(
+                out,
+                "  and the boxes as written (`guarantee plant`) at every point checked"
+            );
+        }
     }
     out
 }
