@@ -422,7 +422,7 @@ impl<'a> Geometry<'a> {
         }
     }
 
-    /// [`Geometry::successors`] for N axes known at compile time (3 and 4: the loops unrolled,
+    /// [`Geometry::successors`] for N axes known at compile time (2 to 4: the loops unrolled,
     /// the indices on the stack). The same candidate box by the same operations; then each
     /// axis's squared distances (post_i − x_i)² once per candidate index (when no axis has
     /// more than `SQUARES`), not once per candidate point: the same operations on the same
