@@ -708,24 +708,9 @@ impl Controller {
             ys.resize(row + m, -1);
         }
         let rows = mapping.len();
-        // The SCOTS grids (emit::scots): the state grid ETA = h (or the cells' widths) from the
-        // first point (cell centre) to the last; inputs 1..m, input value p + 1 for mode p.
-        let (eta, lower, upper): (Vec<f64>, Vec<f64>, Vec<f64>) = match &ctl.cells {
-            Some(g) => (
-                g.widths.clone(),
-                (0..n).map(|j| g.centre(j, 0)).collect(),
-                (0..n)
-                    .map(|j| g.centre(j, g.counts[j] as i64 - 1))
-                    .collect(),
-            ),
-            None => (
-                vec![ctl.spacing; n],
-                (0..n).map(|j| ctl.lo[j] as f64 * ctl.spacing).collect(),
-                (0..n)
-                    .map(|j| (ctl.lo[j] as i128 + ctl.shape[j] as i128 - 1) as f64 * ctl.spacing)
-                    .collect(),
-            ),
-        };
+        // The SCOTS grids (emit::scots): the state grid, inputs 1..m (input value p + 1 for
+        // mode p).
+        let (eta, lower, upper) = swc::emit::scots::state_grid(ctl);
         let column = |j: usize, f: fn(f64, f64) -> f64, start: f64| {
             (0..rows).map(|r| xs[r * n + j]).fold(start, f)
         };

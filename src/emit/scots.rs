@@ -229,16 +229,12 @@ pub fn on_scots_grid(g: &crate::lattice::CellGrid, names: &[String]) -> Result<(
     Ok(())
 }
 
-/// One StaticController: lattice points q (on cells, the cells), state `c.state_index(q, p, i)`.
-fn write_plane(c: &Controller, p: usize, i: usize) -> String {
+/// SCOTS's state grid of `c`: its ETA (h, or the cells' widths) and its first and last grid
+/// points (the lattice's corners, or the corner cells' centres); dtControl's bounds too.
+pub fn state_grid(c: &Controller) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = c.dimension();
-    let m = c.modes();
     let h = c.spacing;
-    let mut s = String::with_capacity(1024 + c.points() * 8);
-    s.push_str(VERSION_LINE);
-    s.push('\n');
-    s.push_str("#TYPE:STATICCONTROLLER\n");
-    let (eta, ll, ur): (Vec<f64>, Vec<f64>, Vec<f64>) = match &c.cells {
+    match &c.cells {
         // On cells SCOTS's grid points are the cells' centres (`on_scots_grid` holds).
         Some(g) => (
             g.widths.clone(),
@@ -254,7 +250,17 @@ fn write_plane(c: &Controller, p: usize, i: usize) -> String {
                 .map(|(&l, &k)| (l as i128 + k as i128 - 1) as f64 * h)
                 .collect(),
         ),
-    };
+    }
+}
+
+/// One StaticController: lattice points q (on cells, the cells), state `c.state_index(q, p, i)`.
+fn write_plane(c: &Controller, p: usize, i: usize) -> String {
+    let m = c.modes();
+    let mut s = String::with_capacity(1024 + c.points() * 8);
+    s.push_str(VERSION_LINE);
+    s.push('\n');
+    s.push_str("#TYPE:STATICCONTROLLER\n");
+    let (eta, ll, ur) = state_grid(c);
     write_grid(&mut s, "STATE_SPACE", &eta, &ll, &ur);
     write_grid(&mut s, "INPUT_SPACE", &[1.0], &[1.0], &[m as f64]);
     s.push_str("#TYPE:WINNINGDOMAIN\n");
