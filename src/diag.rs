@@ -405,6 +405,14 @@ pub enum Error {
     },
     /// `--abstraction implicit` for a system the implicit abstraction does not cover.
     ImplicitInapplicable { at: Span, why: String },
+    /// `mpirun` with more than one rank (or `check --ranks K`) for a spec the distributed
+    /// synthesis does not solve (issue 32: the safety game of Thm 4.1 on the implicit
+    /// abstraction). (Outputs other than one ctrl.bin, and specs without a certificate, are
+    /// refused by the CLI before the spec is checked, as a plain `error:`.)
+    DistributedInapplicable { at: Span, ranks: usize, why: String },
+    /// Another rank of a distributed synthesis refused or failed (this rank's own error is
+    /// reported where it happened).
+    RankFailed { at: Span, rank: usize, what: String },
     /// The allocator refused a buffer of `bytes` (a limit such as `ulimit -v` below what the
     /// machine has), with the whole run estimated at `estimate`.
     MemoryRefused {
@@ -1764,6 +1772,18 @@ impl Error {
                         "a slightly different η may avoid it"
                     }
                 )),
+            ),
+            DistributedInapplicable { at, ranks, why } => d(
+                "swc::lattice::distributed_inapplicable",
+                format!("swc synth on {ranks} ranks cannot solve this spec: {why}"),
+                vec![(*at, "this spec's lattice".into())],
+                Some("run it on one rank (without mpirun, or mpirun -n 1): the single-process synthesis handles every spec".into()),
+            ),
+            RankFailed { at, rank, what } => d(
+                "swc::synth::rank_failed",
+                format!("rank {rank} of the distributed synthesis stopped: {what}"),
+                vec![(*at, "this spec's lattice".into())],
+                Some("that rank's own message says why; every rank stopped before writing, and no file was written".into()),
             ),
             ImplicitInapplicable { at, why } => d(
                 "swc::lattice::implicit_inapplicable",

@@ -13,6 +13,8 @@
 //!   reach-avoid, with the dwell-time product derived from the base graph;
 //! - [`emit`]: every artifact (ctrl.bin, JSON, CSV, C, SCOTS, DOT, trees, plots);
 //! - [`report`]: what the commands print; [`diag`]: every error and its wording;
+//! - [`distributed`]: `mpirun -n K swc synth`: the lattice in slabs, one per rank, the safety game
+//!   and ctrl.bin shared among them (the single-process path stays the reference);
 //! - [`driver`]: sequences the stages for the CLI and the tests.
 //!
 //! Below the stages, [`numerics`]: interval arithmetic, the affine flow, the Taylor integrator
@@ -27,6 +29,7 @@ pub mod abstraction;
 pub mod certify;
 pub mod closed_loop;
 pub mod diag;
+pub mod distributed;
 pub mod driver;
 pub mod emit;
 pub mod fuzzing;

@@ -310,6 +310,40 @@ impl Implicit {
         self.forward.len()
     }
 
+    /// Per axis i, a bound on |k_i − q_i| for every lattice point q and every successor k of q
+    /// under any mode: the largest |((Φ − I)x + ψ)_i| over the lattice's box (the value at its
+    /// centre plus |Φ − I| times its half-widths, exact for an affine map), plus η, in cells,
+    /// widened by a relative 10⁻⁶ and 2 cells so that the rounding of the posts and of this bound
+    /// can only enlarge it (a successor is within η + 10⁻⁹ cells of its post); at most the
+    /// axis's length − 1. `distributed` sizes a slab's halo with it, and checks every successor
+    /// it meets against it.
+    pub fn index_reach(&self) -> Vec<u64> {
+        let n = self.shape.len();
+        let mut reach = vec![0u64; n];
+        for g in &self.forward {
+            for (i, r) in reach.iter_mut().enumerate() {
+                let mut at_centre = g.psi[i];
+                let mut spread = 0.0;
+                for j in 0..n {
+                    let a = g.phi[i * n + j] - (i == j) as u8 as f64;
+                    let lo = self.lo[j] as f64 * self.h;
+                    let hi = (self.lo[j] + self.shape[j] as i64 - 1) as f64 * self.h;
+                    at_centre += a * (lo + hi) / 2.0;
+                    spread += a.abs() * (hi - lo) / 2.0;
+                }
+                let cells = ((at_centre.abs() + spread + g.eta) / self.h) * (1.0 + 1e-6) + 2.0;
+                let cells = if cells.is_finite() {
+                    cells.ceil()
+                } else {
+                    f64::MAX
+                };
+                let d = (cells.min(u64::MAX as f64) as u64).min(self.shape[i] - 1);
+                *r = (*r).max(d);
+            }
+        }
+        reach
+    }
+
     fn digits(&self, q: u64, digit: &mut [u64]) {
         let mut rest = q;
         for (d, &s) in digit.iter_mut().zip(&self.shape) {

@@ -193,3 +193,52 @@ pub(super) fn ball_cells(n: usize) -> f64 {
     }
     std::f64::consts::PI.powf(n as f64 / 2.0) * r.powi(n as i32) / gamma
 }
+
+/// The bytes one rank of a distributed synthesis (issue 32) needs for the safety game of
+/// Thm 4.1 (`distributed::safety`) on a window of `window` points (its slab and the halo on both
+/// sides), `own` of them its own, with at most `in_flight` states sent and received in one
+/// exchange. The peak is the game's, on top of the process (`BASE`, the MPI library's share
+/// included):
+/// - the own points' masks, packed (m rounded up to 1, 2, 4 or 8 bits a point), and an alive
+///   bit per window point: own · width/8 + window/8;
+/// - two worklist levels, each a list of at most own/128 states (8 bytes) and, past it, a bit
+///   per own point (both counted: a level that loses more than own/128 states spills);
+/// - one exchange: what is sent, its concatenation and what is received, 8 bytes a state;
+/// - then the slab's safe bits for the consistency check (own/8, while the masks and alive bits
+///   live: less than the levels), and the sets on their way to rank 0: a piece of `piece`
+///   states unpacked (a byte each) and packed (m bits), and one more packed piece received;
+/// - the allocator's slack around the large buffers (as the single-process estimate's, a 64th
+///   of the points, here of the own points, and of the alive bits), and the sweep's lists past
+///   `SWEEP_LIST` (as there).
+pub fn rank_memory_estimate(
+    window: u128,
+    own: u128,
+    in_flight: u128,
+    modes: usize,
+    most_successors: u128,
+    piece: u128,
+) -> u128 {
+    const BASE: u128 = 9 << 20;
+    let m = modes as u128;
+    let width = m.next_power_of_two();
+    let masks = own.saturating_mul(width).div_ceil(8);
+    let alive = window.div_ceil(8);
+    let level = own
+        .div_ceil(LEVEL_LISTED as u128)
+        .saturating_mul(8)
+        .saturating_add(own.div_ceil(8));
+    let exchange = in_flight.saturating_mul(8 * 2);
+    let write = piece
+        .saturating_add(piece.saturating_mul(m).div_ceil(8).saturating_mul(2))
+        .max(own.div_ceil(8));
+    let game = level.saturating_mul(2).saturating_add(exchange).max(write);
+    let slack = own / 64 + alive / 64;
+    let lists = most_successors
+        .saturating_sub(SWEEP_LIST as u128)
+        .saturating_mul(8 * 64);
+    BASE.saturating_add(masks)
+        .saturating_add(alive)
+        .saturating_add(game)
+        .saturating_add(slack)
+        .saturating_add(lists)
+}

@@ -316,6 +316,23 @@ fn high_bits_clear(sets: &[u8], m: usize) -> bool {
     sets.chunks_exact(mb).all(|set| set[mb - 1] & high == 0)
 }
 
+/// Appends to `out` the packed stream of `sets` (one byte per set, m ≤ 8 modes): the bytes
+/// [`ModeSets::from_sets`] makes of them, for a run of sets that starts on a byte of the whole
+/// stream (a multiple of 8 states) — the distributed synthesis packs each slab in pieces.
+pub fn pack_into(sets: &[u8], modes: usize, out: &mut Vec<u8>) {
+    assert!((1..=8).contains(&modes), "pack_into: 1 to 8 modes");
+    assert!(
+        high_bits_clear(sets, modes),
+        "mode sets: bits set above the last mode"
+    );
+    let from = out.len();
+    out.extend_from_slice(sets);
+    if modes < 8 {
+        pack_front(&mut out[from..], modes);
+        out.truncate(from + (sets.len() * modes).div_ceil(8));
+    }
+}
+
 /// Packs the sets of `block` (⌈m/8⌉ bytes each, m not a multiple of 8) to its front: m bits per
 /// set, the padding bits of the last packed byte zero. Packed byte j holds bits 8j .. 8j + 7 of
 /// the stream, which come from set bytes at index ≥ j, all read before j is written.

@@ -1,11 +1,13 @@
 //! What the commands print, text for people and JSON for machines, one module per command:
 //! [`check`] (the `swc check` report; keys in docs/check-json.md), [`synth`] (the summary of
-//! `swc synth`), [`info`] (`swc info`), [`simulation`] (`swc simulate`). Numbers in text are printed to six significant digits
+//! `swc synth`), [`info`] (`swc info`), [`simulation`] (`swc simulate`), [`ranks`] (the ranks of a
+//! distributed synthesis). Numbers in text are printed to six significant digits
 //! (`numfmt`), so golden files do not depend on the last bits of libm.
 
 mod check;
 mod cover;
 mod info;
+mod ranks;
 mod simulation;
 mod synth;
 
@@ -14,8 +16,9 @@ pub use crate::numfmt::{bytes, ceil_sig, count, floor_sig, num};
 pub use check::{certificate_snippet, json, json_with, text, text_with};
 pub use cover::{cover_json, cover_synth_json, cover_synth_text, cover_text};
 pub use info::info_text;
+pub use ranks::{ranks_check_json, ranks_check_text, ranks_json, ranks_text};
 pub use simulation::{SimulationRun, simulation_text};
-pub use synth::{mode_set, synth_json, synth_text};
+pub use synth::{mode_set, synth_json, synth_json_with, synth_text, synth_text_with};
 
 use crate::certify::Certified;
 

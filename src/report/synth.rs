@@ -38,10 +38,20 @@ pub fn mode_set(mask: &[u8], names: &[String]) -> String {
 
 /// The text summary of `swc synth`.
 pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
+    synth_text_with(s, &crate::synthesis::breakdown(&s.controller), output)
+}
+
+/// [`synth_text`] with the counts of winning states per allowed-mode set given
+/// (`synthesis::breakdown`'s, summed over the ranks of a distributed synthesis, whose
+/// `s.controller` holds no sets).
+pub fn synth_text_with(
+    s: &crate::driver::Synthesis,
+    breakdown: &[(Vec<u8>, usize)],
+    output: &str,
+) -> String {
     let c = &s.controller;
     let mut o = String::new();
     let states = c.states();
-    let breakdown = crate::synthesis::breakdown(c);
     let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let _ = writeln!(
         o,
@@ -104,7 +114,7 @@ pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
         count(winning as u128),
         100.0 * winning as f64 / states.max(1) as f64
     );
-    breakdown_lines(&mut o, &breakdown, &c.mode_names);
+    breakdown_lines(&mut o, breakdown, &c.mode_names);
     if winning == 0 {
         let _ = writeln!(o, "  note              {}", nothing_winning(c.problem));
     }
@@ -181,7 +191,17 @@ pub fn nothing_winning(problem: crate::closed_loop::controller::Problem) -> &'st
 }
 
 pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
+    synth_json_with(s, &crate::synthesis::breakdown(&s.controller), output)
+}
+
+/// [`synth_json`] with the counts given, as [`synth_text_with`].
+pub fn synth_json_with(
+    s: &crate::driver::Synthesis,
+    breakdown: &[(Vec<u8>, usize)],
+    output: &str,
+) -> Value {
     let c = &s.controller;
+    let winning: usize = breakdown.iter().map(|(_, k)| k).sum();
     let mut v = check::json(&s.certified);
     v["semantics"] = s.semantics.name().into();
     v["output"] = output.into();
@@ -199,12 +219,12 @@ pub fn synth_json(s: &crate::driver::Synthesis, output: &str) -> Value {
     }
     v["graph_bytes"] = (s.graph_bytes as u64).into();
     v["abstraction"] = if s.implicit { "implicit" } else { "stored" }.into();
-    v["winning_states"] = (c.winning_states() as u64).into();
-    if c.winning_states() == 0 {
+    v["winning_states"] = (winning as u64).into();
+    if winning == 0 {
         v["note"] = nothing_winning(c.problem).into();
     }
-    v["allowed_modes"] = crate::synthesis::breakdown(c)
-        .into_iter()
+    v["allowed_modes"] = breakdown
+        .iter()
         .map(|(mask, k)| {
             let modes: Vec<&str> = (0..c.modes())
                 .filter(|&p| mask[p / 8] & (1 << (p % 8)) != 0)

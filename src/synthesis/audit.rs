@@ -37,7 +37,7 @@ pub struct Inconsistency {
 }
 
 /// Lattice points per parallel work item.
-const BLOCK: usize = 1 << 12;
+pub const BLOCK: usize = 1 << 12;
 
 /// Which work items (blocks of [`BLOCK`] lattice points, with all their symbolic states) the
 /// check covers.
@@ -51,7 +51,7 @@ pub enum Sample {
 }
 
 impl Sample {
-    fn includes(self, block: usize) -> bool {
+    pub fn includes(self, block: usize) -> bool {
         match self {
             Sample::All => true,
             Sample::OneIn(k) => {

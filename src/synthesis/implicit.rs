@@ -52,6 +52,11 @@ impl Bits {
         self.0[i >> 6] >> (i & 63) & 1 == 1
     }
 
+    /// The words, bit i of the set at bit i % 64 of word i / 64.
+    pub fn into_words(self) -> Vec<u64> {
+        self.0
+    }
+
     fn fill(&mut self, from: usize, to: usize, value: bool) {
         for i in from..=to {
             let (w, b) = (i >> 6, 1u64 << (i & 63));
@@ -84,19 +89,45 @@ impl Bits {
 /// The points of the lattice `shape`, `lo` in the union of `inside` minus the union of `outside`
 /// (the bit version of `super::points_in`: each box covers one interval of every line).
 pub fn points_in(shape: &[u64], lo: &[i64], inside: &[IndexBox], outside: &[IndexBox]) -> Bits {
-    let n = shape.len();
     let points = shape.iter().product::<u64>() as usize;
-    let s0 = shape[0] as usize;
-    let mut out = Bits(crate::memory::zeroed::<u64>(points.div_ceil(64)));
+    points_in_range(shape, lo, inside, outside, 0..points)
+}
+
+/// [`points_in`] of the points in `range` only, bit i for point `range.start + i` (a rank's
+/// window in `distributed`).
+pub fn points_in_range(
+    shape: &[u64],
+    lo: &[i64],
+    inside: &[IndexBox],
+    outside: &[IndexBox],
+    range: std::ops::Range<usize>,
+) -> Bits {
+    let n = shape.len();
+    let s0 = (shape[0] as usize).max(1);
+    let mut out = Bits(crate::memory::zeroed::<u64>(range.len().div_ceil(64)));
+    if range.is_empty() {
+        return out;
+    }
+    // The lattice indices of the first line that meets the range.
+    let first = range.start / s0;
     let mut k: Vec<i64> = lo.to_vec();
-    for line in 0..points / s0.max(1) {
+    let mut rest = first;
+    for i in 1..n {
+        k[i] = lo[i] + (rest % shape[i] as usize) as i64;
+        rest /= shape[i] as usize;
+    }
+    for line in first..(range.end - 1) / s0 + 1 {
         for (boxes, value) in [(inside, true), (outside, false)] {
             for b in boxes {
                 if (1..n).all(|i| b.lo[i] <= k[i] && k[i] <= b.hi[i]) {
                     let from = (b.lo[0] - lo[0]).max(0);
                     let to = (b.hi[0] - lo[0]).min(s0 as i64 - 1);
                     if from <= to {
-                        out.fill(line * s0 + from as usize, line * s0 + to as usize, value);
+                        let from = (line * s0 + from as usize).max(range.start);
+                        let to = (line * s0 + to as usize).min(range.end - 1);
+                        if from <= to {
+                            out.fill(from - range.start, to - range.start, value);
+                        }
                     }
                 }
             }

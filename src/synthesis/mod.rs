@@ -88,7 +88,7 @@ pub fn solve(c: &Certified, a: &Abstraction, semantics: Semantics, spec_hash: u6
         c.dwell_steps.map(|n| n as usize),
         semantics,
     );
-    controller(c, semantics, spec_hash, allowed, steps)
+    controller_of(c, semantics, spec_hash, allowed, steps)
 }
 
 /// Solves the game of a spec without a certificate on its abstraction on cells (adversarial:
@@ -311,7 +311,7 @@ pub fn solve_implicit(
         Some(n) => dwell::safety(imp, &|q| safe.get(q), n as usize, semantics, meter),
     };
     (
-        controller(c, semantics, spec_hash, masks, None),
+        controller_of(c, semantics, spec_hash, masks, None),
         transitions,
     )
 }
@@ -370,7 +370,7 @@ fn target_implicit(
     };
     let transitions = arena::TransitionsArena::new(imp).transitions_from(&safe);
     (
-        controller(
+        controller_of(
             c,
             semantics,
             spec_hash,
@@ -382,7 +382,7 @@ fn target_implicit(
 }
 
 /// The controller of `c` with these masks (and steps).
-fn controller(
+pub fn controller_of(
     c: &Certified,
     semantics: Semantics,
     spec_hash: u64,

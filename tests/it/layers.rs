@@ -37,8 +37,9 @@ const RANKS: &[(&str, u32)] = &[
     ("closed_loop::simulate", 13),
     ("closed_loop::cells", 13),
     ("emit", 14),
-    ("report", 15),
-    ("fuzzing", 16),
+    ("distributed", 15),
+    ("report", 16),
+    ("fuzzing", 17),
 ];
 
 /// The folders whose files are ranked one by one: the numerics below the pipeline and the

@@ -11,6 +11,7 @@ mod c_code;
 mod cells;
 mod certificates;
 mod closed_loop;
+mod distributed;
 mod disturbances;
 mod docs;
 mod exact;

@@ -268,7 +268,7 @@ mod read;
 mod write;
 
 pub use read::{decode, read, read_declared};
-pub use write::{encode, encode_to, write};
+pub use write::{Pieces, encode, encode_to, write, write_streamed};
 
 #[cfg(test)]
 mod tests;

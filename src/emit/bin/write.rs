@@ -71,7 +71,7 @@ pub fn encode(c: &Controller) -> Vec<u8> {
 /// mode, `dwell_steps == Some(0)`, a non-positive parameter, sets of another size, …):
 /// that is a bug in whatever built `c`, and writing the file would only defer the error.
 pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
-    stream(c, &head(c), out)
+    stream(c, &head(c, false), out, None)
 }
 
 /// The bytes before the allowed sets (header and payload length included) and how the steps are
@@ -80,9 +80,16 @@ struct Head {
     bytes: Vec<u8>,
     version: u32,
     width: usize,
+    /// Bytes of the packed allowed sets.
+    packed_len: usize,
 }
 
-fn head(c: &Controller) -> Head {
+/// The sets handed to [`write_streamed`]: called with a sink that takes the packed stream piece
+/// by piece, in order.
+pub type Pieces<'a> = dyn FnMut(&mut dyn FnMut(&[u8]) -> io::Result<()>) -> io::Result<()> + 'a;
+
+/// `streamed`: the sets are not in `c` (which then holds none) but come in pieces.
+fn head(c: &Controller, streamed: bool) -> Head {
     let n = c.dimension();
     let m = c.modes();
     assert!(
@@ -131,11 +138,18 @@ fn head(c: &Controller) -> Head {
         .checked_mul(m)
         .expect("ctrl.bin: states × modes overflows")
         .div_ceil(8);
-    assert!(
-        c.allowed.modes() == m && c.allowed.states() == states,
-        "ctrl.bin: allowed has the wrong length"
-    );
-    debug_assert_eq!(c.allowed.packed().len(), packed_len);
+    if streamed {
+        assert!(
+            c.allowed.states() == 0 && c.steps.is_none(),
+            "ctrl.bin: streamed sets, and sets or steps in the controller"
+        );
+    } else {
+        assert!(
+            c.allowed.modes() == m && c.allowed.states() == states,
+            "ctrl.bin: allowed has the wrong length"
+        );
+        debug_assert_eq!(c.allowed.packed().len(), packed_len);
+    }
     if let Some(steps) = &c.steps {
         assert_eq!(steps.len(), states, "ctrl.bin: steps has the wrong length");
     }
@@ -201,11 +215,18 @@ fn head(c: &Controller) -> Head {
         bytes: p,
         version,
         width,
+        packed_len,
     }
 }
 
-/// Writes `head`, the sets and the steps of `c`, and the CRC-32 of all of it.
-fn stream(c: &Controller, head: &Head, out: &mut dyn io::Write) -> io::Result<()> {
+/// Writes `head`, the sets (of `c`, or the `pieces`) and the steps of `c`, and the CRC-32 of all
+/// of it.
+fn stream(
+    c: &Controller,
+    head: &Head,
+    out: &mut dyn io::Write,
+    pieces: Option<&mut Pieces>,
+) -> io::Result<()> {
     let (version, width) = (head.version, head.width);
     let payload = le_u64(&head.bytes[12..20]);
     let mut w = Checksummed {
@@ -214,7 +235,18 @@ fn stream(c: &Controller, head: &Head, out: &mut dyn io::Write) -> io::Result<()
         written: 0,
     };
     w.put(&head.bytes)?;
-    w.put(c.allowed.packed())?;
+    match pieces {
+        None => w.put(c.allowed.packed())?,
+        Some(pieces) => {
+            let before = w.written;
+            pieces(&mut |bytes| w.put(bytes))?;
+            assert_eq!(
+                w.written - before,
+                head.packed_len as u64,
+                "ctrl.bin: the streamed sets' length"
+            );
+        }
+    }
     if let Some(steps) = &c.steps {
         if version >= 2 {
             w.put(&[width as u8])?;
@@ -244,6 +276,19 @@ fn stream(c: &Controller, head: &Head, out: &mut dyn io::Write) -> io::Result<()
 /// through, temporary files created exclusively under unpredictable names.
 pub fn write(c: &Controller, path: &Path) -> io::Result<()> {
     // The invariants are asserted first: a broken controller leaves no temporary file behind.
-    let head = head(c);
-    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w))
+    let head = head(c, false);
+    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w, None))
+}
+
+/// [`write`] of a controller whose allowed sets arrive in pieces (the distributed synthesis:
+/// each rank's slab in turn, never the whole lattice's sets in one process): `c` holds
+/// everything else (`c.allowed` of no state, no steps: a safety controller), `pieces` hands the
+/// packed stream on in order. The bytes are those of [`write`] for `c` with those sets.
+///
+/// # Panics
+///
+/// As [`encode_to`], and if the pieces do not add up to the sets' length.
+pub fn write_streamed(c: &Controller, path: &Path, pieces: &mut Pieces) -> io::Result<()> {
+    let head = head(c, true);
+    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w, Some(&mut *pieces)))
 }
