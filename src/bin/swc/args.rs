@@ -49,6 +49,10 @@ pub enum Command {
         /// abstraction and controller would not fit in it is refused, as synth refuses it.
         #[arg(long, value_parser = driver::parse_bytes)]
         max_memory: Option<u128>,
+        /// Report the split of `mpirun -n K swc synth` (docs/cluster.md): the slabs, the halo
+        /// and the memory of each rank (`--max-memory` is then per rank).
+        #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        ranks: Option<u32>,
     },
     /// Build the abstraction, solve the game and write the controller.
     Synth {

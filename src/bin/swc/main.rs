@@ -33,6 +33,8 @@ mod info;
 mod input;
 mod plot;
 mod progress;
+#[cfg(feature = "mpi")]
+mod ranks;
 mod simulate;
 mod synth;
 mod verify;
@@ -146,8 +148,18 @@ fn run(cli: Cli) -> ExitCode {
             print_certificate,
             abstraction,
             max_memory,
+            ranks,
             ..
-        } => check::check(&input, json, print_certificate, abstraction, max_memory),
+        } => check::check(
+            &input,
+            check::Asked {
+                json,
+                print_certificate,
+                abstraction,
+                max_memory,
+                ranks,
+            },
+        ),
         Command::Debug { stage, .. } => check::debug(&input, stage),
         Command::Synth {
             output,

@@ -51,6 +51,28 @@ pub fn synth(input: &Input, args: Args) -> ExitCode {
             }
         }
     }
+    // Under `mpirun` (feature `mpi`): the lattice split among the ranks. First, so that no
+    // rank but rank 0 prints what every rank would find, and no rank runs the single-process
+    // synthesis beside the others.
+    #[cfg(feature = "mpi")]
+    if let Some(code) = crate::ranks::synth(
+        input,
+        crate::ranks::Asked {
+            outputs: &outputs,
+            json,
+            semantics: semantics.map(|s| match s {
+                SemanticsArg::Adversarial => swc::syntax::ast::Semantics::Adversarial,
+                SemanticsArg::Choice => swc::syntax::ast::Semantics::Choice,
+            }),
+            // The default (half the RAM) is shared by the ranks on this machine.
+            budget: max_memory
+                .unwrap_or_else(|| driver::default_memory_budget() / crate::ranks::local_ranks()),
+            graph,
+            cache: abstraction_cache.is_some(),
+        },
+    ) {
+        return code;
+    }
     if driver::is_uncertified(&src.text) {
         if matches!(semantics, Some(SemanticsArg::Choice)) {
             err_line!(
