@@ -241,6 +241,12 @@ pub struct Certified {
     pub robust: Option<robust::Robust>,
     /// With `guarantee plant`: the margins and the boxes synthesis ran on.
     pub margins: Option<sets::Margins>,
+    /// Per safe box, the proven excursion bound δ within one period
+    /// (`closed_loop::excursion::per_period`), computed on first use by
+    /// `closed_loop::guarantee::guarantees`: with nonlinear modes it takes reach tubes (seconds),
+    /// and `simulate` asks for it on every run. It depends only on the fields above, which
+    /// nothing changes after [`check`].
+    pub excursions: std::sync::OnceLock<Vec<f64>>,
 }
 
 /// The most symbolic states an abstraction may have where its indices are u32 (2³² − 1): the
@@ -471,6 +477,7 @@ fn check_with(
         robust,
         margins,
         system: system.clone(),
+        excursions: std::sync::OnceLock::new(),
     })
 }
 

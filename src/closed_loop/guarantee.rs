@@ -114,16 +114,18 @@ pub fn guarantees(c: &Certified) -> Guarantees {
             .collect()
     });
     // Per safe box: the excursion from the states the plant can have there at an instant.
-    let deltas: Vec<f64> = stays_in
-        .iter()
-        .map(|(lo, hi)| crate::closed_loop::excursion::per_period(c, lo, hi))
-        .collect();
+    let deltas = c.excursions.get_or_init(|| {
+        stays_in
+            .iter()
+            .map(|(lo, hi)| crate::closed_loop::excursion::per_period(c, lo, hi))
+            .collect()
+    });
     let excursion = deltas.iter().copied().fold(0.0, f64::max);
     let between = Between {
         excursion,
         stays_in: safe_boxes
             .iter()
-            .zip(&deltas)
+            .zip(deltas)
             .map(|(b, d)| inflate(b, add_up(eps, *d)))
             .collect(),
         avoids: deflate(add_up(eps, excursion)),
