@@ -7,8 +7,10 @@
 # core by default, and rayon then runs one thread per rank (a first run of K = 1 bound to one
 # core took 68.5 s against 44.6 s for the single process).
 #
-#   bash bench/cluster.sh SWC ETA [RUNS]     (SWC built with --features mpi, e.g.
-#                                             target/mpi/release/swc; ETA e.g. 0.0025)
+#   bash bench/cluster.sh SWC ETA [RUNS [LINE]]   (SWC built with --features mpi, e.g.
+#                                                  target/mpi/release/swc; ETA e.g. 0.0025;
+#                                                  LINE appended to the spec, e.g. a reach box:
+#                                                  "reach [20.1, 20.5] x [20.1, 20.5] x [20.1, 20.5]")
 #
 # Prints one line per run: what, K, wall seconds, the largest rank's peak RSS in MiB, rounds,
 # exchanged bytes; then `swc check --ranks K`'s estimate for each K.
@@ -17,10 +19,14 @@ cd "$(dirname "$0")/.."
 swc=$(realpath "$1")
 eta=$2
 runs=${3:-3}
+line=${4:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 sed "s/precision eta = 0.025/precision eta = $eta/" specs/heater3.sw > "$work/heater3.sw"
 grep -q "precision eta = $eta" "$work/heater3.sw"
+if [ -n "$line" ]; then
+  echo "$line" >> "$work/heater3.sw"
+fi
 timed() {
   # GNU time's line per process: peak RSS in KiB, wall seconds.
   /usr/bin/time -f "rss_kib=%M wall=%e" "$@"

@@ -242,3 +242,46 @@ pub fn rank_memory_estimate(
         .saturating_add(slack)
         .saturating_add(lists)
 }
+
+/// The bytes one rank of a distributed synthesis needs for the reach-avoid game of Thm 4.1
+/// (`distributed::reach`) on `own` points, with at most `in_flight` states sent and received in
+/// one exchange. On top of the process (`BASE`):
+/// - per own point: the packed masks (width/8), a counter per mode (m), the steps (4), the
+///   safe and target bits (2/8);
+/// - the levels: two at a time (the one processed and the next), lists of own indices (4 bytes),
+///   each own point in at most one level, so 4·own at most (a bound: most levels are far smaller);
+/// - one exchange: sent and received, 8 bytes a state, and the received list narrowed (4);
+/// - the consistency check's safe and target bits (2·own/8, after the levels are gone) and the
+///   sets on their way to rank 0: a piece of `piece` states unpacked (a byte each) and packed
+///   (m bits, twice), and its steps (4 bytes, twice: sent and received);
+/// - the allocator's slack (a 64th of the own points) and the sweep's lists past `SWEEP_LIST`.
+pub fn rank_reach_memory_estimate(
+    own: u128,
+    in_flight: u128,
+    modes: usize,
+    most_successors: u128,
+    piece: u128,
+) -> u128 {
+    const BASE: u128 = 9 << 20;
+    let m = modes as u128;
+    let width = m.next_power_of_two();
+    let per_point = own
+        .saturating_mul(width)
+        .div_ceil(8)
+        .saturating_add(own.saturating_mul(m + 4))
+        .saturating_add(own.div_ceil(4));
+    let levels = own.saturating_mul(4);
+    let exchange = in_flight.saturating_mul(8 * 2 + 4);
+    let write = piece
+        .saturating_add(piece.saturating_mul(m).div_ceil(8).saturating_mul(2))
+        .saturating_add(piece.saturating_mul(8))
+        .max(own.div_ceil(4));
+    let game = levels.saturating_add(exchange).max(write);
+    let lists = most_successors
+        .saturating_sub(SWEEP_LIST as u128)
+        .saturating_mul(8 * 64);
+    BASE.saturating_add(per_point)
+        .saturating_add(game)
+        .saturating_add(own / 64)
+        .saturating_add(lists)
+}

@@ -1,7 +1,8 @@
 //! Beyond one machine (issue 32): the lattice split into slabs, one per rank of a message-passing
 //! world (MPI under `mpirun`, or threads in one process for the tests), each rank solving its
-//! slab's share of the safety game of Thm 4.1 on the implicit abstraction and the ranks together
-//! writing the one ctrl.bin the single-process synthesis writes, byte for byte.
+//! slab's share of the safety, reach-avoid or reach-and-stay game of Thm 4.1 on the implicit
+//! abstraction and the ranks together writing the one ctrl.bin the single-process synthesis
+//! writes, byte for byte.
 //!
 //! - **Slabs** ([`Slabs`]): lattice points are numbered with the first axis fastest, so the
 //!   slowest axis is the last one and a contiguous range of flat indices is a slab along it
@@ -21,10 +22,12 @@
 //!   points' bits, and only on facts (a successor known lost): what it knows of its halo lags
 //!   behind, never ahead, and every loss reaches every rank that reads it, so the levels reach
 //!   the same greatest fixed point as the single-process solver (docs/theory.md, "Distributed
-//!   synthesis").
+//!   synthesis"). The target games ([`reach`]) run the levels of the backward search the same
+//!   way, with the states reached in place of the states lost.
 //! - **The file**: rank 0 writes ctrl.bin through `emit::bin::write_streamed` (the same atomic
-//!   write), its own sets and then each rank's in order, packed and sent in pieces of at most
-//!   [`PIECE`] states, so that no rank holds more than its slab.
+//!   write), its own sets and then each rank's in order (then the steps of a target game, in the
+//!   same order), packed and sent in pieces of at most [`PIECE`] states, so that no rank holds
+//!   more than its slab.
 //!
 //! The single-process code stays the reference: nothing here is used without ranks, and the
 //! tests compare the two byte for byte.
@@ -32,6 +35,7 @@
 pub mod local;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod reach;
 pub mod run;
 pub mod safety;
 

@@ -3,7 +3,8 @@
 //! slab's game and consistency check, the counts summed, and ctrl.bin written by rank 0 from
 //! every rank's sets in turn.
 
-use super::{Comm, PIECE, Slabs, safety};
+use super::safety::Masks;
+use super::{Comm, PIECE, Slabs, reach, safety};
 use crate::certify::Certified;
 use crate::diag::Error;
 use crate::driver::Synthesis;
@@ -13,15 +14,28 @@ use crate::vocab::{Problem, Semantics};
 #[derive(Clone, Debug)]
 pub struct Plan {
     pub slabs: Slabs,
-    /// The largest rank's memory estimate, in bytes (`certify::rank_memory_estimate`).
+    /// The largest rank's memory estimate, in bytes (`certify::rank_memory_estimate`, or
+    /// `rank_reach_memory_estimate`).
     pub estimate: u128,
+    /// The reach-avoid game (else the safety game).
+    pub reach: bool,
 }
 
 /// The plan for `c` on `ranks` ranks, or why the distributed synthesis does not solve it.
 pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
-    if c.system.problem != Problem::Safety || c.reach.is_some() {
+    let reach = match c.system.problem {
+        Problem::Safety => false,
+        Problem::ReachAvoid | Problem::ReachStay => true,
+        Problem::Recurrence => {
+            return Err(format!(
+                "it solves the safety, reach-avoid and reach-and-stay games only (this spec asks for {}); recurrence runs on one rank",
+                c.system.problem.name()
+            ));
+        }
+    };
+    if reach && c.lattice_points > u32::MAX as u128 {
         return Err(format!(
-            "it solves the safety game only (this spec asks for {}); reach-avoid, reach-and-stay and recurrence run on one rank",
+            "its {} game numbers lattice points in 32 bits, and this lattice has more than 2³² − 1",
             c.system.problem.name()
         ));
     }
@@ -54,18 +68,41 @@ pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
             let near = slabs.near(r).len().saturating_sub(1) as u128;
             let sent = near * (safety::batch(slabs.own(r).len()) as u128 + 1);
             let received = near * most_batch;
-            crate::certify::rank_memory_estimate(
-                slabs.window(r).len() as u128,
-                slabs.own(r).len() as u128,
-                sent + received,
-                c.modes.len(),
-                imp.most_successors,
-                PIECE as u128,
-            )
+            let own = slabs.own(r).len() as u128;
+            let safety = || {
+                crate::certify::rank_memory_estimate(
+                    slabs.window(r).len() as u128,
+                    own,
+                    sent + received,
+                    c.modes.len(),
+                    imp.most_successors,
+                    PIECE as u128,
+                )
+            };
+            let search = || {
+                crate::certify::rank_reach_memory_estimate(
+                    own,
+                    sent + received,
+                    c.modes.len(),
+                    imp.most_successors,
+                    PIECE as u128,
+                )
+            };
+            // Reach-and-stay: the target's safety game, then the search (the masks pass from
+            // one to the other, counted in both).
+            match c.system.problem {
+                Problem::Safety => safety(),
+                Problem::ReachStay => safety().max(search()),
+                _ => search(),
+            }
         })
         .max()
         .unwrap_or(0);
-    Ok(Plan { slabs, estimate })
+    Ok(Plan {
+        slabs,
+        estimate,
+        reach,
+    })
 }
 
 /// What rank 0 reports (the other ranks report nothing).
@@ -78,6 +115,31 @@ pub struct Outcome {
     /// Levels that exchanged states, and the bytes all ranks sent in them.
     pub rounds: u64,
     pub exchanged: u64,
+    /// A reach-avoid game's steps, over all ranks (none for the safety game).
+    pub steps: Option<crate::report::StepsTally>,
+}
+
+/// One rank's solved game.
+enum Solved {
+    Safety(safety::SlabSolved),
+    Reach(reach::SlabReached),
+}
+
+impl Solved {
+    fn masks(&self) -> &Masks {
+        match self {
+            Solved::Safety(s) => &s.masks,
+            Solved::Reach(s) => &s.masks,
+        }
+    }
+
+    /// Transitions, rounds and bytes sent.
+    fn counts(&self) -> (u64, u64, u64) {
+        match self {
+            Solved::Safety(s) => (s.transitions, s.rounds, s.sent),
+            Solved::Reach(s) => (s.transitions, s.rounds, s.sent),
+        }
+    }
 }
 
 /// A rank's failure: the diagnostics, and whether the other ranks may be waiting for this one
@@ -189,8 +251,16 @@ pub fn synthesize(
     let t = Instant::now();
     let imp = crate::abstraction::implicit::Implicit::new(&c)
         .expect("plan checked that the implicit abstraction applies");
-    let solved = crate::memory::guard(|| {
-        safety::safety(&imp, &c.safe, &c.avoid, &slabs, comm, semantics, meter)
+    let solved = crate::memory::guard(|| match &c.reach {
+        None => Solved::Safety(safety::safety(
+            &imp, &c.safe, &c.avoid, &slabs, comm, semantics, meter,
+        )),
+        Some(reach) if c.system.problem == Problem::ReachStay => Solved::Reach(reach::reach_stay(
+            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
+        )),
+        Some(reach) => Solved::Reach(reach::reach_avoid(
+            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
+        )),
     })
     .map_err(|e| fatal(refused(e)))?;
     stage_seconds.push(("solve", t.elapsed().as_secs_f64()));
@@ -198,9 +268,24 @@ pub fn synthesize(
     let t = Instant::now();
     let sample = crate::driver::audit_sample(&c);
     let mode_names: Vec<String> = c.system.modes.iter().map(|m| m.name.clone()).collect();
-    let audited = safety::audit(
-        &imp, &c.safe, &c.avoid, &slabs, rank, &solved, semantics, sample,
-    )
+    let audited = match (&solved, &c.reach) {
+        (Solved::Safety(solved), _) => safety::audit(
+            &imp, &c.safe, &c.avoid, &slabs, rank, solved, semantics, sample,
+        ),
+        (Solved::Reach(solved), Some(reach)) => reach::audit(
+            &imp,
+            &c.safe,
+            &c.avoid,
+            reach,
+            &slabs,
+            comm,
+            solved,
+            c.system.problem,
+            semantics,
+            sample,
+        ),
+        (Solved::Reach(_), None) => unreachable!("a reach-avoid game without a target"),
+    }
     .map_err(|(q, p, what)| {
         let mut rest = q as u64;
         let indices = (0..imp.shape.len())
@@ -233,7 +318,7 @@ pub fn synthesize(
             .fold(
                 || vec![0u64; 256],
                 |mut c, i| {
-                    c[solved.masks.get(i) as usize] += 1;
+                    c[solved.masks().get(i) as usize] += 1;
                     c
                 },
             )
@@ -245,7 +330,11 @@ pub fn synthesize(
                 },
             )
     };
-    counts.extend([solved.transitions, states, actions, solved.sent]);
+    let (transitions, rounds, sent) = solved.counts();
+    counts.extend([transitions, states, actions, sent]);
+    if let Solved::Reach(r) = &solved {
+        counts.push(r.steps.iter().filter(|&&k| k == 0).count() as u64);
+    }
     let total = comm.sum(&counts);
     stage_seconds.push(("audit", t.elapsed().as_secs_f64()));
     let breakdown: Vec<(Vec<u8>, usize)> = (1..256)
@@ -254,6 +343,13 @@ pub fn synthesize(
         .collect();
     let (transitions, states, actions, exchanged) =
         (total[256], total[257], total[258], total[259]);
+    let steps_tally = match &solved {
+        Solved::Safety(_) => None,
+        Solved::Reach(r) => Some(crate::report::StepsTally {
+            most: r.most_steps,
+            at_zero: total[260],
+        }),
+    };
     let m = c.modes.len();
     let hash = crate::closed_loop::controller::spec_hash(src);
     let controller = crate::synthesis::controller_of(
@@ -265,10 +361,15 @@ pub fn synthesize(
     );
     // The sets of this rank's points, packed as ctrl.bin packs them (m bits a state), in
     // pieces (a slab starts on a multiple of 8 points, so on a byte of the packed stream).
+    let masks = solved.masks();
+    let own_steps = match &solved {
+        Solved::Safety(_) => None,
+        Solved::Reach(r) => Some(&r.steps[..]),
+    };
     let pieces = |put: &mut dyn FnMut(&[u8]) -> std::io::Result<()>| -> std::io::Result<()> {
         let mut buf = Vec::new();
         for from in (0..own.len()).step_by(PIECE) {
-            let sets = solved.masks.unpacked(from..(from + PIECE).min(own.len()));
+            let sets = masks.unpacked(from..(from + PIECE).min(own.len()));
             buf.clear();
             crate::closed_loop::modeset::pack_into(&sets, m, &mut buf);
             put(&buf)?;
@@ -281,20 +382,57 @@ pub fn synthesize(
         Some(path) if rank == 0 => {
             on_stage("write");
             // Every piece is received whatever happens to the file, so that no rank waits.
-            let pieces_of = |r: usize| slabs.own(r).len().div_ceil(PIECE);
-            let mut received = vec![0usize; comm.size()];
-            let r = crate::emit::bin::write_streamed(&controller, path, &mut |put| {
+            // Each rank sends its sets' pieces, then (a target game) its steps' pieces.
+            let pieces_of =
+                |r: usize| slabs.own(r).len().div_ceil(PIECE) * (1 + own_steps.is_some() as usize);
+            let received = std::cell::RefCell::new(vec![0usize; comm.size()]);
+            let mut sets = |put: &mut dyn FnMut(&[u8]) -> std::io::Result<()>| {
                 pieces(put)?;
+                let mut received = received.borrow_mut();
                 for (from, got) in received.iter_mut().enumerate().skip(1) {
-                    while *got < pieces_of(from) {
+                    while *got < slabs.own(from).len().div_ceil(PIECE) {
                         let bytes = comm.recv(from);
                         *got += 1;
                         put(&bytes)?;
                     }
                 }
                 Ok(())
-            });
-            for (from, got) in received.iter_mut().enumerate().skip(1) {
+            };
+            let mut steps = |put: &mut dyn FnMut(&[u32]) -> std::io::Result<()>| {
+                for piece in own_steps.unwrap_or(&[]).chunks(PIECE) {
+                    put(piece)?;
+                }
+                let mut received = received.borrow_mut();
+                let mut values = Vec::new();
+                for (from, got) in received.iter_mut().enumerate().skip(1) {
+                    while *got < pieces_of(from) {
+                        let bytes = comm.recv(from);
+                        *got += 1;
+                        values.clear();
+                        values.extend(
+                            bytes
+                                .chunks_exact(4)
+                                .map(|b| u32::from_le_bytes(b.try_into().unwrap())),
+                        );
+                        put(&values)?;
+                    }
+                }
+                Ok(())
+            };
+            let most = match &solved {
+                Solved::Reach(r) => Some(r.most_steps),
+                Solved::Safety(_) => None,
+            };
+            let r = crate::emit::bin::write_streamed(
+                &controller,
+                path,
+                &mut sets,
+                most.map(|most| crate::emit::bin::StreamedSteps {
+                    most,
+                    pieces: &mut steps,
+                }),
+            );
+            for (from, got) in received.borrow_mut().iter_mut().enumerate().skip(1) {
                 while *got < pieces_of(from) {
                     comm.recv(from);
                     *got += 1;
@@ -307,6 +445,12 @@ pub fn synthesize(
                 comm.send(0, bytes);
                 Ok(())
             });
+            let mut bytes = Vec::new();
+            for piece in own_steps.unwrap_or(&[]).chunks(PIECE) {
+                bytes.clear();
+                bytes.extend(piece.iter().flat_map(|k| k.to_le_bytes()));
+                comm.send(0, &bytes);
+            }
             Ok(())
         }
     };
@@ -356,7 +500,8 @@ pub fn synthesize(
         synthesis,
         breakdown,
         slabs,
-        rounds: solved.rounds,
+        rounds,
         exchanged,
+        steps: steps_tally,
     }))
 }

@@ -93,6 +93,24 @@ impl Masks {
         self.bytes[at / 8].load(Ordering::Relaxed) >> (at % 8) & self.field()
     }
 
+    /// The empty masks of `points` points of `m` modes.
+    pub(super) fn empty(points: usize, m: usize) -> Masks {
+        Masks {
+            width: Self::width(m),
+            bytes: crate::memory::zeroed::<u8>(Self::bytes(points, m))
+                .into_iter()
+                .map(AtomicU8::new)
+                .collect(),
+        }
+    }
+
+    /// Allows the modes of `bits` at point i.
+    #[inline]
+    pub(super) fn allow(&self, i: usize, bits: u8) {
+        let at = i * self.width as usize;
+        self.bytes[at / 8].fetch_or(bits << (at % 8), Ordering::Relaxed);
+    }
+
     /// Clears mode p of point i; returns the mask before.
     #[inline]
     fn clear(&self, i: usize, p: usize) -> u8 {
@@ -185,7 +203,7 @@ impl<'a> Sink<'a> {
 
 /// The halo bound broken: a bug in `Implicit::index_reach`, not an input's fault (every rank
 /// would compute wrong masks from here, so the rank stops).
-fn outside(t: u64, window: &std::ops::Range<usize>) -> ! {
+pub(super) fn outside(t: u64, window: &std::ops::Range<usize>) -> ! {
     panic!(
         "distributed: point {t} is a successor or predecessor outside the window {window:?} (the halo bound is wrong)"
     )

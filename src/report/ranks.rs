@@ -29,7 +29,7 @@ pub fn ranks_text(slabs: &Slabs, exchanged: Option<(u64, u64)>) -> String {
     if let Some((rounds, sent)) = exchanged {
         let _ = writeln!(
             o,
-            "  exchanged         {} in {} {} (lost states sent to the ranks whose windows hold them)",
+            "  exchanged         {} in {} {} (each round's lost or reached states sent to the ranks whose windows hold them)",
             bytes(sent as u128),
             count(rounds as u128),
             if rounds == 1 { "round" } else { "rounds" }
@@ -41,6 +41,15 @@ pub fn ranks_text(slabs: &Slabs, exchanged: Option<(u64, u64)>) -> String {
 /// The lines `swc check --ranks K` adds: the split, and the memory of the largest rank.
 pub fn ranks_check_text(plan: &Plan) -> String {
     let mut o = ranks_text(&plan.slabs, None);
+    if plan.reach {
+        let _ = writeln!(
+            o,
+            "  memory per rank   at most {} (the largest slab: {} points; the reach-avoid game holds its own points only, not the halo)",
+            bytes(plan.estimate),
+            count(largest(&plan.slabs) as u128)
+        );
+        return o;
+    }
     let _ = writeln!(
         o,
         "  memory per rank   at most {} (the largest window: {} points, a slab and the halo on both sides)",

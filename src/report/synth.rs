@@ -36,17 +36,42 @@ pub fn mode_set(mask: &[u8], names: &[String]) -> String {
     }
 }
 
-/// The text summary of `swc synth`.
-pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
-    synth_text_with(s, &crate::synthesis::breakdown(&s.controller), output)
+/// What the summary says of a target game's steps: the largest finite value (none: no state
+/// reaches the goal) and the states at 0 steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepsTally {
+    pub most: Option<u32>,
+    pub at_zero: u64,
 }
 
-/// [`synth_text`] with the counts of winning states per allowed-mode set given
-/// (`synthesis::breakdown`'s, summed over the ranks of a distributed synthesis, whose
-/// `s.controller` holds no sets).
+impl StepsTally {
+    pub fn of(steps: &[u32]) -> StepsTally {
+        use crate::closed_loop::controller::UNREACHABLE;
+        StepsTally {
+            most: steps.iter().filter(|&&k| k != UNREACHABLE).max().copied(),
+            at_zero: steps.iter().filter(|&&k| k == 0).count() as u64,
+        }
+    }
+}
+
+/// The text summary of `swc synth`.
+pub fn synth_text(s: &crate::driver::Synthesis, output: &str) -> String {
+    let steps = s.controller.steps.as_deref().map(StepsTally::of);
+    synth_text_with(
+        s,
+        &crate::synthesis::breakdown(&s.controller),
+        steps,
+        output,
+    )
+}
+
+/// [`synth_text`] with the counts of winning states per allowed-mode set and the steps' tally
+/// given (`synthesis::breakdown`'s and [`StepsTally::of`], summed over the ranks of a
+/// distributed synthesis, whose `s.controller` holds no sets and no steps).
 pub fn synth_text_with(
     s: &crate::driver::Synthesis,
     breakdown: &[(Vec<u8>, usize)],
+    steps: Option<StepsTally>,
     output: &str,
 ) -> String {
     let c = &s.controller;
@@ -118,18 +143,13 @@ pub fn synth_text_with(
     if winning == 0 {
         let _ = writeln!(o, "  note              {}", nothing_winning(c.problem));
     }
-    if let Some(steps) = &c.steps {
-        let max = steps
-            .iter()
-            .filter(|&&k| k != crate::closed_loop::controller::UNREACHABLE)
-            .max()
-            .copied();
-        let _ = match (max, c.problem) {
+    if let Some(steps) = steps {
+        let _ = match (steps.most, c.problem) {
             (None, _) => Ok(()),
             (Some(max), crate::closed_loop::controller::Problem::ReachStay) => writeln!(
                 o,
                 "  steps to stay     at most {max} (into the target's invariant part, {} states)",
-                count(steps.iter().filter(|&&k| k == 0).count() as u128)
+                count(steps.at_zero as u128)
             ),
             (Some(max), crate::closed_loop::controller::Problem::Recurrence) => writeln!(
                 o,

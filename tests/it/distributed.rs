@@ -68,7 +68,8 @@ fn every_number_of_ranks_writes_the_single_process_bytes() {
                     outcomes.all(|o| matches!(o, Ok(None))),
                     "{name}: other ranks report"
                 );
-                let text = swc::report::synth_text_with(&root.synthesis, &root.breakdown, "x");
+                let text =
+                    swc::report::synth_text_with(&root.synthesis, &root.breakdown, root.steps, "x");
                 assert_eq!(
                     untimed(&text),
                     summary,
@@ -258,5 +259,308 @@ fn a_failed_write_on_rank_0_stops_every_rank() {
         std::fs::read_dir(&dir).unwrap().count(),
         0,
         "a file was left"
+    );
+}
+
+/// The reach-avoid and reach-and-stay specs these tests run: the target games of tests/cases
+/// (2-D, unions of avoid boxes, a target partly outside safe, reach-and-stay), boost with a target
+/// (23 levels), heater3 with one (1.1·10⁶ points, 21 levels) and the reach-and-stay example
+/// specs/boost_regulate.sw (6.4·10⁵ points).
+fn reach_specs() -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = [
+        "reach_avoid.sw",
+        "reach_avoid_choice.sw",
+        "target_partly_unsafe.sw",
+        "reach_stay.sw",
+    ]
+    .iter()
+    .map(|n| {
+        let path = format!("{}/tests/cases/ok/{n}", env!("CARGO_MANIFEST_DIR"));
+        (n.to_string(), std::fs::read_to_string(path).unwrap())
+    })
+    .collect();
+    v.push((
+        "boost_coarse + reach".into(),
+        common::spec("boost_coarse.sw") + "reach [1.3, 1.4] x [5.7, 5.75]\n",
+    ));
+    v.push((
+        "heater3 + reach".into(),
+        common::spec("heater3.sw") + "reach [20.1, 20.5] x [20.1, 20.5] x [20.1, 20.5]\n",
+    ));
+    v.push((
+        "boost_regulate.sw".into(),
+        common::spec("boost_regulate.sw"),
+    ));
+    v
+}
+
+/// Reach-avoid and reach-and-stay on 1 to 4 ranks write the single-process ctrl.bin (sets and
+/// steps) and print its summary (steps included), both semantics.
+#[test]
+fn target_games_on_every_number_of_ranks_write_the_single_process_bytes() {
+    let dir = common::temp_dir("distributed-reach");
+    for (name, src) in reach_specs() {
+        for sem in [Semantics::Adversarial, Semantics::Choice] {
+            // On the implicit abstraction, as the ranks (the stored one counts transitions
+            // from every point, not from the safe ones: the summary's line would differ).
+            let single = swc::driver::synthesize_with(
+                &src,
+                Some(sem),
+                8 << 30,
+                swc::driver::Graph::Implicit,
+                &|_| 0,
+                &mut |_| {},
+                &Default::default(),
+                None,
+            )
+            .unwrap_or_else(|_| panic!("{name}: the single-process synthesis"));
+            assert!(single.controller.steps.is_some());
+            let auto = swc::driver::synthesize(&src, Some(sem), 8 << 30, &mut |_| {}).unwrap();
+            let want = swc::emit::bin::encode(&single.controller);
+            assert!(
+                swc::emit::bin::encode(&auto.controller) == want,
+                "{name}: the stored and implicit abstractions' controllers differ"
+            );
+            let summary = untimed(&swc::report::synth_text(&single, "x"));
+            assert!(summary.contains("  steps to "), "{name}: {summary}");
+            for k in 1..=4 {
+                let path = dir.join(format!("{name}-{sem:?}-{k}.bin"));
+                let outcomes = Local::run(k, |comm| {
+                    run::synthesize(
+                        &src,
+                        Some(sem),
+                        8 << 30,
+                        Some(&path),
+                        comm,
+                        &Default::default(),
+                        &mut |_| {},
+                    )
+                    .map_err(|f| format!("{:?}", f.errors))
+                });
+                let got = std::fs::read(&path).unwrap();
+                assert!(got == want, "{name} {sem:?} on {k} ranks: ctrl.bin differs");
+                let root = outcomes.into_iter().next().unwrap().unwrap().unwrap();
+                let text =
+                    swc::report::synth_text_with(&root.synthesis, &root.breakdown, root.steps, "x");
+                assert_eq!(
+                    untimed(&text),
+                    summary,
+                    "{name} {sem:?} on {k} ranks: summary"
+                );
+            }
+        }
+    }
+}
+
+/// The masks and steps of [`reach::reach_avoid`] and [`reach::reach_stay`] on slabs cut anywhere (8 points, one row,
+/// empty slabs, thinner than the halo), with the batch in use and with batches of 3 states,
+/// are the single-process target game's; the consistency check passes on every rank and counts
+/// what the single-process one counts.
+#[test]
+fn target_games_on_thin_and_empty_slabs_give_the_single_process_masks_and_steps() {
+    use swc::distributed::reach;
+    use swc::synthesis::arena::TransitionsArena;
+    let mut exchanged_in_batches = false;
+    for (name, src) in reach_specs() {
+        let c = swc::driver::check(&src).unwrap();
+        let reach_boxes = c.reach.clone().unwrap();
+        let imp = swc::abstraction::implicit::Implicit::new(&c).unwrap();
+        let points = imp.points();
+        let halo = swc::distributed::halo(&imp);
+        let row = imp.shape[0] as usize;
+        let mut cuts: Vec<Vec<usize>> = vec![
+            vec![8, 16, 24],
+            vec![0, 0, points / 2 / 8 * 8],
+            vec![points / 8 * 8, points / 8 * 8],
+        ];
+        if row % 8 == 0 {
+            cuts.push((1..points / row).map(|i| i * row).take(5).collect());
+        }
+        let m = imp.modes();
+        let problem = c.system.problem;
+        for sem in [Semantics::Adversarial, Semantics::Choice] {
+            let safe = swc::synthesis::implicit::points_in(&imp.shape, &imp.lo, &c.safe, &c.avoid);
+            let target = safe.and(&swc::synthesis::implicit::points_in(
+                &imp.shape,
+                &imp.lo,
+                &reach_boxes,
+                &[],
+            ));
+            let invariant = (problem == swc::vocab::Problem::ReachStay).then(|| {
+                swc::synthesis::implicit::safety(&imp, &target, sem, &Default::default()).masks
+            });
+            let (want_masks, want_steps) = swc::synthesis::target_game(
+                &TransitionsArena::new(&imp),
+                &safe.flags(points),
+                &target.flags(points),
+                problem,
+                invariant.as_deref(),
+                sem,
+            );
+            let sample = swc::driver::audit_sample(&c);
+            for cut in &cuts {
+                let cut: Vec<usize> = cut.iter().map(|&x| x.min(points / 8 * 8)).collect();
+                let slabs = Slabs::at(points, &cut, halo);
+                // Tiny batches on the small lattices only: a level is sent in slices of a batch,
+                // and slices of 3 states on 10⁶ points would be minutes of exchanges.
+                for tiny in [false, true]
+                    .into_iter()
+                    .filter(|&t| !t || points <= 100_000)
+                {
+                    let parts = Local::run(slabs.ranks(), |comm| {
+                        let own = slabs.own(comm.rank()).len();
+                        let limits = if tiny {
+                            safety::Limits {
+                                batch: 3,
+                                listed: 5,
+                            }
+                        } else {
+                            safety::Limits::of(own)
+                        };
+                        let solve = if invariant.is_some() {
+                            reach::reach_stay_with
+                        } else {
+                            reach::reach_avoid_with
+                        };
+                        let solved = solve(
+                            &imp,
+                            &c.safe,
+                            &c.avoid,
+                            &reach_boxes,
+                            &slabs,
+                            comm,
+                            sem,
+                            &Default::default(),
+                            limits,
+                        );
+                        let audited = reach::audit(
+                            &imp,
+                            &c.safe,
+                            &c.avoid,
+                            &reach_boxes,
+                            &slabs,
+                            comm,
+                            &solved,
+                            problem,
+                            sem,
+                            sample,
+                        )
+                        .unwrap_or_else(|f| panic!("{name}: audit {f:?}"));
+                        (
+                            solved.masks.unpacked(0..own),
+                            solved.steps.clone(),
+                            solved.exchanges,
+                            solved.rounds,
+                            audited,
+                        )
+                    });
+                    let masks: Vec<u8> = parts.iter().flat_map(|p| p.0.clone()).collect();
+                    let steps: Vec<u32> = parts.iter().flat_map(|p| p.1.clone()).collect();
+                    assert!(
+                        masks.len() == points
+                            && (0..points).all(|q| {
+                                (0..m).all(|p| {
+                                    (masks[q] >> p & 1 == 1)
+                                        == (want_masks[q * m.div_ceil(8) + p / 8] >> (p % 8) & 1
+                                            == 1)
+                                })
+                            }),
+                        "{name} {sem:?} cut at {cut:?} tiny {tiny}: masks differ"
+                    );
+                    assert!(
+                        steps == want_steps,
+                        "{name} {sem:?} cut at {cut:?} tiny {tiny}: steps differ"
+                    );
+                    assert!(parts.iter().all(|p| (p.2, p.3) == (parts[0].2, parts[0].3)));
+                    let audited = parts.iter().fold((0, 0), |a, p| (a.0 + p.4.0, a.1 + p.4.1));
+                    let ctl = swc::synthesis::controller_of(
+                        &c,
+                        sem,
+                        0,
+                        swc::closed_loop::modeset::ModeSets::from_sets(want_masks.clone(), m),
+                        Some(want_steps.clone()),
+                    );
+                    let single = swc::synthesis::audit::check(
+                        &c,
+                        &ctl,
+                        sample,
+                        swc::abstraction::implicit::Scratch::default,
+                        |s, q, p, out| imp.post(q, p, s, out),
+                    )
+                    .unwrap();
+                    assert_eq!(
+                        audited,
+                        (single.states, single.actions),
+                        "{name}: audit counts"
+                    );
+                    if tiny && parts[0].3 > 0 && parts.len() > 1 {
+                        exchanged_in_batches |= parts[0].2 > parts[0].3;
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        exchanged_in_batches,
+        "no level was exchanged in more than one batch"
+    );
+}
+
+/// The consistency check of a reach-avoid slab finds a wrong step on another rank's point: a
+/// successor's steps asked of its owner.
+#[test]
+fn the_reach_audit_asks_other_ranks_for_their_steps() {
+    use swc::distributed::reach;
+    let (name, src) = reach_specs()
+        .into_iter()
+        .find(|(n, _)| n == "boost_coarse + reach")
+        .unwrap();
+    let c = swc::driver::check(&src).unwrap();
+    let reach_boxes = c.reach.clone().unwrap();
+    let imp = swc::abstraction::implicit::Implicit::new(&c).unwrap();
+    let points = imp.points();
+    let slabs = Slabs::at(points, &[points / 2 / 8 * 8], swc::distributed::halo(&imp));
+    let sample = swc::driver::audit_sample(&c);
+    let results = Local::run(2, |comm| {
+        let mut solved = reach::reach_avoid(
+            &imp,
+            &c.safe,
+            &c.avoid,
+            &reach_boxes,
+            &slabs,
+            comm,
+            Semantics::Adversarial,
+            &Default::default(),
+        );
+        // Rank 1 claims its winning points are all one step further than they are: their
+        // predecessors on rank 0 no longer get closer.
+        if comm.rank() == 1 {
+            for k in solved.steps.iter_mut() {
+                if *k != swc::closed_loop::controller::UNREACHABLE && *k > 0 {
+                    *k += 1;
+                }
+            }
+        }
+        reach::audit(
+            &imp,
+            &c.safe,
+            &c.avoid,
+            &reach_boxes,
+            &slabs,
+            comm,
+            &solved,
+            swc::vocab::Problem::ReachAvoid,
+            Semantics::Adversarial,
+            sample,
+        )
+    });
+    let failures: Vec<_> = results.iter().filter_map(|r| r.as_ref().err()).collect();
+    assert!(
+        !failures.is_empty(),
+        "{name}: the audit missed the wrong steps"
+    );
+    assert!(
+        results[0].is_err(),
+        "{name}: rank 0's points lead to rank 1's (its failure needs rank 1's steps)"
     );
 }

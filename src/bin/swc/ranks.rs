@@ -161,7 +161,7 @@ pub fn synth(input: &Input, asked: Asked) -> Option<ExitCode> {
                 v["ranks"] = report::ranks_json(&outcome.slabs, outcome.rounds, outcome.exchanged);
                 format!("{}\n", serde_json::to_string_pretty(&v).unwrap_or_default())
             } else {
-                let mut t = report::synth_text_with(s, &outcome.breakdown, &shown);
+                let mut t = report::synth_text_with(s, &outcome.breakdown, outcome.steps, &shown);
                 t.push_str(&report::ranks_text(
                     &outcome.slabs,
                     Some((outcome.rounds, outcome.exchanged)),

@@ -268,7 +268,7 @@ mod read;
 mod write;
 
 pub use read::{decode, read, read_declared};
-pub use write::{Pieces, encode, encode_to, write, write_streamed};
+pub use write::{Pieces, StepPieces, StreamedSteps, encode, encode_to, write, write_streamed};
 
 #[cfg(test)]
 mod tests;

@@ -879,3 +879,61 @@ fn every_error_has_wording() {
          rebuild the controller with this swc"
     );
 }
+
+/// [`write_streamed`] with the sets and the steps in uneven pieces writes [`write`]'s bytes, for
+/// every version and objective (steps of width 1, 2 and 4 in version 2, none for safety).
+#[test]
+fn streamed_sets_and_steps_write_the_same_bytes() {
+    let dir = std::env::temp_dir().join(format!("swc-emit-streamed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut cases = all();
+    for most in [0xfeu32, 0xfffe, 0x1_0000] {
+        let mut c = Controller {
+            problem: Problem::ReachStay,
+            ..dwell()
+        };
+        if let Some(st) = c.steps.as_mut() {
+            st[1] = most;
+        }
+        cases.push(c);
+    }
+    for (n, c) in cases.into_iter().enumerate() {
+        let want = encode(&c);
+        let packed = c.allowed.packed().to_vec();
+        let shell = Controller {
+            allowed: ModeSets::empty(c.modes(), 0),
+            steps: None,
+            ..c.clone()
+        };
+        let path = dir.join(format!("{n}.bin"));
+        let mut sets = |put: &mut dyn FnMut(&[u8]) -> io::Result<()>| {
+            for piece in packed.chunks(3) {
+                put(piece)?;
+            }
+            Ok(())
+        };
+        let values = c.steps.clone();
+        let mut steps = |put: &mut dyn FnMut(&[u32]) -> io::Result<()>| {
+            for piece in values.as_deref().unwrap_or(&[]).chunks(5) {
+                put(piece)?;
+            }
+            Ok(())
+        };
+        let most = c
+            .steps
+            .as_ref()
+            .map(|st| st.iter().copied().filter(|&k| k != UNREACHABLE).max());
+        write_streamed(
+            &shell,
+            &path,
+            &mut sets,
+            most.map(|most| StreamedSteps {
+                most,
+                pieces: &mut steps,
+            }),
+        )
+        .unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), want, "controller {n}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

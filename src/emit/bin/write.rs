@@ -7,18 +7,22 @@ use super::*;
 /// Bytes per stored steps value: 4 in version 1; in version 2 the narrowest of 1, 2, 4 whose
 /// all-ones value (losing) is above every finite steps.
 fn steps_width(c: &Controller) -> usize {
-    if version_of(c) < 2 {
-        return 4;
-    }
-    let max = c
+    let most = c
         .steps
         .iter()
         .flatten()
         .filter(|&&k| k != UNREACHABLE)
         .max()
-        .copied()
-        .unwrap_or(0);
-    match max {
+        .copied();
+    width_for(version_of(c), most)
+}
+
+/// [`steps_width`] in `version` with `most` the largest finite steps (none: no finite steps).
+fn width_for(version: u32, most: Option<u32>) -> usize {
+    if version < 2 {
+        return 4;
+    }
+    match most.unwrap_or(0) {
         0..0xff => 1,
         0xff..0xffff => 2,
         _ => 4,
@@ -71,7 +75,7 @@ pub fn encode(c: &Controller) -> Vec<u8> {
 /// mode, `dwell_steps == Some(0)`, a non-positive parameter, sets of another size, …):
 /// that is a bug in whatever built `c`, and writing the file would only defer the error.
 pub fn encode_to(c: &Controller, out: &mut dyn io::Write) -> io::Result<()> {
-    stream(c, &head(c, false), out, None)
+    stream(c, &head(c, false, None), out, None, None)
 }
 
 /// The bytes before the allowed sets (header and payload length included) and how the steps are
@@ -88,8 +92,21 @@ struct Head {
 /// by piece, in order.
 pub type Pieces<'a> = dyn FnMut(&mut dyn FnMut(&[u8]) -> io::Result<()>) -> io::Result<()> + 'a;
 
-/// `streamed`: the sets are not in `c` (which then holds none) but come in pieces.
-fn head(c: &Controller, streamed: bool) -> Head {
+/// The steps of a target game handed to [`write_streamed`], one value per state in order
+/// ([`UNREACHABLE`] for a losing one), piece by piece.
+pub type StepPieces<'a> =
+    dyn FnMut(&mut dyn FnMut(&[u32]) -> io::Result<()>) -> io::Result<()> + 'a;
+
+/// The steps of [`write_streamed`]: the largest finite value (none: every state loses), which
+/// fixes their width in the header, and the values.
+pub struct StreamedSteps<'a, 'b> {
+    pub most: Option<u32>,
+    pub pieces: &'a mut StepPieces<'b>,
+}
+
+/// `streamed`: the sets are not in `c` (which then holds none) but come in pieces; `steps`:
+/// neither are the steps (`Some(most)`, the largest finite one, if they come in pieces).
+fn head(c: &Controller, streamed: bool, steps: Option<Option<u32>>) -> Head {
     let n = c.dimension();
     let m = c.modes();
     assert!(
@@ -143,6 +160,8 @@ fn head(c: &Controller, streamed: bool) -> Head {
             c.allowed.states() == 0 && c.steps.is_none(),
             "ctrl.bin: streamed sets, and sets or steps in the controller"
         );
+    } else if steps.is_some() {
+        panic!("ctrl.bin: streamed steps without streamed sets");
     } else {
         assert!(
             c.allowed.modes() == m && c.allowed.states() == states,
@@ -160,12 +179,17 @@ fn head(c: &Controller, streamed: bool) -> Head {
         .chain(&c.mode_names)
         .map(|s| 4 + s.len())
         .sum();
-    let width = steps_width(c);
     let version = version_of(c);
-    let steps_len = c
-        .steps
-        .as_ref()
-        .map_or(0, |s| (version >= 2) as usize + width * s.len());
+    let width = match steps {
+        Some(most) => width_for(version, most),
+        None => steps_width(c),
+    };
+    let has_steps = c.steps.is_some() || steps.is_some();
+    let steps_len = if has_steps {
+        (version >= 2) as usize + width * states
+    } else {
+        0
+    };
     // Everything before the allowed sets, in one small buffer.
     let mut p = Vec::with_capacity(HEADER + 8 + 4 + c.system.len() + 64 + 16 * n + names);
     p.extend_from_slice(&MAGIC);
@@ -189,7 +213,7 @@ fn head(c: &Controller, streamed: bool) -> Head {
         Problem::ReachStay => 2,
         Problem::Recurrence => 3,
     });
-    p.push(c.steps.is_some() as u8);
+    p.push(has_steps as u8);
     for v in lattice {
         put_f64(&mut p, v);
     }
@@ -226,6 +250,7 @@ fn stream(
     head: &Head,
     out: &mut dyn io::Write,
     pieces: Option<&mut Pieces>,
+    steps: Option<&mut StepPieces>,
 ) -> io::Result<()> {
     let (version, width) = (head.version, head.width);
     let payload = le_u64(&head.bytes[12..20]);
@@ -247,13 +272,10 @@ fn stream(
             );
         }
     }
-    if let Some(steps) = &c.steps {
-        if version >= 2 {
-            w.put(&[width as u8])?;
-        }
-        let losing = losing_value(width);
-        let mut block = Vec::with_capacity(width << 14);
-        for chunk in steps.chunks(1 << 14) {
+    let losing = losing_value(width);
+    let mut block = Vec::with_capacity(width << 14);
+    let mut put_steps = |w: &mut Checksummed, values: &[u32]| -> io::Result<()> {
+        for chunk in values.chunks(1 << 14) {
             block.clear();
             for &s in chunk {
                 let v = if s == UNREACHABLE { losing } else { s };
@@ -261,6 +283,21 @@ fn stream(
             }
             w.put(&block)?;
         }
+        Ok(())
+    };
+    if (c.steps.is_some() || steps.is_some()) && version >= 2 {
+        w.put(&[width as u8])?;
+    }
+    if let Some(values) = &c.steps {
+        put_steps(&mut w, values)?;
+    } else if let Some(pieces) = steps {
+        let before = w.written;
+        pieces(&mut |values| put_steps(&mut w, values))?;
+        assert_eq!(
+            w.written - before,
+            (width * c.states()) as u64,
+            "ctrl.bin: the streamed steps' length"
+        );
     }
     assert_eq!(
         w.written,
@@ -276,19 +313,31 @@ fn stream(
 /// through, temporary files created exclusively under unpredictable names.
 pub fn write(c: &Controller, path: &Path) -> io::Result<()> {
     // The invariants are asserted first: a broken controller leaves no temporary file behind.
-    let head = head(c, false);
-    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w, None))
+    let head = head(c, false, None);
+    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w, None, None))
 }
 
-/// [`write`] of a controller whose allowed sets arrive in pieces (the distributed synthesis:
-/// each rank's slab in turn, never the whole lattice's sets in one process): `c` holds
-/// everything else (`c.allowed` of no state, no steps: a safety controller), `pieces` hands the
-/// packed stream on in order. The bytes are those of [`write`] for `c` with those sets.
+/// [`write`] of a controller whose allowed sets (and steps) arrive in pieces (the distributed
+/// synthesis: each rank's slab in turn, never the whole lattice's sets in one process): `c`
+/// holds everything else (`c.allowed` of no state, no steps), `pieces` hands the packed stream
+/// on in order, and `steps` the steps of a target game. The bytes are those of [`write`] for `c`
+/// with those sets and steps.
 ///
 /// # Panics
 ///
-/// As [`encode_to`], and if the pieces do not add up to the sets' length.
-pub fn write_streamed(c: &Controller, path: &Path, pieces: &mut Pieces) -> io::Result<()> {
-    let head = head(c, true);
-    crate::emit::write_atomic_with(path, &mut |w| stream(c, &head, w, Some(&mut *pieces)))
+/// As [`encode_to`], and if the pieces do not add up to the sets' (or the steps') length.
+pub fn write_streamed(
+    c: &Controller,
+    path: &Path,
+    pieces: &mut Pieces,
+    steps: Option<StreamedSteps>,
+) -> io::Result<()> {
+    let (most, mut steps) = match steps {
+        Some(s) => (Some(s.most), Some(s.pieces)),
+        None => (None, None),
+    };
+    let head = head(c, true, most);
+    crate::emit::write_atomic_with(path, &mut |w| {
+        stream(c, &head, w, Some(&mut *pieces), steps.as_deref_mut())
+    })
 }
