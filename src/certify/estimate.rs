@@ -251,9 +251,11 @@ pub fn rank_memory_estimate(
 /// - the levels: two at a time (the one processed and the next), lists of own indices (4 bytes),
 ///   each own point in at most one level, so 4·own at most (a bound: most levels are far smaller);
 /// - one exchange: sent and received, 8 bytes a state, and the received list narrowed (4);
-/// - the consistency check's safe and target bits (2·own/8, after the levels are gone) and the
-///   sets on their way to rank 0: a piece of `piece` states unpacked (a byte each) and packed
-///   (m bits, twice), and its steps (4 bytes, twice: sent and received);
+/// - after the levels: the consistency check's safe and target bits (2·own/8) and one round of
+///   its queries (`distributed::reach::AUDIT_ROUND` blocks of points, each allowed mode's
+///   successors: 40 bytes each for the query, its sorted copy, what arrives, the answer sent and
+///   received), or the sets on their way to rank 0: a piece of `piece` states unpacked (a byte
+///   each) and packed (m bits, twice), and its steps (4 bytes, twice: sent and received);
 /// - the allocator's slack (a 64th of the own points) and the sweep's lists past `SWEEP_LIST`.
 pub fn rank_reach_memory_estimate(
     own: u128,
@@ -274,9 +276,16 @@ pub fn rank_reach_memory_estimate(
     let exchange = in_flight.saturating_mul(8 * 2 + 4);
     let write = piece
         .saturating_add(piece.saturating_mul(m).div_ceil(8).saturating_mul(2))
-        .saturating_add(piece.saturating_mul(8))
-        .max(own.div_ceil(4));
-    let game = levels.saturating_add(exchange).max(write);
+        .saturating_add(piece.saturating_mul(8));
+    let round = (crate::distributed::reach::AUDIT_ROUND * crate::synthesis::audit::BLOCK) as u128;
+    let audit = own.div_ceil(4).saturating_add(
+        round
+            .min(own)
+            .saturating_mul(m)
+            .saturating_mul(most_successors)
+            .saturating_mul(40),
+    );
+    let game = levels.saturating_add(exchange).max(write).max(audit);
     let lists = most_successors
         .saturating_sub(SWEEP_LIST as u128)
         .saturating_mul(8 * 64);

@@ -36,6 +36,10 @@ use std::sync::atomic::{AtomicU8, AtomicU32, Ordering};
 const CHUNK: usize = 16384;
 /// States of a level per parallel work item.
 const LEVEL_BLOCK: usize = 256;
+/// Blocks of the consistency check per round of queries (2¹⁴ points): the steps asked of other
+/// ranks in one round are at most this many points' allowed modes' successors, 8 bytes each
+/// (`certify::rank_reach_memory_estimate` counts them).
+pub const AUDIT_ROUND: usize = 4;
 
 /// What one rank computed.
 pub struct SlabReached {
@@ -426,9 +430,10 @@ pub type AuditFailure = super::safety::AuditFailure;
 /// 0 steps exactly on the target (reach-avoid) or only there (reach-and-stay), every losing point
 /// without steps, and every allowed mode with a successor and all (`adversarial`) or one
 /// (`choice`) of its successors closer to the goal — at the goal of reach-and-stay, still at 0
-/// steps; at reach-avoid's target every mode is allowed — by the successor lists. The steps of successors on other ranks are asked of
-/// their owners (two exchanges: every rank calls this). Returns (states, actions) or the first
-/// failure on this rank: (point, mode, what).
+/// steps; at reach-avoid's target every mode is allowed — by the successor lists. The steps of
+/// successors on other ranks are asked of their owners, in rounds of [`AUDIT_ROUND`] blocks
+/// (three exchanges each, as many rounds on every rank: every rank calls this). Returns
+/// (states, actions) or the first failure on this rank: (point, mode, what).
 #[allow(clippy::too_many_arguments)]
 pub fn audit(
     imp: &Implicit,
@@ -484,163 +489,178 @@ pub fn audit(
             (_, Semantics::Choice) => format!("allowed, but none of its successors is {what}"),
         }
     };
-    let checked: Vec<Block> = blocks
-        .par_iter()
-        .map_init(
-            || (Scratch::default(), Vec::<u64>::new()),
-            |(s, list), &b| {
-                let (mut states, mut actions) = (0u64, 0u64);
-                let (mut pending, mut queries) = (Vec::new(), Vec::new());
-                for q in (b * BLOCK).max(own.start)..((b + 1) * BLOCK).min(own.end) {
-                    let i = q - o;
-                    states += 1;
-                    let g = solved.masks.get(i);
-                    let k = solved.steps[i];
-                    // (The counts of a block that failed are not used.)
-                    let fail = |mode: Option<usize>, what: String| {
-                        (0, 0, Some((q, mode, what)), Vec::new(), Vec::new())
-                    };
-                    if g == 0 {
-                        if k != UNREACHABLE {
-                            return fail(None, "a losing state has steps to its goal".into());
-                        }
-                        continue;
-                    }
-                    if !safe.get(i) {
-                        return fail(None, "a winning state outside safe ∖ avoid".into());
-                    }
-                    if k == UNREACHABLE {
-                        return fail(None, "a winning state without steps to its goal".into());
-                    }
-                    if !stay && (k == 0) != target.get(i) {
-                        return fail(None, "0 steps, but not exactly on the target".into());
-                    }
-                    if stay && k == 0 && !target.get(i) {
-                        return fail(None, "0 steps outside the target".into());
-                    }
-                    for p in 0..m {
-                        if g >> p & 1 == 0 {
-                            continue;
-                        }
-                        actions += 1;
-                        if k == 0 && !stay {
-                            continue; // at the target every mode is allowed
-                        }
-                        list.clear();
-                        imp.post(q as u64, p, s, list);
-                        if list.is_empty() {
-                            return fail(Some(p), promise(true, k));
-                        }
-                        let from = queries.len();
-                        let (mut all, mut any) = (true, false);
-                        for &t in list.iter() {
-                            let t = t as usize;
-                            if own.contains(&t) {
-                                let closer = good(solved.steps[t - o] as u64, k);
-                                all &= closer;
-                                any |= closer;
-                            } else {
-                                queries.push(t as u64);
-                            }
-                        }
-                        let decided = if adversarial { !all } else { any };
-                        if decided || queries.len() == from {
-                            if (adversarial && !all) || (!adversarial && !any) {
-                                return fail(Some(p), promise(false, k));
-                            }
-                            queries.truncate(from);
-                            continue;
-                        }
-                        pending.push(Pending {
-                            q,
-                            p,
-                            k,
-                            queries: from..queries.len(),
-                        });
-                    }
-                }
-                (states, actions, None, pending, queries)
-            },
-        )
-        .collect();
-    // The first failure found locally, if any (blocks in order; within one, points in order).
+    // The blocks in rounds of `AUDIT_ROUND`, as many rounds on every rank (the most any rank
+    // has), each ending with its queries answered.
+    let rounds = {
+        let mut mine = vec![0u64; comm.size()];
+        mine[rank] = blocks.len().div_ceil(AUDIT_ROUND) as u64;
+        comm.sum(&mine).into_iter().max().unwrap_or(0) as usize
+    };
+    let owner = |t: usize| slabs.bounds.partition_point(|&b| b <= t) - 1;
     let mut first: Option<AuditFailure> = None;
     let (mut states, mut actions) = (0, 0);
-    for (s, a, f, _, _) in &checked {
-        states += s;
-        actions += a;
-        if first.is_none() {
-            first = f.clone();
-        }
-    }
-    // The steps of the other ranks' successors, from their owners: the number of queries to
-    // each rank, the queries, the answers in the order asked.
-    let owner = |t: usize| slabs.bounds.partition_point(|&b| b <= t) - 1;
-    let mut out: Vec<Vec<u64>> = vec![Vec::new(); comm.size()];
-    for (_, _, _, _, queries) in &checked {
-        for &t in queries {
-            out[owner(t as usize)].push(t);
-        }
-    }
-    let asked: Vec<usize> = out.iter().map(Vec::len).collect();
-    let counts = comm.exchange(out.iter().map(|l| vec![l.len() as u64]).collect());
-    let got = comm.exchange(out);
-    let mut answers: Vec<Vec<u64>> = Vec::with_capacity(comm.size());
-    let mut at = 0;
-    for &n in &counts {
-        let n = n as usize;
-        answers.push(
-            got[at..at + n]
-                .iter()
-                .map(|&t| {
-                    assert!(
-                        own.contains(&(t as usize)),
-                        "distributed::reach::audit: asked for the steps of another rank's point"
-                    );
-                    solved.steps[t as usize - o] as u64
-                })
-                .collect(),
-        );
-        at += n;
-    }
-    let answered = comm.exchange(answers);
-    // The answers of each owner start at the sum of the counts asked of the ranks before it.
-    let mut start = vec![0usize; comm.size() + 1];
-    for j in 0..comm.size() {
-        start[j + 1] = start[j] + asked[j];
-    }
-    let mut next = start.clone();
-    for (_, _, f, pending, queries) in &checked {
-        let steps_of: Vec<u64> = queries
-            .iter()
-            .map(|&t| {
-                let j = owner(t as usize);
-                let v = answered[next[j]];
-                next[j] += 1;
-                v
-            })
+    for round in 0..rounds {
+        let these = blocks
+            .get(round * AUDIT_ROUND..((round + 1) * AUDIT_ROUND).min(blocks.len()))
+            .unwrap_or(&[]);
+        let checked: Vec<Block> = these
+            .par_iter()
+            .map_init(
+                || (Scratch::default(), Vec::<u64>::new()),
+                |(s, list), &b| {
+                    let (mut states, mut actions) = (0u64, 0u64);
+                    let (mut pending, mut queries) = (Vec::new(), Vec::new());
+                    for q in (b * BLOCK).max(own.start)..((b + 1) * BLOCK).min(own.end) {
+                        let i = q - o;
+                        states += 1;
+                        let g = solved.masks.get(i);
+                        let k = solved.steps[i];
+                        // (The counts of a block that failed are not used.)
+                        let fail = |mode: Option<usize>, what: String| {
+                            (0, 0, Some((q, mode, what)), Vec::new(), Vec::new())
+                        };
+                        if g == 0 {
+                            if k != UNREACHABLE {
+                                return fail(None, "a losing state has steps to its goal".into());
+                            }
+                            continue;
+                        }
+                        if !safe.get(i) {
+                            return fail(None, "a winning state outside safe ∖ avoid".into());
+                        }
+                        if k == UNREACHABLE {
+                            return fail(None, "a winning state without steps to its goal".into());
+                        }
+                        if !stay && (k == 0) != target.get(i) {
+                            return fail(None, "0 steps, but not exactly on the target".into());
+                        }
+                        if stay && k == 0 && !target.get(i) {
+                            return fail(None, "0 steps outside the target".into());
+                        }
+                        for p in 0..m {
+                            if g >> p & 1 == 0 {
+                                continue;
+                            }
+                            actions += 1;
+                            if k == 0 && !stay {
+                                continue; // at the target every mode is allowed
+                            }
+                            list.clear();
+                            imp.post(q as u64, p, s, list);
+                            if list.is_empty() {
+                                return fail(Some(p), promise(true, k));
+                            }
+                            let from = queries.len();
+                            let (mut all, mut any) = (true, false);
+                            for &t in list.iter() {
+                                let t = t as usize;
+                                if own.contains(&t) {
+                                    let closer = good(solved.steps[t - o] as u64, k);
+                                    all &= closer;
+                                    any |= closer;
+                                } else {
+                                    queries.push(t as u64);
+                                }
+                            }
+                            let decided = if adversarial { !all } else { any };
+                            if decided || queries.len() == from {
+                                if (adversarial && !all) || (!adversarial && !any) {
+                                    return fail(Some(p), promise(false, k));
+                                }
+                                queries.truncate(from);
+                                continue;
+                            }
+                            pending.push(Pending {
+                                q,
+                                p,
+                                k,
+                                queries: from..queries.len(),
+                            });
+                        }
+                    }
+                    (states, actions, None, pending, queries)
+                },
+            )
             .collect();
-        if f.is_some() {
-            continue;
+        // The first failure found locally, if any (blocks in order; within one, points in order).
+        for (s, a, f, _, _) in &checked {
+            states += s;
+            actions += a;
+            if first.is_none() {
+                first = f.clone();
+            }
         }
-        for pe in pending {
-            let mut closer = steps_of[pe.queries.clone()].iter().map(|&v| good(v, pe.k));
-            // (The successors on this rank were decided above: all closer under adversarial, none
-            // under choice.)
-            let ok = if adversarial {
-                closer.all(|c| c)
-            } else {
-                closer.any(|c| c)
-            };
-            if !ok {
-                let failure = (pe.q, Some(pe.p), promise(false, pe.k));
-                if first
-                    .as_ref()
-                    .is_none_or(|f| (f.0, f.1) > (pe.q, Some(pe.p)))
-                {
-                    first = Some(failure);
+        // The steps of the other ranks' successors, from their owners: per owner the points asked
+        // (sorted, each once), their number, the points, the answers in the order asked.
+        let mut asked: Vec<Vec<u64>> = vec![Vec::new(); comm.size()];
+        for (_, _, _, _, queries) in &checked {
+            for &t in queries {
+                asked[owner(t as usize)].push(t);
+            }
+        }
+        for l in asked.iter_mut() {
+            l.sort_unstable();
+            l.dedup();
+        }
+        let counts = comm.exchange(asked.iter().map(|l| vec![l.len() as u64]).collect());
+        let got = comm.exchange(asked.clone());
+        let mut answers: Vec<Vec<u64>> = Vec::with_capacity(comm.size());
+        let mut at = 0;
+        for &n in &counts {
+            let n = n as usize;
+            answers.push(
+                got[at..at + n]
+                    .iter()
+                    .map(|&t| {
+                        assert!(
+                            own.contains(&(t as usize)),
+                            "distributed::reach::audit: asked for the steps of another rank's point"
+                        );
+                        solved.steps[t as usize - o] as u64
+                    })
+                    .collect(),
+            );
+            at += n;
+        }
+        drop(got);
+        let answered = comm.exchange(answers);
+        // The answers of each owner start at the sum of the counts asked of the ranks before it.
+        let mut start = vec![0usize; comm.size() + 1];
+        for j in 0..comm.size() {
+            start[j + 1] = start[j] + asked[j].len();
+        }
+        let steps_of = |t: u64| -> u64 {
+            let j = owner(t as usize);
+            let i = asked[j]
+                .binary_search(&t)
+                .expect("distributed::reach::audit: a point asked");
+            answered[start[j] + i]
+        };
+        for (_, _, f, pending, queries) in &checked {
+            if f.is_some() {
+                continue;
+            }
+            for pe in pending {
+                let mut closer = queries[pe.queries.clone()]
+                    .iter()
+                    .map(|&t| good(steps_of(t), pe.k));
+                // (The successors on this rank were decided above: all closer under adversarial, none
+                // under choice.)
+                let ok = if adversarial {
+                    closer.all(|c| c)
+                } else {
+                    closer.any(|c| c)
+                };
+                if !ok {
+                    let failure = (pe.q, Some(pe.p), promise(false, pe.k));
+                    if first
+                        .as_ref()
+                        .is_none_or(|f| (f.0, f.1) > (pe.q, Some(pe.p)))
+                    {
+                        first = Some(failure);
+                    }
+                    break;
                 }
-                break;
             }
         }
     }

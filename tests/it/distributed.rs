@@ -507,13 +507,14 @@ fn target_games_on_thin_and_empty_slabs_give_the_single_process_masks_and_steps(
 }
 
 /// The consistency check of a reach-avoid slab finds a wrong step on another rank's point: a
-/// successor's steps asked of its owner.
+/// successor's steps asked of its owner (heater3 with a target: 1.1·10⁶ points, the queries in
+/// many rounds).
 #[test]
 fn the_reach_audit_asks_other_ranks_for_their_steps() {
     use swc::distributed::reach;
     let (name, src) = reach_specs()
         .into_iter()
-        .find(|(n, _)| n == "boost_coarse + reach")
+        .find(|(n, _)| n == "heater3 + reach")
         .unwrap();
     let c = swc::driver::check(&src).unwrap();
     let reach_boxes = c.reach.clone().unwrap();
