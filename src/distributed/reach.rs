@@ -9,16 +9,19 @@
 //! processes level k gets k + 1 steps if it had none, and mode p is allowed at it when its steps
 //! are k + 1 then. Here each rank holds the counters, steps and masks of its own points only:
 //!
-//! - the level-k states (the *frontier*, own points) are processed here and sent to every rank
-//!   whose window holds them ([`super::Slabs::neighbours`], in batches of at most
-//!   [`super::safety::batch`] states per rank and exchange), which processes their predecessors
-//!   among its own points at once;
+//! - the level-k states (the *frontier*, own points) are processed here, in slices of at most
+//!   [`super::safety::batch`] states, and each is sent to the other ranks that may own one of its
+//!   predecessors (whose slab meets the range of points the predecessor enumeration considered,
+//!   and whose window holds it: for heater3, whose halo is the whole lattice, the states near a
+//!   slab's ends, not every state), which process its predecessors among their own points at
+//!   once;
 //! - one `allreduce` per level says how many states it holds on all ranks; the search ends at
 //!   the first empty level, whose number all ranks know (the largest steps is one less).
 //!
 //! Why the result is the single-process one: a counter of (q, p) is decreased once per successor
-//! of (q, p) that enters the attractor, by q's rank (the predecessors of t are within the halo of
-//! t, so on the ranks whose windows hold t), during the level of that successor; so a counter
+//! of (q, p) that enters the attractor, by q's rank (q is in the range the enumeration of t's
+//! predecessors spans, and within the halo of t, so q's rank receives t), during the level of
+//! that successor; so a counter
 //! reaches 0 during the same level as in the single-process search, whatever the order within a
 //! level, and the steps and modes set at level k depend only on which counters reach 0 during
 //! it (docs/theory.md, "Distributed synthesis").
