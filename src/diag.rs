@@ -406,9 +406,9 @@ pub enum Error {
     /// `--abstraction implicit` for a system the implicit abstraction does not cover.
     ImplicitInapplicable { at: Span, why: String },
     /// `mpirun` with more than one rank (or `check --ranks K`) for a spec the distributed
-    /// synthesis does not solve (issue 32: the safety and reach-avoid games of Thm 4.1 on the
-    /// implicit abstraction). (Outputs other than one ctrl.bin, and specs without a certificate,
-    /// are refused by the CLI before the spec is checked, as a plain `error:`.)
+    /// synthesis does not solve (issue 32: the games of Thm 4.1 on the implicit abstraction).
+    /// (Outputs other than one ctrl.bin, and specs without a certificate, are refused by the CLI
+    /// before the spec is checked, as a plain `error:`.)
     DistributedInapplicable { at: Span, ranks: usize, why: String },
     /// Another rank of a distributed synthesis refused or failed (this rank's own error is
     /// reported where it happened).

@@ -1,7 +1,7 @@
 //! Beyond one machine (issue 32): the lattice split into slabs, one per rank of a message-passing
 //! world (MPI under `mpirun`, or threads in one process for the tests), each rank solving its
-//! slab's share of the safety, reach-avoid or reach-and-stay game of Thm 4.1 on the implicit
-//! abstraction and the ranks together writing the one ctrl.bin the single-process synthesis
+//! slab's share of a game of Thm 4.1 (safety, reach-avoid, reach-and-stay, recurrence) on the
+//! implicit abstraction and the ranks together writing the one ctrl.bin the single-process synthesis
 //! writes, byte for byte.
 //!
 //! - **Slabs** ([`Slabs`]): lattice points are numbered with the first axis fastest, so the

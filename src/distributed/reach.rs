@@ -1,6 +1,7 @@
-//! The reach-avoid and reach-and-stay games of Thm 4.1 on one rank's slab of the implicit
-//! abstraction, and the consistency check of the slab's controller. (Reach-and-stay: the
-//! target's safety game by [`super::safety`], then the search below from its winning set.)
+//! The target games of Thm 4.1 — reach-avoid, reach-and-stay, recurrence — on one rank's slab
+//! of the implicit abstraction, and the consistency check of the slab's controller.
+//! (Reach-and-stay: the target's safety game by [`super::safety`], then the search below from
+//! its winning set; recurrence: rounds of the search from the safety game's winning set.)
 //!
 //! The single-process game is `synthesis::target_game`'s attractor on the implicit transitions:
 //! a breadth-first backward search from the target (safe ∖ avoid ∩ reach, 0 steps), a counter per
@@ -33,7 +34,7 @@ use crate::closed_loop::controller::UNREACHABLE;
 use crate::synthesis::implicit::points_in_range;
 use crate::vocab::Semantics;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU8, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU32, AtomicU64, Ordering};
 
 /// Points per parallel work item of the sweep.
 const CHUNK: usize = 16384;
@@ -178,6 +179,194 @@ pub fn reach_stay_with(
     reached
 }
 
+/// The recurrence game of Thm 4.1 on `comm`'s slab (as `synthesis::recurrence`): Z starts at
+/// the safety game's winning set W of safe ∖ avoid (by [`super::safety`] on ranks), and each
+/// round searches the attractor of the goal Z ∩ target ∩ {points with a mode into Z}; Z becomes
+/// the attractor, until a round changes nothing (should a round grow Z, which W rules out but
+/// for saturated counters, Z starts again from safe ∖ avoid). At the end the goal's points allow
+/// the modes into Z. Every rank calls it.
+#[allow(clippy::too_many_arguments)]
+pub fn recurrence(
+    imp: &Implicit,
+    safe_boxes: &[crate::lattice::IndexBox],
+    avoid: &[crate::lattice::IndexBox],
+    reach: &[crate::lattice::IndexBox],
+    slabs: &Slabs,
+    comm: &dyn Comm,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+) -> SlabReached {
+    let limits = Limits::of(slabs.own(comm.rank()).len());
+    recurrence_with(
+        imp, safe_boxes, avoid, reach, slabs, comm, semantics, meter, limits,
+    )
+}
+
+/// [`recurrence`] with the given limits (of both games).
+#[allow(clippy::too_many_arguments)]
+pub fn recurrence_with(
+    imp: &Implicit,
+    safe_boxes: &[crate::lattice::IndexBox],
+    avoid: &[crate::lattice::IndexBox],
+    reach: &[crate::lattice::IndexBox],
+    slabs: &Slabs,
+    comm: &dyn Comm,
+    semantics: Semantics,
+    meter: &crate::progress::Meter,
+    limits: Limits,
+) -> SlabReached {
+    let m = imp.modes();
+    let r = comm.rank();
+    let own = slabs.own(r);
+    let win = slabs.window(r);
+    let (w0, o) = (win.start, own.start);
+    let choice = semantics == Semantics::Choice;
+    let invariant = super::safety::safety_with(
+        imp, safe_boxes, avoid, slabs, comm, semantics, meter, limits,
+    );
+    let super::safety::SlabSolved {
+        masks,
+        alive,
+        mut rounds,
+        mut exchanges,
+        mut sent,
+        ..
+    } = invariant;
+    drop(masks);
+    // Z over the window, a bit per point: W (the safety game's alive bits: its winning set, the
+    // halo's included, every loss having reached every window that holds it).
+    let mut z: Vec<AtomicU64> = alive.into_iter().map(AtomicU64::new).collect();
+    let target = points_in_range(&imp.shape, &imp.lo, reach, &[], own.clone());
+    let neighbours = slabs.neighbours(r);
+    let most = limits.batch.max(1);
+    let mut from_w = true;
+    let in_z = |z: &[AtomicU64], t: usize| {
+        if !win.contains(&t) {
+            outside(t as u64, &win);
+        }
+        let i = t - w0;
+        z[i >> 6].load(Ordering::Relaxed) >> (i & 63) & 1 == 1
+    };
+    // Whether mode p at point q leads into Z: all its successors (and it has one), or one.
+    let into = |z: &[AtomicU64], q: usize, p: usize, s: &mut Scratch, row: &mut Vec<u64>| {
+        row.clear();
+        imp.post(q as u64, p, s, row);
+        if choice {
+            row.iter().any(|&t| in_z(z, t as usize))
+        } else {
+            !row.is_empty() && row.iter().all(|&t| in_z(z, t as usize))
+        }
+    };
+    loop {
+        // The goal: own points in Z and the target with a mode into Z.
+        let goal: Vec<u64> = (0..own.len().div_ceil(64))
+            .into_par_iter()
+            .map_init(
+                || (Scratch::default(), Vec::new()),
+                |(s, row), w| {
+                    let mut word = 0u64;
+                    for i in w * 64..((w + 1) * 64).min(own.len()) {
+                        let q = o + i;
+                        if target.get(i) && in_z(&z, q) && (0..m).any(|p| into(&z, q, p, s, row)) {
+                            word |= 1 << (i & 63);
+                        }
+                    }
+                    word
+                },
+            )
+            .collect();
+        let mut reached = search(
+            imp,
+            safe_boxes,
+            avoid,
+            Goal::Points(goal),
+            slabs,
+            comm,
+            semantics,
+            meter,
+            limits,
+        );
+        rounds += reached.rounds;
+        exchanges += reached.exchanges;
+        sent += reached.sent;
+        let grew = (0..own.len())
+            .into_par_iter()
+            .any(|i| !in_z(&z, o + i) && reached.steps[i] != UNREACHABLE);
+        if comm.sum(&[grew as u64])[0] > 0 {
+            assert!(
+                from_w,
+                "distributed::recurrence: the iteration from safe grew Z"
+            );
+            from_w = false;
+            z = points_in_range(&imp.shape, &imp.lo, safe_boxes, avoid, win.clone())
+                .into_words()
+                .into_iter()
+                .map(AtomicU64::new)
+                .collect();
+            continue;
+        }
+        // Z becomes the attractor: its own points that left it are cleared here and sent to the
+        // ranks whose windows hold them.
+        let left: Vec<u64> = (0..own.len())
+            .into_par_iter()
+            .filter(|&i| in_z(&z, o + i) && reached.steps[i] == UNREACHABLE)
+            .map(|i| (o + i) as u64)
+            .collect();
+        let clear = |z: &[AtomicU64], t: usize| {
+            let i = t - w0;
+            z[i >> 6].fetch_and(!(1 << (i & 63)), Ordering::Relaxed);
+        };
+        left.par_iter().for_each(|&t| clear(&z, t as usize));
+        if comm.sum(&[left.len() as u64])[0] == 0 {
+            // The fixed point: the goal's points allow the modes into Z.
+            (0..own.len()).into_par_iter().for_each_init(
+                || (Scratch::default(), Vec::new()),
+                |(s, row), i| {
+                    if reached.steps[i] == 0 {
+                        for p in 0..m {
+                            if into(&z, o + i, p, s, row) {
+                                reached.masks.allow(i, 1 << p);
+                            }
+                        }
+                    }
+                },
+            );
+            reached.rounds = rounds;
+            reached.exchanges = exchanges;
+            reached.sent = sent;
+            return reached;
+        }
+        let mut states = left.iter().copied();
+        loop {
+            let mut out: Vec<Vec<u64>> = vec![Vec::new(); comm.size()];
+            let mut more = false;
+            for g in states.by_ref() {
+                for &j in &neighbours {
+                    if slabs.window(j).contains(&(g as usize)) {
+                        out[j].push(g);
+                    }
+                }
+                if out.iter().any(|l| l.len() >= most) {
+                    more = true;
+                    break;
+                }
+            }
+            sent += 8 * out.iter().map(|l| l.len() as u64).sum::<u64>();
+            exchanges += 1;
+            let got = comm.exchange(out);
+            got.par_iter().for_each(|&t| {
+                if !win.contains(&(t as usize)) {
+                    outside(t, &win);
+                }
+                clear(&z, t as usize)
+            });
+            if comm.sum(&[more as u64])[0] == 0 {
+                break;
+            }
+        }
+    }
+}
+
 /// What the search starts from (0 steps).
 enum Goal<'a> {
     /// Reach-avoid: the target's points in safe ∖ avoid, every mode allowed there.
@@ -185,6 +374,8 @@ enum Goal<'a> {
     /// Reach-and-stay: the winning points of the target's safety controller (these masks of the
     /// own points), which keep its modes.
     Invariant(Masks),
+    /// Recurrence: these own points (a bit each), their modes left to the caller.
+    Points(Vec<u64>),
 }
 
 /// The attractor of `goal` within safe ∖ avoid on ranks (the module's doc).
@@ -217,7 +408,7 @@ fn search(
     let win = slabs.window(r);
     let o = own.start;
     let safe = points_in_range(&imp.shape, &imp.lo, safe_boxes, avoid, own.clone());
-    let (target, masks) = match goal {
+    let (target, points, masks) = match goal {
         Goal::Target(reach) => (
             Some(points_in_range(
                 &imp.shape,
@@ -226,9 +417,11 @@ fn search(
                 &[],
                 own.clone(),
             )),
+            None,
             Masks::empty(own.len(), m),
         ),
-        Goal::Invariant(masks) => (None, masks),
+        Goal::Invariant(masks) => (None, None, masks),
+        Goal::Points(bits) => (None, Some(bits), Masks::empty(own.len(), m)),
     };
     // Per (own point, mode): successors not yet winning, saturated (adversarial), or 1 until one
     // is (choice); 0 means "never again" (no successor, a saturated row, or a point outside
@@ -271,9 +464,10 @@ fn search(
                         };
                         remaining[i * m + p].store(count, Ordering::Relaxed);
                     }
-                    let at_goal = match &target {
-                        Some(target) => target.get(i),
-                        None => masks.get(i) != 0,
+                    let at_goal = match (&target, &points) {
+                        (Some(target), _) => target.get(i),
+                        (_, Some(bits)) => bits[i >> 6] >> (i & 63) & 1 == 1,
+                        _ => masks.get(i) != 0,
                     };
                     if at_goal {
                         steps[i].store(0, Ordering::Relaxed);
@@ -427,13 +621,14 @@ fn search(
 /// What [`audit`] found wrong first: the point, the mode (none: the point itself), what.
 pub type AuditFailure = super::safety::AuditFailure;
 
-/// `synthesis::audit`'s check of a reach-avoid or reach-and-stay controller under Thm 4.1 on this
-/// rank's points of the blocks `sample` selects (the same blocks as the single-process check, so
-/// the counts summed over the ranks are its counts): every winning point safe with finite steps,
-/// 0 steps exactly on the target (reach-avoid) or only there (reach-and-stay), every losing point
-/// without steps, and every allowed mode with a successor and all (`adversarial`) or one
-/// (`choice`) of its successors closer to the goal — at the goal of reach-and-stay, still at 0
-/// steps; at reach-avoid's target every mode is allowed — by the successor lists. The steps of
+/// `synthesis::audit`'s check of a target game's controller under Thm 4.1 on this rank's points
+/// of the blocks `sample` selects (the same blocks as the single-process check, so the counts
+/// summed over the ranks are its counts): every winning point safe with finite steps, 0 steps
+/// exactly on the target (reach-avoid, recurrence) or only there (reach-and-stay), every losing
+/// point without steps, and every allowed mode with a successor and all (`adversarial`) or one
+/// (`choice`) of its successors closer to the goal — at the goal still at 0 steps
+/// (reach-and-stay) or winning (recurrence); at reach-avoid's target every mode is allowed — by
+/// the successor lists. The steps of
 /// successors on other ranks are asked of their owners, in rounds of [`AUDIT_ROUND`] blocks
 /// (three exchanges each, as many rounds on every rank: every rank calls this). Returns
 /// (states, actions) or the first failure on this rank: (point, mode, what).
@@ -451,13 +646,19 @@ pub fn audit(
     sample: crate::synthesis::audit::Sample,
 ) -> Result<(u64, u64), AuditFailure> {
     use crate::vocab::Problem;
-    let stay = match problem {
-        Problem::ReachAvoid => false,
-        Problem::ReachStay => true,
-        _ => panic!("distributed::reach::audit: reach-avoid or reach-and-stay"),
+    assert!(
+        problem != Problem::Safety,
+        "distributed::reach::audit: a target game"
+    );
+    let stay = problem == Problem::ReachStay;
+    // A successor's steps keep the promise of an allowed mode at a point of `k` steps: closer to
+    // the goal, or at the goal still in the invariant part (reach-and-stay) or winning
+    // (recurrence).
+    let good = |v: u64, k: u32| match (k, problem) {
+        (1.., _) => v < k as u64,
+        (0, Problem::ReachStay) => v == 0,
+        _ => v != UNREACHABLE as u64,
     };
-    // A successor's steps keep the promise of an allowed mode at a point of `k` steps.
-    let good = |v: u64, k: u32| if k > 0 { v < k as u64 } else { v == 0 };
     use crate::synthesis::audit::BLOCK;
     let rank = comm.rank();
     let own = slabs.own(rank);
@@ -479,10 +680,10 @@ pub fn audit(
     }
     type Block = (u64, u64, Option<AuditFailure>, Vec<Pending>, Vec<u64>);
     let promise = |empty: bool, k: u32| -> String {
-        let what = if k > 0 {
-            "closer to its goal"
-        } else {
-            "in the target's invariant part"
+        let what = match (k, problem) {
+            (1.., _) => "closer to its goal",
+            (0, Problem::ReachStay) => "in the target's invariant part",
+            _ => "winning",
         };
         match (empty, semantics) {
             (true, _) => "allowed but has no successor".into(),
@@ -545,7 +746,7 @@ pub fn audit(
                                 continue;
                             }
                             actions += 1;
-                            if k == 0 && !stay {
+                            if k == 0 && problem == Problem::ReachAvoid {
                                 continue; // at the target every mode is allowed
                             }
                             list.clear();

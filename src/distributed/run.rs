@@ -17,22 +17,15 @@ pub struct Plan {
     /// The largest rank's memory estimate, in bytes (`certify::rank_memory_estimate`, or
     /// `rank_reach_memory_estimate`).
     pub estimate: u128,
-    /// The reach-avoid game (else the safety game).
-    pub reach: bool,
+    /// The game: safety, or a target game (reach-and-stay and recurrence start with a safety
+    /// game, which reads the window).
+    pub problem: Problem,
 }
 
 /// The plan for `c` on `ranks` ranks, or why the distributed synthesis does not solve it.
 pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
-    let reach = match c.system.problem {
-        Problem::Safety => false,
-        Problem::ReachAvoid | Problem::ReachStay => true,
-        Problem::Recurrence => {
-            return Err(format!(
-                "it solves the safety, reach-avoid and reach-and-stay games only (this spec asks for {}); recurrence runs on one rank",
-                c.system.problem.name()
-            ));
-        }
-    };
+    // Every problem of Thm 4.1: the safety game, or a target game.
+    let reach = c.system.problem != Problem::Safety;
     if reach && c.lattice_points > u32::MAX as u128 {
         return Err(format!(
             "its {} game numbers lattice points in 32 bits, and this lattice has more than 2³² − 1",
@@ -89,11 +82,15 @@ pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
                 )
             };
             // Reach-and-stay: the target's safety game, then the search (the masks pass from
-            // one to the other, counted in both).
+            // one to the other, counted in both). Recurrence: the safety game of safe ∖ avoid,
+            // then the searches with Z, a bit per window point, beside them.
             match c.system.problem {
                 Problem::Safety => safety(),
                 Problem::ReachStay => safety().max(search()),
-                _ => search(),
+                Problem::Recurrence => safety().max(
+                    search().saturating_add((slabs.window(r).len() as u128).div_ceil(8) * 65 / 64),
+                ),
+                Problem::ReachAvoid => search(),
             }
         })
         .max()
@@ -101,7 +98,7 @@ pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
     Ok(Plan {
         slabs,
         estimate,
-        reach,
+        problem: c.system.problem,
     })
 }
 
@@ -256,6 +253,9 @@ pub fn synthesize(
             &imp, &c.safe, &c.avoid, &slabs, comm, semantics, meter,
         )),
         Some(reach) if c.system.problem == Problem::ReachStay => Solved::Reach(reach::reach_stay(
+            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
+        )),
+        Some(reach) if c.system.problem == Problem::Recurrence => Solved::Reach(reach::recurrence(
             &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
         )),
         Some(reach) => Solved::Reach(reach::reach_avoid(

@@ -41,14 +41,32 @@ pub fn ranks_text(slabs: &Slabs, exchanged: Option<(u64, u64)>) -> String {
 /// The lines `swc check --ranks K` adds: the split, and the memory of the largest rank.
 pub fn ranks_check_text(plan: &Plan) -> String {
     let mut o = ranks_text(&plan.slabs, None);
-    if plan.reach {
-        let _ = writeln!(
-            o,
-            "  memory per rank   at most {} (the largest slab: {} points; the reach-avoid game holds its own points only, not the halo)",
-            bytes(plan.estimate),
-            count(largest(&plan.slabs) as u128)
-        );
-        return o;
+    let window = (0..plan.slabs.ranks())
+        .map(|r| plan.slabs.window(r).len())
+        .max()
+        .unwrap_or(0) as u128;
+    use crate::closed_loop::controller::Problem;
+    match plan.problem {
+        Problem::ReachAvoid => {
+            let _ = writeln!(
+                o,
+                "  memory per rank   at most {} (the largest slab: {} points; the reach-avoid search holds its own points only, not the halo)",
+                bytes(plan.estimate),
+                count(largest(&plan.slabs) as u128)
+            );
+            return o;
+        }
+        Problem::ReachStay | Problem::Recurrence => {
+            let _ = writeln!(
+                o,
+                "  memory per rank   at most {} (the largest slab: {} points, and a bit per point of the largest window, {} points, for the safety game before the search)",
+                bytes(plan.estimate),
+                count(largest(&plan.slabs) as u128),
+                count(window)
+            );
+            return o;
+        }
+        Problem::Safety => {}
     }
     let _ = writeln!(
         o,

@@ -262,10 +262,11 @@ fn a_failed_write_on_rank_0_stops_every_rank() {
     );
 }
 
-/// The reach-avoid and reach-and-stay specs these tests run: the target games of tests/cases
-/// (2-D, unions of avoid boxes, a target partly outside safe, reach-and-stay), boost with a target
-/// (23 levels), heater3 with one (1.1·10⁶ points, 21 levels) and the reach-and-stay example
-/// specs/boost_regulate.sw (6.4·10⁵ points).
+/// The target games these tests run: those of tests/cases (2-D, unions of avoid boxes, a target
+/// partly outside safe, reach-and-stay), boost with a target (23 levels), heater3
+/// with one (1.1·10⁶ points, 21 levels), the reach-and-stay example specs/boost_regulate.sw
+/// (6.4·10⁵ points), and three recurrence games of Thm 4.1 (no dwell time: specs/patrol.sw has
+/// one).
 fn reach_specs() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = [
         "reach_avoid.sw",
@@ -291,11 +292,31 @@ fn reach_specs() -> Vec<(String, String)> {
         "boost_regulate.sw".into(),
         common::spec("boost_regulate.sw"),
     ));
+    // Recurrence: tests/cases' example without its dwell time (Thm 4.1), boost and heater3
+    // with a target to visit again and again.
+    let recurrence = format!(
+        "{}/tests/cases/ok/recurrence.sw",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let recurrence = std::fs::read_to_string(recurrence).unwrap();
+    assert!(recurrence.contains("\ndwell 1\n"));
+    v.push((
+        "recurrence.sw without dwell".into(),
+        recurrence.replace("\ndwell 1\n", "\n"),
+    ));
+    v.push((
+        "boost_coarse + recur".into(),
+        common::spec("boost_coarse.sw") + "recur [1.3, 1.5] x [5.7, 5.75]\n",
+    ));
+    v.push((
+        "heater3 + recur".into(),
+        common::spec("heater3.sw") + "recur [20.1, 20.9] x [20.1, 20.9] x [20.1, 20.9]\n",
+    ));
     v
 }
 
-/// Reach-avoid and reach-and-stay on 1 to 4 ranks write the single-process ctrl.bin (sets and
-/// steps) and print its summary (steps included), both semantics.
+/// Reach-avoid, reach-and-stay and recurrence on 1 to 4 ranks write the single-process ctrl.bin
+/// (sets and steps) and print its summary (steps included), both semantics.
 #[test]
 fn target_games_on_every_number_of_ranks_write_the_single_process_bytes() {
     let dir = common::temp_dir("distributed-reach");
@@ -352,7 +373,8 @@ fn target_games_on_every_number_of_ranks_write_the_single_process_bytes() {
     }
 }
 
-/// The masks and steps of [`reach::reach_avoid`] and [`reach::reach_stay`] on slabs cut anywhere (8 points, one row,
+/// The masks and steps of [`reach::reach_avoid`], [`reach::reach_stay`] and
+/// [`reach::recurrence`] on slabs cut anywhere (8 points, one row,
 /// empty slabs, thinner than the halo), with the batch in use and with batches of 3 states,
 /// are the single-process target game's; the consistency check passes on every rank and counts
 /// what the single-process one counts.
@@ -386,9 +408,14 @@ fn target_games_on_thin_and_empty_slabs_give_the_single_process_masks_and_steps(
                 &reach_boxes,
                 &[],
             ));
-            let invariant = (problem == swc::vocab::Problem::ReachStay).then(|| {
-                swc::synthesis::implicit::safety(&imp, &target, sem, &Default::default()).masks
-            });
+            // As `synthesis::solve_implicit`: the safety controller of the target
+            // (reach-and-stay) or of safe ∖ avoid (recurrence).
+            let invariant = match problem {
+                swc::vocab::Problem::ReachStay => Some(&target),
+                swc::vocab::Problem::Recurrence => Some(&safe),
+                _ => None,
+            }
+            .map(|set| swc::synthesis::implicit::safety(&imp, set, sem, &Default::default()).masks);
             let (want_masks, want_steps) = swc::synthesis::target_game(
                 &TransitionsArena::new(&imp),
                 &safe.flags(points),
@@ -417,10 +444,10 @@ fn target_games_on_thin_and_empty_slabs_give_the_single_process_masks_and_steps(
                         } else {
                             safety::Limits::of(own)
                         };
-                        let solve = if invariant.is_some() {
-                            reach::reach_stay_with
-                        } else {
-                            reach::reach_avoid_with
+                        let solve = match problem {
+                            swc::vocab::Problem::ReachStay => reach::reach_stay_with,
+                            swc::vocab::Problem::Recurrence => reach::recurrence_with,
+                            _ => reach::reach_avoid_with,
                         };
                         let solved = solve(
                             &imp,

@@ -39,12 +39,17 @@ fail() {
 # Reach-avoid: unions of avoid boxes (`choice` in the spec), a target partly unsafe, heater3
 # with a target (1.1·10⁶ points, 21 levels: the steps are streamed too); reach-and-stay: the
 # example specs/boost_regulate.sw (6.4·10⁵ points, ctrl.bin version 2) and a small one.
+# Recurrence: heater3 with a target to visit again and again, and tests/cases' example without
+# its dwell time.
 cp specs/heater3.sw "$work/heater3_reach.sw"
 echo "reach [20.1, 20.5] x [20.1, 20.5] x [20.1, 20.5]" >> "$work/heater3_reach.sw"
+cp specs/heater3.sw "$work/heater3_recur.sw"
+echo "recur [20.1, 20.9] x [20.1, 20.9] x [20.1, 20.9]" >> "$work/heater3_recur.sw"
+grep -v '^dwell' tests/cases/ok/recurrence.sw > "$work/recurrence.sw"
 specs=(specs/boost_coarse.sw specs/boost_drift.sw specs/heater3.sw
   tests/cases/ok/three_dimensional.sw tests/cases/ok/between_samples.sw
   tests/cases/ok/reach_avoid.sw tests/cases/ok/target_partly_unsafe.sw "$work/heater3_reach.sw"
-  specs/boost_regulate.sw tests/cases/ok/reach_stay.sw)
+  specs/boost_regulate.sw tests/cases/ok/reach_stay.sw "$work/heater3_recur.sw" "$work/recurrence.sw")
 compared=0
 for spec in "${specs[@]}"; do
   for sem in adversarial choice; do
@@ -71,7 +76,7 @@ for spec in "${specs[@]}"; do
     done
   done
 done
-echo "mpi: $compared controllers (safety, reach-avoid, reach-and-stay) on 1 to 4 ranks byte-identical to the single-process ones"
+echo "mpi: $compared controllers (safety, reach-avoid, reach-and-stay, recurrence) on 1 to 4 ranks byte-identical to the single-process ones"
 
 # The failures: exit status, one error (from rank 0) and no file.
 refuse() {
@@ -99,7 +104,7 @@ refuse() {
   fi
 }
 refuse distributed_inapplicable "a dwell spec" specs/dwell.sw -o "$work/refused.bin"
-refuse distributed_inapplicable "recurrence" specs/patrol.sw -o "$work/refused.bin"
+refuse distributed_inapplicable "nonlinear modes" specs/pendulum.sw -o "$work/refused.bin"
 refuse memory_budget "a budget of 1 MiB per rank" specs/heater3.sw --max-memory 1M -o "$work/refused.bin"
 refuse "its directory" "a missing directory" specs/heater3.sw -o "$work/none/refused.bin"
 refuse "one ctrl.bin" "a JSON output" specs/heater3.sw -o "$work/refused.bin" -o "$work/refused.json"
