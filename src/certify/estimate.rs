@@ -252,9 +252,8 @@ pub fn rank_memory_estimate(
 ///   each own point in at most one level, so 4·own at most (a bound: most levels are far smaller);
 /// - one exchange: sent and received, 8 bytes a state, and the received list narrowed (4);
 /// - after the levels: the consistency check's safe and target bits (2·own/8) and one round of
-///   its queries (`distributed::reach::AUDIT_ROUND` blocks of points, each allowed mode's
-///   successors: 40 bytes each for the query, its sorted copy, what arrives, the answer sent and
-///   received), or the sets on their way to rank 0: a piece of `piece` states unpacked (a byte
+///   its queries (`audit_round` points, each allowed mode's successors: 40 bytes each for the
+///   query, its sorted copy, what arrives, the answer sent and received), or the sets on their way to rank 0: a piece of `piece` states unpacked (a byte
 ///   each) and packed (m bits, twice), and its steps (4 bytes, twice: sent and received);
 /// - the allocator's slack (a 64th of the own points) and the sweep's lists past `SWEEP_LIST`.
 pub fn rank_reach_memory_estimate(
@@ -263,6 +262,7 @@ pub fn rank_reach_memory_estimate(
     modes: usize,
     most_successors: u128,
     piece: u128,
+    audit_round: u128,
 ) -> u128 {
     const BASE: u128 = 9 << 20;
     let m = modes as u128;
@@ -277,9 +277,8 @@ pub fn rank_reach_memory_estimate(
     let write = piece
         .saturating_add(piece.saturating_mul(m).div_ceil(8).saturating_mul(2))
         .saturating_add(piece.saturating_mul(8));
-    let round = (crate::distributed::reach::AUDIT_ROUND * crate::synthesis::audit::BLOCK) as u128;
     let audit = own.div_ceil(4).saturating_add(
-        round
+        audit_round
             .min(own)
             .saturating_mul(m)
             .saturating_mul(most_successors)

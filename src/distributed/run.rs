@@ -79,6 +79,7 @@ pub fn plan(c: &Certified, ranks: usize) -> Result<Plan, String> {
                     c.modes.len(),
                     imp.most_successors,
                     PIECE as u128,
+                    (reach::AUDIT_ROUND * crate::synthesis::audit::BLOCK) as u128,
                 )
             };
             // Reach-and-stay: the target's safety game, then the search (the masks pass from
@@ -113,7 +114,7 @@ pub struct Outcome {
     pub rounds: u64,
     pub exchanged: u64,
     /// A reach-avoid game's steps, over all ranks (none for the safety game).
-    pub steps: Option<crate::report::StepsTally>,
+    pub steps: Option<crate::synthesis::StepsTally>,
 }
 
 /// One rank's solved game.
@@ -345,7 +346,7 @@ pub fn synthesize(
         (total[256], total[257], total[258], total[259]);
     let steps_tally = match &solved {
         Solved::Safety(_) => None,
-        Solved::Reach(r) => Some(crate::report::StepsTally {
+        Solved::Reach(r) => Some(crate::synthesis::StepsTally {
             most: r.most_steps,
             at_zero: total[260],
         }),

@@ -18,7 +18,7 @@ pub use cover::{cover_json, cover_synth_json, cover_synth_text, cover_text};
 pub use info::info_text;
 pub use ranks::{ranks_check_json, ranks_check_text, ranks_json, ranks_text};
 pub use simulation::{SimulationRun, simulation_text};
-pub use synth::{StepsTally, mode_set, synth_json, synth_json_with, synth_text, synth_text_with};
+pub use synth::{mode_set, synth_json, synth_json_with, synth_text, synth_text_with};
 
 use crate::certify::Certified;
 

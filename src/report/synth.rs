@@ -2,6 +2,7 @@
 
 use super::check;
 use crate::numfmt::{bytes, count};
+use crate::synthesis::StepsTally;
 use serde_json::{Value, json};
 use std::fmt::Write;
 
@@ -33,24 +34,6 @@ pub fn mode_set(mask: &[u8], names: &[String]) -> String {
         k if k == names.len() && k == 2 => "both".to_string(),
         k if k == names.len() => format!("all {k}"),
         _ => format!("modes {}", chosen.join(", ")),
-    }
-}
-
-/// What the summary says of a target game's steps: the largest finite value (none: no state
-/// reaches the goal) and the states at 0 steps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StepsTally {
-    pub most: Option<u32>,
-    pub at_zero: u64,
-}
-
-impl StepsTally {
-    pub fn of(steps: &[u32]) -> StepsTally {
-        use crate::closed_loop::controller::UNREACHABLE;
-        StepsTally {
-            most: steps.iter().filter(|&&k| k != UNREACHABLE).max().copied(),
-            at_zero: steps.iter().filter(|&&k| k == 0).count() as u64,
-        }
     }
 }
 

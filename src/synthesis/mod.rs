@@ -737,6 +737,24 @@ fn attractor<A: Arena>(
     }
 }
 
+/// What `swc synth`'s summary says of a target game's steps: the largest finite value (none: no state
+/// reaches the goal) and the states at 0 steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StepsTally {
+    pub most: Option<u32>,
+    pub at_zero: u64,
+}
+
+impl StepsTally {
+    pub fn of(steps: &[u32]) -> StepsTally {
+        use crate::closed_loop::controller::UNREACHABLE;
+        StepsTally {
+            most: steps.iter().filter(|&&k| k != UNREACHABLE).max().copied(),
+            at_zero: steps.iter().filter(|&&k| k == 0).count() as u64,
+        }
+    }
+}
+
 /// How many winning states allow each set of modes: (mask, count), by mask.
 pub fn breakdown(c: &Controller) -> Vec<(Vec<u8>, usize)> {
     let m = c.modes();
