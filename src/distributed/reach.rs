@@ -64,10 +64,12 @@ pub struct SlabReached {
     pub sent: u64,
 }
 
-/// The reach-avoid game of Thm 4.1 on `comm`'s slab of `slabs` (m ≤ 8 modes, at most 2³² − 1
-/// points): every rank calls it.
+/// The target game `problem` of Thm 4.1 (reach-avoid, reach-and-stay or recurrence; m ≤ 8
+/// modes, at most 2³² − 1 points) on `comm`'s slab of `slabs`, with the limits in use: every
+/// rank calls it.
 #[allow(clippy::too_many_arguments)]
-pub fn reach_avoid(
+pub fn target_game(
+    problem: crate::vocab::Problem,
     imp: &Implicit,
     safe_boxes: &[crate::lattice::IndexBox],
     avoid: &[crate::lattice::IndexBox],
@@ -77,14 +79,21 @@ pub fn reach_avoid(
     semantics: Semantics,
     meter: &crate::progress::Meter,
 ) -> SlabReached {
+    use crate::vocab::Problem;
+    let game = match problem {
+        Problem::ReachAvoid => reach_avoid_with,
+        Problem::ReachStay => reach_stay_with,
+        Problem::Recurrence => recurrence_with,
+        Problem::Safety => panic!("distributed::reach::target_game: the safety game has no target"),
+    };
     let limits = Limits::of(slabs.own(comm.rank()).len());
-    reach_avoid_with(
+    game(
         imp, safe_boxes, avoid, reach, slabs, comm, semantics, meter, limits,
     )
 }
 
-/// [`reach_avoid`] with the given limits (only the batch is used: a level is a list of own
-/// points, at most all of them, 4 bytes each).
+/// The reach-avoid game of Thm 4.1 with the given limits (only the batch is used: a level is a
+/// list of own points, at most all of them, 4 bytes each).
 #[allow(clippy::too_many_arguments)]
 pub fn reach_avoid_with(
     imp: &Implicit,
@@ -110,28 +119,10 @@ pub fn reach_avoid_with(
     )
 }
 
-/// The reach-and-stay game of Thm 4.1 on `comm`'s slab (as `synthesis::target_game`): the
-/// safety game of the target (safe ∖ avoid ∩ reach, by [`super::safety`] on ranks), then the
-/// search from its winning set, whose points keep the safety controller's modes (0 steps: the
-/// target's invariant part). Every rank calls it.
-#[allow(clippy::too_many_arguments)]
-pub fn reach_stay(
-    imp: &Implicit,
-    safe_boxes: &[crate::lattice::IndexBox],
-    avoid: &[crate::lattice::IndexBox],
-    reach: &[crate::lattice::IndexBox],
-    slabs: &Slabs,
-    comm: &dyn Comm,
-    semantics: Semantics,
-    meter: &crate::progress::Meter,
-) -> SlabReached {
-    let limits = Limits::of(slabs.own(comm.rank()).len());
-    reach_stay_with(
-        imp, safe_boxes, avoid, reach, slabs, comm, semantics, meter, limits,
-    )
-}
-
-/// [`reach_stay`] with the given limits (of both games).
+/// The reach-and-stay game of Thm 4.1 on `comm`'s slab (as `synthesis::target_game`), with the
+/// given limits (of both games): the safety game of the target (safe ∖ avoid ∩ reach, by
+/// [`super::safety`] on ranks), then the search from its winning set, whose points keep the
+/// safety controller's modes (0 steps: the target's invariant part).
 #[allow(clippy::too_many_arguments)]
 pub fn reach_stay_with(
     imp: &Implicit,
@@ -179,30 +170,12 @@ pub fn reach_stay_with(
     reached
 }
 
-/// The recurrence game of Thm 4.1 on `comm`'s slab (as `synthesis::recurrence`): Z starts at
-/// the safety game's winning set W of safe ∖ avoid (by [`super::safety`] on ranks), and each
-/// round searches the attractor of the goal Z ∩ target ∩ {points with a mode into Z}; Z becomes
+/// The recurrence game of Thm 4.1 on `comm`'s slab (as `synthesis::recurrence`), with the given
+/// limits (of both games): Z starts at the safety game's winning set W of safe ∖ avoid (by
+/// [`super::safety`] on ranks), and each round searches the attractor of the goal Z ∩ target ∩ {points with a mode into Z}; Z becomes
 /// the attractor, until a round changes nothing (should a round grow Z, which W rules out but
 /// for saturated counters, Z starts again from safe ∖ avoid). At the end the goal's points allow
-/// the modes into Z. Every rank calls it.
-#[allow(clippy::too_many_arguments)]
-pub fn recurrence(
-    imp: &Implicit,
-    safe_boxes: &[crate::lattice::IndexBox],
-    avoid: &[crate::lattice::IndexBox],
-    reach: &[crate::lattice::IndexBox],
-    slabs: &Slabs,
-    comm: &dyn Comm,
-    semantics: Semantics,
-    meter: &crate::progress::Meter,
-) -> SlabReached {
-    let limits = Limits::of(slabs.own(comm.rank()).len());
-    recurrence_with(
-        imp, safe_boxes, avoid, reach, slabs, comm, semantics, meter, limits,
-    )
-}
-
-/// [`recurrence`] with the given limits (of both games).
+/// the modes into Z.
 #[allow(clippy::too_many_arguments)]
 pub fn recurrence_with(
     imp: &Implicit,

@@ -253,14 +253,16 @@ pub fn synthesize(
         None => Solved::Safety(safety::safety(
             &imp, &c.safe, &c.avoid, &slabs, comm, semantics, meter,
         )),
-        Some(reach) if c.system.problem == Problem::ReachStay => Solved::Reach(reach::reach_stay(
-            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
-        )),
-        Some(reach) if c.system.problem == Problem::Recurrence => Solved::Reach(reach::recurrence(
-            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
-        )),
-        Some(reach) => Solved::Reach(reach::reach_avoid(
-            &imp, &c.safe, &c.avoid, reach, &slabs, comm, semantics, meter,
+        Some(reach) => Solved::Reach(reach::target_game(
+            c.system.problem,
+            &imp,
+            &c.safe,
+            &c.avoid,
+            reach,
+            &slabs,
+            comm,
+            semantics,
+            meter,
         )),
     })
     .map_err(|e| fatal(refused(e)))?;

@@ -373,8 +373,8 @@ fn target_games_on_every_number_of_ranks_write_the_single_process_bytes() {
     }
 }
 
-/// The masks and steps of [`reach::reach_avoid`], [`reach::reach_stay`] and
-/// [`reach::recurrence`] on slabs cut anywhere (8 points, one row,
+/// The masks and steps of [`reach::reach_avoid_with`], [`reach::reach_stay_with`] and
+/// [`reach::recurrence_with`] on slabs cut anywhere (8 points, one row,
 /// empty slabs, thinner than the halo), with the batch in use and with batches of 3 states,
 /// are the single-process target game's; the consistency check passes on every rank and counts
 /// what the single-process one counts.
@@ -550,7 +550,8 @@ fn the_reach_audit_asks_other_ranks_for_their_steps() {
     let slabs = Slabs::at(points, &[points / 2 / 8 * 8], swc::distributed::halo(&imp));
     let sample = swc::driver::audit_sample(&c);
     let results = Local::run(2, |comm| {
-        let mut solved = reach::reach_avoid(
+        let mut solved = reach::target_game(
+            swc::vocab::Problem::ReachAvoid,
             &imp,
             &c.safe,
             &c.avoid,
